@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.20)
+project(felds VERSION 0.1.0 DESCRIPTION "Electromagnetic soft docking in microgravity" LANGUAGES C)
+
+option(FELDS_WERROR "Treat warnings as errors" OFF)
+option(FELDS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(FELDS_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(FELDS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The built-in experiment: data/felds2014.yaml compiled into the library as a string.
+set(FELDS_BUILTIN_YAML ${CMAKE_SOURCE_DIR}/data/felds2014.yaml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${FELDS_BUILTIN_YAML})
+file(READ ${FELDS_BUILTIN_YAML} FELDS_YAML_HEX HEX)
+string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," FELDS_YAML_BYTES "${FELDS_YAML_HEX}")
+configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
+
+set(FELDS_SOURCES
+  src/status.c src/units.c src/config.c src/coil.c src/field.c src/output.c src/plot.c
+  ${CMAKE_BINARY_DIR}/generated/builtin.c)
+
+add_library(libfelds SHARED ${FELDS_SOURCES})
+set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR} C_VISIBILITY_PRESET default
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_include_directories(libfelds PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::PLPLOT PkgConfig::GSL m)
+target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
+
+add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
+  cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c)
+target_link_libraries(felds PRIVATE libfelds m)
+target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
+set_target_properties(felds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+  INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
+
+configure_file(felds.pc.in ${CMAKE_BINARY_DIR}/felds.pc @ONLY)
+install(TARGETS libfelds felds
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/felds DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_BINARY_DIR}/felds.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(FILES data/felds2014.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/felds/examples)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(examples)

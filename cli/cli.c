@@ -1,0 +1,114 @@
+/* felds CLI — shared option handling, experiment loading and error reporting. */
+#include "cli.h"
+
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void cli_print_help(const struct cli_command *cmd)
+{
+    fputs(cmd->help, stdout);
+}
+
+int cli_usage(const struct cli_command *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fputs("felds: error: ", stderr);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    if (cmd)
+        fprintf(stderr, "felds: see 'felds help %s'\n", cmd->name);
+    return 2;
+}
+
+int cli_common_option(struct cli_common *co, int c, const char *arg,
+                      const struct cli_command *cmd, int *exit_code)
+{
+    *exit_code = -1;
+    switch (c) {
+    case OPT_JSON:
+        co->json = 1;
+        return 1;
+    case OPT_QUIET:
+        co->quiet = 1;
+        return 1;
+    case OPT_OUT:
+        co->out_dir = arg;
+        return 1;
+    case OPT_SET:
+        if (co->nsets >= CLI_MAX_SETS)
+            *exit_code = cli_usage(cmd, "at most %d --set options", CLI_MAX_SETS);
+        else
+            co->sets[co->nsets++] = arg;
+        return 1;
+    case OPT_HELP:
+        cli_print_help(cmd);
+        *exit_code = 0;
+        return 1;
+    }
+    return 0;
+}
+
+int cli_bad_option(const struct cli_command *cmd, char **argv)
+{
+    const char *bad = argv[optind - 1];
+    if (optopt && optopt < 256 && !strchr(bad, '='))
+        return cli_usage(cmd, "option '%s' %s", bad,
+                         strncmp(bad, "--", 2) == 0 || strlen(bad) == 2
+                             ? "is unknown or needs a value"
+                             : "is unknown");
+    return cli_usage(cmd, "option '%s' is unknown or needs a value", bad);
+}
+
+int cli_report(const struct felds_error *err)
+{
+    char buf[1024];
+    fprintf(stderr, "felds: error: %s\n", felds_error_format(err, buf, sizeof buf));
+    return felds_status_is_input_error(err->status) ? 2 : 1;
+}
+
+int cli_load_experiment(const char *path, const struct cli_common *co, struct felds_config *cfg)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    int st = path ? felds_config_load_file(cfg, path, &err) : felds_config_default(cfg, &err);
+    for (int i = 0; st == FELDS_OK && i < co->nsets; i++)
+        st = felds_config_set(cfg, co->sets[i], &err);
+    if (st == FELDS_OK)
+        st = felds_config_finish(cfg, &err);
+    return st == FELDS_OK ? 0 : cli_report(&err);
+}
+
+int cli_quantity(const char *name, const char *text, const char *unit, double *v)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_quantity_parse(text, unit, v, &err) == FELDS_OK)
+        return 0;
+    fprintf(stderr, "felds: error: --%s: %s\n", name, err.message);
+    return 2;
+}
+
+int cli_count(const char *name, const char *text, int *v)
+{
+    char *end;
+    long n = strtol(text, &end, 10);
+    if (end == text || *end || n < 1 || n > INT_MAX) {
+        fprintf(stderr, "felds: error: --%s: expected a whole number >= 1, got '%s'\n", name,
+                text);
+        return 2;
+    }
+    *v = (int)n;
+    return 0;
+}
+
+int cli_make_out_dir(const char *dir)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    return felds_output_mkdir(dir, &err) == FELDS_OK ? 0 : cli_report(&err);
+}

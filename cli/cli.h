@@ -1,0 +1,68 @@
+/* felds CLI — what every sub-command shares: common options, experiment loading, error
+ * messages and exit codes (0 success, 1 runtime failure, 2 bad input or usage). */
+#ifndef FELDS_CLI_H
+#define FELDS_CLI_H
+
+#include <getopt.h>
+
+#include "felds/felds.h"
+
+#define CLI_MAX_SETS 64
+
+struct cli_common {
+    int json, quiet;
+    const char *out_dir; /* --out DIR */
+    const char *sets[CLI_MAX_SETS];
+    int nsets;
+};
+
+/* Long options every computing command takes; append to a command's option table. */
+enum { OPT_JSON = 1000, OPT_QUIET, OPT_OUT, OPT_SET, OPT_HELP, OPT_FIRST_COMMAND_OPTION };
+#define CLI_COMMON_OPTIONS                                                                     \
+    {"json", no_argument, NULL, OPT_JSON}, {"quiet", no_argument, NULL, OPT_QUIET},            \
+        {"out", required_argument, NULL, OPT_OUT}, {"set", required_argument, NULL, OPT_SET},  \
+        {"help", no_argument, NULL, OPT_HELP}
+
+struct cli_command {
+    const char *name;
+    int (*run)(int argc, char **argv); /* argv[0] is the command's name */
+    const char *summary;
+    const char *help;
+};
+
+/* Handles a common option; returns 1 when c was one, with *exit_code set to -1 to go on,
+ * or to the code to exit with (after --help, or a usage error). */
+int cli_common_option(struct cli_common *co, int c, const char *arg,
+                      const struct cli_command *cmd, int *exit_code);
+
+/* Reports getopt's '?' for cmd (unknown option or missing argument); returns 2. */
+int cli_bad_option(const struct cli_command *cmd, char **argv);
+
+/* Prints "felds: error: ..." and returns 2. */
+int cli_usage(const struct cli_command *cmd, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* Prints err as "felds: error: FILE:LINE: key: message" and returns the exit code for its
+ * status (2 for input errors, 1 otherwise). */
+int cli_report(const struct felds_error *err);
+
+/* Loads the experiment: the file at path (or the built-in default when path is NULL), then
+ * the --set overrides, then finishes it. Returns an exit code (0 on success), reporting
+ * any error. */
+int cli_load_experiment(const char *path, const struct cli_common *co, struct felds_config *cfg);
+
+/* Parses the quantity text of option name in the SI unit `unit`; reports and returns 2 on
+ * error, 0 on success. */
+int cli_quantity(const char *name, const char *text, const char *unit, double *v);
+
+/* Parses a positive whole number; reports and returns 2 on error. */
+int cli_count(const char *name, const char *text, int *v);
+
+/* Creates the output directory; reports and returns an exit code. */
+int cli_make_out_dir(const char *dir);
+
+void cli_print_help(const struct cli_command *cmd);
+
+extern const struct cli_command cli_config_command, cli_coil_command, cli_demo_command;
+
+#endif

@@ -1,0 +1,218 @@
+/* felds CLI — `felds demo`: the main job on an experiment, stage by stage. Each capability of
+ * felds adds its stage here, until the demo simulates a whole drop and writes its report. */
+#include "cli.h"
+#include "json.h"
+#include "progress.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static int run(int argc, char **argv);
+
+static const char help_text[] =
+    "usage: felds demo [FILE] [--out DIR] [--format png|svg|pdf] [--set key=value ...]\n"
+    "                  [--json] [--quiet]\n\n"
+    "Runs felds' main job on the experiment FILE (default: the built-in FELDs 2014 set-up)\n"
+    "and writes its results to DIR (default felds-out):\n"
+    "  1. coil design of the magnet's coil (thesis Table 2.1): coil_design.json\n"
+    "  2. the coil's field along its axis, air core, closed form:\n"
+    "     coil_axial_field.csv (z_m, bz_T, hz_A_m) and coil_axial_field.png\n"
+    "z is in the magnet frame: the pole face is z = 0, the winding fills -length <= z <= 0.\n\n"
+    "options:\n"
+    "  --out DIR          output directory (created if missing)\n"
+    "  --format F         figure format: png (default), svg or pdf\n"
+    "  --set key=value    override an experiment value; repeatable\n"
+    "  --json             print one JSON object with the results and the files written\n"
+    "  --quiet            no progress bar\n"
+    "  --help             this text\n";
+
+const struct cli_command cli_demo_command = {"demo", run, "run the main job on an experiment "
+                                                          "(default: FELDs 2014)", help_text};
+
+enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION };
+enum { AXIAL_POINTS = 401 };
+
+struct demo {
+    struct cli_common co;
+    const char *file, *format;
+    struct felds_config cfg;
+    struct felds_coil_design coil;
+    double centre_field;
+    char files[4][FELDS_PATH_MAX];
+    int nfiles;
+};
+
+static int parse(int argc, char **argv, struct demo *d)
+{
+    static const struct option options[] = {
+        {"format", required_argument, NULL, OPT_FORMAT}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    int c, code;
+    optind = 1;
+    opterr = 0;
+    d->co.out_dir = "felds-out";
+    d->format = "png";
+    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
+        if (c == '?')
+            return cli_bad_option(&cli_demo_command, argv);
+        if (cli_common_option(&d->co, c, optarg, &cli_demo_command, &code)) {
+            if (code >= 0)
+                return code;
+        } else if (c == OPT_FORMAT) {
+            d->format = optarg;
+        }
+    }
+    if (strcmp(d->format, "png") && strcmp(d->format, "svg") && strcmp(d->format, "pdf"))
+        return cli_usage(&cli_demo_command, "--format must be png, svg or pdf, not '%s'",
+                         d->format);
+    if (optind < argc)
+        d->file = argv[optind++];
+    if (optind < argc)
+        return cli_usage(&cli_demo_command, "unexpected argument '%s'", argv[optind]);
+    return -1;
+}
+
+/* Joins the output directory and name into the next slot of d->files. */
+static const char *out_path(struct demo *d, const char *name, struct felds_error *err)
+{
+    char *slot = d->files[d->nfiles];
+    if (felds_output_join(slot, FELDS_PATH_MAX, d->co.out_dir, name, err) != FELDS_OK)
+        return NULL;
+    d->nfiles++;
+    return slot;
+}
+
+static void write_design_json(FILE *out, const struct felds_coil_design *c, double b0)
+{
+    struct json j;
+    json_init(&j, out);
+    json_object_begin(&j, NULL);
+    json_int(&j, "turns", c->turns);
+    json_number(&j, "length", c->length);
+    json_number(&j, "wire_length", c->wire_length);
+    json_number(&j, "resistance", c->resistance);
+    json_number(&j, "voltage", c->voltage);
+    json_number(&j, "current", c->current);
+    json_number(&j, "power", c->power);
+    json_number(&j, "copper_mass", c->copper_mass);
+    json_number(&j, "current_density", c->current_density);
+    json_number(&j, "centre_field", b0);
+    json_object_end(&j);
+}
+
+static int stage_coil_design(struct demo *d, struct felds_error *err)
+{
+    struct felds_coil_spec spec;
+    felds_coil_spec_from_config(&d->cfg, &spec);
+    int st = felds_coil_design(&spec, &d->coil, err);
+    if (st != FELDS_OK)
+        return st;
+    const struct felds_coil_geometry *g = &d->cfg.magnet.coil;
+    d->centre_field = felds_thick_coil_axial_field(g->r_inner, g->r_outer, d->coil.length,
+                                                   d->coil.turns, d->coil.current, 0.0);
+    const char *path = out_path(d, "coil_design.json", err);
+    struct felds_outfile of;
+    if (!path || (st = felds_outfile_open(&of, path, err)) != FELDS_OK)
+        return path ? st : FELDS_ERR_INVALID;
+    write_design_json(of.fp, &d->coil, d->centre_field);
+    return felds_outfile_commit(&of, err);
+}
+
+static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_error *err)
+{
+    const struct felds_coil_geometry *g = &d->cfg.magnet.coil;
+    const double length = d->coil.length, z0 = -length - 0.05, z1 = 0.15;
+    double rows[AXIAL_POINTS][3], zmm[AXIAL_POINTS], bmt[AXIAL_POINTS];
+    for (int i = 0; i < AXIAL_POINTS; i++) {
+        double z = z0 + (z1 - z0) * i / (AXIAL_POINTS - 1);
+        double b = felds_thick_coil_axial_field(g->r_inner, g->r_outer, length, d->coil.turns,
+                                                d->coil.current, z + 0.5 * length);
+        rows[i][0] = z, rows[i][1] = b, rows[i][2] = b / FELDS_MU0;
+        zmm[i] = 1e3 * z, bmt[i] = 1e3 * b;
+        progress_update(pg, 0.5 * (i + 1) / AXIAL_POINTS);
+    }
+    static const char *const columns[] = {"z_m", "bz_T", "hz_A_m"};
+    const char *csv = out_path(d, "coil_axial_field.csv", err);
+    int st = csv ? felds_csv_write(csv, columns, 3, AXIAL_POINTS, &rows[0][0], err)
+                 : FELDS_ERR_INVALID;
+    if (st != FELDS_OK)
+        return st;
+
+    char name[64], title[160];
+    snprintf(name, sizeof name, "coil_axial_field.%s", d->format);
+    snprintf(title, sizeof title, "Air-core coil on its axis: %d turns, %.3g A, %.3g W",
+             d->coil.turns, d->coil.current, d->coil.power);
+    struct felds_plot_series s = {zmm, bmt, AXIAL_POINTS, "B_z, closed form", 0};
+    double faces[2] = {-1e3 * length, 0.0};
+    struct felds_plot plot = {title, "z (mm), pole face at 0, winding at z < 0", "B_z (mT)",
+                              &s, 1, faces, 2};
+    const char *png = out_path(d, name, err);
+    st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    progress_update(pg, 1.0);
+    return st;
+}
+
+static void report(const struct demo *d)
+{
+    if (d->co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_string(&j, "experiment", d->file ? d->file : "builtin:felds2014");
+        json_object_begin(&j, "coil");
+        json_int(&j, "turns", d->coil.turns);
+        json_number(&j, "length", d->coil.length);
+        json_number(&j, "wire_length", d->coil.wire_length);
+        json_number(&j, "resistance", d->coil.resistance);
+        json_number(&j, "current", d->coil.current);
+        json_number(&j, "power", d->coil.power);
+        json_number(&j, "copper_mass", d->coil.copper_mass);
+        json_number(&j, "centre_field", d->centre_field);
+        json_object_end(&j);
+        json_array_begin(&j, "files");
+        for (int i = 0; i < d->nfiles; i++)
+            json_string(&j, NULL, d->files[i]);
+        json_array_end(&j);
+        json_object_end(&j);
+        return;
+    }
+    printf("felds demo: %s\n\n", d->file ? d->file : "built-in FELDs 2014 experiment");
+    printf("1. coil design: %d turns of %.3g mm wire, %.1f mm long, %.1f m of wire\n",
+           d->coil.turns, 1e3 * d->cfg.magnet.coil.wire_diameter, 1e3 * d->coil.length,
+           d->coil.wire_length);
+    printf("   %.3f Ohm at %.3g V: %.3f A, %.2f W; copper %.0f g\n", d->coil.resistance,
+           d->coil.voltage, d->coil.current, d->coil.power, 1e3 * d->coil.copper_mass);
+    printf("2. axial field (air core): %.3f mT at the coil's centre\n\n",
+           1e3 * d->centre_field);
+    printf("wrote:\n");
+    for (int i = 0; i < d->nfiles; i++)
+        printf("  %s\n", d->files[i]);
+}
+
+static int run(int argc, char **argv)
+{
+    static struct demo d; /* large: keep it off the stack */
+    memset(&d, 0, sizeof d);
+    int code = parse(argc, argv, &d);
+    if (code >= 0)
+        return code;
+    if ((code = cli_load_experiment(d.file, &d.co, &d.cfg)) != 0)
+        return code;
+    if (d.cfg.magnet.model == FELDS_MAGNET_TABLE)
+        return cli_usage(&cli_demo_command, "the demo needs a coil magnet (magnet.model: coil "
+                                            "or pot-core)");
+    if ((code = cli_make_out_dir(d.co.out_dir)) != 0)
+        return code;
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct progress pg;
+    progress_start(&pg, "demo", d.co.quiet || d.co.json);
+    int st = stage_coil_design(&d, &err);
+    if (st == FELDS_OK)
+        st = stage_axial_field(&d, &pg, &err);
+    progress_finish(&pg);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    report(&d);
+    return 0;
+}

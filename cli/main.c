@@ -1,0 +1,70 @@
+/* felds — the command-line tool: a thin layer of sub-commands over libfelds. */
+#include "cli.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static const struct cli_command *const commands[] = {
+    &cli_demo_command,
+    &cli_config_command,
+    &cli_coil_command,
+};
+#define NCOMMANDS (int)(sizeof commands / sizeof commands[0])
+
+static void print_usage(FILE *out)
+{
+    fputs("usage: felds <command> [options]\n"
+          "       felds help <command> | felds <command> --help | felds --version\n\n"
+          "felds designs, simulates and analyses electromagnetic soft-docking experiments\n"
+          "(the FELDs drop-tower experiment is built in as the default).\n\ncommands:\n",
+          out);
+    for (int i = 0; i < NCOMMANDS; i++)
+        fprintf(out, "  %-10s %s\n", commands[i]->name, commands[i]->summary);
+    fputs("\nExit status: 0 success, 1 runtime failure, 2 bad input or usage.\n"
+          "Documentation: docs/ (cli.md lists every command and option).\n",
+          out);
+}
+
+static const struct cli_command *find_command(const char *name)
+{
+    for (int i = 0; i < NCOMMANDS; i++)
+        if (strcmp(commands[i]->name, name) == 0)
+            return commands[i];
+    return NULL;
+}
+
+static int help(int argc, char **argv)
+{
+    if (argc < 3) {
+        print_usage(stdout);
+        return 0;
+    }
+    const struct cli_command *cmd = find_command(argv[2]);
+    if (!cmd)
+        return cli_usage(NULL, "unknown command '%s' (see 'felds --help')", argv[2]);
+    cli_print_help(cmd);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        print_usage(stderr);
+        return 2;
+    }
+    const char *name = argv[1];
+    if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0) {
+        print_usage(stdout);
+        return 0;
+    }
+    if (strcmp(name, "--version") == 0) {
+        printf("felds %s\n", felds_version());
+        return 0;
+    }
+    if (strcmp(name, "help") == 0)
+        return help(argc, argv);
+    const struct cli_command *cmd = find_command(name);
+    if (!cmd)
+        return cli_usage(NULL, "unknown command '%s' (see 'felds --help')", name);
+    return cmd->run(argc - 1, argv + 1);
+}

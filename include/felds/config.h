@@ -1,0 +1,177 @@
+/* felds — the experiment: one struct that every stage reads, loaded from a YAML file.
+ *
+ * An experiment file is YAML with `felds: 1` and the sections environment, magnet, probe,
+ * gun, tether, sec, cameras, load_cells and drops (docs/experiment-files.md lists every key,
+ * its unit and default). Quantities are SI numbers or strings with units ("34 cm"). The
+ * FELDs 2014 drop-tower set-up is compiled in as the default.
+ *
+ * A struct felds_config is plain data owned by the caller: no pointers inside, copy it with
+ * `=`, nothing to free. Unset optional numbers are NaN; unset counts are 0.
+ * Typical use: felds_config_load_file (or felds_config_default), felds_config_set for each
+ * override, then felds_config_finish, which fills defaults, derives what follows and checks
+ * the whole experiment.
+ */
+#ifndef FELDS_CONFIG_H
+#define FELDS_CONFIG_H
+
+#include "felds/status.h"
+
+#define FELDS_CONFIG_VERSION 1
+#define FELDS_NAME_MAX 32
+#define FELDS_MAX_DROPS 16
+#define FELDS_MAX_CAMERAS 8
+#define FELDS_CONFIG_MAX_FIELDS 64 /* scalar keys outside the named collections */
+#define FELDS_ENTRY_MAX_FIELDS 8   /* keys of one drop or camera */
+
+enum felds_magnet_model {
+    FELDS_MAGNET_UNSET = 0,
+    FELDS_MAGNET_COIL,     /* air-core coil */
+    FELDS_MAGNET_POT_CORE, /* coil in an iron pot core */
+    FELDS_MAGNET_TABLE     /* imported force table */
+};
+
+enum felds_probe_model { FELDS_PROBE_UNSET = 0, FELDS_PROBE_SPHERE, FELDS_PROBE_DIPOLE };
+
+struct felds_environment {
+    double gravity;     /* m/s^2 along +z (0 in microgravity) */
+    double duration;    /* s of microgravity */
+    double air_density; /* kg/m^3 */
+};
+
+struct felds_coil_geometry {
+    double r_inner, r_outer; /* m, winding radii */
+    double length;           /* m, winding length along the axis */
+    int turns;
+    double wire_diameter;    /* m, conductor diameter */
+    double fill;             /* copper area / winding window area */
+    double resistivity;      /* Ohm m */
+};
+
+struct felds_supply {
+    double voltage; /* V */
+    double current; /* A; NaN = follows from voltage and resistance */
+};
+
+struct felds_magnet {
+    enum felds_magnet_model model;
+    struct felds_coil_geometry coil;
+    struct felds_supply supply;
+};
+
+struct felds_probe {
+    enum felds_probe_model model;
+    double radius; /* m */
+    double shell;  /* m, shell thickness; 0 = solid sphere */
+    double mass;   /* kg */
+    double mu_r;   /* relative permeability of the iron */
+    double moment; /* A m^2, dipole probes only; NaN otherwise */
+};
+
+struct felds_spring {
+    double stiffness; /* N/m */
+    double mass;      /* kg */
+};
+
+struct felds_gun {
+    double distance;     /* m, from the magnet face to the probe's surface at launch */
+    double compression;  /* m */
+    double misalignment; /* rad */
+    struct felds_spring spring;
+};
+
+struct felds_tether {
+    double length;           /* m */
+    double friction;         /* N, axial, against the motion while deploying */
+    double lateral_friction; /* N */
+};
+
+struct felds_sec {
+    double structure_mass; /* kg, plate between dampers and load cells (m1) */
+    double magnet_mass;    /* kg, electromagnet and its support (m2) */
+};
+
+struct felds_load_cells {
+    int count;
+    double capacity;       /* kg, rated load as a mass */
+    double excitation;     /* V */
+    double sensitivity;    /* V/V at the rated load */
+    double amplifier_range; /* V, full-scale output of the amplifier */
+    int adc_bits;
+    double sample_rate; /* Hz */
+};
+
+struct felds_camera {
+    char name[FELDS_NAME_MAX];
+    double fps;
+    int width, height; /* pixels */
+    unsigned short line[FELDS_ENTRY_MAX_FIELDS];
+};
+
+struct felds_drop {
+    char name[FELDS_NAME_MAX];
+    double compression;    /* m */
+    double distance;       /* m */
+    double misalignment;   /* rad */
+    int release;           /* release system type, 1 or 2 (Table 4.1) */
+    int docked;            /* observed result: 1 docked, 0 not, -1 unknown */
+    double load_cell_rate; /* Hz */
+    unsigned short line[FELDS_ENTRY_MAX_FIELDS];
+};
+
+struct felds_config {
+    int version;
+    struct felds_environment environment;
+    struct felds_magnet magnet;
+    struct felds_probe probe;
+    struct felds_gun gun;
+    struct felds_tether tether;
+    struct felds_sec sec;
+    struct felds_load_cells load_cells;
+    int n_cameras;
+    struct felds_camera cameras[FELDS_MAX_CAMERAS];
+    int n_drops;
+    struct felds_drop drops[FELDS_MAX_DROPS];
+
+    /* Where each value came from, for messages: the file name ("" for the default) and the
+     * 1-based line of each scalar key (0 = not from the file). */
+    char source[FELDS_ERROR_SOURCE_MAX];
+    unsigned short line[FELDS_CONFIG_MAX_FIELDS];
+};
+
+/* Empties cfg: every value unset. */
+void felds_config_init(struct felds_config *cfg);
+
+/* Loads the built-in FELDs 2014 experiment, finished. */
+int felds_config_default(struct felds_config *cfg, struct felds_error *err);
+
+/* Loads an experiment from a YAML file or from len bytes of YAML text (source names it in
+ * messages). cfg is emptied first; call felds_config_finish after any felds_config_set. */
+int felds_config_load_file(struct felds_config *cfg, const char *path, struct felds_error *err);
+int felds_config_load_string(struct felds_config *cfg, const char *yaml, unsigned long len,
+                             const char *source, struct felds_error *err);
+
+/* Applies one override "key.path=value" (value as in a file: "34 cm", "coil", "true").
+ * Keys of drops and cameras are "drops.NAME.key"; a new NAME adds an entry. */
+int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err);
+
+/* Fills the documented defaults of unset optional values, derives what follows from others
+ * (the coil length from turns, wire and fill), and checks required values and physical
+ * ranges. Returns FELDS_OK or an input error naming the key and its line. */
+int felds_config_finish(struct felds_config *cfg, struct felds_error *err);
+
+/* Writes cfg as YAML that felds_config_load_string reads back to the same values.
+ * *out is allocated with malloc and owned by the caller. */
+int felds_config_to_yaml(const struct felds_config *cfg, char **out, struct felds_error *err);
+
+/* The drop called name, or NULL. The pointer points into cfg. */
+const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg,
+                                                const char *name);
+
+/* The built-in experiment's YAML text (static storage). */
+const char *felds_config_builtin_yaml(void);
+
+/* Names of the enum values as used in files ("pot-core"); NULL for unset. */
+const char *felds_magnet_model_name(enum felds_magnet_model m);
+const char *felds_probe_model_name(enum felds_probe_model m);
+
+#endif

@@ -1,0 +1,22 @@
+/* felds — electromagnetic soft docking in microgravity: the whole public API.
+ *
+ * Conventions (docs/design.md): SI units inside; functions return FELDS_OK (0) or a negative
+ * status and fill a struct felds_error; the magnet's pole face is the plane z = 0, its axis
+ * the z axis, the magnet body at z < 0 and the probe flying towards -z.
+ */
+#ifndef FELDS_FELDS_H
+#define FELDS_FELDS_H
+
+#include "felds/coil.h"
+#include "felds/config.h"
+#include "felds/constants.h"
+#include "felds/field.h"
+#include "felds/output.h"
+#include "felds/plot.h"
+#include "felds/status.h"
+#include "felds/units.h"
+
+/* The library's version, "MAJOR.MINOR.PATCH" (static storage). */
+const char *felds_version(void);
+
+#endif

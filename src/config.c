@@ -1,0 +1,906 @@
+/* felds — experiment files: schema, YAML loading, overrides, checks and YAML output.
+ *
+ * One table describes every key (path, kind, SI unit, display unit, flags, default); loading,
+ * --set, defaults, range checks and output all walk it, so a new key is one line here and
+ * one line in docs/experiment-files.md.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "felds/config.h"
+#include "felds/constants.h"
+#include "felds/units.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <yaml.h>
+
+enum kind { K_QUANTITY, K_INT, K_BOOL, K_ENUM };
+
+enum {
+    F_POSITIVE = 1, /* > 0 */
+    F_NONNEG = 2,   /* >= 0 */
+    F_DEFAULT = 4,  /* absent: takes .def */
+};
+
+struct field {
+    const char *key;
+    enum kind kind;
+    const char *unit; /* SI unit, for the dimension check */
+    const char *show; /* unit written by felds_config_to_yaml; "" = bare SI number */
+    size_t offset;
+    unsigned flags;
+    double def;
+    const char *const *names; /* K_ENUM: index = enum value */
+};
+
+static const char *const magnet_models[] = {NULL, "coil", "pot-core", "table", NULL};
+static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
+
+#define CF(member) offsetof(struct felds_config, member)
+#define Q(key, member, unit, show, flags, def) {key, K_QUANTITY, unit, show, CF(member), flags, def, NULL}
+#define I(key, member, flags, def) {key, K_INT, "", "", CF(member), flags, def, NULL}
+#define E(key, member, names) {key, K_ENUM, "", "", CF(member), 0, 0, names}
+
+static const struct field fields[] = {
+    I("felds", version, 0, 0),
+    Q("environment.gravity", environment.gravity, "m/s^2", "m/s^2", F_DEFAULT, 0.0),
+    Q("environment.duration", environment.duration, "s", "s", F_POSITIVE, 0),
+    Q("environment.air_density", environment.air_density, "kg/m^3", "kg/m^3",
+      F_NONNEG | F_DEFAULT, 1.225),
+    E("magnet.model", magnet.model, magnet_models),
+    Q("magnet.coil.r_inner", magnet.coil.r_inner, "m", "mm", F_NONNEG, 0),
+    Q("magnet.coil.r_outer", magnet.coil.r_outer, "m", "mm", F_POSITIVE, 0),
+    Q("magnet.coil.length", magnet.coil.length, "m", "mm", F_POSITIVE, 0),
+    I("magnet.coil.turns", magnet.coil.turns, F_POSITIVE, 0),
+    Q("magnet.coil.wire_diameter", magnet.coil.wire_diameter, "m", "mm", F_POSITIVE, 0),
+    Q("magnet.coil.fill", magnet.coil.fill, "", "", F_POSITIVE | F_DEFAULT, 0.785398163397448),
+    Q("magnet.coil.resistivity", magnet.coil.resistivity, "Ohm m", "Ohm m",
+      F_POSITIVE | F_DEFAULT, 1.68e-8),
+    Q("magnet.supply.voltage", magnet.supply.voltage, "V", "V", F_POSITIVE, 0),
+    Q("magnet.supply.current", magnet.supply.current, "A", "A", F_POSITIVE, 0),
+    E("probe.model", probe.model, probe_models),
+    Q("probe.radius", probe.radius, "m", "mm", F_POSITIVE, 0),
+    Q("probe.shell", probe.shell, "m", "mm", F_NONNEG | F_DEFAULT, 0.0),
+    Q("probe.mass", probe.mass, "kg", "g", F_POSITIVE, 0),
+    Q("probe.mu_r", probe.mu_r, "", "", F_POSITIVE | F_DEFAULT, 1000.0),
+    Q("probe.moment", probe.moment, "A m^2", "A m^2", F_POSITIVE, 0),
+    Q("gun.distance", gun.distance, "m", "cm", F_POSITIVE, 0),
+    Q("gun.compression", gun.compression, "m", "mm", F_NONNEG, 0),
+    Q("gun.misalignment", gun.misalignment, "rad", "deg", F_DEFAULT, 0.0),
+    Q("gun.spring.stiffness", gun.spring.stiffness, "N/m", "N/m", F_POSITIVE, 0),
+    Q("gun.spring.mass", gun.spring.mass, "kg", "g", F_NONNEG, 0),
+    Q("tether.length", tether.length, "m", "cm", F_POSITIVE, 0),
+    Q("tether.friction", tether.friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
+    Q("tether.lateral_friction", tether.lateral_friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
+    Q("sec.structure_mass", sec.structure_mass, "kg", "g", F_POSITIVE, 0),
+    Q("sec.magnet_mass", sec.magnet_mass, "kg", "g", F_POSITIVE, 0),
+    I("load_cells.count", load_cells.count, F_POSITIVE, 0),
+    Q("load_cells.capacity", load_cells.capacity, "kg", "kg", F_POSITIVE, 0),
+    Q("load_cells.excitation", load_cells.excitation, "V", "V", F_POSITIVE, 0),
+    Q("load_cells.sensitivity", load_cells.sensitivity, "", "mV/V", F_POSITIVE, 0),
+    Q("load_cells.amplifier_range", load_cells.amplifier_range, "V", "V", F_POSITIVE, 0),
+    I("load_cells.adc_bits", load_cells.adc_bits, F_POSITIVE, 0),
+    Q("load_cells.sample_rate", load_cells.sample_rate, "Hz", "Hz", F_POSITIVE, 0),
+};
+#undef Q
+#undef I
+#undef E
+
+#define NFIELDS (sizeof fields / sizeof fields[0])
+_Static_assert(NFIELDS <= FELDS_CONFIG_MAX_FIELDS, "raise FELDS_CONFIG_MAX_FIELDS");
+
+/* The named collections: drops and cameras. Their fields are offsets into one entry. */
+#define DF(member) offsetof(struct felds_drop, member)
+#define KF(member) offsetof(struct felds_camera, member)
+static const struct field drop_fields[] = {
+    {"compression", K_QUANTITY, "m", "mm", DF(compression), F_NONNEG, 0, NULL},
+    {"distance", K_QUANTITY, "m", "cm", DF(distance), F_POSITIVE, 0, NULL},
+    {"misalignment", K_QUANTITY, "rad", "deg", DF(misalignment), F_DEFAULT, 0.0, NULL},
+    {"release", K_INT, "", "", DF(release), F_POSITIVE, 0, NULL},
+    {"docked", K_BOOL, "", "", DF(docked), 0, 0, NULL},
+    {"load_cell_rate", K_QUANTITY, "Hz", "Hz", DF(load_cell_rate), F_POSITIVE, 0, NULL},
+};
+static const struct field camera_fields[] = {
+    {"fps", K_QUANTITY, "Hz", "", KF(fps), F_POSITIVE, 0, NULL},
+    {"width", K_INT, "", "", KF(width), F_POSITIVE, 0, NULL},
+    {"height", K_INT, "", "", KF(height), F_POSITIVE, 0, NULL},
+};
+#undef DF
+#undef KF
+
+struct collection {
+    const char *key;
+    const struct field *fields;
+    size_t nfields;
+    size_t entry_size, count_offset, array_offset, name_offset, line_offset;
+    int max;
+};
+
+static const struct collection collections[] = {
+    {"cameras", camera_fields, sizeof camera_fields / sizeof camera_fields[0],
+     sizeof(struct felds_camera), CF(n_cameras), CF(cameras),
+     offsetof(struct felds_camera, name), offsetof(struct felds_camera, line), FELDS_MAX_CAMERAS},
+    {"drops", drop_fields, sizeof drop_fields / sizeof drop_fields[0], sizeof(struct felds_drop),
+     CF(n_drops), CF(drops), offsetof(struct felds_drop, name), offsetof(struct felds_drop, line),
+     FELDS_MAX_DROPS},
+};
+#define NCOLLECTIONS (sizeof collections / sizeof collections[0])
+_Static_assert(sizeof drop_fields / sizeof drop_fields[0] <= FELDS_ENTRY_MAX_FIELDS, "entry");
+
+/* ---- access to a field's storage --------------------------------------------------------- */
+
+static double *dbl(void *base, const struct field *f)
+{
+    return (double *)((char *)base + f->offset);
+}
+
+static int *integer(void *base, const struct field *f)
+{
+    return (int *)((char *)base + f->offset);
+}
+
+static int is_unset(const void *base, const struct field *f)
+{
+    if (f->kind == K_QUANTITY)
+        return isnan(*dbl((void *)base, f));
+    if (f->kind == K_BOOL)
+        return *integer((void *)base, f) < 0;
+    return *integer((void *)base, f) == 0;
+}
+
+static void unset(void *base, const struct field *f)
+{
+    if (f->kind == K_QUANTITY)
+        *dbl(base, f) = NAN;
+    else
+        *integer(base, f) = f->kind == K_BOOL ? -1 : 0;
+}
+
+static const struct field *find_field(const struct field *table, size_t n, const char *key)
+{
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(table[i].key, key) == 0)
+            return &table[i];
+    return NULL;
+}
+
+static int field_index(const struct field *f)
+{
+    return (int)(f - fields);
+}
+
+/* A path is a section when some key lies below it ("magnet.coil"). */
+static int is_section(const char *path)
+{
+    size_t n = strlen(path);
+    for (size_t i = 0; i < NFIELDS; i++)
+        if (strncmp(fields[i].key, path, n) == 0 && fields[i].key[n] == '.')
+            return 1;
+    return 0;
+}
+
+static const struct collection *find_collection(const char *key)
+{
+    for (size_t i = 0; i < NCOLLECTIONS; i++)
+        if (strcmp(collections[i].key, key) == 0)
+            return &collections[i];
+    return NULL;
+}
+
+static int *entry_count(struct felds_config *cfg, const struct collection *c)
+{
+    return (int *)((char *)cfg + c->count_offset);
+}
+
+static void *entry_at(struct felds_config *cfg, const struct collection *c, int i)
+{
+    return (char *)cfg + c->array_offset + (size_t)i * c->entry_size;
+}
+
+static char *entry_name(void *entry, const struct collection *c)
+{
+    return (char *)entry + c->name_offset;
+}
+
+static unsigned short *entry_lines(void *entry, const struct collection *c)
+{
+    return (unsigned short *)((char *)entry + c->line_offset);
+}
+
+/* ---- init, names --------------------------------------------------------------------------- */
+
+void felds_config_init(struct felds_config *cfg)
+{
+    memset(cfg, 0, sizeof *cfg);
+    for (size_t i = 0; i < NFIELDS; i++)
+        unset(cfg, &fields[i]);
+}
+
+const char *felds_magnet_model_name(enum felds_magnet_model m)
+{
+    return (m > FELDS_MAGNET_UNSET && m <= FELDS_MAGNET_TABLE) ? magnet_models[m] : NULL;
+}
+
+const char *felds_probe_model_name(enum felds_probe_model m)
+{
+    return (m > FELDS_PROBE_UNSET && m <= FELDS_PROBE_DIPOLE) ? probe_models[m] : NULL;
+}
+
+/* ---- scalar assignment ------------------------------------------------------------------- */
+
+static int parse_int(const char *text, int *out, struct felds_error *err)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(text, &end, 10);
+    while (*end == ' ')
+        end++;
+    if (end == text || *end || errno == ERANGE || v < INT_MIN || v > INT_MAX)
+        return felds_error_set(err, FELDS_ERR_TYPE, "expected a whole number, got '%s'", text);
+    *out = (int)v;
+    return FELDS_OK;
+}
+
+static int parse_bool(const char *text, int *out, struct felds_error *err)
+{
+    static const char *const yes[] = {"true", "True", "TRUE", "yes", "Yes", "on", "On"};
+    static const char *const no[] = {"false", "False", "FALSE", "no", "No", "off", "Off"};
+    for (size_t i = 0; i < sizeof yes / sizeof yes[0]; i++) {
+        if (strcmp(text, yes[i]) == 0)
+            return *out = 1, FELDS_OK;
+        if (strcmp(text, no[i]) == 0)
+            return *out = 0, FELDS_OK;
+    }
+    return felds_error_set(err, FELDS_ERR_TYPE, "expected true or false, got '%s'", text);
+}
+
+static int parse_enum(const char *text, const char *const *names, int *out,
+                      struct felds_error *err)
+{
+    char list[128] = "";
+    for (int i = 1; names[i]; i++) {
+        if (strcmp(text, names[i]) == 0)
+            return *out = i, FELDS_OK;
+        strncat(list, i > 1 ? ", " : "", sizeof list - strlen(list) - 1);
+        strncat(list, names[i], sizeof list - strlen(list) - 1);
+    }
+    return felds_error_set(err, FELDS_ERR_TYPE, "must be one of %s, not '%s'", list, text);
+}
+
+static int assign(void *base, const struct field *f, const char *text, struct felds_error *err)
+{
+    switch (f->kind) {
+    case K_QUANTITY:
+        return felds_quantity_parse(text, f->unit, dbl(base, f), err);
+    case K_INT:
+        return parse_int(text, integer(base, f), err);
+    case K_BOOL:
+        return parse_bool(text, integer(base, f), err);
+    case K_ENUM:
+        return parse_enum(text, f->names, integer(base, f), err);
+    }
+    return FELDS_ERR_INVALID;
+}
+
+/* ---- named entries ------------------------------------------------------------------------- */
+
+static int valid_entry_name(const char *name)
+{
+    size_t n = strlen(name);
+    if (n == 0 || n >= FELDS_NAME_MAX)
+        return 0;
+    for (const char *p = name; *p; p++)
+        if (!((*p >= 'a' && *p <= 'z') || (*p >= 'A' && *p <= 'Z') || (*p >= '0' && *p <= '9') ||
+              *p == '_' || *p == '-'))
+            return 0;
+    return 1;
+}
+
+/* Finds the entry called name in collection c, adding it when create is set. */
+static void *find_entry(struct felds_config *cfg, const struct collection *c, const char *name,
+                        int create, struct felds_error *err)
+{
+    int *n = entry_count(cfg, c);
+    for (int i = 0; i < *n; i++)
+        if (strcmp(entry_name(entry_at(cfg, c, i), c), name) == 0)
+            return entry_at(cfg, c, i);
+    if (!create)
+        return NULL;
+    if (!valid_entry_name(name)) {
+        felds_error_set(err, FELDS_ERR_INVALID,
+                        "entry name '%s' must be 1-%d letters, digits, '_' or '-'", name,
+                        FELDS_NAME_MAX - 1);
+        return NULL;
+    }
+    if (*n >= c->max) {
+        felds_error_set(err, FELDS_ERR_RANGE, "at most %d entries", c->max);
+        return NULL;
+    }
+    void *e = entry_at(cfg, c, (*n)++);
+    memset(e, 0, c->entry_size);
+    snprintf(entry_name(e, c), FELDS_NAME_MAX, "%s", name);
+    for (size_t i = 0; i < c->nfields; i++)
+        unset(e, &c->fields[i]);
+    return e;
+}
+
+/* ---- YAML loading -------------------------------------------------------------------------- */
+
+struct loader {
+    struct felds_config *cfg;
+    yaml_document_t *doc;
+    const char *source;
+    struct felds_error *err;
+};
+
+static int node_line(const yaml_node_t *node)
+{
+    return (int)node->start_mark.line + 1;
+}
+
+static int fail_at(struct loader *ld, const yaml_node_t *node, const char *key, int status,
+                   const char *fmt, const char *arg)
+{
+    felds_error_set(ld->err, status, fmt, arg);
+    felds_error_locate(ld->err, ld->source, node ? node_line(node) : 0, key);
+    return status;
+}
+
+static const char *scalar_text(const yaml_node_t *node)
+{
+    return (const char *)node->data.scalar.value;
+}
+
+static int is_null_scalar(const yaml_node_t *node)
+{
+    if (node->data.scalar.style != YAML_PLAIN_SCALAR_STYLE)
+        return 0;
+    const char *s = scalar_text(node);
+    return s[0] == '\0' || strcmp(s, "~") == 0 || strcmp(s, "null") == 0 ||
+           strcmp(s, "Null") == 0 || strcmp(s, "NULL") == 0;
+}
+
+typedef int (*pair_fn)(struct loader *ld, const char *path, yaml_node_t *key,
+                       yaml_node_t *value, void *ctx);
+
+/* Calls fn for every pair of a mapping node, with "prefix.key" as path; refuses non-scalar
+ * and duplicate keys. */
+static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pair_fn fn,
+                     void *ctx)
+{
+    for (yaml_node_pair_t *p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top;
+         p++) {
+        yaml_node_t *k = yaml_document_get_node(ld->doc, p->key);
+        yaml_node_t *v = yaml_document_get_node(ld->doc, p->value);
+        if (k->type != YAML_SCALAR_NODE)
+            return fail_at(ld, k, prefix, FELDS_ERR_SYNTAX, "keys must be plain names%s", "");
+        for (yaml_node_pair_t *q = map->data.mapping.pairs.start; q < p; q++) {
+            yaml_node_t *k2 = yaml_document_get_node(ld->doc, q->key);
+            if (k2->type == YAML_SCALAR_NODE && strcmp(scalar_text(k2), scalar_text(k)) == 0) {
+                char first[16];
+                snprintf(first, sizeof first, "%d", node_line(k2));
+                return fail_at(ld, k, scalar_text(k), FELDS_ERR_SYNTAX,
+                               "duplicate key (first on line %s)", first);
+            }
+        }
+        char path[FELDS_ERROR_KEY_MAX];
+        snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", scalar_text(k));
+        int st = fn(ld, path, k, v, ctx);
+        if (st != FELDS_OK)
+            return st;
+    }
+    return FELDS_OK;
+}
+
+static int load_scalar(struct loader *ld, void *base, const struct field *f, const char *path,
+                       yaml_node_t *v, unsigned short *line)
+{
+    if (v->type != YAML_SCALAR_NODE)
+        return fail_at(ld, v, path, FELDS_ERR_TYPE, "must be a single value, not a %s",
+                       v->type == YAML_MAPPING_NODE ? "mapping" : "list");
+    if (is_null_scalar(v))
+        return fail_at(ld, v, path, FELDS_ERR_MISSING, "has no value%s", "");
+    int st = assign(base, f, scalar_text(v), ld->err);
+    if (st != FELDS_OK) {
+        felds_error_locate(ld->err, ld->source, node_line(v), path);
+        return st;
+    }
+    *line = (unsigned short)(node_line(v) > USHRT_MAX ? USHRT_MAX : node_line(v));
+    return FELDS_OK;
+}
+
+struct entry_ctx {
+    const struct collection *c;
+    void *entry;
+};
+
+static int load_entry_pair(struct loader *ld, const char *path, yaml_node_t *k, yaml_node_t *v,
+                           void *ctx)
+{
+    struct entry_ctx *ec = ctx;
+    const struct field *f = find_field(ec->c->fields, ec->c->nfields, scalar_text(k));
+    if (!f)
+        return fail_at(ld, k, path, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+    return load_scalar(ld, ec->entry, f, path, v,
+                       &entry_lines(ec->entry, ec->c)[f - ec->c->fields]);
+}
+
+static int load_collection_pair(struct loader *ld, const char *path, yaml_node_t *k,
+                                yaml_node_t *v, void *ctx)
+{
+    const struct collection *c = ctx;
+    if (find_entry(ld->cfg, c, scalar_text(k), 0, NULL))
+        return fail_at(ld, k, path, FELDS_ERR_SYNTAX, "duplicate entry%s", "");
+    struct entry_ctx ec = {c, find_entry(ld->cfg, c, scalar_text(k), 1, ld->err)};
+    if (!ec.entry) {
+        felds_error_locate(ld->err, ld->source, node_line(k), path);
+        return ld->err ? ld->err->status : FELDS_ERR_INVALID;
+    }
+    if (v->type != YAML_MAPPING_NODE)
+        return fail_at(ld, v, path, FELDS_ERR_TYPE, "must be a mapping of keys%s", "");
+    return each_pair(ld, v, path, load_entry_pair, &ec);
+}
+
+static int load_pair(struct loader *ld, const char *path, yaml_node_t *k, yaml_node_t *v,
+                     void *ctx)
+{
+    (void)ctx;
+    const struct field *f = find_field(fields, NFIELDS, path);
+    if (f)
+        return load_scalar(ld, ld->cfg, f, path, v, &ld->cfg->line[field_index(f)]);
+    const struct collection *c = find_collection(path);
+    if (c || is_section(path)) {
+        if (v->type == YAML_SCALAR_NODE && is_null_scalar(v))
+            return FELDS_OK; /* an empty section */
+        if (v->type != YAML_MAPPING_NODE)
+            return fail_at(ld, v, path, FELDS_ERR_TYPE, "must be a section (a mapping)%s", "");
+        return c ? each_pair(ld, v, path, load_collection_pair, (void *)c)
+                 : each_pair(ld, v, path, load_pair, NULL);
+    }
+    return fail_at(ld, k, path, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+}
+
+static int load_document(struct loader *ld)
+{
+    yaml_node_t *root = yaml_document_get_root_node(ld->doc);
+    if (!root)
+        return fail_at(ld, NULL, NULL, FELDS_ERR_MISSING, "the file is empty%s", "");
+    if (root->type != YAML_MAPPING_NODE)
+        return fail_at(ld, root, NULL, FELDS_ERR_SYNTAX,
+                       "an experiment file is a mapping of sections%s", "");
+    int st = each_pair(ld, root, "", load_pair, NULL);
+    if (st != FELDS_OK)
+        return st;
+    const struct field *v = &fields[0];
+    if (is_unset(ld->cfg, v))
+        return fail_at(ld, NULL, "felds", FELDS_ERR_MISSING,
+                       "required: the schema version, felds: %s", "1");
+    if (ld->cfg->version != FELDS_CONFIG_VERSION) {
+        felds_error_set(ld->err, FELDS_ERR_RANGE, "unsupported schema version %d (this is %d)",
+                        ld->cfg->version, FELDS_CONFIG_VERSION);
+        felds_error_locate(ld->err, ld->source, ld->cfg->line[0], "felds");
+        return FELDS_ERR_RANGE;
+    }
+    return FELDS_OK;
+}
+
+int felds_config_load_string(struct felds_config *cfg, const char *yaml, unsigned long len,
+                             const char *source, struct felds_error *err)
+{
+    felds_config_init(cfg);
+    snprintf(cfg->source, sizeof cfg->source, "%s", source ? source : "");
+    yaml_parser_t parser;
+    yaml_document_t doc;
+    if (!yaml_parser_initialize(&parser))
+        return felds_error_set(err, FELDS_ERR_NOMEM, "cannot start the YAML parser");
+    yaml_parser_set_input_string(&parser, (const unsigned char *)yaml, len);
+    if (!yaml_parser_load(&parser, &doc)) {
+        const yaml_mark_t *m = parser.problem ? &parser.problem_mark : &parser.context_mark;
+        felds_error_set(err, FELDS_ERR_SYNTAX, "YAML syntax error: %s%s%s",
+                        parser.problem ? parser.problem : "malformed document",
+                        parser.context ? " " : "", parser.context ? parser.context : "");
+        felds_error_locate(err, cfg->source, (int)m->line + 1, NULL);
+        yaml_parser_delete(&parser);
+        return FELDS_ERR_SYNTAX;
+    }
+    struct loader ld = {cfg, &doc, cfg->source, err};
+    int st = load_document(&ld);
+    yaml_document_delete(&doc);
+    yaml_parser_delete(&parser);
+    return st;
+}
+
+int felds_config_load_file(struct felds_config *cfg, const char *path, struct felds_error *err)
+{
+    felds_config_init(cfg);
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
+        felds_error_locate(err, path, 0, NULL);
+        return FELDS_ERR_NOFILE;
+    }
+    char *buf = NULL;
+    size_t len = 0, cap = 0;
+    int st = FELDS_OK;
+    for (;;) {
+        if (len + 4096 > cap) {
+            char *nb = realloc(buf, cap = 2 * cap + 8192);
+            if (!nb) {
+                st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory reading the file");
+                break;
+            }
+            buf = nb;
+        }
+        size_t got = fread(buf + len, 1, cap - len, f);
+        len += got;
+        if (got == 0) {
+            if (ferror(f))
+                st = felds_error_set(err, FELDS_ERR_NOFILE, "cannot read: %s", strerror(errno));
+            break;
+        }
+    }
+    fclose(f);
+    if (st == FELDS_OK)
+        st = felds_config_load_string(cfg, buf, len, path, err);
+    else
+        felds_error_locate(err, path, 0, NULL);
+    free(buf);
+    return st;
+}
+
+int felds_config_default(struct felds_config *cfg, struct felds_error *err)
+{
+    const char *text = felds_config_builtin_yaml();
+    int st = felds_config_load_string(cfg, text, strlen(text), "", err);
+    if (st == FELDS_OK)
+        st = felds_config_finish(cfg, err);
+    return st;
+}
+
+/* ---- overrides ----------------------------------------------------------------------------- */
+
+static int set_fail(struct felds_error *err, const char *key, int status, const char *fmt,
+                    const char *arg)
+{
+    felds_error_set(err, status, fmt, arg);
+    felds_error_locate(err, "--set", 0, key);
+    return status;
+}
+
+int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err)
+{
+    char key[FELDS_ERROR_KEY_MAX];
+    const char *eq = strchr(assignment, '=');
+    if (!eq || eq == assignment || (size_t)(eq - assignment) >= sizeof key)
+        return set_fail(err, "", FELDS_ERR_INVALID, "expected key.path=value, got '%s'",
+                        assignment);
+    memcpy(key, assignment, (size_t)(eq - assignment));
+    key[eq - assignment] = '\0';
+    const char *value = eq + 1;
+    while (*value == ' ')
+        value++;
+    if (!*value)
+        return set_fail(err, key, FELDS_ERR_MISSING, "has no value%s", "");
+
+    const struct field *f = find_field(fields, NFIELDS, key);
+    if (f) {
+        int st = assign(cfg, f, value, err);
+        if (st == FELDS_OK)
+            cfg->line[field_index(f)] = 0;
+        else
+            felds_error_locate(err, "--set", 0, key);
+        return st;
+    }
+    for (size_t i = 0; i < NCOLLECTIONS; i++) {
+        const struct collection *c = &collections[i];
+        size_t n = strlen(c->key);
+        if (strncmp(key, c->key, n) != 0 || key[n] != '.')
+            continue;
+        char name[FELDS_NAME_MAX + 1];
+        const char *dot = strchr(key + n + 1, '.');
+        if (!dot || (size_t)(dot - (key + n + 1)) > FELDS_NAME_MAX)
+            return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "expected %s.NAME.key", c->key);
+        memcpy(name, key + n + 1, (size_t)(dot - (key + n + 1)));
+        name[dot - (key + n + 1)] = '\0';
+        const struct field *ef = find_field(c->fields, c->nfields, dot + 1);
+        if (!ef)
+            return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+        void *e = find_entry(cfg, c, name, 1, err);
+        int st = e ? assign(e, ef, value, err) : (err ? err->status : FELDS_ERR_INVALID);
+        if (st != FELDS_OK)
+            felds_error_locate(err, "--set", 0, key);
+        return st;
+    }
+    if (is_section(key) || find_collection(key))
+        return set_fail(err, key, FELDS_ERR_TYPE, "is a section; set one of its keys%s", "");
+    return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+}
+
+/* ---- defaults, derived values and checks ---------------------------------------------------- */
+
+struct checker {
+    struct felds_config *cfg;
+    struct felds_error *err;
+};
+
+/* Reports a problem with key, at the line it came from. */
+static int bad(struct checker *ck, const char *key, int status, const char *fmt, double a)
+{
+    const struct field *f = find_field(fields, NFIELDS, key);
+    int line = f ? ck->cfg->line[field_index(f)] : 0;
+    felds_error_set(ck->err, status, fmt, a);
+    felds_error_locate(ck->err, line ? ck->cfg->source : (ck->cfg->source[0] ? ck->cfg->source
+                                                                             : NULL),
+                       line, key);
+    return status;
+}
+
+static int require(struct checker *ck, const char *key, const char *why)
+{
+    const struct field *f = find_field(fields, NFIELDS, key);
+    if (!is_unset(ck->cfg, f))
+        return FELDS_OK;
+    felds_error_set(ck->err, FELDS_ERR_MISSING, "required%s%s", why[0] ? " " : "", why);
+    felds_error_locate(ck->err, ck->cfg->source[0] ? ck->cfg->source : NULL, 0, key);
+    return FELDS_ERR_MISSING;
+}
+
+static int check_flags(void *base, const struct field *f, const char *key, unsigned short line,
+                       struct checker *ck)
+{
+    if (is_unset(base, f))
+        return FELDS_OK;
+    double v = f->kind == K_QUANTITY ? *dbl(base, f) : (double)*integer(base, f);
+    const char *msg = NULL;
+    if ((f->flags & F_POSITIVE) && !(v > 0))
+        msg = "must be > 0";
+    else if ((f->flags & F_NONNEG) && !(v >= 0))
+        msg = "must be >= 0";
+    if (!msg)
+        return FELDS_OK;
+    felds_error_set(ck->err, FELDS_ERR_RANGE, "%s", msg);
+    felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
+    return FELDS_ERR_RANGE;
+}
+
+static void fill_defaults(void *base, const struct field *table, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if ((table[i].flags & F_DEFAULT) && is_unset(base, &table[i]))
+            *dbl(base, &table[i]) = table[i].def;
+}
+
+static int check_ranges(struct checker *ck)
+{
+    for (size_t i = 0; i < NFIELDS; i++) {
+        int st = check_flags(ck->cfg, &fields[i], fields[i].key, ck->cfg->line[i], ck);
+        if (st != FELDS_OK)
+            return st;
+    }
+    for (size_t c = 0; c < NCOLLECTIONS; c++) {
+        const struct collection *col = &collections[c];
+        for (int e = 0; e < *entry_count(ck->cfg, col); e++) {
+            void *entry = entry_at(ck->cfg, col, e);
+            for (size_t i = 0; i < col->nfields; i++) {
+                char key[FELDS_ERROR_KEY_MAX];
+                snprintf(key, sizeof key, "%s.%s.%s", col->key, entry_name(entry, col),
+                         col->fields[i].key);
+                int st = check_flags(entry, &col->fields[i], key, entry_lines(entry, col)[i], ck);
+                if (st != FELDS_OK)
+                    return st;
+            }
+        }
+    }
+    return FELDS_OK;
+}
+
+static int check_coil(struct checker *ck)
+{
+    const struct felds_coil_geometry *g = &ck->cfg->magnet.coil;
+    const struct felds_supply *s = &ck->cfg->magnet.supply;
+    int st;
+    if ((st = require(ck, "magnet.coil.r_inner", "")) || (st = require(ck, "magnet.coil.r_outer", "")) ||
+        (st = require(ck, "magnet.coil.turns", "")))
+        return st;
+    if (!(g->r_outer > g->r_inner))
+        return bad(ck, "magnet.coil.r_outer", FELDS_ERR_RANGE,
+                   "must be > magnet.coil.r_inner (%g m)", g->r_inner);
+    if (isnan(g->length) && (st = require(ck, "magnet.coil.wire_diameter",
+                                          "(or magnet.coil.length)")))
+        return st;
+    if (isnan(s->current) && (st = require(ck, "magnet.supply.voltage",
+                                           "(or magnet.supply.current)")))
+        return st;
+    if (isnan(s->current) && (st = require(ck, "magnet.coil.wire_diameter",
+                                           "to find the current from the voltage")))
+        return st;
+    if (!isnan(g->wire_diameter) && g->wire_diameter > g->r_outer - g->r_inner)
+        return bad(ck, "magnet.coil.wire_diameter", FELDS_ERR_RANGE,
+                   "must fit the winding's radial build (%g m)", g->r_outer - g->r_inner);
+    const double hexagonal = 0.906899682117109; /* pi / (2 sqrt 3), the densest packing */
+    if (g->fill > hexagonal)
+        return bad(ck, "magnet.coil.fill", FELDS_ERR_RANGE,
+                   "must be <= %.4f (hexagonal packing of round wire)", hexagonal);
+    if (isnan(g->length)) {
+        double copper = g->turns * 0.25 * FELDS_PI * g->wire_diameter * g->wire_diameter;
+        ck->cfg->magnet.coil.length = copper / (g->fill * (g->r_outer - g->r_inner));
+    }
+    return FELDS_OK;
+}
+
+static int check_probe(struct checker *ck)
+{
+    const struct felds_probe *p = &ck->cfg->probe;
+    int st;
+    if ((st = require(ck, "probe.model", "")) || (st = require(ck, "probe.radius", "")) ||
+        (st = require(ck, "probe.mass", "")))
+        return st;
+    if (p->shell >= p->radius)
+        return bad(ck, "probe.shell", FELDS_ERR_RANGE,
+                   "must be < probe.radius (%g m); 0 means a solid sphere", p->radius);
+    if (p->mu_r < 1.0)
+        return bad(ck, "probe.mu_r", FELDS_ERR_RANGE, "must be >= 1 for soft iron (got %g)",
+                   p->mu_r);
+    if (p->model == FELDS_PROBE_DIPOLE)
+        return require(ck, "probe.moment", "for a dipole probe");
+    return FELDS_OK;
+}
+
+static int check_angles(struct checker *ck)
+{
+    const double right = 0.5 * FELDS_PI;
+    if (!(fabs(ck->cfg->gun.misalignment) < right))
+        return bad(ck, "gun.misalignment", FELDS_ERR_RANGE, "must be within +-%g deg", 90.0);
+    for (int i = 0; i < ck->cfg->n_drops; i++) {
+        const struct felds_drop *d = &ck->cfg->drops[i];
+        if (!(fabs(d->misalignment) < right)) {
+            char key[FELDS_ERROR_KEY_MAX];
+            snprintf(key, sizeof key, "drops.%s.misalignment", d->name);
+            felds_error_set(ck->err, FELDS_ERR_RANGE, "must be within +-90 deg");
+            felds_error_locate(ck->err, ck->cfg->source, d->line[2], key);
+            return FELDS_ERR_RANGE;
+        }
+    }
+    return FELDS_OK;
+}
+
+int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
+{
+    struct checker ck = {cfg, err};
+    fill_defaults(cfg, fields, NFIELDS);
+    for (size_t c = 0; c < NCOLLECTIONS; c++)
+        for (int e = 0; e < *entry_count(cfg, &collections[c]); e++)
+            fill_defaults(entry_at(cfg, &collections[c], e), collections[c].fields,
+                          collections[c].nfields);
+    int st;
+    if ((st = check_ranges(&ck)) || (st = require(&ck, "environment.duration", "")) ||
+        (st = require(&ck, "magnet.model", "")))
+        return st;
+    if (cfg->magnet.model != FELDS_MAGNET_TABLE && (st = check_coil(&ck)))
+        return st;
+    if ((st = check_probe(&ck)) || (st = require(&ck, "gun.distance", "")) ||
+        (st = require(&ck, "tether.length", "")) || (st = check_angles(&ck)))
+        return st;
+    if (cfg->load_cells.adc_bits > 32)
+        return bad(&ck, "load_cells.adc_bits", FELDS_ERR_RANGE, "must be <= %g", 32);
+    return FELDS_OK;
+}
+
+const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg,
+                                                const char *name)
+{
+    for (int i = 0; i < cfg->n_drops; i++)
+        if (strcmp(cfg->drops[i].name, name) == 0)
+            return &cfg->drops[i];
+    return NULL;
+}
+
+/* ---- YAML output --------------------------------------------------------------------------- */
+
+static void write_value(FILE *out, const void *base, const struct field *f)
+{
+    switch (f->kind) {
+    case K_QUANTITY: {
+        struct felds_unit u;
+        double v = *dbl((void *)base, f);
+        if (f->show[0] && felds_unit_parse(f->show, &u, NULL) == FELDS_OK)
+            fprintf(out, "%.15g %s", v / u.scale, f->show);
+        else
+            fprintf(out, "%.15g", v);
+        break;
+    }
+    case K_INT:
+        fprintf(out, "%d", *integer((void *)base, f));
+        break;
+    case K_BOOL:
+        fprintf(out, "%s", *integer((void *)base, f) ? "true" : "false");
+        break;
+    case K_ENUM:
+        fprintf(out, "%s", f->names[*integer((void *)base, f)]);
+        break;
+    }
+}
+
+/* Opens the sections of key that differ from the previous key's, at the right depth. */
+static void write_headers(FILE *out, const char *prev, const char *key)
+{
+    int depth = 0;
+    const char *a = prev, *b = key;
+    for (;;) {
+        const char *da = strchr(a, '.'), *db = strchr(b, '.');
+        if (!db)
+            return;
+        size_t nb = (size_t)(db - b);
+        int same = da && (size_t)(da - a) == nb && strncmp(a, b, nb) == 0;
+        if (!same) {
+            if (depth == 0)
+                fputc('\n', out);
+            fprintf(out, "%*s%.*s:\n", 2 * depth, "", (int)nb, b);
+            a = "";
+        } else {
+            a = da + 1;
+        }
+        b = db + 1;
+        depth++;
+    }
+}
+
+static void write_collection(FILE *out, const struct felds_config *cfg,
+                             const struct collection *c)
+{
+    int n = *(const int *)((const char *)cfg + c->count_offset);
+    if (n == 0)
+        return;
+    fprintf(out, "\n%s:\n", c->key);
+    for (int e = 0; e < n; e++) {
+        const void *entry = (const char *)cfg + c->array_offset + (size_t)e * c->entry_size;
+        fprintf(out, "  %s: {", (const char *)entry + c->name_offset);
+        const char *sep = "";
+        for (size_t i = 0; i < c->nfields; i++) {
+            if (is_unset(entry, &c->fields[i]))
+                continue;
+            fprintf(out, "%s%s: ", sep, c->fields[i].key);
+            write_value(out, entry, &c->fields[i]);
+            sep = ", ";
+        }
+        fputs("}\n", out);
+    }
+}
+
+int felds_config_to_yaml(const struct felds_config *cfg, char **out_text,
+                         struct felds_error *err)
+{
+    size_t len;
+    *out_text = NULL;
+    FILE *out = open_memstream(out_text, &len);
+    if (!out)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "cannot allocate the YAML text");
+    fputs("# felds experiment\n", out);
+    const char *prev = "";
+    for (size_t i = 0; i < NFIELDS; i++) {
+        const struct field *f = &fields[i];
+        if (is_unset(cfg, f))
+            continue;
+        write_headers(out, prev, f->key);
+        const char *leaf = strrchr(f->key, '.');
+        int depth = 0;
+        for (const char *p = f->key; *p; p++)
+            depth += *p == '.';
+        fprintf(out, "%*s%s: ", 2 * depth, "", leaf ? leaf + 1 : f->key);
+        write_value(out, cfg, f);
+        fputc('\n', out);
+        prev = f->key;
+    }
+    for (size_t c = 0; c < NCOLLECTIONS; c++)
+        write_collection(out, cfg, &collections[c]);
+    if (fclose(out) != 0 || !*out_text) {
+        free(*out_text);
+        *out_text = NULL;
+        return felds_error_set(err, FELDS_ERR_NOMEM, "cannot write the YAML text");
+    }
+    return FELDS_OK;
+}

@@ -1,0 +1,147 @@
+/* felds — atomic output files and CSV tables. */
+#define _POSIX_C_SOURCE 200809L
+#include "felds/output.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static int io_error(struct felds_error *err, const char *path, const char *what)
+{
+    felds_error_set(err, FELDS_ERR_IO, "cannot %s: %s", what, strerror(errno));
+    felds_error_locate(err, path, 0, NULL);
+    return FELDS_ERR_IO;
+}
+
+int felds_outfile_open(struct felds_outfile *of, const char *path, struct felds_error *err)
+{
+    of->fp = NULL;
+    of->temp[0] = '\0';
+    if (snprintf(of->path, sizeof of->path, "%s", path) >= (int)sizeof of->path ||
+        snprintf(of->temp, sizeof of->temp, "%s.tmp.XXXXXX", path) >= (int)sizeof of->temp) {
+        of->temp[0] = '\0';
+        felds_error_set(err, FELDS_ERR_INVALID, "path is too long");
+        felds_error_locate(err, path, 0, NULL);
+        return FELDS_ERR_INVALID;
+    }
+    int fd = mkstemp(of->temp);
+    if (fd < 0) {
+        of->temp[0] = '\0';
+        return io_error(err, path, "create");
+    }
+    fchmod(fd, 0644);
+    of->fp = fdopen(fd, "w");
+    if (!of->fp) {
+        close(fd);
+        unlink(of->temp);
+        of->temp[0] = '\0';
+        return io_error(err, path, "open");
+    }
+    return FELDS_OK;
+}
+
+int felds_outfile_commit(struct felds_outfile *of, struct felds_error *err)
+{
+    int failed = 0;
+    if (of->fp) {
+        failed = fflush(of->fp) != 0 || ferror(of->fp) || fsync(fileno(of->fp)) != 0;
+        failed |= fclose(of->fp) != 0;
+        of->fp = NULL;
+    }
+    if (!failed && rename(of->temp, of->path) == 0) {
+        of->temp[0] = '\0';
+        return FELDS_OK;
+    }
+    int st = io_error(err, of->path, "write");
+    unlink(of->temp);
+    of->temp[0] = '\0';
+    return st;
+}
+
+void felds_outfile_abort(struct felds_outfile *of)
+{
+    if (of->fp)
+        fclose(of->fp);
+    of->fp = NULL;
+    if (of->temp[0])
+        unlink(of->temp);
+    of->temp[0] = '\0';
+}
+
+int felds_output_mkdir(const char *path, struct felds_error *err)
+{
+    struct stat sb;
+    if (mkdir(path, 0755) == 0 || (errno == EEXIST && stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)))
+        return FELDS_OK;
+    return io_error(err, path, "create directory");
+}
+
+int felds_output_join(char *buf, size_t n, const char *dir, const char *name,
+                      struct felds_error *err)
+{
+    size_t dl = strlen(dir);
+    const char *sep = (dl > 0 && dir[dl - 1] != '/') ? "/" : "";
+    if (snprintf(buf, n, "%s%s%s", dir, sep, name) >= (int)n) {
+        felds_error_set(err, FELDS_ERR_INVALID, "path is too long");
+        felds_error_locate(err, dir, 0, NULL);
+        return FELDS_ERR_INVALID;
+    }
+    return FELDS_OK;
+}
+
+int felds_csv_open(struct felds_csv *csv, const char *path, const char *const *columns,
+                   int ncols, struct felds_error *err)
+{
+    if (ncols < 1)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a CSV table needs a column");
+    int st = felds_outfile_open(&csv->file, path, err);
+    if (st != FELDS_OK)
+        return st;
+    csv->ncols = ncols;
+    for (int i = 0; i < ncols; i++)
+        fprintf(csv->file.fp, "%s%s", i ? "," : "", columns[i]);
+    fputc('\n', csv->file.fp);
+    return FELDS_OK;
+}
+
+int felds_csv_row(struct felds_csv *csv, const double *values)
+{
+    for (int i = 0; i < csv->ncols; i++) {
+        if (i)
+            fputc(',', csv->file.fp);
+        if (!isnan(values[i]))
+            fprintf(csv->file.fp, "%.12g", values[i]);
+    }
+    return fputc('\n', csv->file.fp) == EOF ? FELDS_ERR_IO : FELDS_OK;
+}
+
+int felds_csv_commit(struct felds_csv *csv, struct felds_error *err)
+{
+    return felds_outfile_commit(&csv->file, err);
+}
+
+void felds_csv_abort(struct felds_csv *csv)
+{
+    felds_outfile_abort(&csv->file);
+}
+
+int felds_csv_write(const char *path, const char *const *columns, int ncols, int nrows,
+                    const double *data, struct felds_error *err)
+{
+    struct felds_csv csv;
+    int st = felds_csv_open(&csv, path, columns, ncols, err);
+    if (st != FELDS_OK)
+        return st;
+    for (int r = 0; r < nrows && st == FELDS_OK; r++)
+        st = felds_csv_row(&csv, data + (size_t)r * (size_t)ncols);
+    if (st != FELDS_OK) {
+        felds_csv_abort(&csv);
+        felds_error_set(err, FELDS_ERR_IO, "cannot write a row");
+        felds_error_locate(err, path, 0, NULL);
+        return FELDS_ERR_IO;
+    }
+    return felds_csv_commit(&csv, err);
+}
