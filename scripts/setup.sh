@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake ninja-build pkg-config libgsl-dev libyaml-dev
-          libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core)
+          libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core jq)
 
 missing=()
 for p in "${packages[@]}"; do

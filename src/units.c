@@ -44,6 +44,7 @@ static const struct unit_symbol units[] = {
     {"g0", 9.80665, {1, 0, -2, 0, 0, 0}, 0}, /* standard gravity */
     {"%", 0.01, {0, 0, 0, 0, 0, 0}, 0},
     {"ppm", 1e-6, {0, 0, 0, 0, 0, 0}, 0},
+    {"1", 1.0, {0, 0, 0, 0, 0, 0}, 0}, /* as in "1/s" */
 };
 
 struct prefix {

@@ -1,1 +1,16 @@
+if(NOT CMOCKA_FOUND)
+  message(WARNING "cmocka not found: unit tests are not built (install libcmocka-dev)")
+  return()
+endif()
 
+foreach(name units config coil field output)
+  add_executable(test_${name} test_${name}.c)
+  target_link_libraries(test_${name} PRIVATE libfelds PkgConfig::CMOCKA PkgConfig::GSL m)
+  target_compile_definitions(test_${name} PRIVATE FELDS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_test(NAME ${name} COMMAND test_${name})
+endforeach()
+
+add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:felds>
+         ${CMAKE_SOURCE_DIR})
+add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
+         $<TARGET_FILE:libfelds>)

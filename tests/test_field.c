@@ -1,0 +1,117 @@
+/* Thick-coil axial field against independent references: a numerical integral of loop
+ * fields over the winding (GSL), Ampère's law along the axis, the thin-sheet limit and the
+ * far-field dipole. */
+#include "felds_test.h"
+
+#include "felds/constants.h"
+#include "felds/field.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_integration.h>
+
+static const double a = 0.020, b = 0.035, len = 0.0264, n = 1100, cur = 1.0625737898465166;
+
+/* On-axis field of one loop: mu0 I R^2 / (2 (R^2 + z^2)^(3/2)). */
+static double loop_bz(double radius, double current, double z)
+{
+    double s = radius * radius + z * z;
+    return FELDS_MU0 * current * radius * radius / (2.0 * s * sqrt(s));
+}
+
+/* The winding as a grid of loops: Gauss-Legendre in r and in z over the cross-section. */
+static double integrated_bz(double z)
+{
+    enum { ORDER = 64 }; /* a tabulated order: GSL computes others less accurately */
+    gsl_integration_glfixed_table *t = gsl_integration_glfixed_table_alloc(ORDER);
+    double j = n * cur / ((b - a) * len), sum = 0;
+    for (int i = 0; i < ORDER; i++) {
+        double r, wr, zz, wz;
+        gsl_integration_glfixed_point(a, b, (size_t)i, &r, &wr, t);
+        for (int k = 0; k < ORDER; k++) {
+            gsl_integration_glfixed_point(-len / 2, len / 2, (size_t)k, &zz, &wz, t);
+            sum += wr * wz * loop_bz(r, j, z - zz);
+        }
+    }
+    gsl_integration_glfixed_table_free(t);
+    return sum;
+}
+
+static void test_against_integrated_loops(void **state)
+{
+    (void)state;
+    const double zs[] = {0.0, 0.005, -0.0132, 0.0132, 0.05, -0.2, 0.34};
+    for (size_t i = 0; i < sizeof zs / sizeof zs[0]; i++)
+        assert_rel(felds_thick_coil_axial_field(a, b, len, n, cur, zs[i]), integrated_bz(zs[i]),
+                   1e-12); /* the closed form's difference loses ~ log10(|z| / L) digits */
+}
+
+static double bz_for_gsl(double z, void *p)
+{
+    (void)p;
+    return felds_thick_coil_axial_field(a, b, len, n, cur, z);
+}
+
+/* Ampère: the line integral of B along the whole axis is mu0 N I. The field is even in z;
+ * beyond Z the dipole tail mu0 m / (4 pi Z^2) is added in closed form. */
+static void test_ampere_along_axis(void **state)
+{
+    (void)state;
+    gsl_set_error_handler_off();
+    gsl_integration_workspace *w = gsl_integration_workspace_alloc(1000);
+    gsl_function f = {bz_for_gsl, NULL};
+    const double edges[] = {0, 0.0132, 0.1, 1, 10, 100};
+    double total = 0;
+    for (int i = 0; i + 1 < 6; i++) {
+        double part, abserr;
+        assert_int_equal(gsl_integration_qag(&f, edges[i], edges[i + 1], 1e-13 * FELDS_MU0 * n * cur, 1e-11, 1000,
+                                             GSL_INTEG_GAUSS61, w, &part, &abserr),
+                         0);
+        total += 2 * part;
+    }
+    gsl_integration_workspace_free(w);
+    double m = n * cur * FELDS_PI * (a * a + a * b + b * b) / 3.0, zmax = edges[5];
+    total += 2 * FELDS_MU0 * m / (4 * FELDS_PI * zmax * zmax);
+    assert_rel(total, FELDS_MU0 * n * cur, 1e-10);
+}
+
+static void test_thin_sheet_limit(void **state)
+{
+    (void)state;
+    /* b -> a: a current sheet, mu0 n I / 2 [cos at both ends] */
+    double r = 0.03, t = 1e-7, z = 0.01, h = len / 2;
+    double sheet = 0.5 * FELDS_MU0 * (n / len) * cur *
+                   ((z + h) / hypot(r, z + h) - (z - h) / hypot(r, z - h));
+    assert_rel(felds_thick_coil_axial_field(r, r + t, len, n, cur, z), sheet, 1e-5);
+}
+
+static void test_far_field_dipole(void **state)
+{
+    (void)state;
+    /* m = N I pi <r^2>, <r^2> = (a^2 + a b + b^2) / 3 over the radial build */
+    double m = n * cur * FELDS_PI * (a * a + a * b + b * b) / 3.0, z = 20.0;
+    assert_rel(felds_thick_coil_axial_field(a, b, len, n, cur, z),
+               FELDS_MU0 * m / (2 * FELDS_PI * z * z * z), 1e-5);
+    /* odd symmetry of the sheet integral makes the field even in z */
+    assert_rel(felds_thick_coil_axial_field(a, b, len, n, cur, -0.07),
+               felds_thick_coil_axial_field(a, b, len, n, cur, 0.07), 1e-15);
+}
+
+static void test_invalid_geometry(void **state)
+{
+    (void)state;
+    assert_true(isnan(felds_thick_coil_axial_field(0.03, 0.02, len, n, cur, 0)));
+    assert_true(isnan(felds_thick_coil_axial_field(-0.01, 0.02, len, n, cur, 0)));
+    assert_true(isnan(felds_thick_coil_axial_field(a, b, 0, n, cur, 0)));
+    /* a solid coil (r_inner = 0) is valid */
+    assert_true(isfinite(felds_thick_coil_axial_field(0, b, len, n, cur, 0)));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_against_integrated_loops), cmocka_unit_test(test_ampere_along_axis),
+        cmocka_unit_test(test_thin_sheet_limit),        cmocka_unit_test(test_far_field_dipole),
+        cmocka_unit_test(test_invalid_geometry),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
