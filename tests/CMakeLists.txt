@@ -14,3 +14,7 @@ add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:
          ${CMAKE_SOURCE_DIR})
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
          $<TARGET_FILE:libfelds>)
+if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
+  add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
+         ${CMAKE_SOURCE_DIR})
+endif()
