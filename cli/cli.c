@@ -25,8 +25,8 @@ int cli_usage(const struct cli_command *cmd, const char *fmt, ...)
     return 2;
 }
 
-int cli_common_option(struct cli_common *co, int c, const char *arg,
-                      const struct cli_command *cmd, int *exit_code)
+int cli_common_option(struct cli_common *co, int c, const char *arg, const struct cli_command *cmd,
+                      int *exit_code)
 {
     *exit_code = -1;
     switch (c) {
@@ -98,8 +98,7 @@ int cli_count(const char *name, const char *text, int *v)
     char *end;
     long n = strtol(text, &end, 10);
     if (end == text || *end || n < 1 || n > INT_MAX) {
-        fprintf(stderr, "felds: error: --%s: expected a whole number >= 1, got '%s'\n", name,
-                text);
+        fprintf(stderr, "felds: error: --%s: expected a whole number >= 1, got '%s'\n", name, text);
         return 2;
     }
     *v = (int)n;

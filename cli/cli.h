@@ -18,10 +18,12 @@ struct cli_common {
 
 /* Long options every computing command takes; append to a command's option table. */
 enum { OPT_JSON = 1000, OPT_QUIET, OPT_OUT, OPT_SET, OPT_HELP, OPT_FIRST_COMMAND_OPTION };
-#define CLI_COMMON_OPTIONS                                                                     \
-    {"json", no_argument, NULL, OPT_JSON}, {"quiet", no_argument, NULL, OPT_QUIET},            \
-        {"out", required_argument, NULL, OPT_OUT}, {"set", required_argument, NULL, OPT_SET},  \
-        {"help", no_argument, NULL, OPT_HELP}
+#define CLI_COMMON_OPTIONS                                                                         \
+    {"json", no_argument, NULL, OPT_JSON}, {"quiet", no_argument, NULL, OPT_QUIET},                \
+        {"out", required_argument, NULL, OPT_OUT}, {"set", required_argument, NULL, OPT_SET},      \
+    {                                                                                              \
+        "help", no_argument, NULL, OPT_HELP                                                        \
+    }
 
 struct cli_command {
     const char *name;
@@ -32,8 +34,8 @@ struct cli_command {
 
 /* Handles a common option; returns 1 when c was one, with *exit_code set to -1 to go on,
  * or to the code to exit with (after --help, or a usage error). */
-int cli_common_option(struct cli_common *co, int c, const char *arg,
-                      const struct cli_command *cmd, int *exit_code);
+int cli_common_option(struct cli_common *co, int c, const char *arg, const struct cli_command *cmd,
+                      int *exit_code);
 
 /* Reports getopt's '?' for cmd (unknown option or missing argument); returns 2. */
 int cli_bad_option(const struct cli_command *cmd, char **argv);

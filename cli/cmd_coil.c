@@ -37,8 +37,10 @@ static const char help_text[] =
     "wire_current_density, centre_field; with --keep-electrical also kept_from.\n"
     "Model and its departures from the thesis: docs/coil-design.md.\n";
 
-const struct cli_command cli_coil_command = {"coil", run, "design a coil from its electrical "
-                                                          "specification", help_text};
+const struct cli_command cli_coil_command = {"coil", run,
+                                             "design a coil from its electrical "
+                                             "specification",
+                                             help_text};
 
 enum {
     OPT_VOLTAGE = OPT_FIRST_COMMAND_OPTION,
@@ -244,8 +246,8 @@ static int design(int argc, char **argv)
     } else if (felds_coil_design(&spec, &d, &err) != FELDS_OK) {
         return design_error(&err);
     }
-    double b0 = felds_thick_coil_axial_field(spec.r_inner, spec.r_outer, d.length, d.turns,
-                                             d.current, 0.0);
+    double b0 =
+        felds_thick_coil_axial_field(spec.r_inner, spec.r_outer, d.length, d.turns, d.current, 0.0);
     if (a.co.json)
         print_json(&d, b0, a.keep_from ? &from : NULL);
     else

@@ -22,8 +22,8 @@ static const char help_text[] =
 
 static int run(int argc, char **argv);
 
-const struct cli_command cli_config_command = {"config", run,
-                                               "show or check an experiment file", help_text};
+const struct cli_command cli_config_command = {"config", run, "show or check an experiment file",
+                                               help_text};
 
 static int parse(int argc, char **argv, struct cli_common *co, const char **file)
 {

@@ -27,8 +27,10 @@ static const char help_text[] =
     "  --quiet            no progress bar\n"
     "  --help             this text\n";
 
-const struct cli_command cli_demo_command = {"demo", run, "run the main job on an experiment "
-                                                          "(default: FELDs 2014)", help_text};
+const struct cli_command cli_demo_command = {"demo", run,
+                                             "run the main job on an experiment "
+                                             "(default: FELDs 2014)",
+                                             help_text};
 
 enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION };
 enum { AXIAL_POINTS = 401 };
@@ -133,8 +135,8 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
     }
     static const char *const columns[] = {"z_m", "bz_T", "hz_A_m"};
     const char *csv = out_path(d, "coil_axial_field.csv", err);
-    int st = csv ? felds_csv_write(csv, columns, 3, AXIAL_POINTS, &rows[0][0], err)
-                 : FELDS_ERR_INVALID;
+    int st =
+        csv ? felds_csv_write(csv, columns, 3, AXIAL_POINTS, &rows[0][0], err) : FELDS_ERR_INVALID;
     if (st != FELDS_OK)
         return st;
 
@@ -144,8 +146,8 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
              d->coil.turns, d->coil.current, d->coil.power);
     struct felds_plot_series s = {zmm, bmt, AXIAL_POINTS, "B_z, closed form", 0};
     double faces[2] = {-1e3 * length, 0.0};
-    struct felds_plot plot = {title, "z (mm), pole face at 0, winding at z < 0", "B_z (mT)",
-                              &s, 1, faces, 2};
+    struct felds_plot plot = {
+        title, "z (mm), pole face at 0, winding at z < 0", "B_z (mT)", &s, 1, faces, 2};
     const char *png = out_path(d, name, err);
     st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
     progress_update(pg, 1.0);
@@ -182,8 +184,7 @@ static void report(const struct demo *d)
            d->coil.wire_length);
     printf("   %.3f Ohm at %.3g V: %.3f A, %.2f W; copper %.0f g\n", d->coil.resistance,
            d->coil.voltage, d->coil.current, d->coil.power, 1e3 * d->coil.copper_mass);
-    printf("2. axial field (air core): %.3f mT at the coil's centre\n\n",
-           1e3 * d->centre_field);
+    printf("2. axial field (air core): %.3f mT at the coil's centre\n\n", 1e3 * d->centre_field);
     printf("wrote:\n");
     for (int i = 0; i < d->nfiles; i++)
         printf("  %s\n", d->files[i]);

@@ -19,8 +19,8 @@ int main(void)
         fprintf(stderr, "%s\n", felds_error_format(&err, msg, sizeof msg));
         return 1;
     }
-    double b0 = felds_thick_coil_axial_field(spec.r_inner, spec.r_outer, coil.length,
-                                             coil.turns, coil.current, 0.0);
+    double b0 = felds_thick_coil_axial_field(spec.r_inner, spec.r_outer, coil.length, coil.turns,
+                                             coil.current, 0.0);
     printf("%d turns, %.1f m of wire, %.3f Ohm, %.3f A, %.2f W, %.2f mT at the centre\n",
            coil.turns, coil.wire_length, coil.resistance, coil.current, coil.power, 1e3 * b0);
     return 0;

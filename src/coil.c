@@ -97,8 +97,8 @@ int felds_coil_design(const struct felds_coil_spec *spec, struct felds_coil_desi
     int st = check_spec(spec, err);
     if (st != FELDS_OK)
         return st;
-    double window_per_turn = 0.25 * FELDS_PI * spec->wire_diameter * spec->wire_diameter /
-                             spec->fill;
+    double window_per_turn =
+        0.25 * FELDS_PI * spec->wire_diameter * spec->wire_diameter / spec->fill;
     double build = spec->r_outer - spec->r_inner;
     *out = (struct felds_coil_design){0};
     if (spec->turns > 0) {

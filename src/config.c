@@ -41,16 +41,25 @@ static const char *const magnet_models[] = {NULL, "coil", "pot-core", "table", N
 static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
 
 #define CF(member) offsetof(struct felds_config, member)
-#define Q(key, member, unit, show, flags, def) {key, K_QUANTITY, unit, show, CF(member), flags, def, NULL}
-#define I(key, member, flags, def) {key, K_INT, "", "", CF(member), flags, def, NULL}
-#define E(key, member, names) {key, K_ENUM, "", "", CF(member), 0, 0, names}
+#define Q(key, member, unit, show, flags, def)                                                     \
+    {                                                                                              \
+        key, K_QUANTITY, unit, show, CF(member), flags, def, NULL                                  \
+    }
+#define I(key, member, flags, def)                                                                 \
+    {                                                                                              \
+        key, K_INT, "", "", CF(member), flags, def, NULL                                           \
+    }
+#define E(key, member, names)                                                                      \
+    {                                                                                              \
+        key, K_ENUM, "", "", CF(member), 0, 0, names                                               \
+    }
 
 static const struct field fields[] = {
     I("felds", version, 0, 0),
     Q("environment.gravity", environment.gravity, "m/s^2", "m/s^2", F_DEFAULT, 0.0),
     Q("environment.duration", environment.duration, "s", "s", F_POSITIVE, 0),
-    Q("environment.air_density", environment.air_density, "kg/m^3", "kg/m^3",
-      F_NONNEG | F_DEFAULT, 1.225),
+    Q("environment.air_density", environment.air_density, "kg/m^3", "kg/m^3", F_NONNEG | F_DEFAULT,
+      1.225),
     E("magnet.model", magnet.model, magnet_models),
     Q("magnet.coil.r_inner", magnet.coil.r_inner, "m", "mm", F_NONNEG, 0),
     Q("magnet.coil.r_outer", magnet.coil.r_outer, "m", "mm", F_POSITIVE, 0),
@@ -58,8 +67,8 @@ static const struct field fields[] = {
     I("magnet.coil.turns", magnet.coil.turns, F_POSITIVE, 0),
     Q("magnet.coil.wire_diameter", magnet.coil.wire_diameter, "m", "mm", F_POSITIVE, 0),
     Q("magnet.coil.fill", magnet.coil.fill, "", "", F_POSITIVE | F_DEFAULT, 0.785398163397448),
-    Q("magnet.coil.resistivity", magnet.coil.resistivity, "Ohm m", "Ohm m",
-      F_POSITIVE | F_DEFAULT, 1.68e-8),
+    Q("magnet.coil.resistivity", magnet.coil.resistivity, "Ohm m", "Ohm m", F_POSITIVE | F_DEFAULT,
+      1.68e-8),
     Q("magnet.supply.voltage", magnet.supply.voltage, "V", "V", F_POSITIVE, 0),
     Q("magnet.supply.current", magnet.supply.current, "A", "A", F_POSITIVE, 0),
     E("probe.model", probe.model, probe_models),
@@ -122,8 +131,8 @@ struct collection {
 
 static const struct collection collections[] = {
     {"cameras", camera_fields, sizeof camera_fields / sizeof camera_fields[0],
-     sizeof(struct felds_camera), CF(n_cameras), CF(cameras),
-     offsetof(struct felds_camera, name), offsetof(struct felds_camera, line), FELDS_MAX_CAMERAS},
+     sizeof(struct felds_camera), CF(n_cameras), CF(cameras), offsetof(struct felds_camera, name),
+     offsetof(struct felds_camera, line), FELDS_MAX_CAMERAS},
     {"drops", drop_fields, sizeof drop_fields / sizeof drop_fields[0], sizeof(struct felds_drop),
      CF(n_drops), CF(drops), offsetof(struct felds_drop, name), offsetof(struct felds_drop, line),
      FELDS_MAX_DROPS},
@@ -258,8 +267,7 @@ static int parse_bool(const char *text, int *out, struct felds_error *err)
     return felds_error_set(err, FELDS_ERR_TYPE, "expected true or false, got '%s'", text);
 }
 
-static int parse_enum(const char *text, const char *const *names, int *out,
-                      struct felds_error *err)
+static int parse_enum(const char *text, const char *const *names, int *out, struct felds_error *err)
 {
     char list[128] = "";
     for (int i = 1; names[i]; i++) {
@@ -364,13 +372,12 @@ static int is_null_scalar(const yaml_node_t *node)
            strcmp(s, "Null") == 0 || strcmp(s, "NULL") == 0;
 }
 
-typedef int (*pair_fn)(struct loader *ld, const char *path, yaml_node_t *key,
-                       yaml_node_t *value, void *ctx);
+typedef int (*pair_fn)(struct loader *ld, const char *path, yaml_node_t *key, yaml_node_t *value,
+                       void *ctx);
 
 /* Calls fn for every pair of a mapping node, with "prefix.key" as path; refuses non-scalar
  * and duplicate keys. */
-static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pair_fn fn,
-                     void *ctx)
+static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pair_fn fn, void *ctx)
 {
     for (yaml_node_pair_t *p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top;
          p++) {
@@ -429,8 +436,8 @@ static int load_entry_pair(struct loader *ld, const char *path, yaml_node_t *k, 
                        &entry_lines(ec->entry, ec->c)[f - ec->c->fields]);
 }
 
-static int load_collection_pair(struct loader *ld, const char *path, yaml_node_t *k,
-                                yaml_node_t *v, void *ctx)
+static int load_collection_pair(struct loader *ld, const char *path, yaml_node_t *k, yaml_node_t *v,
+                                void *ctx)
 {
     const struct collection *c = ctx;
     if (find_entry(ld->cfg, c, scalar_text(k), 0, NULL))
@@ -445,8 +452,7 @@ static int load_collection_pair(struct loader *ld, const char *path, yaml_node_t
     return each_pair(ld, v, path, load_entry_pair, &ec);
 }
 
-static int load_pair(struct loader *ld, const char *path, yaml_node_t *k, yaml_node_t *v,
-                     void *ctx)
+static int load_pair(struct loader *ld, const char *path, yaml_node_t *k, yaml_node_t *v, void *ctx)
 {
     (void)ctx;
     const struct field *f = find_field(fields, NFIELDS, path);
@@ -633,9 +639,8 @@ static int bad(struct checker *ck, const char *key, int status, const char *fmt,
     const struct field *f = find_field(fields, NFIELDS, key);
     int line = f ? ck->cfg->line[field_index(f)] : 0;
     felds_error_set(ck->err, status, fmt, a);
-    felds_error_locate(ck->err, line ? ck->cfg->source : (ck->cfg->source[0] ? ck->cfg->source
-                                                                             : NULL),
-                       line, key);
+    felds_error_locate(
+        ck->err, line ? ck->cfg->source : (ck->cfg->source[0] ? ck->cfg->source : NULL), line, key);
     return status;
 }
 
@@ -703,20 +708,21 @@ static int check_coil(struct checker *ck)
     const struct felds_coil_geometry *g = &ck->cfg->magnet.coil;
     const struct felds_supply *s = &ck->cfg->magnet.supply;
     int st;
-    if ((st = require(ck, "magnet.coil.r_inner", "")) || (st = require(ck, "magnet.coil.r_outer", "")) ||
+    if ((st = require(ck, "magnet.coil.r_inner", "")) ||
+        (st = require(ck, "magnet.coil.r_outer", "")) ||
         (st = require(ck, "magnet.coil.turns", "")))
         return st;
     if (!(g->r_outer > g->r_inner))
         return bad(ck, "magnet.coil.r_outer", FELDS_ERR_RANGE,
                    "must be > magnet.coil.r_inner (%g m)", g->r_inner);
-    if (isnan(g->length) && (st = require(ck, "magnet.coil.wire_diameter",
-                                          "(or magnet.coil.length)")))
+    if (isnan(g->length) &&
+        (st = require(ck, "magnet.coil.wire_diameter", "(or magnet.coil.length)")))
         return st;
-    if (isnan(s->current) && (st = require(ck, "magnet.supply.voltage",
-                                           "(or magnet.supply.current)")))
+    if (isnan(s->current) &&
+        (st = require(ck, "magnet.supply.voltage", "(or magnet.supply.current)")))
         return st;
-    if (isnan(s->current) && (st = require(ck, "magnet.coil.wire_diameter",
-                                           "to find the current from the voltage")))
+    if (isnan(s->current) &&
+        (st = require(ck, "magnet.coil.wire_diameter", "to find the current from the voltage")))
         return st;
     if (!isnan(g->wire_diameter) && g->wire_diameter > g->r_outer - g->r_inner)
         return bad(ck, "magnet.coil.wire_diameter", FELDS_ERR_RANGE,
@@ -790,8 +796,7 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
     return FELDS_OK;
 }
 
-const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg,
-                                                const char *name)
+const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg, const char *name)
 {
     for (int i = 0; i < cfg->n_drops; i++)
         if (strcmp(cfg->drops[i].name, name) == 0)
@@ -849,8 +854,7 @@ static void write_headers(FILE *out, const char *prev, const char *key)
     }
 }
 
-static void write_collection(FILE *out, const struct felds_config *cfg,
-                             const struct collection *c)
+static void write_collection(FILE *out, const struct felds_config *cfg, const struct collection *c)
 {
     int n = *(const int *)((const char *)cfg + c->count_offset);
     if (n == 0)
@@ -871,8 +875,7 @@ static void write_collection(FILE *out, const struct felds_config *cfg,
     }
 }
 
-int felds_config_to_yaml(const struct felds_config *cfg, char **out_text,
-                         struct felds_error *err)
+int felds_config_to_yaml(const struct felds_config *cfg, char **out_text, struct felds_error *err)
 {
     size_t len;
     *out_text = NULL;

@@ -92,8 +92,8 @@ int felds_output_join(char *buf, size_t n, const char *dir, const char *name,
     return FELDS_OK;
 }
 
-int felds_csv_open(struct felds_csv *csv, const char *path, const char *const *columns,
-                   int ncols, struct felds_error *err)
+int felds_csv_open(struct felds_csv *csv, const char *path, const char *const *columns, int ncols,
+                   struct felds_error *err)
 {
     if (ncols < 1)
         return felds_error_set(err, FELDS_ERR_INVALID, "a CSV table needs a column");

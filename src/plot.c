@@ -23,12 +23,11 @@ static const char *device_for(const char *path)
 }
 
 /* A colour-blind-safe palette (Okabe & Ito) for the series. */
-static const int palette[][3] = {{0, 114, 178}, {213, 94, 0},   {0, 158, 115},
+static const int palette[][3] = {{0, 114, 178},   {213, 94, 0},  {0, 158, 115},
                                  {204, 121, 167}, {230, 159, 0}, {86, 180, 233}};
 #define NPALETTE (int)(sizeof palette / sizeof palette[0])
 
-static void data_range(const struct felds_plot *p, double *x0, double *x1, double *y0,
-                       double *y1)
+static void data_range(const struct felds_plot *p, double *x0, double *x1, double *y0, double *y1)
 {
     *x0 = *y0 = INFINITY;
     *x1 = *y1 = -INFINITY;
@@ -68,10 +67,10 @@ static void draw_legend(const struct felds_plot *p)
     if (!labelled)
         return;
     PLFLT w, h;
-    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_TOP |
-             PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1, 0, 0, n, opt,
-             1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lwid, NULL,
-             NULL, NULL, NULL);
+    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1, 0,
+             0, n, opt, 1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lwid,
+             NULL, NULL, NULL, NULL);
 }
 
 static void draw(const struct felds_plot *p)
@@ -142,8 +141,9 @@ int felds_plot_write(const struct felds_plot *plot, const char *path, struct fel
     struct stat sb;
     if (stat(of.temp, &sb) != 0 || sb.st_size == 0) {
         felds_outfile_abort(&of);
-        felds_error_set(err, FELDS_ERR_PLOT, "PLplot wrote nothing (is plplot-driver-cairo "
-                                             "installed?)");
+        felds_error_set(err, FELDS_ERR_PLOT,
+                        "PLplot wrote nothing (is plplot-driver-cairo "
+                        "installed?)");
         felds_error_locate(err, path, 0, NULL);
         return FELDS_ERR_PLOT;
     }

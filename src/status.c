@@ -8,8 +8,8 @@
 const char *felds_status_text(int status)
 {
     switch (status) {
-#define FELDS_STATUS_CASE(name, value, input, text)                                           \
-    case value:                                                                                \
+#define FELDS_STATUS_CASE(name, value, input, text)                                                \
+    case value:                                                                                    \
         return text;
         FELDS_STATUS_LIST(FELDS_STATUS_CASE)
 #undef FELDS_STATUS_CASE
@@ -20,8 +20,8 @@ const char *felds_status_text(int status)
 int felds_status_is_input_error(int status)
 {
     switch (status) {
-#define FELDS_STATUS_INPUT(name, value, input, text)                                          \
-    case value:                                                                                \
+#define FELDS_STATUS_INPUT(name, value, input, text)                                               \
+    case value:                                                                                    \
         return input;
         FELDS_STATUS_LIST(FELDS_STATUS_INPUT)
 #undef FELDS_STATUS_INPUT
@@ -64,11 +64,11 @@ char *felds_error_format(const struct felds_error *err, char *buf, size_t n)
     if (n == 0)
         return buf;
     buf[0] = '\0';
-#define FELDS_APPEND(...)                                                                      \
-    do {                                                                                       \
-        int w = snprintf(buf + used, n - used, __VA_ARGS__);                                   \
-        if (w > 0)                                                                             \
-            used += (size_t)w < n - used ? (size_t)w : n - used - 1;                           \
+#define FELDS_APPEND(...)                                                                          \
+    do {                                                                                           \
+        int w = snprintf(buf + used, n - used, __VA_ARGS__);                                       \
+        if (w > 0)                                                                                 \
+            used += (size_t)w < n - used ? (size_t)w : n - used - 1;                               \
     } while (0)
     if (err->source[0] && err->line > 0)
         FELDS_APPEND("%s:%d: ", err->source, err->line);

@@ -53,9 +53,9 @@ struct prefix {
 };
 
 static const struct prefix prefixes[] = {
-    {"G", 1e9},  {"M", 1e6},  {"k", 1e3},          {"c", 1e-2},         {"m", 1e-3},
-    {"u", 1e-6}, {"n", 1e-9}, {"p", 1e-12},        {"\xc2\xb5", 1e-6}, /* µ micro sign */
-    {"\xce\xbc", 1e-6},                                                 /* μ Greek mu */
+    {"G", 1e9},         {"M", 1e6},  {"k", 1e3},   {"c", 1e-2},        {"m", 1e-3},
+    {"u", 1e-6},        {"n", 1e-9}, {"p", 1e-12}, {"\xc2\xb5", 1e-6}, /* µ micro sign */
+    {"\xce\xbc", 1e-6},                                                /* μ Greek mu */
 };
 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
@@ -188,9 +188,8 @@ static int mentions_non_finite(const char *s)
 {
     while (*s == ' ' || *s == '+' || *s == '-' || *s == '.')
         s++;
-    return (strncmp(s, "nan", 3) == 0 || strncmp(s, "NaN", 3) == 0 ||
-            strncmp(s, "inf", 3) == 0 || strncmp(s, "Inf", 3) == 0 ||
-            strncmp(s, "NAN", 3) == 0 || strncmp(s, "INF", 3) == 0);
+    return (strncmp(s, "nan", 3) == 0 || strncmp(s, "NaN", 3) == 0 || strncmp(s, "inf", 3) == 0 ||
+            strncmp(s, "Inf", 3) == 0 || strncmp(s, "NAN", 3) == 0 || strncmp(s, "INF", 3) == 0);
 }
 
 int felds_quantity_parse(const char *text, const char *expected, double *si,
@@ -234,8 +233,8 @@ int felds_quantity_parse(const char *text, const char *expected, double *si,
     if (!felds_unit_same_dimension(&given, &want)) {
         while (*end == ' ' || *end == '\t')
             end++;
-        return felds_error_set(err, FELDS_ERR_UNIT, "unit '%s' does not fit a quantity in %s",
-                               end, expected);
+        return felds_error_set(err, FELDS_ERR_UNIT, "unit '%s' does not fit a quantity in %s", end,
+                               expected);
     }
     double r = v * given.scale;
     if (!isfinite(r))

@@ -143,9 +143,9 @@ static void test_bad_specs(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_table_2_1_by_hand), cmocka_unit_test(test_thesis_numbers),
+        cmocka_unit_test(test_table_2_1_by_hand),  cmocka_unit_test(test_thesis_numbers),
         cmocka_unit_test(test_length_gives_turns), cmocka_unit_test(test_imposed_current),
-        cmocka_unit_test(test_keep_electrical),   cmocka_unit_test(test_bad_specs),
+        cmocka_unit_test(test_keep_electrical),    cmocka_unit_test(test_bad_specs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -51,8 +51,7 @@ static char *edited(const char *find, const char *replace)
     return buf;
 }
 
-static void expect_error(const char *text, int status, int line, const char *key,
-                         const char *words)
+static void expect_error(const char *text, int status, int line, const char *key, const char *words)
 {
     struct felds_config cfg;
     struct felds_error err;
@@ -77,7 +76,7 @@ static void test_default_is_felds_2014(void **state)
     struct felds_error err;
     assert_int_equal(felds_config_default(&c, &err), FELDS_OK);
     assert_int_equal(c.magnet.model, FELDS_MAGNET_COIL);
-    assert_rel(c.magnet.coil.r_inner, 0.020, 1e-15);         /* Table 2.1 */
+    assert_rel(c.magnet.coil.r_inner, 0.020, 1e-15); /* Table 2.1 */
     assert_rel(c.magnet.coil.r_outer, 0.035, 1e-15);
     assert_int_equal(c.magnet.coil.turns, 1100);
     assert_rel(c.magnet.coil.wire_diameter, 0.6e-3, 1e-15);
@@ -85,7 +84,7 @@ static void test_default_is_felds_2014(void **state)
     assert_true(isnan(c.magnet.supply.current));
     /* derived: 1100 turns of 0.6 mm wire in square packing over a 15 mm build = 26.4 mm */
     assert_rel(c.magnet.coil.length, 1100 * 0.36e-6 / 0.015, 1e-12);
-    assert_rel(c.probe.radius, 0.025, 1e-15);                /* 5 cm sphere, 3 mm shell */
+    assert_rel(c.probe.radius, 0.025, 1e-15); /* 5 cm sphere, 3 mm shell */
     assert_rel(c.probe.shell, 0.003, 1e-15);
     assert_rel(c.probe.mass, 0.150, 1e-15);
     assert_rel(c.gun.distance, 0.34, 1e-15);
@@ -225,8 +224,8 @@ static void test_syntax_and_structure_errors(void **state)
     expect_error(edited("felds: 1", "felds: 2\n"), FELDS_ERR_RANGE, 1, "felds", "version");
     expect_error(edited("felds: 1", ""), FELDS_ERR_MISSING, -1, "felds", "schema version");
     expect_error("felds: 1\ngun: 5\n", FELDS_ERR_TYPE, 2, "gun", "section");
-    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  radius: 20 mm\n"),
-                 FELDS_ERR_SYNTAX, 16, "radius", "duplicate");
+    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  radius: 20 mm\n"), FELDS_ERR_SYNTAX,
+                 16, "radius", "duplicate");
     expect_error(edited("  radius: 25 mm", "  radius: [1, 2]\n"), FELDS_ERR_TYPE, 15,
                  "probe.radius", "single value");
 }
@@ -234,14 +233,14 @@ static void test_syntax_and_structure_errors(void **state)
 static void test_key_errors(void **state)
 {
     (void)state;
-    expect_error(edited("  mass: 150 g", "  mas: 150 g\n"), FELDS_ERR_UNKNOWN_KEY, 16,
-                 "probe.mas", "unknown key");
+    expect_error(edited("  mass: 150 g", "  mas: 150 g\n"), FELDS_ERR_UNKNOWN_KEY, 16, "probe.mas",
+                 "unknown key");
     expect_error(edited("tether:", "teather:\n"), FELDS_ERR_UNKNOWN_KEY, 19, "teather", NULL);
     expect_error(edited("    turns: 1100", "    turns: many\n"), FELDS_ERR_TYPE, 9,
                  "magnet.coil.turns", "whole number");
     expect_error(edited("    turns: 1100", "    turns: 11.5\n"), FELDS_ERR_TYPE, 9, NULL, NULL);
-    expect_error(edited("  model: coil", "  model: solenoid\n"), FELDS_ERR_TYPE, 5,
-                 "magnet.model", "coil, pot-core, table");
+    expect_error(edited("  model: coil", "  model: solenoid\n"), FELDS_ERR_TYPE, 5, "magnet.model",
+                 "coil, pot-core, table");
     expect_error(edited("  mass: 150 g", "  mass: heavy\n"), FELDS_ERR_TYPE, 16, "probe.mass",
                  NULL);
     expect_error(edited("  mass: 150 g", "  mass: 150 cm\n"), FELDS_ERR_UNIT, 16, "probe.mass",
@@ -254,8 +253,7 @@ static void test_key_errors(void **state)
                  "finite");
     expect_error(edited("  mass: 150 g", "  mass:\n"), FELDS_ERR_MISSING, 16, "probe.mass",
                  "no value");
-    expect_error(edited("  radius: 25 mm", ""), FELDS_ERR_MISSING, -1, "probe.radius",
-                 "required");
+    expect_error(edited("  radius: 25 mm", ""), FELDS_ERR_MISSING, -1, "probe.radius", "required");
     expect_error(edited("    voltage: 12 V", ""), FELDS_ERR_MISSING, -1, "magnet.supply.voltage",
                  "required");
 }
@@ -270,12 +268,12 @@ static void test_physical_errors(void **state)
                  "magnet.coil.r_outer", "r_inner");
     expect_error(edited("    r_outer: 35 mm", "    r_outer: 10 mm\n"), FELDS_ERR_RANGE, 8,
                  "magnet.coil.r_outer", NULL);
-    expect_error(edited("    wire_diameter: 0.6 mm", "    wire_diameter: 2 cm\n"),
-                 FELDS_ERR_RANGE, 10, "magnet.coil.wire_diameter", "build");
-    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  shell: 25 mm\n"),
-                 FELDS_ERR_RANGE, 16, "probe.shell", "solid");
-    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  mu_r: 0.5\n"), FELDS_ERR_RANGE,
-                 16, "probe.mu_r", NULL);
+    expect_error(edited("    wire_diameter: 0.6 mm", "    wire_diameter: 2 cm\n"), FELDS_ERR_RANGE,
+                 10, "magnet.coil.wire_diameter", "build");
+    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  shell: 25 mm\n"), FELDS_ERR_RANGE,
+                 16, "probe.shell", "solid");
+    expect_error(edited("  radius: 25 mm", "  radius: 25 mm\n  mu_r: 0.5\n"), FELDS_ERR_RANGE, 16,
+                 "probe.mu_r", NULL);
     expect_error(edited("  distance: 34 cm", "  distance: 34 cm\n  misalignment: 95 deg\n"),
                  FELDS_ERR_RANGE, 19, "gun.misalignment", "90");
     expect_error(edited("    turns: 1100", "    turns: -3\n"), FELDS_ERR_RANGE, 9,
@@ -298,8 +296,7 @@ static void test_files(void **state)
     struct felds_config c;
     struct felds_error err;
     felds_error_clear(&err);
-    assert_int_equal(felds_config_load_file(&c, "/nonexistent/exp.yaml", &err),
-                     FELDS_ERR_NOFILE);
+    assert_int_equal(felds_config_load_file(&c, "/nonexistent/exp.yaml", &err), FELDS_ERR_NOFILE);
     assert_string_equal(err.source, "/nonexistent/exp.yaml");
     assert_int_equal(felds_config_load_file(&c, FELDS_SOURCE_DIR "/data/felds2014.yaml", &err),
                      FELDS_OK);

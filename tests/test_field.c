@@ -63,7 +63,8 @@ static void test_ampere_along_axis(void **state)
     double total = 0;
     for (int i = 0; i + 1 < 6; i++) {
         double part, abserr;
-        assert_int_equal(gsl_integration_qag(&f, edges[i], edges[i + 1], 1e-13 * FELDS_MU0 * n * cur, 1e-11, 1000,
+        assert_int_equal(gsl_integration_qag(&f, edges[i], edges[i + 1],
+                                             1e-13 * FELDS_MU0 * n * cur, 1e-11, 1000,
                                              GSL_INTEG_GAUSS61, w, &part, &abserr),
                          0);
         total += 2 * part;
@@ -79,8 +80,8 @@ static void test_thin_sheet_limit(void **state)
     (void)state;
     /* b -> a: a current sheet, mu0 n I / 2 [cos at both ends] */
     double r = 0.03, t = 1e-7, z = 0.01, h = len / 2;
-    double sheet = 0.5 * FELDS_MU0 * (n / len) * cur *
-                   ((z + h) / hypot(r, z + h) - (z - h) / hypot(r, z - h));
+    double sheet =
+        0.5 * FELDS_MU0 * (n / len) * cur * ((z + h) / hypot(r, z + h) - (z - h) / hypot(r, z - h));
     assert_rel(felds_thick_coil_axial_field(r, r + t, len, n, cur, z), sheet, 1e-5);
 }
 
@@ -110,7 +111,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_against_integrated_loops), cmocka_unit_test(test_ampere_along_axis),
-        cmocka_unit_test(test_thin_sheet_limit),        cmocka_unit_test(test_far_field_dipole),
+        cmocka_unit_test(test_thin_sheet_limit),         cmocka_unit_test(test_far_field_dipole),
         cmocka_unit_test(test_invalid_geometry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

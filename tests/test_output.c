@@ -106,8 +106,7 @@ static void test_unwritable_destination(void **state)
     felds_error_clear(&err);
     static const char *const cols[] = {"x_m"};
     double v = 1;
-    assert_int_equal(felds_csv_write("/nonexistent-dir/x.csv", cols, 1, 1, &v, &err),
-                     FELDS_ERR_IO);
+    assert_int_equal(felds_csv_write("/nonexistent-dir/x.csv", cols, 1, 1, &v, &err), FELDS_ERR_IO);
     assert_string_equal(err.source, "/nonexistent-dir/x.csv");
     assert_int_equal(felds_output_mkdir("/proc/felds", &err), FELDS_ERR_IO);
     assert_int_equal(felds_output_mkdir(dir, &err), FELDS_OK); /* existing is fine */

@@ -111,8 +111,10 @@ static void test_unit_parse(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_lengths_masses_angles), cmocka_unit_test(test_derived_units),
-        cmocka_unit_test(test_wrong_dimension),       cmocka_unit_test(test_bad_numbers_and_units),
+        cmocka_unit_test(test_lengths_masses_angles),
+        cmocka_unit_test(test_derived_units),
+        cmocka_unit_test(test_wrong_dimension),
+        cmocka_unit_test(test_bad_numbers_and_units),
         cmocka_unit_test(test_unit_parse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -14,16 +14,16 @@
 #include "felds/status.h"
 
 struct felds_coil_spec {
-    double voltage;        /* V across the coil (used when current is NaN) */
-    double current;        /* A imposed by a current supply, or NaN */
-    double wire_diameter;  /* m, conductor diameter */
-    double r_inner;        /* m, >= 0 */
-    double r_outer;        /* m, > r_inner */
-    int turns;             /* > 0, or 0 to derive the turns from length */
-    double length;         /* m, winding length; used when turns == 0 */
-    double resistivity;    /* Ohm m */
-    double fill;           /* copper area / window area, (0, pi/(2 sqrt 3)] */
-    double density;        /* kg/m^3 of the conductor */
+    double voltage;       /* V across the coil (used when current is NaN) */
+    double current;       /* A imposed by a current supply, or NaN */
+    double wire_diameter; /* m, conductor diameter */
+    double r_inner;       /* m, >= 0 */
+    double r_outer;       /* m, > r_inner */
+    int turns;            /* > 0, or 0 to derive the turns from length */
+    double length;        /* m, winding length; used when turns == 0 */
+    double resistivity;   /* Ohm m */
+    double fill;          /* copper area / window area, (0, pi/(2 sqrt 3)] */
+    double density;       /* kg/m^3 of the conductor */
 };
 
 struct felds_coil_design {

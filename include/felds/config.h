@@ -42,9 +42,9 @@ struct felds_coil_geometry {
     double r_inner, r_outer; /* m, winding radii */
     double length;           /* m, winding length along the axis */
     int turns;
-    double wire_diameter;    /* m, conductor diameter */
-    double fill;             /* copper area / winding window area */
-    double resistivity;      /* Ohm m */
+    double wire_diameter; /* m, conductor diameter */
+    double fill;          /* copper area / winding window area */
+    double resistivity;   /* Ohm m */
 };
 
 struct felds_supply {
@@ -92,9 +92,9 @@ struct felds_sec {
 
 struct felds_load_cells {
     int count;
-    double capacity;       /* kg, rated load as a mass */
-    double excitation;     /* V */
-    double sensitivity;    /* V/V at the rated load */
+    double capacity;        /* kg, rated load as a mass */
+    double excitation;      /* V */
+    double sensitivity;     /* V/V at the rated load */
     double amplifier_range; /* V, full-scale output of the amplifier */
     int adc_bits;
     double sample_rate; /* Hz */
@@ -164,8 +164,7 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err);
 int felds_config_to_yaml(const struct felds_config *cfg, char **out, struct felds_error *err);
 
 /* The drop called name, or NULL. The pointer points into cfg. */
-const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg,
-                                                const char *name);
+const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg, const char *name);
 
 /* The built-in experiment's YAML text (static storage). */
 const char *felds_config_builtin_yaml(void);

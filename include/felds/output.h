@@ -45,8 +45,8 @@ struct felds_csv {
 
 /* Starts a CSV table with a header row of ncols column names, each carrying its unit as a
  * suffix by convention ("t_s", "z_m", "bz_T"). */
-int felds_csv_open(struct felds_csv *csv, const char *path, const char *const *columns,
-                   int ncols, struct felds_error *err);
+int felds_csv_open(struct felds_csv *csv, const char *path, const char *const *columns, int ncols,
+                   struct felds_error *err);
 
 /* Appends one row of ncols values (%.12g; NaN is written as an empty field). */
 int felds_csv_row(struct felds_csv *csv, const double *values);

@@ -11,19 +11,19 @@
 #include <stddef.h>
 
 /* X(name, value, is_input_error, description) */
-#define FELDS_STATUS_LIST(X)                                                                  \
-    X(FELDS_OK, 0, 0, "success")                                                               \
-    X(FELDS_ERR_NOMEM, -1, 0, "out of memory")                                                 \
-    X(FELDS_ERR_IO, -2, 0, "input/output error")                                               \
-    X(FELDS_ERR_NOFILE, -3, 1, "cannot open input file")                                       \
-    X(FELDS_ERR_SYNTAX, -4, 1, "syntax error")                                                 \
-    X(FELDS_ERR_UNKNOWN_KEY, -5, 1, "unknown key")                                             \
-    X(FELDS_ERR_TYPE, -6, 1, "wrong type")                                                     \
-    X(FELDS_ERR_UNIT, -7, 1, "wrong or unknown unit")                                          \
-    X(FELDS_ERR_MISSING, -8, 1, "missing required value")                                      \
-    X(FELDS_ERR_RANGE, -9, 1, "value out of its physical range")                               \
-    X(FELDS_ERR_INVALID, -10, 1, "invalid argument")                                           \
-    X(FELDS_ERR_NUMERIC, -11, 0, "numerical failure")                                          \
+#define FELDS_STATUS_LIST(X)                                                                       \
+    X(FELDS_OK, 0, 0, "success")                                                                   \
+    X(FELDS_ERR_NOMEM, -1, 0, "out of memory")                                                     \
+    X(FELDS_ERR_IO, -2, 0, "input/output error")                                                   \
+    X(FELDS_ERR_NOFILE, -3, 1, "cannot open input file")                                           \
+    X(FELDS_ERR_SYNTAX, -4, 1, "syntax error")                                                     \
+    X(FELDS_ERR_UNKNOWN_KEY, -5, 1, "unknown key")                                                 \
+    X(FELDS_ERR_TYPE, -6, 1, "wrong type")                                                         \
+    X(FELDS_ERR_UNIT, -7, 1, "wrong or unknown unit")                                              \
+    X(FELDS_ERR_MISSING, -8, 1, "missing required value")                                          \
+    X(FELDS_ERR_RANGE, -9, 1, "value out of its physical range")                                   \
+    X(FELDS_ERR_INVALID, -10, 1, "invalid argument")                                               \
+    X(FELDS_ERR_NUMERIC, -11, 0, "numerical failure")                                              \
     X(FELDS_ERR_PLOT, -12, 0, "plotting failed")
 
 enum felds_status {
@@ -37,11 +37,11 @@ enum felds_status {
 #define FELDS_ERROR_KEY_MAX 128
 
 struct felds_error {
-    int status;                             /* an enum felds_status value */
-    char source[FELDS_ERROR_SOURCE_MAX];    /* file name, "--set", or "" */
-    int line;                               /* 1-based line in source; 0 when unknown */
-    char key[FELDS_ERROR_KEY_MAX];          /* dotted key path, or "" */
-    char message[FELDS_ERROR_MESSAGE_MAX];  /* what is wrong, lower case, no trailing dot */
+    int status;                            /* an enum felds_status value */
+    char source[FELDS_ERROR_SOURCE_MAX];   /* file name, "--set", or "" */
+    int line;                              /* 1-based line in source; 0 when unknown */
+    char key[FELDS_ERROR_KEY_MAX];         /* dotted key path, or "" */
+    char message[FELDS_ERROR_MESSAGE_MAX]; /* what is wrong, lower case, no trailing dot */
 };
 
 /* The static description of a status ("unknown key"); never NULL. */

@@ -17,7 +17,7 @@
 #define FELDS_DIM_COUNT 6
 
 struct felds_unit {
-    double scale;                    /* SI value of one of this unit */
+    double scale;                     /* SI value of one of this unit */
     signed char dim[FELDS_DIM_COUNT]; /* exponents of m, kg, s, A, K, rad */
 };
 
