@@ -35,7 +35,8 @@ string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," FELDS_YAML_BYTES "${FELDS_YAM
 configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
-  src/status.c src/units.c src/config.c src/coil.c src/field.c src/output.c src/plot.c
+  src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
+  src/output.c src/plot.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})

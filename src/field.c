@@ -1,11 +1,156 @@
-/* felds — magnetic fields of air-core coils. */
+/* felds — exact magnetic fields of loops, thick coils and polylines. */
 #include "felds/field.h"
 #include "felds/constants.h"
+#include "felds/elliptic.h"
+#include "felds/quadrature.h"
 
+#include <complex.h>
 #include <math.h>
+#include <string.h>
 
-/* u ln((b + sqrt(b^2 + u^2)) / (a + sqrt(a^2 + u^2))), the radial integral of a current
- * sheet's on-axis field; odd in u, 0 at u = 0. asinh keeps it accurate for small |u|. */
+/* ---- the loop ---------------------------------------------------------------------------- */
+
+/* With D+ = (a + rho)^2 + z^2, D- = (a - rho)^2 + z^2, q = sqrt(D-/D+), k^2 = 4 a rho / D+:
+ *   B_rho = mu0 I a z / (pi sqrt(D+) D-) cel(q, 1, 1, -q^2)
+ *   B_z   = mu0 I a   / (pi sqrt(D+) D-) cel(q, 1, a - rho, (a + rho) q^2)
+ * (from the textbook K/E forms by cel's linearity in c and s). Bulirsch's first step is done
+ * here in closed form, c1 = c0 + s0 and s1 = 2 (s0 + q c0), where the differences that lose
+ * precision near the axis become the exact k^2 (docs/magnetics.md). */
+void felds_loop_field_cyl(double a, double current, double rho, double z, double *b_rho,
+                          double *b_z)
+{
+    double dp = (a + rho) * (a + rho) + z * z, dm = (a - rho) * (a - rho) + z * z;
+    if (dm == 0.0 || a <= 0.0) {
+        *b_rho = *b_z = 0.0;
+        return;
+    }
+    double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp;
+    double pre = FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp) * dm);
+    *b_rho = pre * z * felds_cel_continued(q, k2, 2.0 * q * k2 / (1.0 + q));
+    double c1 = a * (1.0 + q * q) - rho * k2;
+    double s1 = 2.0 * q * (a * (1.0 + q) - rho * k2 / (1.0 + q));
+    *b_z = pre * felds_cel_continued(q, c1, s1);
+}
+
+/* A_phi = mu0 I a / (pi sqrt(D+)) cel(q, 1, -1, 1) / 2 ... written as
+ * (mu0 I a / (pi sqrt(D+))) * cel(q, 1, -1, 1) * (1/2) with c1 = 0, s1 = 2 (1 - q) =
+ * 2 k^2 / (1 + q). */
+double felds_loop_vector_potential(double a, double current, double rho, double z)
+{
+    double dp = (a + rho) * (a + rho) + z * z, dm = (a - rho) * (a - rho) + z * z;
+    if (dm == 0.0 || a <= 0.0)
+        return 0.0;
+    double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp;
+    return FELDS_MU0 * current * a / (2.0 * FELDS_PI * sqrt(dp)) *
+           felds_cel_continued(q, 0.0, 2.0 * k2 / (1.0 + q));
+}
+
+/* ---- the current sheet --------------------------------------------------------------------- */
+
+/* One end's terms of Derby & Olbert's sheet: alpha cel(kc, 1, 1, -1) and
+ * beta cel(kc, gamma^2, 1, gamma). */
+static void sheet_end(double a, double rho, double zz, double *t_rho, double *t_z)
+{
+    double d = zz * zz + (a + rho) * (a + rho), sd = sqrt(d);
+    double kc = sqrt((zz * zz + (a - rho) * (a - rho)) / d), k2 = 4.0 * a * rho / d;
+    double gamma = (a - rho) / (a + rho);
+    *t_rho = (a / sd) * felds_cel_continued(kc, 0.0, -2.0 * k2 / (1.0 + kc));
+    *t_z = (zz / sd) * felds_cel(kc, gamma * gamma, 1.0, gamma);
+}
+
+void felds_sheet_field_cyl(double a, double half_length, double k, double rho, double z,
+                           double *b_rho, double *b_z)
+{
+    double rp, zp, rm, zm;
+    sheet_end(a, rho, z + half_length, &rp, &zp);
+    sheet_end(a, rho, z - half_length, &rm, &zm);
+    double b0 = FELDS_MU0 * k / FELDS_PI;
+    *b_rho = b0 * (rp - rm);
+    *b_z = b0 * a / (a + rho) * (zp - zm);
+}
+
+/* ---- integration over the radius ---------------------------------------------------------- */
+
+/* The integrands over r are analytic but near the points `sing` of the complex r plane
+ * (where the field point would sit on a sheet's edge) and, when `jump` is set, discontinuous
+ * at r = rho (the field point is level with the winding). */
+struct radial {
+    double complex sing[2];
+    double rho;
+    int jump;
+    void (*f)(double r, void *ctx, double *out);
+    void *ctx;
+    int dim;
+};
+
+/* The Bernstein-ellipse parameter of point s for the panel centred at m, half-width w:
+ * Gauss–Legendre of order n errs by about param^(-2n). */
+static double bernstein(double complex s, double m, double w)
+{
+    double complex u = (s - m) / w;
+    double complex r = u + csqrt(u - 1.0) * csqrt(u + 1.0);
+    double p = cabs(r);
+    return p >= 1.0 ? p : 1.0 / p;
+}
+
+static void radial_panel(const struct radial *rd, double lo, double hi, int depth, double *acc)
+{
+    double m = 0.5 * (lo + hi), w = 0.5 * (hi - lo);
+    if (rd->jump && rd->rho > lo + 1e-15 * w && rd->rho < hi - 1e-15 * w && depth < 60) {
+        radial_panel(rd, lo, rd->rho, depth + 1, acc);
+        radial_panel(rd, rd->rho, hi, depth + 1, acc);
+        return;
+    }
+    double param = INFINITY;
+    for (int i = 0; i < 2; i++)
+        param = fmin(param, bernstein(rd->sing[i], m, w));
+    /* order for ~1e-15: param^(-2n) < 1e-15 */
+    double need = param > 1.0 ? 17.3 / log(param) : INFINITY;
+    int rule = need <= 8 ? 0 : need <= 16 ? 1 : need <= 32 ? 2 : need <= 64 ? 3 : -1;
+    if (rule < 0 && depth < 60) {
+        radial_panel(rd, lo, m, depth + 1, acc);
+        radial_panel(rd, m, hi, depth + 1, acc);
+        return;
+    }
+    const struct felds_gl_rule *gl = felds_gl_rule(rule < 0 ? FELDS_GL_RULES - 1 : rule);
+    double out[128];
+    for (int i = 0; i < gl->n; i++) {
+        rd->f(m + w * gl->x[i], rd->ctx, out);
+        for (int d = 0; d < rd->dim; d++)
+            acc[d] += w * gl->w[i] * out[d];
+    }
+}
+
+/* ---- the thick coil ------------------------------------------------------------------------- */
+
+struct coil_point {
+    double half, rho, z;
+};
+
+static void sheet_integrand(double r, void *ctx, double *out)
+{
+    const struct coil_point *cp = ctx;
+    felds_sheet_field_cyl(r, cp->half, 1.0, cp->rho, cp->z, &out[0], &out[1]);
+}
+
+void felds_coil_field_cyl(double r_inner, double r_outer, double length, double turns,
+                          double current, double rho, double z, double *b_rho, double *b_z)
+{
+    struct coil_point cp = {0.5 * length, rho, z};
+    struct radial rd = {{rho + I * fabs(z - cp.half), rho + I * fabs(z + cp.half)},
+                        rho,
+                        fabs(z) < cp.half,
+                        sheet_integrand,
+                        &cp,
+                        2};
+    double acc[2] = {0, 0};
+    radial_panel(&rd, r_inner, r_outer, 0, acc);
+    double j = turns * current / ((r_outer - r_inner) * length);
+    *b_rho = j * acc[0];
+    *b_z = j * acc[1];
+}
+
+/* u [asinh(b/|u|) - asinh(a/|u|)]: the radial integral of a sheet's on-axis field; odd in u. */
 static double radial_integral(double a, double b, double u)
 {
     if (u == 0.0)
@@ -23,4 +168,292 @@ double felds_thick_coil_axial_field(double r_inner, double r_outer, double lengt
     double h = 0.5 * length;
     return 0.5 * FELDS_MU0 * j *
            (radial_integral(r_inner, r_outer, z + h) - radial_integral(r_inner, r_outer, z - h));
+}
+
+/* ---- polylines ------------------------------------------------------------------------------- */
+
+static double dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void cross(const double a[3], const double b[3], double c[3])
+{
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+void felds_polyline_field(const double (*v)[3], int n, double current, const double p[3],
+                          double b[3])
+{
+    b[0] = b[1] = b[2] = 0.0;
+    for (int i = 0; i + 1 < n; i++) {
+        double r1[3], r2[3], c[3];
+        for (int k = 0; k < 3; k++)
+            r1[k] = v[i][k] - p[k], r2[k] = v[i + 1][k] - p[k];
+        double l1 = sqrt(dot(r1, r1)), l2 = sqrt(dot(r2, r2));
+        double den = l1 * l2 * (l1 * l2 + dot(r1, r2));
+        cross(r1, r2, c);
+        if (!(den > 1e-300) || dot(c, c) == 0.0)
+            continue; /* on the segment's line: no field from it */
+        double f = FELDS_MU0 * current / (4.0 * FELDS_PI) * (l1 + l2) / den;
+        for (int k = 0; k < 3; k++)
+            b[k] += f * c[k];
+    }
+}
+
+/* ---- sources in space ------------------------------------------------------------------------ */
+
+static void source_init(struct felds_source *s, enum felds_source_kind kind)
+{
+    memset(s, 0, sizeof *s);
+    s->kind = kind;
+    s->axis[2] = 1.0;
+    s->turns = 1.0;
+}
+
+void felds_source_loop(struct felds_source *s, double radius, double current)
+{
+    source_init(s, FELDS_SOURCE_LOOP);
+    s->radius = radius;
+    s->current = current;
+}
+
+void felds_source_coil(struct felds_source *s, double r_inner, double r_outer, double length,
+                       double turns, double current)
+{
+    source_init(s, FELDS_SOURCE_COIL);
+    s->r_inner = r_inner;
+    s->r_outer = r_outer;
+    s->length = length;
+    s->turns = turns;
+    s->current = current;
+}
+
+void felds_source_polyline(struct felds_source *s, const double (*vertices)[3], int n,
+                           double current)
+{
+    source_init(s, FELDS_SOURCE_POLYLINE);
+    s->vertices = vertices;
+    s->nvertices = n;
+    s->current = current;
+}
+
+int felds_source_place(struct felds_source *s, const double centre[3], const double axis[3])
+{
+    double n = sqrt(dot(axis, axis));
+    if (!(n > 0) || !isfinite(n) || !isfinite(dot(centre, centre)))
+        return FELDS_ERR_INVALID;
+    for (int k = 0; k < 3; k++)
+        s->centre[k] = centre[k], s->axis[k] = axis[k] / n;
+    return FELDS_OK;
+}
+
+int felds_source_check(const struct felds_source *s, struct felds_error *err)
+{
+    if (!isfinite(s->current))
+        return felds_error_set(err, FELDS_ERR_RANGE, "the current must be finite");
+    switch (s->kind) {
+    case FELDS_SOURCE_LOOP:
+        if (!(s->radius > 0) || !isfinite(s->radius))
+            return felds_error_set(err, FELDS_ERR_RANGE, "the loop radius must be > 0");
+        return FELDS_OK;
+    case FELDS_SOURCE_COIL:
+        if (!(s->r_inner >= 0) || !(s->r_outer > s->r_inner) || !isfinite(s->r_outer))
+            return felds_error_set(err, FELDS_ERR_RANGE,
+                                   "a coil needs 0 <= r_inner < r_outer");
+        if (!(s->length > 0) || !isfinite(s->length))
+            return felds_error_set(err, FELDS_ERR_RANGE, "the coil length must be > 0");
+        if (!(s->turns > 0) || !isfinite(s->turns))
+            return felds_error_set(err, FELDS_ERR_RANGE, "the turns must be > 0");
+        return FELDS_OK;
+    case FELDS_SOURCE_POLYLINE:
+        if (s->nvertices < 2 || !s->vertices)
+            return felds_error_set(err, FELDS_ERR_INVALID, "a polyline needs two vertices");
+        return FELDS_OK;
+    }
+    return felds_error_set(err, FELDS_ERR_INVALID, "unknown source kind");
+}
+
+/* p in the source's frame: height z along its axis and the radial unit vector (zero on the
+ * axis). Returns rho. */
+static double local(const struct felds_source *s, const double p[3], double *z, double e[3])
+{
+    double d[3] = {p[0] - s->centre[0], p[1] - s->centre[1], p[2] - s->centre[2]};
+    *z = dot(d, s->axis);
+    for (int k = 0; k < 3; k++)
+        e[k] = d[k] - *z * s->axis[k];
+    double rho = sqrt(dot(e, e));
+    for (int k = 0; k < 3; k++)
+        e[k] = rho > 0 ? e[k] / rho : 0.0;
+    return rho;
+}
+
+static void source_field(const struct felds_source *s, const double p[3], double b[3])
+{
+    if (s->kind == FELDS_SOURCE_POLYLINE) {
+        felds_polyline_field(s->vertices, s->nvertices, s->current, p, b);
+        return;
+    }
+    double z, e[3], br, bz;
+    double rho = local(s, p, &z, e);
+    if (s->kind == FELDS_SOURCE_LOOP)
+        felds_loop_field_cyl(s->radius, s->current, rho, z, &br, &bz);
+    else
+        felds_coil_field_cyl(s->r_inner, s->r_outer, s->length, s->turns, s->current, rho, z,
+                             &br, &bz);
+    for (int k = 0; k < 3; k++)
+        b[k] = br * e[k] + bz * s->axis[k];
+}
+
+void felds_field(const struct felds_source *src, int n, const double p[3], double b[3])
+{
+    b[0] = b[1] = b[2] = 0.0;
+    for (int i = 0; i < n; i++) {
+        double bi[3];
+        source_field(&src[i], p, bi);
+        for (int k = 0; k < 3; k++)
+            b[k] += bi[k];
+    }
+}
+
+static double segment_distance(const double a[3], const double b[3], const double p[3])
+{
+    double ab[3], ap[3];
+    for (int k = 0; k < 3; k++)
+        ab[k] = b[k] - a[k], ap[k] = p[k] - a[k];
+    double l2 = dot(ab, ab), t = l2 > 0 ? dot(ap, ab) / l2 : 0.0;
+    t = fmin(1.0, fmax(0.0, t));
+    double d[3];
+    for (int k = 0; k < 3; k++)
+        d[k] = ap[k] - t * ab[k];
+    return sqrt(dot(d, d));
+}
+
+double felds_source_distance(const struct felds_source *src, int n, const double p[3])
+{
+    double best = INFINITY;
+    for (int i = 0; i < n; i++) {
+        const struct felds_source *s = &src[i];
+        double d;
+        if (s->kind == FELDS_SOURCE_POLYLINE) {
+            d = INFINITY;
+            for (int v = 0; v + 1 < s->nvertices; v++)
+                d = fmin(d, segment_distance(s->vertices[v], s->vertices[v + 1], p));
+        } else {
+            double z, e[3], rho = local(s, p, &z, e);
+            if (s->kind == FELDS_SOURCE_LOOP) {
+                d = hypot(rho - s->radius, z);
+            } else {
+                double h = 0.5 * s->length;
+                double dr = rho < s->r_inner ? s->r_inner - rho
+                                             : (rho > s->r_outer ? rho - s->r_outer : 0.0);
+                double dz = fabs(z) > h ? fabs(z) - h : 0.0;
+                d = hypot(dr, dz);
+            }
+        }
+        best = fmin(best, d);
+    }
+    return best;
+}
+
+int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3],
+                          double axis[3])
+{
+    if (n < 1)
+        return 0;
+    for (int i = 0; i < n; i++) {
+        if (src[i].kind == FELDS_SOURCE_POLYLINE)
+            return 0;
+        double c[3], d[3];
+        cross(src[i].axis, src[0].axis, c);
+        for (int k = 0; k < 3; k++)
+            d[k] = src[i].centre[k] - src[0].centre[k];
+        double e[3];
+        cross(d, src[0].axis, e);
+        double scale = 1.0 + sqrt(dot(d, d));
+        if (sqrt(dot(c, c)) > 1e-12 || sqrt(dot(e, e)) > 1e-12 * scale)
+            return 0;
+    }
+    memcpy(origin, src[0].centre, sizeof(double) * 3);
+    memcpy(axis, src[0].axis, sizeof(double) * 3);
+    return 1;
+}
+
+/* ---- Taylor coefficients on the axis ------------------------------------------------------- */
+
+#define TAYLOR_MAX 127
+
+/* f_m for m = 0..order: the Taylor coefficients of (r^2 + (u + s)^2)^(-3/2) in s, that is
+ * rho^(-3-m) C_m^(3/2)(-u/rho) with rho^2 = r^2 + u^2 (Gegenbauer's generating function). */
+static void inverse_cube_taylor(double r, double u, int order, double *f)
+{
+    double rho = hypot(r, u), x = -u / rho, inv = 1.0 / rho;
+    double c0 = 1.0, c1 = 3.0 * x, scale = inv * inv * inv;
+    f[0] = scale * c0;
+    if (order >= 1)
+        f[1] = scale * inv * c1;
+    scale *= inv;
+    for (int m = 2; m <= order; m++) {
+        double c2 = (2.0 * x * (m + 0.5) * c1 - (m + 1.0) * c0) / m;
+        scale *= inv;
+        f[m] = scale * c2;
+        c0 = c1;
+        c1 = c2;
+    }
+}
+
+struct taylor_ctx {
+    double u_plus, u_minus; /* from the coil's two end planes to the expansion point */
+    int order;
+};
+
+/* A sheet of radius r, unit surface current: B_z = (mu0/2) [g(z + h) - g(z - h)] with
+ * g(u) = u / sqrt(r^2 + u^2), whose Taylor coefficients are g_0 = g(u) and
+ * g_n = r^2 f_(n-1) / n. */
+static void sheet_taylor(double r, void *ctx, double *out)
+{
+    const struct taylor_ctx *tc = ctx;
+    double fp[TAYLOR_MAX + 1], fm[TAYLOR_MAX + 1];
+    inverse_cube_taylor(r, tc->u_plus, tc->order, fp);
+    inverse_cube_taylor(r, tc->u_minus, tc->order, fm);
+    out[0] = 0.5 * FELDS_MU0 *
+             (tc->u_plus / hypot(r, tc->u_plus) - tc->u_minus / hypot(r, tc->u_minus));
+    for (int k = 1; k <= tc->order; k++)
+        out[k] = 0.5 * FELDS_MU0 * r * r * (fp[k - 1] - fm[k - 1]) / k;
+}
+
+int felds_axial_taylor(const struct felds_source *src, int n, const double p[3], int order,
+                       double *t)
+{
+    double origin[3], axis[3];
+    if (order < 0 || order > TAYLOR_MAX || !felds_sources_coaxial(src, n, origin, axis))
+        return FELDS_ERR_INVALID;
+    memset(t, 0, sizeof(double) * (size_t)(order + 1));
+    for (int i = 0; i < n; i++) {
+        double z, e[3], rho = local(&src[i], p, &z, e);
+        if (rho > 1e-12 * (1.0 + fabs(z)))
+            return FELDS_ERR_INVALID;
+        const struct felds_source *s = &src[i];
+        /* a source facing the other way: B_axis(s) = -B_local(z - s) */
+        double sign = dot(s->axis, axis) > 0 ? 1.0 : -1.0, flip = sign;
+        double local_t[TAYLOR_MAX + 1] = {0};
+        if (s->kind == FELDS_SOURCE_LOOP) {
+            inverse_cube_taylor(s->radius, z, order, local_t);
+            for (int k = 0; k <= order; k++, flip *= sign)
+                t[k] += flip * 0.5 * FELDS_MU0 * s->current * s->radius * s->radius *
+                        local_t[k];
+            continue;
+        }
+        double h = 0.5 * s->length, j = s->turns * s->current / ((s->r_outer - s->r_inner) *
+                                                                  s->length);
+        struct taylor_ctx tc = {z + h, z - h, order};
+        struct radial rd = {{I * fabs(z + h), I * fabs(z - h)}, 0.0, 0, sheet_taylor, &tc,
+                            order + 1};
+        radial_panel(&rd, s->r_inner, s->r_outer, 0, local_t);
+        for (int k = 0; k <= order; k++, flip *= sign)
+            t[k] += flip * j * local_t[k];
+    }
+    return FELDS_OK;
 }

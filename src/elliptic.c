@@ -1,0 +1,59 @@
+/* felds — Bulirsch's cel. */
+#include "felds/elliptic.h"
+
+#include <math.h>
+
+#define HALF_PI 1.57079632679489661923
+/* Gauss's transformation converges quadratically: once two successive means agree to
+ * sqrt(epsilon), the result is exact to epsilon. */
+#define CEL_TOLERANCE 1.5e-8
+
+/* The iteration proper, from a state (a, b, p, em, e, g). */
+static double iterate(double qc, double a, double b, double p, double em, double e, double g)
+{
+    while (fabs(g - qc) > g * CEL_TOLERANCE) {
+        qc = 2.0 * sqrt(e);
+        e = qc * em;
+        double f = a;
+        a += b / p;
+        g = e / p;
+        b = 2.0 * (b + f * g);
+        p += g;
+        g = em;
+        em += qc;
+    }
+    return HALF_PI * (b + a * em) / (em * (em + p));
+}
+
+double felds_cel(double kc, double p, double c, double s)
+{
+    if (kc == 0.0)
+        return NAN;
+    double qc = fabs(kc), a = c, b = s, e = qc, em = 1.0;
+    if (p > 0.0) {
+        p = sqrt(p);
+        b /= p;
+    } else {
+        double f = qc * qc, q = 1.0 - f, g = 1.0 - p;
+        f -= p;
+        q *= b - a * p;
+        p = sqrt(f / g);
+        a = (a - b) / g;
+        b = -q / (g * g * p) + a * p;
+    }
+    /* first step, then the common iteration */
+    double f = a;
+    a += b / p;
+    double g = e / p;
+    b = 2.0 * (b + f * g);
+    p += g;
+    g = em;
+    em += qc;
+    return iterate(qc, a, b, p, em, e, g);
+}
+
+double felds_cel_continued(double kc, double c1, double s1)
+{
+    double qc = fabs(kc);
+    return iterate(qc, c1, s1, 1.0 + qc, 1.0 + qc, qc, 1.0);
+}
