@@ -1,0 +1,238 @@
+/* felds — forces on iron spheres and active dipoles. */
+#include "felds/probe.h"
+#include "felds/constants.h"
+#include "felds/quadrature.h"
+
+#include <gsl/gsl_sf_legendre.h>
+#include <math.h>
+#include <string.h>
+
+#define LMAX_AXIS 120 /* the axial series is cheap: sum far */
+#define LMAX_OFF 60   /* the projection costs (L+1)(2L+2) field evaluations */
+#define SERIES_TOL 1e-14
+
+double felds_sphere_response(const struct felds_sphere *s, int l)
+{
+    double mu = s->mu_r, beta = s->shell > 0 ? (s->radius - s->shell) / s->radius : 0.0;
+    double bl = pow(beta, 2 * l + 1);
+    double a = l * mu + l + 1.0, b = (l + 1.0) * mu + l;
+    return l * (mu - 1.0) * b * (1.0 - bl) / (a * b - l * (l + 1.0) * (mu - 1.0) * (mu - 1.0) * bl);
+}
+
+double felds_sphere_iron_field(const struct felds_sphere *s, double h0)
+{
+    double mu = s->mu_r, beta = s->shell > 0 ? (s->radius - s->shell) / s->radius : 0.0;
+    double b3 = beta * beta * beta;
+    /* the shell's potential (B r + C / r^2) cos(theta), C = B (mu - 1) Ri^3 / (2 mu + 1) */
+    double coef = 3.0 * h0 / ((mu + 2.0) - 2.0 * (mu - 1.0) * (mu - 1.0) * b3 / (2.0 * mu + 1.0));
+    double hmax = beta > 0 ? coef * 3.0 * mu / (2.0 * mu + 1.0) : coef;
+    return FELDS_MU0 * mu * fabs(hmax);
+}
+
+static double norm3(const double v[3])
+{
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+/* The degree that makes (R/d)^(2L) < SERIES_TOL, within [2, lmax]. */
+static int series_order(double ratio, int lmax)
+{
+    int l = (int)ceil(log(SERIES_TOL) / (2.0 * log(ratio))) + 1;
+    return l < 2 ? 2 : (l > lmax ? lmax : l);
+}
+
+/* On the axis: c_l = -h_(l-1)/l with h the Taylor coefficients of H_axis, and
+ * F = 4 pi mu0 sum (l+1) K_l R^(2l+1) c_l c_(l+1) along the axis. */
+static int axial_force(const struct felds_source *src, int n, const struct felds_sphere *s,
+                       const double c[3], const double axis[3], int order, double f[3])
+{
+    double t[LMAX_AXIS + 2];
+    int st = felds_axial_taylor(src, n, c, order, t);
+    if (st != FELDS_OK)
+        return st;
+    double sum = 0.0, rpow = s->radius * s->radius * s->radius;
+    for (int l = 1; l < order; l++) {
+        double cl = -t[l - 1] / (FELDS_MU0 * l), cl1 = -t[l] / (FELDS_MU0 * (l + 1));
+        sum += (l + 1) * felds_sphere_response(s, l) * rpow * cl * cl1;
+        rpow *= s->radius * s->radius;
+    }
+    for (int k = 0; k < 3; k++)
+        f[k] = 4.0 * FELDS_PI * FELDS_MU0 * sum * axis[k];
+    return FELDS_OK;
+}
+
+/* Anywhere: with A_lm = ∫ H_r Y_lm and P_k,lm = ∫ H_k Y_lm over the unit sphere (field
+ * sampled on the sphere's surface, real orthonormal Y_lm), the energy's gradient is
+ * F_k = mu0 R^2 sum_l (2l+1)/l K_l sum_m A_lm P_k,lm. Gauss–Legendre in cos(theta) with
+ * L+1 nodes and 2L+2 angles in phi integrate the products exactly up to degree 2L+1, so the
+ * aliasing error is of the truncation's order. */
+static void projected_force(const struct felds_source *src, int n, const struct felds_sphere *s,
+                            const double c[3], int order, double f[3])
+{
+    int nt = order + 1, np = 2 * order + 2;
+    double xt[LMAX_OFF + 1], wt[LMAX_OFF + 1];
+    felds_gauss_legendre(nt, xt, wt);
+    /* Fourier coefficients in phi of H_r, H_x, H_y, H_z on each ring, m = 0..order */
+    static _Thread_local double fc[4][LMAX_OFF + 1], fs[4][LMAX_OFF + 1];
+    static _Thread_local double acc_c[4][(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2];
+    static _Thread_local double acc_s[4][(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2];
+    memset(acc_c, 0, sizeof acc_c);
+    memset(acc_s, 0, sizeof acc_s);
+    /* GSL wants room for its own square-root table too: gsl_sf_legendre_array_n(L) */
+    double ylm[(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2 + 2 * LMAX_OFF + 4];
+    for (int i = 0; i < nt; i++) {
+        double ct = xt[i], st = sqrt(fmax(0.0, 1.0 - ct * ct));
+        memset(fc, 0, sizeof fc);
+        memset(fs, 0, sizeof fs);
+        for (int j = 0; j < np; j++) {
+            double phi = 2.0 * FELDS_PI * j / np, cp = cos(phi), sp = sin(phi);
+            double u[3] = {st * cp, st * sp, ct}, p[3], b[3];
+            for (int k = 0; k < 3; k++)
+                p[k] = c[k] + s->radius * u[k];
+            felds_field(src, n, p, b);
+            double h[4] = {(b[0] * u[0] + b[1] * u[1] + b[2] * u[2]) / FELDS_MU0,
+                           b[0] / FELDS_MU0, b[1] / FELDS_MU0, b[2] / FELDS_MU0};
+            for (int m = 0; m <= order; m++) {
+                double cm = cos(m * phi), sm = sin(m * phi);
+                for (int q = 0; q < 4; q++)
+                    fc[q][m] += h[q] * cm, fs[q][m] += h[q] * sm;
+            }
+        }
+        gsl_sf_legendre_array_e(GSL_SF_LEGENDRE_SPHARM, (size_t)order, ct, -1.0, ylm);
+        double w = wt[i] * 2.0 * FELDS_PI / np;
+        for (int l = 0; l <= order; l++)
+            for (int m = 0; m <= l; m++) {
+                size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
+                double y = ylm[idx] * (m > 0 ? sqrt(2.0) : 1.0) * w;
+                for (int q = 0; q < 4; q++) {
+                    acc_c[q][idx] += y * fc[q][m];
+                    acc_s[q][idx] += y * fs[q][m];
+                }
+            }
+    }
+    f[0] = f[1] = f[2] = 0.0;
+    for (int l = 1; l <= order; l++) {
+        double kl = (2.0 * l + 1.0) / l * felds_sphere_response(s, l);
+        for (int m = 0; m <= l; m++) {
+            size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
+            for (int k = 0; k < 3; k++)
+                f[k] += kl * (acc_c[0][idx] * acc_c[k + 1][idx] +
+                              acc_s[0][idx] * acc_s[k + 1][idx]);
+        }
+    }
+    for (int k = 0; k < 3; k++)
+        f[k] *= FELDS_MU0 * s->radius * s->radius;
+}
+
+void felds_field_gradient(const struct felds_source *src, int n, const double p[3],
+                          double jacobian[3][3])
+{
+    double d = felds_source_distance(src, n, p);
+    double h = 1e-3 * (isfinite(d) && d > 0 ? d : 1.0);
+    for (int j = 0; j < 3; j++) {
+        double b[4][3], q[3];
+        static const double steps[4] = {-2, -1, 1, 2};
+        for (int s = 0; s < 4; s++) {
+            memcpy(q, p, sizeof q);
+            q[j] += steps[s] * h;
+            felds_field(src, n, q, b[s]);
+        }
+        for (int i = 0; i < 3; i++)
+            jacobian[i][j] = (b[0][i] - 8.0 * b[1][i] + 8.0 * b[2][i] - b[3][i]) / (12.0 * h);
+    }
+}
+
+/* grad |B| = J^T B / |B| and grad(B^2) = 2 J^T B. */
+static void gradient_of_magnitude(double jac[3][3], const double b[3], double g[3])
+{
+    double nb = norm3(b);
+    for (int j = 0; j < 3; j++)
+        g[j] = nb > 0 ? (jac[0][j] * b[0] + jac[1][j] * b[1] + jac[2][j] * b[2]) / nb : 0.0;
+}
+
+static double sphere_volume(const struct felds_sphere *s)
+{
+    double ri = s->radius - s->shell;
+    return 4.0 / 3.0 * FELDS_PI *
+           (s->radius * s->radius * s->radius - (s->shell > 0 ? ri * ri * ri : 0.0));
+}
+
+int felds_sphere_force(const struct felds_source *src, int n, const struct felds_sphere *s,
+                       const double c[3], enum felds_force_model model,
+                       struct felds_force_result *out, struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (!(s->radius > 0) || !(s->shell >= 0) || s->shell >= s->radius || !(s->mu_r >= 1))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "a sphere needs radius > 0, 0 <= shell < radius, mu_r >= 1");
+    double d = felds_source_distance(src, n, c);
+    if (!(d > s->radius))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the sphere (radius %g m) reaches a winding %g m from its "
+                               "centre: the multipole expansion does not converge there",
+                               s->radius, d);
+    double b[3], jac[3][3], g[3];
+    felds_field(src, n, c, b);
+    out->iron_field = felds_sphere_iron_field(s, norm3(b) / FELDS_MU0);
+    out->saturated = s->saturation > 0 && out->iron_field > s->saturation;
+    if (out->saturated || model == FELDS_FORCE_DIPOLE) {
+        felds_field_gradient(src, n, c, jac);
+        gradient_of_magnitude(jac, b, g);
+    }
+    double ratio = s->radius / d, origin[3], axis[3];
+    if (out->saturated) {
+        /* a saturated sphere acts as a dipole of fixed size along the field */
+        double m = s->saturation / FELDS_MU0 * sphere_volume(s);
+        for (int k = 0; k < 3; k++)
+            out->force[k] = m * g[k];
+        out->order = 1;
+        out->truncation = ratio * ratio;
+        return FELDS_OK;
+    }
+    if (model == FELDS_FORCE_DIPOLE) {
+        double chi_v = 3.0 * felds_sphere_response(s, 1) * 4.0 / 3.0 * FELDS_PI *
+                       s->radius * s->radius * s->radius;
+        double nb = norm3(b);
+        for (int k = 0; k < 3; k++)
+            out->force[k] = chi_v * nb * g[k] / FELDS_MU0; /* V chi grad(B^2)/(2 mu0) */
+        out->order = 1;
+        out->truncation = ratio * ratio;
+        return FELDS_OK;
+    }
+    if (felds_sources_coaxial(src, n, origin, axis)) {
+        out->order = series_order(ratio, LMAX_AXIS);
+        if (axial_force(src, n, s, c, axis, out->order, out->force) == FELDS_OK) {
+            out->on_axis = 1;
+            out->truncation = pow(ratio, 2 * out->order);
+            return FELDS_OK;
+        }
+    }
+    out->order = series_order(ratio, LMAX_OFF);
+    out->truncation = pow(ratio, 2 * out->order);
+    projected_force(src, n, s, c, out->order, out->force);
+    return FELDS_OK;
+}
+
+int felds_dipole_force(const struct felds_source *src, int n, const double moment[3],
+                       int aligned, const double p[3], double force[3], double torque[3],
+                       struct felds_error *err)
+{
+    if (!(felds_source_distance(src, n, p) > 0))
+        return felds_error_set(err, FELDS_ERR_RANGE, "the dipole sits on a current");
+    double b[3], jac[3][3];
+    felds_field(src, n, p, b);
+    felds_field_gradient(src, n, p, jac);
+    if (aligned) {
+        double g[3], m = norm3(moment);
+        gradient_of_magnitude(jac, b, g);
+        for (int k = 0; k < 3; k++)
+            force[k] = m * g[k], torque[k] = 0.0;
+        return FELDS_OK;
+    }
+    for (int j = 0; j < 3; j++)
+        force[j] = moment[0] * jac[0][j] + moment[1] * jac[1][j] + moment[2] * jac[2][j];
+    torque[0] = moment[1] * b[2] - moment[2] * b[1];
+    torque[1] = moment[2] * b[0] - moment[0] * b[2];
+    torque[2] = moment[0] * b[1] - moment[1] * b[0];
+    return FELDS_OK;
+}
