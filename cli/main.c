@@ -8,6 +8,8 @@ static const struct cli_command *const commands[] = {
     &cli_demo_command,
     &cli_config_command,
     &cli_coil_command,
+    &cli_field_command,
+    &cli_force_command,
 };
 #define NCOMMANDS (int)(sizeof commands / sizeof commands[0])
 

@@ -77,6 +77,7 @@ static const struct field fields[] = {
     Q("probe.mass", probe.mass, "kg", "g", F_POSITIVE, 0),
     Q("probe.mu_r", probe.mu_r, "", "", F_POSITIVE | F_DEFAULT, 1000.0),
     Q("probe.moment", probe.moment, "A m^2", "A m^2", F_POSITIVE, 0),
+    Q("probe.saturation", probe.saturation, "T", "T", F_POSITIVE | F_DEFAULT, 2.0),
     Q("gun.distance", gun.distance, "m", "cm", F_POSITIVE, 0),
     Q("gun.compression", gun.compression, "m", "mm", F_NONNEG, 0),
     Q("gun.misalignment", gun.misalignment, "rad", "deg", F_DEFAULT, 0.0),

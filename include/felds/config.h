@@ -65,6 +65,7 @@ struct felds_probe {
     double mass;   /* kg */
     double mu_r;   /* relative permeability of the iron */
     double moment; /* A m^2, dipole probes only; NaN otherwise */
+    double saturation; /* T, saturation polarisation of the iron */
 };
 
 struct felds_spring {

@@ -10,9 +10,13 @@
 #include "felds/coil.h"
 #include "felds/config.h"
 #include "felds/constants.h"
+#include "felds/elliptic.h"
 #include "felds/field.h"
+#include "felds/magnet.h"
 #include "felds/output.h"
 #include "felds/plot.h"
+#include "felds/probe.h"
+#include "felds/quadrature.h"
 #include "felds/status.h"
 #include "felds/units.h"
 

@@ -1,0 +1,392 @@
+#define _POSIX_C_SOURCE 200809L
+/* felds CLI — `felds field` and `felds force`: fields of loops and coils, and forces on the
+ * probe, at given points. */
+#include "cli.h"
+#include "json.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int run_field(int argc, char **argv);
+static int run_force(int argc, char **argv);
+
+#define SOURCE_HELP                                                                            \
+    "source (default: the magnet coil of FILE or of the built-in experiment, pole face at\n"  \
+    "z = 0, winding at -length <= z <= 0):\n"                                                \
+    "  --loop RADIUS            a circular loop in the plane z = 0, centred at the origin\n"  \
+    "  --coil R_IN,R_OUT,LENGTH a thick coil centred at the origin, axis z\n"                 \
+    "  --turns N                the coil's turns (default 1)\n"                               \
+    "  --current I              current per turn (required with --loop or --coil)\n"         \
+    "  --at X,Y,Z               a point (repeatable; components take units: 0,0,5cm)\n"      \
+    "  --set key=value          override an experiment value; repeatable\n"                  \
+    "  --json                   print one JSON object, SI units\n"
+
+static const char field_help[] =
+    "usage: felds field [FILE] [--loop R | --coil A,B,L --turns N] [--current I] --at X,Y,Z ...\n"
+    "                   [--json]\n\n"
+    "The magnetic field B (T) and H (A/m) at the given points, exact (docs/magnetics.md).\n\n"
+    SOURCE_HELP
+    "\nJSON: {\"points\":[{\"at\":[x,y,z],\"B\":[Bx,By,Bz],\"H\":[Hx,Hy,Hz]}, ...]}\n";
+
+static const char force_help[] =
+    "usage: felds force [FILE] [source] [probe] [--model multipole|dipole] --at X,Y,Z ... [--json]\n\n"
+    "The force (N) on the probe centred at each point: an iron sphere's exact linear force\n"
+    "from the multipole expansion of the field about its centre (default), the thesis's\n"
+    "point-dipole model (--model dipole), or an active dipole's force and torque.\n"
+    "A point where the sphere reaches a winding is refused (exit 2): the expansion does not\n"
+    "converge there.\n\n" SOURCE_HELP
+    "\nprobe (default: the probe of FILE or of the built-in experiment):\n"
+    "  --sphere RADIUS          a soft-iron sphere\n"
+    "  --shell T                its shell thickness (default 0: solid)\n"
+    "  --mu-r MU                its relative permeability (default 1000)\n"
+    "  --saturation JS          its saturation polarisation (default 2 T)\n"
+    "  --dipole M               an active dipole of moment M (A m^2), aligned with the field\n"
+    "  --moment-axis X,Y,Z      fix the dipole's direction instead (adds the torque)\n"
+    "  --model multipole|dipole force model for the sphere (default multipole)\n"
+    "\nJSON: {\"points\":[{\"at\":[...],\"F\":[Fx,Fy,Fz],\"saturated\":false,\"order\":L}, ...]}\n"
+    "(\"torque\":[...] instead of saturated/order for a dipole probe)\n";
+
+const struct cli_command cli_field_command = {"field", run_field,
+                                              "magnetic field of a loop, coil or magnet",
+                                              field_help};
+const struct cli_command cli_force_command = {"force", run_force,
+                                              "force on the probe (iron sphere or dipole)",
+                                              force_help};
+
+enum {
+    OPT_LOOP = OPT_FIRST_COMMAND_OPTION,
+    OPT_COIL,
+    OPT_TURNS,
+    OPT_CURRENT,
+    OPT_AT,
+    OPT_SPHERE,
+    OPT_SHELL,
+    OPT_MU,
+    OPT_SATURATION,
+    OPT_DIPOLE,
+    OPT_AXIS,
+    OPT_MODEL
+};
+
+struct magnet_args {
+    struct cli_common co;
+    const struct cli_command *cmd;
+    const char *file, *loop, *coil, *turns, *current;
+    const char *sphere, *shell, *mu, *saturation, *dipole, *axis, *model;
+    double (*at)[3];
+    int nat;
+};
+
+/* Parses "X,Y,Z" (each a length) into v. */
+static int parse_triple(const char *name, const char *text, const char *unit, double v[3])
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", text);
+    char *save = NULL, *part = strtok_r(buf, ",", &save);
+    for (int k = 0; k < 3; k++, part = strtok_r(NULL, ",", &save)) {
+        if (!part) {
+            fprintf(stderr, "felds: error: --%s: expected X,Y,Z, got '%s'\n", name, text);
+            return 2;
+        }
+        if (cli_quantity(name, part, unit, &v[k]))
+            return 2;
+    }
+    if (part) {
+        fprintf(stderr, "felds: error: --%s: expected three components, got '%s'\n", name,
+                text);
+        return 2;
+    }
+    return 0;
+}
+
+static int parse(int argc, char **argv, struct magnet_args *a)
+{
+    static const struct option options[] = {
+        {"loop", required_argument, NULL, OPT_LOOP},
+        {"coil", required_argument, NULL, OPT_COIL},
+        {"turns", required_argument, NULL, OPT_TURNS},
+        {"current", required_argument, NULL, OPT_CURRENT},
+        {"at", required_argument, NULL, OPT_AT},
+        {"sphere", required_argument, NULL, OPT_SPHERE},
+        {"shell", required_argument, NULL, OPT_SHELL},
+        {"mu-r", required_argument, NULL, OPT_MU},
+        {"saturation", required_argument, NULL, OPT_SATURATION},
+        {"dipole", required_argument, NULL, OPT_DIPOLE},
+        {"moment-axis", required_argument, NULL, OPT_AXIS},
+        {"model", required_argument, NULL, OPT_MODEL},
+        CLI_COMMON_OPTIONS,
+        {0, 0, 0, 0}};
+    int c, code;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
+        if (c == '?')
+            return cli_bad_option(a->cmd, argv);
+        if (cli_common_option(&a->co, c, optarg, a->cmd, &code)) {
+            if (code >= 0)
+                return code;
+            continue;
+        }
+        int probe_option = c >= OPT_SPHERE;
+        if (probe_option && a->cmd != &cli_force_command)
+            return cli_usage(a->cmd, "option '%s' belongs to felds force", argv[optind - 1]);
+        switch (c) {
+        case OPT_LOOP: a->loop = optarg; break;
+        case OPT_COIL: a->coil = optarg; break;
+        case OPT_TURNS: a->turns = optarg; break;
+        case OPT_CURRENT: a->current = optarg; break;
+        case OPT_SPHERE: a->sphere = optarg; break;
+        case OPT_SHELL: a->shell = optarg; break;
+        case OPT_MU: a->mu = optarg; break;
+        case OPT_SATURATION: a->saturation = optarg; break;
+        case OPT_DIPOLE: a->dipole = optarg; break;
+        case OPT_AXIS: a->axis = optarg; break;
+        case OPT_MODEL: a->model = optarg; break;
+        case OPT_AT: {
+            double(*grown)[3] = realloc(a->at, sizeof *a->at * (size_t)(a->nat + 1));
+            if (!grown)
+                return cli_usage(NULL, "out of memory");
+            a->at = grown;
+            if (parse_triple("at", optarg, "m", a->at[a->nat]))
+                return 2;
+            a->nat++;
+            break;
+        }
+        }
+    }
+    if (optind < argc)
+        a->file = argv[optind++];
+    if (optind < argc)
+        return cli_usage(a->cmd, "unexpected argument '%s'", argv[optind]);
+    if (a->nat == 0)
+        return cli_usage(a->cmd, "give at least one point with --at X,Y,Z");
+    if (a->loop && a->coil)
+        return cli_usage(a->cmd, "give --loop or --coil, not both");
+    if (a->sphere && a->dipole)
+        return cli_usage(a->cmd, "give --sphere or --dipole, not both");
+    return -1;
+}
+
+/* The source from --loop/--coil, or the experiment's magnet. */
+static int make_source(const struct magnet_args *a, const struct felds_config *cfg,
+                       struct felds_source *src)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (!a->loop && !a->coil) {
+        double current;
+        if (a->turns || a->current)
+            return cli_usage(a->cmd, "--turns and --current go with --loop or --coil");
+        return felds_magnet_source(cfg, src, &current, &err) == FELDS_OK ? 0 : cli_report(&err);
+    }
+    double current, turns = 1;
+    if (!a->current)
+        return cli_usage(a->cmd, "--current is required with --loop or --coil");
+    if (cli_quantity("current", a->current, "A", &current))
+        return 2;
+    if (a->turns) {
+        int n;
+        if (cli_count("turns", a->turns, &n))
+            return 2;
+        turns = n;
+    }
+    if (a->loop) {
+        double r;
+        if (cli_quantity("loop", a->loop, "m", &r))
+            return 2;
+        felds_source_loop(src, r, current * turns);
+    } else {
+        double g[3];
+        if (parse_triple("coil", a->coil, "m", g))
+            return 2;
+        felds_source_coil(src, g[0], g[1], g[2], turns, current);
+    }
+    if (felds_source_check(src, &err) != FELDS_OK) {
+        felds_error_locate(&err, NULL, 0, a->loop ? "--loop" : "--coil");
+        return cli_report(&err);
+    }
+    return 0;
+}
+
+static int prepare(int argc, char **argv, struct magnet_args *a, struct felds_config *cfg,
+                   struct felds_source *src)
+{
+    int code = parse(argc, argv, a);
+    if (code >= 0)
+        return code;
+    if ((code = cli_load_experiment(a->file, &a->co, cfg)) != 0)
+        return code;
+    return make_source(a, cfg, src);
+}
+
+static int run_field(int argc, char **argv)
+{
+    struct magnet_args a = {.cmd = &cli_field_command};
+    struct felds_config cfg;
+    struct felds_source src;
+    int code = prepare(argc, argv, &a, &cfg, &src);
+    if (code >= 0 && code != 0) {
+        free(a.at);
+        return code;
+    }
+    struct json j;
+    json_init(&j, stdout);
+    if (a.co.json) {
+        json_object_begin(&j, NULL);
+        json_array_begin(&j, "points");
+    } else {
+        printf("%12s %12s %12s %14s %14s %14s\n", "x (m)", "y (m)", "z (m)", "Bx (T)", "By (T)",
+               "Bz (T)");
+    }
+    for (int i = 0; i < a.nat; i++) {
+        double b[3], h[3];
+        felds_field(&src, 1, a.at[i], b);
+        for (int k = 0; k < 3; k++)
+            h[k] = b[k] / FELDS_MU0;
+        if (a.co.json) {
+            json_object_begin(&j, NULL);
+            json_numbers(&j, "at", a.at[i], 3);
+            json_numbers(&j, "B", b, 3);
+            json_numbers(&j, "H", h, 3);
+            json_object_end(&j);
+        } else {
+            printf("%12.6g %12.6g %12.6g %14.7g %14.7g %14.7g\n", a.at[i][0], a.at[i][1],
+                   a.at[i][2], b[0], b[1], b[2]);
+        }
+    }
+    if (a.co.json) {
+        json_array_end(&j);
+        json_object_end(&j);
+    }
+    free(a.at);
+    return 0;
+}
+
+/* The probe from the options, else from the experiment. */
+static int make_probe(const struct magnet_args *a, const struct felds_config *cfg,
+                      struct felds_sphere *sphere, double moment[3], int *dipole, int *aligned)
+{
+    *dipole = a->dipole != NULL || (!a->sphere && cfg->probe.model == FELDS_PROBE_DIPOLE);
+    *aligned = !a->axis;
+    if (*dipole) {
+        double m = cfg->probe.moment, axis[3] = {0, 0, 1};
+        if (a->dipole && cli_quantity("dipole", a->dipole, "A m^2", &m))
+            return 2;
+        if (a->axis && parse_triple("moment-axis", a->axis, "", axis))
+            return 2;
+        double n = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+        if (!(n > 0))
+            return cli_usage(a->cmd, "--moment-axis must not be zero");
+        for (int k = 0; k < 3; k++)
+            moment[k] = m * axis[k] / n;
+        return 0;
+    }
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_probe_sphere(cfg, sphere, &err) != FELDS_OK && !a->sphere)
+        return cli_report(&err);
+    if (a->sphere) {
+        sphere->shell = 0;
+        sphere->mu_r = 1000;
+        sphere->saturation = 2.0;
+        if (cli_quantity("sphere", a->sphere, "m", &sphere->radius))
+            return 2;
+    }
+    if ((a->shell && cli_quantity("shell", a->shell, "m", &sphere->shell)) ||
+        (a->mu && cli_quantity("mu-r", a->mu, "", &sphere->mu_r)) ||
+        (a->saturation && cli_quantity("saturation", a->saturation, "T", &sphere->saturation)))
+        return 2;
+    if (!(sphere->radius > 0) || !(sphere->shell >= 0) || sphere->shell >= sphere->radius)
+        return cli_usage(a->cmd, "the sphere needs a radius > 0 and 0 <= shell < radius");
+    if (!(sphere->mu_r >= 1))
+        return cli_usage(a->cmd, "--mu-r must be >= 1 for soft iron");
+    return 0;
+}
+
+static void point_json(struct json *j, const double at[3], const double f[3],
+                       const struct felds_force_result *r, const double torque[3])
+{
+    json_object_begin(j, NULL);
+    json_numbers(j, "at", at, 3);
+    json_numbers(j, "F", f, 3);
+    if (torque) {
+        json_numbers(j, "torque", torque, 3);
+    } else {
+        json_bool(j, "saturated", r->saturated);
+        json_int(j, "order", r->order);
+        json_number(j, "iron_field", r->iron_field);
+    }
+    json_object_end(j);
+}
+
+static int run_force(int argc, char **argv)
+{
+    struct magnet_args a = {.cmd = &cli_force_command};
+    struct felds_config cfg;
+    struct felds_source src;
+    struct felds_sphere sphere = {0};
+    double moment[3];
+    int dipole, aligned, code = prepare(argc, argv, &a, &cfg, &src);
+    if (code == -1 || code == 0)
+        code = make_probe(&a, &cfg, &sphere, moment, &dipole, &aligned);
+    enum felds_force_model model = FELDS_FORCE_MULTIPOLE;
+    if (code == 0 && a.model) {
+        if (strcmp(a.model, "dipole") == 0)
+            model = FELDS_FORCE_DIPOLE;
+        else if (strcmp(a.model, "multipole") != 0)
+            code = cli_usage(a.cmd, "--model must be multipole or dipole, not '%s'", a.model);
+    }
+    if (code != 0) {
+        free(a.at);
+        return code;
+    }
+    /* all points are computed before anything is printed: one bad point, one message */
+    double(*f)[3] = calloc((size_t)a.nat, sizeof *f), (*tq)[3] = calloc((size_t)a.nat, sizeof *tq);
+    struct felds_force_result *res = calloc((size_t)a.nat, sizeof *res);
+    struct felds_error err;
+    felds_error_clear(&err);
+    for (int i = 0; f && tq && res && i < a.nat && code == 0; i++) {
+        int st = dipole ? felds_dipole_force(&src, 1, moment, aligned, a.at[i], f[i], tq[i], &err)
+                        : felds_sphere_force(&src, 1, &sphere, a.at[i], model, &res[i], &err);
+        if (st != FELDS_OK) {
+            char where[128];
+            snprintf(where, sizeof where, "--at %g,%g,%g", a.at[i][0], a.at[i][1], a.at[i][2]);
+            felds_error_locate(&err, NULL, 0, where);
+            code = cli_report(&err);
+        } else if (!dipole) {
+            memcpy(f[i], res[i].force, sizeof f[i]);
+        }
+    }
+    if (!f || !tq || !res)
+        code = cli_usage(NULL, "out of memory");
+    if (code == 0) {
+        struct json j;
+        json_init(&j, stdout);
+        if (a.co.json) {
+            json_object_begin(&j, NULL);
+            json_array_begin(&j, "points");
+        } else {
+            printf("%12s %12s %12s %14s %14s %14s %s\n", "x (m)", "y (m)", "z (m)", "Fx (N)",
+                   "Fy (N)", "Fz (N)", dipole ? "" : "saturated");
+        }
+        for (int i = 0; i < a.nat; i++) {
+            if (a.co.json)
+                point_json(&j, a.at[i], f[i], &res[i], dipole ? tq[i] : NULL);
+            else
+                printf("%12.6g %12.6g %12.6g %14.7g %14.7g %14.7g %s\n", a.at[i][0], a.at[i][1],
+                       a.at[i][2], f[i][0], f[i][1], f[i][2],
+                       dipole ? "" : (res[i].saturated ? "yes" : "no"));
+        }
+        if (a.co.json) {
+            json_array_end(&j);
+            json_object_end(&j);
+        }
+    }
+    free(f);
+    free(tq);
+    free(res);
+    free(a.at);
+    return code;
+}

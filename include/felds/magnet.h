@@ -1,0 +1,26 @@
+/* felds — the experiment's magnet and probe as field sources and a force model.
+ *
+ * In the experiment frame the magnet's pole face is z = 0 and its axis the z axis: a
+ * `magnet.model: coil` winding fills -length <= z <= 0 (its centre at z = -length/2). The coil
+ * current is magnet.supply.current when set, else the voltage over the designed coil's
+ * resistance. Plain data out; nothing allocated.
+ */
+#ifndef FELDS_MAGNET_H
+#define FELDS_MAGNET_H
+
+#include "felds/config.h"
+#include "felds/field.h"
+#include "felds/probe.h"
+
+/* The coil of a finished experiment as a placed source; *current gets the current used (A).
+ * FELDS_ERR_INVALID for magnet models felds cannot yet turn into sources (pot-core needs
+ * the FEM solver; table magnets are force tables, not sources). */
+int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out,
+                        double *current, struct felds_error *err);
+
+/* The probe of a finished experiment as a sphere (probe.model: sphere).
+ * FELDS_ERR_INVALID for a dipole probe. */
+int felds_probe_sphere(const struct felds_config *cfg, struct felds_sphere *out,
+                       struct felds_error *err);
+
+#endif
