@@ -349,7 +349,7 @@ static int run_force(int argc, char **argv)
     felds_error_clear(&err);
     for (int i = 0; f && tq && res && i < a.nat && code == 0; i++) {
         int st = dipole ? felds_dipole_force(&src, 1, moment, aligned, a.at[i], f[i], tq[i], &err)
-                        : felds_sphere_force(&src, 1, &sphere, a.at[i], model, &res[i], &err);
+                        : felds_sphere_force(&src, 1, &sphere, a.at[i], model, 0, &res[i], &err);
         if (st != FELDS_OK) {
             char where[128];
             snprintf(where, sizeof where, "--at %g,%g,%g", a.at[i][0], a.at[i][1], a.at[i][2]);

@@ -9,7 +9,6 @@
 
 #define LMAX_AXIS 120 /* the axial series is cheap: sum far */
 #define LMAX_OFF 60   /* the projection costs (L+1)(2L+2) field evaluations */
-#define SERIES_TOL 1e-14
 
 double felds_sphere_response(const struct felds_sphere *s, int l)
 {
@@ -34,10 +33,10 @@ static double norm3(const double v[3])
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-/* The degree that makes (R/d)^(2L) < SERIES_TOL, within [2, lmax]. */
-static int series_order(double ratio, int lmax)
+/* The degree that makes (R/d)^(2L) < tol, within [2, lmax]. */
+static int series_order(double ratio, double tol, int lmax)
 {
-    int l = (int)ceil(log(SERIES_TOL) / (2.0 * log(ratio))) + 1;
+    int l = (int)ceil(log(tol) / (2.0 * log(ratio))) + 1;
     return l < 2 ? 2 : (l > lmax ? lmax : l);
 }
 
@@ -65,37 +64,55 @@ static int axial_force(const struct felds_source *src, int n, const struct felds
  * sampled on the sphere's surface, real orthonormal Y_lm), the energy's gradient is
  * F_k = mu0 R^2 sum_l (2l+1)/l K_l sum_m A_lm P_k,lm. Gauss–Legendre in cos(theta) with
  * L+1 nodes and 2L+2 angles in phi integrate the products exactly up to degree 2L+1, so the
- * aliasing error is of the truncation's order. */
+ * aliasing error is of the truncation's order.
+ *
+ * The sums run in a frame (e1, e2, e3) of the caller's choice. With `mirror` set the field is
+ * known to be even under e2 -> -e2 (coaxial sources, centre in the e1-e3 plane): half the
+ * ring is sampled, H_r, H_1, H_3 keep only cos(m phi) terms, H_2 only sin(m phi), and F_2 = 0. */
+struct frame {
+    double e[3][3]; /* rows: the frame's unit vectors in global coordinates */
+    int mirror;
+};
+
+enum { QR, Q1, Q2, Q3, NQ }; /* H_r and the three frame components of H */
+
 static void projected_force(const struct felds_source *src, int n, const struct felds_sphere *s,
-                            const double c[3], int order, double f[3])
+                            const double c[3], int order, const struct frame *fr, double f[3])
 {
-    int nt = order + 1, np = 2 * order + 2;
+    int nt = order + 1, np = 2 * order + 2, nphi = fr->mirror ? np / 2 + 1 : np;
     double xt[LMAX_OFF + 1], wt[LMAX_OFF + 1];
     felds_gauss_legendre(nt, xt, wt);
-    /* Fourier coefficients in phi of H_r, H_x, H_y, H_z on each ring, m = 0..order */
-    static _Thread_local double fc[4][LMAX_OFF + 1], fs[4][LMAX_OFF + 1];
-    static _Thread_local double acc_c[4][(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2];
-    static _Thread_local double acc_s[4][(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2];
+    enum { NLM = (LMAX_OFF + 1) * (LMAX_OFF + 2) / 2 };
+    static _Thread_local double fc[NQ][LMAX_OFF + 1], fs[NQ][LMAX_OFF + 1];
+    static _Thread_local double acc_c[NQ][NLM], acc_s[NQ][NLM];
+    /* GSL wants room for its own square-root table too: gsl_sf_legendre_array_n(L) */
+    double ylm[NLM + 2 * LMAX_OFF + 4];
     memset(acc_c, 0, sizeof acc_c);
     memset(acc_s, 0, sizeof acc_s);
-    /* GSL wants room for its own square-root table too: gsl_sf_legendre_array_n(L) */
-    double ylm[(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2 + 2 * LMAX_OFF + 4];
     for (int i = 0; i < nt; i++) {
         double ct = xt[i], st = sqrt(fmax(0.0, 1.0 - ct * ct));
         memset(fc, 0, sizeof fc);
         memset(fs, 0, sizeof fs);
-        for (int j = 0; j < np; j++) {
+        for (int j = 0; j < nphi; j++) {
             double phi = 2.0 * FELDS_PI * j / np, cp = cos(phi), sp = sin(phi);
-            double u[3] = {st * cp, st * sp, ct}, p[3], b[3];
+            /* on a mirrored half ring the inner angles stand for two */
+            double wphi = fr->mirror && j > 0 && j < np / 2 ? 2.0 : 1.0;
+            double u[3] = {st * cp, st * sp, ct}, p[3], b[3], h[NQ];
             for (int k = 0; k < 3; k++)
-                p[k] = c[k] + s->radius * u[k];
+                p[k] = c[k] + s->radius * (u[0] * fr->e[0][k] + u[1] * fr->e[1][k] +
+                                           u[2] * fr->e[2][k]);
             felds_field(src, n, p, b);
-            double h[4] = {(b[0] * u[0] + b[1] * u[1] + b[2] * u[2]) / FELDS_MU0,
-                           b[0] / FELDS_MU0, b[1] / FELDS_MU0, b[2] / FELDS_MU0};
+            for (int q = 0; q < 3; q++)
+                h[Q1 + q] = wphi * (b[0] * fr->e[q][0] + b[1] * fr->e[q][1] +
+                                    b[2] * fr->e[q][2]) / FELDS_MU0;
+            h[QR] = u[0] * h[Q1] + u[1] * h[Q2] + u[2] * h[Q3];
+            double cm = 1.0, sm = 0.0; /* cos(m phi), sin(m phi) by rotation */
             for (int m = 0; m <= order; m++) {
-                double cm = cos(m * phi), sm = sin(m * phi);
-                for (int q = 0; q < 4; q++)
+                for (int q = 0; q < NQ; q++)
                     fc[q][m] += h[q] * cm, fs[q][m] += h[q] * sm;
+                double next = cm * cp - sm * sp;
+                sm = sm * cp + cm * sp;
+                cm = next;
             }
         }
         gsl_sf_legendre_array_e(GSL_SF_LEGENDRE_SPHARM, (size_t)order, ct, -1.0, ylm);
@@ -104,24 +121,52 @@ static void projected_force(const struct felds_source *src, int n, const struct 
             for (int m = 0; m <= l; m++) {
                 size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
                 double y = ylm[idx] * (m > 0 ? sqrt(2.0) : 1.0) * w;
-                for (int q = 0; q < 4; q++) {
+                for (int q = 0; q < NQ; q++) {
                     acc_c[q][idx] += y * fc[q][m];
                     acc_s[q][idx] += y * fs[q][m];
                 }
             }
     }
-    f[0] = f[1] = f[2] = 0.0;
+    double local[3] = {0, 0, 0};
     for (int l = 1; l <= order; l++) {
         double kl = (2.0 * l + 1.0) / l * felds_sphere_response(s, l);
         for (int m = 0; m <= l; m++) {
             size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
             for (int k = 0; k < 3; k++)
-                f[k] += kl * (acc_c[0][idx] * acc_c[k + 1][idx] +
-                              acc_s[0][idx] * acc_s[k + 1][idx]);
+                local[k] += kl * (acc_c[QR][idx] * acc_c[Q1 + k][idx] +
+                                  acc_s[QR][idx] * acc_s[Q1 + k][idx]);
         }
     }
+    if (fr->mirror)
+        local[1] = 0.0;
     for (int k = 0; k < 3; k++)
-        f[k] *= FELDS_MU0 * s->radius * s->radius;
+        f[k] = FELDS_MU0 * s->radius * s->radius *
+               (local[0] * fr->e[0][k] + local[1] * fr->e[1][k] + local[2] * fr->e[2][k]);
+}
+
+/* The frame for the projection: the sources' axis as e3 and the centre's radial direction as
+ * e1 when they are coaxial (then mirrored), else the global axes. */
+static void choose_frame(const struct felds_source *src, int n, const double c[3],
+                         struct frame *fr)
+{
+    double origin[3], axis[3];
+    memset(fr, 0, sizeof *fr);
+    fr->e[0][0] = fr->e[1][1] = fr->e[2][2] = 1.0;
+    if (!felds_sources_coaxial(src, n, origin, axis))
+        return;
+    double d[3] = {c[0] - origin[0], c[1] - origin[1], c[2] - origin[2]};
+    double z = d[0] * axis[0] + d[1] * axis[1] + d[2] * axis[2], r[3];
+    for (int k = 0; k < 3; k++)
+        r[k] = d[k] - z * axis[k];
+    double rho = norm3(r);
+    if (!(rho > 0))
+        return;
+    for (int k = 0; k < 3; k++)
+        fr->e[0][k] = r[k] / rho, fr->e[2][k] = axis[k];
+    fr->e[1][0] = axis[1] * fr->e[0][2] - axis[2] * fr->e[0][1];
+    fr->e[1][1] = axis[2] * fr->e[0][0] - axis[0] * fr->e[0][2];
+    fr->e[1][2] = axis[0] * fr->e[0][1] - axis[1] * fr->e[0][0];
+    fr->mirror = 1;
 }
 
 void felds_field_gradient(const struct felds_source *src, int n, const double p[3],
@@ -158,10 +203,12 @@ static double sphere_volume(const struct felds_sphere *s)
 }
 
 int felds_sphere_force(const struct felds_source *src, int n, const struct felds_sphere *s,
-                       const double c[3], enum felds_force_model model,
+                       const double c[3], enum felds_force_model model, double tol,
                        struct felds_force_result *out, struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
+    if (!(tol > 0))
+        tol = FELDS_SERIES_TOLERANCE;
     if (!(s->radius > 0) || !(s->shell >= 0) || s->shell >= s->radius || !(s->mu_r >= 1))
         return felds_error_set(err, FELDS_ERR_RANGE,
                                "a sphere needs radius > 0, 0 <= shell < radius, mu_r >= 1");
@@ -200,16 +247,18 @@ int felds_sphere_force(const struct felds_source *src, int n, const struct felds
         return FELDS_OK;
     }
     if (felds_sources_coaxial(src, n, origin, axis)) {
-        out->order = series_order(ratio, LMAX_AXIS);
+        out->order = series_order(ratio, tol, LMAX_AXIS);
         if (axial_force(src, n, s, c, axis, out->order, out->force) == FELDS_OK) {
             out->on_axis = 1;
             out->truncation = pow(ratio, 2 * out->order);
             return FELDS_OK;
         }
     }
-    out->order = series_order(ratio, LMAX_OFF);
+    struct frame fr;
+    choose_frame(src, n, c, &fr);
+    out->order = series_order(ratio, tol, LMAX_OFF);
     out->truncation = pow(ratio, 2 * out->order);
-    projected_force(src, n, s, c, out->order, out->force);
+    projected_force(src, n, s, c, out->order, &fr, out->force);
     return FELDS_OK;
 }
 

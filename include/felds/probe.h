@@ -47,11 +47,16 @@ struct felds_force_result {
     int on_axis;        /* 1 when the axial-series path was used */
 };
 
-/* The force on sphere s centred at c. FELDS_ERR_RANGE (with a message) when the sphere
- * reaches a current-carrying point: the expansion does not converge there. When saturated,
- * force is the saturation-limited estimate J_s/mu0 V_iron grad|B| (docs/magnetics.md). */
+/* The default bound on the first neglected multipole term, relative. */
+#define FELDS_SERIES_TOLERANCE 1e-14
+
+/* The force on sphere s centred at c, summing the multipole series until its terms fall
+ * below tol (relative; 0 takes FELDS_SERIES_TOLERANCE) or the degree reaches 120 on the axis,
+ * 60 off it. FELDS_ERR_RANGE (with a message) when the sphere reaches a current-carrying
+ * point: the expansion does not converge there. When saturated, force is the
+ * saturation-limited estimate J_s/mu0 V_iron grad|B| (docs/magnetics.md). */
 int felds_sphere_force(const struct felds_source *src, int n, const struct felds_sphere *s,
-                       const double c[3], enum felds_force_model model,
+                       const double c[3], enum felds_force_model model, double tol,
                        struct felds_force_result *out, struct felds_error *err);
 
 /* An active dipole probe (coil or permanent magnet, m = N i S) at p: with aligned set, m
