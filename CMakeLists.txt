@@ -17,6 +17,7 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
+find_package(OpenMP COMPONENTS C)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(FELDS_WERROR)
@@ -36,7 +37,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/output.c src/plot.c
+  src/probe.c src/magnet.c src/table.c src/output.c src/plot.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -46,10 +47,14 @@ set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VE
 target_include_directories(libfelds PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::PLPLOT PkgConfig::GSL m)
+if(OpenMP_C_FOUND)
+  target_link_libraries(libfelds PRIVATE OpenMP::OpenMP_C)
+endif()
 target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
-  cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c)
+  cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
+  cli/cmd_table.c cli/cmd_bench.c)
 target_link_libraries(felds PRIVATE libfelds m)
 target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 set_target_properties(felds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}

@@ -396,7 +396,9 @@ static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pa
             }
         }
         char path[FELDS_ERROR_KEY_MAX];
-        snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", scalar_text(k));
+        if (snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", scalar_text(k)) >=
+            (int)sizeof path)
+            return fail_at(ld, k, prefix, FELDS_ERR_UNKNOWN_KEY, "key is too long%s", "");
         int st = fn(ld, path, k, v, ctx);
         if (st != FELDS_OK)
             return st;

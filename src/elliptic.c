@@ -57,3 +57,27 @@ double felds_cel_continued(double kc, double c1, double s1)
     double qc = fabs(kc);
     return iterate(qc, c1, s1, 1.0 + qc, 1.0 + qc, qc, 1.0);
 }
+
+void felds_cel_continued2(double kc, double c1, double s1, double c2, double s2, double *r1,
+                          double *r2)
+{
+    /* both integrals share kc and p = 1, so Gauss's sequence (qc, e, em, p) is common */
+    double qc = fabs(kc), p = 1.0 + qc, em = 1.0 + qc, e = qc, g = 1.0;
+    double a1 = c1, b1 = s1, a2 = c2, b2 = s2;
+    while (fabs(g - qc) > g * CEL_TOLERANCE) {
+        qc = 2.0 * sqrt(e);
+        e = qc * em;
+        double inv = 1.0 / p, f1 = a1, f2 = a2;
+        g = e * inv;
+        a1 += b1 * inv;
+        a2 += b2 * inv;
+        b1 = 2.0 * (b1 + f1 * g);
+        b2 = 2.0 * (b2 + f2 * g);
+        p += g;
+        g = em;
+        em += qc;
+    }
+    double den = HALF_PI / (em * (em + p));
+    *r1 = (b1 + a1 * em) * den;
+    *r2 = (b2 + a2 * em) * den;
+}

@@ -24,24 +24,23 @@ void felds_loop_field_cyl(double a, double current, double rho, double z, double
         *b_rho = *b_z = 0.0;
         return;
     }
-    double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp;
-    double pre = FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp) * dm);
-    *b_rho = pre * z * felds_cel_continued(q, k2, 2.0 * q * k2 / (1.0 + q));
-    double c1 = a * (1.0 + q * q) - rho * k2;
-    double s1 = 2.0 * q * (a * (1.0 + q) - rho * k2 / (1.0 + q));
-    *b_z = pre * felds_cel_continued(q, c1, s1);
+    double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp, inv = 1.0 / (1.0 + q);
+    double pre = FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp) * dm), cr, cz;
+    felds_cel_continued2(q, k2, 2.0 * q * k2 * inv, a * (1.0 + q * q) - rho * k2,
+                         2.0 * q * (a * (1.0 + q) - rho * k2 * inv), &cr, &cz);
+    *b_rho = pre * z * cr;
+    *b_z = pre * cz;
 }
 
-/* A_phi = mu0 I a / (pi sqrt(D+)) cel(q, 1, -1, 1) / 2 ... written as
- * (mu0 I a / (pi sqrt(D+))) * cel(q, 1, -1, 1) * (1/2) with c1 = 0, s1 = 2 (1 - q) =
- * 2 k^2 / (1 + q). */
+/* A_phi = (mu0 I / (pi k)) sqrt(a/rho) [(1 - k^2/2) K - E] = mu0 I a / (pi sqrt(D+))
+ * cel(q, 1, -1, 1), whose first step gives c1 = 0, s1 = 2 (1 - q) = 2 k^2 / (1 + q). */
 double felds_loop_vector_potential(double a, double current, double rho, double z)
 {
     double dp = (a + rho) * (a + rho) + z * z, dm = (a - rho) * (a - rho) + z * z;
     if (dm == 0.0 || a <= 0.0)
         return 0.0;
     double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp;
-    return FELDS_MU0 * current * a / (2.0 * FELDS_PI * sqrt(dp)) *
+    return FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp)) *
            felds_cel_continued(q, 0.0, 2.0 * k2 / (1.0 + q));
 }
 
@@ -184,22 +183,44 @@ static void cross(const double a[3], const double b[3], double c[3])
     c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+/* t / sqrt(d^2 + t^2) at the segment's two ends, differenced without cancellation: when
+ * both ends lie on one side of the foot of the perpendicular the difference is rewritten
+ * as d^2 (t2 - t1)(t2 + t1) / (s1 s2 (t2 s1 + t1 s2)). */
+static double end_difference(double d, double t1, double t2)
+{
+    double s1 = sqrt(d * d + t1 * t1), s2 = sqrt(d * d + t2 * t2);
+    if (t1 * t2 <= 0)
+        return t2 / s2 - t1 / s1;
+    return d * d * (t2 - t1) * (t2 + t1) / (s1 * s2 * (t2 * s1 + t1 * s2));
+}
+
+/* Each straight segment: B = mu0 I / (4 pi d) [t2/s2 - t1/s1] (u x rho_hat), with u the
+ * segment's direction, d the distance from its line and t1, t2 the ends' positions along it
+ * measured from the foot of the perpendicular. */
 void felds_polyline_field(const double (*v)[3], int n, double current, const double p[3],
                           double b[3])
 {
     b[0] = b[1] = b[2] = 0.0;
     for (int i = 0; i + 1 < n; i++) {
-        double r1[3], r2[3], c[3];
+        double l[3], a[3], perp[3], dir[3];
         for (int k = 0; k < 3; k++)
-            r1[k] = v[i][k] - p[k], r2[k] = v[i + 1][k] - p[k];
-        double l1 = sqrt(dot(r1, r1)), l2 = sqrt(dot(r2, r2));
-        double den = l1 * l2 * (l1 * l2 + dot(r1, r2));
-        cross(r1, r2, c);
-        if (!(den > 1e-300) || dot(c, c) == 0.0)
+            l[k] = v[i + 1][k] - v[i][k], a[k] = p[k] - v[i][k];
+        double len = sqrt(dot(l, l));
+        if (!(len > 0))
+            continue;
+        for (int k = 0; k < 3; k++)
+            l[k] /= len;
+        double along = dot(a, l);
+        for (int k = 0; k < 3; k++)
+            perp[k] = a[k] - along * l[k];
+        double d = sqrt(dot(perp, perp));
+        if (!(d > 1e-15 * len))
             continue; /* on the segment's line: no field from it */
-        double f = FELDS_MU0 * current / (4.0 * FELDS_PI) * (l1 + l2) / den;
+        cross(l, perp, dir);
+        double f = FELDS_MU0 * current / (4.0 * FELDS_PI * d * d) *
+                   end_difference(d, -along, len - along);
         for (int k = 0; k < 3; k++)
-            b[k] += f * c[k];
+            b[k] += f * dir[k];
     }
 }
 

@@ -19,4 +19,9 @@ double felds_cel(double kc, double p, double c, double s);
  * precision where cel(kc, 1, c0, s0) would lose it. kc in (0, 1]. */
 double felds_cel_continued(double kc, double c1, double s1);
 
+/* Two felds_cel_continued integrals with the same kc at once (they share Gauss's sequence):
+ * *r1 for (c1, s1), *r2 for (c2, s2). */
+void felds_cel_continued2(double kc, double c1, double s1, double c2, double s2, double *r1,
+                          double *r2);
+
 #endif

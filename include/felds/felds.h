@@ -17,6 +17,7 @@
 #include "felds/plot.h"
 #include "felds/probe.h"
 #include "felds/quadrature.h"
+#include "felds/table.h"
 #include "felds/status.h"
 #include "felds/units.h"
 

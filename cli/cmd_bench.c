@@ -1,0 +1,132 @@
+/* felds CLI — `felds bench ...`: benchmarks that print figures. Speed is measured here,
+ * never in tests. */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+#include "json.h"
+
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+static int run(int argc, char **argv);
+
+static const char help_text[] =
+    "usage: felds bench field [--json]\n\n"
+    "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
+    "       loop), thick-coil evaluations per second (the FELDs coil, points off the\n"
+    "       winding within 10 cm), and the seconds for the 101 x 101 exact multipole force\n"
+    "       table of the FELDs probe on the FELDs coil (felds table make's default grid).\n"
+    "       JSON keys: loop_evals_per_s, coil_evals_per_s, table_101x101_s, table_points.\n";
+
+const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
+                                              help_text};
+
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* A deterministic scatter of n points in [-1, 1]^2 (a linear congruential sequence). */
+static void scatter(unsigned *state, double *u, double *v)
+{
+    *state = *state * 1664525u + 1013904223u;
+    *u = (*state >> 8) / 8388608.0 - 1.0;
+    *state = *state * 1664525u + 1013904223u;
+    *v = (*state >> 8) / 8388608.0 - 1.0;
+}
+
+static double bench_loop(void)
+{
+    enum { N = 4000000 };
+    unsigned s = 1;
+    double sink = 0, t0 = now();
+    for (int i = 0; i < N; i++) {
+        double u, v, br, bz;
+        scatter(&s, &u, &v);
+        felds_loop_field_cyl(0.03, 1.0, 0.06 * (u + 1.0), 0.06 * v, &br, &bz);
+        sink += br + bz;
+    }
+    double t = now() - t0;
+    return sink == sink ? N / t : 0;
+}
+
+static double bench_coil(const struct felds_source *src)
+{
+    enum { N = 200000 };
+    unsigned s = 2;
+    int done = 0;
+    double sink = 0, t0 = now();
+    while (done < N) {
+        double u, v, p[3], b[3];
+        scatter(&s, &u, &v);
+        p[0] = 0.1 * (u + 1.0) / 2, p[1] = 0, p[2] = 0.1 * v;
+        if (felds_source_distance(src, 1, p) < 1e-4)
+            continue;
+        felds_field(src, 1, p, b);
+        sink += b[2];
+        done++;
+    }
+    double t = now() - t0;
+    return sink == sink ? N / t : 0;
+}
+
+static int field(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    int c, code;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
+        if (c == '?')
+            return cli_bad_option(&cli_bench_command, argv);
+        if (cli_common_option(&co, c, optarg, &cli_bench_command, &code) && code >= 0)
+            return code;
+    }
+    struct felds_config cfg;
+    struct felds_source src;
+    struct felds_sphere sphere;
+    struct felds_error err;
+    double current;
+    felds_error_clear(&err);
+    if (felds_config_default(&cfg, &err) || felds_magnet_source(&cfg, &src, &current, &err) ||
+        felds_probe_sphere(&cfg, &sphere, &err))
+        return cli_report(&err);
+    double loops = bench_loop(), coils = bench_coil(&src);
+    struct felds_force_table t;
+    double r = sphere.radius, t0 = now();
+    int st = felds_force_table_make(&t, &src, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-10, -0.05,
+                                    0.05, 101, r + 0.001, r + 0.101, 101, 1, NULL, NULL, &err);
+    double table = now() - t0;
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    felds_force_table_free(&t);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "loop_evals_per_s", loops);
+        json_number(&j, "coil_evals_per_s", coils);
+        json_number(&j, "table_101x101_s", table);
+        json_int(&j, "table_points", 101 * 101);
+        json_object_end(&j);
+    } else {
+        printf("loop field      %.3g evaluations/s\n", loops);
+        printf("thick coil      %.3g evaluations/s\n", coils);
+        printf("force table     101 x 101 multipole, one thread: %.2f s\n", table);
+    }
+    return 0;
+}
+
+static int run(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
+        cli_print_help(&cli_bench_command);
+        return argc < 2 ? 2 : 0;
+    }
+    if (strcmp(argv[1], "field") == 0)
+        return field(argc - 1, argv + 1);
+    return cli_usage(&cli_bench_command, "unknown benchmark '%s'", argv[1]);
+}

@@ -1,0 +1,64 @@
+/* felds — force tables: the force on the probe sampled on a regular grid in the plane
+ * through the magnet's axis, made by felds or imported, and interpolated for the flight.
+ *
+ * The grid is x (lateral; for an axisymmetric table the distance from the axis) by z (along
+ * the axis, the pole face at z = 0). Interpolation is bicubic (cubic Hermite with
+ * finite-difference slopes in each direction: C1). Outside the table's rectangle the force
+ * is 0, never extrapolated. A table owns its arrays: release it with felds_force_table_free.
+ */
+#ifndef FELDS_TABLE_H
+#define FELDS_TABLE_H
+
+#include "felds/probe.h"
+#include "felds/status.h"
+
+struct felds_force_table {
+    int nx, nz;
+    double x0, x1, z0, z1; /* m, the grid's first and last coordinates */
+    double *fx, *fz;       /* N, row-major: value (ix, iz) at [iz * nx + ix] */
+    double *truncation;    /* per point, the multipole series' truncation estimate, or NULL */
+    double scale;          /* multiplies every force on evaluation (1 by default) */
+    int axisymmetric;      /* 1: x is the radius and F_x the radial force */
+};
+
+/* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
+int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz,
+                            struct felds_error *err);
+void felds_force_table_free(struct felds_force_table *t);
+
+/* Progress callback for long work: fraction done in [0, 1]. */
+typedef void (*felds_progress_fn)(double fraction, void *user);
+
+/* Samples the force of sphere s in the field of the sources on the grid x0..x1 (nx points)
+ * × z0..z1 (nz points) in the plane y = 0, with `threads` OpenMP threads (0: all). For
+ * coaxial sources along z the table is axisymmetric and x < 0 is mirrored from x > 0.
+ * The result does not depend on the thread count. FELDS_ERR_RANGE, naming the point, if
+ * the sphere reaches a winding anywhere on the grid. progress may be NULL. */
+int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
+                           const struct felds_sphere *s, enum felds_force_model model,
+                           double tol, double x0, double x1, int nx, double z0, double z1,
+                           int nz, int threads, felds_progress_fn progress, void *user,
+                           struct felds_error *err);
+
+/* The interpolated force at p (scaled; 0 outside the table). */
+void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
+
+/* Writes the long CSV x_m,z_m,fx_N,fz_N (unscaled; plus truncation when known). */
+int felds_force_table_write_csv(const struct felds_force_table *t, const char *path,
+                                struct felds_error *err);
+
+/* Reads a long CSV of x, z, fx, fz: a header row names the columns with their units
+ * (x_m or x_mm or x_cm; fx_N or fx_mN), rows in any order, on a complete regular grid.
+ * axisymmetric is set when x >= 0 throughout. */
+int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
+                               struct felds_error *err);
+
+/* Reads the thesis's MATLAB/ANSYS layout: four matrices in text files (numbers separated by
+ * commas, spaces or tabs, one row per line) X, Y, FX, FY, with X along the axis (the
+ * magnet at X = 0) and Y lateral, as meshgrid produces them; lengths in length_unit metres
+ * and forces in force_unit newtons. */
+int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
+                                    double length_unit, double force_unit,
+                                    struct felds_error *err);
+
+#endif

@@ -1,0 +1,451 @@
+/* felds — force tables: sampling, interpolation, CSV and matrix files. */
+#define _POSIX_C_SOURCE 200809L
+#include "felds/table.h"
+#include "felds/output.h"
+#include "felds/units.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz,
+                            struct felds_error *err)
+{
+    memset(t, 0, sizeof *t);
+    if (nx < 2 || nz < 2 || nx > 100000 || nz > 100000)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a table needs 2 to 100000 points a side");
+    size_t count = (size_t)nx * (size_t)nz;
+    t->fx = calloc(count, sizeof *t->fx);
+    t->fz = calloc(count, sizeof *t->fz);
+    if (!t->fx || !t->fz) {
+        felds_force_table_free(t);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "no memory for a %d x %d table", nx, nz);
+    }
+    t->nx = nx;
+    t->nz = nz;
+    t->scale = 1.0;
+    return FELDS_OK;
+}
+
+void felds_force_table_free(struct felds_force_table *t)
+{
+    free(t->fx);
+    free(t->fz);
+    free(t->truncation);
+    t->fx = t->fz = t->truncation = NULL;
+    t->nx = t->nz = 0;
+}
+
+static double grid(double a, double b, int n, int i)
+{
+    return n > 1 ? a + (b - a) * i / (n - 1) : a;
+}
+
+/* ---- making --------------------------------------------------------------------------------- */
+
+int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
+                           const struct felds_sphere *s, enum felds_force_model model,
+                           double tol, double x0, double x1, int nx, double z0, double z1,
+                           int nz, int threads, felds_progress_fn progress, void *user,
+                           struct felds_error *err)
+{
+    if (!(x1 > x0) || !(z1 > z0))
+        return felds_error_set(err, FELDS_ERR_INVALID, "the table's ranges must be increasing");
+    int st = felds_force_table_alloc(t, nx, nz, err);
+    if (st != FELDS_OK)
+        return st;
+    t->truncation = calloc((size_t)nx * (size_t)nz, sizeof *t->truncation);
+    if (!t->truncation) {
+        felds_force_table_free(t);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "no memory for the table");
+    }
+    t->x0 = x0, t->x1 = x1, t->z0 = z0, t->z1 = z1;
+    double origin[3], axis[3];
+    int symmetric = felds_sources_coaxial(src, n, origin, axis) && fabs(axis[2]) == 1.0 &&
+                    origin[0] == 0.0 && origin[1] == 0.0;
+    t->axisymmetric = symmetric && x0 >= 0.0;
+
+    /* with a symmetric source, x < 0 mirrors x > 0 when the grid is symmetric about 0 */
+    int mirror = symmetric && fabs(x0 + x1) <= 1e-12 * (x1 - x0);
+    int first_failure = -1, done = 0;
+    struct felds_error first_err = {0};
+    long total = (long)nx * nz;
+#ifdef _OPENMP
+    if (threads > 0)
+        omp_set_num_threads(threads);
+#pragma omp parallel for schedule(dynamic, 4)
+#endif
+    for (long k = 0; k < total; k++) {
+        int ix = (int)(k % nx), iz = (int)(k / nx);
+        if (mirror && 2 * ix < nx - 1)
+            continue; /* filled from its mirror image below */
+        double p[3] = {grid(x0, x1, nx, ix), 0.0, grid(z0, z1, nz, iz)};
+        struct felds_force_result r;
+        struct felds_error e = {0};
+        int pst = felds_sphere_force(src, n, s, p, model, tol, &r, &e);
+        size_t at = (size_t)iz * (size_t)nx + (size_t)ix;
+        t->fx[at] = r.force[0];
+        t->fz[at] = r.force[2];
+        t->truncation[at] = r.truncation;
+#ifdef _OPENMP
+#pragma omp critical
+#endif
+        {
+            if (pst != FELDS_OK && (first_failure < 0 || k < first_failure)) {
+                first_failure = (int)k;
+                first_err = e;
+                snprintf(first_err.key, sizeof first_err.key, "point x=%g m, z=%g m", p[0],
+                         p[2]);
+            }
+            done++;
+#ifdef _OPENMP
+            if (progress && omp_get_thread_num() == 0)
+#else
+            if (progress)
+#endif
+                progress((double)done / (mirror ? (total + nz) / 2 : total), user);
+        }
+    }
+    (void)threads;
+    if (first_failure >= 0) {
+        felds_force_table_free(t);
+        if (err)
+            *err = first_err;
+        return first_err.status ? first_err.status : FELDS_ERR_RANGE;
+    }
+    if (mirror)
+        for (int iz = 0; iz < nz; iz++)
+            for (int ix = 0; 2 * ix < nx - 1; ix++) {
+                size_t to = (size_t)iz * nx + ix, from = (size_t)iz * nx + (nx - 1 - ix);
+                t->fx[to] = -t->fx[from];
+                t->fz[to] = t->fz[from];
+                t->truncation[to] = t->truncation[from];
+            }
+    return FELDS_OK;
+}
+
+/* ---- interpolation ------------------------------------------------------------------------ */
+
+/* Cubic Hermite on [p1, p2] with Catmull-Rom slopes from p0 and p3 (C1 across cells). */
+static double hermite(double p0, double p1, double p2, double p3, double u)
+{
+    double m1 = 0.5 * (p2 - p0), m2 = 0.5 * (p3 - p1);
+    double u2 = u * u, u3 = u2 * u;
+    return (2 * u3 - 3 * u2 + 1) * p1 + (u3 - 2 * u2 + u) * m1 + (-2 * u3 + 3 * u2) * p2 +
+           (u3 - u2) * m2;
+}
+
+/* A value at (ix, iz), extended linearly past the edges so that edge slopes are one-sided. */
+static double at(const double *v, int nx, int nz, int ix, int iz)
+{
+    if (ix < 0)
+        return 2 * at(v, nx, nz, 0, iz) - at(v, nx, nz, 1, iz);
+    if (ix >= nx)
+        return 2 * at(v, nx, nz, nx - 1, iz) - at(v, nx, nz, nx - 2, iz);
+    if (iz < 0)
+        return 2 * at(v, nx, nz, ix, 0) - at(v, nx, nz, ix, 1);
+    if (iz >= nz)
+        return 2 * at(v, nx, nz, ix, nz - 1) - at(v, nx, nz, ix, nz - 2);
+    return v[(size_t)iz * nx + ix];
+}
+
+static double bicubic(const double *v, int nx, int nz, int ix, int iz, double u, double w)
+{
+    double col[4];
+    for (int j = 0; j < 4; j++)
+        col[j] = hermite(at(v, nx, nz, ix - 1, iz + j - 1), at(v, nx, nz, ix, iz + j - 1),
+                         at(v, nx, nz, ix + 1, iz + j - 1), at(v, nx, nz, ix + 2, iz + j - 1), u);
+    return hermite(col[0], col[1], col[2], col[3], w);
+}
+
+void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3])
+{
+    f[0] = f[1] = f[2] = 0.0;
+    double rho = hypot(p[0], p[1]);
+    double x = t->axisymmetric ? rho : p[0], z = p[2];
+    if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
+        return;
+    double gx = (x - t->x0) / (t->x1 - t->x0) * (t->nx - 1);
+    double gz = (z - t->z0) / (t->z1 - t->z0) * (t->nz - 1);
+    int ix = (int)gx, iz = (int)gz;
+    if (ix > t->nx - 2)
+        ix = t->nx - 2;
+    if (iz > t->nz - 2)
+        iz = t->nz - 2;
+    double u = gx - ix, w = gz - iz;
+    double fx = t->scale * bicubic(t->fx, t->nx, t->nz, ix, iz, u, w);
+    f[2] = t->scale * bicubic(t->fz, t->nx, t->nz, ix, iz, u, w);
+    if (t->axisymmetric) {
+        f[0] = rho > 0 ? fx * p[0] / rho : 0.0;
+        f[1] = rho > 0 ? fx * p[1] / rho : 0.0;
+    } else {
+        f[0] = fx;
+    }
+}
+
+/* ---- files ------------------------------------------------------------------------------------ */
+
+int felds_force_table_write_csv(const struct felds_force_table *t, const char *path,
+                                struct felds_error *err)
+{
+    static const char *const cols[] = {"x_m", "z_m", "fx_N", "fz_N", "truncation"};
+    struct felds_csv csv;
+    int st = felds_csv_open(&csv, path, cols, t->truncation ? 5 : 4, err);
+    for (int iz = 0; st == FELDS_OK && iz < t->nz; iz++)
+        for (int ix = 0; st == FELDS_OK && ix < t->nx; ix++) {
+            size_t k = (size_t)iz * t->nx + ix;
+            double row[5] = {grid(t->x0, t->x1, t->nx, ix), grid(t->z0, t->z1, t->nz, iz),
+                             t->fx[k], t->fz[k], t->truncation ? t->truncation[k] : 0};
+            st = felds_csv_row(&csv, row);
+        }
+    if (st != FELDS_OK) {
+        felds_csv_abort(&csv);
+        return st;
+    }
+    return felds_csv_commit(&csv, err);
+}
+
+/* Reads every number of a text file into a growing array, noting the row lengths. */
+struct numbers {
+    double *v;
+    size_t n, cap;
+    int rows, cols; /* cols: of the first row; -1 when rows differ */
+};
+
+static FILE *open_input(const char *path, struct felds_error *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
+        felds_error_locate(err, path, 0, NULL);
+    }
+    return f;
+}
+
+/* Reads the rest of f from line lineno + 1 on; closes f. */
+static int read_numbers(FILE *f, const char *path, int lineno, struct numbers *m,
+                        struct felds_error *err)
+{
+    memset(m, 0, sizeof *m);
+    static _Thread_local char line[1 << 16];
+    int st = FELDS_OK;
+    while (st == FELDS_OK && fgets(line, sizeof line, f)) {
+        lineno++;
+        int count = 0;
+        char *p = line;
+        for (;;) {
+            while (*p == ' ' || *p == '\t' || *p == ',' || *p == ';' || *p == '\r' || *p == '\n')
+                p++;
+            if (!*p || *p == '#' || *p == '%')
+                break;
+            char *end;
+            double v = strtod(p, &end);
+            if (end == p || !isfinite(v)) {
+                felds_error_set(err, FELDS_ERR_SYNTAX, "not a finite number: '%.20s'", p);
+                felds_error_locate(err, path, lineno, NULL);
+                st = FELDS_ERR_SYNTAX;
+                break;
+            }
+            if (m->n == m->cap) {
+                double *nv = realloc(m->v, sizeof *nv * (m->cap = 2 * m->cap + 1024));
+                if (!nv) {
+                    st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+                    break;
+                }
+                m->v = nv;
+            }
+            m->v[m->n++] = v;
+            count++;
+            p = end;
+        }
+        if (count == 0 || st != FELDS_OK)
+            continue;
+        if (m->rows == 0)
+            m->cols = count;
+        else if (count != m->cols) {
+            felds_error_set(err, FELDS_ERR_SYNTAX, "row has %d numbers, the first row %d", count,
+                            m->cols);
+            felds_error_locate(err, path, lineno, NULL);
+            st = FELDS_ERR_SYNTAX;
+        }
+        m->rows++;
+    }
+    fclose(f);
+    if (st == FELDS_OK && m->rows < 2) {
+        felds_error_set(err, FELDS_ERR_SYNTAX, "a table needs at least 2 rows");
+        felds_error_locate(err, path, 0, NULL);
+        st = FELDS_ERR_SYNTAX;
+    }
+    if (st != FELDS_OK)
+        free(m->v), m->v = NULL;
+    return st;
+}
+
+static int read_matrix(const char *path, struct numbers *m, struct felds_error *err)
+{
+    FILE *f = open_input(path, err);
+    return f ? read_numbers(f, path, 0, m, err) : FELDS_ERR_NOFILE;
+}
+
+/* The sorted distinct values of v (n of them) within a relative tolerance; checks that they
+ * are evenly spaced. Returns the count, or -1 if irregular. */
+static int regular_axis(const double *v, size_t n, size_t stride, double *lo, double *hi,
+                        int expected)
+{
+    double mn = INFINITY, mx = -INFINITY;
+    for (size_t i = 0; i < n; i++)
+        mn = fmin(mn, v[i * stride]), mx = fmax(mx, v[i * stride]);
+    *lo = mn, *hi = mx;
+    if (expected < 2 || !(mx > mn))
+        return -1;
+    double step = (mx - mn) / (expected - 1);
+    for (size_t i = 0; i < n; i++) {
+        double g = (v[i * stride] - mn) / step;
+        if (fabs(g - round(g)) > 1e-6)
+            return -1;
+    }
+    return expected;
+}
+
+static int fail_file(struct felds_error *err, const char *path, int status, const char *msg)
+{
+    felds_error_set(err, status, "%s", msg);
+    felds_error_locate(err, path, 0, NULL);
+    return status;
+}
+
+int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
+                                    double length_unit, double force_unit,
+                                    struct felds_error *err)
+{
+    struct numbers m[4] = {0};
+    int st = FELDS_OK;
+    for (int i = 0; i < 4 && st == FELDS_OK; i++) {
+        st = read_matrix(paths[i], &m[i], err);
+        if (st == FELDS_OK && i > 0 && (m[i].rows != m[0].rows || m[i].cols != m[0].cols))
+            st = fail_file(err, paths[i], FELDS_ERR_SYNTAX, "its size differs from X's");
+    }
+    if (st == FELDS_OK) {
+        int rows = m[0].rows, cols = m[0].cols;
+        /* meshgrid: X (axial) varies along one direction only */
+        int x_along_cols = fabs(m[0].v[1] - m[0].v[0]) > 0;
+        int nz = x_along_cols ? cols : rows, nx = x_along_cols ? rows : cols;
+        double zlo, zhi, xlo, xhi;
+        if (regular_axis(m[0].v, (size_t)rows * cols, 1, &zlo, &zhi, nz) < 0 ||
+            regular_axis(m[1].v, (size_t)rows * cols, 1, &xlo, &xhi, nx) < 0)
+            st = fail_file(err, paths[0], FELDS_ERR_SYNTAX,
+                           "X and Y are not a regular meshgrid");
+        else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
+            t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
+            t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
+            t->axisymmetric = xlo >= 0;
+            double zstep = (zhi - zlo) / (nz - 1), xstep = (xhi - xlo) / (nx - 1);
+            for (int r = 0; r < rows; r++)
+                for (int c = 0; c < cols; c++) {
+                    size_t k = (size_t)r * cols + c;
+                    int iz = (int)lround((m[0].v[k] - zlo) / zstep);
+                    int ix = (int)lround((m[1].v[k] - xlo) / xstep);
+                    t->fz[(size_t)iz * nx + ix] = m[2].v[k] * force_unit;
+                    t->fx[(size_t)iz * nx + ix] = m[3].v[k] * force_unit;
+                }
+        }
+    }
+    for (int i = 0; i < 4; i++)
+        free(m[i].v);
+    return st;
+}
+
+/* A header name's unit scale for "x_mm" etc.; 0 if the unit is not of the dimension. */
+static double column_unit(const char *name, const char *prefix, const char *si)
+{
+    size_t n = strlen(prefix);
+    if (strncmp(name, prefix, n) != 0)
+        return 0;
+    struct felds_unit u, want;
+    if (felds_unit_parse(name + n, &u, NULL) != FELDS_OK || felds_unit_parse(si, &want, NULL))
+        return 0;
+    return felds_unit_same_dimension(&u, &want) ? u.scale : 0;
+}
+
+int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
+                               struct felds_error *err)
+{
+    FILE *f = open_input(path, err);
+    if (!f)
+        return FELDS_ERR_NOFILE;
+    char header[4096];
+    if (!fgets(header, sizeof header, f)) {
+        fclose(f);
+        return fail_file(err, path, FELDS_ERR_SYNTAX, "empty file");
+    }
+    header[strcspn(header, "\r\n")] = '\0';
+    static const char *const prefixes[4] = {"x_", "z_", "fx_", "fz_"};
+    static const char *const si[4] = {"m", "m", "N", "N"};
+    int col[4] = {-1, -1, -1, -1}, ncols = 0, need = 0;
+    double scale[4] = {0};
+    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
+         name = strtok_r(NULL, ",", &save), ncols++)
+        for (int k = 0; k < 4; k++)
+            if (col[k] < 0 && (scale[k] = column_unit(name, prefixes[k], si[k])) > 0)
+                col[k] = ncols;
+    for (int k = 0; k < 4; k++) {
+        if (col[k] < 0) {
+            fclose(f);
+            felds_error_set(err, FELDS_ERR_SYNTAX,
+                            "the header needs x, z, fx and fz columns with units "
+                            "(x_m or x_mm, fx_N or fx_mN); found none for %s",
+                            prefixes[k]);
+            felds_error_locate(err, path, 1, NULL);
+            return FELDS_ERR_SYNTAX;
+        }
+        need = need > col[k] + 1 ? need : col[k] + 1;
+    }
+    struct numbers m;
+    int st = read_numbers(f, path, 1, &m, err);
+    if (st != FELDS_OK)
+        return st;
+    int rows = m.rows, cols = m.cols, nx = 0;
+    if (cols < need)
+        st = fail_file(err, path, FELDS_ERR_SYNTAX, "rows have too few columns");
+    for (int r = 0; st == FELDS_OK && r < rows; r++) /* the rows of the first z */
+        nx += m.v[(size_t)r * cols + col[1]] == m.v[col[1]];
+    int nz = nx > 0 ? rows / nx : 0;
+    double xlo, xhi, zlo, zhi;
+    if (st == FELDS_OK && (nx < 2 || nz < 2 || nx * nz != rows ||
+                           regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi,
+                                        nx) < 0 ||
+                           regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi,
+                                        nz) < 0))
+        st = fail_file(err, path, FELDS_ERR_SYNTAX,
+                       "the rows do not fill a complete regular x-z grid");
+    char *seen = st == FELDS_OK ? calloc((size_t)rows, 1) : NULL;
+    if (st == FELDS_OK && !seen)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    if (st == FELDS_OK && (st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
+        t->x0 = xlo * scale[0], t->x1 = xhi * scale[0];
+        t->z0 = zlo * scale[1], t->z1 = zhi * scale[1];
+        t->axisymmetric = xlo >= 0;
+        for (int r = 0; r < rows && st == FELDS_OK; r++) {
+            const double *row = m.v + (size_t)r * cols;
+            int ix = (int)lround((row[col[0]] - xlo) / (xhi - xlo) * (nx - 1));
+            int iz = (int)lround((row[col[1]] - zlo) / (zhi - zlo) * (nz - 1));
+            size_t k = (size_t)iz * nx + ix;
+            if (seen[k]++) {
+                felds_force_table_free(t);
+                st = fail_file(err, path, FELDS_ERR_SYNTAX, "a grid point appears twice");
+                break;
+            }
+            t->fx[k] = row[col[2]] * scale[2];
+            t->fz[k] = row[col[3]] * scale[3];
+        }
+    }
+    free(seen);
+    free(m.v);
+    return st;
+}
