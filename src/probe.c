@@ -115,6 +115,9 @@ static void projected_force(const struct felds_source *src, int n, const struct 
                 cm = next;
             }
         }
+        if (fr->mirror) /* the half ring sums only the parts of the right parity */
+            for (int m = 0; m <= order; m++)
+                fs[QR][m] = fs[Q1][m] = fs[Q3][m] = fc[Q2][m] = 0.0;
         gsl_sf_legendre_array_e(GSL_SF_LEGENDRE_SPHARM, (size_t)order, ct, -1.0, ylm);
         double w = wt[i] * 2.0 * FELDS_PI / np;
         for (int l = 0; l <= order; l++)
