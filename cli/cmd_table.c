@@ -234,8 +234,10 @@ static int import(int argc, char **argv)
     if (!a.file == !a.matrices)
         return cli_usage(&cli_table_command, "give a table CSV or --matrices X,Y,FX,FY");
     double lu = 1, fu = 1, scale = 1;
-    if ((a.lunit && cli_quantity("length-unit", a.lunit, "m", &lu)) ||
-        (a.funit && cli_quantity("force-unit", a.funit, "N", &fu)) ||
+    char lbuf[64], fbuf[64]; /* "mm" means "1 mm" */
+    snprintf(lbuf, sizeof lbuf, "1 %s", a.lunit ? a.lunit : "m");
+    snprintf(fbuf, sizeof fbuf, "1 %s", a.funit ? a.funit : "N");
+    if (cli_quantity("length-unit", lbuf, "m", &lu) || cli_quantity("force-unit", fbuf, "N", &fu) ||
         (a.scale && cli_quantity("scale", a.scale, "", &scale)))
         return 2;
     struct felds_force_table t;
