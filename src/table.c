@@ -71,6 +71,24 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
                     origin[0] == 0.0 && origin[1] == 0.0;
     t->axisymmetric = symmetric && x0 >= 0.0;
 
+    /* refuse the grid before any work if the sphere reaches a winding anywhere on it */
+    for (int iz = 0; iz < nz; iz++)
+        for (int ix = 0; ix < nx; ix++) {
+            double p[3] = {grid(x0, x1, nx, ix), 0.0, grid(z0, z1, nz, iz)};
+            double d = felds_source_distance(src, n, p);
+            if (!(d > s->radius)) {
+                felds_force_table_free(t);
+                felds_error_set(err, FELDS_ERR_RANGE,
+                                "the sphere (radius %g m) reaches a winding %g m from its "
+                                "centre: the multipole expansion does not converge there",
+                                s->radius, d);
+                char where[FELDS_ERROR_KEY_MAX];
+                snprintf(where, sizeof where, "point x=%g m, z=%g m", p[0], p[2]);
+                felds_error_locate(err, NULL, 0, where);
+                return FELDS_ERR_RANGE;
+            }
+        }
+
     /* with a symmetric source, x < 0 mirrors x > 0 when the grid is symmetric about 0 */
     int mirror = symmetric && fabs(x0 + x1) <= 1e-12 * (x1 - x0);
     int first_failure = -1, done = 0;
