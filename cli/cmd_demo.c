@@ -146,8 +146,13 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
              d->coil.turns, d->coil.current, d->coil.power);
     struct felds_plot_series s = {zmm, bmt, AXIAL_POINTS, "B_z, closed form", 0};
     double faces[2] = {-1e3 * length, 0.0};
-    struct felds_plot plot = {
-        title, "z (mm), pole face at 0, winding at z < 0", "B_z (mT)", &s, 1, faces, 2};
+    struct felds_plot plot = {.title = title,
+                              .xlabel = "z (mm), pole face at 0, winding at z < 0",
+                              .ylabel = "B_z (mT)",
+                              .series = &s,
+                              .nseries = 1,
+                              .markers = faces,
+                              .nmarkers = 2};
     const char *png = out_path(d, name, err);
     st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
     progress_update(pg, 1.0);

@@ -9,6 +9,7 @@
 
 #include "felds/coil.h"
 #include "felds/config.h"
+#include "felds/contour.h"
 #include "felds/constants.h"
 #include "felds/elliptic.h"
 #include "felds/field.h"

@@ -7,6 +7,7 @@
 #ifndef FELDS_PLOT_H
 #define FELDS_PLOT_H
 
+#include "felds/contour.h"
 #include "felds/status.h"
 
 struct felds_plot_series {
@@ -24,10 +25,37 @@ struct felds_plot {
     /* Vertical marker lines (e.g. the magnet face) at these x, or nmarkers = 0. */
     const double *markers;
     int nmarkers;
+    /* Horizontal marker lines (e.g. a threshold) at these y, or nhlines = 0. */
+    const double *hlines;
+    int nhlines;
+    /* Line pieces drawn in the last series' colour after the series (contours), in axis
+     * units, or nsegments = 0. */
+    const struct felds_segment *segments;
+    int nsegments;
+    int logy;       /* 1: logarithmic y axis (values <= 0 are left out) */
+    int equal_axes; /* 1: the same scale on both axes (maps of the r-z plane) */
+};
+
+/* A colour map of values on a regular grid with level lines and arrows: the |B| map with
+ * field lines and force arrows. All arrays are row-major, v[iz * nx + ix]. */
+struct felds_plot_map {
+    const char *title, *xlabel, *zlabel, *colour_label;
+    int nx, nz;
+    double x0, x1, z0, z1;
+    const double *values;   /* the colour */
+    int log_colour;         /* colour by log10 of values */
+    const double *lines;    /* draw level lines of this field (e.g. a flux function), or NULL */
+    int nlevels;
+    const double *ux, *uz;  /* arrow field, or NULL; drawn on every `arrow_step`-th point */
+    int arrow_step;
 };
 
 /* Draws the plot to path. Returns FELDS_OK, FELDS_ERR_INVALID (no data, unknown extension),
  * FELDS_ERR_PLOT or FELDS_ERR_IO. */
 int felds_plot_write(const struct felds_plot *plot, const char *path, struct felds_error *err);
+
+/* Draws the map to path (.png, .svg or .pdf). */
+int felds_plot_map_write(const struct felds_plot_map *map, const char *path,
+                         struct felds_error *err);
 
 #endif
