@@ -66,6 +66,7 @@ int cli_make_out_dir(const char *dir);
 void cli_print_help(const struct cli_command *cmd);
 
 extern const struct cli_command cli_config_command, cli_coil_command, cli_demo_command,
-    cli_field_command, cli_force_command, cli_table_command, cli_bench_command;
+    cli_field_command, cli_force_command, cli_table_command, cli_bench_command,
+    cli_reach_command;
 
 #endif

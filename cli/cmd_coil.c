@@ -9,7 +9,16 @@
 static int run(int argc, char **argv);
 
 static const char help_text[] =
-    "usage: felds coil design [FILE] [options]\n\n"
+    "usage: felds coil design [FILE] [options]\n"
+    "       felds coil compare [FILE] [--geometry R_IN,R_OUT ...] [--threshold F] [--out DIR]\n"
+    "                          [--json]\n\n"
+    "compare: coils of the given winding radii with the electrical specification of FILE's\n"
+    "coil (same resistance, voltage, current and power; thesis §6.1.2, Fig. 6.5), each with\n"
+    "its face at z = 0: their axial field and the exact force on FILE's probe along the axis,\n"
+    "with the reach at --threshold (default 15 mN). Default geometries: 20-35, 35-50 and\n"
+    "50-65 mm (the thesis's same width at three radii). Writes coil_compare.csv,\n"
+    "coil_compare_field.png and coil_compare_force.png to DIR (default felds-out).\n\n"
+    "design:\n"
     "Designs a round-wire coil from its electrical specification (thesis §2.1, Table 2.1):\n"
     "turns, winding length, layers, wire length, resistance, current, power, copper mass and\n"
     "current density. Unset options come from the magnet coil of FILE (default: the built-in\n"
@@ -255,6 +264,182 @@ static int design(int argc, char **argv)
     return 0;
 }
 
+/* ---- compare ------------------------------------------------------------------------------ */
+
+enum { MAX_GEOMETRIES = 8, CURVE_POINTS = 150 };
+
+struct compared {
+    double r_inner, r_outer;
+    struct felds_coil_design d;
+    struct felds_source src;
+    double gap_mm[CURVE_POINTS], bz_mt[CURVE_POINTS], f_mn[CURVE_POINTS];
+    double reach;
+    char label[48];
+};
+
+static int compare_curves(struct compared *c, const struct felds_sphere *sphere,
+                          struct felds_error *err)
+{
+    felds_source_coil(&c->src, c->r_inner, c->r_outer, c->d.length, c->d.turns, c->d.current);
+    const double centre[3] = {0, 0, -0.5 * c->d.length}, axis[3] = {0, 0, 1};
+    felds_source_place(&c->src, centre, axis);
+    struct felds_probe_spec probe = {.sphere = *sphere, .model = FELDS_FORCE_MULTIPOLE};
+    for (int i = 0; i < CURVE_POINTS; i++) {
+        double gap = 1e-3 * (i + 1), at[3] = {0, 0, gap + sphere->radius}, b[3], f[3];
+        double face[3] = {0, 0, gap};
+        felds_field(&c->src, 1, face, b);
+        int st = felds_probe_force(&c->src, 1, &probe, at, f, err);
+        if (st != FELDS_OK)
+            return st;
+        c->gap_mm[i] = 1e3 * gap, c->bz_mt[i] = 1e3 * b[2], c->f_mn[i] = -1e3 * f[2];
+    }
+    return felds_axial_reach(&c->src, 1, &probe, 0.015, sphere->radius + 1e-4, 10.0, &c->reach,
+                             err);
+}
+
+static int compare_files(const char *dir, struct compared *c, int n,
+                         char files[3][FELDS_PATH_MAX], struct felds_error *err)
+{
+    static double rows[MAX_GEOMETRIES * CURVE_POINTS][5];
+    for (int k = 0; k < n; k++)
+        for (int i = 0; i < CURVE_POINTS; i++) {
+            double *row = rows[k * CURVE_POINTS + i];
+            row[0] = k, row[1] = c[k].r_inner, row[2] = 1e-3 * c[k].gap_mm[i];
+            row[3] = 1e-3 * c[k].bz_mt[i], row[4] = -1e-3 * c[k].f_mn[i];
+        }
+    static const char *const cols[] = {"coil", "r_inner_m", "z_m", "bz_T", "fz_N"};
+    static const char *const names[3] = {"coil_compare.csv", "coil_compare_field.png",
+                                         "coil_compare_force.png"};
+    for (int f = 0; f < 3; f++)
+        if (felds_output_join(files[f], FELDS_PATH_MAX, dir, names[f], err) != FELDS_OK)
+            return FELDS_ERR_INVALID;
+    int st = felds_csv_write(files[0], cols, 5, n * CURVE_POINTS, &rows[0][0], err);
+    struct felds_plot_series field[MAX_GEOMETRIES], force[MAX_GEOMETRIES];
+    for (int k = 0; k < n; k++) {
+        field[k] = (struct felds_plot_series){c[k].gap_mm, c[k].bz_mt, CURVE_POINTS, c[k].label, 0};
+        force[k] = (struct felds_plot_series){c[k].gap_mm, c[k].f_mn, CURVE_POINTS, c[k].label, 0};
+    }
+    struct felds_plot pf = {.title = "Same electrical specification: field on the axis",
+                            .xlabel = "distance from the face (mm)",
+                            .ylabel = "B_z (mT)",
+                            .series = field,
+                            .nseries = n};
+    double threshold = 15.0;
+    struct felds_plot pm = {.title = "Same electrical specification: force on the probe",
+                            .xlabel = "gap from the face (mm)",
+                            .ylabel = "attractive force (mN)",
+                            .series = force,
+                            .nseries = n,
+                            .hlines = &threshold,
+                            .nhlines = 1,
+                            .logy = 1};
+    if (st == FELDS_OK)
+        st = felds_plot_write(&pf, files[1], err);
+    if (st == FELDS_OK)
+        st = felds_plot_write(&pm, files[2], err);
+    return st;
+}
+
+static int compare(int argc, char **argv)
+{
+    static const struct option options[] = {{"geometry", required_argument, NULL, OPT_VOLTAGE},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {.out_dir = "felds-out"};
+    static struct compared c[MAX_GEOMETRIES];
+    int n = 0, opt, code;
+    optind = 1;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, "", options, NULL)) != -1) {
+        if (opt == '?')
+            return cli_bad_option(&cli_coil_command, argv);
+        if (cli_common_option(&co, opt, optarg, &cli_coil_command, &code)) {
+            if (code >= 0)
+                return code;
+            continue;
+        }
+        char buf[128], *comma;
+        snprintf(buf, sizeof buf, "%s", optarg);
+        if (n == MAX_GEOMETRIES || !(comma = strchr(buf, ',')))
+            return cli_usage(&cli_coil_command, "--geometry R_IN,R_OUT, at most %d of them",
+                             MAX_GEOMETRIES);
+        *comma = '\0';
+        if (cli_quantity("geometry", buf, "m", &c[n].r_inner) ||
+            cli_quantity("geometry", comma + 1, "m", &c[n].r_outer))
+            return 2;
+        n++;
+    }
+    const char *file = optind < argc ? argv[optind++] : NULL;
+    if (optind < argc)
+        return cli_usage(&cli_coil_command, "unexpected argument '%s'", argv[optind]);
+    if (n == 0) {
+        const double defaults[3][2] = {{0.020, 0.035}, {0.035, 0.050}, {0.050, 0.065}};
+        for (n = 0; n < 3; n++)
+            c[n].r_inner = defaults[n][0], c[n].r_outer = defaults[n][1];
+    }
+    struct felds_config cfg;
+    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+        return code;
+    struct felds_coil_spec spec;
+    struct felds_coil_design from;
+    struct felds_sphere sphere;
+    struct felds_error err;
+    felds_error_clear(&err);
+    felds_coil_spec_from_config(&cfg, &spec);
+    if (felds_coil_design(&spec, &from, &err) != FELDS_OK)
+        return design_error(&err);
+    if (felds_probe_sphere(&cfg, &sphere, &err) != FELDS_OK)
+        return cli_report(&err);
+    for (int k = 0; k < n; k++) {
+        spec.r_inner = c[k].r_inner, spec.r_outer = c[k].r_outer;
+        if (felds_coil_redesign(&from, &spec, &c[k].d, &err) != FELDS_OK)
+            return design_error(&err);
+        snprintf(c[k].label, sizeof c[k].label, "%.0f-%.0f mm, %d turns", 1e3 * c[k].r_inner,
+                 1e3 * c[k].r_outer, c[k].d.turns);
+        if (compare_curves(&c[k], &sphere, &err) != FELDS_OK)
+            return cli_report(&err);
+    }
+    char files[3][FELDS_PATH_MAX];
+    if ((code = cli_make_out_dir(co.out_dir)) != 0)
+        return code;
+    if (compare_files(co.out_dir, c, n, files, &err) != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_array_begin(&j, "coils");
+        for (int k = 0; k < n; k++) {
+            json_object_begin(&j, NULL);
+            json_number(&j, "r_inner", c[k].r_inner);
+            json_number(&j, "r_outer", c[k].r_outer);
+            json_int(&j, "turns", c[k].d.turns);
+            json_number(&j, "length", c[k].d.length);
+            json_number(&j, "resistance", c[k].d.resistance);
+            json_number(&j, "current", c[k].d.current);
+            json_number(&j, "power", c[k].d.power);
+            json_number(&j, "face_field", 1e-3 * c[k].bz_mt[0]);
+            json_number(&j, "axial_reach", c[k].reach - sphere.radius);
+            json_object_end(&j);
+        }
+        json_array_end(&j);
+        json_array_begin(&j, "files");
+        for (int f = 0; f < 3; f++)
+            json_string(&j, NULL, files[f]);
+        json_array_end(&j);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("%-24s %8s %9s %9s %12s %14s\n", "coil", "length", "current", "power", "field@1mm",
+           "reach@15mN");
+    for (int k = 0; k < n; k++)
+        printf("%-24s %6.1f mm %7.4f A %7.2f W %9.3f mT %11.2f mm\n", c[k].label,
+               1e3 * c[k].d.length, c[k].d.current, c[k].d.power, c[k].bz_mt[0],
+               1e3 * (c[k].reach - sphere.radius));
+    printf("wrote:\n  %s\n  %s\n  %s\n", files[0], files[1], files[2]);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     if (argc < 2 || strcmp(argv[1], "--help") == 0) {
@@ -263,5 +448,7 @@ static int run(int argc, char **argv)
     }
     if (strcmp(argv[1], "design") == 0)
         return design(argc - 1, argv + 1);
+    if (strcmp(argv[1], "compare") == 0)
+        return compare(argc - 1, argv + 1);
     return cli_usage(&cli_coil_command, "unknown coil command '%s'", argv[1]);
 }

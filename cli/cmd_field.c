@@ -11,6 +11,7 @@
 
 static int run_field(int argc, char **argv);
 static int run_force(int argc, char **argv);
+static int run_reach(int argc, char **argv);
 
 #define SOURCE_HELP                                                                            \
     "source (default: the magnet coil of FILE or of the built-in experiment, pole face at\n"  \
@@ -48,6 +49,29 @@ static const char force_help[] =
     "\nJSON: {\"points\":[{\"at\":[...],\"F\":[Fx,Fy,Fz],\"saturated\":false,\"order\":L}, ...]}\n"
     "(\"torque\":[...] instead of saturated/order for a dipole probe)\n";
 
+static const char reach_help[] =
+    "usage: felds reach [FILE] [source] [probe] [--threshold F] [--extent R,Z] [--step S]\n"
+    "                   [--out DIR] [--json]\n\n"
+    "Where the magnetic force on the probe exceeds a threshold (default 15 mN, the launcher's\n"
+    "perturbation of thesis §6.1.2): the reach along the axis (the gap from the pole face,\n"
+    "found by bisection to 1 nm), and the contour |F| = threshold in the r-z plane (like\n"
+    "Fig. 6.6). Writes to DIR (default felds-out): reach_axis.csv (gap_m, z_m, f_N and, for a\n"
+    "sphere, f_dipole_model_N), reach_axis.png, reach_contour.csv (r0_m, z0_m, r1_m, z1_m\n"
+    "segments) and reach_contour.png.\n\n" SOURCE_HELP
+    "\nprobe and model: as for felds force (--sphere, --shell, --mu-r, --dipole M, --model)\n"
+    "  --threshold F            force threshold (default 15 mN)\n"
+    "  --extent R,Z             the contour's grid: radius and height from the face\n"
+    "                           (default 80 mm, 150 mm)\n"
+    "  --step S                 its spacing (default 2 mm)\n"
+    "  --out DIR                output directory\n"
+    "\nJSON: {\"threshold\",\"axial_reach\",\"axial_reach_z\",\"lateral_reach\",\"contour_segments\",\n"
+    "\"files\"}; axial_reach is the gap (m) from the face to the probe's surface (null if the\n"
+    "force is below the threshold everywhere).\n";
+
+const struct cli_command cli_reach_command = {"reach", run_reach,
+                                              "where the force exceeds a threshold (Fig. 6.6)",
+                                              reach_help};
+
 const struct cli_command cli_field_command = {"field", run_field,
                                               "magnetic field of a loop, coil or magnet",
                                               field_help};
@@ -67,7 +91,10 @@ enum {
     OPT_SATURATION,
     OPT_DIPOLE,
     OPT_AXIS,
-    OPT_MODEL
+    OPT_MODEL,
+    OPT_THRESHOLD,
+    OPT_EXTENT,
+    OPT_STEP
 };
 
 struct magnet_args {
@@ -75,6 +102,7 @@ struct magnet_args {
     const struct cli_command *cmd;
     const char *file, *loop, *coil, *turns, *current;
     const char *sphere, *shell, *mu, *saturation, *dipole, *axis, *model;
+    const char *threshold, *extent, *step;
     double (*at)[3];
     int nat;
 };
@@ -116,6 +144,9 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         {"dipole", required_argument, NULL, OPT_DIPOLE},
         {"moment-axis", required_argument, NULL, OPT_AXIS},
         {"model", required_argument, NULL, OPT_MODEL},
+        {"threshold", required_argument, NULL, OPT_THRESHOLD},
+        {"extent", required_argument, NULL, OPT_EXTENT},
+        {"step", required_argument, NULL, OPT_STEP},
         CLI_COMMON_OPTIONS,
         {0, 0, 0, 0}};
     int c, code;
@@ -129,9 +160,12 @@ static int parse(int argc, char **argv, struct magnet_args *a)
                 return code;
             continue;
         }
-        int probe_option = c >= OPT_SPHERE;
-        if (probe_option && a->cmd != &cli_force_command)
-            return cli_usage(a->cmd, "option '%s' belongs to felds force", argv[optind - 1]);
+        int probe_option = c >= OPT_SPHERE && c <= OPT_MODEL;
+        int reach_option = c >= OPT_THRESHOLD;
+        if ((probe_option && a->cmd == &cli_field_command) ||
+            (reach_option && a->cmd != &cli_reach_command))
+            return cli_usage(a->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
+                             a->cmd->name);
         switch (c) {
         case OPT_LOOP: a->loop = optarg; break;
         case OPT_COIL: a->coil = optarg; break;
@@ -144,6 +178,9 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         case OPT_DIPOLE: a->dipole = optarg; break;
         case OPT_AXIS: a->axis = optarg; break;
         case OPT_MODEL: a->model = optarg; break;
+        case OPT_THRESHOLD: a->threshold = optarg; break;
+        case OPT_EXTENT: a->extent = optarg; break;
+        case OPT_STEP: a->step = optarg; break;
         case OPT_AT: {
             double(*grown)[3] = realloc(a->at, sizeof *a->at * (size_t)(a->nat + 1));
             if (!grown)
@@ -160,7 +197,7 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         a->file = argv[optind++];
     if (optind < argc)
         return cli_usage(a->cmd, "unexpected argument '%s'", argv[optind]);
-    if (a->nat == 0)
+    if (a->nat == 0 && a->cmd != &cli_reach_command)
         return cli_usage(a->cmd, "give at least one point with --at X,Y,Z");
     if (a->loop && a->coil)
         return cli_usage(a->cmd, "give --loop or --coil, not both");
@@ -305,6 +342,18 @@ static int make_probe(const struct magnet_args *a, const struct felds_config *cf
     return 0;
 }
 
+static int parse_model(const struct magnet_args *a, enum felds_force_model *model)
+{
+    *model = FELDS_FORCE_MULTIPOLE;
+    if (!a->model || strcmp(a->model, "multipole") == 0)
+        return 0;
+    if (strcmp(a->model, "dipole") == 0) {
+        *model = FELDS_FORCE_DIPOLE;
+        return 0;
+    }
+    return cli_usage(a->cmd, "--model must be multipole or dipole, not '%s'", a->model);
+}
+
 static void point_json(struct json *j, const double at[3], const double f[3],
                        const struct felds_force_result *r, const double torque[3])
 {
@@ -332,12 +381,8 @@ static int run_force(int argc, char **argv)
     if (code == -1 || code == 0)
         code = make_probe(&a, &cfg, &sphere, moment, &dipole, &aligned);
     enum felds_force_model model = FELDS_FORCE_MULTIPOLE;
-    if (code == 0 && a.model) {
-        if (strcmp(a.model, "dipole") == 0)
-            model = FELDS_FORCE_DIPOLE;
-        else if (strcmp(a.model, "multipole") != 0)
-            code = cli_usage(a.cmd, "--model must be multipole or dipole, not '%s'", a.model);
-    }
+    if (code == 0)
+        code = parse_model(&a, &model);
     if (code != 0) {
         free(a.at);
         return code;
@@ -389,4 +434,226 @@ static int run_force(int argc, char **argv)
     free(res);
     free(a.at);
     return code;
+}
+
+/* ---- reach ------------------------------------------------------------------------------- */
+
+enum { AXIS_POINTS = 200 };
+
+struct reach {
+    struct magnet_args a;
+    struct felds_config cfg;
+    struct felds_source src;
+    struct felds_probe_spec probe, dipole_model;
+    double threshold, extent[3], step, offset; /* offset: the probe's surface below its centre */
+    double axial_z, lateral;
+    int nsegments;
+    char files[4][FELDS_PATH_MAX];
+    int nfiles;
+};
+
+static const char *reach_path(struct reach *r, const char *name, struct felds_error *err)
+{
+    char *slot = r->files[r->nfiles];
+    if (felds_output_join(slot, FELDS_PATH_MAX, r->a.co.out_dir, name, err) != FELDS_OK)
+        return NULL;
+    r->nfiles++;
+    return slot;
+}
+
+/* |F| along the axis from a 1 mm gap to the extent, log-spaced: CSV and figure. */
+static int reach_axis(struct reach *r, struct felds_error *err)
+{
+    static double rows[AXIS_POINTS][4], gap_mm[AXIS_POINTS], fm[AXIS_POINTS], fd[AXIS_POINTS];
+    double g0 = 1e-3, g1 = r->extent[2];
+    int sphere = !r->probe.dipole;
+    for (int i = 0; i < AXIS_POINTS; i++) {
+        double g = g0 * pow(g1 / g0, (double)i / (AXIS_POINTS - 1)), at[3] = {0, 0, g + r->offset};
+        double f[3], f2[3] = {NAN, NAN, NAN};
+        int st = felds_probe_force(&r->src, 1, &r->probe, at, f, err);
+        if (st == FELDS_OK && sphere)
+            st = felds_probe_force(&r->src, 1, &r->dipole_model, at, f2, err);
+        if (st != FELDS_OK)
+            return st;
+        rows[i][0] = g, rows[i][1] = at[2], rows[i][2] = -f[2], rows[i][3] = -f2[2];
+        gap_mm[i] = 1e3 * g, fm[i] = 1e3 * -f[2], fd[i] = 1e3 * -f2[2];
+    }
+    static const char *const cols[] = {"gap_m", "z_m", "f_N", "f_dipole_model_N"};
+    const char *csv = reach_path(r, "reach_axis.csv", err);
+    /* a dipole probe has no dipole model: that column stays empty (NaN) */
+    int st = csv ? felds_csv_write(csv, cols, 4, AXIS_POINTS, &rows[0][0], err)
+                 : FELDS_ERR_INVALID;
+    if (st != FELDS_OK)
+        return st;
+    struct felds_plot_series series[2] = {
+        {gap_mm, fm, AXIS_POINTS, sphere ? "multipole (exact)" : "active dipole", 0},
+        {gap_mm, fd, AXIS_POINTS, "point-dipole model", 1}};
+    double line = 1e3 * r->threshold;
+    char title[128];
+    snprintf(title, sizeof title, "Attraction on the axis; threshold %.3g mN", line);
+    struct felds_plot plot = {.title = title,
+                              .xlabel = "gap from the pole face (mm)",
+                              .ylabel = "attractive force (mN)",
+                              .series = series,
+                              .nseries = sphere ? 2 : 1,
+                              .hlines = &line,
+                              .nhlines = 1,
+                              .logy = 1};
+    const char *png = reach_path(r, "reach_axis.png", err);
+    return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+}
+
+/* |F| on the r-z grid and its threshold contour: CSV of segments and figure. */
+static int reach_contour(struct reach *r, struct felds_error *err)
+{
+    int nr = (int)floor(r->extent[0] / r->step + 1e-9) + 1;
+    double z0 = r->offset + 1e-3, z1 = r->offset + r->extent[2];
+    int nz = (int)floor((z1 - z0) / r->step + 1e-9) + 1;
+    if (nr < 2 || nz < 2)
+        return felds_error_set(err, FELDS_ERR_INVALID, "--extent and --step give no grid");
+    double *mag = malloc(sizeof *mag * (size_t)nr * nz);
+    if (!mag)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    int st = FELDS_OK;
+    if (!r->probe.dipole) {
+        struct felds_force_table t;
+        st = felds_force_table_make(&t, &r->src, 1, &r->probe.sphere, r->probe.model, 1e-8, 0,
+                                    (nr - 1) * r->step, nr, z0, z0 + (nz - 1) * r->step, nz, 0,
+                                    NULL, NULL, err);
+        for (size_t k = 0; st == FELDS_OK && k < (size_t)nr * nz; k++)
+            mag[k] = hypot(t.fx[k], t.fz[k]);
+        if (st == FELDS_OK)
+            felds_force_table_free(&t);
+    } else {
+        for (int iz = 0; iz < nz && st == FELDS_OK; iz++)
+            for (int ir = 0; ir < nr && st == FELDS_OK; ir++) {
+                double at[3] = {ir * r->step, 0, z0 + iz * r->step}, f[3];
+                st = felds_probe_force(&r->src, 1, &r->probe, at, f, err);
+                mag[(size_t)iz * nr + ir] = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+            }
+    }
+    struct felds_segment *seg = NULL;
+    if (st == FELDS_OK)
+        st = felds_contour(mag, nr, nz, 0, (nr - 1) * r->step, z0, z0 + (nz - 1) * r->step,
+                           r->threshold, &seg, &r->nsegments, err);
+    free(mag);
+    if (st != FELDS_OK)
+        return st;
+    double *rows = malloc(sizeof *rows * 4 * (size_t)(r->nsegments + 1));
+    st = rows ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    r->lateral = 0;
+    for (int i = 0; st == FELDS_OK && i < r->nsegments; i++) {
+        rows[4 * i] = seg[i].x[0], rows[4 * i + 1] = seg[i].z[0];
+        rows[4 * i + 2] = seg[i].x[1], rows[4 * i + 3] = seg[i].z[1];
+        r->lateral = fmax(r->lateral, fmax(seg[i].x[0], seg[i].x[1]));
+        for (int k = 0; k < 2; k++) /* the figure in mm */
+            seg[i].x[k] *= 1e3, seg[i].z[k] *= 1e3;
+    }
+    static const char *const cols[] = {"r0_m", "z0_m", "r1_m", "z1_m"};
+    const char *csv = st == FELDS_OK ? reach_path(r, "reach_contour.csv", err) : NULL;
+    if (st == FELDS_OK)
+        st = csv ? felds_csv_write(csv, cols, 4, r->nsegments, rows, err) : FELDS_ERR_INVALID;
+    free(rows);
+    double face_r[2] = {0, 1e3 * r->cfg.magnet.coil.r_outer}, face_z[2] = {0, 0};
+    struct felds_plot_series face = {face_r, face_z, 2, "pole face", 0};
+    char title[128];
+    snprintf(title, sizeof title, "Probe centres where |F| = %.3g mN", 1e3 * r->threshold);
+    struct felds_plot plot = {.title = title,
+                              .xlabel = "distance from the axis (mm)",
+                              .ylabel = "height of the probe's centre above the face (mm)",
+                              .series = &face,
+                              .nseries = 1,
+                              .segments = seg,
+                              .nsegments = r->nsegments,
+                              .segments_label = "|F| = threshold",
+                              .equal_axes = 1};
+    const char *png = st == FELDS_OK ? reach_path(r, "reach_contour.png", err) : NULL;
+    if (st == FELDS_OK)
+        st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    free(seg);
+    return st;
+}
+
+static void reach_report(const struct reach *r)
+{
+    double gap = r->axial_z - r->offset;
+    if (r->a.co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "threshold", r->threshold);
+        json_number(&j, "axial_reach", gap);
+        json_number(&j, "axial_reach_z", r->axial_z);
+        json_number(&j, "lateral_reach", r->lateral);
+        json_int(&j, "contour_segments", r->nsegments);
+        json_array_begin(&j, "files");
+        for (int i = 0; i < r->nfiles; i++)
+            json_string(&j, NULL, r->files[i]);
+        json_array_end(&j);
+        json_object_end(&j);
+        return;
+    }
+    if (isnan(gap))
+        printf("the force stays below %.3g mN on the whole axis\n", 1e3 * r->threshold);
+    else
+        printf("|F| >= %.3g mN up to a gap of %.2f mm on the axis (probe centre at z = %.2f "
+               "mm)\n",
+               1e3 * r->threshold, 1e3 * gap, 1e3 * r->axial_z);
+    printf("contour: %d segments, reaching %.1f mm from the axis\nwrote:\n", r->nsegments,
+           1e3 * r->lateral);
+    for (int i = 0; i < r->nfiles; i++)
+        printf("  %s\n", r->files[i]);
+}
+
+static int run_reach(int argc, char **argv)
+{
+    static struct reach r;
+    memset(&r, 0, sizeof r);
+    r.a.cmd = &cli_reach_command;
+    r.a.co.out_dir = "felds-out";
+    int code = prepare(argc, argv, &r.a, &r.cfg, &r.src), dipole, aligned;
+    struct felds_sphere sphere = {0};
+    double moment[3];
+    enum felds_force_model model;
+    if (code == -1 || code == 0)
+        code = make_probe(&r.a, &r.cfg, &sphere, moment, &dipole, &aligned);
+    if (code == 0)
+        code = parse_model(&r.a, &model);
+    r.threshold = 0.015, r.extent[0] = 0.08, r.extent[2] = 0.15, r.step = 0.002;
+    if (code == 0 && ((r.a.threshold && cli_quantity("threshold", r.a.threshold, "N", &r.threshold)) ||
+                      (r.a.step && cli_quantity("step", r.a.step, "m", &r.step))))
+        code = 2;
+    if (code == 0 && r.a.extent) {
+        char buf[128];
+        snprintf(buf, sizeof buf, "%s,0", r.a.extent); /* R,Z -> R,Z,0 for parse_triple */
+        double e[3];
+        if (parse_triple("extent", buf, "m", e))
+            code = 2;
+        r.extent[0] = e[0], r.extent[2] = e[1];
+    }
+    free(r.a.at);
+    if (code != 0)
+        return code;
+    if (!(r.threshold > 0) || !(r.step > 0) || !(r.extent[0] > 0) || !(r.extent[2] > 0.001))
+        return cli_usage(r.a.cmd, "--threshold, --step and --extent must be > 0");
+    r.probe = (struct felds_probe_spec){.dipole = dipole, .sphere = sphere, .model = model,
+                                        .aligned = aligned};
+    memcpy(r.probe.moment, moment, sizeof moment);
+    r.dipole_model = r.probe;
+    r.dipole_model.model = FELDS_FORCE_DIPOLE;
+    r.offset = dipole ? 0.0 : sphere.radius;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if ((code = cli_make_out_dir(r.a.co.out_dir)) != 0)
+        return code;
+    int st = felds_axial_reach(&r.src, 1, &r.probe, r.threshold, r.offset + 1e-4, 10.0,
+                               &r.axial_z, &err);
+    if (st == FELDS_OK)
+        st = reach_axis(&r, &err);
+    if (st == FELDS_OK)
+        st = reach_contour(&r, &err);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    reach_report(&r);
+    return 0;
 }

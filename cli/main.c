@@ -10,6 +10,7 @@ static const struct cli_command *const commands[] = {
     &cli_coil_command,
     &cli_field_command,
     &cli_force_command,
+    &cli_reach_command,
     &cli_table_command,
     &cli_bench_command,
 };

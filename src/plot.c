@@ -69,27 +69,31 @@ static void data_range(const struct felds_plot *p, double *x0, double *x1, doubl
 static void draw_legend(const struct felds_plot *p)
 {
     enum { MAXS = 16 };
-    int n = p->nseries < MAXS ? p->nseries : MAXS;
+    int n = 0, labelled = 0;
     PLINT opt[MAXS], tcol[MAXS], lcol[MAXS], lsty[MAXS];
     PLFLT lwid[MAXS];
     const char *text[MAXS];
-    int labelled = 0;
-    for (int s = 0; s < n; s++) {
-        opt[s] = PL_LEGEND_LINE;
-        tcol[s] = 15;
-        lcol[s] = 1 + s % NPALETTE;
-        lsty[s] = p->series[s].dashed ? 2 : 1;
-        lwid[s] = 2.0;
-        text[s] = p->series[s].label ? p->series[s].label : "";
-        labelled |= p->series[s].label != NULL;
+    for (int s = 0; s <= p->nseries && n < MAXS; s++) {
+        int segments = s == p->nseries;
+        if (segments && !(p->nsegments > 0 && p->segments_label))
+            break;
+        const char *label = segments ? p->segments_label : p->series[s].label;
+        opt[n] = PL_LEGEND_LINE;
+        tcol[n] = 15;
+        lcol[n] = 1 + s % NPALETTE;
+        lsty[n] = !segments && p->series[s].dashed ? 2 : 1;
+        lwid[n] = 2.0;
+        text[n] = label ? label : "";
+        labelled |= label != NULL;
+        n++;
     }
     if (!labelled)
         return;
     PLFLT w, h;
     pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-             PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1, 0,
-             0, n, opt, 1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lwid,
-             NULL, NULL, NULL, NULL);
+             PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1,
+             0, 0, n, opt, 1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty,
+             lwid, NULL, NULL, NULL, NULL);
 }
 
 /* Draws one series as runs of finite points (a log axis leaves gaps at y <= 0). */
@@ -160,6 +164,7 @@ static void draw(const struct felds_plot *p)
         draw_series(p, &p->series[s]);
     }
     pllsty(1);
+    plcol0(1 + p->nseries % NPALETTE);
     for (int i = 0; i < p->nsegments; i++) {
         PLFLT sx[2] = {p->segments[i].x[0], p->segments[i].x[1]};
         PLFLT sy[2] = {shown(p, p->segments[i].z[0]), shown(p, p->segments[i].z[1])};

@@ -288,3 +288,52 @@ int felds_dipole_force(const struct felds_source *src, int n, const double momen
     torque[2] = moment[0] * b[1] - moment[1] * b[0];
     return FELDS_OK;
 }
+
+int felds_probe_force(const struct felds_source *src, int n, const struct felds_probe_spec *p,
+                      const double at[3], double force[3], struct felds_error *err)
+{
+    if (p->dipole) {
+        double torque[3];
+        return felds_dipole_force(src, n, p->moment, p->aligned, at, force, torque, err);
+    }
+    struct felds_force_result r;
+    int st = felds_sphere_force(src, n, &p->sphere, at, p->model, p->tolerance, &r, err);
+    memcpy(force, r.force, sizeof r.force);
+    return st;
+}
+
+int felds_axial_reach(const struct felds_source *src, int n, const struct felds_probe_spec *p,
+                      double threshold, double z_start, double z_limit, double *z_reach,
+                      struct felds_error *err)
+{
+    double f[3], lo = z_start, hi = z_start, at[3] = {0, 0, z_start};
+    *z_reach = NAN;
+    int st = felds_probe_force(src, n, p, at, f, err);
+    if (st != FELDS_OK || norm3(f) < threshold)
+        return st;
+    while (hi < z_limit) { /* step out until the force falls below threshold */
+        lo = hi;
+        hi = fmin(z_limit, hi * 1.02 + 1e-6);
+        at[2] = hi;
+        if ((st = felds_probe_force(src, n, p, at, f, err)) != FELDS_OK)
+            return st;
+        if (norm3(f) < threshold)
+            break;
+    }
+    if (norm3(f) >= threshold) {
+        *z_reach = z_limit;
+        return FELDS_OK;
+    }
+    while (hi - lo > 1e-9) {
+        double mid = 0.5 * (lo + hi);
+        at[2] = mid;
+        if ((st = felds_probe_force(src, n, p, at, f, err)) != FELDS_OK)
+            return st;
+        if (norm3(f) >= threshold)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    *z_reach = lo;
+    return FELDS_OK;
+}

@@ -28,10 +28,11 @@ struct felds_plot {
     /* Horizontal marker lines (e.g. a threshold) at these y, or nhlines = 0. */
     const double *hlines;
     int nhlines;
-    /* Line pieces drawn in the last series' colour after the series (contours), in axis
-     * units, or nsegments = 0. */
+    /* Line pieces (contours) drawn after the series in the next colour, in axis units, or
+     * nsegments = 0. */
     const struct felds_segment *segments;
     int nsegments;
+    const char *segments_label; /* legend text for them, or NULL */
     int logy;       /* 1: logarithmic y axis (values <= 0 are left out) */
     int equal_axes; /* 1: the same scale on both axes (maps of the r-z plane) */
 };

@@ -66,6 +66,28 @@ int felds_dipole_force(const struct felds_source *src, int n, const double momen
                        int aligned, const double p[3], double force[3], double torque[3],
                        struct felds_error *err);
 
+/* Either probe: an iron sphere with its force model, or an active dipole. Plain data. */
+struct felds_probe_spec {
+    int dipole;                   /* 0: sphere, 1: active dipole */
+    struct felds_sphere sphere;
+    enum felds_force_model model;
+    double tolerance;             /* series tolerance for the sphere; 0 = default */
+    double moment[3];             /* dipole: A m^2 (its direction unless aligned) */
+    int aligned;                  /* dipole: m follows the field */
+};
+
+/* The force on either probe at p (torque dropped). */
+int felds_probe_force(const struct felds_source *src, int n, const struct felds_probe_spec *p,
+                      const double at[3], double force[3], struct felds_error *err);
+
+/* The reach along the axis (z, m): the largest z in [z_start, z_limit] on the line x = y = 0
+ * where |F| still reaches threshold, found by stepping out from z_start by 2 % and bisecting
+ * to 1e-9 m. NaN when |F| is below threshold already at z_start; z_limit when it never falls
+ * below it. */
+int felds_axial_reach(const struct felds_source *src, int n, const struct felds_probe_spec *p,
+                      double threshold, double z_start, double z_limit, double *z_reach,
+                      struct felds_error *err);
+
 /* The Jacobian jacobian[i][j] = dB_i/dx_j at p by 5-point central differences, step 1e-3 of
  * the distance to the nearest current (relative error ~1e-10). Used by the dipole models. */
 void felds_field_gradient(const struct felds_source *src, int n, const double p[3],
