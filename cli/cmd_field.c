@@ -94,7 +94,8 @@ enum {
     OPT_MODEL,
     OPT_THRESHOLD,
     OPT_EXTENT,
-    OPT_STEP
+    OPT_STEP,
+    OPT_MAP
 };
 
 struct magnet_args {
@@ -103,6 +104,7 @@ struct magnet_args {
     const char *file, *loop, *coil, *turns, *current;
     const char *sphere, *shell, *mu, *saturation, *dipole, *axis, *model;
     const char *threshold, *extent, *step;
+    int map;
     double (*at)[3];
     int nat;
 };
@@ -147,6 +149,7 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         {"threshold", required_argument, NULL, OPT_THRESHOLD},
         {"extent", required_argument, NULL, OPT_EXTENT},
         {"step", required_argument, NULL, OPT_STEP},
+        {"map", no_argument, NULL, OPT_MAP},
         CLI_COMMON_OPTIONS,
         {0, 0, 0, 0}};
     int c, code;
@@ -160,10 +163,13 @@ static int parse(int argc, char **argv, struct magnet_args *a)
                 return code;
             continue;
         }
-        int probe_option = c >= OPT_SPHERE && c <= OPT_MODEL;
-        int reach_option = c >= OPT_THRESHOLD;
-        if ((probe_option && a->cmd == &cli_field_command) ||
-            (reach_option && a->cmd != &cli_reach_command))
+        /* which options each command takes */
+        int allowed = c != OPT_MAP; /* reach: everything but --map */
+        if (a->cmd == &cli_force_command)
+            allowed = c <= OPT_MODEL;
+        else if (a->cmd == &cli_field_command)
+            allowed = (c < OPT_SPHERE || c > OPT_MODEL) && c != OPT_THRESHOLD;
+        if (!allowed)
             return cli_usage(a->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
                              a->cmd->name);
         switch (c) {
@@ -181,6 +187,7 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         case OPT_THRESHOLD: a->threshold = optarg; break;
         case OPT_EXTENT: a->extent = optarg; break;
         case OPT_STEP: a->step = optarg; break;
+        case OPT_MAP: a->map = 1; break;
         case OPT_AT: {
             double(*grown)[3] = realloc(a->at, sizeof *a->at * (size_t)(a->nat + 1));
             if (!grown)
@@ -197,7 +204,9 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         a->file = argv[optind++];
     if (optind < argc)
         return cli_usage(a->cmd, "unexpected argument '%s'", argv[optind]);
-    if (a->nat == 0 && a->cmd != &cli_reach_command)
+    if ((a->extent || a->step) && a->cmd == &cli_field_command && !a->map)
+        return cli_usage(a->cmd, "--extent and --step go with --map");
+    if (a->nat == 0 && a->cmd != &cli_reach_command && !a->map)
         return cli_usage(a->cmd, "give at least one point with --at X,Y,Z");
     if (a->loop && a->coil)
         return cli_usage(a->cmd, "give --loop or --coil, not both");
@@ -258,13 +267,22 @@ static int prepare(int argc, char **argv, struct magnet_args *a, struct felds_co
     return make_source(a, cfg, src);
 }
 
+static int field_map(struct magnet_args *a, const struct felds_config *cfg,
+                     const struct felds_source *src);
+
 static int run_field(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_field_command};
+    a.co.out_dir = "felds-out";
     struct felds_config cfg;
     struct felds_source src;
     int code = prepare(argc, argv, &a, &cfg, &src);
     if (code >= 0 && code != 0) {
+        free(a.at);
+        return code;
+    }
+    if (a.map) {
+        code = field_map(&a, &cfg, &src);
         free(a.at);
         return code;
     }
@@ -656,4 +674,128 @@ static int run_reach(int argc, char **argv)
         return cli_report(&err);
     reach_report(&r);
     return 0;
+}
+
+/* ---- field maps ------------------------------------------------------------------------------ */
+
+/* |B| over the x-z plane with field lines (the flux function rho A_phi by the trapezoidal rule
+ * on x B_z along each row) and the exact force on the probe as arrows where the expansion
+ * holds. */
+static int field_map(struct magnet_args *a, const struct felds_config *cfg,
+                     const struct felds_source *src)
+{
+    double ext[3] = {0.08, 0.12, 0}, step = 0.001;
+    if (a->extent) {
+        char buf[128];
+        snprintf(buf, sizeof buf, "%s,0", a->extent);
+        if (parse_triple("extent", buf, "m", ext))
+            return 2;
+    }
+    if (a->step && cli_quantity("step", a->step, "m", &step))
+        return 2;
+    double depth = cfg->magnet.model == FELDS_MAGNET_COIL ? cfg->magnet.coil.length : 0.0;
+    double x0 = -ext[0], z0 = -depth - 0.03, z1 = ext[1];
+    int nx = (int)floor(2 * ext[0] / step + 1e-9) + 1, nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
+    if (!(step > 0) || nx < 3 || nz < 3 || (size_t)nx * nz > 4000000)
+        return cli_usage(a->cmd, "--extent and --step give no usable grid");
+    size_t n = (size_t)nx * nz;
+    double *b = calloc(n, sizeof *b), *psi = calloc(n, sizeof *psi), *rows = calloc(5 * n, sizeof *rows);
+    double *fx = calloc(n, sizeof *fx), *fz = calloc(n, sizeof *fz);
+    struct felds_error err;
+    felds_error_clear(&err);
+    int code = 0, st = FELDS_OK;
+    if (!b || !psi || !rows || !fx || !fz)
+        code = cli_usage(NULL, "out of memory");
+    struct felds_probe_spec probe = {.model = FELDS_FORCE_MULTIPOLE, .tolerance = 1e-6};
+    int arrows = code == 0 && felds_probe_sphere(cfg, &probe.sphere, NULL) == FELDS_OK;
+    int every = (int)ceil(0.01 / step);
+    for (int iz = 0; code == 0 && iz < nz; iz++) {
+        double z = z0 + iz * step;
+        for (int ix = 0; ix < nx; ix++) {
+            double x = x0 + ix * step, p[3] = {x, 0, z}, f[3] = {NAN, NAN, NAN}, bb[3];
+            size_t k = (size_t)iz * nx + ix;
+            felds_field(src, 1, p, bb);
+            b[k] = sqrt(bb[0] * bb[0] + bb[1] * bb[1] + bb[2] * bb[2]);
+            double *row = rows + 5 * k;
+            row[0] = x, row[1] = z, row[2] = bb[0], row[3] = bb[2], row[4] = b[k];
+            psi[k] = bb[2] * fabs(x); /* integrated below */
+            if (arrows && ix % every == 0 && iz % every == 0 &&
+                felds_source_distance(src, 1, p) > 1.05 * probe.sphere.radius &&
+                z > probe.sphere.radius)
+                st = felds_probe_force(src, 1, &probe, p, f, &err);
+            if (st != FELDS_OK)
+                break;
+            fx[k] = f[0], fz[k] = f[2];
+        }
+        /* psi(x) = integral from the axis of |x'| B_z dx', mirrored for x < 0 */
+        double acc = 0;
+        int mid = nx / 2;
+        double *line = psi + (size_t)iz * nx, left = line[mid];
+        line[mid] = 0;
+        for (int ix = mid + 1; ix < nx; ix++) {
+            double here = line[ix];
+            acc += 0.5 * step * (left + here);
+            left = here;
+            line[ix] = acc;
+        }
+        for (int ix = 0; ix < mid; ix++)
+            line[ix] = line[nx - 1 - ix];
+    }
+    if (code == 0 && st != FELDS_OK)
+        code = cli_report(&err);
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    if (code == 0)
+        code = cli_make_out_dir(a->co.out_dir);
+    if (code == 0 && (felds_output_join(csv, sizeof csv, a->co.out_dir, "field_map.csv", &err) ||
+                      felds_output_join(png, sizeof png, a->co.out_dir, "field_map.png", &err)))
+        code = cli_report(&err);
+    if (code == 0) {
+        static const char *const cols[] = {"x_m", "z_m", "bx_T", "bz_T", "b_T"};
+        st = felds_csv_write(csv, cols, 5, (int)n, rows, &err);
+        for (size_t k = 0; k < n; k++) { /* arrows show the direction only: |F| spans decades */
+            double m = hypot(fx[k], fz[k]);
+            fx[k] = m > 0 ? fx[k] / m : NAN, fz[k] = m > 0 ? fz[k] / m : NAN;
+        }
+        struct felds_plot_map map = {.title = "|B| and field lines; arrows: direction of the "
+                                              "force on the probe",
+                                     .xlabel = "x (mm)",
+                                     .zlabel = "z (mm), pole face at 0",
+                                     .colour_label = "|B| (T)",
+                                     .nx = nx,
+                                     .nz = nz,
+                                     .x0 = 1e3 * x0,
+                                     .x1 = 1e3 * (x0 + (nx - 1) * step),
+                                     .z0 = 1e3 * z0,
+                                     .z1 = 1e3 * (z0 + (nz - 1) * step),
+                                     .values = b,
+                                     .log_colour = 1,
+                                     .lines = psi,
+                                     .nlevels = 24,
+                                     .ux = arrows ? fx : NULL,
+                                     .uz = arrows ? fz : NULL,
+                                     .arrow_step = every};
+        if (st == FELDS_OK)
+            st = felds_plot_map_write(&map, png, &err);
+        code = st == FELDS_OK ? 0 : cli_report(&err);
+    }
+    if (code == 0 && a->co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "nx", nx);
+        json_int(&j, "nz", nz);
+        json_array_begin(&j, "files");
+        json_string(&j, NULL, csv);
+        json_string(&j, NULL, png);
+        json_array_end(&j);
+        json_object_end(&j);
+    } else if (code == 0) {
+        printf("field map %d x %d: wrote\n  %s\n  %s\n", nx, nz, csv, png);
+    }
+    free(b);
+    free(psi);
+    free(rows);
+    free(fx);
+    free(fz);
+    return code;
 }

@@ -95,7 +95,7 @@ static double bernstein(double complex s, double m, double w)
 static void radial_panel(const struct radial *rd, double lo, double hi, int depth, double *acc)
 {
     double m = 0.5 * (lo + hi), w = 0.5 * (hi - lo);
-    if (rd->jump && rd->rho > lo + 1e-15 * w && rd->rho < hi - 1e-15 * w && depth < 60) {
+    if (rd->jump && rd->rho > lo + 1e-15 * w && rd->rho < hi - 1e-15 * w && depth < 40) {
         radial_panel(rd, lo, rd->rho, depth + 1, acc);
         radial_panel(rd, rd->rho, hi, depth + 1, acc);
         return;
@@ -106,7 +106,9 @@ static void radial_panel(const struct radial *rd, double lo, double hi, int dept
     /* order for ~1e-15: param^(-2n) < 1e-15 */
     double need = param > 1.0 ? 17.3 / log(param) : INFINITY;
     int rule = need <= 8 ? 0 : need <= 16 ? 1 : need <= 32 ? 2 : need <= 64 ? 3 : -1;
-    if (rule < 0 && depth < 60) {
+    /* a point on the winding's edge is a true singularity: stop bisecting once the panel is
+     * too thin to matter (its share of the integral falls with its width) */
+    if (rule < 0 && depth < 40 && w > 1e-12 * fabs(m)) {
         radial_panel(rd, lo, m, depth + 1, acc);
         radial_panel(rd, m, hi, depth + 1, acc);
         return;

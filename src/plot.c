@@ -220,8 +220,8 @@ static void draw_arrows(const struct felds_plot_map *m, double scale)
     double dx = (m->x1 - m->x0) / (m->nx - 1), dz = (m->z1 - m->z0) / (m->nz - 1);
     int step = m->arrow_step > 0 ? m->arrow_step : 1;
     plcol0(15);
-    for (int iz = step / 2; iz < m->nz; iz += step)
-        for (int ix = step / 2; ix < m->nx; ix += step) {
+    for (int iz = 0; iz < m->nz; iz += step)
+        for (int ix = 0; ix < m->nx; ix += step) {
             size_t k = (size_t)iz * m->nx + ix;
             double x = m->x0 + ix * dx, z = m->z0 + iz * dz;
             double u = scale * m->ux[k], w = scale * m->uz[k];
