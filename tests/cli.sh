@@ -111,7 +111,7 @@ json_true '(.points | length) == 2 and (.points[0].B[2] - 0.024428025 | fabs) < 
 expect 2 'expected X,Y,Z' -- "$felds" field --loop 1 --current 1 --at 1,2
 expect 2 'give at least one point' -- "$felds" field --loop 1 --current 1
 expect 2 'loop radius must be > 0' -- "$felds" field --loop -1 --current 1 --at 0,0,0
-expect 2 'belongs to felds force' -- "$felds" field --sphere 1 --at 0,0,0
+expect 2 'does not go with felds field' -- "$felds" field --sphere 1 --at 0,0,0
 expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --json
 cp "$tmp/out" "$tmp/multipole.json"
 expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --model dipole --json
@@ -123,6 +123,25 @@ expect 2 'does not converge' -- "$felds" force --at 27.5mm,0,20mm
 expect 0 '' -- "$felds" force --dipole 0.8 --moment-axis 1,0,0 --at 0,0,0.1 --json
 json_true '(.points[0].torque | length) == 3 and .points[0].torque[1] < 0'
 expect 2 'model must be multipole or dipole' -- "$felds" force --model exact --at 0,0,0.1
+
+# --- reach, coil comparison, field maps ---
+expect 0 '' -- "$felds" reach --out "$tmp/reach" --json --step 4mm
+json_true '(.axial_reach - 0.0317 | fabs) < 0.001 and .lateral_reach > 0.04 and (.files | length) == 4'
+for f in reach_axis.csv reach_axis.png reach_contour.csv reach_contour.png; do
+  if [ -s "$tmp/reach/$f" ]; then ok; else ko "reach did not write $f"; fi
+done
+expect 0 'stays below' -- "$felds" reach --threshold 10N --out "$tmp/reach2" --step 5mm
+expect 0 '' -- "$felds" reach --dipole 0.8 --out "$tmp/reach3" --json --step 5mm
+json_true '.axial_reach > 0.05'
+expect 2 'does not go with felds reach' -- "$felds" reach --map
+expect 0 '' -- "$felds" coil compare --out "$tmp/compare" --json
+json_true '(.coils | length) == 3 and .coils[1].turns == 712 and (.coils[0].current / .coils[2].current - 1 | fabs) < 1e-3
+           and .coils[1].axial_reach > .coils[0].axial_reach'
+expect 2 'geometry' -- "$felds" coil compare --geometry 20mm
+expect 0 '' -- "$felds" field --map --extent 40mm,60mm --step 2mm --out "$tmp/map" --json
+json_true '.nx == 41 and (.files | length) == 2'
+if [ "$(head -1 "$tmp/map/field_map.csv")" = 'x_m,z_m,bx_T,bz_T,b_T' ]; then ok; else ko "map CSV header"; fi
+expect 2 'go with --map' -- "$felds" field --extent 1,1 --at 0,0,0
 
 # --- force tables ---
 expect 0 '' -- "$felds" table make --x-range 0:10mm --z-range 40mm:60mm --step 5mm --out "$tmp/table.csv" --json --quiet

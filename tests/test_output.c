@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "felds_test.h"
 
+#include "felds/contour.h"
 #include "felds/output.h"
 #include "felds/plot.h"
 
@@ -149,6 +150,33 @@ static void test_figures(void **state)
     assert_int_equal(count_files("g.png"), 0);
 }
 
+/* The level line r = 0.5 of r^2 on a grid: every segment end on the circle to O(h^2). */
+static void test_contour_circle(void **state)
+{
+    (void)state;
+    enum { N = 41 };
+    static double v[N * N];
+    for (int iz = 0; iz < N; iz++)
+        for (int ix = 0; ix < N; ix++) {
+            double x = -1 + 2.0 * ix / (N - 1), z = -1 + 2.0 * iz / (N - 1);
+            v[iz * N + ix] = x * x + z * z;
+        }
+    struct felds_segment *seg;
+    int count;
+    assert_int_equal(felds_contour(v, N, N, -1, 1, -1, 1, 0.25, &seg, &count, NULL), FELDS_OK);
+    assert_true(count > 40);
+    double length = 0;
+    for (int i = 0; i < count; i++) {
+        for (int k = 0; k < 2; k++)
+            assert_abs(hypot(seg[i].x[k], seg[i].z[k]), 0.5, 2e-3);
+        length += hypot(seg[i].x[1] - seg[i].x[0], seg[i].z[1] - seg[i].z[0]);
+    }
+    assert_abs(length, 3.14159265358979, 5e-3); /* the circumference, pi */
+    free(seg);
+    assert_int_equal(felds_contour(v, N, N, -1, 1, -1, 1, 5.0, &seg, &count, NULL), FELDS_OK);
+    assert_int_equal(count, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -156,6 +184,7 @@ int main(void)
         cmocka_unit_test(test_abort_leaves_destination),
         cmocka_unit_test(test_unwritable_destination),
         cmocka_unit_test(test_figures),
+        cmocka_unit_test(test_contour_circle),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
