@@ -18,6 +18,9 @@ static const char help_text[] =
     "  1. coil design of the magnet's coil (thesis Table 2.1): coil_design.json\n"
     "  2. the coil's field along its axis, air core, closed form:\n"
     "     coil_axial_field.csv (z_m, bz_T, hz_A_m) and coil_axial_field.png\n"
+    "  3. the exact multipole force on the probe along the axis against the thesis's\n"
+    "     point-dipole model, and the reach at 15 mN: probe_axial_force.csv (gap_m, f_N,\n"
+    "     f_dipole_model_N) and probe_axial_force.png\n"
     "z is in the magnet frame: the pole face is z = 0, the winding fills -length <= z <= 0.\n\n"
     "options:\n"
     "  --out DIR          output directory (created if missing)\n"
@@ -41,7 +44,8 @@ struct demo {
     struct felds_config cfg;
     struct felds_coil_design coil;
     double centre_field;
-    char files[4][FELDS_PATH_MAX];
+    double reach, force_1mm, dipole_ratio_1mm; /* stage 3 */
+    char files[6][FELDS_PATH_MAX];
     int nfiles;
 };
 
@@ -131,7 +135,7 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
                                                 d->coil.current, z + 0.5 * length);
         rows[i][0] = z, rows[i][1] = b, rows[i][2] = b / FELDS_MU0;
         zmm[i] = 1e3 * z, bmt[i] = 1e3 * b;
-        progress_update(pg, 0.5 * (i + 1) / AXIAL_POINTS);
+        progress_update(pg, 0.3 * (i + 1) / AXIAL_POINTS);
     }
     static const char *const columns[] = {"z_m", "bz_T", "hz_A_m"};
     const char *csv = out_path(d, "coil_axial_field.csv", err);
@@ -159,6 +163,62 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
     return st;
 }
 
+enum { FORCE_POINTS = 150 };
+
+static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_error *err)
+{
+    struct felds_source src;
+    struct felds_probe_spec exact = {.model = FELDS_FORCE_MULTIPOLE}, dipole;
+    double current;
+    int st = felds_magnet_source(&d->cfg, &src, &current, err);
+    if (st == FELDS_OK)
+        st = felds_probe_sphere(&d->cfg, &exact.sphere, err);
+    if (st != FELDS_OK)
+        return st;
+    dipole = exact;
+    dipole.model = FELDS_FORCE_DIPOLE;
+    double r = exact.sphere.radius, rows[FORCE_POINTS][3];
+    double gap_mm[FORCE_POINTS], fm[FORCE_POINTS], fd[FORCE_POINTS];
+    for (int i = 0; i < FORCE_POINTS && st == FELDS_OK; i++) {
+        double gap = 1e-3 * (i + 1), at[3] = {0, 0, r + gap}, f[3], g[3];
+        st = felds_probe_force(&src, 1, &exact, at, f, err);
+        if (st == FELDS_OK)
+            st = felds_probe_force(&src, 1, &dipole, at, g, err);
+        rows[i][0] = gap, rows[i][1] = f[2], rows[i][2] = g[2];
+        gap_mm[i] = 1e3 * gap, fm[i] = -1e3 * f[2], fd[i] = -1e3 * g[2];
+        progress_update(pg, 0.5 + 0.4 * (i + 1) / FORCE_POINTS);
+    }
+    if (st == FELDS_OK)
+        st = felds_axial_reach(&src, 1, &exact, 0.015, r + 1e-4, 10.0, &d->reach, err);
+    if (st != FELDS_OK)
+        return st;
+    d->reach -= r;
+    d->force_1mm = rows[0][1];
+    d->dipole_ratio_1mm = rows[0][2] / rows[0][1];
+    static const char *const cols[] = {"gap_m", "f_N", "f_dipole_model_N"};
+    const char *csv = out_path(d, "probe_axial_force.csv", err);
+    st = csv ? felds_csv_write(csv, cols, 3, FORCE_POINTS, &rows[0][0], err) : FELDS_ERR_INVALID;
+    if (st != FELDS_OK)
+        return st;
+    char name[64];
+    snprintf(name, sizeof name, "probe_axial_force.%s", d->format);
+    struct felds_plot_series series[2] = {{gap_mm, fm, FORCE_POINTS, "multipole (exact)", 0},
+                                          {gap_mm, fd, FORCE_POINTS, "point-dipole model", 1}};
+    double threshold = 15.0;
+    struct felds_plot plot = {.title = "Attraction on the probe along the axis",
+                              .xlabel = "gap from the pole face (mm)",
+                              .ylabel = "attractive force (mN)",
+                              .series = series,
+                              .nseries = 2,
+                              .hlines = &threshold,
+                              .nhlines = 1,
+                              .logy = 1};
+    const char *png = out_path(d, name, err);
+    st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    progress_update(pg, 1.0);
+    return st;
+}
+
 static void report(const struct demo *d)
 {
     if (d->co.json) {
@@ -176,6 +236,11 @@ static void report(const struct demo *d)
         json_number(&j, "copper_mass", d->coil.copper_mass);
         json_number(&j, "centre_field", d->centre_field);
         json_object_end(&j);
+        json_object_begin(&j, "probe");
+        json_number(&j, "force_at_1mm", d->force_1mm);
+        json_number(&j, "dipole_model_ratio_at_1mm", d->dipole_ratio_1mm);
+        json_number(&j, "reach_15mN", d->reach);
+        json_object_end(&j);
         json_array_begin(&j, "files");
         for (int i = 0; i < d->nfiles; i++)
             json_string(&j, NULL, d->files[i]);
@@ -189,7 +254,12 @@ static void report(const struct demo *d)
            d->coil.wire_length);
     printf("   %.3f Ohm at %.3g V: %.3f A, %.2f W; copper %.0f g\n", d->coil.resistance,
            d->coil.voltage, d->coil.current, d->coil.power, 1e3 * d->coil.copper_mass);
-    printf("2. axial field (air core): %.3f mT at the coil's centre\n\n", 1e3 * d->centre_field);
+    printf("2. axial field (air core): %.3f mT at the coil's centre\n", 1e3 * d->centre_field);
+    if (d->force_1mm != 0)
+        printf("3. force on the probe: %.1f mN at a 1 mm gap (the point-dipole model gives "
+               "%.0f %% of it);\n   15 mN is reached at a %.1f mm gap\n",
+               -1e3 * d->force_1mm, 100 * d->dipole_ratio_1mm, 1e3 * d->reach);
+    printf("\n");
     printf("wrote:\n");
     for (int i = 0; i < d->nfiles; i++)
         printf("  %s\n", d->files[i]);
@@ -216,6 +286,9 @@ static int run(int argc, char **argv)
     int st = stage_coil_design(&d, &err);
     if (st == FELDS_OK)
         st = stage_axial_field(&d, &pg, &err);
+    if (st == FELDS_OK && d.cfg.magnet.model == FELDS_MAGNET_COIL &&
+        d.cfg.probe.model == FELDS_PROBE_SPHERE)
+        st = stage_probe_force(&d, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
         return cli_report(&err);
