@@ -3,6 +3,7 @@
 #include "felds/constants.h"
 #include "felds/elliptic.h"
 #include "felds/quadrature.h"
+#include "felds/surrogate.h"
 
 #include <complex.h>
 #include <math.h>
@@ -24,8 +25,9 @@ void felds_loop_field_cyl(double a, double current, double rho, double z, double
         *b_rho = *b_z = 0.0;
         return;
     }
-    double q = sqrt(dm / dp), k2 = 4.0 * a * rho / dp, inv = 1.0 / (1.0 + q);
-    double pre = FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp) * dm), cr, cz;
+    double idp = 1.0 / dp, sidp = sqrt(idp);
+    double q = sqrt(dm * idp), k2 = 4.0 * a * rho * idp, inv = 1.0 / (1.0 + q);
+    double pre = FELDS_MU0 / FELDS_PI * current * a * sidp / dm, cr, cz;
     felds_cel_continued2(q, k2, 2.0 * q * k2 * inv, a * (1.0 + q * q) - rho * k2,
                          2.0 * q * (a * (1.0 + q) - rho * k2 * inv), &cr, &cz);
     *b_rho = pre * z * cr;
@@ -321,9 +323,10 @@ static void source_field(const struct felds_source *s, const double p[3], double
     }
     double z, e[3], br, bz;
     double rho = local(s, p, &z, e);
-    if (s->kind == FELDS_SOURCE_LOOP)
+    int fast = s->surrogate && felds_surrogate_eval(s->surrogate, rho, z, &br, &bz);
+    if (!fast && s->kind == FELDS_SOURCE_LOOP)
         felds_loop_field_cyl(s->radius, s->current, rho, z, &br, &bz);
-    else
+    else if (!fast)
         felds_coil_field_cyl(s->r_inner, s->r_outer, s->length, s->turns, s->current, rho, z,
                              &br, &bz);
     for (int k = 0; k < 3; k++)

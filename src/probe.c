@@ -5,7 +5,10 @@
 
 #include <gsl/gsl_sf_legendre.h>
 #include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 
 #define LMAX_AXIS 120 /* the axial series is cheap: sum far */
 #define LMAX_OFF 60   /* the projection costs (L+1)(2L+2) field evaluations */
@@ -76,25 +79,108 @@ struct frame {
 
 enum { QR, Q1, Q2, Q3, NQ }; /* H_r and the three frame components of H */
 
+/* Fourier channels: which H component (QR, Q1, Q2, Q3) times cos or sin(m phi). Mirrored,
+ * only H_r, H_1, H_3 with cos survive and enter F_1, F_3; otherwise all eight. */
+static const int channel_q[8] = {QR, Q1, Q2, Q3, QR, Q1, Q2, Q3};
+static const int mirror_q[3] = {QR, Q1, Q3};
+
+/* The rings' Gauss–Legendre nodes and the weighted real harmonics on them depend on the
+ * order alone: computed once per order on first use, then shared read-only by all threads. */
+struct rings {
+    double x[LMAX_OFF + 1];
+    double cos_phi[2 * LMAX_OFF + 2], sin_phi[2 * LMAX_OFF + 2];
+    double *cos_m, *sin_m; /* np rows of order + 1: cos(m phi_j), sin(m phi_j) */
+    double *y; /* nt rows of nlm values: Y_lm(theta_i) (sqrt 2 for m > 0) w_i 2 pi / np */
+};
+
+static _Atomic(struct rings *) ring_cache[LMAX_OFF + 1];
+static mtx_t ring_lock;
+static once_flag ring_once = ONCE_FLAG_INIT;
+
+static void ring_lock_init(void)
+{
+    mtx_init(&ring_lock, mtx_plain);
+}
+
+static struct rings *build_rings(int order)
+{
+    int nt = order + 1, np = 2 * order + 2;
+    size_t nlm = (size_t)(order + 1) * (order + 2) / 2;
+    struct rings *r = calloc(1, sizeof *r);
+    double *y = r ? malloc(sizeof *y * nlm * nt) : NULL;
+    double wt[LMAX_OFF + 1], ylm[(LMAX_OFF + 1) * (LMAX_OFF + 2) / 2 + 2 * LMAX_OFF + 4];
+    if (!y) {
+        free(r);
+        return NULL;
+    }
+    r->cos_m = malloc(sizeof *r->cos_m * (size_t)np * (order + 1));
+    r->sin_m = malloc(sizeof *r->sin_m * (size_t)np * (order + 1));
+    if (!r->cos_m || !r->sin_m) {
+        free(r->cos_m);
+        free(r->sin_m);
+        free(y);
+        free(r);
+        return NULL;
+    }
+    felds_gauss_legendre(nt, r->x, wt);
+    for (int j = 0; j < np; j++) {
+        r->cos_phi[j] = cos(2.0 * FELDS_PI * j / np), r->sin_phi[j] = sin(2.0 * FELDS_PI * j / np);
+        for (int m = 0; m <= order; m++) {
+            r->cos_m[j * (order + 1) + m] = cos(2.0 * FELDS_PI * m * j / np);
+            r->sin_m[j * (order + 1) + m] = sin(2.0 * FELDS_PI * m * j / np);
+        }
+    }
+    for (int i = 0; i < nt; i++) {
+        gsl_sf_legendre_array_e(GSL_SF_LEGENDRE_SPHARM, (size_t)order, r->x[i], -1.0, ylm);
+        double w = wt[i] * 2.0 * FELDS_PI / np;
+        for (int l = 0; l <= order; l++) {
+            size_t base = gsl_sf_legendre_array_index((size_t)l, 0);
+            for (int m = 0; m <= l; m++)
+                y[i * nlm + base + m] = ylm[base + m] * (m > 0 ? sqrt(2.0) : 1.0) * w;
+        }
+    }
+    r->y = y;
+    return r;
+}
+
+static const struct rings *rings_for(int order)
+{
+    struct rings *r = atomic_load(&ring_cache[order]);
+    if (r)
+        return r;
+    call_once(&ring_once, ring_lock_init);
+    mtx_lock(&ring_lock);
+    r = atomic_load(&ring_cache[order]);
+    if (!r) {
+        r = build_rings(order);
+        atomic_store(&ring_cache[order], r);
+    }
+    mtx_unlock(&ring_lock);
+    return r;
+}
+
 static void projected_force(const struct felds_source *src, int n, const struct felds_sphere *s,
                             const double c[3], int order, const struct frame *fr, double f[3])
 {
     int nt = order + 1, np = 2 * order + 2, nphi = fr->mirror ? np / 2 + 1 : np;
-    double xt[LMAX_OFF + 1], wt[LMAX_OFF + 1];
-    felds_gauss_legendre(nt, xt, wt);
+    int nch = fr->mirror ? 3 : 8, nm = order + 1;
+    const int *qof = fr->mirror ? mirror_q : channel_q;
+    const struct rings *rg = rings_for(order);
+    if (!rg) {
+        f[0] = f[1] = f[2] = NAN;
+        return;
+    }
     enum { NLM = (LMAX_OFF + 1) * (LMAX_OFF + 2) / 2 };
-    static _Thread_local double fc[NQ][LMAX_OFF + 1], fs[NQ][LMAX_OFF + 1];
-    static _Thread_local double acc_c[NQ][NLM], acc_s[NQ][NLM];
-    /* GSL wants room for its own square-root table too: gsl_sf_legendre_array_n(L) */
-    double ylm[NLM + 2 * LMAX_OFF + 4];
-    memset(acc_c, 0, sizeof acc_c);
-    memset(acc_s, 0, sizeof acc_s);
+    size_t nlm = (size_t)(order + 1) * (order + 2) / 2;
+    double four[8][LMAX_OFF + 1], acc[8][NLM];
+    for (int ch = 0; ch < nch; ch++)
+        memset(acc[ch], 0, sizeof(double) * nlm);
     for (int i = 0; i < nt; i++) {
-        double ct = xt[i], st = sqrt(fmax(0.0, 1.0 - ct * ct));
-        memset(fc, 0, sizeof fc);
-        memset(fs, 0, sizeof fs);
+        double ct = rg->x[i], st = sqrt(fmax(0.0, 1.0 - ct * ct));
+        for (int ch = 0; ch < nch; ch++)
+            memset(four[ch], 0, sizeof(double) * (size_t)nm);
         for (int j = 0; j < nphi; j++) {
-            double phi = 2.0 * FELDS_PI * j / np, cp = cos(phi), sp = sin(phi);
+            double cp = rg->cos_phi[j], sp = rg->sin_phi[j];
             /* on a mirrored half ring the inner angles stand for two */
             double wphi = fr->mirror && j > 0 && j < np / 2 ? 2.0 : 1.0;
             double u[3] = {st * cp, st * sp, ct}, p[3], b[3], h[NQ];
@@ -106,42 +192,45 @@ static void projected_force(const struct felds_source *src, int n, const struct 
                 h[Q1 + q] = wphi * (b[0] * fr->e[q][0] + b[1] * fr->e[q][1] +
                                     b[2] * fr->e[q][2]) / FELDS_MU0;
             h[QR] = u[0] * h[Q1] + u[1] * h[Q2] + u[2] * h[Q3];
-            double cm = 1.0, sm = 0.0; /* cos(m phi), sin(m phi) by rotation */
-            for (int m = 0; m <= order; m++) {
-                for (int q = 0; q < NQ; q++)
-                    fc[q][m] += h[q] * cm, fs[q][m] += h[q] * sm;
-                double next = cm * cp - sm * sp;
-                sm = sm * cp + cm * sp;
-                cm = next;
+            const double *cm = rg->cos_m + (size_t)j * nm, *sm = rg->sin_m + (size_t)j * nm;
+            if (fr->mirror) {
+                double hr = h[QR], h1 = h[Q1], h3 = h[Q3];
+                for (int m = 0; m < nm; m++) {
+                    four[0][m] += hr * cm[m];
+                    four[1][m] += h1 * cm[m];
+                    four[2][m] += h3 * cm[m];
+                }
+                continue;
+            }
+            for (int ch = 0; ch < 4; ch++) {
+                double hq = h[qof[ch]];
+                for (int m = 0; m < nm; m++)
+                    four[ch][m] += hq * cm[m], four[ch + 4][m] += hq * sm[m];
             }
         }
-        if (fr->mirror) /* the half ring sums only the parts of the right parity */
-            for (int m = 0; m <= order; m++)
-                fs[QR][m] = fs[Q1][m] = fs[Q3][m] = fc[Q2][m] = 0.0;
-        gsl_sf_legendre_array_e(GSL_SF_LEGENDRE_SPHARM, (size_t)order, ct, -1.0, ylm);
-        double w = wt[i] * 2.0 * FELDS_PI / np;
-        for (int l = 0; l <= order; l++)
-            for (int m = 0; m <= l; m++) {
-                size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
-                double y = ylm[idx] * (m > 0 ? sqrt(2.0) : 1.0) * w;
-                for (int q = 0; q < NQ; q++) {
-                    acc_c[q][idx] += y * fc[q][m];
-                    acc_s[q][idx] += y * fs[q][m];
-                }
-            }
+        const double *y = rg->y + (size_t)i * nlm;
+        for (int l = 0; l <= order; l++) {
+            size_t base = gsl_sf_legendre_array_index((size_t)l, 0);
+            for (int m = 0; m <= l; m++)
+                for (int ch = 0; ch < nch; ch++)
+                    acc[ch][base + m] += y[base + m] * four[ch][m];
+        }
     }
     double local[3] = {0, 0, 0};
     for (int l = 1; l <= order; l++) {
         double kl = (2.0 * l + 1.0) / l * felds_sphere_response(s, l);
+        size_t base = gsl_sf_legendre_array_index((size_t)l, 0);
         for (int m = 0; m <= l; m++) {
-            size_t idx = gsl_sf_legendre_array_index((size_t)l, (size_t)m);
+            size_t idx = base + m;
+            if (fr->mirror) {
+                local[0] += kl * acc[0][idx] * acc[1][idx];
+                local[2] += kl * acc[0][idx] * acc[2][idx];
+                continue;
+            }
             for (int k = 0; k < 3; k++)
-                local[k] += kl * (acc_c[QR][idx] * acc_c[Q1 + k][idx] +
-                                  acc_s[QR][idx] * acc_s[Q1 + k][idx]);
+                local[k] += kl * (acc[0][idx] * acc[1 + k][idx] + acc[4][idx] * acc[5 + k][idx]);
         }
     }
-    if (fr->mirror)
-        local[1] = 0.0;
     for (int k = 0; k < 3; k++)
         f[k] = FELDS_MU0 * s->radius * s->radius *
                (local[0] * fr->e[0][k] + local[1] * fr->e[1][k] + local[2] * fr->e[2][k]);

@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "felds/table.h"
 #include "felds/output.h"
+#include "felds/surrogate.h"
 #include "felds/units.h"
 
 #include <ctype.h>
@@ -89,6 +90,23 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
             }
         }
 
+    /* one axisymmetric source: sample its field through a Chebyshev stand-in over the
+     * region the probe's surface sweeps (tolerance well below the series') */
+    struct felds_source fast;
+    struct felds_surrogate *sur = NULL;
+    if (n == 1 && src[0].kind != FELDS_SOURCE_POLYLINE && !src[0].surrogate && symmetric) {
+        double rho = fmax(fabs(x0), fabs(x1)) + s->radius, zc = src[0].centre[2];
+        double sign = src[0].axis[2] > 0 ? 1.0 : -1.0;
+        double za = sign * (z0 - s->radius - zc), zb = sign * (z1 + s->radius - zc);
+        if (felds_surrogate_build(&src[0], rho, fmin(za, zb), fmax(za, zb),
+                                  fmax(1e-13, fmin(1e-11, tol > 0 ? 1e-2 * tol : 1e-13)), &sur,
+                                  NULL) == FELDS_OK) {
+            fast = src[0];
+            fast.surrogate = sur;
+            src = &fast;
+        }
+    }
+
     /* with a symmetric source, x < 0 mirrors x > 0 when the grid is symmetric about 0 */
     int mirror = symmetric && fabs(x0 + x1) <= 1e-12 * (x1 - x0);
     int first_failure = -1, done = 0;
@@ -131,6 +149,7 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
         }
     }
     (void)threads;
+    felds_surrogate_free(sur);
     if (first_failure >= 0) {
         felds_force_table_free(t);
         if (err)

@@ -20,6 +20,7 @@
 #include "felds/quadrature.h"
 #include "felds/table.h"
 #include "felds/status.h"
+#include "felds/surrogate.h"
 #include "felds/units.h"
 
 /* The library's version, "MAJOR.MINOR.PATCH" (static storage). */

@@ -11,6 +11,8 @@
 
 #include "felds/status.h"
 
+struct felds_surrogate;
+
 /* A circular loop of radius a (m) carrying current (A), in the plane z = 0 around the origin:
  * B_rho and B_z at (rho >= 0, z). On the wire itself (rho == a, z == 0) the field is
  * infinite; felds returns 0 there, as Magpylib does. */
@@ -58,6 +60,9 @@ struct felds_source {
     double current;                   /* A per turn */
     const double (*vertices)[3];      /* polyline */
     int nvertices;
+    /* Optional fast stand-in for a loop's or coil's field (felds/surrogate.h), not owned;
+     * NULL computes exactly. */
+    const struct felds_surrogate *surrogate;
 };
 
 /* Sources at the origin with their axis along +z. */

@@ -1,0 +1,254 @@
+/* felds — Chebyshev stand-ins for axisymmetric source fields. */
+#include "felds/surrogate.h"
+#include "felds/constants.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define ORDER 14   /* Chebyshev points per direction in a patch */
+#define MAX_DEPTH 10
+#define MAX_PATCHES 20000 /* beyond this, patches are left exact rather than refined */
+#define TOL_FLOOR 1e-13   /* what the coefficients' rounding allows */
+
+struct patch {
+    double r0, r1, z0, z1;
+    int child;  /* index of the first of four children, or -1 for a leaf */
+    int coef;   /* leaf: offset of its 2 ORDER^2 coefficients, or -1 when kept exact */
+};
+
+struct felds_surrogate {
+    struct felds_source source; /* a copy, with no surrogate of its own */
+    double r0, r1, z0, z1;      /* the region */
+    int nr, nz;                 /* root patches */
+    struct patch *patches;
+    int npatches, cap_patches;
+    double *coef;
+    int ncoef, cap_coef;
+    int exact;
+};
+
+static int grow(void **p, int *cap, int need, size_t size)
+{
+    if (need <= *cap)
+        return 1;
+    int n = *cap ? *cap : 64;
+    while (n < need)
+        n *= 2;
+    void *q = realloc(*p, (size_t)n * size);
+    if (!q)
+        return 0;
+    *p = q;
+    *cap = n;
+    return 1;
+}
+
+static void exact_field(const struct felds_source *s, double rho, double z, double *br, double *bz)
+{
+    if (s->kind == FELDS_SOURCE_LOOP)
+        felds_loop_field_cyl(s->radius, s->current, rho, z, br, bz);
+    else
+        felds_coil_field_cyl(s->r_inner, s->r_outer, s->length, s->turns, s->current, rho, z, br,
+                             bz);
+}
+
+/* Does the patch touch the winding (or the loop's wire), where the field is not smooth? */
+static int touches_winding(const struct felds_source *s, const struct patch *p)
+{
+    double a, b, h;
+    if (s->kind == FELDS_SOURCE_LOOP)
+        a = b = s->radius, h = 0;
+    else
+        a = s->r_inner, b = s->r_outer, h = 0.5 * s->length;
+    double m = 1e-9 * (1.0 + b + h);
+    return p->r1 >= a - m && p->r0 <= b + m && p->z1 >= -h - m && p->z0 <= h + m;
+}
+
+static double node(int k)
+{
+    return cos(FELDS_PI * (k + 0.5) / ORDER);
+}
+
+/* Fits a patch: values at the Chebyshev points, coefficients by the discrete cosine sums. */
+static int fit(struct felds_surrogate *sur, struct patch *p, double tol)
+{
+    double v[2][ORDER][ORDER], t[ORDER][ORDER], scale = 0;
+    for (int i = 0; i < ORDER; i++)
+        for (int k = 0; k < ORDER; k++)
+            t[i][k] = cos(i * FELDS_PI * (k + 0.5) / ORDER);
+    for (int k = 0; k < ORDER; k++)
+        for (int l = 0; l < ORDER; l++) {
+            double r = 0.5 * (p->r0 + p->r1) + 0.5 * (p->r1 - p->r0) * node(k);
+            double z = 0.5 * (p->z0 + p->z1) + 0.5 * (p->z1 - p->z0) * node(l);
+            exact_field(&sur->source, r, z, &v[0][k][l], &v[1][k][l]);
+            scale = fmax(scale, hypot(v[0][k][l], v[1][k][l]));
+        }
+    if (!grow((void **)&sur->coef, &sur->cap_coef, sur->ncoef + 2 * ORDER * ORDER,
+              sizeof *sur->coef))
+        return -1;
+    double *c = sur->coef + sur->ncoef, tail = 0;
+    for (int q = 0; q < 2; q++)
+        for (int i = 0; i < ORDER; i++)
+            for (int j = 0; j < ORDER; j++) {
+                double sum = 0;
+                for (int k = 0; k < ORDER; k++) {
+                    double row = 0;
+                    for (int l = 0; l < ORDER; l++)
+                        row += v[q][k][l] * t[j][l];
+                    sum += row * t[i][k];
+                }
+                sum *= (i ? 2.0 : 1.0) * (j ? 2.0 : 1.0) / (ORDER * ORDER);
+                c[(q * ORDER + i) * ORDER + j] = sum;
+                if (i >= ORDER - 2 || j >= ORDER - 2)
+                    tail = fmax(tail, fabs(sum));
+            }
+    if (!(tail <= tol * scale))
+        return 0;
+    p->coef = sur->ncoef;
+    sur->ncoef += 2 * ORDER * ORDER;
+    return 1;
+}
+
+static int refine(struct felds_surrogate *sur, int index, int depth, double tol)
+{
+    struct patch p = sur->patches[index];
+    p.child = -1;
+    p.coef = -1;
+    int ok = 0;
+    if (!touches_winding(&sur->source, &p)) {
+        ok = fit(sur, &p, tol);
+        if (ok < 0)
+            return -1;
+    }
+    if (ok || depth >= MAX_DEPTH || sur->npatches + 4 > MAX_PATCHES ||
+        (touches_winding(&sur->source, &p) && depth >= 6)) {
+        sur->exact += !ok;
+        sur->patches[index] = p;
+        return 0;
+    }
+    if (!grow((void **)&sur->patches, &sur->cap_patches, sur->npatches + 4,
+              sizeof *sur->patches))
+        return -1;
+    int first = sur->npatches;
+    sur->npatches += 4;
+    double rm = 0.5 * (p.r0 + p.r1), zm = 0.5 * (p.z0 + p.z1);
+    for (int c = 0; c < 4; c++) {
+        struct patch *q = &sur->patches[first + c];
+        q->r0 = c & 1 ? rm : p.r0, q->r1 = c & 1 ? p.r1 : rm;
+        q->z0 = c & 2 ? zm : p.z0, q->z1 = c & 2 ? p.z1 : zm;
+    }
+    p.child = first;
+    sur->patches[index] = p;
+    for (int c = 0; c < 4; c++)
+        if (refine(sur, first + c, depth + 1, tol) < 0)
+            return -1;
+    return 0;
+}
+
+int felds_surrogate_build(const struct felds_source *s, double rho_max, double z_min,
+                          double z_max, double tol, struct felds_surrogate **out,
+                          struct felds_error *err)
+{
+    *out = NULL;
+    if (s->kind == FELDS_SOURCE_POLYLINE)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a polyline is not axisymmetric");
+    if (!(rho_max > 0) || !(z_max > z_min) || !(tol > 0))
+        return felds_error_set(err, FELDS_ERR_INVALID, "a surrogate needs a region and tol > 0");
+    struct felds_surrogate *sur = calloc(1, sizeof *sur);
+    if (!sur)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    sur->source = *s;
+    sur->source.surrogate = NULL;
+    tol = fmax(tol, TOL_FLOOR);
+    /* root patches about as large as the winding's cross-section */
+    double size = s->kind == FELDS_SOURCE_COIL ? fmax(s->r_outer - s->r_inner, s->length)
+                                               : 0.5 * s->radius;
+    sur->nr = (int)ceil(rho_max / size), sur->nz = (int)ceil((z_max - z_min) / size);
+    sur->nr = sur->nr < 1 ? 1 : (sur->nr > 64 ? 64 : sur->nr);
+    sur->nz = sur->nz < 1 ? 1 : (sur->nz > 64 ? 64 : sur->nz);
+    sur->r0 = 0, sur->r1 = rho_max, sur->z0 = z_min, sur->z1 = z_max;
+    int roots = sur->nr * sur->nz, st = FELDS_OK;
+    if (!grow((void **)&sur->patches, &sur->cap_patches, roots, sizeof *sur->patches))
+        st = FELDS_ERR_NOMEM;
+    else
+        sur->npatches = roots;
+    double dr = rho_max / sur->nr, dz = (z_max - z_min) / sur->nz;
+    for (int i = 0; st == FELDS_OK && i < roots; i++) {
+        struct patch *p = &sur->patches[i];
+        int ir = i % sur->nr, iz = i / sur->nr;
+        p->r0 = ir * dr, p->r1 = (ir + 1) * dr, p->z0 = z_min + iz * dz, p->z1 = p->z0 + dz;
+        if (refine(sur, i, 0, tol) < 0)
+            st = FELDS_ERR_NOMEM;
+    }
+    if (st != FELDS_OK) {
+        felds_surrogate_free(sur);
+        return felds_error_set(err, st, "out of memory building the field's stand-in");
+    }
+    *out = sur;
+    return FELDS_OK;
+}
+
+void felds_surrogate_free(struct felds_surrogate *sur)
+{
+    if (!sur)
+        return;
+    free(sur->patches);
+    free(sur->coef);
+    free(sur);
+}
+
+void felds_surrogate_stats(const struct felds_surrogate *sur, int *patches, int *exact)
+{
+    *patches = sur->ncoef / (2 * ORDER * ORDER);
+    *exact = sur->exact;
+}
+
+/* T_0..T_(ORDER-1) at x by the recurrence. */
+static void chebyshev(double x, double *t)
+{
+    t[0] = 1.0;
+    t[1] = x;
+    for (int k = 2; k < ORDER; k++)
+        t[k] = 2.0 * x * t[k - 1] - t[k - 2];
+}
+
+/* sum_ij c_ij T_i(x) T_j(y) for both components at once: independent products that the
+ * compiler can vectorise, rather than Clenshaw's dependent chain. */
+static void evaluate(const double *c, double x, double y, double *first, double *second)
+{
+    double tx[ORDER], ty[ORDER], a = 0, b = 0;
+    chebyshev(x, tx);
+    chebyshev(y, ty);
+    for (int i = 0; i < ORDER; i++) {
+        const double *r1 = c + i * ORDER, *r2 = c + (ORDER + i) * ORDER;
+        double s1 = 0, s2 = 0;
+        for (int j = 0; j < ORDER; j++)
+            s1 += r1[j] * ty[j], s2 += r2[j] * ty[j];
+        a += tx[i] * s1;
+        b += tx[i] * s2;
+    }
+    *first = a;
+    *second = b;
+}
+
+int felds_surrogate_eval(const struct felds_surrogate *sur, double rho, double z, double *b_rho,
+                         double *b_z)
+{
+    if (!(rho >= sur->r0 && rho <= sur->r1 && z >= sur->z0 && z <= sur->z1))
+        return 0;
+    int ir = (int)((rho - sur->r0) / (sur->r1 - sur->r0) * sur->nr);
+    int iz = (int)((z - sur->z0) / (sur->z1 - sur->z0) * sur->nz);
+    ir = ir >= sur->nr ? sur->nr - 1 : ir;
+    iz = iz >= sur->nz ? sur->nz - 1 : iz;
+    const struct patch *p = &sur->patches[iz * sur->nr + ir];
+    while (p->child >= 0) {
+        double rm = 0.5 * (p->r0 + p->r1), zm = 0.5 * (p->z0 + p->z1);
+        p = &sur->patches[p->child + (rho >= rm) + 2 * (z >= zm)];
+    }
+    if (p->coef < 0)
+        return 0;
+    double x = (2 * rho - p->r0 - p->r1) / (p->r1 - p->r0);
+    double y = (2 * z - p->z0 - p->z1) / (p->z1 - p->z0);
+    evaluate(sur->coef + p->coef, x, y, b_rho, b_z);
+    return 1;
+}
