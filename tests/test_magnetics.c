@@ -8,6 +8,7 @@
 #include "felds/elliptic.h"
 #include "felds/field.h"
 #include "felds/quadrature.h"
+#include "felds/surrogate.h"
 
 #include <gsl/gsl_deriv.h>
 #include <gsl/gsl_integration.h>
@@ -336,6 +337,47 @@ static void test_coaxial_loop_force(void **state)
     assert_rel(-2 * FELDS_PI * ab[1] * i2 * br, i1 * i2 * dm, 1e-7);
 }
 
+/* The Chebyshev stand-in agrees with the exact coil field over its region, answers nothing
+ * outside it, and changes felds_field only at the rounding level. */
+static void test_surrogate(void **state)
+{
+    (void)state;
+    struct felds_source coil;
+    felds_source_coil(&coil, 0.02, 0.035, 0.0264, 1100, 1.06);
+    struct felds_surrogate *sur;
+    assert_int_equal(felds_surrogate_build(&coil, 0.08, 0.02, 0.15, 1e-12, &sur, NULL), FELDS_OK);
+    int patches, exact;
+    felds_surrogate_stats(sur, &patches, &exact);
+    assert_true(patches > 0);
+    unsigned seed = 12345;
+    double worst = 0;
+    for (int i = 0; i < 2000; i++) {
+        seed = seed * 1664525u + 1013904223u;
+        double rho = 0.08 * (seed >> 8) / 16777216.0;
+        seed = seed * 1664525u + 1013904223u;
+        double z = 0.02 + 0.13 * (seed >> 8) / 16777216.0, br, bz, er, ez;
+        assert_true(felds_surrogate_eval(sur, rho, z, &br, &bz));
+        felds_coil_field_cyl(0.02, 0.035, 0.0264, 1100, 1.06, rho, z, &er, &ez);
+        worst = fmax(worst, hypot(br - er, bz - ez) / hypot(er, ez));
+    }
+    assert_true(worst < 1e-10);
+    double br, bz;
+    assert_false(felds_surrogate_eval(sur, 0.01, 0.0, &br, &bz)); /* below the region */
+    assert_false(felds_surrogate_eval(sur, 0.09, 0.05, &br, &bz));
+    struct felds_source fast = coil;
+    fast.surrogate = sur;
+    double p[3] = {0.01, 0.02, 0.06}, b1[3], b2[3];
+    felds_field(&coil, 1, p, b1);
+    felds_field(&fast, 1, p, b2);
+    for (int k = 0; k < 3; k++)
+        assert_abs(b2[k], b1[k], 1e-11 * fabs(b1[2]));
+    felds_surrogate_free(sur);
+    struct felds_source line;
+    const double v[2][3] = {{0, 0, 0}, {1, 0, 0}};
+    felds_source_polyline(&line, v, 2, 1.0);
+    assert_int_equal(felds_surrogate_build(&line, 1, 0, 1, 1e-12, &sur, NULL), FELDS_ERR_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -351,6 +393,7 @@ int main(void)
         cmocka_unit_test(test_placement_and_superposition),
         cmocka_unit_test(test_axial_taylor),
         cmocka_unit_test(test_coaxial_loop_force),
+        cmocka_unit_test(test_surrogate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
