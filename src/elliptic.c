@@ -52,32 +52,34 @@ double felds_cel(double kc, double p, double c, double s)
     return iterate(qc, a, b, p, em, e, g);
 }
 
+/* After the first step of cel(kc, 1, c, s), p equals em and stays equal to it (p + e/p =
+ * em + qc whenever e = qc em), so each step needs one square root and one division, which
+ * the processor overlaps, instead of a chain of two divisions. */
 double felds_cel_continued(double kc, double c1, double s1)
 {
-    double qc = fabs(kc);
-    return iterate(qc, c1, s1, 1.0 + qc, 1.0 + qc, qc, 1.0);
+    double r, unused;
+    felds_cel_continued2(kc, c1, s1, 0.0, 0.0, &r, &unused);
+    return r;
 }
 
 void felds_cel_continued2(double kc, double c1, double s1, double c2, double s2, double *r1,
                           double *r2)
 {
-    /* both integrals share kc and p = 1, so Gauss's sequence (qc, e, em, p) is common */
-    double qc = fabs(kc), p = 1.0 + qc, em = 1.0 + qc, e = qc, g = 1.0;
+    double qc = fabs(kc), em = 1.0 + qc, e = qc, g = 1.0;
     double a1 = c1, b1 = s1, a2 = c2, b2 = s2;
     while (fabs(g - qc) > g * CEL_TOLERANCE) {
+        double inv = 1.0 / em;
         qc = 2.0 * sqrt(e);
         e = qc * em;
-        double inv = 1.0 / p, f1 = a1, f2 = a2;
-        g = e * inv;
+        double f1 = a1, f2 = a2;
         a1 += b1 * inv;
         a2 += b2 * inv;
-        b1 = 2.0 * (b1 + f1 * g);
-        b2 = 2.0 * (b2 + f2 * g);
-        p += g;
+        b1 = 2.0 * (b1 + f1 * qc);
+        b2 = 2.0 * (b2 + f2 * qc);
         g = em;
         em += qc;
     }
-    double den = HALF_PI / (em * (em + p));
+    double den = HALF_PI / (2.0 * em * em);
     *r1 = (b1 + a1 * em) * den;
     *r2 = (b2 + a2 * em) * den;
 }
