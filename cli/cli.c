@@ -111,3 +111,16 @@ int cli_make_out_dir(const char *dir)
     felds_error_clear(&err);
     return felds_output_mkdir(dir, &err) == FELDS_OK ? 0 : cli_report(&err);
 }
+
+int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *subs, int n,
+                 int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
+        cli_print_help(family);
+        return argc < 2 ? 2 : 0;
+    }
+    for (int i = 0; i < n; i++)
+        if (strcmp(argv[1], subs[i].name) == 0)
+            return subs[i].run(argc - 1, argv + 1);
+    return cli_usage(family, "unknown %s command '%s'", family->name, argv[1]);
+}

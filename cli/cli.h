@@ -65,8 +65,17 @@ int cli_make_out_dir(const char *dir);
 
 void cli_print_help(const struct cli_command *cmd);
 
+/* A sub-command of a family ("felds coil design"). */
+struct cli_subcommand {
+    const char *name;
+    int (*run)(int argc, char **argv); /* argv[0] is the sub-command's name */
+};
+
+/* Runs the sub-command named by argv[1] (help without one: exit 2; with --help: exit 0). */
+int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *subs, int n,
+                 int argc, char **argv);
+
 extern const struct cli_command cli_config_command, cli_coil_command, cli_demo_command,
-    cli_field_command, cli_force_command, cli_table_command, cli_bench_command,
-    cli_reach_command;
+    cli_field_command, cli_force_command, cli_table_command, cli_bench_command, cli_reach_command;
 
 #endif

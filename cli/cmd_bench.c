@@ -97,8 +97,8 @@ static int field(int argc, char **argv)
     double loops = bench_loop(), coils = bench_coil(&src);
     struct felds_force_table t;
     double r = sphere.radius, t0 = now();
-    int st = felds_force_table_make(&t, &src, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-10, -0.05,
-                                    0.05, 101, r + 0.001, r + 0.101, 101, 1, NULL, NULL, &err);
+    int st = felds_force_table_make(&t, &src, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-10, -0.05, 0.05,
+                                    101, r + 0.001, r + 0.101, 101, 1, NULL, NULL, &err);
     double table = now() - t0;
     if (st != FELDS_OK)
         return cli_report(&err);
@@ -122,11 +122,6 @@ static int field(int argc, char **argv)
 
 static int run(int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
-        cli_print_help(&cli_bench_command);
-        return argc < 2 ? 2 : 0;
-    }
-    if (strcmp(argv[1], "field") == 0)
-        return field(argc - 1, argv + 1);
-    return cli_usage(&cli_bench_command, "unknown benchmark '%s'", argv[1]);
+    static const struct cli_subcommand subs[] = {{"field", field}};
+    return cli_dispatch(&cli_bench_command, subs, 1, argc, argv);
 }

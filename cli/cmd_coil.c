@@ -297,8 +297,8 @@ static int compare_curves(struct compared *c, const struct felds_sphere *sphere,
                              err);
 }
 
-static int compare_files(const char *dir, struct compared *c, int n,
-                         char files[3][FELDS_PATH_MAX], struct felds_error *err)
+static int compare_files(const char *dir, struct compared *c, int n, char files[3][FELDS_PATH_MAX],
+                         struct felds_error *err)
 {
     static double rows[MAX_GEOMETRIES * CURVE_POINTS][5];
     for (int k = 0; k < n; k++)
@@ -342,9 +342,8 @@ static int compare_files(const char *dir, struct compared *c, int n,
 
 static int compare(int argc, char **argv)
 {
-    static const struct option options[] = {{"geometry", required_argument, NULL, OPT_VOLTAGE},
-                                            CLI_COMMON_OPTIONS,
-                                            {0, 0, 0, 0}};
+    static const struct option options[] = {
+        {"geometry", required_argument, NULL, OPT_VOLTAGE}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     struct cli_common co = {.out_dir = "felds-out"};
     static struct compared c[MAX_GEOMETRIES];
     int n = 0, opt, code;
@@ -442,13 +441,6 @@ static int compare(int argc, char **argv)
 
 static int run(int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
-        cli_print_help(&cli_coil_command);
-        return argc < 2 ? 2 : 0;
-    }
-    if (strcmp(argv[1], "design") == 0)
-        return design(argc - 1, argv + 1);
-    if (strcmp(argv[1], "compare") == 0)
-        return compare(argc - 1, argv + 1);
-    return cli_usage(&cli_coil_command, "unknown coil command '%s'", argv[1]);
+    static const struct cli_subcommand subs[] = {{"design", design}, {"compare", compare}};
+    return cli_dispatch(&cli_coil_command, subs, 2, argc, argv);
 }

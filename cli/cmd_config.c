@@ -95,13 +95,6 @@ static int check(int argc, char **argv)
 
 static int run(int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
-        cli_print_help(&cli_config_command);
-        return argc < 2 ? 2 : 0;
-    }
-    if (strcmp(argv[1], "show") == 0)
-        return show(argc - 1, argv + 1);
-    if (strcmp(argv[1], "check") == 0)
-        return check(argc - 1, argv + 1);
-    return cli_usage(&cli_config_command, "unknown config command '%s'", argv[1]);
+    static const struct cli_subcommand subs[] = {{"show", show}, {"check", check}};
+    return cli_dispatch(&cli_config_command, subs, 2, argc, argv);
 }

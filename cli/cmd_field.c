@@ -13,26 +13,27 @@ static int run_field(int argc, char **argv);
 static int run_force(int argc, char **argv);
 static int run_reach(int argc, char **argv);
 
-#define SOURCE_HELP                                                                            \
-    "source (default: the magnet coil of FILE or of the built-in experiment, pole face at\n"  \
-    "z = 0, winding at -length <= z <= 0):\n"                                                \
-    "  --loop RADIUS            a circular loop in the plane z = 0, centred at the origin\n"  \
-    "  --coil R_IN,R_OUT,LENGTH a thick coil centred at the origin, axis z\n"                 \
-    "  --turns N                the coil's turns (default 1)\n"                               \
-    "  --current I              current per turn (required with --loop or --coil)\n"         \
-    "  --at X,Y,Z               a point (repeatable; components take units: 0,0,5cm)\n"      \
-    "  --set key=value          override an experiment value; repeatable\n"                  \
+#define SOURCE_HELP                                                                                \
+    "source (default: the magnet coil of FILE or of the built-in experiment, pole face at\n"       \
+    "z = 0, winding at -length <= z <= 0):\n"                                                      \
+    "  --loop RADIUS            a circular loop in the plane z = 0, centred at the origin\n"       \
+    "  --coil R_IN,R_OUT,LENGTH a thick coil centred at the origin, axis z\n"                      \
+    "  --turns N                the coil's turns (default 1)\n"                                    \
+    "  --current I              current per turn (required with --loop or --coil)\n"               \
+    "  --at X,Y,Z               a point (repeatable; components take units: 0,0,5cm)\n"            \
+    "  --set key=value          override an experiment value; repeatable\n"                        \
     "  --json                   print one JSON object, SI units\n"
 
 static const char field_help[] =
     "usage: felds field [FILE] [--loop R | --coil A,B,L --turns N] [--current I] --at X,Y,Z ...\n"
     "                   [--json]\n\n"
-    "The magnetic field B (T) and H (A/m) at the given points, exact (docs/magnetics.md).\n\n"
-    SOURCE_HELP
+    "The magnetic field B (T) and H (A/m) at the given points, exact "
+    "(docs/magnetics.md).\n\n" SOURCE_HELP
     "\nJSON: {\"points\":[{\"at\":[x,y,z],\"B\":[Bx,By,Bz],\"H\":[Hx,Hy,Hz]}, ...]}\n";
 
 static const char force_help[] =
-    "usage: felds force [FILE] [source] [probe] [--model multipole|dipole] --at X,Y,Z ... [--json]\n\n"
+    "usage: felds force [FILE] [source] [probe] [--model multipole|dipole] --at X,Y,Z ... "
+    "[--json]\n\n"
     "The force (N) on the probe centred at each point: an iron sphere's exact linear force\n"
     "from the multipole expansion of the field about its centre (default), the thesis's\n"
     "point-dipole model (--model dipole), or an active dipole's force and torque.\n"
@@ -64,20 +65,18 @@ static const char reach_help[] =
     "                           (default 80 mm, 150 mm)\n"
     "  --step S                 its spacing (default 2 mm)\n"
     "  --out DIR                output directory\n"
-    "\nJSON: {\"threshold\",\"axial_reach\",\"axial_reach_z\",\"lateral_reach\",\"contour_segments\",\n"
+    "\nJSON: "
+    "{\"threshold\",\"axial_reach\",\"axial_reach_z\",\"lateral_reach\",\"contour_segments\",\n"
     "\"files\"}; axial_reach is the gap (m) from the face to the probe's surface (null if the\n"
     "force is below the threshold everywhere).\n";
 
-const struct cli_command cli_reach_command = {"reach", run_reach,
-                                              "where the force exceeds a threshold (Fig. 6.6)",
-                                              reach_help};
+const struct cli_command cli_reach_command = {
+    "reach", run_reach, "where the force exceeds a threshold (Fig. 6.6)", reach_help};
 
-const struct cli_command cli_field_command = {"field", run_field,
-                                              "magnetic field of a loop, coil or magnet",
-                                              field_help};
-const struct cli_command cli_force_command = {"force", run_force,
-                                              "force on the probe (iron sphere or dipole)",
-                                              force_help};
+const struct cli_command cli_field_command = {
+    "field", run_field, "magnetic field of a loop, coil or magnet", field_help};
+const struct cli_command cli_force_command = {
+    "force", run_force, "force on the probe (iron sphere or dipole)", force_help};
 
 enum {
     OPT_LOOP = OPT_FIRST_COMMAND_OPTION,
@@ -124,8 +123,7 @@ static int parse_triple(const char *name, const char *text, const char *unit, do
             return 2;
     }
     if (part) {
-        fprintf(stderr, "felds: error: --%s: expected three components, got '%s'\n", name,
-                text);
+        fprintf(stderr, "felds: error: --%s: expected three components, got '%s'\n", name, text);
         return 2;
     }
     return 0;
@@ -133,25 +131,24 @@ static int parse_triple(const char *name, const char *text, const char *unit, do
 
 static int parse(int argc, char **argv, struct magnet_args *a)
 {
-    static const struct option options[] = {
-        {"loop", required_argument, NULL, OPT_LOOP},
-        {"coil", required_argument, NULL, OPT_COIL},
-        {"turns", required_argument, NULL, OPT_TURNS},
-        {"current", required_argument, NULL, OPT_CURRENT},
-        {"at", required_argument, NULL, OPT_AT},
-        {"sphere", required_argument, NULL, OPT_SPHERE},
-        {"shell", required_argument, NULL, OPT_SHELL},
-        {"mu-r", required_argument, NULL, OPT_MU},
-        {"saturation", required_argument, NULL, OPT_SATURATION},
-        {"dipole", required_argument, NULL, OPT_DIPOLE},
-        {"moment-axis", required_argument, NULL, OPT_AXIS},
-        {"model", required_argument, NULL, OPT_MODEL},
-        {"threshold", required_argument, NULL, OPT_THRESHOLD},
-        {"extent", required_argument, NULL, OPT_EXTENT},
-        {"step", required_argument, NULL, OPT_STEP},
-        {"map", no_argument, NULL, OPT_MAP},
-        CLI_COMMON_OPTIONS,
-        {0, 0, 0, 0}};
+    static const struct option options[] = {{"loop", required_argument, NULL, OPT_LOOP},
+                                            {"coil", required_argument, NULL, OPT_COIL},
+                                            {"turns", required_argument, NULL, OPT_TURNS},
+                                            {"current", required_argument, NULL, OPT_CURRENT},
+                                            {"at", required_argument, NULL, OPT_AT},
+                                            {"sphere", required_argument, NULL, OPT_SPHERE},
+                                            {"shell", required_argument, NULL, OPT_SHELL},
+                                            {"mu-r", required_argument, NULL, OPT_MU},
+                                            {"saturation", required_argument, NULL, OPT_SATURATION},
+                                            {"dipole", required_argument, NULL, OPT_DIPOLE},
+                                            {"moment-axis", required_argument, NULL, OPT_AXIS},
+                                            {"model", required_argument, NULL, OPT_MODEL},
+                                            {"threshold", required_argument, NULL, OPT_THRESHOLD},
+                                            {"extent", required_argument, NULL, OPT_EXTENT},
+                                            {"step", required_argument, NULL, OPT_STEP},
+                                            {"map", no_argument, NULL, OPT_MAP},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
     int c, code;
     optind = 1;
     opterr = 0;
@@ -173,21 +170,51 @@ static int parse(int argc, char **argv, struct magnet_args *a)
             return cli_usage(a->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
                              a->cmd->name);
         switch (c) {
-        case OPT_LOOP: a->loop = optarg; break;
-        case OPT_COIL: a->coil = optarg; break;
-        case OPT_TURNS: a->turns = optarg; break;
-        case OPT_CURRENT: a->current = optarg; break;
-        case OPT_SPHERE: a->sphere = optarg; break;
-        case OPT_SHELL: a->shell = optarg; break;
-        case OPT_MU: a->mu = optarg; break;
-        case OPT_SATURATION: a->saturation = optarg; break;
-        case OPT_DIPOLE: a->dipole = optarg; break;
-        case OPT_AXIS: a->axis = optarg; break;
-        case OPT_MODEL: a->model = optarg; break;
-        case OPT_THRESHOLD: a->threshold = optarg; break;
-        case OPT_EXTENT: a->extent = optarg; break;
-        case OPT_STEP: a->step = optarg; break;
-        case OPT_MAP: a->map = 1; break;
+        case OPT_LOOP:
+            a->loop = optarg;
+            break;
+        case OPT_COIL:
+            a->coil = optarg;
+            break;
+        case OPT_TURNS:
+            a->turns = optarg;
+            break;
+        case OPT_CURRENT:
+            a->current = optarg;
+            break;
+        case OPT_SPHERE:
+            a->sphere = optarg;
+            break;
+        case OPT_SHELL:
+            a->shell = optarg;
+            break;
+        case OPT_MU:
+            a->mu = optarg;
+            break;
+        case OPT_SATURATION:
+            a->saturation = optarg;
+            break;
+        case OPT_DIPOLE:
+            a->dipole = optarg;
+            break;
+        case OPT_AXIS:
+            a->axis = optarg;
+            break;
+        case OPT_MODEL:
+            a->model = optarg;
+            break;
+        case OPT_THRESHOLD:
+            a->threshold = optarg;
+            break;
+        case OPT_EXTENT:
+            a->extent = optarg;
+            break;
+        case OPT_STEP:
+            a->step = optarg;
+            break;
+        case OPT_MAP:
+            a->map = 1;
+            break;
         case OPT_AT: {
             double(*grown)[3] = realloc(a->at, sizeof *a->at * (size_t)(a->nat + 1));
             if (!grown)
@@ -499,8 +526,7 @@ static int reach_axis(struct reach *r, struct felds_error *err)
     static const char *const cols[] = {"gap_m", "z_m", "f_N", "f_dipole_model_N"};
     const char *csv = reach_path(r, "reach_axis.csv", err);
     /* a dipole probe has no dipole model: that column stays empty (NaN) */
-    int st = csv ? felds_csv_write(csv, cols, 4, AXIS_POINTS, &rows[0][0], err)
-                 : FELDS_ERR_INVALID;
+    int st = csv ? felds_csv_write(csv, cols, 4, AXIS_POINTS, &rows[0][0], err) : FELDS_ERR_INVALID;
     if (st != FELDS_OK)
         return st;
     struct felds_plot_series series[2] = {
@@ -638,8 +664,9 @@ static int run_reach(int argc, char **argv)
     if (code == 0)
         code = parse_model(&r.a, &model);
     r.threshold = 0.015, r.extent[0] = 0.08, r.extent[2] = 0.15, r.step = 0.002;
-    if (code == 0 && ((r.a.threshold && cli_quantity("threshold", r.a.threshold, "N", &r.threshold)) ||
-                      (r.a.step && cli_quantity("step", r.a.step, "m", &r.step))))
+    if (code == 0 &&
+        ((r.a.threshold && cli_quantity("threshold", r.a.threshold, "N", &r.threshold)) ||
+         (r.a.step && cli_quantity("step", r.a.step, "m", &r.step))))
         code = 2;
     if (code == 0 && r.a.extent) {
         char buf[128];
@@ -654,8 +681,8 @@ static int run_reach(int argc, char **argv)
         return code;
     if (!(r.threshold > 0) || !(r.step > 0) || !(r.extent[0] > 0) || !(r.extent[2] > 0.001))
         return cli_usage(r.a.cmd, "--threshold, --step and --extent must be > 0");
-    r.probe = (struct felds_probe_spec){.dipole = dipole, .sphere = sphere, .model = model,
-                                        .aligned = aligned};
+    r.probe = (struct felds_probe_spec){
+        .dipole = dipole, .sphere = sphere, .model = model, .aligned = aligned};
     memcpy(r.probe.moment, moment, sizeof moment);
     r.dipole_model = r.probe;
     r.dipole_model.model = FELDS_FORCE_DIPOLE;
@@ -664,8 +691,8 @@ static int run_reach(int argc, char **argv)
     felds_error_clear(&err);
     if ((code = cli_make_out_dir(r.a.co.out_dir)) != 0)
         return code;
-    int st = felds_axial_reach(&r.src, 1, &r.probe, r.threshold, r.offset + 1e-4, 10.0,
-                               &r.axial_z, &err);
+    int st = felds_axial_reach(&r.src, 1, &r.probe, r.threshold, r.offset + 1e-4, 10.0, &r.axial_z,
+                               &err);
     if (st == FELDS_OK)
         st = reach_axis(&r, &err);
     if (st == FELDS_OK)
@@ -699,7 +726,8 @@ static int field_map(struct magnet_args *a, const struct felds_config *cfg,
     if (!(step > 0) || nx < 3 || nz < 3 || (size_t)nx * nz > 4000000)
         return cli_usage(a->cmd, "--extent and --step give no usable grid");
     size_t n = (size_t)nx * nz;
-    double *b = calloc(n, sizeof *b), *psi = calloc(n, sizeof *psi), *rows = calloc(5 * n, sizeof *rows);
+    double *b = calloc(n, sizeof *b), *psi = calloc(n, sizeof *psi),
+           *rows = calloc(5 * n, sizeof *rows);
     double *fx = calloc(n, sizeof *fx), *fz = calloc(n, sizeof *fz);
     struct felds_error err;
     felds_error_clear(&err);

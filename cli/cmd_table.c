@@ -58,8 +58,7 @@ enum {
 
 struct table_args {
     struct cli_common co;
-    const char *file, *xr, *zr, *step, *model, *tol, *threads, *matrices, *lunit, *funit,
-        *scale;
+    const char *file, *xr, *zr, *step, *model, *tol, *threads, *matrices, *lunit, *funit, *scale;
 };
 
 static int parse(int argc, char **argv, struct table_args *a)
@@ -76,8 +75,8 @@ static int parse(int argc, char **argv, struct table_args *a)
                                             {"scale", required_argument, NULL, OPT_SCALE},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
-    const char **slot[] = {&a->xr,       &a->zr,    &a->step,  &a->model, &a->tol,
-                           &a->threads,  &a->matrices, &a->lunit, &a->funit, &a->scale};
+    const char **slot[] = {&a->xr,      &a->zr,       &a->step,  &a->model, &a->tol,
+                           &a->threads, &a->matrices, &a->lunit, &a->funit, &a->scale};
     int c, code;
     optind = 1;
     opterr = 0;
@@ -162,8 +161,8 @@ static void report(const struct table_args *a, const struct felds_force_table *t
         json_object_end(&j);
         return;
     }
-    printf("%s: %d x %d points, x %.4g..%.4g m, z %.4g..%.4g m%s\n", a->co.out_dir, t->nx,
-           t->nz, t->x0, t->x1, t->z0, t->z1, t->axisymmetric ? " (axisymmetric)" : "");
+    printf("%s: %d x %d points, x %.4g..%.4g m, z %.4g..%.4g m%s\n", a->co.out_dir, t->nx, t->nz,
+           t->x0, t->x1, t->z0, t->z1, t->axisymmetric ? " (axisymmetric)" : "");
     printf("largest force %.4g N; on the table's edge %.3g N (%.2g %% of it: beyond the edge "
            "felds takes 0)\n",
            fmax, edge, fmax > 0 ? 100 * edge / fmax : 0);
@@ -272,13 +271,6 @@ static int import(int argc, char **argv)
 
 static int run(int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
-        cli_print_help(&cli_table_command);
-        return argc < 2 ? 2 : 0;
-    }
-    if (strcmp(argv[1], "make") == 0)
-        return make(argc - 1, argv + 1);
-    if (strcmp(argv[1], "import") == 0)
-        return import(argc - 1, argv + 1);
-    return cli_usage(&cli_table_command, "unknown table command '%s'", argv[1]);
+    static const struct cli_subcommand subs[] = {{"make", make}, {"import", import}};
+    return cli_dispatch(&cli_table_command, subs, 2, argc, argv);
 }

@@ -46,8 +46,8 @@ int felds_contour(const double *v, int nx, int nz, double x0, double x1, double 
             }
             for (int s = 0; s + 1 < ne; s += 2) {
                 if (*count == cap) {
-                    struct felds_segment *grown = realloc(*out, sizeof **out *
-                                                                    (size_t)(cap = 2 * cap + 64));
+                    struct felds_segment *grown =
+                        realloc(*out, sizeof **out * (size_t)(cap = 2 * cap + 64));
                     if (!grown) {
                         free(*out);
                         *out = NULL;

@@ -221,8 +221,8 @@ void felds_polyline_field(const double (*v)[3], int n, double current, const dou
         if (!(d > 1e-15 * len))
             continue; /* on the segment's line: no field from it */
         cross(l, perp, dir);
-        double f = FELDS_MU0 * current / (4.0 * FELDS_PI * d * d) *
-                   end_difference(d, -along, len - along);
+        double f =
+            FELDS_MU0 * current / (4.0 * FELDS_PI * d * d) * end_difference(d, -along, len - along);
         for (int k = 0; k < 3; k++)
             b[k] += f * dir[k];
     }
@@ -286,8 +286,7 @@ int felds_source_check(const struct felds_source *s, struct felds_error *err)
         return FELDS_OK;
     case FELDS_SOURCE_COIL:
         if (!(s->r_inner >= 0) || !(s->r_outer > s->r_inner) || !isfinite(s->r_outer))
-            return felds_error_set(err, FELDS_ERR_RANGE,
-                                   "a coil needs 0 <= r_inner < r_outer");
+            return felds_error_set(err, FELDS_ERR_RANGE, "a coil needs 0 <= r_inner < r_outer");
         if (!(s->length > 0) || !isfinite(s->length))
             return felds_error_set(err, FELDS_ERR_RANGE, "the coil length must be > 0");
         if (!(s->turns > 0) || !isfinite(s->turns))
@@ -327,8 +326,8 @@ static void source_field(const struct felds_source *s, const double p[3], double
     if (!fast && s->kind == FELDS_SOURCE_LOOP)
         felds_loop_field_cyl(s->radius, s->current, rho, z, &br, &bz);
     else if (!fast)
-        felds_coil_field_cyl(s->r_inner, s->r_outer, s->length, s->turns, s->current, rho, z,
-                             &br, &bz);
+        felds_coil_field_cyl(s->r_inner, s->r_outer, s->length, s->turns, s->current, rho, z, &br,
+                             &bz);
     for (int k = 0; k < 3; k++)
         b[k] = br * e[k] + bz * s->axis[k];
 }
@@ -384,8 +383,7 @@ double felds_source_distance(const struct felds_source *src, int n, const double
     return best;
 }
 
-int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3],
-                          double axis[3])
+int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3], double axis[3])
 {
     if (n < 1)
         return 0;
@@ -444,8 +442,8 @@ static void sheet_taylor(double r, void *ctx, double *out)
     double fp[TAYLOR_MAX + 1], fm[TAYLOR_MAX + 1];
     inverse_cube_taylor(r, tc->u_plus, tc->order, fp);
     inverse_cube_taylor(r, tc->u_minus, tc->order, fm);
-    out[0] = 0.5 * FELDS_MU0 *
-             (tc->u_plus / hypot(r, tc->u_plus) - tc->u_minus / hypot(r, tc->u_minus));
+    out[0] =
+        0.5 * FELDS_MU0 * (tc->u_plus / hypot(r, tc->u_plus) - tc->u_minus / hypot(r, tc->u_minus));
     for (int k = 1; k <= tc->order; k++)
         out[k] = 0.5 * FELDS_MU0 * r * r * (fp[k - 1] - fm[k - 1]) / k;
 }
@@ -468,15 +466,14 @@ int felds_axial_taylor(const struct felds_source *src, int n, const double p[3],
         if (s->kind == FELDS_SOURCE_LOOP) {
             inverse_cube_taylor(s->radius, z, order, local_t);
             for (int k = 0; k <= order; k++, flip *= sign)
-                t[k] += flip * 0.5 * FELDS_MU0 * s->current * s->radius * s->radius *
-                        local_t[k];
+                t[k] += flip * 0.5 * FELDS_MU0 * s->current * s->radius * s->radius * local_t[k];
             continue;
         }
-        double h = 0.5 * s->length, j = s->turns * s->current / ((s->r_outer - s->r_inner) *
-                                                                  s->length);
+        double h = 0.5 * s->length,
+               j = s->turns * s->current / ((s->r_outer - s->r_inner) * s->length);
         struct taylor_ctx tc = {z + h, z - h, order};
-        struct radial rd = {{I * fabs(z + h), I * fabs(z - h)}, 0.0, 0, sheet_taylor, &tc,
-                            order + 1};
+        struct radial rd = {
+            {I * fabs(z + h), I * fabs(z - h)}, 0.0, 0, sheet_taylor, &tc, order + 1};
         radial_panel(&rd, s->r_inner, s->r_outer, 0, local_t);
         for (int k = 0; k <= order; k++, flip *= sign)
             t[k] += flip * j * local_t[k];

@@ -4,8 +4,8 @@
 
 #include <math.h>
 
-int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out,
-                        double *current, struct felds_error *err)
+int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out, double *current,
+                        struct felds_error *err)
 {
     const struct felds_magnet *m = &cfg->magnet;
     if (m->model == FELDS_MAGNET_POT_CORE)

@@ -91,9 +91,9 @@ static void draw_legend(const struct felds_plot *p)
         return;
     PLFLT w, h;
     pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
-             PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1,
-             0, 0, n, opt, 1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty,
-             lwid, NULL, NULL, NULL, NULL);
+             PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, 15, 1, 0,
+             0, n, opt, 1.0, 0.8, 2.0, 1.0, tcol, text, NULL, NULL, NULL, NULL, lcol, lsty, lwid,
+             NULL, NULL, NULL, NULL);
 }
 
 /* Draws one series as runs of finite points (a log axis leaves gaps at y <= 0). */
@@ -207,8 +207,9 @@ static int finish(const char *path, struct felds_outfile *of, struct felds_error
     struct stat sb;
     if (stat(of->temp, &sb) != 0 || sb.st_size == 0) {
         felds_outfile_abort(of);
-        felds_error_set(err, FELDS_ERR_PLOT, "PLplot wrote nothing (is plplot-driver-cairo "
-                                             "installed?)");
+        felds_error_set(err, FELDS_ERR_PLOT,
+                        "PLplot wrote nothing (is plplot-driver-cairo "
+                        "installed?)");
         felds_error_locate(err, path, 0, NULL);
         return FELDS_ERR_PLOT;
     }
@@ -239,8 +240,7 @@ static void draw_arrows(const struct felds_plot_map *m, double scale)
         }
 }
 
-int felds_plot_map_write(const struct felds_plot_map *m, const char *path,
-                         struct felds_error *err)
+int felds_plot_map_write(const struct felds_plot_map *m, const char *path, struct felds_error *err)
 {
     if (m->nx < 2 || m->nz < 2 || !m->values)
         return felds_error_set(err, FELDS_ERR_INVALID, "a map needs a 2 x 2 grid of values");
@@ -275,8 +275,8 @@ int felds_plot_map_write(const struct felds_plot_map *m, const char *path,
     plvpor(0.1, 0.82, 0.1, 0.9);
     plwind(m->x0, m->x1, m->z0, m->z1);
     plspal1("cmap1_blue_yellow.pal", 1);
-    plimage((const PLFLT *const *)img, m->nx, m->nz, m->x0, m->x1, m->z0, m->z1, lo, hi,
-            m->x0, m->x1, m->z0, m->z1);
+    plimage((const PLFLT *const *)img, m->nx, m->nz, m->x0, m->x1, m->z0, m->z1, lo, hi, m->x0,
+            m->x1, m->z0, m->z1);
     if (m->lines) {
         double llo = INFINITY, lhi = -INFINITY;
         for (size_t k = 0; k < n; k++)
@@ -319,8 +319,8 @@ int felds_plot_map_write(const struct felds_plot_map *m, const char *path,
     PLINT subticks[1] = {0}, nvalues[1] = {2};
     PLFLT range[2] = {lo, hi};
     const PLFLT *values[1] = {range};
-    plcolorbar(&w, &h, PL_COLORBAR_IMAGE, PL_POSITION_RIGHT, 0.02, 0.0, 0.04, 0.8, 0, 15, 1, 0,
-               0, 0, 0, 1, label_opts, labels, 1, axis_opts, ticks, subticks, nvalues,
+    plcolorbar(&w, &h, PL_COLORBAR_IMAGE, PL_POSITION_RIGHT, 0.02, 0.0, 0.04, 0.8, 0, 15, 1, 0, 0,
+               0, 0, 1, label_opts, labels, 1, axis_opts, ticks, subticks, nvalues,
                (const PLFLT *const *)values);
     plFree2dGrid(img, m->nx, m->nz);
     return finish(path, &of, err);

@@ -185,12 +185,12 @@ static void projected_force(const struct felds_source *src, int n, const struct 
             double wphi = fr->mirror && j > 0 && j < np / 2 ? 2.0 : 1.0;
             double u[3] = {st * cp, st * sp, ct}, p[3], b[3], h[NQ];
             for (int k = 0; k < 3; k++)
-                p[k] = c[k] + s->radius * (u[0] * fr->e[0][k] + u[1] * fr->e[1][k] +
-                                           u[2] * fr->e[2][k]);
+                p[k] = c[k] +
+                       s->radius * (u[0] * fr->e[0][k] + u[1] * fr->e[1][k] + u[2] * fr->e[2][k]);
             felds_field(src, n, p, b);
             for (int q = 0; q < 3; q++)
-                h[Q1 + q] = wphi * (b[0] * fr->e[q][0] + b[1] * fr->e[q][1] +
-                                    b[2] * fr->e[q][2]) / FELDS_MU0;
+                h[Q1 + q] = wphi * (b[0] * fr->e[q][0] + b[1] * fr->e[q][1] + b[2] * fr->e[q][2]) /
+                            FELDS_MU0;
             h[QR] = u[0] * h[Q1] + u[1] * h[Q2] + u[2] * h[Q3];
             const double *cm = rg->cos_m + (size_t)j * nm, *sm = rg->sin_m + (size_t)j * nm;
             if (fr->mirror) {
@@ -238,8 +238,7 @@ static void projected_force(const struct felds_source *src, int n, const struct 
 
 /* The frame for the projection: the sources' axis as e3 and the centre's radial direction as
  * e1 when they are coaxial (then mirrored), else the global axes. */
-static void choose_frame(const struct felds_source *src, int n, const double c[3],
-                         struct frame *fr)
+static void choose_frame(const struct felds_source *src, int n, const double c[3], struct frame *fr)
 {
     double origin[3], axis[3];
     memset(fr, 0, sizeof *fr);
@@ -329,8 +328,8 @@ int felds_sphere_force(const struct felds_source *src, int n, const struct felds
         return FELDS_OK;
     }
     if (model == FELDS_FORCE_DIPOLE) {
-        double chi_v = 3.0 * felds_sphere_response(s, 1) * 4.0 / 3.0 * FELDS_PI *
-                       s->radius * s->radius * s->radius;
+        double chi_v = 3.0 * felds_sphere_response(s, 1) * 4.0 / 3.0 * FELDS_PI * s->radius *
+                       s->radius * s->radius;
         double nb = norm3(b);
         for (int k = 0; k < 3; k++)
             out->force[k] = chi_v * nb * g[k] / FELDS_MU0; /* V chi grad(B^2)/(2 mu0) */
@@ -354,8 +353,8 @@ int felds_sphere_force(const struct felds_source *src, int n, const struct felds
     return FELDS_OK;
 }
 
-int felds_dipole_force(const struct felds_source *src, int n, const double moment[3],
-                       int aligned, const double p[3], double force[3], double torque[3],
+int felds_dipole_force(const struct felds_source *src, int n, const double moment[3], int aligned,
+                       const double p[3], double force[3], double torque[3],
                        struct felds_error *err)
 {
     if (!(felds_source_distance(src, n, p) > 0))

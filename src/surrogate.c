@@ -6,15 +6,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define ORDER 14   /* Chebyshev points per direction in a patch */
+#define ORDER 14 /* Chebyshev points per direction in a patch */
 #define MAX_DEPTH 10
 #define MAX_PATCHES 20000 /* beyond this, patches are left exact rather than refined */
 #define TOL_FLOOR 1e-13   /* what the coefficients' rounding allows */
 
 struct patch {
     double r0, r1, z0, z1;
-    int child;  /* index of the first of four children, or -1 for a leaf */
-    int coef;   /* leaf: offset of its 2 ORDER^2 coefficients, or -1 when kept exact */
+    int child; /* index of the first of four children, or -1 for a leaf */
+    int coef;  /* leaf: offset of its 2 ORDER^2 coefficients, or -1 when kept exact */
 };
 
 struct felds_surrogate {
@@ -126,8 +126,7 @@ static int refine(struct felds_surrogate *sur, int index, int depth, double tol)
         sur->patches[index] = p;
         return 0;
     }
-    if (!grow((void **)&sur->patches, &sur->cap_patches, sur->npatches + 4,
-              sizeof *sur->patches))
+    if (!grow((void **)&sur->patches, &sur->cap_patches, sur->npatches + 4, sizeof *sur->patches))
         return -1;
     int first = sur->npatches;
     sur->npatches += 4;
@@ -145,9 +144,8 @@ static int refine(struct felds_surrogate *sur, int index, int depth, double tol)
     return 0;
 }
 
-int felds_surrogate_build(const struct felds_source *s, double rho_max, double z_min,
-                          double z_max, double tol, struct felds_surrogate **out,
-                          struct felds_error *err)
+int felds_surrogate_build(const struct felds_source *s, double rho_max, double z_min, double z_max,
+                          double tol, struct felds_surrogate **out, struct felds_error *err)
 {
     *out = NULL;
     if (s->kind == FELDS_SOURCE_POLYLINE)
@@ -161,8 +159,8 @@ int felds_surrogate_build(const struct felds_source *s, double rho_max, double z
     sur->source.surrogate = NULL;
     tol = fmax(tol, TOL_FLOOR);
     /* root patches about as large as the winding's cross-section */
-    double size = s->kind == FELDS_SOURCE_COIL ? fmax(s->r_outer - s->r_inner, s->length)
-                                               : 0.5 * s->radius;
+    double size =
+        s->kind == FELDS_SOURCE_COIL ? fmax(s->r_outer - s->r_inner, s->length) : 0.5 * s->radius;
     sur->nr = (int)ceil(rho_max / size), sur->nz = (int)ceil((z_max - z_min) / size);
     sur->nr = sur->nr < 1 ? 1 : (sur->nr > 64 ? 64 : sur->nr);
     sur->nz = sur->nz < 1 ? 1 : (sur->nz > 64 ? 64 : sur->nz);

@@ -15,8 +15,7 @@
 #include <omp.h>
 #endif
 
-int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz,
-                            struct felds_error *err)
+int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz, struct felds_error *err)
 {
     memset(t, 0, sizeof *t);
     if (nx < 2 || nz < 2 || nx > 100000 || nz > 100000)
@@ -51,10 +50,9 @@ static double grid(double a, double b, int n, int i)
 /* ---- making --------------------------------------------------------------------------------- */
 
 int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
-                           const struct felds_sphere *s, enum felds_force_model model,
-                           double tol, double x0, double x1, int nx, double z0, double z1,
-                           int nz, int threads, felds_progress_fn progress, void *user,
-                           struct felds_error *err)
+                           const struct felds_sphere *s, enum felds_force_model model, double tol,
+                           double x0, double x1, int nx, double z0, double z1, int nz, int threads,
+                           felds_progress_fn progress, void *user, struct felds_error *err)
 {
     if (!(x1 > x0) || !(z1 > z0))
         return felds_error_set(err, FELDS_ERR_INVALID, "the table's ranges must be increasing");
@@ -136,8 +134,7 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
             if (pst != FELDS_OK && (first_failure < 0 || k < first_failure)) {
                 first_failure = (int)k;
                 first_err = e;
-                snprintf(first_err.key, sizeof first_err.key, "point x=%g m, z=%g m", p[0],
-                         p[2]);
+                snprintf(first_err.key, sizeof first_err.key, "point x=%g m, z=%g m", p[0], p[2]);
             }
             done++;
 #ifdef _OPENMP
@@ -226,7 +223,8 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
     }
 }
 
-/* ---- files ------------------------------------------------------------------------------------ */
+/* ---- files ------------------------------------------------------------------------------------
+ */
 
 int felds_force_table_write_csv(const struct felds_force_table *t, const char *path,
                                 struct felds_error *err)
@@ -237,8 +235,8 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
     for (int iz = 0; st == FELDS_OK && iz < t->nz; iz++)
         for (int ix = 0; st == FELDS_OK && ix < t->nx; ix++) {
             size_t k = (size_t)iz * t->nx + ix;
-            double row[5] = {grid(t->x0, t->x1, t->nx, ix), grid(t->z0, t->z1, t->nz, iz),
-                             t->fx[k], t->fz[k], t->truncation ? t->truncation[k] : 0};
+            double row[5] = {grid(t->x0, t->x1, t->nx, ix), grid(t->z0, t->z1, t->nz, iz), t->fx[k],
+                             t->fz[k], t->truncation ? t->truncation[k] : 0};
             st = felds_csv_row(&csv, row);
         }
     if (st != FELDS_OK) {
@@ -358,8 +356,7 @@ static int fail_file(struct felds_error *err, const char *path, int status, cons
 }
 
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
-                                    double length_unit, double force_unit,
-                                    struct felds_error *err)
+                                    double length_unit, double force_unit, struct felds_error *err)
 {
     struct numbers m[4] = {0};
     int st = FELDS_OK;
@@ -376,8 +373,7 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         double zlo, zhi, xlo, xhi;
         if (regular_axis(m[0].v, (size_t)rows * cols, 1, &zlo, &zhi, nz) < 0 ||
             regular_axis(m[1].v, (size_t)rows * cols, 1, &xlo, &xhi, nx) < 0)
-            st = fail_file(err, paths[0], FELDS_ERR_SYNTAX,
-                           "X and Y are not a regular meshgrid");
+            st = fail_file(err, paths[0], FELDS_ERR_SYNTAX, "X and Y are not a regular meshgrid");
         else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
             t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
             t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
@@ -454,11 +450,10 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
         nx += m.v[(size_t)r * cols + col[1]] == m.v[col[1]];
     int nz = nx > 0 ? rows / nx : 0;
     double xlo, xhi, zlo, zhi;
-    if (st == FELDS_OK && (nx < 2 || nz < 2 || nx * nz != rows ||
-                           regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi,
-                                        nx) < 0 ||
-                           regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi,
-                                        nz) < 0))
+    if (st == FELDS_OK &&
+        (nx < 2 || nz < 2 || nx * nz != rows ||
+         regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi, nx) < 0 ||
+         regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi, nz) < 0))
         st = fail_file(err, path, FELDS_ERR_SYNTAX,
                        "the rows do not fill a complete regular x-z grid");
     char *seen = st == FELDS_OK ? calloc((size_t)rows, 1) : NULL;

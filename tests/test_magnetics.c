@@ -57,7 +57,8 @@ static void test_gauss_legendre(void **state)
 static void loop_ke(double a, double i, double r, double z, double *br, double *bz)
 {
     double dp = (a + r) * (a + r) + z * z, dm = (a - r) * (a - r) + z * z, k = sqrt(4 * a * r / dp);
-    double kk = gsl_sf_ellint_Kcomp(k, GSL_PREC_DOUBLE), e = gsl_sf_ellint_Ecomp(k, GSL_PREC_DOUBLE);
+    double kk = gsl_sf_ellint_Kcomp(k, GSL_PREC_DOUBLE),
+           e = gsl_sf_ellint_Ecomp(k, GSL_PREC_DOUBLE);
     *bz = mu0 * i / (2 * FELDS_PI * sqrt(dp)) * (kk + (a * a - r * r - z * z) / dm * e);
     *br = mu0 * i / (2 * FELDS_PI) * z / (r * sqrt(dp)) * (-kk + (a * a + r * r + z * z) / dm * e);
 }
@@ -106,9 +107,11 @@ static void test_loop_vector_potential(void **state)
     double br, bz;
     felds_loop_field_cyl(a, cur, r, z, &br, &bz);
     double dadz = (felds_loop_vector_potential(a, cur, r, z + h) -
-                   felds_loop_vector_potential(a, cur, r, z - h)) / (2 * h);
+                   felds_loop_vector_potential(a, cur, r, z - h)) /
+                  (2 * h);
     double drad = ((r + h) * felds_loop_vector_potential(a, cur, r + h, z) -
-                   (r - h) * felds_loop_vector_potential(a, cur, r - h, z)) / (2 * h);
+                   (r - h) * felds_loop_vector_potential(a, cur, r - h, z)) /
+                  (2 * h);
     assert_rel(-dadz, br, 1e-7);
     assert_rel(drad / r, bz, 1e-7);
 }
@@ -131,8 +134,8 @@ static void maxwell_check(const struct felds_source *s, const double p[3])
         for (int i = 0; i < 3; i++)
             j[i][c] = (bm2[i] - 8 * bm1[i] + 8 * bp1[i] - bp2[i]) / (12 * h);
     }
-    double scale = sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2]) /
-                   felds_source_distance(s, 1, p);
+    double scale =
+        sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2]) / felds_source_distance(s, 1, p);
     assert_abs(j[0][0] + j[1][1] + j[2][2], 0, 1e-8 * scale);
     assert_abs(j[2][1] - j[1][2], 0, 1e-8 * scale);
     assert_abs(j[0][2] - j[2][0], 0, 1e-8 * scale);
@@ -145,8 +148,11 @@ static void test_maxwell_equations(void **state)
     struct felds_source loop, coil;
     felds_source_loop(&loop, 0.03, 1.0);
     felds_source_coil(&coil, 0.02, 0.035, 0.0264, 1100, 1.06);
-    const double pts[][3] = {{0.01, 0.005, 0.02}, {0.05, -0.02, -0.01}, {0.002, 0.001, 0.3},
-                             {0.025, 0.0, 0.02}, {0.01, 0.0, 0.0}};
+    const double pts[][3] = {{0.01, 0.005, 0.02},
+                             {0.05, -0.02, -0.01},
+                             {0.002, 0.001, 0.3},
+                             {0.025, 0.0, 0.02},
+                             {0.01, 0.0, 0.0}};
     for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
         maxwell_check(&loop, pts[i]);
         maxwell_check(&coil, pts[i]);
@@ -172,8 +178,8 @@ static void test_far_field_dipole(void **state)
 static void test_sheet_against_loops(void **state)
 {
     (void)state;
-    const double a = 0.03, h = 0.02, k = 1000, pts[][2] = {{0.045, 0.031}, {0.01, 0.0},
-                                                            {0.029, 0.019}, {0.2, 0.1}};
+    const double a = 0.03, h = 0.02, k = 1000,
+                 pts[][2] = {{0.045, 0.031}, {0.01, 0.0}, {0.029, 0.019}, {0.2, 0.1}};
     gsl_integration_glfixed_table *t = gsl_integration_glfixed_table_alloc(512);
     for (size_t i = 0; i < sizeof pts / sizeof pts[0]; i++) {
         double br, bz, sr = 0, sz = 0;
@@ -321,8 +327,9 @@ static double mutual(double z, void *p)
 {
     const double *ab = p, a = ab[0], b = ab[1];
     double k = sqrt(4 * a * b / ((a + b) * (a + b) + z * z));
-    return mu0 * sqrt(a * b) * ((2 / k - k) * gsl_sf_ellint_Kcomp(k, GSL_PREC_DOUBLE) -
-                                2 / k * gsl_sf_ellint_Ecomp(k, GSL_PREC_DOUBLE));
+    return mu0 * sqrt(a * b) *
+           ((2 / k - k) * gsl_sf_ellint_Kcomp(k, GSL_PREC_DOUBLE) -
+            2 / k * gsl_sf_ellint_Ecomp(k, GSL_PREC_DOUBLE));
 }
 
 static void test_coaxial_loop_force(void **state)

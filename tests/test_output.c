@@ -121,8 +121,13 @@ static void test_figures(void **state)
         x[i] = i, y[i] = sin(0.2 * i);
     struct felds_plot_series s = {x, y, 50, "sine", 0};
     double marker = 10;
-    struct felds_plot p = {.title = "test", .xlabel = "x (m)", .ylabel = "y (T)", .series = &s,
-                           .nseries = 1, .markers = &marker, .nmarkers = 1};
+    struct felds_plot p = {.title = "test",
+                           .xlabel = "x (m)",
+                           .ylabel = "y (T)",
+                           .series = &s,
+                           .nseries = 1,
+                           .markers = &marker,
+                           .nmarkers = 1};
     static const struct {
         const char *name, *magic;
     } kinds[] = {{"f.png", "\x89PNG"}, {"f.svg", "<?xml"}, {"f.pdf", "%PDF"}};

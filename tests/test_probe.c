@@ -17,8 +17,10 @@ static const double mu0 = FELDS_MU0;
 static double response_by_boundary_values(int l, double r, double ri, double mu)
 {
     double m[16], rhs[4] = {0, 0, pow(r, l), l * pow(r, l - 1)};
-    double a = pow(ri, l), ad = l * pow(ri, l - 1), c = pow(ri, -l - 1), cd = -(l + 1) * pow(ri, -l - 2);
-    double b = pow(r, l), bd = l * pow(r, l - 1), e = pow(r, -l - 1), ed = -(l + 1) * pow(r, -l - 2);
+    double a = pow(ri, l), ad = l * pow(ri, l - 1), c = pow(ri, -l - 1),
+           cd = -(l + 1) * pow(ri, -l - 2);
+    double b = pow(r, l), bd = l * pow(r, l - 1), e = pow(r, -l - 1),
+           ed = -(l + 1) * pow(r, -l - 2);
     double rows[4][4] = {
         {a, -a, -c, 0},              /* Phi at Ri: A Ri^l = B Ri^l + C Ri^-(l+1) */
         {ad, -mu * ad, -mu * cd, 0}, /* mu dPhi/dr at Ri */
@@ -76,17 +78,19 @@ static void test_axis_series_against_projection(void **state)
     struct felds_source coil, two[2];
     felds_coil(&coil);
     general_path(&coil, two);
-    const struct felds_sphere spheres[] = {{0.025, 0, 1000, 0}, {0.025, 0.003, 1000, 0},
-                                           {0.01, 0, 50, 0}};
+    const struct felds_sphere spheres[] = {
+        {0.025, 0, 1000, 0}, {0.025, 0.003, 1000, 0}, {0.01, 0, 50, 0}};
     const double zs[] = {0.045, 0.06, 0.1, 0.25};
     for (int k = 0; k < 3; k++)
         for (int i = 0; i < 4; i++) {
             double c[3] = {0, 0, zs[i]};
             struct felds_force_result a, b;
-            assert_int_equal(felds_sphere_force(&coil, 1, &spheres[k], c, FELDS_FORCE_MULTIPOLE,
-                                                0, &a, NULL), FELDS_OK);
-            assert_int_equal(felds_sphere_force(two, 2, &spheres[k], c, FELDS_FORCE_MULTIPOLE, 0,
-                                                &b, NULL), FELDS_OK);
+            assert_int_equal(
+                felds_sphere_force(&coil, 1, &spheres[k], c, FELDS_FORCE_MULTIPOLE, 0, &a, NULL),
+                FELDS_OK);
+            assert_int_equal(
+                felds_sphere_force(two, 2, &spheres[k], c, FELDS_FORCE_MULTIPOLE, 0, &b, NULL),
+                FELDS_OK);
             assert_true(a.on_axis);
             assert_false(b.on_axis);
             assert_true(a.force[2] < 0); /* attraction towards the coil */
@@ -161,8 +165,7 @@ static void test_validity_and_saturation(void **state)
     struct felds_error err;
     felds_error_clear(&err);
     double touching[3] = {0.0275, 0, 0.0132 + 0.02}; /* 20 mm above the winding's top */
-    assert_int_equal(felds_sphere_force(&coil, 1, &s, touching, FELDS_FORCE_MULTIPOLE, 0, &r,
-                                        &err),
+    assert_int_equal(felds_sphere_force(&coil, 1, &s, touching, FELDS_FORCE_MULTIPOLE, 0, &r, &err),
                      FELDS_ERR_RANGE);
     assert_non_null(strstr(err.message, "does not converge"));
     /* saturated: the moment is capped, so the force grows like I, not I^2 */

@@ -38,8 +38,8 @@ static void make(struct felds_force_table *t, double x0, double x1, int nx, doub
 {
     struct felds_error err;
     felds_error_clear(&err);
-    int st = felds_force_table_make(t, &coil, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-12, x0, x1,
-                                    nx, z0, z1, nz, threads, NULL, NULL, &err);
+    int st = felds_force_table_make(t, &coil, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-12, x0, x1, nx,
+                                    z0, z1, nz, threads, NULL, NULL, &err);
     if (st != FELDS_OK)
         fail_msg("make: %s (%s)", err.message, err.key);
 }
@@ -82,8 +82,8 @@ static void test_interpolation(void **state)
         struct felds_force_result r;
         felds_force_table_eval(&t, pts[i], f);
         felds_sphere_force(&coil, 1, &sphere, pts[i], FELDS_FORCE_MULTIPOLE, 1e-12, &r, NULL);
-        double scale = sqrt(r.force[0] * r.force[0] + r.force[1] * r.force[1] +
-                            r.force[2] * r.force[2]);
+        double scale =
+            sqrt(r.force[0] * r.force[0] + r.force[1] * r.force[1] + r.force[2] * r.force[2]);
         for (int k = 0; k < 3; k++)
             assert_abs(f[k], r.force[k], 2e-4 * scale);
     }
@@ -128,8 +128,8 @@ static void test_csv_round_trip_and_units(void **state)
     FILE *f = fopen(path, "w");
     fprintf(f, "fz_mN,z_mm,x_mm,fx_mN\n");
     for (int k = 14; k >= 0; k--)
-        fprintf(f, "%.15g,%.15g,%.15g,%.15g\n", 1e3 * t.fz[k], 50.0 + 10.0 * (k / 5),
-                5.0 * (k % 5), 1e3 * t.fx[k]);
+        fprintf(f, "%.15g,%.15g,%.15g,%.15g\n", 1e3 * t.fz[k], 50.0 + 10.0 * (k / 5), 5.0 * (k % 5),
+                1e3 * t.fx[k]);
     fclose(f);
     assert_int_equal(felds_force_table_read_csv(&back, path, NULL), FELDS_OK);
     assert_rel(back.z1, 0.07, 1e-15);
@@ -155,10 +155,24 @@ static void write_matrix(const char *name, int rows, int cols, double (*value)(i
 }
 
 /* meshgrid(X = 0:10:40 mm along the axis, Y = -10:10:10 mm): rows follow Y, columns X */
-static double mx(int r, int c) { (void)r; return 10.0 * c; }
-static double my(int r, int c) { (void)c; return -10.0 + 10.0 * r; }
-static double mfx(int r, int c) { return -0.001 * (c + 1) * (r + 1); }
-static double mfy(int r, int c) { return 0.0005 * (r - 1) * c; }
+static double mx(int r, int c)
+{
+    (void)r;
+    return 10.0 * c;
+}
+static double my(int r, int c)
+{
+    (void)c;
+    return -10.0 + 10.0 * r;
+}
+static double mfx(int r, int c)
+{
+    return -0.001 * (c + 1) * (r + 1);
+}
+static double mfy(int r, int c)
+{
+    return 0.0005 * (r - 1) * c;
+}
 
 static void test_matrices(void **state)
 {
@@ -189,8 +203,7 @@ static void test_matrices(void **state)
     felds_force_table_free(&t);
     /* sizes that differ are refused */
     write_matrix("FY.txt", 2, 5, mfy);
-    assert_int_equal(felds_force_table_read_matrices(&t, paths, 1e-3, 1.0, NULL),
-                     FELDS_ERR_SYNTAX);
+    assert_int_equal(felds_force_table_read_matrices(&t, paths, 1e-3, 1.0, NULL), FELDS_ERR_SYNTAX);
 }
 
 static void test_bad_inputs(void **state)
@@ -221,8 +234,10 @@ static void test_bad_inputs(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_samples_and_threads), cmocka_unit_test(test_interpolation),
-        cmocka_unit_test(test_csv_round_trip_and_units), cmocka_unit_test(test_matrices),
+        cmocka_unit_test(test_samples_and_threads),
+        cmocka_unit_test(test_interpolation),
+        cmocka_unit_test(test_csv_round_trip_and_units),
+        cmocka_unit_test(test_matrices),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -60,11 +60,11 @@ struct felds_magnet {
 
 struct felds_probe {
     enum felds_probe_model model;
-    double radius; /* m */
-    double shell;  /* m, shell thickness; 0 = solid sphere */
-    double mass;   /* kg */
-    double mu_r;   /* relative permeability of the iron */
-    double moment; /* A m^2, dipole probes only; NaN otherwise */
+    double radius;     /* m */
+    double shell;      /* m, shell thickness; 0 = solid sphere */
+    double mass;       /* kg */
+    double mu_r;       /* relative permeability of the iron */
+    double moment;     /* A m^2, dipole probes only; NaN otherwise */
     double saturation; /* T, saturation polarisation of the iron */
 };
 

@@ -54,11 +54,11 @@ enum felds_source_kind { FELDS_SOURCE_LOOP, FELDS_SOURCE_COIL, FELDS_SOURCE_POLY
 struct felds_source {
     enum felds_source_kind kind;
     double centre[3], axis[3];
-    double radius;                    /* loop */
-    double r_inner, r_outer, length;  /* coil */
-    double turns;                     /* coil: N; loop: 1 */
-    double current;                   /* A per turn */
-    const double (*vertices)[3];      /* polyline */
+    double radius;                   /* loop */
+    double r_inner, r_outer, length; /* coil */
+    double turns;                    /* coil: N; loop: 1 */
+    double current;                  /* A per turn */
+    const double (*vertices)[3];     /* polyline */
     int nvertices;
     /* Optional fast stand-in for a loop's or coil's field (felds/surrogate.h), not owned;
      * NULL computes exactly. */
@@ -88,8 +88,7 @@ double felds_source_distance(const struct felds_source *src, int n, const double
 
 /* When every source is a loop or coil on one common axis, stores a point of it in origin
  * and its direction in axis and returns 1; else returns 0. */
-int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3],
-                          double axis[3]);
+int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3], double axis[3]);
 
 /* Taylor coefficients t[0..order] of B along the common axis of coaxial sources, about the
  * point p on that axis: B_axis(p + s axis) = sum t_k s^k (T/m^k). From Gegenbauer

@@ -15,8 +15,8 @@
 /* The coil of a finished experiment as a placed source; *current gets the current used (A).
  * FELDS_ERR_INVALID for magnet models felds cannot yet turn into sources (pot-core needs
  * the FEM solver; table magnets are force tables, not sources). */
-int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out,
-                        double *current, struct felds_error *err);
+int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out, double *current,
+                        struct felds_error *err);
 
 /* The probe of a finished experiment as a sphere (probe.model: sphere).
  * FELDS_ERR_INVALID for a dipole probe. */

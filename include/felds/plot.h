@@ -33,8 +33,8 @@ struct felds_plot {
     const struct felds_segment *segments;
     int nsegments;
     const char *segments_label; /* legend text for them, or NULL */
-    int logy;       /* 1: logarithmic y axis (values <= 0 are left out) */
-    int equal_axes; /* 1: the same scale on both axes (maps of the r-z plane) */
+    int logy;                   /* 1: logarithmic y axis (values <= 0 are left out) */
+    int equal_axes;             /* 1: the same scale on both axes (maps of the r-z plane) */
 };
 
 /* A colour map of values on a regular grid with level lines and arrows: the |B| map with
@@ -43,11 +43,11 @@ struct felds_plot_map {
     const char *title, *xlabel, *zlabel, *colour_label;
     int nx, nz;
     double x0, x1, z0, z1;
-    const double *values;   /* the colour */
-    int log_colour;         /* colour by log10 of values */
-    const double *lines;    /* draw level lines of this field (e.g. a flux function), or NULL */
+    const double *values; /* the colour */
+    int log_colour;       /* colour by log10 of values */
+    const double *lines;  /* draw level lines of this field (e.g. a flux function), or NULL */
     int nlevels;
-    const double *ux, *uz;  /* arrow field, or NULL; drawn on every `arrow_step`-th point */
+    const double *ux, *uz; /* arrow field, or NULL; drawn on every `arrow_step`-th point */
     int arrow_step;
 };
 

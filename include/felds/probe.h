@@ -39,12 +39,12 @@ enum felds_force_model {
 };
 
 struct felds_force_result {
-    double force[3];    /* N */
-    int saturated;      /* 1 when the linear iron field would exceed the saturation */
-    double iron_field;  /* T, the l = 1 estimate of the largest |B| in the iron */
-    int order;          /* multipole degree summed to (1 for the dipole model) */
-    double truncation;  /* relative size of the first neglected term, (R/d)^(2 order) */
-    int on_axis;        /* 1 when the axial-series path was used */
+    double force[3];   /* N */
+    int saturated;     /* 1 when the linear iron field would exceed the saturation */
+    double iron_field; /* T, the l = 1 estimate of the largest |B| in the iron */
+    int order;         /* multipole degree summed to (1 for the dipole model) */
+    double truncation; /* relative size of the first neglected term, (R/d)^(2 order) */
+    int on_axis;       /* 1 when the axial-series path was used */
 };
 
 /* The default bound on the first neglected multipole term, relative. */
@@ -62,18 +62,18 @@ int felds_sphere_force(const struct felds_source *src, int n, const struct felds
 /* An active dipole probe (coil or permanent magnet, m = N i S) at p: with aligned set, m
  * follows the local field (|m| = moment, F = |m| grad|B|, no torque); otherwise m is the
  * fixed vector moment[0..2] (F = grad(m.B), torque m x B). */
-int felds_dipole_force(const struct felds_source *src, int n, const double moment[3],
-                       int aligned, const double p[3], double force[3], double torque[3],
+int felds_dipole_force(const struct felds_source *src, int n, const double moment[3], int aligned,
+                       const double p[3], double force[3], double torque[3],
                        struct felds_error *err);
 
 /* Either probe: an iron sphere with its force model, or an active dipole. Plain data. */
 struct felds_probe_spec {
-    int dipole;                   /* 0: sphere, 1: active dipole */
+    int dipole; /* 0: sphere, 1: active dipole */
     struct felds_sphere sphere;
     enum felds_force_model model;
-    double tolerance;             /* series tolerance for the sphere; 0 = default */
-    double moment[3];             /* dipole: A m^2 (its direction unless aligned) */
-    int aligned;                  /* dipole: m follows the field */
+    double tolerance; /* series tolerance for the sphere; 0 = default */
+    double moment[3]; /* dipole: A m^2 (its direction unless aligned) */
+    int aligned;      /* dipole: m follows the field */
 };
 
 /* The force on either probe at p (torque dropped). */

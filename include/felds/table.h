@@ -22,8 +22,7 @@ struct felds_force_table {
 };
 
 /* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
-int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz,
-                            struct felds_error *err);
+int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz, struct felds_error *err);
 void felds_force_table_free(struct felds_force_table *t);
 
 /* Progress callback for long work: fraction done in [0, 1]. */
@@ -35,10 +34,9 @@ typedef void (*felds_progress_fn)(double fraction, void *user);
  * The result does not depend on the thread count. FELDS_ERR_RANGE, naming the point, if
  * the sphere reaches a winding anywhere on the grid. progress may be NULL. */
 int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
-                           const struct felds_sphere *s, enum felds_force_model model,
-                           double tol, double x0, double x1, int nx, double z0, double z1,
-                           int nz, int threads, felds_progress_fn progress, void *user,
-                           struct felds_error *err);
+                           const struct felds_sphere *s, enum felds_force_model model, double tol,
+                           double x0, double x1, int nx, double z0, double z1, int nz, int threads,
+                           felds_progress_fn progress, void *user, struct felds_error *err);
 
 /* The interpolated force at p (scaled; 0 outside the table). */
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
@@ -58,7 +56,6 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
  * magnet at X = 0) and Y lateral, as meshgrid produces them; lengths in length_unit metres
  * and forces in force_unit newtons. */
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
-                                    double length_unit, double force_unit,
-                                    struct felds_error *err);
+                                    double length_unit, double force_unit, struct felds_error *err);
 
 #endif
