@@ -47,7 +47,7 @@ static const char help_text[] =
     "Model and its departures from the thesis: docs/coil-design.md.\n";
 
 const struct cli_command cli_coil_command = {"coil", run,
-                                             "design a coil from its electrical "
+                                             "design or compare coils of one electrical "
                                              "specification",
                                              help_text};
 
