@@ -160,6 +160,24 @@ expect 2 'does not converge' -- "$felds" table make --z-range 0:30mm --out "$tmp
 if [ ! -e "$tmp/bad.csv" ]; then ok; else ko "a refused table was written"; fi
 expect 2 'required' -- "$felds" table make
 
+# --- launcher and impact ---
+expect 0 '' -- "$felds" gun spring --wire-diameter 1.6mm --mean-diameter 50mm --active-turns 6.5 --json
+json_true '(.stiffness - 80 | fabs) < 0.4 and (.mass - 0.021 | fabs) < 1e-4'
+expect 0 '' -- "$felds" gun compression --stiffness 35N/m --velocity 0.233m/s --probe-mass 150g --ring-mass 313.5g --spring-mass 8.185g --friction 0.1N --json
+json_true '(.compression - 0.0299 | fabs) < 5e-5 and (.friction_loss_fraction - 0.19 | fabs) < 0.005'
+expect 0 '' -- "$felds" gun velocity --compression 21mm --json
+json_true '.velocity > 0.3 and .velocity < 0.33'
+expect 2 'needs --velocity' -- "$felds" gun compression
+expect 2 "unit 'kg'" -- "$felds" gun velocity --compression 2kg
+expect 0 '' -- "$felds" impact contact --h0 10cm --h 6cm --frames 40 --fps 220472 --mass 32g --json
+json_true '(.restitution - 0.7746 | fabs) < 1e-4 and .xi > 0.08 and .xi < 0.082'
+printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.06,1.8e-4,0.032\n0.1,0.062,1.9e-4,0.032\n' >"$tmp/drops.csv"
+expect 0 '' -- "$felds" impact contact --measurements "$tmp/drops.csv" --json
+json_true '.drops == 2 and .xi_sd > 0'
+printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.2,1e-4,0.03\n' >"$tmp/bad-drop.csv"
+expect 2 'bad-drop.csv:2: the bounce height' -- "$felds" impact contact --measurements "$tmp/bad-drop.csv"
+expect 2 'needs --h0' -- "$felds" impact contact --contact-time 1e-4
+
 # --- demo ---
 expect 0 'coil_axial_field.png' -- "$felds" demo --quiet --out "$tmp/demo"
 for f in coil_design.json coil_axial_field.csv coil_axial_field.png probe_axial_force.csv probe_axial_force.png; do

@@ -13,6 +13,8 @@
 #include "felds/constants.h"
 #include "felds/elliptic.h"
 #include "felds/field.h"
+#include "felds/impact.h"
+#include "felds/launcher.h"
 #include "felds/magnet.h"
 #include "felds/output.h"
 #include "felds/plot.h"
