@@ -44,10 +44,16 @@ tether:
 sec:
   structure_mass: 410 g        # m1 of Fig. 3.1
   magnet_mass: 2280 g          # m2: electromagnet and support
+  load_cells:
+    count: 3
+    capacity: 3 kg
+    deflection: 0.4 mm         # full scale (§3.2): about 73.6 kN/m each (§5.3: ~75000 N/m)
+  dampers:
+    count: 3
+    stiffness: 18.8 kN/m       # not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
+    damping_ratio: 0.05        # natural rubber (§3.1)
 
-load_cells:
-  count: 3
-  capacity: 3 kg
+load_cells:                    # the measurement chain (§4.2.1)
   excitation: 10 V
   sensitivity: 2 mV/V
   amplifier_range: 10 V

@@ -88,8 +88,15 @@ static const struct field fields[] = {
     Q("tether.lateral_friction", tether.lateral_friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
     Q("sec.structure_mass", sec.structure_mass, "kg", "g", F_POSITIVE, 0),
     Q("sec.magnet_mass", sec.magnet_mass, "kg", "g", F_POSITIVE, 0),
-    I("load_cells.count", load_cells.count, F_POSITIVE, 0),
-    Q("load_cells.capacity", load_cells.capacity, "kg", "kg", F_POSITIVE, 0),
+    I("sec.load_cells.count", sec.load_cells.count, F_POSITIVE, 0),
+    Q("sec.load_cells.capacity", sec.load_cells.capacity, "kg", "kg", F_POSITIVE, 0),
+    Q("sec.load_cells.deflection", sec.load_cells.deflection, "m", "mm", F_POSITIVE, 0),
+    Q("sec.load_cells.stiffness", sec.load_cells.stiffness, "N/m", "N/m", F_POSITIVE, 0),
+    I("sec.dampers.count", sec.dampers.count, F_POSITIVE, 0),
+    Q("sec.dampers.stiffness", sec.dampers.stiffness, "N/m", "N/m", F_POSITIVE, 0),
+    Q("sec.dampers.damping_ratio", sec.dampers.damping_ratio, "", "", F_NONNEG, 0),
+    Q("sec.contact.stiffness", sec.contact.stiffness, "N/m", "N/m", F_POSITIVE, 0),
+    Q("sec.contact.damping", sec.contact.damping, "N s/m", "N s/m", F_NONNEG, 0),
     Q("load_cells.excitation", load_cells.excitation, "V", "V", F_POSITIVE, 0),
     Q("load_cells.sensitivity", load_cells.sensitivity, "", "mV/V", F_POSITIVE, 0),
     Q("load_cells.amplifier_range", load_cells.amplifier_range, "V", "V", F_POSITIVE, 0),
@@ -794,6 +801,9 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
     if ((st = check_probe(&ck)) || (st = require(&ck, "gun.distance", "")) ||
         (st = require(&ck, "tether.length", "")) || (st = check_angles(&ck)))
         return st;
+    struct felds_sec_cells *cells = &cfg->sec.load_cells;
+    if (isnan(cells->stiffness) && cells->capacity > 0 && cells->deflection > 0)
+        cells->stiffness = cells->capacity * FELDS_G0 / cells->deflection;
     if (cfg->load_cells.adc_bits > 32)
         return bad(&ck, "load_cells.adc_bits", FELDS_ERR_RANGE, "must be <= %g", 32);
     return FELDS_OK;

@@ -86,14 +86,34 @@ struct felds_tether {
     double lateral_friction; /* N */
 };
 
+struct felds_sec_cells {
+    int count;
+    double capacity;   /* kg, rated load as a mass */
+    double deflection; /* m at the rated load */
+    double stiffness;  /* N/m per cell; default capacity g0 / deflection */
+};
+
+struct felds_sec_dampers {
+    int count;
+    double stiffness;     /* N/m per damper */
+    double damping_ratio; /* xi of c = 2 xi sqrt(m k), m the magnet's moving mass (eq. 3.1) */
+};
+
+struct felds_sec_contact {
+    double stiffness; /* k3, N/m, probe on magnet (felds impact contact) */
+    double damping;   /* c3, N s/m */
+};
+
 struct felds_sec {
     double structure_mass; /* kg, plate between dampers and load cells (m1) */
     double magnet_mass;    /* kg, electromagnet and its support (m2) */
+    struct felds_sec_cells load_cells;
+    struct felds_sec_dampers dampers;
+    struct felds_sec_contact contact;
 };
 
+/* The load cells' measurement chain (§4.2.1). */
 struct felds_load_cells {
-    int count;
-    double capacity;        /* kg, rated load as a mass */
     double excitation;      /* V */
     double sensitivity;     /* V/V at the rated load */
     double amplifier_range; /* V, full-scale output of the amplifier */
