@@ -50,7 +50,7 @@ sec:
     deflection: 0.4 mm         # full scale (§3.2): about 73.6 kN/m each (§5.3: ~75000 N/m)
   dampers:
     count: 3
-    stiffness: 18.8 kN/m       # not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
+    stiffness: 25 kN/m         # not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
     damping_ratio: 0.05        # natural rubber (§3.1)
 
 load_cells:                    # the measurement chain (§4.2.1)

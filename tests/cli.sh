@@ -178,6 +178,17 @@ printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.2,1e-4,0.03\n' >"$tmp/bad-drop.cs
 expect 2 'bad-drop.csv:2: the bounce height' -- "$felds" impact contact --measurements "$tmp/bad-drop.csv"
 expect 2 'needs --h0' -- "$felds" impact contact --contact-time 1e-4
 
+# --- SEC ---
+expect 0 '' -- "$felds" sec modes --out "$tmp/sec" --json
+json_true '(.frequencies_hz | length) == 2 and .frequencies_hz[0] < .frequencies_hz[1]
+           and (.frequencies_hz[0] - 24.85 | fabs) < 0.05 and .damping_ratios[0] > 0.05'
+cp "$tmp/out" "$tmp/alone.json"
+expect 0 '' -- "$felds" sec modes --with-probe --out "$tmp/sec" --json
+f0=$(jq '.frequencies_hz[0]' "$tmp/alone.json"); f1=$(jq '.frequencies_hz[0]' "$tmp/out")
+if jq -e -n "$f1 < $f0" >/dev/null; then ok; else ko "the docked probe should lower the first mode"; fi
+if [ "$(head -1 "$tmp/sec/sec_frf.csv")" = 'f_Hz,magnitude,phase_rad' ]; then ok; else ko "FRF header"; fi
+expect 2 'sec.dampers.count: required' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"
+
 # --- demo ---
 expect 0 'coil_axial_field.png' -- "$felds" demo --quiet --out "$tmp/demo"
 for f in coil_design.json coil_axial_field.csv coil_axial_field.png probe_axial_force.csv probe_axial_force.png; do

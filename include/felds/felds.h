@@ -20,6 +20,7 @@
 #include "felds/plot.h"
 #include "felds/probe.h"
 #include "felds/quadrature.h"
+#include "felds/sec.h"
 #include "felds/table.h"
 #include "felds/status.h"
 #include "felds/surrogate.h"

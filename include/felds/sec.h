@@ -1,0 +1,40 @@
+/* felds — the SEC target structure as a lumped model (thesis §3.1, eq. 3.4-3.5, Fig. 3.1):
+ * degree of freedom 0 is the plate between load cells and dampers (m1, on the load cells to
+ * the fixed platform), 1 the magnet and its support (m2, on the dampers), and with the probe
+ * docked its mass is added to the magnet. Plain data; nothing allocated.
+ */
+#ifndef FELDS_SEC_H
+#define FELDS_SEC_H
+
+#include "felds/config.h"
+#include "felds/status.h"
+
+#define FELDS_SEC_MAX_DOF 3
+
+struct felds_sec_model {
+    int n;                                          /* degrees of freedom */
+    double m[FELDS_SEC_MAX_DOF];                    /* kg */
+    double k[FELDS_SEC_MAX_DOF][FELDS_SEC_MAX_DOF]; /* N/m */
+    double c[FELDS_SEC_MAX_DOF][FELDS_SEC_MAX_DOF]; /* N s/m */
+    double cell_stiffness;                          /* N/m, all cells together (dof 0) */
+};
+
+/* The 2-mass model of a finished experiment; with_probe adds probe.mass to the magnet.
+ * Damper damping c = 2 xi sqrt(m k) per damper with m the magnet's moving mass (eq. 3.1).
+ * FELDS_ERR_MISSING naming the key when a needed sec value is unset. */
+int felds_sec_model_build(const struct felds_config *cfg, int with_probe,
+                          struct felds_sec_model *out, struct felds_error *err);
+
+/* Natural frequencies (Hz, ascending) and damping ratios of the model's modes, from the
+ * eigenvalues lambda of the first-order system: f = |lambda| / 2 pi, xi = -Re(lambda)/|lambda|.
+ * freq and xi hold model->n values. */
+int felds_sec_modes(const struct felds_sec_model *model, double *freq, double *xi,
+                    struct felds_error *err);
+
+/* The force in the load cells per unit harmonic force on dof `in` at frequency f (Hz):
+ * (cells' stiffness) x_0 with x = (K - w^2 M + i w C)^-1 e_in, as magnitude and phase (rad).
+ * The magnitude is 1 at f = 0 (statics: all the force goes through the cells). */
+void felds_sec_transmissibility(const struct felds_sec_model *model, int in, double f,
+                                double *magnitude, double *phase);
+
+#endif

@@ -1,0 +1,106 @@
+/* The SEC model: 2-DOF modes against the closed form, proportional damping exactly, statics,
+ * and the model built from the experiment. */
+#include "felds_test.h"
+
+#include "felds/constants.h"
+#include "felds/sec.h"
+
+#include <string.h>
+
+static struct felds_sec_model two_dof(double alpha)
+{
+    struct felds_sec_model m = {.n = 2, .m = {0.41, 2.28}};
+    double k1 = 3 * 73550.0, k2 = 3 * 25000.0;
+    m.k[0][0] = k1 + k2, m.k[0][1] = m.k[1][0] = -k2, m.k[1][1] = k2;
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            m.c[i][j] = alpha * m.k[i][j];
+    m.cell_stiffness = k1;
+    return m;
+}
+
+/* det(K - w^2 M) = 0: m1 m2 w^4 - (m1 K22 + m2 K11) w^2 + det K = 0 */
+static void closed_form(const struct felds_sec_model *m, double w[2])
+{
+    double a = m->m[0] * m->m[1], b = -(m->m[0] * m->k[1][1] + m->m[1] * m->k[0][0]);
+    double c = m->k[0][0] * m->k[1][1] - m->k[0][1] * m->k[1][0];
+    double d = sqrt(b * b - 4 * a * c);
+    w[0] = sqrt((-b - d) / (2 * a));
+    w[1] = sqrt((-b + d) / (2 * a));
+}
+
+static void test_undamped_modes(void **state)
+{
+    (void)state;
+    struct felds_sec_model m = two_dof(0);
+    double f[2], xi[2], w[2];
+    assert_int_equal(felds_sec_modes(&m, f, xi, NULL), FELDS_OK);
+    closed_form(&m, w);
+    for (int i = 0; i < 2; i++) {
+        assert_rel(2 * FELDS_PI * f[i], w[i], 1e-12);
+        assert_abs(xi[i], 0, 1e-12);
+    }
+    assert_true(f[0] < f[1]);
+}
+
+/* C = alpha K keeps the undamped mode shapes: xi_i = alpha w_i / 2 and |lambda_i| = w_i */
+static void test_proportional_damping(void **state)
+{
+    (void)state;
+    const double alpha = 2e-4;
+    struct felds_sec_model m = two_dof(alpha);
+    double f[2], xi[2], w[2];
+    assert_int_equal(felds_sec_modes(&m, f, xi, NULL), FELDS_OK);
+    closed_form(&m, w);
+    for (int i = 0; i < 2; i++) {
+        assert_rel(2 * FELDS_PI * f[i], w[i], 1e-11);
+        assert_rel(xi[i], alpha * w[i] / 2, 1e-10);
+    }
+}
+
+static void test_statics_and_resonance(void **state)
+{
+    (void)state;
+    struct felds_sec_model m = two_dof(2e-4);
+    double mag, phase, f[2], xi[2];
+    felds_sec_transmissibility(&m, 1, 0.0, &mag, &phase);
+    assert_rel(mag, 1.0, 1e-14); /* all the force goes through the cells */
+    assert_abs(phase, 0, 1e-14);
+    felds_sec_modes(&m, f, xi, NULL);
+    double at_mode, below;
+    felds_sec_transmissibility(&m, 1, f[0], &at_mode, &phase);
+    felds_sec_transmissibility(&m, 1, 0.5 * f[0], &below, &phase);
+    assert_true(at_mode > 3 * below);
+}
+
+static void test_model_from_experiment(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    struct felds_sec_model alone, docked;
+    assert_int_equal(felds_sec_model_build(&cfg, 0, &alone, &err), FELDS_OK);
+    assert_int_equal(felds_sec_model_build(&cfg, 1, &docked, &err), FELDS_OK);
+    assert_rel(alone.m[1], 2.28, 1e-15);
+    assert_rel(docked.m[1], 2.28 + 0.15, 1e-15);
+    /* 3 cells of 3 kg at 0.4 mm: 3 g0 3 / 0.0004 */
+    assert_rel(alone.cell_stiffness, 3 * 3 * FELDS_G0 / 0.0004, 1e-14);
+    assert_rel(alone.c[1][1], 3 * 2 * 0.05 * sqrt(2.28 * 25000), 1e-14);
+    double fa[2], fd[2], xi[2];
+    felds_sec_modes(&alone, fa, xi, NULL);
+    felds_sec_modes(&docked, fd, xi, NULL);
+    assert_true(fd[0] < fa[0]); /* the docked probe lowers the first mode */
+    cfg.sec.dampers.stiffness = NAN;
+    assert_int_equal(felds_sec_model_build(&cfg, 0, &alone, &err), FELDS_ERR_MISSING);
+    assert_string_equal(err.key, "sec.dampers.stiffness");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_undamped_modes), cmocka_unit_test(test_proportional_damping),
+        cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
