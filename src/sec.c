@@ -10,7 +10,7 @@
 
 static int need(struct felds_error *err, const char *key)
 {
-    felds_error_set(err, FELDS_ERR_MISSING, "required for the SEC model");
+    felds_error_set(err, FELDS_ERR_MISSING, "required for the SEC");
     felds_error_locate(err, NULL, 0, key);
     return FELDS_ERR_MISSING;
 }
@@ -134,4 +134,33 @@ void felds_sec_transmissibility(const struct felds_sec_model *model, int in, dou
     double complex t = model->cell_stiffness * a[0][n] / a[0][0];
     *magnitude = cabs(t);
     *phase = carg(t);
+}
+
+int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *out,
+                     struct felds_error *err)
+{
+    const struct felds_load_cells *lc = &cfg->load_cells;
+    const char *missing = isnan(lc->excitation)        ? "load_cells.excitation"
+                          : isnan(lc->sensitivity)     ? "load_cells.sensitivity"
+                          : isnan(lc->amplifier_range) ? "load_cells.amplifier_range"
+                          : lc->adc_bits < 1           ? "load_cells.adc_bits"
+                          : isnan(cfg->sec.load_cells.capacity) ? "sec.load_cells.capacity"
+                                                               : NULL;
+    if (missing)
+        return need(err, missing);
+    double signal = lc->sensitivity * lc->excitation; /* V at the rated load */
+    out->gain = lc->amplifier_range / signal;
+    out->lsb = 2.0 * lc->amplifier_range / ldexp(1.0, lc->adc_bits);
+    out->resolution = cfg->sec.load_cells.capacity * out->lsb / lc->amplifier_range;
+    out->full_scale = cfg->sec.load_cells.capacity * FELDS_G0;
+    return FELDS_OK;
+}
+
+double felds_cell_record(const struct felds_config *cfg, const struct felds_cell_chain *chain,
+                         double f)
+{
+    double range = cfg->load_cells.amplifier_range;
+    double v = f / chain->full_scale * range;
+    v = fmax(-range, fmin(range - chain->lsb, v));
+    return chain->lsb * floor(v / chain->lsb + 0.5);
 }

@@ -96,11 +96,33 @@ static void test_model_from_experiment(void **state)
     assert_string_equal(err.key, "sec.dampers.stiffness");
 }
 
+/* §4.2.1: 10 V x 2 mV/V = 20 mV at 3 kg, amplified to 10 V (gain 500); a 16-bit ADC over
+ * +-10 V steps by 20/65536 V = 0.305 mV ("0.31 mV"), which is 3 kg x 0.305 mV / 10 V. */
+static void test_measurement_chain(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    struct felds_cell_chain ch;
+    assert_int_equal(felds_cell_chain(&cfg, &ch, &err), FELDS_OK);
+    assert_rel(ch.gain, 500, 1e-14);
+    assert_rel(ch.lsb, 20.0 / 65536, 1e-15);
+    assert_abs(ch.lsb, 0.31e-3, 0.006e-3);
+    assert_rel(ch.resolution, 3.0 * (20.0 / 65536) / 10.0, 1e-15);
+    /* 1 kg on a cell reads 10/3 V to within half a step; beyond the range it clips */
+    assert_abs(felds_cell_record(&cfg, &ch, FELDS_G0), 10.0 / 3.0, ch.lsb / 2);
+    assert_rel(felds_cell_record(&cfg, &ch, -100.0), -10.0, 1e-15);
+    cfg.load_cells.adc_bits = 0;
+    assert_int_equal(felds_cell_chain(&cfg, &ch, &err), FELDS_ERR_MISSING);
+    assert_string_equal(err.key, "load_cells.adc_bits");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_undamped_modes), cmocka_unit_test(test_proportional_damping),
-        cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
+        cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment), cmocka_unit_test(test_measurement_chain),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -37,4 +37,22 @@ int felds_sec_modes(const struct felds_sec_model *model, double *freq, double *x
 void felds_sec_transmissibility(const struct felds_sec_model *model, int in, double f,
                                 double *magnitude, double *phase);
 
+/* The load-cell measurement chain (§4.2.1): a cell of rated load `capacity` (kg) gives
+ * sensitivity × excitation volts at that load; an amplifier scales this to its full-scale
+ * range, and an ADC of `bits` bits digitises plus or minus that range. */
+struct felds_cell_chain {
+    double gain;       /* amplifier gain, range / (sensitivity excitation) */
+    double lsb;        /* V, one ADC step: 2 range / 2^bits */
+    double resolution; /* kg per ADC step */
+    double full_scale; /* N at the amplifier's full range */
+};
+
+int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *out,
+                     struct felds_error *err);
+
+/* The ADC's reading, in volts, of a force f (N) on one cell: amplified, clipped to the range
+ * and rounded to whole steps. */
+double felds_cell_record(const struct felds_config *cfg, const struct felds_cell_chain *chain,
+                         double f);
+
 #endif
