@@ -4,12 +4,25 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static int run(int argc, char **argv);
 
 static const char help_text[] =
-    "usage: felds sec modes [FILE] [--with-probe] [--out DIR] [--format png|svg|pdf] [--json]\n\n"
+    "usage: felds sec modes [FILE] [--with-probe] [--out DIR] [--format png|svg|pdf] [--json]\n"
+    "       felds sec simulate [FILE] [--drop NAME] [--impact-speed V] [--holding-force F]\n"
+    "                          [--out DIR] [--format F] [--json]\n\n"
+    "simulate: the whole drop as the load cells see it (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g\n"
+    "preload, release into microgravity at 2.0 s, the probe's impact at 4.3 s, the end of\n"
+    "microgravity (release + environment.duration, when the cells hit their end stops). The\n"
+    "impact speed defaults to the work-energy estimate on the axis: the launch speed of the\n"
+    "GUN (gun.compression, or the drop's) plus the work of the exact magnetic force from\n"
+    "gun.distance to a 1 mm gap; the magnet's pull on the docked probe to the exact force at\n"
+    "1 mm. Writes sec_drop.csv (t_s, cell_force_N, deflection_percent, recorded_V,\n"
+    "recorded_g) and sec_drop.png. JSON: {preload, peak_cell_force, peak_deflection_percent,\n"
+    "damping_time, bounce_gap, impact_speed, holding_force, files}.\n\n"
+    "modes:\n"
     "The SEC's lumped model (thesis §3.1, eq. 3.4, Fig. 3.1: the plate on the load cells, the\n"
     "magnet on the dampers): natural frequencies and damping ratios, ascending, of the SEC\n"
     "alone or with the docked probe added to the magnet; and the force in the load cells per\n"
@@ -20,7 +33,14 @@ static const char help_text[] =
 const struct cli_command cli_sec_command = {"sec", run, "modes and response of the SEC target",
                                             help_text};
 
-enum { OPT_PROBE = OPT_FIRST_COMMAND_OPTION, OPT_FORMAT, FRF_POINTS = 601 };
+enum {
+    OPT_PROBE = OPT_FIRST_COMMAND_OPTION,
+    OPT_FORMAT,
+    OPT_DROP,
+    OPT_SPEED,
+    OPT_HOLD,
+    FRF_POINTS = 601
+};
 
 static int modes(int argc, char **argv)
 {
@@ -105,8 +125,204 @@ static int modes(int argc, char **argv)
     return 0;
 }
 
+/* ---- simulate ---------------------------------------------------------------------------- */
+
+struct recording {
+    const struct felds_config *cfg;
+    struct felds_cell_chain chain;
+    double (*rows)[5];
+    double *t, *f;
+    int n, cap;
+};
+
+static void record(double t, double force, void *user)
+{
+    struct recording *r = user;
+    if (r->n >= r->cap)
+        return;
+    double v = felds_cell_record(r->cfg, &r->chain, force);
+    double *row = r->rows[r->n];
+    row[0] = t, row[1] = force;
+    row[2] = 100.0 * force / r->chain.full_scale;
+    row[3] = v;
+    row[4] = 1e3 * v / r->cfg->load_cells.amplifier_range * r->cfg->sec.load_cells.capacity;
+    r->t[r->n] = t, r->f[r->n] = force;
+    r->n++;
+}
+
+/* The impact speed from energy on the axis, and the pull at a 1 mm gap. */
+static int estimate_impact(const struct felds_config *cfg, double compression, double *speed,
+                           double *hold, struct felds_error *err)
+{
+    struct felds_source src;
+    struct felds_probe_spec probe = {.model = FELDS_FORCE_MULTIPOLE, .tolerance = 1e-10};
+    double current, v0 = 0.0;
+    int st = felds_magnet_source(cfg, &src, &current, err);
+    if (st == FELDS_OK)
+        st = felds_probe_sphere(cfg, &probe.sphere, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_launch l = {cfg->gun.spring.stiffness,
+                             cfg->probe.mass,
+                             0.0,
+                             isnan(cfg->gun.spring.mass) ? 0.0 : cfg->gun.spring.mass,
+                             0,
+                             0,
+                             0};
+    if (!isnan(compression) && !isnan(l.stiffness) &&
+        (st = felds_launch_speed(&l, compression, &v0, err)) != FELDS_OK)
+        return st;
+    enum { N = 400 };
+    double r = probe.sphere.radius, g0 = 1e-3, g1 = cfg->gun.distance, work = 0, prev = 0;
+    for (int i = 0; i < N && st == FELDS_OK; i++) {
+        double g = g0 * pow(g1 / g0, (double)i / (N - 1)), at[3] = {0, 0, r + g}, f[3];
+        st = felds_probe_force(&src, 1, &probe, at, f, err);
+        if (i == 0)
+            *hold = -f[2];
+        else
+            work += 0.5 * (prev - f[2]) * (g - g0 * pow(g1 / g0, (double)(i - 1) / (N - 1)));
+        prev = -f[2];
+    }
+    *speed = sqrt(v0 * v0 + 2.0 * work / cfg->probe.mass);
+    return st;
+}
+
+static int simulate(int argc, char **argv)
+{
+    static const struct option options[] = {{"drop", required_argument, NULL, OPT_DROP},
+                                            {"impact-speed", required_argument, NULL, OPT_SPEED},
+                                            {"holding-force", required_argument, NULL, OPT_HOLD},
+                                            {"format", required_argument, NULL, OPT_FORMAT},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {.out_dir = "felds-out"};
+    const char *format = "png", *drop_name = NULL, *speed_text = NULL, *hold_text = NULL;
+    int c, code;
+    optind = 1;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
+        if (c == '?')
+            return cli_bad_option(&cli_sec_command, argv);
+        if (cli_common_option(&co, c, optarg, &cli_sec_command, &code)) {
+            if (code >= 0)
+                return code;
+        } else if (c == OPT_DROP) {
+            drop_name = optarg;
+        } else if (c == OPT_SPEED) {
+            speed_text = optarg;
+        } else if (c == OPT_HOLD) {
+            hold_text = optarg;
+        } else {
+            format = optarg;
+        }
+    }
+    if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))
+        return cli_usage(&cli_sec_command, "--format must be png, svg or pdf");
+    const char *file = optind < argc ? argv[optind++] : NULL;
+    if (optind < argc)
+        return cli_usage(&cli_sec_command, "unexpected argument '%s'", argv[optind]);
+    static struct felds_config cfg;
+    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+        return code;
+    struct felds_sec_drop drop = {2.0, 4.3, 0, FELDS_G0, NAN, NAN, cfg.load_cells.sample_rate};
+    drop.t_end = drop.t_release + cfg.environment.duration;
+    double compression = cfg.gun.compression;
+    if (drop_name) {
+        const struct felds_drop *d = felds_config_find_drop(&cfg, drop_name);
+        if (!d)
+            return cli_usage(&cli_sec_command, "no drop '%s' in the experiment", drop_name);
+        if (!isnan(d->compression))
+            compression = d->compression;
+        if (!isnan(d->load_cell_rate))
+            drop.sample_rate = d->load_cell_rate;
+        if (!isnan(d->distance))
+            cfg.gun.distance = d->distance;
+    }
+    if ((speed_text && cli_quantity("impact-speed", speed_text, "m/s", &drop.impact_speed)) ||
+        (hold_text && cli_quantity("holding-force", hold_text, "N", &drop.holding_force)))
+        return 2;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (isnan(drop.impact_speed) || isnan(drop.holding_force)) {
+        double v, h;
+        if (estimate_impact(&cfg, compression, &v, &h, &err) != FELDS_OK)
+            return cli_report(&err);
+        drop.impact_speed = isnan(drop.impact_speed) ? v : drop.impact_speed;
+        drop.holding_force = isnan(drop.holding_force) ? h : drop.holding_force;
+    }
+    if (isnan(drop.sample_rate))
+        drop.sample_rate = 1000;
+    static struct recording rec;
+    rec.cfg = &cfg;
+    rec.n = 0;
+    rec.cap = (int)(drop.t_end * drop.sample_rate) + 2;
+    static double(*rows)[5], *ts, *fs;
+    free(rows), free(ts), free(fs);
+    rows = malloc(sizeof *rows * (size_t)rec.cap);
+    ts = malloc(sizeof *ts * (size_t)rec.cap), fs = malloc(sizeof *fs * (size_t)rec.cap);
+    rec.rows = rows, rec.t = ts, rec.f = fs;
+    struct felds_sec_result res;
+    int st = rows && ts && fs ? felds_cell_chain(&cfg, &rec.chain, &err)
+                              : felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    if (st == FELDS_OK)
+        st = felds_sec_simulate(&cfg, &drop, record, &rec, &res, &err);
+    char csv[FELDS_PATH_MAX], fig[FELDS_PATH_MAX], name[32];
+    snprintf(name, sizeof name, "sec_drop.%s", format);
+    static const char *const cols[] = {"t_s", "cell_force_N", "deflection_percent", "recorded_V",
+                                       "recorded_g"};
+    struct felds_plot_series s = {ts, fs, rec.n, "one load cell", 0};
+    double marks[3] = {drop.t_release, drop.t_impact, drop.t_end};
+    struct felds_plot plot = {.title = "Load-cell force through the drop (release, impact, end)",
+                              .xlabel = "time (s)",
+                              .ylabel = "force on one cell (N)",
+                              .series = &s,
+                              .nseries = 1,
+                              .markers = marks,
+                              .nmarkers = 3};
+    if (st == FELDS_OK && (code = cli_make_out_dir(co.out_dir)) != 0)
+        return code;
+    if (st == FELDS_OK && (felds_output_join(csv, sizeof csv, co.out_dir, "sec_drop.csv", &err) ||
+                           felds_output_join(fig, sizeof fig, co.out_dir, name, &err) ||
+                           felds_csv_write(csv, cols, 5, rec.n, &rows[0][0], &err) ||
+                           felds_plot_write(&plot, fig, &err)))
+        st = err.status;
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "preload", res.preload);
+        json_number(&j, "peak_cell_force", res.peak_cell_force);
+        json_number(&j, "peak_deflection_percent", 100 * res.peak_deflection);
+        json_number(&j, "damping_time", res.damping_time);
+        json_number(&j, "bounce_gap", res.bounce_gap);
+        json_number(&j, "impact_speed", drop.impact_speed);
+        json_number(&j, "holding_force", drop.holding_force);
+        json_number(&j, "resolution_g", 1e3 * rec.chain.resolution);
+        json_array_begin(&j, "files");
+        json_string(&j, NULL, csv);
+        json_string(&j, NULL, fig);
+        json_array_end(&j);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("preload %.3f N per cell in 1 g; after release the largest force is %.3f N (%.1f %% of "
+           "full scale)\n",
+           res.preload, res.peak_cell_force, 100 * res.peak_deflection);
+    printf(
+        "the release oscillation decays below 5 %% in %.3f s; impact at %.3f m/s, pull %.3f N%s\n",
+        res.damping_time, drop.impact_speed, drop.holding_force,
+        res.bounce_gap > 0 ? "" : " (the probe sticks: no sec.contact given)");
+    if (res.bounce_gap > 0)
+        printf("the probe bounced up to %.2f mm off the face\n", 1e3 * res.bounce_gap);
+    printf("recorded with a step of %.3f g\nwrote:\n  %s\n  %s\n", 1e3 * rec.chain.resolution, csv,
+           fig);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"modes", modes}};
-    return cli_dispatch(&cli_sec_command, subs, 1, argc, argv);
+    static const struct cli_subcommand subs[] = {{"modes", modes}, {"simulate", simulate}};
+    return cli_dispatch(&cli_sec_command, subs, 2, argc, argv);
 }

@@ -4,6 +4,8 @@
 
 #include <complex.h>
 #include <gsl/gsl_eigen.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_odeiv2.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -140,12 +142,12 @@ int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *ou
                      struct felds_error *err)
 {
     const struct felds_load_cells *lc = &cfg->load_cells;
-    const char *missing = isnan(lc->excitation)        ? "load_cells.excitation"
-                          : isnan(lc->sensitivity)     ? "load_cells.sensitivity"
-                          : isnan(lc->amplifier_range) ? "load_cells.amplifier_range"
-                          : lc->adc_bits < 1           ? "load_cells.adc_bits"
+    const char *missing = isnan(lc->excitation)                 ? "load_cells.excitation"
+                          : isnan(lc->sensitivity)              ? "load_cells.sensitivity"
+                          : isnan(lc->amplifier_range)          ? "load_cells.amplifier_range"
+                          : lc->adc_bits < 1                    ? "load_cells.adc_bits"
                           : isnan(cfg->sec.load_cells.capacity) ? "sec.load_cells.capacity"
-                                                               : NULL;
+                                                                : NULL;
     if (missing)
         return need(err, missing);
     double signal = lc->sensitivity * lc->excitation; /* V at the rated load */
@@ -163,4 +165,146 @@ double felds_cell_record(const struct felds_config *cfg, const struct felds_cell
     double v = f / chain->full_scale * range;
     v = fmax(-range, fmin(range - chain->lsb, v));
     return chain->lsb * floor(v / chain->lsb + 0.5);
+}
+
+/* ---- the drop timeline ------------------------------------------------------------------- */
+
+struct sim {
+    struct felds_sec_model m; /* plate, magnet (2 dof) */
+    double m3, k3, c3;        /* the probe and its contact; k3 = 0: stuck to the magnet */
+    double g, hold;
+    int probe; /* 0 before impact, 1 after */
+};
+
+/* y = (u1, u2, u3, v1, v2, v3): plate, magnet, probe, displacements along +z (down, towards
+ * the GUN) from the unloaded springs. The probe comes from below: the contact is compressed
+ * by p = u2 - u3 > 0 and pushes the probe down, the magnet up; the magnet's pull draws them
+ * together. */
+static int sim_rhs(double t, const double y[], double dy[], void *p)
+{
+    (void)t;
+    const struct sim *s = p;
+    const struct felds_sec_model *m = &s->m;
+    double f[3] = {0, 0, s->m3 * s->g};
+    for (int i = 0; i < 2; i++) {
+        for (int j = 0; j < 2; j++)
+            f[i] -= m->k[i][j] * y[j] + m->c[i][j] * y[3 + j];
+        f[i] += m->m[i] * s->g;
+    }
+    double m2 = m->m[1];
+    if (s->probe && s->k3 > 0) {
+        double pen = y[1] - y[2], rate = y[4] - y[5];
+        double fc = pen > 0 ? fmax(0.0, s->k3 * pen + s->c3 * rate) : 0.0;
+        f[1] += s->hold - fc;
+        f[2] += fc - s->hold;
+        dy[5] = f[2] / s->m3;
+    } else if (s->probe) { /* stuck: the probe rides on the magnet */
+        m2 += s->m3;
+        f[1] += f[2];
+    }
+    dy[0] = y[3], dy[1] = y[4];
+    dy[3] = f[0] / m->m[0];
+    dy[4] = f[1] / m2;
+    if (!(s->probe && s->k3 > 0)) {
+        dy[2] = y[4];
+        dy[5] = dy[4];
+    } else {
+        dy[2] = y[5];
+    }
+    return GSL_SUCCESS;
+}
+
+/* The static deflection in 1 g: K u = m g for the two-mass model. */
+static void preload(const struct felds_sec_model *m, double g, double u[2])
+{
+    double det = m->k[0][0] * m->k[1][1] - m->k[0][1] * m->k[1][0];
+    double f0 = m->m[0] * g, f1 = m->m[1] * g;
+    u[0] = (m->k[1][1] * f0 - m->k[0][1] * f1) / det;
+    u[1] = (m->k[0][0] * f1 - m->k[1][0] * f0) / det;
+}
+
+int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
+                       felds_sec_sample_fn sample, void *user, struct felds_sec_result *out,
+                       struct felds_error *err)
+{
+    struct sim s = {0};
+    int st = felds_sec_model_build(cfg, 0, &s.m, err);
+    if (st != FELDS_OK)
+        return st;
+    if (!(drop->t_release >= 0) || !(drop->t_impact >= drop->t_release) ||
+        !(drop->t_end > drop->t_impact) || !(drop->sample_rate > 0) || !(drop->impact_speed >= 0) ||
+        !(drop->holding_force >= 0))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the timeline needs 0 <= release <= impact < end, a sample rate, "
+                               "and no negative speed or force");
+    s.m3 = cfg->probe.mass;
+    s.k3 = isnan(cfg->sec.contact.stiffness) ? 0.0 : cfg->sec.contact.stiffness;
+    s.c3 = isnan(cfg->sec.contact.damping) ? 0.0 : cfg->sec.contact.damping;
+    s.hold = drop->holding_force;
+    s.g = drop->gravity;
+    double y[6] = {0};
+    preload(&s.m, s.g, y);
+    y[2] = y[1];
+    double k1 = cfg->sec.load_cells.stiffness, full = cfg->sec.load_cells.capacity * FELDS_G0;
+    memset(out, 0, sizeof *out);
+    out->preload = k1 * y[0];
+
+    gsl_odeiv2_system sys = {sim_rhs, NULL, 6, &s};
+    double hmax = 1.0 / (50.0 * 150.0); /* well inside the second mode's period */
+    if (s.k3 > 0)
+        hmax = fmin(hmax, 0.02 * FELDS_PI * sqrt(s.m3 / s.k3)); /* 1/50 of a contact */
+    gsl_odeiv2_driver *d =
+        gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, 1e-6, 1e-12, 1e-10);
+    if (!d)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    gsl_odeiv2_driver_set_hmax(d, hmax);
+    double t = 0, dt = 1.0 / drop->sample_rate, swing = 0, last_big = drop->t_release;
+    int released = 0, impacted = 0;
+    long n = (long)floor(drop->t_end * drop->sample_rate + 1e-9);
+    for (long i = 0; i <= n && st == FELDS_OK; i++) {
+        double next = i * dt;
+        /* the events fall between samples: integrate up to each, then change the model */
+        double events[2] = {drop->t_release, drop->t_impact};
+        for (int e = 0; e < 2 && st == FELDS_OK; e++) {
+            int *done = e == 0 ? &released : &impacted;
+            if (*done || events[e] > next)
+                continue;
+            if (gsl_odeiv2_driver_apply(d, &t, events[e], y) != GSL_SUCCESS)
+                st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
+            *done = 1;
+            if (e == 0) {
+                s.g = 0.0;
+            } else {
+                s.probe = 1;
+                y[2] = y[1];
+                y[5] = -drop->impact_speed; /* moving up into the magnet */
+                if (s.k3 == 0) {            /* stuck at once: momentum shared */
+                    double mm = s.m.m[1];
+                    y[4] = (mm * y[4] + s.m3 * y[5]) / (mm + s.m3);
+                    y[5] = y[4];
+                }
+            }
+            gsl_odeiv2_driver_reset(d);
+        }
+        if (st == FELDS_OK && next > t && gsl_odeiv2_driver_apply(d, &t, next, y) != GSL_SUCCESS)
+            st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
+        double force = k1 * y[0];
+        if (sample)
+            sample(next, force, user);
+        out->samples++;
+        if (released && next >= drop->t_release) {
+            out->peak_cell_force = fmax(out->peak_cell_force, fabs(force));
+            out->peak_deflection = fmax(out->peak_deflection, fabs(force) / full);
+        }
+        if (released && !impacted) { /* the free decay after release */
+            swing = fmax(swing, fabs(force));
+            if (fabs(force) > 0.05 * swing)
+                last_big = next;
+        }
+        if (impacted && s.k3 > 0)
+            out->bounce_gap = fmax(out->bounce_gap, y[2] - y[1]);
+    }
+    gsl_odeiv2_driver_free(d);
+    out->damping_time = last_big - drop->t_release;
+    return st;
 }

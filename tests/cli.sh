@@ -187,6 +187,12 @@ expect 0 '' -- "$felds" sec modes --with-probe --out "$tmp/sec" --json
 f0=$(jq '.frequencies_hz[0]' "$tmp/alone.json"); f1=$(jq '.frequencies_hz[0]' "$tmp/out")
 if jq -e -n "$f1 < $f0" >/dev/null; then ok; else ko "the docked probe should lower the first mode"; fi
 if [ "$(head -1 "$tmp/sec/sec_frf.csv")" = 'f_Hz,magnitude,phase_rad' ]; then ok; else ko "FRF header"; fi
+expect 0 '' -- "$felds" sec simulate --drop drop2 --out "$tmp/sec" --json
+json_true '(.preload - 8.793 | fabs) < 1e-3 and .impact_speed > 0.2 and .impact_speed < 0.6
+           and (.resolution_g - 0.0916 | fabs) < 1e-3 and (.files | length) == 2'
+if [ "$(head -1 "$tmp/sec/sec_drop.csv")" = 't_s,cell_force_N,deflection_percent,recorded_V,recorded_g' ]; then ok; else ko "drop CSV header"; fi
+expect 0 'bounced' -- "$felds" sec simulate --set sec.contact.stiffness=1e6 --set sec.contact.damping=1 --out "$tmp/sec"
+expect 2 "no drop 'drop9'" -- "$felds" sec simulate --drop drop9 --out "$tmp/sec"
 expect 2 'sec.dampers.count: required' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"
 
 # --- demo ---

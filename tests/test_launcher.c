@@ -88,8 +88,8 @@ static void test_drop_test_round_trip(void **state)
     (void)state;
     struct oscillator o = {0.032, 2.5e6, 12.0};
     gsl_odeiv2_system sys = {rhs, NULL, 2, &o};
-    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, 1e-9,
-                                                         1e-13, 0);
+    gsl_odeiv2_driver *d =
+        gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, 1e-9, 1e-13, 0);
     double h0 = 0.1, v0 = sqrt(2 * 9.81 * h0), y[2] = {0, v0}, t = 0, dt = 1e-7;
     double prev[2], tprev = 0;
     while (1) { /* step until x crosses 0 going back, then bisect the crossing */

@@ -118,11 +118,49 @@ static void test_measurement_chain(void **state)
     assert_string_equal(err.key, "load_cells.adc_bits");
 }
 
+struct impulse {
+    double sum, dt;
+};
+
+static void accumulate(double t, double f, void *user)
+{
+    (void)t;
+    struct impulse *i = user;
+    i->sum += f * i->dt;
+}
+
+/* The 1 g preload carries the weight; after an impact on a SEC at rest in microgravity the
+ * cells, once the motion has died away, have passed on exactly the probe's momentum. */
+static void test_drop_simulation(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    struct felds_sec_result r;
+    struct felds_sec_drop drop = {1.0, 1.5, 2.0, FELDS_G0, 0.4, 0.0, 1000};
+    assert_int_equal(felds_sec_simulate(&cfg, &drop, NULL, NULL, &r, &err), FELDS_OK);
+    assert_rel(3 * r.preload, (0.41 + 2.28) * FELDS_G0, 1e-12);
+    assert_true(r.damping_time > 0.1 && r.damping_time < 0.5);
+    struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000};
+    struct impulse imp = {0, 1.0 / 20000};
+    assert_int_equal(felds_sec_simulate(&cfg, &hit, accumulate, &imp, &r, &err), FELDS_OK);
+    /* the probe moves up (-z): the cells feel it as compression, negative tension */
+    assert_rel(-3 * imp.sum, 0.15 * 0.4, 2e-3);
+    /* with a contact and no pull the probe bounces off */
+    cfg.sec.contact.stiffness = 1e6, cfg.sec.contact.damping = 0;
+    assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_OK);
+    assert_true(r.bounce_gap > 0.1);
+    hit.t_end = -1;
+    assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_ERR_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_undamped_modes), cmocka_unit_test(test_proportional_damping),
-        cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment), cmocka_unit_test(test_measurement_chain),
+        cmocka_unit_test(test_undamped_modes),        cmocka_unit_test(test_proportional_damping),
+        cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
+        cmocka_unit_test(test_measurement_chain),     cmocka_unit_test(test_drop_simulation),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

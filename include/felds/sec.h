@@ -55,4 +55,33 @@ int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *ou
 double felds_cell_record(const struct felds_config *cfg, const struct felds_cell_chain *chain,
                          double f);
 
+/* A drop's timeline for the SEC (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g until release, then
+ * microgravity; the probe arrives at impact_speed at t_impact and stays under the magnet's
+ * pull holding_force. With sec.contact set the probe is a third mass on a contact that pushes
+ * only in compression (eq. 3.5), so it can bounce; without, it sticks at once, momentum
+ * conserved (the inelastic case of §3.1.1). */
+struct felds_sec_drop {
+    double t_release, t_impact, t_end; /* s */
+    double gravity;                    /* m/s^2 before release */
+    double impact_speed;               /* m/s */
+    double holding_force;              /* N */
+    double sample_rate;                /* Hz of the samples handed to `sample` */
+};
+
+struct felds_sec_result {
+    double peak_cell_force; /* N on one cell, largest |F| after release */
+    double peak_deflection; /* of full scale, largest after release (1 = 100 %) */
+    double preload;         /* N on one cell in 1 g */
+    double damping_time;    /* s after release until |F| stays below 5 % of its swing */
+    double bounce_gap;      /* m, the largest gap the probe opened after impact (0: none) */
+    int samples;
+};
+
+/* Called for every sample: time, force on one cell (N, positive in tension). */
+typedef void (*felds_sec_sample_fn)(double t, double cell_force, void *user);
+
+int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
+                       felds_sec_sample_fn sample, void *user, struct felds_sec_result *out,
+                       struct felds_error *err);
+
 #endif
