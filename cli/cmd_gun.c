@@ -34,7 +34,12 @@ static const char gun_help[] =
 static const char impact_help[] =
     "usage: felds impact contact --h0 H0 --h H (--contact-time DT | --frames N --fps F)\n"
     "                            --mass M [--json]\n"
-    "       felds impact contact --measurements FILE.csv [--json]\n\n"
+    "       felds impact contact --measurements FILE.csv [--json]\n"
+    "       felds impact brinell --hb HB --radius R --mass M --velocity V [--json]\n\n"
+    "brinell: the design-phase contact of §2.3 (Table 2.3): a plastic contact of mean pressure\n"
+    "HB (kgf/mm^2) is a linear spring k = 2 pi R HB g0 1e6; contact time pi sqrt(m/k) and peak\n"
+    "force v sqrt(k m). JSON {stiffness, contact_time, peak_force}.\n\n"
+    "contact:\n"
     "Contact constants of a linear spring-dashpot contact from drop tests (thesis §3.3, with\n"
     "its eq. 3.11-3.12 corrected): xi = |ln(h/h0)| / sqrt(4 pi^2 + ln^2(h/h0)),\n"
     "k = pi^2 m / (dt^2 (1 - xi^2)), c = 2 xi sqrt(k m). --measurements averages many drops: a\n"
@@ -69,6 +74,8 @@ enum {
     OPT_FRAMES,
     OPT_FPS,
     OPT_MASS,
+    OPT_HB,
+    OPT_RADIUS,
     OPT_MEASUREMENTS,
     OPT_LAST
 };
@@ -76,11 +83,28 @@ enum {
 static const struct {
     const char *name, *unit;
 } option_units[OPT_LAST - OPT_WIRE] = {
-    {"wire-diameter", "m"}, {"mean-diameter", "m"}, {"active-turns", ""},  {"shear-modulus", "Pa"},
-    {"density", "kg/m^3"},  {"stiffness", "N/m"},   {"velocity", "m/s"},   {"compression", "m"},
-    {"probe-mass", "kg"},   {"ring-mass", "kg"},    {"spring-mass", "kg"}, {"friction", "N"},
-    {"gravity", "m/s^2"},   {"distance", "m"},      {"h0", "m"},           {"h", "m"},
-    {"contact-time", "s"},  {"frames", ""},         {"fps", "Hz"},         {"mass", "kg"},
+    {"wire-diameter", "m"},
+    {"mean-diameter", "m"},
+    {"active-turns", ""},
+    {"shear-modulus", "Pa"},
+    {"density", "kg/m^3"},
+    {"stiffness", "N/m"},
+    {"velocity", "m/s"},
+    {"compression", "m"},
+    {"probe-mass", "kg"},
+    {"ring-mass", "kg"},
+    {"spring-mass", "kg"},
+    {"friction", "N"},
+    {"gravity", "m/s^2"},
+    {"distance", "m"},
+    {"h0", "m"},
+    {"h", "m"},
+    {"contact-time", "s"},
+    {"frames", ""},
+    {"fps", "Hz"},
+    {"mass", "kg"},
+    {"hb", ""},
+    {"radius", "m"},
     {"measurements", NULL},
 };
 
@@ -362,8 +386,38 @@ static int contact(int argc, char **argv)
     return 0;
 }
 
+static int brinell(int argc, char **argv)
+{
+    struct args a = {.cmd = &cli_impact_command};
+    int code = parse(argc, argv, &a);
+    if (code >= 0)
+        return code;
+    if (!GIVEN(&a, OPT_HB) || !GIVEN(&a, OPT_RADIUS) || !GIVEN(&a, OPT_MASS) ||
+        !GIVEN(&a, OPT_VELOCITY))
+        return cli_usage(a.cmd, "impact brinell needs --hb, --radius, --mass and --velocity");
+    struct felds_brinell b;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_brinell_contact(VALUE(&a, OPT_HB), VALUE(&a, OPT_RADIUS), VALUE(&a, OPT_MASS),
+                              VALUE(&a, OPT_VELOCITY), &b, &err) != FELDS_OK)
+        return cli_report(&err);
+    if (a.co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "stiffness", b.stiffness);
+        json_number(&j, "contact_time", b.contact_time);
+        json_number(&j, "peak_force", b.peak_force);
+        json_object_end(&j);
+    } else {
+        printf("k %.4g N/m, contact %.4g ms, peak force %.4g N\n", b.stiffness,
+               1e3 * b.contact_time, b.peak_force);
+    }
+    return 0;
+}
+
 static int run_impact(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"contact", contact}};
-    return cli_dispatch(&cli_impact_command, subs, 1, argc, argv);
+    static const struct cli_subcommand subs[] = {{"contact", contact}, {"brinell", brinell}};
+    return cli_dispatch(&cli_impact_command, subs, 2, argc, argv);
 }

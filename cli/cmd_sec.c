@@ -15,7 +15,8 @@ static const char help_text[] =
     "                          [--out DIR] [--format F] [--json]\n\n"
     "simulate: the whole drop as the load cells see it (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g\n"
     "preload, release into microgravity at 2.0 s, the probe's impact at 4.3 s, the end of\n"
-    "microgravity (release + environment.duration, when the cells hit their end stops). The\n"
+    "microgravity (release + environment.duration) and 0.3 s of the 50 g deceleration, the\n"
+    "cells on their end stops. The\n"
     "impact speed defaults to the work-energy estimate on the axis: the launch speed of the\n"
     "GUN (gun.compression, or the drop's) plus the work of the exact magnetic force from\n"
     "gun.distance to a 1 mm gap; the magnet's pull on the docked probe to the exact force at\n"
@@ -224,7 +225,8 @@ static int simulate(int argc, char **argv)
     static struct felds_config cfg;
     if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
         return code;
-    struct felds_sec_drop drop = {2.0, 4.3, 0, FELDS_G0, NAN, NAN, cfg.load_cells.sample_rate};
+    struct felds_sec_drop drop = {
+        2.0, 4.3, 0, FELDS_G0, NAN, NAN, cfg.load_cells.sample_rate, 50 * FELDS_G0, 0.3};
     drop.t_end = drop.t_release + cfg.environment.duration;
     double compression = cfg.gun.compression;
     if (drop_name) {
@@ -255,7 +257,7 @@ static int simulate(int argc, char **argv)
     static struct recording rec;
     rec.cfg = &cfg;
     rec.n = 0;
-    rec.cap = (int)(drop.t_end * drop.sample_rate) + 2;
+    rec.cap = (int)((drop.t_end + drop.deceleration_time) * drop.sample_rate) + 2;
     static double(*rows)[5], *ts, *fs;
     free(rows), free(ts), free(fs);
     rows = malloc(sizeof *rows * (size_t)rec.cap);

@@ -29,3 +29,16 @@ void felds_impact_elastic(double mp, double me, double v0, double *v_probe, doub
     *v_probe = (mp - me) * v0 / (mp + me);
     *v_magnet = 2.0 * mp * v0 / (mp + me);
 }
+
+int felds_brinell_contact(double hb, double radius, double mass, double speed,
+                          struct felds_brinell *out, struct felds_error *err)
+{
+    if (!(hb > 0) || !(radius > 0) || !(mass > 0) || !(speed >= 0) || !isfinite(hb * radius))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the Brinell contact needs HB, radius and mass > 0, speed >= 0");
+    double pressure = hb * FELDS_G0 * 1e6; /* kgf/mm^2 to Pa */
+    out->stiffness = 2.0 * FELDS_PI * radius * pressure;
+    out->contact_time = FELDS_PI * sqrt(mass / out->stiffness);
+    out->peak_force = speed * sqrt(out->stiffness * mass);
+    return FELDS_OK;
+}

@@ -259,21 +259,24 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     gsl_odeiv2_driver_set_hmax(d, hmax);
     double t = 0, dt = 1.0 / drop->sample_rate, swing = 0, last_big = drop->t_release;
-    int released = 0, impacted = 0;
-    long n = (long)floor(drop->t_end * drop->sample_rate + 1e-9);
+    int released = 0, impacted = 0, decelerating = 0;
+    double stop = drop->t_end + (drop->deceleration > 0 ? drop->deceleration_time : 0.0);
+    long n = (long)floor(stop * drop->sample_rate + 1e-9);
     for (long i = 0; i <= n && st == FELDS_OK; i++) {
         double next = i * dt;
         /* the events fall between samples: integrate up to each, then change the model */
-        double events[2] = {drop->t_release, drop->t_impact};
-        for (int e = 0; e < 2 && st == FELDS_OK; e++) {
-            int *done = e == 0 ? &released : &impacted;
-            if (*done || events[e] > next)
+        double events[3] = {drop->t_release, drop->t_impact, drop->t_end};
+        for (int e = 0; e < 3 && st == FELDS_OK; e++) {
+            int *done = e == 0 ? &released : e == 1 ? &impacted : &decelerating;
+            if (*done || events[e] > next || (e == 2 && !(drop->deceleration > 0)))
                 continue;
             if (gsl_odeiv2_driver_apply(d, &t, events[e], y) != GSL_SUCCESS)
                 st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
             *done = 1;
             if (e == 0) {
                 s.g = 0.0;
+            } else if (e == 2) {
+                s.g = drop->deceleration; /* braking upwards: inertia pulls down, along +z */
             } else {
                 s.probe = 1;
                 y[2] = y[1];
@@ -288,11 +291,11 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         }
         if (st == FELDS_OK && next > t && gsl_odeiv2_driver_apply(d, &t, next, y) != GSL_SUCCESS)
             st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
-        double force = k1 * y[0];
+        double force = fmax(-full, fmin(full, k1 * y[0])); /* the end stops */
         if (sample)
             sample(next, force, user);
         out->samples++;
-        if (released && next >= drop->t_release) {
+        if (released && next >= drop->t_release && !decelerating) {
             out->peak_cell_force = fmax(out->peak_cell_force, fabs(force));
             out->peak_deflection = fmax(out->peak_deflection, fabs(force) / full);
         }

@@ -177,6 +177,9 @@ json_true '.drops == 2 and .xi_sd > 0'
 printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.2,1e-4,0.03\n' >"$tmp/bad-drop.csv"
 expect 2 'bad-drop.csv:2: the bounce height' -- "$felds" impact contact --measurements "$tmp/bad-drop.csv"
 expect 2 'needs --h0' -- "$felds" impact contact --contact-time 1e-4
+expect 0 '' -- "$felds" impact brinell --hb 120 --radius 25mm --mass 150g --velocity 0.4 --json
+json_true '(.contact_time - 8.949e-5 | fabs) < 1e-8 and (.peak_force - 2106.3 | fabs) < 0.5'
+expect 2 'needs --hb' -- "$felds" impact brinell --radius 25mm
 
 # --- SEC ---
 expect 0 '' -- "$felds" sec modes --out "$tmp/sec" --json

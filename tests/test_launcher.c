@@ -132,12 +132,36 @@ static void test_impact_conservation(void **state)
     assert_true(vp < 0); /* the light probe bounces back */
 }
 
+/* Table 2.3's contact times for HB 120, 150, 170, 200 (0.231, 0.207, 0.194, 0.179 ms, the
+ * same at every distance) scale as HB^(-1/2), as a plastic contact's linear stiffness
+ * 2 pi R HB g0 makes them; and the peak force grows with the speed, the time not. */
+static void test_brinell_contact(void **state)
+{
+    (void)state;
+    const double hb[4] = {120, 150, 170, 200}, times[4] = {0.231e-3, 0.207e-3, 0.194e-3, 0.179e-3};
+    struct felds_brinell ref, b;
+    assert_int_equal(felds_brinell_contact(hb[0], 0.025, 0.2, 1.0, &ref, NULL), FELDS_OK);
+    for (int i = 1; i < 4; i++) {
+        assert_int_equal(felds_brinell_contact(hb[i], 0.025, 0.2, 1.0, &b, NULL), FELDS_OK);
+        assert_rel(b.contact_time / ref.contact_time, times[i] / times[0], 0.01);
+    }
+    assert_rel(ref.stiffness, 2 * FELDS_PI * 0.025 * 120 * FELDS_G0 * 1e6, 1e-15);
+    struct felds_brinell fast;
+    felds_brinell_contact(120, 0.025, 0.2, 2.0, &fast, NULL);
+    assert_rel(fast.contact_time, ref.contact_time, 1e-15);
+    assert_rel(fast.peak_force, 2 * ref.peak_force, 1e-15);
+    /* momentum: the half-sine force pulse (peak F, duration T) reverses m v: F T 2/pi = 2 m v */
+    assert_rel(ref.peak_force * ref.contact_time * 2 / FELDS_PI, 2 * 0.2 * 1.0, 1e-14);
+    assert_int_equal(felds_brinell_contact(0, 0.025, 0.2, 1.0, &b, NULL), FELDS_ERR_RANGE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_spring_of_3_4_4),     cmocka_unit_test(test_energy_balance),
         cmocka_unit_test(test_thesis_compressions), cmocka_unit_test(test_drop_test_round_trip),
         cmocka_unit_test(test_impact_conservation),
+        cmocka_unit_test(test_brinell_contact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -138,11 +138,11 @@ static void test_drop_simulation(void **state)
     struct felds_error err;
     assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
     struct felds_sec_result r;
-    struct felds_sec_drop drop = {1.0, 1.5, 2.0, FELDS_G0, 0.4, 0.0, 1000};
+    struct felds_sec_drop drop = {1.0, 1.5, 2.0, FELDS_G0, 0.4, 0.0, 1000, 0, 0};
     assert_int_equal(felds_sec_simulate(&cfg, &drop, NULL, NULL, &r, &err), FELDS_OK);
     assert_rel(3 * r.preload, (0.41 + 2.28) * FELDS_G0, 1e-12);
     assert_true(r.damping_time > 0.1 && r.damping_time < 0.5);
-    struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000};
+    struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000, 0, 0};
     struct impulse imp = {0, 1.0 / 20000};
     assert_int_equal(felds_sec_simulate(&cfg, &hit, accumulate, &imp, &r, &err), FELDS_OK);
     /* the probe moves up (-z): the cells feel it as compression, negative tension */
@@ -151,6 +151,10 @@ static void test_drop_simulation(void **state)
     cfg.sec.contact.stiffness = 1e6, cfg.sec.contact.damping = 0;
     assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_OK);
     assert_true(r.bounce_gap > 0.1);
+    /* the deceleration drives the cells onto their end stops: the reading holds at full scale */
+    struct felds_sec_drop brake = {0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1000, 50 * FELDS_G0, 0.3};
+    assert_int_equal(felds_sec_simulate(&cfg, &brake, NULL, NULL, &r, &err), FELDS_OK);
+    assert_int_equal(r.samples, 801);
     hit.t_end = -1;
     assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_ERR_INVALID);
 }

@@ -31,4 +31,19 @@ int felds_contact_from_drop(double h0, double h, double dt, double mass, struct 
 void felds_impact_inelastic(double mp, double me, double v0, double *v_both);
 void felds_impact_elastic(double mp, double me, double v0, double *v_probe, double *v_magnet);
 
+/* The design-phase contact of §2.3 (Table 2.3): a sphere of radius R pressed into a face of
+ * Brinell hardness HB (kgf/mm^2, the mean contact pressure) deforms it plastically over the
+ * cap area pi a^2 = 2 pi R delta, so the contact force grows linearly, F = 2 pi R p delta with
+ * p = HB g0 10^6 Pa: a spring of stiffness k = 2 pi R p. A probe of mass m at speed v then
+ * stays in contact for half a period, pi sqrt(m/k), independent of v, with peak force
+ * v sqrt(k m) — the behaviour of Table 2.3, whose times scale as HB^(-1/2). */
+struct felds_brinell {
+    double stiffness;    /* N/m */
+    double contact_time; /* s */
+    double peak_force;   /* N */
+};
+
+int felds_brinell_contact(double hb, double radius, double mass, double speed,
+                          struct felds_brinell *out, struct felds_error *err);
+
 #endif

@@ -66,6 +66,8 @@ struct felds_sec_drop {
     double impact_speed;               /* m/s */
     double holding_force;              /* N */
     double sample_rate;                /* Hz of the samples handed to `sample` */
+    double deceleration;               /* m/s^2 from t_end on (50 g0 at ZARM), 0 for none */
+    double deceleration_time;          /* s of it; the cells sit on their end stops meanwhile */
 };
 
 struct felds_sec_result {
@@ -77,7 +79,8 @@ struct felds_sec_result {
     int samples;
 };
 
-/* Called for every sample: time, force on one cell (N, positive in tension). */
+/* Called for every sample: time, force on one cell (N, positive in tension; held at the
+ * rated load by the end stops while it would exceed it). */
 typedef void (*felds_sec_sample_fn)(double t, double cell_force, void *user);
 
 int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
