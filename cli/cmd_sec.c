@@ -22,7 +22,8 @@ static const char help_text[] =
     "gun.distance to a 1 mm gap; the magnet's pull on the docked probe to the exact force at\n"
     "1 mm. Writes sec_drop.csv (t_s, cell_force_N, deflection_percent, recorded_V,\n"
     "recorded_g) and sec_drop.png. JSON: {preload, peak_cell_force, peak_deflection_percent,\n"
-    "damping_time, bounce_gap, impact_speed, holding_force, files}.\n\n"
+    "damping_time, bounce_gap, impact_speed, holding_force, resolution_g, frequencies_hz,\n"
+    "damping_ratios (with the docked probe), files}.\n\n"
     "modes:\n"
     "The SEC's lumped model (thesis §3.1, eq. 3.4, Fig. 3.1: the plate on the load cells, the\n"
     "magnet on the dampers): natural frequencies and damping ratios, ascending, of the SEC\n"
@@ -302,6 +303,13 @@ static int simulate(int argc, char **argv)
         json_number(&j, "impact_speed", drop.impact_speed);
         json_number(&j, "holding_force", drop.holding_force);
         json_number(&j, "resolution_g", 1e3 * rec.chain.resolution);
+        struct felds_sec_model m;
+        double freq[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF];
+        if (felds_sec_model_build(&cfg, 1, &m, &err) == FELDS_OK &&
+            felds_sec_modes(&m, freq, xi, &err) == FELDS_OK) {
+            json_numbers(&j, "frequencies_hz", freq, m.n); /* with the docked probe */
+            json_numbers(&j, "damping_ratios", xi, m.n);
+        }
         json_array_begin(&j, "files");
         json_string(&j, NULL, csv);
         json_string(&j, NULL, fig);
