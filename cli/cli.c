@@ -25,8 +25,8 @@ int cli_usage(const struct cli_command *cmd, const char *fmt, ...)
     return 2;
 }
 
-int cli_common_option(struct cli_common *co, int c, const char *arg, const struct cli_command *cmd,
-                      int *exit_code)
+static int common_option(struct cli_common *co, int c, const char *arg,
+                         const struct cli_command *cmd, int *exit_code)
 {
     *exit_code = -1;
     switch (c) {
@@ -53,7 +53,7 @@ int cli_common_option(struct cli_common *co, int c, const char *arg, const struc
     return 0;
 }
 
-int cli_bad_option(const struct cli_command *cmd, char **argv)
+static int bad_option(const struct cli_command *cmd, char **argv)
 {
     const char *bad = argv[optind - 1];
     if (optopt && optopt < 256 && !strchr(bad, '='))
@@ -123,4 +123,34 @@ int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *
         if (strcmp(argv[1], subs[i].name) == 0)
             return subs[i].run(argc - 1, argv + 1);
     return cli_usage(family, "unknown %s command '%s'", family->name, argv[1]);
+}
+
+void cli_options_begin(void)
+{
+    optind = 1;
+    opterr = 0;
+}
+
+int cli_next_option(int argc, char **argv, const struct option *options,
+                    const struct cli_command *cmd, struct cli_common *co, int *c)
+{
+    int code;
+    for (;;) {
+        *c = getopt_long(argc, argv, "", options, NULL);
+        if (*c == -1)
+            return CLI_DONE;
+        if (*c == '?')
+            return bad_option(cmd, argv);
+        if (!common_option(co, *c, optarg, cmd, &code))
+            return CLI_OPTION;
+        if (code >= 0)
+            return code;
+    }
+}
+
+int cli_check_format(const struct cli_command *cmd, const char *format)
+{
+    if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))
+        return cli_usage(cmd, "--format must be png, svg or pdf, not '%s'", format);
+    return 0;
 }

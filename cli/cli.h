@@ -32,13 +32,17 @@ struct cli_command {
     const char *help;
 };
 
-/* Handles a common option; returns 1 when c was one, with *exit_code set to -1 to go on,
- * or to the code to exit with (after --help, or a usage error). */
-int cli_common_option(struct cli_common *co, int c, const char *arg, const struct cli_command *cmd,
-                      int *exit_code);
+/* Steps getopt_long through a command's options (call cli_options_begin first): the common
+ * options and bad ones are handled here. Returns CLI_OPTION with *c set to a command option
+ * for the caller, CLI_DONE after the last one, or an exit code (>= 0) to return at once
+ * (after --help, or a usage error that was reported). */
+enum { CLI_DONE = -1, CLI_OPTION = -2 };
+void cli_options_begin(void);
+int cli_next_option(int argc, char **argv, const struct option *options,
+                    const struct cli_command *cmd, struct cli_common *co, int *c);
 
-/* Reports getopt's '?' for cmd (unknown option or missing argument); returns 2. */
-int cli_bad_option(const struct cli_command *cmd, char **argv);
+/* Checks a --format value: png, svg or pdf; reports and returns 2 otherwise, else 0. */
+int cli_check_format(const struct cli_command *cmd, const char *format);
 
 /* Prints "felds: error: ..." and returns 2. */
 int cli_usage(const struct cli_command *cmd, const char *fmt, ...)

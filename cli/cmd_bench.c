@@ -77,14 +77,12 @@ static int field(int argc, char **argv)
     struct cli_common co = {0};
     static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_bench_command, argv);
-        if (cli_common_option(&co, c, optarg, &cli_bench_command, &code) && code >= 0)
-            return code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION) {
     }
+    if (code != CLI_DONE)
+        return code;
     struct felds_config cfg;
     struct felds_source src;
     struct felds_sphere sphere;

@@ -101,20 +101,17 @@ static int parse(int argc, char **argv, struct coil_args *a)
         CLI_COMMON_OPTIONS,
         {0, 0, 0, 0}};
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_coil_command, argv);
-        if (cli_common_option(&a->co, c, optarg, &cli_coil_command, &code)) {
-            if (code >= 0)
-                return code;
-        } else if (c == OPT_KEEP) {
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_coil_command, &a->co, &c)) ==
+           CLI_OPTION) {
+        if (c == OPT_KEEP) {
             a->keep_from = optarg;
         } else {
             a->text[c - OPT_VOLTAGE] = optarg;
         }
     }
+    if (code != CLI_DONE)
+        return code;
     if (optind < argc)
         a->file = argv[optind++];
     if (optind < argc)
@@ -347,16 +344,9 @@ static int compare(int argc, char **argv)
     struct cli_common co = {.out_dir = "felds-out"};
     static struct compared c[MAX_GEOMETRIES];
     int n = 0, opt, code;
-    optind = 1;
-    opterr = 0;
-    while ((opt = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (opt == '?')
-            return cli_bad_option(&cli_coil_command, argv);
-        if (cli_common_option(&co, opt, optarg, &cli_coil_command, &code)) {
-            if (code >= 0)
-                return code;
-            continue;
-        }
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_coil_command, &co, &opt)) ==
+           CLI_OPTION) {
         char buf[128], *comma;
         snprintf(buf, sizeof buf, "%s", optarg);
         if (n == MAX_GEOMETRIES || !(comma = strchr(buf, ',')))
@@ -368,6 +358,8 @@ static int compare(int argc, char **argv)
             return 2;
         n++;
     }
+    if (code != CLI_DONE)
+        return code;
     const char *file = optind < argc ? argv[optind++] : NULL;
     if (optind < argc)
         return cli_usage(&cli_coil_command, "unexpected argument '%s'", argv[optind]);

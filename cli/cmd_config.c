@@ -29,14 +29,12 @@ static int parse(int argc, char **argv, struct cli_common *co, const char **file
 {
     static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_config_command, argv);
-        if (cli_common_option(co, c, optarg, &cli_config_command, &code) && code >= 0)
-            return code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_config_command, co, &c)) ==
+           CLI_OPTION) {
     }
+    if (code != CLI_DONE)
+        return code;
     *file = NULL;
     if (optind < argc)
         *file = argv[optind++];

@@ -54,23 +54,19 @@ static int parse(int argc, char **argv, struct demo *d)
     static const struct option options[] = {
         {"format", required_argument, NULL, OPT_FORMAT}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
-    optind = 1;
-    opterr = 0;
+    cli_options_begin();
     d->co.out_dir = "felds-out";
     d->format = "png";
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_demo_command, argv);
-        if (cli_common_option(&d->co, c, optarg, &cli_demo_command, &code)) {
-            if (code >= 0)
-                return code;
-        } else if (c == OPT_FORMAT) {
+    while ((code = cli_next_option(argc, argv, options, &cli_demo_command, &d->co, &c)) ==
+           CLI_OPTION) {
+        if (c == OPT_FORMAT) {
             d->format = optarg;
         }
     }
-    if (strcmp(d->format, "png") && strcmp(d->format, "svg") && strcmp(d->format, "pdf"))
-        return cli_usage(&cli_demo_command, "--format must be png, svg or pdf, not '%s'",
-                         d->format);
+    if (code != CLI_DONE)
+        return code;
+    if (cli_check_format(&cli_demo_command, d->format))
+        return 2;
     if (optind < argc)
         d->file = argv[optind++];
     if (optind < argc)

@@ -150,16 +150,8 @@ static int parse(int argc, char **argv, struct magnet_args *a)
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(a->cmd, argv);
-        if (cli_common_option(&a->co, c, optarg, a->cmd, &code)) {
-            if (code >= 0)
-                return code;
-            continue;
-        }
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, a->cmd, &a->co, &c)) == CLI_OPTION) {
         /* which options each command takes */
         int allowed = c != OPT_MAP; /* reach: everything but --map */
         if (a->cmd == &cli_force_command)
@@ -227,6 +219,8 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         }
         }
     }
+    if (code != CLI_DONE)
+        return code;
     if (optind < argc)
         a->file = argv[optind++];
     if (optind < argc)

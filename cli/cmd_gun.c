@@ -128,16 +128,8 @@ static int parse(int argc, char **argv, struct args *a)
     const struct option common[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     memcpy(options + n, common, sizeof common);
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(a->cmd, argv);
-        if (cli_common_option(&a->co, c, optarg, a->cmd, &code)) {
-            if (code >= 0)
-                return code;
-            continue;
-        }
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, a->cmd, &a->co, &c)) == CLI_OPTION) {
         int k = c - OPT_WIRE;
         if (c == OPT_MEASUREMENTS) {
             a->measurements = optarg;
@@ -146,6 +138,8 @@ static int parse(int argc, char **argv, struct args *a)
         }
         a->given[k] = 1;
     }
+    if (code != CLI_DONE)
+        return code;
     if (optind < argc)
         a->file = argv[optind++];
     if (optind < argc)

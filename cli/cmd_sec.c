@@ -53,22 +53,18 @@ static int modes(int argc, char **argv)
     struct cli_common co = {.out_dir = "felds-out"};
     const char *format = "png";
     int with_probe = 0, c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_sec_command, argv);
-        if (cli_common_option(&co, c, optarg, &cli_sec_command, &code)) {
-            if (code >= 0)
-                return code;
-        } else if (c == OPT_PROBE) {
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_sec_command, &co, &c)) == CLI_OPTION) {
+        if (c == OPT_PROBE) {
             with_probe = 1;
         } else {
             format = optarg;
         }
     }
-    if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))
-        return cli_usage(&cli_sec_command, "--format must be png, svg or pdf");
+    if (code != CLI_DONE)
+        return code;
+    if (cli_check_format(&cli_sec_command, format))
+        return 2;
     const char *file = optind < argc ? argv[optind++] : NULL;
     if (optind < argc)
         return cli_usage(&cli_sec_command, "unexpected argument '%s'", argv[optind]);
@@ -200,15 +196,9 @@ static int simulate(int argc, char **argv)
     struct cli_common co = {.out_dir = "felds-out"};
     const char *format = "png", *drop_name = NULL, *speed_text = NULL, *hold_text = NULL;
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_sec_command, argv);
-        if (cli_common_option(&co, c, optarg, &cli_sec_command, &code)) {
-            if (code >= 0)
-                return code;
-        } else if (c == OPT_DROP) {
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_sec_command, &co, &c)) == CLI_OPTION) {
+        if (c == OPT_DROP) {
             drop_name = optarg;
         } else if (c == OPT_SPEED) {
             speed_text = optarg;
@@ -218,8 +208,10 @@ static int simulate(int argc, char **argv)
             format = optarg;
         }
     }
-    if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))
-        return cli_usage(&cli_sec_command, "--format must be png, svg or pdf");
+    if (code != CLI_DONE)
+        return code;
+    if (cli_check_format(&cli_sec_command, format))
+        return 2;
     const char *file = optind < argc ? argv[optind++] : NULL;
     if (optind < argc)
         return cli_usage(&cli_sec_command, "unexpected argument '%s'", argv[optind]);

@@ -78,18 +78,12 @@ static int parse(int argc, char **argv, struct table_args *a)
     const char **slot[] = {&a->xr,      &a->zr,       &a->step,  &a->model, &a->tol,
                            &a->threads, &a->matrices, &a->lunit, &a->funit, &a->scale};
     int c, code;
-    optind = 1;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "", options, NULL)) != -1) {
-        if (c == '?')
-            return cli_bad_option(&cli_table_command, argv);
-        if (cli_common_option(&a->co, c, optarg, &cli_table_command, &code)) {
-            if (code >= 0)
-                return code;
-        } else {
-            *slot[c - OPT_XR] = optarg;
-        }
-    }
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_table_command, &a->co, &c)) ==
+           CLI_OPTION)
+        *slot[c - OPT_XR] = optarg;
+    if (code != CLI_DONE)
+        return code;
     if (optind < argc)
         a->file = argv[optind++];
     if (optind < argc)
