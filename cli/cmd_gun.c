@@ -21,7 +21,8 @@ static const char gun_help[] =
     "             (eq. 3.27) and solid length (i+1.5) d; G default 79.3 GPa (spring steel),\n"
     "             rho default 8300 kg/m^3 (the thesis's)\n"
     "compression  the compression that launches the probe at V, and the share of the spring's\n"
-    "             energy friction takes (eq. 3.19, 3.26; 1 g ground tests eq. 3.20-3.23)\n"
+    "             energy friction takes (eq. 3.19, 3.26; 1 g ground tests eq. 3.20-3.23);\n"
+    "             with --out DIR also the energy diagram gun_energy.csv|png (Fig. 3.10's idea)\n"
     "velocity     the launch speed for a compression\n\n"
     "launch options (default: FILE's gun and probe, else the built-in experiment):\n"
     "  --stiffness k       spring stiffness          --probe-mass m   probe mass\n"
@@ -209,6 +210,47 @@ static int launch_from(struct args *a, struct felds_launch *l)
     return 0;
 }
 
+/* Fig. 3.10's idea: the spring's energy against its compression, and the energy the launch
+ * needs (kinetic energy plus the work against friction and weight); they cross at the
+ * compression to use. */
+static int energy_diagram(const struct felds_launch *l, double v, double x, const char *dir)
+{
+    enum { N = 200 };
+    static double xs[N], spring[N], need[N], rows[N][3];
+    double m = l->ring_mass + l->probe_mass + l->spring_mass / 3.0;
+    double r = l->friction + (l->ring_mass + l->probe_mass + 0.5 * l->spring_mass) * l->gravity;
+    double kinetic = 0.5 * m * (v * v + 2.0 * l->gravity * l->height);
+    for (int i = 0; i < N; i++) {
+        double c = 2.0 * x * i / (N - 1);
+        xs[i] = 1e3 * c, spring[i] = 1e3 * 0.5 * l->stiffness * c * c;
+        need[i] = 1e3 * (kinetic + r * c);
+        rows[i][0] = c, rows[i][1] = 1e-3 * spring[i], rows[i][2] = 1e-3 * need[i];
+    }
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_plot_series s[2] = {{xs, spring, N, "spring energy k x^2/2", 0},
+                                     {xs, need, N, "needed: kinetic + friction (+ weight)", 1}};
+    double mark = 1e3 * x;
+    struct felds_plot plot = {.title = "Launcher energy: the curves cross at the compression",
+                              .xlabel = "compression (mm)",
+                              .ylabel = "energy (mJ)",
+                              .series = s,
+                              .nseries = 2,
+                              .markers = &mark,
+                              .nmarkers = 1};
+    static const char *const cols[] = {"x_m", "spring_J", "needed_J"};
+    int code = cli_make_out_dir(dir);
+    if (code)
+        return code;
+    if (felds_output_join(csv, sizeof csv, dir, "gun_energy.csv", &err) ||
+        felds_output_join(png, sizeof png, dir, "gun_energy.png", &err) ||
+        felds_csv_write(csv, cols, 3, N, &rows[0][0], &err) || felds_plot_write(&plot, png, &err))
+        return cli_report(&err);
+    printf("wrote:\n  %s\n  %s\n", csv, png);
+    return 0;
+}
+
 static int balance(int argc, char **argv, int want_compression)
 {
     struct args a = {.cmd = &cli_gun_command};
@@ -240,6 +282,8 @@ static int balance(int argc, char **argv, int want_compression)
     } else if (want_compression) {
         printf("compression %.4g mm; friction takes %.1f %% of the spring's energy\n", 1e3 * x,
                100 * loss);
+        if (a.co.out_dir && (code = energy_diagram(&l, VALUE(&a, OPT_VELOCITY), x, a.co.out_dir)))
+            return code;
     } else if (a.co.json) {
         json_object_begin(&j, NULL);
         json_number(&j, "velocity", v);

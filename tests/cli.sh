@@ -165,6 +165,8 @@ expect 0 '' -- "$felds" gun spring --wire-diameter 1.6mm --mean-diameter 50mm --
 json_true '(.stiffness - 80 | fabs) < 0.4 and (.mass - 0.021 | fabs) < 1e-4'
 expect 0 '' -- "$felds" gun compression --stiffness 35N/m --velocity 0.233m/s --probe-mass 150g --ring-mass 313.5g --spring-mass 8.185g --friction 0.1N --json
 json_true '(.compression - 0.0299 | fabs) < 5e-5 and (.friction_loss_fraction - 0.19 | fabs) < 0.005'
+expect 0 'gun_energy.png' -- "$felds" gun compression --velocity 0.233 --friction 0.1N --out "$tmp/gun"
+if [ "$(head -1 "$tmp/gun/gun_energy.csv")" = 'x_m,spring_J,needed_J' ]; then ok; else ko "energy CSV header"; fi
 expect 0 '' -- "$felds" gun velocity --compression 21mm --json
 json_true '.velocity > 0.3 and .velocity < 0.33'
 expect 2 'needs --velocity' -- "$felds" gun compression
