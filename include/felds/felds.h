@@ -16,6 +16,7 @@
 #include "felds/impact.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
+#include "felds/ode.h"
 #include "felds/output.h"
 #include "felds/plot.h"
 #include "felds/probe.h"

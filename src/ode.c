@@ -1,0 +1,198 @@
+/* felds — Dormand–Prince 5(4) with dense output and events. */
+#include "felds/ode.h"
+
+#include <math.h>
+#include <string.h>
+
+/* The Butcher tableau of DOPRI5 and its dense-output weights (Hairer & Wanner's dopri5). */
+static const double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+static const double a21 = 1.0 / 5, a31 = 3.0 / 40, a32 = 9.0 / 40, a41 = 44.0 / 45,
+                    a42 = -56.0 / 15, a43 = 32.0 / 9, a51 = 19372.0 / 6561, a52 = -25360.0 / 2187,
+                    a53 = 64448.0 / 6561, a54 = -212.0 / 729, a61 = 9017.0 / 3168,
+                    a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                    a65 = -5103.0 / 18656, a71 = 35.0 / 384, a73 = 500.0 / 1113, a74 = 125.0 / 192,
+                    a75 = -2187.0 / 6784, a76 = 11.0 / 84;
+static const double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+                    e6 = 22.0 / 525, e7 = -1.0 / 40;
+static const double d1 = -12715105075.0 / 11282082432, d3 = 87487479700.0 / 32700410799,
+                    d4 = -10690763975.0 / 1880347072, d5 = 701980252875.0 / 199316789632,
+                    d6 = -1453857185.0 / 822651844, d7 = 69997945.0 / 29380423;
+
+void felds_ode_dense_eval(const struct felds_ode_dense *d, double t, double *y)
+{
+    double h = d->t1 - d->t0, s = h != 0 ? (t - d->t0) / h : 0.0, s1 = 1.0 - s;
+    for (int i = 0; i < d->n; i++)
+        y[i] =
+            d->r[0][i] + s * (d->r[1][i] + s1 * (d->r[2][i] + s * (d->r[3][i] + s1 * d->r[4][i])));
+}
+
+struct stages {
+    double k[7][FELDS_ODE_MAX_DIM];
+};
+
+/* One trial step from (t, y) of size h: y1, and the error estimate's norm. */
+static int trial(felds_ode_rhs f, int n, double t, const double *y, double h, struct stages *s,
+                 double *y1, double rtol, double atol, double *norm, void *user)
+{
+    double w[FELDS_ODE_MAX_DIM];
+    const double(*k)[FELDS_ODE_MAX_DIM] = (const double(*)[FELDS_ODE_MAX_DIM])s->k;
+#define STAGE(idx, c, expr)                                                                        \
+    do {                                                                                           \
+        for (int i = 0; i < n; i++)                                                                \
+            w[i] = y[i] + h * (expr);                                                              \
+        if (f(t + (c)*h, w, s->k[idx], user))                                                      \
+            return 1;                                                                              \
+    } while (0)
+    STAGE(1, c2, a21 * k[0][i]);
+    STAGE(2, c3, a31 * k[0][i] + a32 * k[1][i]);
+    STAGE(3, c4, a41 * k[0][i] + a42 * k[1][i] + a43 * k[2][i]);
+    STAGE(4, c5, a51 * k[0][i] + a52 * k[1][i] + a53 * k[2][i] + a54 * k[3][i]);
+    STAGE(5, 1.0, a61 * k[0][i] + a62 * k[1][i] + a63 * k[2][i] + a64 * k[3][i] + a65 * k[4][i]);
+#undef STAGE
+    for (int i = 0; i < n; i++)
+        y1[i] = y[i] +
+                h * (a71 * k[0][i] + a73 * k[2][i] + a74 * k[3][i] + a75 * k[4][i] + a76 * k[5][i]);
+    if (f(t + h, y1, s->k[6], user))
+        return 1;
+    double sum = 0;
+    for (int i = 0; i < n; i++) {
+        double e = h * (e1 * k[0][i] + e3 * k[2][i] + e4 * k[3][i] + e5 * k[4][i] + e6 * k[5][i] +
+                        e7 * k[6][i]);
+        double sc = atol + rtol * fmax(fabs(y[i]), fabs(y1[i]));
+        sum += (e / sc) * (e / sc);
+    }
+    *norm = sqrt(sum / n);
+    return 0;
+}
+
+static void make_dense(int n, double t, double h, const double *y, const double *y1,
+                       const struct stages *s, struct felds_ode_dense *d)
+{
+    d->n = n, d->t0 = t, d->t1 = d->t_stop = t + h;
+    for (int i = 0; i < n; i++) {
+        double dy = y1[i] - y[i], b = h * s->k[0][i] - dy;
+        d->r[0][i] = y[i];
+        d->r[1][i] = dy;
+        d->r[2][i] = b;
+        d->r[3][i] = dy - h * s->k[6][i] - b;
+        d->r[4][i] = h * (d1 * s->k[0][i] + d3 * s->k[2][i] + d4 * s->k[3][i] + d5 * s->k[4][i] +
+                          d6 * s->k[5][i] + d7 * s->k[6][i]);
+    }
+}
+
+/* The earliest event in the step: its index and time (Illinois regula falsi on the dense
+ * output), or -1. */
+static int locate(const struct felds_ode_options *o, const struct felds_ode_dense *d,
+                  const double *g0, const double *g1, void *user, double *te)
+{
+    int which = -1;
+    double best = d->t1, span = d->t1 - d->t0;
+    for (int e = 0; e < o->nevents; e++) {
+        int dir = o->direction ? o->direction[e] : 0;
+        int rising = g0[e] < 0 && g1[e] >= 0, falling = g0[e] > 0 && g1[e] <= 0;
+        if (!((rising && dir >= 0) || (falling && dir <= 0)))
+            continue;
+        double a = d->t0, b = d->t1, ga = g0[e], gb = g1[e], y[FELDS_ODE_MAX_DIM];
+        int side = 0;
+        for (int it = 0; it < 200 && fabs(b - a) > 1e-13 * fabs(span); it++) {
+            double m = b - gb * (b - a) / (gb - ga);
+            felds_ode_dense_eval(d, m, y);
+            double gm = o->events[e](m, y, user);
+            if ((gm > 0) == (gb > 0)) {
+                b = m, gb = gm;
+                if (side == -1)
+                    ga *= 0.5;
+                side = -1;
+            } else {
+                a = m, ga = gm;
+                if (side == 1)
+                    gb *= 0.5;
+                side = 1;
+            }
+            if (gm == 0)
+                a = b = m;
+        }
+        /* b is the first point with the new sign */
+        if (which < 0 || (span > 0 ? b < best : b > best))
+            which = e, best = b;
+    }
+    *te = best;
+    return which;
+}
+
+int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
+                    const struct felds_ode_options *opt, void *user, struct felds_ode_result *res,
+                    struct felds_error *err)
+{
+    struct felds_ode_options o = *opt;
+    memset(res, 0, sizeof *res);
+    res->event = -1;
+    res->t = t0;
+    if (n < 1 || n > FELDS_ODE_MAX_DIM || o.nevents < 0 || o.nevents > FELDS_ODE_MAX_EVENTS)
+        return felds_error_set(err, FELDS_ERR_INVALID, "1 to %d equations, at most %d events",
+                               FELDS_ODE_MAX_DIM, FELDS_ODE_MAX_EVENTS);
+    if (!(o.rtol > 0))
+        o.rtol = 1e-9;
+    if (!(o.atol > 0))
+        o.atol = 1e-12;
+    if (o.max_steps <= 0)
+        o.max_steps = 10000000;
+    double dir = t_end >= t0 ? 1.0 : -1.0, t = t0, span = fabs(t_end - t0);
+    if (span == 0)
+        return FELDS_OK;
+    struct stages s;
+    if (f(t, y, s.k[0], user))
+        return felds_error_set(err, FELDS_ERR_NUMERIC, "the right-hand side failed");
+    res->evaluations = 1;
+    double h = o.h0 > 0 ? o.h0 : fmin(span, 1e-3 * span + 1e-12);
+    if (o.hmax > 0)
+        h = fmin(h, o.hmax);
+    double g0[FELDS_ODE_MAX_EVENTS], g1[FELDS_ODE_MAX_EVENTS], y1[FELDS_ODE_MAX_DIM];
+    for (int e = 0; e < o.nevents; e++)
+        g0[e] = o.events[e](t, y, user);
+    while (dir * (t_end - t) > 0) {
+        if (res->steps + res->rejected >= o.max_steps)
+            return felds_error_set(err, FELDS_ERR_NUMERIC, "more than %ld steps", o.max_steps);
+        if (h > fabs(t_end - t))
+            h = fabs(t_end - t);
+        double norm;
+        if (trial(f, n, t, y, dir * h, &s, y1, o.rtol, o.atol, &norm, user))
+            return felds_error_set(err, FELDS_ERR_NUMERIC, "the right-hand side failed");
+        res->evaluations += 6;
+        double factor = norm > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(norm, -0.2))) : 5.0;
+        if (!(norm <= 1.0)) {
+            res->rejected++;
+            h *= isfinite(factor) ? fmin(factor, 1.0) : 0.2;
+            if (h < 1e-14 * fmax(fabs(t), span))
+                return felds_error_set(err, FELDS_ERR_NUMERIC, "the step size underflowed");
+            continue;
+        }
+        struct felds_ode_dense d;
+        make_dense(n, t, dir * h, y, y1, &s, &d);
+        for (int e = 0; e < o.nevents; e++)
+            g1[e] = o.events[e](t + dir * h, y1, user);
+        double te;
+        int which = o.nevents ? locate(&o, &d, g0, g1, user, &te) : -1;
+        res->steps++;
+        if (which >= 0) {
+            d.t_stop = te;
+            if (o.on_step)
+                o.on_step(&d, user);
+            felds_ode_dense_eval(&d, te, y);
+            res->t = te;
+            res->event = which;
+            return FELDS_OK;
+        }
+        if (o.on_step)
+            o.on_step(&d, user);
+        t += dir * h;
+        memcpy(y, y1, sizeof(double) * (size_t)n);
+        memcpy(s.k[0], s.k[6], sizeof(double) * (size_t)n); /* first same as last */
+        memcpy(g0, g1, sizeof(double) * (size_t)o.nevents);
+        res->t = t;
+        h *= factor;
+        if (o.hmax > 0)
+            h = fmin(h, o.hmax);
+    }
+    return FELDS_OK;
+}
