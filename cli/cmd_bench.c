@@ -13,7 +13,7 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds bench field [--json]\n\n"
     "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
-    "       loop), thick-coil evaluations per second (the FELDs coil, points off the\n"
+    "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points off the\n"
     "       winding within 10 cm), and the seconds for the 101 x 101 exact multipole force\n"
     "       table of the FELDs probe on the FELDs coil (felds table make's default grid).\n"
     "       JSON keys: loop_evals_per_s, coil_evals_per_s, table_101x101_s, table_points.\n";
@@ -39,14 +39,19 @@ static void scatter(unsigned *state, double *u, double *v)
 
 static double bench_loop(void)
 {
-    enum { N = 4000000 };
+    enum { N = 4000000, BLOCK = 256 };
+    static double rho[BLOCK], z[BLOCK], br[BLOCK], bz[BLOCK];
     unsigned s = 1;
     double sink = 0, t0 = now();
-    for (int i = 0; i < N; i++) {
-        double u, v, br, bz;
-        scatter(&s, &u, &v);
-        felds_loop_field_cyl(0.03, 1.0, 0.06 * (u + 1.0), 0.06 * v, &br, &bz);
-        sink += br + bz;
+    for (int i = 0; i < N; i += BLOCK) {
+        for (int k = 0; k < BLOCK; k++) {
+            double u, v;
+            scatter(&s, &u, &v);
+            rho[k] = 0.06 * (u + 1.0), z[k] = 0.06 * v;
+        }
+        felds_loop_field_cyl_batch(0.03, 1.0, BLOCK, rho, z, br, bz);
+        for (int k = 0; k < BLOCK; k++)
+            sink += br[k] + bz[k];
     }
     double t = now() - t0;
     return sink == sink ? N / t : 0;

@@ -46,7 +46,7 @@ static int parse(int argc, char **argv, struct cli_common *co, const char **file
 static int show(int argc, char **argv)
 {
     struct cli_common co = {0};
-    const char *file;
+    const char *file = NULL;
     int code = parse(argc, argv, &co, &file);
     if (code >= 0)
         return code;
@@ -66,7 +66,7 @@ static int show(int argc, char **argv)
 static int check(int argc, char **argv)
 {
     struct cli_common co = {0};
-    const char *file;
+    const char *file = NULL;
     int code = parse(argc, argv, &co, &file);
     if (code >= 0)
         return code;

@@ -34,6 +34,64 @@ void felds_loop_field_cyl(double a, double current, double rho, double z, double
     *b_z = pre * cz;
 }
 
+enum { LANES = 4 };
+
+/* One block of up to LANES points: the loop formula above, lane by lane, with the iteration
+ * of felds_cel_continued2 run for all lanes until the slowest has converged (a converged lane
+ * stays at its fixed point to rounding). */
+static void loop_block(double a, double current, int n, const double *rho, const double *z,
+                       double *b_rho, double *b_z)
+{
+    double qc[LANES], e[LANES], em[LANES], g[LANES], a1[LANES], b1[LANES], a2[LANES],
+        b2[LANES], pre[LANES], zz[LANES];
+    int live[LANES];
+    for (int l = 0; l < LANES; l++) {
+        double r = l < n ? rho[l] : 0.0, h = l < n ? z[l] : 1.0;
+        double dp = (a + r) * (a + r) + h * h, dm = (a - r) * (a - r) + h * h;
+        live[l] = l < n && dm > 0.0 && a > 0.0;
+        if (!live[l])
+            dm = dp = 1.0, r = 0.0; /* a harmless stand-in, dropped below */
+        double q = sqrt(dm / dp), k2 = 4.0 * a * r / dp, inv = 1.0 / (1.0 + q);
+        pre[l] = FELDS_MU0 * current * a / (FELDS_PI * sqrt(dp) * dm);
+        zz[l] = h;
+        qc[l] = q, e[l] = q, em[l] = 1.0 + q, g[l] = 1.0;
+        a1[l] = k2, b1[l] = 2.0 * q * k2 * inv;
+        a2[l] = a * (1.0 + q * q) - r * k2, b2[l] = 2.0 * q * (a * (1.0 + q) - r * k2 * inv);
+    }
+    for (;;) {
+        int running = 0;
+        for (int l = 0; l < LANES; l++)
+            running |= fabs(g[l] - qc[l]) > g[l] * 1.5e-8;
+        if (!running)
+            break;
+#pragma omp simd
+        for (int l = 0; l < LANES; l++) {
+            double inv = 1.0 / em[l];
+            qc[l] = 2.0 * sqrt(e[l]);
+            e[l] = qc[l] * em[l];
+            double f1 = a1[l], f2 = a2[l];
+            a1[l] += b1[l] * inv;
+            a2[l] += b2[l] * inv;
+            b1[l] = 2.0 * (b1[l] + f1 * qc[l]);
+            b2[l] = 2.0 * (b2[l] + f2 * qc[l]);
+            g[l] = em[l];
+            em[l] += qc[l];
+        }
+    }
+    for (int l = 0; l < n && l < LANES; l++) {
+        double den = 1.5707963267948966 / (2.0 * em[l] * em[l]);
+        b_rho[l] = live[l] ? pre[l] * zz[l] * (b1[l] + a1[l] * em[l]) * den : 0.0;
+        b_z[l] = live[l] ? pre[l] * (b2[l] + a2[l] * em[l]) * den : 0.0;
+    }
+}
+
+void felds_loop_field_cyl_batch(double a, double current, int n, const double *rho,
+                                const double *z, double *b_rho, double *b_z)
+{
+    for (int i = 0; i < n; i += LANES)
+        loop_block(a, current, n - i < LANES ? n - i : LANES, rho + i, z + i, b_rho + i, b_z + i);
+}
+
 /* A_phi = (mu0 I / (pi k)) sqrt(a/rho) [(1 - k^2/2) K - E] = mu0 I a / (pi sqrt(D+))
  * cel(q, 1, -1, 1), whose first step gives c1 = 0, s1 = 2 (1 - q) = 2 k^2 / (1 + q). */
 double felds_loop_vector_potential(double a, double current, double rho, double z)

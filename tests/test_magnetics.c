@@ -93,6 +93,15 @@ static void test_loop_field(void **state)
     felds_loop_field_cyl(2, 3, 1, 2, &br, &bz);
     assert_abs(br / mu0, 0.094, 5e-4);
     assert_abs(bz / mu0, 0.226, 5e-4);
+    /* the batched form gives the same, including a point on the wire and a short block */
+    double rs[7] = {0.5, 1.5, 0.99, 3, 0.2, 1e-9, 1.0}, zs[7] = {0.3, -0.7, 0.01, 4, -2, 0.5, 0};
+    double bbr[7], bbz[7];
+    felds_loop_field_cyl_batch(1.0, 2.0, 7, rs, zs, bbr, bbz);
+    for (int i = 0; i < 7; i++) {
+        felds_loop_field_cyl(1.0, 2.0, rs[i], zs[i], &br, &bz);
+        assert_abs(bbr[i], br, 1e-14 * (fabs(br) + fabs(bz)));
+        assert_abs(bbz[i], bz, 1e-14 * (fabs(br) + fabs(bz)));
+    }
     /* on the wire: defined as 0 */
     felds_loop_field_cyl(1, 1, 1, 0, &br, &bz);
     assert_abs(br, 0, 0);
