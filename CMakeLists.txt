@@ -37,7 +37,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/contour.c src/output.c src/plot.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/contour.c src/output.c src/plot.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -54,7 +54,7 @@ target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
-  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c)
+  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/cmd_fly.c)
 target_link_libraries(felds PRIVATE libfelds m)
 target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 set_target_properties(felds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}

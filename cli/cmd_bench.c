@@ -13,7 +13,8 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds bench field [--json]\n\n"
     "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
-    "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points off the\n"
+    "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points "
+    "off the\n"
     "       winding within 10 cm), and the seconds for the 101 x 101 exact multipole force\n"
     "       table of the FELDs probe on the FELDs coil (felds table make's default grid).\n"
     "       JSON keys: loop_evals_per_s, coil_evals_per_s, table_101x101_s, table_points.\n";

@@ -34,7 +34,7 @@ struct stages {
 static int trial(felds_ode_rhs f, int n, double t, const double *y, double h, struct stages *s,
                  double *y1, double rtol, double atol, double *norm, void *user)
 {
-    double w[FELDS_ODE_MAX_DIM];
+    double w[FELDS_ODE_MAX_DIM] = {0};
     const double(*k)[FELDS_ODE_MAX_DIM] = (const double(*)[FELDS_ODE_MAX_DIM])s->k;
 #define STAGE(idx, c, expr)                                                                        \
     do {                                                                                           \
@@ -120,6 +120,49 @@ static int locate(const struct felds_ode_options *o, const struct felds_ode_dens
     return which;
 }
 
+/* g at the end of one step from (t, y) to te; the step's dense output in *d. */
+static double event_after_step(felds_ode_rhs f, int n, double t, const double *y, double te,
+                               felds_ode_event g, void *user, struct stages *s,
+                               struct felds_ode_dense *d)
+{
+    double y1[FELDS_ODE_MAX_DIM], norm;
+    struct stages k = *s; /* keeps k[0], the derivative at t */
+    if (trial(f, n, t, y, te - t, &k, y1, 1.0, 1.0, &norm, user))
+        return NAN;
+    make_dense(n, t, te - t, y, y1, &k, d);
+    return g(te, y1, user);
+}
+
+static double refine_event(felds_ode_rhs f, int n, double t, const double *y, double te,
+                           felds_ode_event g, void *user, struct stages *s,
+                           struct felds_ode_dense *d, long *evaluations)
+{
+    struct felds_ode_dense trial_d;
+    double a = te, ga = event_after_step(f, n, t, y, a, g, user, s, &trial_d), b, gb;
+    *evaluations += 6;
+    if (!isfinite(ga))
+        return te;
+    *d = trial_d;
+    b = t + 0.999 * (a - t);
+    gb = event_after_step(f, n, t, y, b, g, user, s, &trial_d);
+    *evaluations += 6;
+    for (int it = 0; it < 8 && isfinite(gb) && gb != ga && fabs(ga) > 0; it++) {
+        double c = a - ga * (a - b) / (ga - gb);
+        if (!(c > fmin(t, te) - fabs(te - t) && c < fmax(t, te) + fabs(te - t)))
+            break;
+        b = a, gb = ga;
+        a = c;
+        ga = event_after_step(f, n, t, y, a, g, user, s, &trial_d);
+        *evaluations += 6;
+        if (!isfinite(ga))
+            break;
+        *d = trial_d;
+        if (fabs(a - b) <= 1e-14 * fmax(1.0, fabs(a)))
+            break;
+    }
+    return a;
+}
+
 int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
                     const struct felds_ode_options *opt, void *user, struct felds_ode_result *res,
                     struct felds_error *err)
@@ -175,6 +218,10 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
         int which = o.nevents ? locate(&o, &d, g0, g1, user, &te) : -1;
         res->steps++;
         if (which >= 0) {
+            /* The right-hand side may change at the event itself (friction reversing as the
+             * probe stops): then stages past it spoil the step's interpolant. Refine te by
+             * the secant method on single steps from t that end at the trial te. */
+            te = refine_event(f, n, t, y, te, o.events[which], user, &s, &d, &res->evaluations);
             d.t_stop = te;
             if (o.on_step)
                 o.on_step(&d, user);

@@ -200,6 +200,23 @@ expect 0 'bounced' -- "$felds" sec simulate --set sec.contact.stiffness=1e6 --se
 expect 2 "no drop 'drop9'" -- "$felds" sec simulate --drop drop9 --out "$tmp/sec"
 expect 2 'sec.dampers.count: required' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"
 
+# --- flight ---
+expect 0 '' -- "$felds" fly --json --trajectory "$tmp/traj.csv" --out "$tmp/fly"
+json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.002 and (.launch_speed - 0.3179 | fabs) < 1e-4 and .bounces > 0'
+if [ "$(head -1 "$tmp/traj.csv" | cut -d, -f1-4)" = 't_s,x_m,y_m,z_m' ]; then ok; else ko "trajectory header"; fi
+for f in flight_z.png flight_path.png; do
+  if [ -s "$tmp/fly/$f" ]; then ok; else ko "fly did not write $f"; fi
+done
+expect 0 '' -- "$felds" fly --drop drop5 --set tether.friction=40mN --json
+json_true '.outcome == "stall" and .t_contact == null'
+expect 0 '' -- "$felds" fly --set magnet.supply.current=0 --json
+json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
+expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
+json_true '.outcome == "miss"'
+expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
+grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
+expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
+
 # --- demo ---
 expect 0 'coil_axial_field.png' -- "$felds" demo --quiet --out "$tmp/demo"
 for f in coil_design.json coil_axial_field.csv coil_axial_field.png probe_axial_force.csv probe_axial_force.png; do

@@ -56,6 +56,7 @@ struct felds_magnet {
     enum felds_magnet_model model;
     struct felds_coil_geometry coil;
     struct felds_supply supply;
+    double face_radius; /* m, the pole face's radius; NaN = the coil's outer radius */
 };
 
 struct felds_probe {
@@ -66,6 +67,7 @@ struct felds_probe {
     double mu_r;       /* relative permeability of the iron */
     double moment;     /* A m^2, dipole probes only; NaN otherwise */
     double saturation; /* T, saturation polarisation of the iron */
+    double drag_coefficient; /* C_d of the quadratic air drag (thesis eq. 5.1: 0.5) */
 };
 
 struct felds_spring {
@@ -77,6 +79,10 @@ struct felds_gun {
     double distance;     /* m, from the magnet face to the probe's surface at launch */
     double compression;  /* m */
     double misalignment; /* rad */
+    double speed;        /* m/s at launch; NaN = from the spring and gun.compression */
+    double lateral_velocity_ratio; /* lateral / axial launch velocity (Table 2.2) */
+    double ring_mass;    /* kg, the ring the spring pushes */
+    double friction;     /* N, guide friction over the stroke */
     struct felds_spring spring;
 };
 

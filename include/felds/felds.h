@@ -13,6 +13,7 @@
 #include "felds/constants.h"
 #include "felds/elliptic.h"
 #include "felds/field.h"
+#include "felds/flight.h"
 #include "felds/impact.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"

@@ -1,0 +1,77 @@
+/* felds — the probe's flight from the GUN to the magnet (thesis §2.2, §5.1): a rigid sphere
+ * in 3-D under the magnetic force, quadratic air drag (eq. 5.1), gravity along +z and the
+ * tether's friction while it deploys, integrated by Dormand–Prince 5(4) with events.
+ * docs/flight.md gives the model and the outcomes.
+ */
+#ifndef FELDS_FLIGHT_H
+#define FELDS_FLIGHT_H
+
+#include "felds/config.h"
+#include "felds/field.h"
+#include "felds/probe.h"
+#include "felds/status.h"
+
+enum felds_outcome {
+    FELDS_DOCKED,  /* stays in the magnetic well after contact */
+    FELDS_ESCAPED, /* bounces off and leaves */
+    FELDS_MISS,    /* reaches the face plane outside the face */
+    FELDS_STALL,   /* stops and turns back before contact */
+    FELDS_TAUT,    /* the tether runs out */
+    FELDS_TIMEOUT  /* microgravity ends first */
+};
+
+/* "docked", "escaped", ... (static storage). */
+const char *felds_outcome_name(enum felds_outcome o);
+
+/* Everything the flight needs, in SI; felds_flight_setup fills it from an experiment. */
+struct felds_flight {
+    struct felds_source magnet; /* no field when the current is 0 */
+    int has_magnet;
+    struct felds_probe_spec probe;
+    double mass, radius; /* kg, m */
+    double face_radius;  /* m */
+    double position[3], velocity[3];
+    double gravity; /* m/s^2 along +z */
+    double air_density, drag_coefficient;
+    double axial_friction, lateral_friction; /* N, while the tether deploys */
+    double anchor[3], tether_length;         /* the tether's fixed end */
+    double restitution;                      /* of a bounce on the face */
+    double duration;                         /* s */
+    double escape_gap; /* m: a bounce that carries the probe this far escapes */
+};
+
+/* The flight of a finished experiment: launched from its surface gun.distance above the face
+ * at gun.speed, or at the launcher's speed for gun.compression (felds_launch_speed), tilted by
+ * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. */
+int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
+                       struct felds_error *err);
+
+struct felds_flight_result {
+    enum felds_outcome outcome;
+    double t_end;
+    double t_contact;    /* s, NaN if none */
+    double impact_speed; /* m/s at the first contact, NaN if none */
+    double contact_point[3];
+    double launch_speed;
+    double max_lateral;  /* m, the largest distance from the axis */
+    double energy_error; /* |change of kinetic energy - work of all forces| / scale */
+    int bounces;
+    long steps;
+};
+
+/* Called with each accepted step's dense output (t, state (x, y, z, vx, vy, vz) by
+ * felds_ode_dense_eval). May be NULL. */
+typedef void (*felds_flight_step_fn)(const void *dense, void *user);
+
+int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on_step, void *user,
+              struct felds_flight_result *out, struct felds_error *err);
+
+/* The forces on the probe at (p, v), N, part by part. */
+struct felds_flight_forces {
+    double magnetic[3], drag[3], gravity[3], tether[3], total[3];
+};
+
+int felds_flight_force(const struct felds_flight *f, const double p[3], const double v[3],
+                       struct felds_flight_forces *out, struct felds_error *err);
+
+#endif

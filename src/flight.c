@@ -1,0 +1,301 @@
+/* felds — the probe's flight. */
+#include "felds/flight.h"
+#include "felds/constants.h"
+#include "felds/launcher.h"
+#include "felds/magnet.h"
+#include "felds/ode.h"
+#include "felds/surrogate.h"
+
+#include <math.h>
+#include <string.h>
+
+static const char *const outcome_names[] = {"docked", "escaped", "miss",
+                                            "stall",  "taut",    "timeout"};
+
+const char *felds_outcome_name(enum felds_outcome o)
+{
+    return (int)o >= 0 && o <= FELDS_TIMEOUT ? outcome_names[o] : "unknown";
+}
+
+static double dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* The launch speed: gun.speed, else the spring's for gun.compression. */
+static int launch_speed(const struct felds_config *cfg, double *speed, struct felds_error *err)
+{
+    if (!isnan(cfg->gun.speed)) {
+        *speed = cfg->gun.speed;
+        return FELDS_OK;
+    }
+    if (isnan(cfg->gun.compression) || isnan(cfg->gun.spring.stiffness)) {
+        felds_error_set(err, FELDS_ERR_MISSING,
+                        "required: gun.speed, or gun.compression with gun.spring.stiffness");
+        felds_error_locate(err, NULL, 0, "gun.speed");
+        return FELDS_ERR_MISSING;
+    }
+    struct felds_launch l = {cfg->gun.spring.stiffness,
+                             cfg->probe.mass,
+                             cfg->gun.ring_mass,
+                             isnan(cfg->gun.spring.mass) ? 0.0 : cfg->gun.spring.mass,
+                             cfg->gun.friction,
+                             cfg->environment.gravity > 0 ? cfg->environment.gravity : 0.0,
+                             0.0};
+    return felds_launch_speed(&l, cfg->gun.compression, speed, err);
+}
+
+int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
+                       struct felds_error *err)
+{
+    memset(f, 0, sizeof *f);
+    double current;
+    int st = felds_magnet_source(cfg, &f->magnet, &current, err);
+    if (st != FELDS_OK)
+        return st;
+    f->has_magnet = current != 0.0;
+    if (cfg->probe.model == FELDS_PROBE_DIPOLE) {
+        f->probe.dipole = 1;
+        f->probe.aligned = 1;
+        f->probe.moment[2] = cfg->probe.moment;
+    } else if ((st = felds_probe_sphere(cfg, &f->probe.sphere, err)) != FELDS_OK) {
+        return st;
+    }
+    f->probe.model = FELDS_FORCE_MULTIPOLE;
+    f->probe.tolerance = 1e-8;
+    f->mass = cfg->probe.mass;
+    f->radius = cfg->probe.radius;
+    f->face_radius =
+        isnan(cfg->magnet.face_radius) ? cfg->magnet.coil.r_outer : cfg->magnet.face_radius;
+    double speed;
+    if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK)
+        return st;
+    double psi = cfg->gun.misalignment;
+    f->position[2] = cfg->gun.distance + f->radius;
+    f->velocity[0] = speed * sin(psi);
+    f->velocity[1] = speed * cfg->gun.lateral_velocity_ratio;
+    f->velocity[2] = -speed * cos(psi);
+    memcpy(f->anchor, f->position, sizeof f->anchor);
+    f->tether_length = cfg->tether.length;
+    f->gravity = cfg->environment.gravity;
+    f->air_density = cfg->environment.air_density;
+    f->drag_coefficient = cfg->probe.drag_coefficient;
+    f->axial_friction = cfg->tether.friction;
+    f->lateral_friction = cfg->tether.lateral_friction;
+    f->duration = cfg->environment.duration;
+    f->escape_gap = 0.1;
+    f->restitution = 0.5;
+    const struct felds_sec_contact *c = &cfg->sec.contact;
+    if (!isnan(c->stiffness) && !isnan(c->damping)) {
+        double xi = c->damping / (2.0 * sqrt(c->stiffness * f->mass));
+        f->restitution = xi < 1 ? exp(-FELDS_PI * xi / sqrt(1.0 - xi * xi)) : 0.0;
+    }
+    return FELDS_OK;
+}
+
+int felds_flight_force(const struct felds_flight *f, const double p[3], const double v[3],
+                       struct felds_flight_forces *out, struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (f->has_magnet) {
+        /* trial stages may peek a hair past the contact plane: take the force there from
+         * 0.1 mm above it, where the expansion still converges */
+        double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
+        int st = felds_probe_force(&f->magnet, 1, &f->probe, q, out->magnetic, err);
+        if (st != FELDS_OK)
+            return st;
+    }
+    double speed = sqrt(dot(v, v)), drag = 0.5 * f->air_density * f->drag_coefficient * FELDS_PI *
+                                           f->radius * f->radius * speed;
+    double d[3] = {p[0] - f->anchor[0], p[1] - f->anchor[1], p[2] - f->anchor[2]};
+    /* the tether pays out while the probe moves away from its anchor (at the anchor itself,
+     * whichever way it moves) */
+    int deploying = dot(d, v) > 0 || dot(d, d) < 1e-18;
+    for (int k = 0; k < 3; k++)
+        out->drag[k] = -drag * v[k];
+    out->gravity[2] = f->mass * f->gravity;
+    if (deploying) {
+        if (v[2] != 0)
+            out->tether[2] = -copysign(f->axial_friction, v[2]);
+        double lat = hypot(v[0], v[1]);
+        if (lat > 0)
+            out->tether[0] = -f->lateral_friction * v[0] / lat,
+            out->tether[1] = -f->lateral_friction * v[1] / lat;
+    }
+    for (int k = 0; k < 3; k++)
+        out->total[k] = out->magnetic[k] + out->drag[k] + out->gravity[k] + out->tether[k];
+    return FELDS_OK;
+}
+
+/* ---- integration ---------------------------------------------------------------------------- */
+
+struct flight_run {
+    const struct felds_flight *f;
+    struct felds_error *err;
+    int failed;
+    double max_lateral;
+    felds_flight_step_fn on_step;
+    void *user;
+};
+
+/* y = (x, y, z, vx, vy, vz, w), w the work done by all forces (for the energy check). */
+static int rhs(double t, const double *y, double *dy, void *p)
+{
+    (void)t;
+    struct flight_run *r = p;
+    const struct felds_flight *f = r->f;
+    struct felds_flight_forces fo;
+    if (felds_flight_force(f, y, y + 3, &fo, r->err) != FELDS_OK) {
+        r->failed = 1;
+        return 1;
+    }
+    const double *force = fo.total;
+    for (int k = 0; k < 3; k++)
+        dy[k] = y[3 + k], dy[3 + k] = force[k] / f->mass;
+    dy[6] = dot(force, y + 3);
+    return 0;
+}
+
+static double ev_contact(double t, const double *y, void *p)
+{
+    (void)t;
+    return y[2] - ((struct flight_run *)p)->f->radius;
+}
+
+static double ev_turn(double t, const double *y, void *p)
+{
+    (void)t, (void)p;
+    return y[5];
+}
+
+static double ev_taut(double t, const double *y, void *p)
+{
+    (void)t;
+    const struct felds_flight *f = ((struct flight_run *)p)->f;
+    double d[3] = {y[0] - f->anchor[0], y[1] - f->anchor[1], y[2] - f->anchor[2]};
+    return sqrt(dot(d, d)) - f->tether_length;
+}
+
+static double ev_escape(double t, const double *y, void *p)
+{
+    (void)t;
+    const struct felds_flight *f = ((struct flight_run *)p)->f;
+    return y[2] - f->radius - f->escape_gap;
+}
+
+static void step(const struct felds_ode_dense *d, void *p)
+{
+    struct flight_run *r = p;
+    double y[FELDS_ODE_MAX_DIM];
+    felds_ode_dense_eval(d, d->t_stop, y);
+    r->max_lateral = fmax(r->max_lateral, hypot(y[0], y[1]));
+    if (r->on_step)
+        r->on_step(d, r->user);
+}
+
+int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on_step, void *user,
+              struct felds_flight_result *out, struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    out->t_contact = out->impact_speed = NAN;
+    for (int k = 0; k < 3; k++)
+        out->contact_point[k] = NAN;
+    /* off the axis the field on the probe's surface comes from a Chebyshev stand-in of the
+     * magnet over the region of the flight (10^-12 of the field; built in ~0.2 s) */
+    struct felds_flight fast = *f;
+    struct felds_surrogate *sur = NULL;
+    double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
+    if (f->has_magnet && f->magnet.kind == FELDS_SOURCE_COIL && !f->magnet.surrogate &&
+        (f->velocity[0] != 0 || f->velocity[1] != 0 || f->position[0] != 0 ||
+         f->position[1] != 0)) {
+        double h = 0.5 * f->magnet.length, top = f->position[2] + f->radius - f->magnet.centre[2];
+        double rho = fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius;
+        if (felds_surrogate_build(&f->magnet, rho, h, fmax(top, h + 2.0 * f->radius), 1e-12, &sur,
+                                  NULL) == FELDS_OK)
+            fast.magnet.surrogate = sur;
+    }
+    f = &fast;
+    struct flight_run run = {f, err, 0, 0, on_step, user};
+    double y[7] = {f->position[0],
+                   f->position[1],
+                   f->position[2],
+                   f->velocity[0],
+                   f->velocity[1],
+                   f->velocity[2],
+                   0.0};
+    double ke0 = 0.5 * f->mass * dot(f->velocity, f->velocity), t = 0;
+    out->launch_speed = sqrt(dot(f->velocity, f->velocity));
+    run.max_lateral = hypot(y[0], y[1]);
+    int contacted = 0;
+    for (;;) {
+        /* before contact: touching, turning back (a stall), the tether; after a bounce:
+         * touching again, the tether, getting away */
+        felds_ode_event before[3] = {ev_contact, ev_turn, ev_taut};
+        felds_ode_event after[3] = {ev_contact, ev_taut, ev_escape};
+        int dir_before[3] = {-1, 1, 1}, dir_after[3] = {-1, 1, 1};
+        struct felds_ode_options o = {.rtol = rtol > 0 ? rtol : 1e-9,
+                                      .atol = 1e-12,
+                                      .events = contacted ? after : before,
+                                      .direction = contacted ? dir_after : dir_before,
+                                      .nevents = 3,
+                                      .on_step = step};
+        struct felds_ode_result r;
+        int st = felds_ode_solve(rhs, 7, t, y, f->duration, &o, &run, &r, err);
+        out->steps += r.steps;
+        t = r.t;
+        if (st != FELDS_OK) {
+            felds_surrogate_free(sur);
+            return run.failed && err && err->status ? err->status : st;
+        }
+        if (r.event < 0) {
+            out->outcome = contacted ? FELDS_DOCKED : FELDS_TIMEOUT;
+            break;
+        }
+        const felds_ode_event which = o.events[r.event];
+        if (which == ev_turn) {
+            out->outcome = FELDS_STALL;
+            break;
+        }
+        if (which == ev_taut) {
+            out->outcome = FELDS_TAUT;
+            break;
+        }
+        if (which == ev_escape) {
+            out->outcome = FELDS_ESCAPED;
+            break;
+        }
+        /* contact with the face plane */
+        if (hypot(y[0], y[1]) > f->face_radius) {
+            out->outcome = FELDS_MISS;
+            break;
+        }
+        if (!contacted) {
+            out->t_contact = t;
+            out->impact_speed = sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
+            memcpy(out->contact_point, y, sizeof out->contact_point);
+            out->contact_point[2] = 0.0; /* the point on the face */
+            contacted = 1;
+        }
+        /* without a field nothing holds the probe: every contact ends in a bounce away */
+        if (!f->has_magnet) {
+            out->outcome = FELDS_ESCAPED;
+            break;
+        }
+        double rebound = -f->restitution * y[5];
+        if (rebound < 1e-3 || out->bounces >= 200) { /* settled on the face */
+            out->outcome = FELDS_DOCKED;
+            break;
+        }
+        y[5] = rebound;
+        y[2] = f->radius + 1e-12; /* just clear of the face */
+        out->bounces++;
+    }
+    double ke = 0.5 * f->mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
+    double scale = fmax(ke0, fmax(ke, fabs(y[6])));
+    /* the bounces change the kinetic energy outside the integration */
+    out->energy_error = out->bounces == 0 && scale > 0 ? fabs(ke - ke0 - y[6]) / scale : NAN;
+    out->t_end = t;
+    out->max_lateral = run.max_lateral;
+    felds_surrogate_free(sur);
+    return FELDS_OK;
+}

@@ -1,0 +1,138 @@
+/* The flight against closed forms and independent integrals: a friction stall, pure drag,
+ * the work–energy theorem with the exact axial force, the launcher's speed, and each
+ * outcome in a constructed case. */
+#include "felds_test.h"
+
+#include "felds/constants.h"
+#include "felds/flight.h"
+#include "felds/launcher.h"
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_integration.h>
+#include <string.h>
+
+static struct felds_config cfg;
+
+static struct felds_flight setup(const char *const *sets)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_config_default(&cfg, &err) != FELDS_OK)
+        fail_msg("%s", err.message);
+    for (int i = 0; sets[i]; i++)
+        if (felds_config_set(&cfg, sets[i], &err) != FELDS_OK)
+            fail_msg("%s: %s", sets[i], err.message);
+    if (felds_config_finish(&cfg, &err) != FELDS_OK)
+        fail_msg("%s: %s", err.key, err.message);
+    struct felds_flight f;
+    if (felds_flight_setup(&cfg, &f, &err) != FELDS_OK)
+        fail_msg("%s: %s", err.key, err.message);
+    return f;
+}
+
+static struct felds_flight_result fly(const struct felds_flight *f)
+{
+    struct felds_flight_result r;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_fly(f, 1e-11, NULL, NULL, &r, &err) != FELDS_OK)
+        fail_msg("%s", err.message);
+    return r;
+}
+
+static void test_friction_stall(void **state)
+{
+    (void)state;
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0",
+                          "gun.speed=0.2", "tether.friction=0.05", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_STALL);
+    assert_rel(r.t_end, 0.150 * 0.2 / 0.05, 1e-9); /* m v0 / F */
+    assert_abs(r.energy_error, 0, 1e-9);
+}
+
+static void test_drag_only(void **state)
+{
+    (void)state;
+    const char *sets[] = {"magnet.supply.current=0", "gun.speed=0.3", "tether.friction=0", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    double beta = 0.5 * 1.225 * 0.5 * FELDS_PI * 0.025 * 0.025 / 0.150, d = 0.34;
+    assert_int_equal(r.outcome, FELDS_ESCAPED); /* no field: the contact ends in a bounce */
+    assert_rel(r.t_contact, (exp(beta * d) - 1) / (beta * 0.3), 1e-9);
+    assert_rel(r.impact_speed, 0.3 * exp(-beta * d), 1e-9);
+}
+
+static double axial_force(double z, void *p)
+{
+    const struct felds_flight *f = p;
+    double at[3] = {0, 0, z}, v[3] = {0, 0, 0};
+    struct felds_flight_forces fo;
+    felds_flight_force(f, at, v, &fo, NULL);
+    return fo.magnetic[2];
+}
+
+/* (1/2) m v^2 = (1/2) m v0^2 + the work of the exact force from launch to contact */
+static void test_work_energy(void **state)
+{
+    (void)state;
+    const char *sets[] = {"environment.air_density=0", "gun.speed=0.25", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    gsl_set_error_handler_off();
+    gsl_integration_workspace *w = gsl_integration_workspace_alloc(200);
+    gsl_function fn = {axial_force, &f};
+    double work, abserr;
+    assert_int_equal(gsl_integration_qag(&fn, f.radius, f.position[2], 0, 1e-10, 200,
+                                         GSL_INTEG_GAUSS31, w, &work, &abserr),
+                     0);
+    gsl_integration_workspace_free(w);
+    work = -work; /* the force points along -z, the motion too */
+    assert_rel(r.impact_speed, sqrt(0.25 * 0.25 + 2 * work / f.mass), 1e-8);
+    assert_true(r.outcome == FELDS_DOCKED);
+}
+
+/* the launcher's energy balance sets the launch speed when gun.compression is given */
+static void test_launch_from_compression(void **state)
+{
+    (void)state;
+    const char *sets[] = {"gun.compression=21mm", "gun.ring_mass=50g", "gun.friction=20mN", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_launch l = {35, 0.150, 0.050, 0.008185, 0.020, 0, 0};
+    double v;
+    felds_launch_speed(&l, 0.021, &v, NULL);
+    assert_rel(-f.velocity[2], v, 1e-14);
+}
+
+static void test_outcomes(void **state)
+{
+    (void)state;
+    const char *miss[] = {"gun.speed=0.3", "gun.misalignment=20 deg", NULL};
+    struct felds_flight f = setup(miss);
+    assert_int_equal(fly(&f).outcome, FELDS_MISS);
+    const char *taut[] = {"gun.speed=0.3", "tether.length=20 cm", NULL};
+    f = setup(taut);
+    assert_int_equal(fly(&f).outcome, FELDS_TAUT);
+    const char *late[] = {"gun.speed=0.05", "environment.duration=1 s", NULL};
+    f = setup(late);
+    struct felds_flight_result r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_TIMEOUT);
+    assert_rel(r.t_end, 1.0, 1e-12);
+    const char *dock[] = {"gun.speed=0.3", NULL};
+    f = setup(dock);
+    r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_DOCKED);
+    assert_true(r.bounces > 0);
+    assert_string_equal(felds_outcome_name(FELDS_TAUT), "taut");
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_friction_stall), cmocka_unit_test(test_drag_only),
+        cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
+        cmocka_unit_test(test_outcomes),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
