@@ -17,10 +17,10 @@ static const char help_text[] =
     "preload, release into microgravity at 2.0 s, the probe's impact at 4.3 s, the end of\n"
     "microgravity (release + environment.duration) and 0.3 s of the 50 g deceleration, the\n"
     "cells on their end stops. The\n"
-    "impact speed defaults to the work-energy estimate on the axis: the launch speed of the\n"
-    "GUN (gun.compression, or the drop's) plus the work of the exact magnetic force from\n"
-    "gun.distance to a 1 mm gap; the magnet's pull on the docked probe to the exact force at\n"
-    "1 mm. Writes sec_drop.csv (t_s, cell_force_N, deflection_percent, recorded_V,\n"
+    "impact speed defaults to the first contact's of the experiment's flight (felds fly, with\n"
+    "the drop's compression, distance and misalignment); the magnet's pull on the docked\n"
+    "probe to the exact force at a 1 mm gap. Writes sec_drop.csv (t_s, cell_force_N, "
+    "deflection_percent, recorded_V,\n"
     "recorded_g) and sec_drop.png. JSON: {preload, peak_cell_force, peak_deflection_percent,\n"
     "damping_time, bounce_gap, impact_speed, holding_force, resolution_g, frequencies_hz,\n"
     "damping_ratios (with the docked probe), files}.\n\n"
@@ -148,41 +148,27 @@ static void record(double t, double force, void *user)
     r->n++;
 }
 
-/* The impact speed from energy on the axis, and the pull at a 1 mm gap. */
-static int estimate_impact(const struct felds_config *cfg, double compression, double *speed,
+/* The impact speed from the experiment's flight (felds fly), and the pull at a 1 mm gap.
+ * A flight without contact leaves the speed 0: no probe arrives. */
+static int estimate_impact(struct felds_config *cfg, double compression, double *speed,
                            double *hold, struct felds_error *err)
 {
-    struct felds_source src;
-    struct felds_probe_spec probe = {.model = FELDS_FORCE_MULTIPOLE, .tolerance = 1e-10};
-    double current, v0 = 0.0;
-    int st = felds_magnet_source(cfg, &src, &current, err);
+    struct felds_flight f;
+    struct felds_flight_result r;
+    if (!isnan(compression))
+        cfg->gun.compression = compression;
+    int st = felds_flight_setup(cfg, &f, err);
     if (st == FELDS_OK)
-        st = felds_probe_sphere(cfg, &probe.sphere, err);
+        st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);
+    double at[3] = {0, 0, f.radius + 1e-3}, v[3] = {0, 0, 0};
+    struct felds_flight_forces fo;
+    if (st == FELDS_OK)
+        st = felds_flight_force(&f, at, v, &fo, err);
     if (st != FELDS_OK)
         return st;
-    struct felds_launch l = {cfg->gun.spring.stiffness,
-                             cfg->probe.mass,
-                             0.0,
-                             isnan(cfg->gun.spring.mass) ? 0.0 : cfg->gun.spring.mass,
-                             0,
-                             0,
-                             0};
-    if (!isnan(compression) && !isnan(l.stiffness) &&
-        (st = felds_launch_speed(&l, compression, &v0, err)) != FELDS_OK)
-        return st;
-    enum { N = 400 };
-    double r = probe.sphere.radius, g0 = 1e-3, g1 = cfg->gun.distance, work = 0, prev = 0;
-    for (int i = 0; i < N && st == FELDS_OK; i++) {
-        double g = g0 * pow(g1 / g0, (double)i / (N - 1)), at[3] = {0, 0, r + g}, f[3];
-        st = felds_probe_force(&src, 1, &probe, at, f, err);
-        if (i == 0)
-            *hold = -f[2];
-        else
-            work += 0.5 * (prev - f[2]) * (g - g0 * pow(g1 / g0, (double)(i - 1) / (N - 1)));
-        prev = -f[2];
-    }
-    *speed = sqrt(v0 * v0 + 2.0 * work / cfg->probe.mass);
-    return st;
+    *speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
+    *hold = -fo.magnetic[2];
+    return FELDS_OK;
 }
 
 static int simulate(int argc, char **argv)
@@ -232,6 +218,8 @@ static int simulate(int argc, char **argv)
             drop.sample_rate = d->load_cell_rate;
         if (!isnan(d->distance))
             cfg.gun.distance = d->distance;
+        cfg.gun.misalignment = d->misalignment;
+        cfg.gun.speed = NAN; /* the drop's compression decides */
     }
     if ((speed_text && cli_quantity("impact-speed", speed_text, "m/s", &drop.impact_speed)) ||
         (hold_text && cli_quantity("holding-force", hold_text, "N", &drop.holding_force)))
@@ -312,10 +300,12 @@ static int simulate(int argc, char **argv)
     printf("preload %.3f N per cell in 1 g; after release the largest force is %.3f N (%.1f %% of "
            "full scale)\n",
            res.preload, res.peak_cell_force, 100 * res.peak_deflection);
-    printf(
-        "the release oscillation decays below 5 %% in %.3f s; impact at %.3f m/s, pull %.3f N%s\n",
-        res.damping_time, drop.impact_speed, drop.holding_force,
-        res.bounce_gap > 0 ? "" : " (the probe sticks: no sec.contact given)");
+    printf("the release oscillation decays below 5 %% in %.3f s; ", res.damping_time);
+    if (drop.impact_speed > 0)
+        printf("impact at %.3f m/s, pull %.3f N%s\n", drop.impact_speed, drop.holding_force,
+               res.bounce_gap > 0 ? "" : " (the probe sticks: no sec.contact given)");
+    else
+        printf("no probe arrives (the flight makes no contact)\n");
     if (res.bounce_gap > 0)
         printf("the probe bounced up to %.2f mm off the face\n", 1e3 * res.bounce_gap);
     printf("recorded with a step of %.3f g\nwrote:\n  %s\n  %s\n", 1e3 * rec.chain.resolution, csv,
