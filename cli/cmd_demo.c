@@ -21,6 +21,9 @@ static const char help_text[] =
     "  3. the exact multipole force on the probe along the axis against the thesis's\n"
     "     point-dipole model, and the reach at 15 mN: probe_axial_force.csv (gap_m, f_N,\n"
     "     f_dipole_model_N) and probe_axial_force.png\n"
+    "  4. the probe's flight to docking (felds fly): flight.csv (t_s, z_m, vz_m_s), flight.png\n"
+    "  5. the SEC through the drop with that impact (felds sec simulate): sec_drop.csv\n"
+    "     (t_s, cell_force_N) and sec_drop.png\n"
     "z is in the magnet frame: the pole face is z = 0, the winding fills -length <= z <= 0.\n\n"
     "options:\n"
     "  --out DIR          output directory (created if missing)\n"
@@ -45,7 +48,11 @@ struct demo {
     struct felds_coil_design coil;
     double centre_field;
     double reach, force_1mm, dipole_ratio_1mm; /* stage 3 */
-    char files[6][FELDS_PATH_MAX];
+    struct felds_flight_result flight;         /* stage 4 */
+    struct felds_sec_result sec;               /* stage 5 */
+    double sec_freq[FELDS_SEC_MAX_DOF];
+    int flown, simulated;
+    char files[12][FELDS_PATH_MAX];
     int nfiles;
 };
 
@@ -215,6 +222,118 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
     return st;
 }
 
+/* ---- stages 4 and 5: the flight and the SEC's response ---------------------------------- */
+
+enum { TRACK_MAX = 20000 };
+
+struct track {
+    int n;
+    double next;
+    double t[TRACK_MAX], z[TRACK_MAX], v[TRACK_MAX];
+};
+
+static void track_step(const void *dense, void *user)
+{
+    const struct felds_ode_dense *dd = dense;
+    struct track *tr = user;
+    while (tr->next <= dd->t_stop && tr->n < TRACK_MAX) {
+        double y[FELDS_ODE_MAX_DIM];
+        felds_ode_dense_eval(dd, tr->next, y);
+        tr->t[tr->n] = tr->next, tr->z[tr->n] = 1e3 * y[2], tr->v[tr->n] = -1e3 * y[5];
+        tr->n++;
+        tr->next += 1e-3;
+    }
+}
+
+static int stage_flight(struct demo *d, struct felds_error *err)
+{
+    static struct track tr;
+    struct felds_flight f;
+    tr.n = 0, tr.next = 0;
+    int st = felds_flight_setup(&d->cfg, &f, err);
+    if (st == FELDS_OK)
+        st = felds_fly(&f, 1e-9, track_step, &tr, &d->flight, err);
+    if (st != FELDS_OK)
+        return st;
+    d->flown = 1;
+    static double rows[TRACK_MAX][3];
+    for (int i = 0; i < tr.n; i++)
+        rows[i][0] = tr.t[i], rows[i][1] = 1e-3 * tr.z[i], rows[i][2] = -1e-3 * tr.v[i];
+    static const char *const cols[] = {"t_s", "z_m", "vz_m_s"};
+    const char *csv = out_path(d, "flight.csv", err);
+    st = csv ? felds_csv_write(csv, cols, 3, tr.n, &rows[0][0], err) : FELDS_ERR_INVALID;
+    if (st != FELDS_OK)
+        return st;
+    char name[64], title[128];
+    snprintf(name, sizeof name, "flight.%s", d->format);
+    snprintf(title, sizeof title, "Flight: %s, first contact at %.3g m/s",
+             felds_outcome_name(d->flight.outcome), d->flight.impact_speed);
+    struct felds_plot_series series[2] = {{tr.t, tr.z, tr.n, "height of the centre (mm)", 0},
+                                          {tr.t, tr.v, tr.n, "approach speed (mm/s)", 1}};
+    struct felds_plot plot = {
+        .title = title, .xlabel = "time (s)", .ylabel = "mm, mm/s", .series = series, .nseries = 2};
+    const char *png = out_path(d, name, err);
+    return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+}
+
+struct cell_track {
+    int n, cap;
+    double *t, *f;
+};
+
+static void cell_sample(double t, double f, void *user)
+{
+    struct cell_track *c = user;
+    if (c->n < c->cap)
+        c->t[c->n] = t, c->f[c->n] = f, c->n++;
+}
+
+static int stage_sec(struct demo *d, struct felds_error *err)
+{
+    struct felds_sec_model m;
+    double xi[FELDS_SEC_MAX_DOF];
+    int st = felds_sec_model_build(&d->cfg, 1, &m, err);
+    if (st == FELDS_OK)
+        st = felds_sec_modes(&m, d->sec_freq, xi, err);
+    if (st != FELDS_OK)
+        return st;
+    double rate = isnan(d->cfg.load_cells.sample_rate) ? 1000 : d->cfg.load_cells.sample_rate;
+    struct felds_sec_drop drop = {2.0,
+                                  4.3,
+                                  2.0 + d->cfg.environment.duration,
+                                  FELDS_G0,
+                                  isnan(d->flight.impact_speed) ? 0 : d->flight.impact_speed,
+                                  fabs(d->force_1mm),
+                                  rate,
+                                  50 * FELDS_G0,
+                                  0.3};
+    static double t[200000], f[200000], rows[200000][2];
+    struct cell_track ct = {0, 200000, t, f};
+    if ((st = felds_sec_simulate(&d->cfg, &drop, cell_sample, &ct, &d->sec, err)) != FELDS_OK)
+        return st;
+    d->simulated = 1;
+    for (int i = 0; i < ct.n; i++)
+        rows[i][0] = t[i], rows[i][1] = f[i];
+    static const char *const cols[] = {"t_s", "cell_force_N"};
+    const char *csv = out_path(d, "sec_drop.csv", err);
+    st = csv ? felds_csv_write(csv, cols, 2, ct.n, &rows[0][0], err) : FELDS_ERR_INVALID;
+    if (st != FELDS_OK)
+        return st;
+    char name[64];
+    snprintf(name, sizeof name, "sec_drop.%s", d->format);
+    struct felds_plot_series s = {t, f, ct.n, "one load cell", 0};
+    double marks[3] = {drop.t_release, drop.t_impact, drop.t_end};
+    struct felds_plot plot = {.title = "The drop through one load cell (release, impact, end)",
+                              .xlabel = "time (s)",
+                              .ylabel = "force (N)",
+                              .series = &s,
+                              .nseries = 1,
+                              .markers = marks,
+                              .nmarkers = 3};
+    const char *png = out_path(d, name, err);
+    return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+}
+
 static void report(const struct demo *d)
 {
     if (d->co.json) {
@@ -237,6 +356,22 @@ static void report(const struct demo *d)
         json_number(&j, "dipole_model_ratio_at_1mm", d->dipole_ratio_1mm);
         json_number(&j, "reach_15mN", d->reach);
         json_object_end(&j);
+        if (d->flown) {
+            json_object_begin(&j, "flight");
+            json_string(&j, "outcome", felds_outcome_name(d->flight.outcome));
+            json_number(&j, "launch_speed", d->flight.launch_speed);
+            json_number(&j, "impact_speed", d->flight.impact_speed);
+            json_number(&j, "t_contact", d->flight.t_contact);
+            json_int(&j, "bounces", d->flight.bounces);
+            json_object_end(&j);
+        }
+        if (d->simulated) {
+            json_object_begin(&j, "sec");
+            json_number(&j, "first_mode_hz", d->sec_freq[0]);
+            json_number(&j, "preload", d->sec.preload);
+            json_number(&j, "damping_time", d->sec.damping_time);
+            json_object_end(&j);
+        }
         json_array_begin(&j, "files");
         for (int i = 0; i < d->nfiles; i++)
             json_string(&j, NULL, d->files[i]);
@@ -255,6 +390,15 @@ static void report(const struct demo *d)
         printf("3. force on the probe: %.1f mN at a 1 mm gap (the point-dipole model gives "
                "%.0f %% of it);\n   15 mN is reached at a %.1f mm gap\n",
                -1e3 * d->force_1mm, 100 * d->dipole_ratio_1mm, 1e3 * d->reach);
+    if (d->flown)
+        printf("4. flight: %s after %.2f s; launched at %.3f m/s, first contact at %.3f m/s, "
+               "%d bounces\n",
+               felds_outcome_name(d->flight.outcome), d->flight.t_end, d->flight.launch_speed,
+               d->flight.impact_speed, d->flight.bounces);
+    if (d->simulated)
+        printf("5. SEC: first mode %.1f Hz; %.2f N per load cell in 1 g, release ringing gone in "
+               "%.2f s\n",
+               d->sec_freq[0], d->sec.preload, d->sec.damping_time);
     printf("\n");
     printf("wrote:\n");
     for (int i = 0; i < d->nfiles; i++)
@@ -285,6 +429,10 @@ static int run(int argc, char **argv)
     if (st == FELDS_OK && d.cfg.magnet.model == FELDS_MAGNET_COIL &&
         d.cfg.probe.model == FELDS_PROBE_SPHERE)
         st = stage_probe_force(&d, &pg, &err);
+    if (st == FELDS_OK && d.force_1mm != 0)
+        st = stage_flight(&d, &err);
+    if (st == FELDS_OK && d.flown && !isnan(d.cfg.sec.dampers.stiffness))
+        st = stage_sec(&d, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
         return cli_report(&err);
