@@ -217,6 +217,22 @@ expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
 grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
 expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
 
+# --- sweeps and Monte Carlo ---
+expect 0 '' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --vary gun.speed=0.1:0.3:2 --out "$tmp/sweep.csv" --json
+json_true '.flights == 4 and .outcomes.docked == 4'
+if [ "$(wc -l < "$tmp/sweep.csv")" -eq 5 ]; then ok; else ko "sweep rows"; fi
+expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
+json_true '.runs == 20 and .p_docked == 1 and (.ci95[0] - 0.8389 | fabs) < 1e-3 and .ci95[1] == 1'
+expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
+cp "$tmp/out" "$tmp/mc1.json"
+expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
+if cmp -s "$tmp/out" "$tmp/mc1.json"; then ok; else ko "Monte Carlo is not reproducible"; fi
+expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
+expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
+expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
+expect 2 'probe.mas: unknown key' -- "$felds" sweep --vary probe.mas=0.1:0.2:2 --out "$tmp/bad-sweep.csv"
+if [ ! -e "$tmp/bad-sweep.csv" ]; then ok; else ko "a failed sweep left its file"; fi
+
 # --- demo ---
 expect 0 'coil_axial_field.png' -- "$felds" demo --quiet --out "$tmp/demo"
 for f in coil_design.json coil_axial_field.csv coil_axial_field.png probe_axial_force.csv probe_axial_force.png \

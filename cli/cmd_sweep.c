@@ -1,0 +1,344 @@
+/* felds CLI — `felds sweep` and `felds montecarlo`: many flights over a grid of values or
+ * random draws. */
+#define _POSIX_C_SOURCE 200809L
+#include "cli.h"
+#include "json.h"
+#include "progress.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int run_sweep(int argc, char **argv);
+static int run_montecarlo(int argc, char **argv);
+
+static const char sweep_help[] =
+    "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv] [--json]\n\n"
+    "One flight (felds fly) for every combination of the varied experiment values (SI\n"
+    "numbers; COUNT points from START to STOP), e.g. --vary gun.distance=0.1:0.7:7\n"
+    "--vary probe.mass=0.1:0.5:3 for the design study of §2.2.1 (Fig. 2.4). Writes a CSV row\n"
+    "per flight: the varied values, outcome, t_contact_s, impact_speed_m_s, launch_speed_m_s,\n"
+    "max_lateral_m, t_end_s (default sweep.csv). JSON: {flights, outcomes:{...}, file}.\n";
+
+static const char montecarlo_help[] =
+    "usage: felds montecarlo [FILE] --runs N [--seed S] --dist key=normal:MEAN:SD|uniform:LO:HI\n"
+    "                        ... [--out RUNS.csv] [--json]\n\n"
+    "The capture probability: N flights with the experiment values drawn from the given\n"
+    "distributions (SI numbers). Run i draws its numbers from a generator seeded by (S, i)\n"
+    "alone, so results do not depend on how the runs are split. The 95 % interval is\n"
+    "Wilson's. JSON: {runs, docked, p_docked, ci95:[lo,hi], outcomes:{...}}; --out writes\n"
+    "one CSV row per run.\n";
+
+const struct cli_command cli_sweep_command = {
+    "sweep", run_sweep, "flights over a grid of experiment values", sweep_help};
+const struct cli_command cli_montecarlo_command = {
+    "montecarlo", run_montecarlo, "capture probability by Monte Carlo", montecarlo_help};
+
+enum { OPT_VARY = OPT_FIRST_COMMAND_OPTION, OPT_RUNS, OPT_SEED, OPT_DIST, MAX_AXES = 8 };
+
+struct axis {
+    char key[FELDS_ERROR_KEY_MAX];
+    double a, b; /* sweep: start, stop; montecarlo: mean, sd or lo, hi */
+    int count;   /* sweep points */
+    int normal;  /* montecarlo: 1 normal, 0 uniform */
+};
+
+/* "key=A:B:C" into the axis; three numbers for a sweep, or a distribution name and two. */
+static int parse_axis(const struct cli_command *cmd, const char *text, int dist, struct axis *ax)
+{
+    const char *eq = strchr(text, '=');
+    if (!eq || eq == text || (size_t)(eq - text) >= sizeof ax->key)
+        return cli_usage(cmd, "expected key=..., got '%s'", text);
+    memcpy(ax->key, text, (size_t)(eq - text));
+    ax->key[eq - text] = '\0';
+    char name[16];
+    if (dist) {
+        if (sscanf(eq + 1, "%15[a-z]:%lf:%lf", name, &ax->a, &ax->b) != 3 ||
+            (strcmp(name, "normal") && strcmp(name, "uniform")))
+            return cli_usage(cmd, "expected key=normal:MEAN:SD or key=uniform:LO:HI, got '%s'",
+                             text);
+        ax->normal = strcmp(name, "normal") == 0;
+        if (!(ax->b >= 0) || (!ax->normal && !(ax->b >= ax->a)))
+            return cli_usage(cmd, "'%s': SD must be >= 0 and HI >= LO", text);
+        return 0;
+    }
+    if (sscanf(eq + 1, "%lf:%lf:%d", &ax->a, &ax->b, &ax->count) != 3 || ax->count < 1 ||
+        ax->count > 10000)
+        return cli_usage(cmd, "expected key=START:STOP:COUNT (COUNT 1..10000), got '%s'", text);
+    return 0;
+}
+
+/* One flight of cfg with the axes' values; reports errors against the assignment. */
+static int fly_with(const struct felds_config *base, const struct axis *axes, const double *v,
+                    int n, struct felds_flight_result *r, struct felds_error *err)
+{
+    static struct felds_config cfg;
+    cfg = *base;
+    for (int i = 0; i < n; i++) {
+        char set[FELDS_ERROR_KEY_MAX + 40];
+        snprintf(set, sizeof set, "%s=%.17g", axes[i].key, v[i]);
+        int st = felds_config_set(&cfg, set, err);
+        if (st != FELDS_OK)
+            return st;
+    }
+    struct felds_flight f;
+    int st = felds_config_finish(&cfg, err);
+    if (st == FELDS_OK)
+        st = felds_flight_setup(&cfg, &f, err);
+    if (st == FELDS_OK)
+        st = felds_fly(&f, 1e-8, NULL, NULL, r, err);
+    return st;
+}
+
+struct output {
+    struct felds_outfile of;
+    int open;
+};
+
+/* A CSV number, or an empty field for NaN (no contact). */
+static void field(FILE *fp, double v, const char *after)
+{
+    if (isnan(v))
+        fputs(after, fp);
+    else
+        fprintf(fp, "%.12g%s", v, after);
+}
+
+static void row(struct output *o, const double *v, int n, const struct felds_flight_result *r)
+{
+    if (!o->open)
+        return;
+    for (int i = 0; i < n; i++)
+        field(o->of.fp, v[i], ",");
+    fprintf(o->of.fp, "%s,", felds_outcome_name(r->outcome));
+    field(o->of.fp, r->t_contact, ",");
+    field(o->of.fp, r->impact_speed, ",");
+    field(o->of.fp, r->launch_speed, ",");
+    field(o->of.fp, r->max_lateral, ",");
+    field(o->of.fp, r->t_end, "\n");
+}
+
+static int open_output(struct output *o, const char *path, const struct axis *axes, int n,
+                       struct felds_error *err)
+{
+    int st = felds_outfile_open(&o->of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    o->open = 1;
+    for (int i = 0; i < n; i++)
+        fprintf(o->of.fp, "%s,", axes[i].key);
+    fputs("outcome,t_contact_s,impact_speed_m_s,launch_speed_m_s,max_lateral_m,t_end_s\n",
+          o->of.fp);
+    return FELDS_OK;
+}
+
+static void outcomes_json(struct json *j, const int *count)
+{
+    json_object_begin(j, "outcomes");
+    for (int o = 0; o <= FELDS_TIMEOUT; o++)
+        json_int(j, felds_outcome_name(o), count[o]);
+    json_object_end(j);
+}
+
+struct batch {
+    struct cli_common co;
+    const struct cli_command *cmd;
+    const char *file;
+    struct axis axes[MAX_AXES];
+    int naxes, runs;
+    unsigned long long seed;
+};
+
+static int parse(int argc, char **argv, struct batch *b, int dist)
+{
+    static const struct option options[] = {{"vary", required_argument, NULL, OPT_VARY},
+                                            {"runs", required_argument, NULL, OPT_RUNS},
+                                            {"seed", required_argument, NULL, OPT_SEED},
+                                            {"dist", required_argument, NULL, OPT_DIST},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, b->cmd, &b->co, &c)) == CLI_OPTION) {
+        if ((c == OPT_VARY && dist) || ((c == OPT_DIST || c == OPT_RUNS || c == OPT_SEED) && !dist))
+            return cli_usage(b->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
+                             b->cmd->name);
+        if (c == OPT_RUNS) {
+            if (cli_count("runs", optarg, &b->runs))
+                return 2;
+        } else if (c == OPT_SEED) {
+            char *end;
+            b->seed = strtoull(optarg, &end, 10);
+            if (*end || end == optarg)
+                return cli_usage(b->cmd, "--seed takes a whole number");
+        } else {
+            if (b->naxes == MAX_AXES)
+                return cli_usage(b->cmd, "at most %d varied keys", MAX_AXES);
+            if ((code = parse_axis(b->cmd, optarg, dist, &b->axes[b->naxes])) != 0)
+                return code;
+            b->naxes++;
+        }
+    }
+    if (code != CLI_DONE)
+        return code;
+    if (optind < argc)
+        b->file = argv[optind++];
+    if (optind < argc)
+        return cli_usage(b->cmd, "unexpected argument '%s'", argv[optind]);
+    if (b->naxes == 0)
+        return cli_usage(b->cmd, dist ? "give at least one --dist" : "give at least one --vary");
+    if (dist && b->runs < 1)
+        return cli_usage(b->cmd, "give --runs N");
+    return -1;
+}
+
+static int run_sweep(int argc, char **argv)
+{
+    static struct batch b;
+    memset(&b, 0, sizeof b);
+    b.cmd = &cli_sweep_command;
+    int code = parse(argc, argv, &b, 0);
+    if (code >= 0)
+        return code;
+    static struct felds_config cfg;
+    if ((code = cli_load_experiment(b.file, &b.co, &cfg)) != 0)
+        return code;
+    long total = 1;
+    for (int i = 0; i < b.naxes; i++)
+        total *= b.axes[i].count;
+    if (total > 1000000)
+        return cli_usage(b.cmd, "%ld flights is too many for one sweep", total);
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct output out = {0};
+    const char *path = b.co.out_dir ? b.co.out_dir : "sweep.csv";
+    if (open_output(&out, path, b.axes, b.naxes, &err) != FELDS_OK)
+        return cli_report(&err);
+    int count[FELDS_TIMEOUT + 1] = {0};
+    struct progress pg;
+    progress_start(&pg, "sweep", b.co.quiet || b.co.json);
+    for (long k = 0; k < total; k++) {
+        double v[MAX_AXES];
+        long rest = k;
+        for (int i = b.naxes - 1; i >= 0; i--) {
+            const struct axis *ax = &b.axes[i];
+            int idx = (int)(rest % ax->count);
+            rest /= ax->count;
+            v[i] = ax->count > 1 ? ax->a + (ax->b - ax->a) * idx / (ax->count - 1) : ax->a;
+        }
+        struct felds_flight_result r;
+        if (fly_with(&cfg, b.axes, v, b.naxes, &r, &err) != FELDS_OK) {
+            felds_outfile_abort(&out.of);
+            progress_finish(&pg);
+            return cli_report(&err);
+        }
+        count[r.outcome]++;
+        row(&out, v, b.naxes, &r);
+        progress_update(&pg, (double)(k + 1) / total);
+    }
+    progress_finish(&pg);
+    if (felds_outfile_commit(&out.of, &err) != FELDS_OK)
+        return cli_report(&err);
+    if (b.co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "flights", total);
+        outcomes_json(&j, count);
+        json_string(&j, "file", path);
+        json_object_end(&j);
+    } else {
+        printf("%ld flights:", total);
+        for (int o = 0; o <= FELDS_TIMEOUT; o++)
+            if (count[o])
+                printf(" %d %s", count[o], felds_outcome_name(o));
+        printf("\nwrote %s\n", path);
+    }
+    return 0;
+}
+
+/* splitmix64: a generator for run i seeded by (seed, i) alone */
+static uint64_t mix(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double uniform01(uint64_t *s)
+{
+    return ((mix(s) >> 11) + 0.5) / 9007199254740992.0; /* in (0, 1) */
+}
+
+static int run_montecarlo(int argc, char **argv)
+{
+    static struct batch b;
+    memset(&b, 0, sizeof b);
+    b.cmd = &cli_montecarlo_command;
+    int code = parse(argc, argv, &b, 1);
+    if (code >= 0)
+        return code;
+    static struct felds_config cfg;
+    if ((code = cli_load_experiment(b.file, &b.co, &cfg)) != 0)
+        return code;
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct output out = {0};
+    if (b.co.out_dir && open_output(&out, b.co.out_dir, b.axes, b.naxes, &err) != FELDS_OK)
+        return cli_report(&err);
+    int count[FELDS_TIMEOUT + 1] = {0};
+    struct progress pg;
+    progress_start(&pg, "montecarlo", b.co.quiet || b.co.json);
+    for (int i = 0; i < b.runs; i++) {
+        uint64_t state = b.seed * 0x100000001b3ULL ^ (uint64_t)i * 0x9e3779b97f4a7c15ULL;
+        double v[MAX_AXES];
+        for (int k = 0; k < b.naxes; k++) {
+            const struct axis *ax = &b.axes[k];
+            if (ax->normal) { /* Box–Muller */
+                double u1 = uniform01(&state), u2 = uniform01(&state);
+                v[k] =
+                    ax->a + ax->b * sqrt(-2.0 * log(u1)) * cos(2.0 * 3.14159265358979323846 * u2);
+            } else {
+                v[k] = ax->a + (ax->b - ax->a) * uniform01(&state);
+            }
+        }
+        struct felds_flight_result r;
+        if (fly_with(&cfg, b.axes, v, b.naxes, &r, &err) != FELDS_OK) {
+            if (out.open)
+                felds_outfile_abort(&out.of);
+            progress_finish(&pg);
+            char where[64];
+            snprintf(where, sizeof where, "run %d", i);
+            felds_error_locate(&err, NULL, 0, where);
+            return cli_report(&err);
+        }
+        count[r.outcome]++;
+        row(&out, v, b.naxes, &r);
+        progress_update(&pg, (double)(i + 1) / b.runs);
+    }
+    progress_finish(&pg);
+    if (out.open && felds_outfile_commit(&out.of, &err) != FELDS_OK)
+        return cli_report(&err);
+    double n = b.runs, p = count[FELDS_DOCKED] / n, z = 1.959963984540054, z2 = z * z;
+    double centre = (p + z2 / (2 * n)) / (1 + z2 / n);
+    double half = z * sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n);
+    double ci[2] = {fmax(0.0, centre - half), fmin(1.0, centre + half)};
+    if (b.co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "runs", b.runs);
+        json_int(&j, "docked", count[FELDS_DOCKED]);
+        json_number(&j, "p_docked", p);
+        json_numbers(&j, "ci95", ci, 2);
+        outcomes_json(&j, count);
+        json_object_end(&j);
+    } else {
+        printf("%d runs: %d docked, p = %.4f (95 %% interval %.4f..%.4f)\n", b.runs,
+               count[FELDS_DOCKED], p, ci[0], ci[1]);
+    }
+    return 0;
+}
