@@ -649,14 +649,14 @@ struct checker {
     struct felds_error *err;
 };
 
-/* Reports a problem with key, at the line it came from. */
+/* Reports a problem with key, at the line it came from; a value without a line came from
+ * --set (the defaults are valid). */
 static int bad(struct checker *ck, const char *key, int status, const char *fmt, double a)
 {
     const struct field *f = find_field(fields, NFIELDS, key);
     int line = f ? ck->cfg->line[field_index(f)] : 0;
     felds_error_set(ck->err, status, fmt, a);
-    felds_error_locate(
-        ck->err, line ? ck->cfg->source : (ck->cfg->source[0] ? ck->cfg->source : NULL), line, key);
+    felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
     return status;
 }
 
