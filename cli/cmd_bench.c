@@ -11,7 +11,12 @@
 static int run(int argc, char **argv);
 
 static const char help_text[] =
-    "usage: felds bench field [--json]\n\n"
+    "usage: felds bench field [--json]\n"
+    "       felds bench flight [--json]\n\n"
+    "flight on one core: drop 1 of the built-in experiment flown through the 101 x 101\n"
+    "       force table of its probe and coil (felds table make's default grid, made first),\n"
+    "       repeated: trajectories per second and steps per trajectory. JSON keys:\n"
+    "       trajectories_per_s, steps_per_trajectory, table_s, outcome.\n"
     "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
     "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points "
     "off the\n"
@@ -124,8 +129,62 @@ static int field(int argc, char **argv)
     return 0;
 }
 
+static int flight(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) == CLI_OPTION)
+        ;
+    if (code != CLI_DONE)
+        return code;
+    struct felds_config cfg;
+    struct felds_flight f;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_config_default(&cfg, &err) || felds_flight_setup(&cfg, &f, &err))
+        return cli_report(&err);
+    double r = f.radius, t0 = now();
+    int st = felds_force_table_make(&f.table, &f.magnet, 1, &f.probe.sphere, FELDS_FORCE_MULTIPOLE,
+                                    1e-10, -0.05, 0.05, 101, r + 0.001, r + 0.101, 101, 1, NULL,
+                                    NULL, &err);
+    double table = now() - t0;
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    f.has_table = 1;
+    /* the launch sits beyond the table's reach: there the force is taken as 0 */
+    enum { N = 2000 };
+    struct felds_flight_result res;
+    long steps = 0;
+    t0 = now();
+    for (int i = 0; i < N && st == FELDS_OK; i++) {
+        st = felds_fly(&f, 1e-8, NULL, NULL, &res, &err);
+        steps += res.steps;
+    }
+    double secs = now() - t0;
+    felds_flight_free(&f);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "trajectories_per_s", N / secs);
+        json_number(&j, "steps_per_trajectory", (double)steps / N);
+        json_number(&j, "table_s", table);
+        json_string(&j, "outcome", felds_outcome_name(res.outcome));
+        json_object_end(&j);
+    } else {
+        printf("flight through a force table: %.4g trajectories/s, %.0f steps each (%s); table "
+               "made in %.2f s\n",
+               N / secs, (double)steps / N, felds_outcome_name(res.outcome), table);
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"field", field}};
-    return cli_dispatch(&cli_bench_command, subs, 1, argc, argv);
+    static const struct cli_subcommand subs[] = {{"field", field}, {"flight", flight}};
+    return cli_dispatch(&cli_bench_command, subs, 2, argc, argv);
 }

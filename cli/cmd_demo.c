@@ -251,8 +251,10 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     struct felds_flight f;
     tr.n = 0, tr.next = 0;
     int st = felds_flight_setup(&d->cfg, &f, err);
-    if (st == FELDS_OK)
-        st = felds_fly(&f, 1e-9, track_step, &tr, &d->flight, err);
+    if (st != FELDS_OK)
+        return st;
+    st = felds_fly(&f, 1e-9, track_step, &tr, &d->flight, err);
+    felds_flight_free(&f);
     if (st != FELDS_OK)
         return st;
     d->flown = 1;

@@ -150,7 +150,9 @@ static int run(int argc, char **argv)
     static struct samples s;
     s.f = &f, s.n = 0, s.next = 0;
     struct felds_flight_result r;
-    if (felds_fly(&f, rtol, trajectory || co.out_dir ? sample : NULL, &s, &r, &err) != FELDS_OK)
+    int st = felds_fly(&f, rtol, trajectory || co.out_dir ? sample : NULL, &s, &r, &err);
+    felds_flight_free(&f);
+    if (st != FELDS_OK)
         return cli_report(&err);
     if (trajectory) {
         static const char *const cols[] = {

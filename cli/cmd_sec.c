@@ -158,12 +158,14 @@ static int estimate_impact(struct felds_config *cfg, double compression, double 
     if (!isnan(compression))
         cfg->gun.compression = compression;
     int st = felds_flight_setup(cfg, &f, err);
-    if (st == FELDS_OK)
-        st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);
+    if (st != FELDS_OK)
+        return st;
+    st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);
     double at[3] = {0, 0, f.radius + 1e-3}, v[3] = {0, 0, 0};
     struct felds_flight_forces fo;
     if (st == FELDS_OK)
         st = felds_flight_force(&f, at, v, &fo, err);
+    felds_flight_free(&f);
     if (st != FELDS_OK)
         return st;
     *speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;

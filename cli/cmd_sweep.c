@@ -87,8 +87,10 @@ static int fly_with(const struct felds_config *base, const struct axis *axes, co
     int st = felds_config_finish(&cfg, err);
     if (st == FELDS_OK)
         st = felds_flight_setup(&cfg, &f, err);
-    if (st == FELDS_OK)
+    if (st == FELDS_OK) {
         st = felds_fly(&f, 1e-8, NULL, NULL, r, err);
+        felds_flight_free(&f);
+    }
     return st;
 }
 

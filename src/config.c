@@ -18,7 +18,7 @@
 #include <string.h>
 #include <yaml.h>
 
-enum kind { K_QUANTITY, K_INT, K_BOOL, K_ENUM };
+enum kind { K_QUANTITY, K_INT, K_BOOL, K_ENUM, K_PATH };
 
 enum {
     F_POSITIVE = 1, /* > 0 */
@@ -72,6 +72,8 @@ static const struct field fields[] = {
     Q("magnet.supply.voltage", magnet.supply.voltage, "V", "V", F_POSITIVE, 0),
     Q("magnet.supply.current", magnet.supply.current, "A", "A", F_NONNEG, 0),
     Q("magnet.face_radius", magnet.face_radius, "m", "mm", F_POSITIVE, 0),
+    {"magnet.table.file", K_PATH, "", "", CF(magnet.table.file), 0, 0, NULL},
+    Q("magnet.table.scale", magnet.table.scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
     E("probe.model", probe.model, probe_models),
     Q("probe.radius", probe.radius, "m", "mm", F_POSITIVE, 0),
     Q("probe.shell", probe.shell, "m", "mm", F_NONNEG | F_DEFAULT, 0.0),
@@ -166,8 +168,15 @@ static int *integer(void *base, const struct field *f)
     return (int *)((char *)base + f->offset);
 }
 
+static char *text_of(void *base, const struct field *f)
+{
+    return (char *)base + f->offset;
+}
+
 static int is_unset(const void *base, const struct field *f)
 {
+    if (f->kind == K_PATH)
+        return text_of((void *)base, f)[0] == '\0';
     if (f->kind == K_QUANTITY)
         return isnan(*dbl((void *)base, f));
     if (f->kind == K_BOOL)
@@ -177,7 +186,9 @@ static int is_unset(const void *base, const struct field *f)
 
 static void unset(void *base, const struct field *f)
 {
-    if (f->kind == K_QUANTITY)
+    if (f->kind == K_PATH)
+        text_of(base, f)[0] = '\0';
+    else if (f->kind == K_QUANTITY)
         *dbl(base, f) = NAN;
     else
         *integer(base, f) = f->kind == K_BOOL ? -1 : 0;
@@ -304,6 +315,12 @@ static int assign(void *base, const struct field *f, const char *text, struct fe
         return parse_bool(text, integer(base, f), err);
     case K_ENUM:
         return parse_enum(text, f->names, integer(base, f), err);
+    case K_PATH:
+        if (strlen(text) >= FELDS_CONFIG_PATH_MAX)
+            return felds_error_set(err, FELDS_ERR_RANGE, "the path is longer than %d bytes",
+                                   FELDS_CONFIG_PATH_MAX - 1);
+        snprintf(text_of(base, f), FELDS_CONFIG_PATH_MAX, "%s", text);
+        return FELDS_OK;
     }
     return FELDS_ERR_INVALID;
 }
@@ -673,7 +690,7 @@ static int require(struct checker *ck, const char *key, const char *why)
 static int check_flags(void *base, const struct field *f, const char *key, unsigned short line,
                        struct checker *ck)
 {
-    if (is_unset(base, f))
+    if (is_unset(base, f) || f->kind == K_PATH)
         return FELDS_OK;
     double v = f->kind == K_QUANTITY ? *dbl(base, f) : (double)*integer(base, f);
     const char *msg = NULL;
@@ -804,6 +821,10 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
         return st;
     if (cfg->magnet.model != FELDS_MAGNET_TABLE && (st = check_coil(&ck)))
         return st;
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE &&
+        ((st = require(&ck, "magnet.table.file", "for magnet.model: table")) ||
+         (st = require(&ck, "magnet.face_radius", "for magnet.model: table"))))
+        return st;
     if ((st = check_probe(&ck)) || (st = require(&ck, "gun.distance", "")) ||
         (st = require(&ck, "tether.length", "")) || (st = check_angles(&ck)))
         return st;
@@ -845,6 +866,12 @@ static void write_value(FILE *out, const void *base, const struct field *f)
         break;
     case K_ENUM:
         fprintf(out, "%s", f->names[*integer((void *)base, f)]);
+        break;
+    case K_PATH: /* double-quoted, the YAML way */
+        fputc('"', out);
+        for (const char *c = text_of((void *)base, f); *c; c++)
+            fprintf(out, *c == '"' || *c == '\\' ? "\\%c" : "%c", *c);
+        fputc('"', out);
         break;
     }
 }
@@ -925,4 +952,13 @@ int felds_config_to_yaml(const struct felds_config *cfg, char **out_text, struct
         return felds_error_set(err, FELDS_ERR_NOMEM, "cannot write the YAML text");
     }
     return FELDS_OK;
+}
+
+int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n)
+{
+    const char *slash = strrchr(cfg->source, '/');
+    int w = path[0] == '/' || !slash
+                ? snprintf(out, n, "%s", path)
+                : snprintf(out, n, "%.*s/%s", (int)(slash - cfg->source), cfg->source, path);
+    return w >= 0 && (size_t)w < n ? FELDS_OK : FELDS_ERR_INVALID;
 }

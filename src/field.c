@@ -42,8 +42,8 @@ enum { LANES = 4 };
 static void loop_block(double a, double current, int n, const double *rho, const double *z,
                        double *b_rho, double *b_z)
 {
-    double qc[LANES], e[LANES], em[LANES], g[LANES], a1[LANES], b1[LANES], a2[LANES],
-        b2[LANES], pre[LANES], zz[LANES];
+    double qc[LANES], e[LANES], em[LANES], g[LANES], a1[LANES], b1[LANES], a2[LANES], b2[LANES],
+        pre[LANES], zz[LANES];
     int live[LANES];
     for (int l = 0; l < LANES; l++) {
         double r = l < n ? rho[l] : 0.0, h = l < n ? z[l] : 1.0;
@@ -85,8 +85,8 @@ static void loop_block(double a, double current, int n, const double *rho, const
     }
 }
 
-void felds_loop_field_cyl_batch(double a, double current, int n, const double *rho,
-                                const double *z, double *b_rho, double *b_z)
+void felds_loop_field_cyl_batch(double a, double current, int n, const double *rho, const double *z,
+                                double *b_rho, double *b_z)
 {
     for (int i = 0; i < n; i += LANES)
         loop_block(a, current, n - i < LANES ? n - i : LANES, rho + i, z + i, b_rho + i, b_z + i);

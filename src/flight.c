@@ -4,6 +4,7 @@
 #include "felds/launcher.h"
 #include "felds/magnet.h"
 #include "felds/ode.h"
+#include "felds/output.h"
 #include "felds/surrogate.h"
 
 #include <math.h>
@@ -49,16 +50,27 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err)
 {
     memset(f, 0, sizeof *f);
-    double current;
-    int st = felds_magnet_source(cfg, &f->magnet, &current, err);
-    if (st != FELDS_OK)
-        return st;
-    f->has_magnet = current != 0.0;
+    int st;
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE) {
+        char path[FELDS_PATH_MAX];
+        if (felds_config_path(cfg, cfg->magnet.table.file, path, sizeof path) != FELDS_OK)
+            return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
+        if ((st = felds_force_table_read_csv(&f->table, path, err)) != FELDS_OK)
+            return st;
+        f->table.scale = cfg->magnet.table.scale;
+        f->has_table = f->has_magnet = 1;
+    } else {
+        double current;
+        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
+            return st;
+        f->has_magnet = current != 0.0;
+    }
     if (cfg->probe.model == FELDS_PROBE_DIPOLE) {
         f->probe.dipole = 1;
         f->probe.aligned = 1;
         f->probe.moment[2] = cfg->probe.moment;
     } else if ((st = felds_probe_sphere(cfg, &f->probe.sphere, err)) != FELDS_OK) {
+        felds_flight_free(f);
         return st;
     }
     f->probe.model = FELDS_FORCE_MULTIPOLE;
@@ -68,8 +80,10 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     f->face_radius =
         isnan(cfg->magnet.face_radius) ? cfg->magnet.coil.r_outer : cfg->magnet.face_radius;
     double speed;
-    if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK)
+    if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK) {
+        felds_flight_free(f);
         return st;
+    }
     double psi = cfg->gun.misalignment;
     f->position[2] = cfg->gun.distance + f->radius;
     f->velocity[0] = speed * sin(psi);
@@ -93,11 +107,20 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     return FELDS_OK;
 }
 
+void felds_flight_free(struct felds_flight *f)
+{
+    if (f->has_table)
+        felds_force_table_free(&f->table);
+    f->has_table = 0;
+}
+
 int felds_flight_force(const struct felds_flight *f, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
-    if (f->has_magnet) {
+    if (f->has_table) {
+        felds_force_table_eval(&f->table, p, out->magnetic);
+    } else if (f->has_magnet) {
         /* trial stages may peek a hair past the contact plane: take the force there from
          * 0.1 mm above it, where the expansion still converges */
         double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
@@ -205,7 +228,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     struct felds_flight fast = *f;
     struct felds_surrogate *sur = NULL;
     double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
-    if (f->has_magnet && f->magnet.kind == FELDS_SOURCE_COIL && !f->magnet.surrogate &&
+    if (f->has_magnet && !f->has_table && f->magnet.kind == FELDS_SOURCE_COIL &&
+        !f->magnet.surrogate &&
         (f->velocity[0] != 0 || f->velocity[1] != 0 || f->position[0] != 0 ||
          f->position[1] != 0)) {
         double h = 0.5 * f->magnet.length, top = f->position[2] + f->radius - f->magnet.centre[2];

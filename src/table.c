@@ -203,6 +203,10 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
     f[0] = f[1] = f[2] = 0.0;
     double rho = hypot(p[0], p[1]);
     double x = t->axisymmetric ? rho : p[0], z = p[2];
+    /* between the first row and the face (where a table cannot start: the sphere would touch
+     * the winding) the first row holds; everywhere else outside, the force is 0 */
+    if (z < t->z0 && z >= 0.0)
+        z = t->z0;
     if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
         return;
     double gx = (x - t->x0) / (t->x1 - t->x0) * (t->nx - 1);

@@ -217,6 +217,15 @@ expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
 grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
 expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
 
+# a flight through a force table beside its experiment file
+mkdir -p "$tmp/tab"
+expect 0 '' -- "$felds" table make --z-range 25.5mm:175.5mm --x-range 0:50mm --step 2.5mm --out "$tmp/tab/forces.csv" --quiet
+expect 0 'file: "forces.csv"' -- "$felds" config show --set magnet.model=table --set magnet.table.file=forces.csv --set magnet.face_radius=35mm
+cp "$tmp/out" "$tmp/tab/exp.yaml"
+expect 0 '' -- "$felds" fly "$tmp/tab/exp.yaml" --json
+json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.004'
+expect 2 'magnet.table.file: required' -- "$felds" fly --set magnet.model=table --set magnet.face_radius=35mm
+
 # --- sweeps and Monte Carlo ---
 expect 0 '' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --vary gun.speed=0.1:0.3:2 --out "$tmp/sweep.csv" --json
 json_true '.flights == 4 and .outcomes.docked == 4'

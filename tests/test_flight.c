@@ -1,15 +1,20 @@
 /* The flight against closed forms and independent integrals: a friction stall, pure drag,
  * the work–energy theorem with the exact axial force, the launcher's speed, and each
  * outcome in a constructed case. */
+#define _POSIX_C_SOURCE 200809L
 #include "felds_test.h"
 
 #include "felds/constants.h"
 #include "felds/flight.h"
 #include "felds/launcher.h"
+#include "felds/table.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static struct felds_config cfg;
 
@@ -43,8 +48,8 @@ static struct felds_flight_result fly(const struct felds_flight *f)
 static void test_friction_stall(void **state)
 {
     (void)state;
-    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0",
-                          "gun.speed=0.2", "tether.friction=0.05", NULL};
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0", "gun.speed=0.2",
+                          "tether.friction=0.05", NULL};
     struct felds_flight f = setup(sets);
     struct felds_flight_result r = fly(&f);
     assert_int_equal(r.outcome, FELDS_STALL);
@@ -127,12 +132,57 @@ static void test_outcomes(void **state)
     assert_string_equal(felds_outcome_name(FELDS_TAUT), "taut");
 }
 
+/* magnet.model: table, the file next to the experiment: the flight through the exact force
+ * sampled on a grid docks at the speed of the direct flight (the force beyond the table's
+ * reach, which the table takes as 0, does a negligible work). */
+static void test_table_flight(void **state)
+{
+    (void)state;
+    const char *sets[] = {"environment.air_density=0", NULL};
+    struct felds_flight direct = setup(sets);
+    struct felds_flight_result a = fly(&direct);
+    struct felds_force_table t;
+    struct felds_error err;
+    felds_error_clear(&err);
+    double r = direct.radius;
+    assert_int_equal(felds_force_table_make(&t, &direct.magnet, 1, &direct.probe.sphere,
+                                            FELDS_FORCE_MULTIPOLE, 1e-10, 0, 0.05, 51, r + 0.0005,
+                                            r + 0.1505, 151, 0, NULL, NULL, &err),
+                     FELDS_OK);
+    char dir[] = "/tmp/felds-flight-XXXXXX", path[128];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    assert_int_equal(felds_force_table_write_csv(&t, path, &err), FELDS_OK);
+    felds_force_table_free(&t);
+    /* the built-in experiment, as if read from exp.yaml beside the table */
+    const char *text = felds_config_builtin_yaml();
+    struct felds_config c;
+    snprintf(path, sizeof path, "%s/exp.yaml", dir);
+    assert_int_equal(felds_config_load_string(&c, text, strlen(text), path, &err), FELDS_OK);
+    assert_int_equal(felds_config_set(&c, "magnet.model=table", &err), FELDS_OK);
+    assert_int_equal(felds_config_set(&c, "magnet.table.file=forces.csv", &err), FELDS_OK);
+    assert_int_equal(felds_config_set(&c, "magnet.face_radius=35mm", &err), FELDS_OK);
+    assert_int_equal(felds_config_set(&c, "environment.air_density=0", &err), FELDS_OK);
+    assert_int_equal(felds_config_finish(&c, &err), FELDS_OK);
+    struct felds_flight f;
+    if (felds_flight_setup(&c, &f, &err) != FELDS_OK)
+        fail_msg("%s", err.message);
+    assert_true(f.has_table);
+    struct felds_flight_result b = fly(&f);
+    felds_flight_free(&f);
+    assert_int_equal(b.outcome, FELDS_DOCKED);
+    assert_rel(b.impact_speed, a.impact_speed, 1e-3);
+    char cmd[160];
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_friction_stall), cmocka_unit_test(test_drag_only),
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
-        cmocka_unit_test(test_outcomes),
+        cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_table_flight),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -160,8 +160,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_spring_of_3_4_4),     cmocka_unit_test(test_energy_balance),
         cmocka_unit_test(test_thesis_compressions), cmocka_unit_test(test_drop_test_round_trip),
-        cmocka_unit_test(test_impact_conservation),
-        cmocka_unit_test(test_brinell_contact),
+        cmocka_unit_test(test_impact_conservation), cmocka_unit_test(test_brinell_contact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

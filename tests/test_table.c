@@ -98,9 +98,13 @@ static void test_interpolation(void **state)
     assert_abs(left, right, 1e-4 * fabs(left) + 1e-9);
     /* outside: zero; the scale multiplies */
     double unscaled = c[2], o[3];
-    const double out[3] = {0, 0, 0.5};
+    const double out[3] = {0, 0, 0.5}, below[3] = {0.01, 0, 0.02}, first[3] = {0.01, 0, 0.04};
     felds_force_table_eval(&t, out, o);
     assert_abs(o[0] + o[1] + o[2], 0, 0);
+    double b[3], f0[3]; /* between the face and the first row (z0 = 40 mm) the row holds */
+    felds_force_table_eval(&t, below, b);
+    felds_force_table_eval(&t, first, f0);
+    assert_rel(b[2], f0[2], 1e-15);
     t.scale = 1.33;
     felds_force_table_eval(&t, pc, r);
     assert_rel(r[2], 1.33 * unscaled, 1e-15);

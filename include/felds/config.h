@@ -22,6 +22,7 @@
 #define FELDS_MAX_CAMERAS 8
 #define FELDS_CONFIG_MAX_FIELDS 64 /* scalar keys outside the named collections */
 #define FELDS_ENTRY_MAX_FIELDS 8   /* keys of one drop or camera */
+#define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
 
 enum felds_magnet_model {
     FELDS_MAGNET_UNSET = 0,
@@ -57,16 +58,20 @@ struct felds_magnet {
     struct felds_coil_geometry coil;
     struct felds_supply supply;
     double face_radius; /* m, the pole face's radius; NaN = the coil's outer radius */
+    struct {
+        char file[FELDS_CONFIG_PATH_MAX]; /* magnet.model: table; relative to the experiment */
+        double scale;                     /* multiplies the table's forces */
+    } table;
 };
 
 struct felds_probe {
     enum felds_probe_model model;
-    double radius;     /* m */
-    double shell;      /* m, shell thickness; 0 = solid sphere */
-    double mass;       /* kg */
-    double mu_r;       /* relative permeability of the iron */
-    double moment;     /* A m^2, dipole probes only; NaN otherwise */
-    double saturation; /* T, saturation polarisation of the iron */
+    double radius;           /* m */
+    double shell;            /* m, shell thickness; 0 = solid sphere */
+    double mass;             /* kg */
+    double mu_r;             /* relative permeability of the iron */
+    double moment;           /* A m^2, dipole probes only; NaN otherwise */
+    double saturation;       /* T, saturation polarisation of the iron */
     double drag_coefficient; /* C_d of the quadratic air drag (thesis eq. 5.1: 0.5) */
 };
 
@@ -76,13 +81,13 @@ struct felds_spring {
 };
 
 struct felds_gun {
-    double distance;     /* m, from the magnet face to the probe's surface at launch */
-    double compression;  /* m */
-    double misalignment; /* rad */
-    double speed;        /* m/s at launch; NaN = from the spring and gun.compression */
+    double distance;               /* m, from the magnet face to the probe's surface at launch */
+    double compression;            /* m */
+    double misalignment;           /* rad */
+    double speed;                  /* m/s at launch; NaN = from the spring and gun.compression */
     double lateral_velocity_ratio; /* lateral / axial launch velocity (Table 2.2) */
-    double ring_mass;    /* kg, the ring the spring pushes */
-    double friction;     /* N, guide friction over the stroke */
+    double ring_mass;              /* kg, the ring the spring pushes */
+    double friction;               /* N, guide friction over the stroke */
     struct felds_spring spring;
 };
 
@@ -189,6 +194,10 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err);
 /* Writes cfg as YAML that felds_config_load_string reads back to the same values.
  * *out is allocated with malloc and owned by the caller. */
 int felds_config_to_yaml(const struct felds_config *cfg, char **out, struct felds_error *err);
+
+/* A path from the experiment (magnet.table.file) resolved against the experiment file's
+ * directory, into out of size n. FELDS_ERR_INVALID if it does not fit. */
+int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n);
 
 /* The drop called name, or NULL. The pointer points into cfg. */
 const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg, const char *name);

@@ -22,8 +22,8 @@ void felds_loop_field_cyl(double a, double current, double rho, double z, double
 /* The same for n points at once (rho[i], z[i]) -> (b_rho[i], b_z[i]): the points go through
  * Bulirsch's iteration side by side, four at a time, which vector units run in parallel.
  * The results equal felds_loop_field_cyl's to rounding. */
-void felds_loop_field_cyl_batch(double a, double current, int n, const double *rho,
-                                const double *z, double *b_rho, double *b_z);
+void felds_loop_field_cyl_batch(double a, double current, int n, const double *rho, const double *z,
+                                double *b_rho, double *b_z);
 
 /* The loop's vector potential A_phi (T m) at (rho, z); 0 on the wire. */
 double felds_loop_vector_potential(double a, double current, double rho, double z);

@@ -10,6 +10,7 @@
 #include "felds/field.h"
 #include "felds/probe.h"
 #include "felds/status.h"
+#include "felds/table.h"
 
 enum felds_outcome {
     FELDS_DOCKED,  /* stays in the magnetic well after contact */
@@ -27,6 +28,8 @@ const char *felds_outcome_name(enum felds_outcome o);
 struct felds_flight {
     struct felds_source magnet; /* no field when the current is 0 */
     int has_magnet;
+    struct felds_force_table table; /* magnet.model: table: the forces come from here */
+    int has_table;
     struct felds_probe_spec probe;
     double mass, radius; /* kg, m */
     double face_radius;  /* m */
@@ -45,6 +48,9 @@ struct felds_flight {
  * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. */
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err);
+
+/* Releases the force table a setup may have loaded (the struct is plain data otherwise). */
+void felds_flight_free(struct felds_flight *f);
 
 struct felds_flight_result {
     enum felds_outcome outcome;

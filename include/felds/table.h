@@ -3,8 +3,10 @@
  *
  * The grid is x (lateral; for an axisymmetric table the distance from the axis) by z (along
  * the axis, the pole face at z = 0). Interpolation is bicubic (cubic Hermite with
- * finite-difference slopes in each direction: C1). Outside the table's rectangle the force
- * is 0, never extrapolated. A table owns its arrays: release it with felds_force_table_free.
+ * finite-difference slopes in each direction: C1). Between the pole face (z = 0) and the
+ * table's first row the first row's force holds (a table cannot reach the face where the
+ * sphere would touch the winding); everywhere else outside the rectangle the force is 0,
+ * never extrapolated. A table owns its arrays: release it with felds_force_table_free.
  */
 #ifndef FELDS_TABLE_H
 #define FELDS_TABLE_H
