@@ -56,6 +56,9 @@ add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
   cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/cmd_fly.c cli/cmd_sweep.c)
 target_link_libraries(felds PRIVATE libfelds m)
+if(OpenMP_C_FOUND)
+  target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)
+endif()
 target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 set_target_properties(felds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
   INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")

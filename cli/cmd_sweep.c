@@ -6,10 +6,14 @@
 #include "progress.h"
 
 #include <math.h>
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 static int run_sweep(int argc, char **argv);
 static int run_montecarlo(int argc, char **argv);
@@ -24,19 +28,30 @@ static const char sweep_help[] =
 
 static const char montecarlo_help[] =
     "usage: felds montecarlo [FILE] --runs N [--seed S] --dist key=normal:MEAN:SD|uniform:LO:HI\n"
-    "                        ... [--out RUNS.csv] [--json]\n\n"
+    "                        ... [--threads N] [--checkpoint FILE] [--out RUNS.csv] [--json]\n\n"
     "The capture probability: N flights with the experiment values drawn from the given\n"
     "distributions (SI numbers). Run i draws its numbers from a generator seeded by (S, i)\n"
     "alone, so results do not depend on how the runs are split. The 95 % interval is\n"
     "Wilson's. JSON: {runs, docked, p_docked, ci95:[lo,hi], outcomes:{...}}; --out writes\n"
-    "one CSV row per run.\n";
+    "one CSV row per run.\n"
+    "  --threads N         OpenMP threads (default: all cores); the result does not change\n"
+    "  --checkpoint FILE   record the finished runs every 8; run the same command again to\n"
+    "                      resume after an interruption (Ctrl-C stops cleanly, exit 130)\n";
 
 const struct cli_command cli_sweep_command = {
     "sweep", run_sweep, "flights over a grid of experiment values", sweep_help};
 const struct cli_command cli_montecarlo_command = {
     "montecarlo", run_montecarlo, "capture probability by Monte Carlo", montecarlo_help};
 
-enum { OPT_VARY = OPT_FIRST_COMMAND_OPTION, OPT_RUNS, OPT_SEED, OPT_DIST, MAX_AXES = 8 };
+enum {
+    OPT_VARY = OPT_FIRST_COMMAND_OPTION,
+    OPT_RUNS,
+    OPT_SEED,
+    OPT_DIST,
+    OPT_THREADS,
+    OPT_CHECKPOINT,
+    MAX_AXES = 8
+};
 
 struct axis {
     char key[FELDS_ERROR_KEY_MAX];
@@ -74,8 +89,7 @@ static int parse_axis(const struct cli_command *cmd, const char *text, int dist,
 static int fly_with(const struct felds_config *base, const struct axis *axes, const double *v,
                     int n, struct felds_flight_result *r, struct felds_error *err)
 {
-    static struct felds_config cfg;
-    cfg = *base;
+    struct felds_config cfg = *base; /* each flight its own copy: threads may share base */
     for (int i = 0; i < n; i++) {
         char set[FELDS_ERROR_KEY_MAX + 40];
         snprintf(set, sizeof set, "%s=%.17g", axes[i].key, v[i]);
@@ -149,8 +163,9 @@ struct batch {
     const struct cli_command *cmd;
     const char *file;
     struct axis axes[MAX_AXES];
-    int naxes, runs;
+    int naxes, runs, threads;
     unsigned long long seed;
+    const char *checkpoint;
 };
 
 static int parse(int argc, char **argv, struct batch *b, int dist)
@@ -159,17 +174,24 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                                             {"runs", required_argument, NULL, OPT_RUNS},
                                             {"seed", required_argument, NULL, OPT_SEED},
                                             {"dist", required_argument, NULL, OPT_DIST},
+                                            {"threads", required_argument, NULL, OPT_THREADS},
+                                            {"checkpoint", required_argument, NULL, OPT_CHECKPOINT},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, b->cmd, &b->co, &c)) == CLI_OPTION) {
-        if ((c == OPT_VARY && dist) || ((c == OPT_DIST || c == OPT_RUNS || c == OPT_SEED) && !dist))
+        if ((c == OPT_VARY && dist) || (c != OPT_VARY && !dist))
             return cli_usage(b->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
                              b->cmd->name);
         if (c == OPT_RUNS) {
             if (cli_count("runs", optarg, &b->runs))
                 return 2;
+        } else if (c == OPT_THREADS) {
+            if (cli_count("threads", optarg, &b->threads))
+                return 2;
+        } else if (c == OPT_CHECKPOINT) {
+            b->checkpoint = optarg;
         } else if (c == OPT_SEED) {
             char *end;
             b->seed = strtoull(optarg, &end, 10);
@@ -275,6 +297,113 @@ static double uniform01(uint64_t *s)
     return ((mix(s) >> 11) + 0.5) / 9007199254740992.0; /* in (0, 1) */
 }
 
+/* ---- the Monte Carlo runs, in batches that threads share and checkpoints record ----------- */
+
+enum { BATCH = 8 }; /* runs between checkpoints */
+
+struct mc_run {
+    double v[MAX_AXES];
+    struct felds_flight_result r;
+    int status;
+};
+
+static volatile sig_atomic_t interrupted;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    interrupted = 1;
+}
+
+static void draw(const struct batch *b, int i, double *v)
+{
+    uint64_t state = b->seed * 0x100000001b3ULL ^ (uint64_t)i * 0x9e3779b97f4a7c15ULL;
+    for (int k = 0; k < b->naxes; k++) {
+        const struct axis *ax = &b->axes[k];
+        if (ax->normal) { /* Box–Muller */
+            double u1 = uniform01(&state), u2 = uniform01(&state);
+            v[k] = ax->a + ax->b * sqrt(-2.0 * log(u1)) * cos(2.0 * 3.14159265358979323846 * u2);
+        } else {
+            v[k] = ax->a + (ax->b - ax->a) * uniform01(&state);
+        }
+    }
+}
+
+/* What a checkpoint must match: the runs' definition (FNV-1a over the spec and the
+ * experiment as felds writes it). */
+static uint64_t run_signature(const struct batch *b, const struct felds_config *cfg)
+{
+    uint64_t h = 1469598103934665603ULL;
+    char *yaml = NULL, buf[512];
+    felds_config_to_yaml(cfg, &yaml, NULL);
+    for (int k = -1; k < b->naxes; k++) {
+        const char *text = buf;
+        if (k < 0)
+            snprintf(buf, sizeof buf, "%llu %d", b->seed, b->runs);
+        else
+            snprintf(buf, sizeof buf, "%s %d %.17g %.17g", b->axes[k].key, b->axes[k].normal,
+                     b->axes[k].a, b->axes[k].b);
+        for (const char *c = text; *c; c++)
+            h = (h ^ (unsigned char)*c) * 1099511628211ULL;
+    }
+    for (const char *c = yaml ? yaml : ""; *c; c++)
+        h = (h ^ (unsigned char)*c) * 1099511628211ULL;
+    free(yaml);
+    return h;
+}
+
+/* Reads the runs a checkpoint holds; returns how many (0 without one), or -1 (reported) if it
+ * belongs to other runs. */
+static int read_checkpoint(const char *path, uint64_t signature, const struct batch *b,
+                           struct mc_run *runs)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return 0;
+    unsigned long long sig;
+    int done = -1;
+    if (fscanf(f, "felds-montecarlo-checkpoint 1 %llx %d\n", &sig, &done) != 2 ||
+        sig != signature || done < 0 || done > b->runs) {
+        fclose(f);
+        cli_usage(b->cmd,
+                  "%s is the checkpoint of other runs (or damaged); remove it to start "
+                  "afresh",
+                  path);
+        return -1;
+    }
+    for (int i = 0; i < done; i++) {
+        struct mc_run *r = &runs[i];
+        int outcome, bounces;
+        if (fscanf(f, "%d %d %la %la %la %la %la", &outcome, &bounces, &r->r.t_contact,
+                   &r->r.impact_speed, &r->r.launch_speed, &r->r.max_lateral, &r->r.t_end) != 7 ||
+            outcome < 0 || outcome > FELDS_TIMEOUT) {
+            fclose(f);
+            cli_usage(b->cmd, "%s: damaged at run %d; remove it to start afresh", path, i);
+            return -1;
+        }
+        r->r.outcome = outcome;
+        r->r.bounces = bounces;
+        draw(b, i, r->v);
+    }
+    fclose(f);
+    return done;
+}
+
+static int write_checkpoint(const char *path, uint64_t signature, const struct mc_run *runs,
+                            int done, struct felds_error *err)
+{
+    struct felds_outfile of;
+    int st = felds_outfile_open(&of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    fprintf(of.fp, "felds-montecarlo-checkpoint 1 %llx %d\n", (unsigned long long)signature, done);
+    for (int i = 0; i < done; i++) /* hexadecimal floats: exact on reading back */
+        fprintf(of.fp, "%d %d %a %a %a %a %a\n", (int)runs[i].r.outcome, runs[i].r.bounces,
+                runs[i].r.t_contact, runs[i].r.impact_speed, runs[i].r.launch_speed,
+                runs[i].r.max_lateral, runs[i].r.t_end);
+    return felds_outfile_commit(&of, err);
+}
+
 static int run_montecarlo(int argc, char **argv)
 {
     static struct batch b;
@@ -286,42 +415,79 @@ static int run_montecarlo(int argc, char **argv)
     static struct felds_config cfg;
     if ((code = cli_load_experiment(b.file, &b.co, &cfg)) != 0)
         return code;
+    struct mc_run *runs = calloc((size_t)b.runs, sizeof *runs);
+    if (!runs)
+        return cli_usage(NULL, "out of memory for %d runs", b.runs);
+    uint64_t signature = run_signature(&b, &cfg);
+    int done = b.checkpoint ? read_checkpoint(b.checkpoint, signature, &b, runs) : 0;
+    if (done < 0) {
+        free(runs);
+        return 2;
+    }
+#ifdef _OPENMP
+    if (b.threads > 0)
+        omp_set_num_threads(b.threads);
+#endif
+    interrupted = 0;
+    struct sigaction sa = {0}, old;
+    sa.sa_handler = on_sigint;
+    sigaction(SIGINT, &sa, &old);
     struct felds_error err;
     felds_error_clear(&err);
-    struct output out = {0};
-    if (b.co.out_dir && open_output(&out, b.co.out_dir, b.axes, b.naxes, &err) != FELDS_OK)
-        return cli_report(&err);
-    int count[FELDS_TIMEOUT + 1] = {0};
     struct progress pg;
     progress_start(&pg, "montecarlo", b.co.quiet || b.co.json);
-    for (int i = 0; i < b.runs; i++) {
-        uint64_t state = b.seed * 0x100000001b3ULL ^ (uint64_t)i * 0x9e3779b97f4a7c15ULL;
-        double v[MAX_AXES];
-        for (int k = 0; k < b.naxes; k++) {
-            const struct axis *ax = &b.axes[k];
-            if (ax->normal) { /* Box–Muller */
-                double u1 = uniform01(&state), u2 = uniform01(&state);
-                v[k] =
-                    ax->a + ax->b * sqrt(-2.0 * log(u1)) * cos(2.0 * 3.14159265358979323846 * u2);
-            } else {
-                v[k] = ax->a + (ax->b - ax->a) * uniform01(&state);
+    int failed = -1;
+    while (done < b.runs && failed < 0 && !interrupted) {
+        int end = done + BATCH < b.runs ? done + BATCH : b.runs;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic)
+#endif
+        for (int i = done; i < end; i++) {
+            struct felds_error e = {0};
+            draw(&b, i, runs[i].v);
+            runs[i].status = fly_with(&cfg, b.axes, runs[i].v, b.naxes, &runs[i].r, &e);
+#ifdef _OPENMP
+#pragma omp critical
+#endif
+            if (runs[i].status != FELDS_OK && (failed < 0 || i < failed)) {
+                failed = i;
+                err = e;
             }
         }
-        struct felds_flight_result r;
-        if (fly_with(&cfg, b.axes, v, b.naxes, &r, &err) != FELDS_OK) {
-            if (out.open)
-                felds_outfile_abort(&out.of);
-            progress_finish(&pg);
-            char where[64];
-            snprintf(where, sizeof where, "run %d", i);
-            felds_error_locate(&err, NULL, 0, where);
-            return cli_report(&err);
-        }
-        count[r.outcome]++;
-        row(&out, v, b.naxes, &r);
-        progress_update(&pg, (double)(i + 1) / b.runs);
+        if (failed < 0)
+            done = end;
+        if (b.checkpoint && failed < 0 &&
+            write_checkpoint(b.checkpoint, signature, runs, done, &err) != FELDS_OK)
+            failed = done;
+        progress_update(&pg, (double)done / b.runs);
     }
     progress_finish(&pg);
+    sigaction(SIGINT, &old, NULL);
+    if (failed >= 0) {
+        char where[64];
+        snprintf(where, sizeof where, "run %d", failed);
+        if (!err.key[0])
+            felds_error_locate(&err, NULL, 0, where);
+        free(runs);
+        return cli_report(&err);
+    }
+    if (interrupted) {
+        fprintf(stderr, "felds: interrupted after %d of %d runs%s\n", done, b.runs,
+                b.checkpoint ? "; the same command resumes from the checkpoint" : "");
+        free(runs);
+        return 130;
+    }
+    int count[FELDS_TIMEOUT + 1] = {0};
+    struct output out = {0};
+    if (b.co.out_dir && open_output(&out, b.co.out_dir, b.axes, b.naxes, &err) != FELDS_OK) {
+        free(runs);
+        return cli_report(&err);
+    }
+    for (int i = 0; i < b.runs; i++) {
+        count[runs[i].r.outcome]++;
+        row(&out, runs[i].v, b.naxes, &runs[i].r);
+    }
+    free(runs);
     if (out.open && felds_outfile_commit(&out.of, &err) != FELDS_OK)
         return cli_report(&err);
     double n = b.runs, p = count[FELDS_DOCKED] / n, z = 1.959963984540054, z2 = z * z;

@@ -236,6 +236,17 @@ expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0
 cp "$tmp/out" "$tmp/mc1.json"
 expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
 if cmp -s "$tmp/out" "$tmp/mc1.json"; then ok; else ko "Monte Carlo is not reproducible"; fi
+# any thread count, and an interrupted run resumed from its checkpoint, give the same answer
+mc="--runs 300 --seed 9 --dist gun.speed=uniform:0.05:0.3 --json"
+expect 0 '' -- "$felds" montecarlo $mc --threads 1
+cp "$tmp/out" "$tmp/mc-one.json"
+expect 0 '' -- "$felds" montecarlo $mc --threads 2
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "Monte Carlo depends on the thread count"; fi
+timeout -s INT 0.3 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&1
+timeout -s KILL 0.5 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&1
+expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck"
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a resumed Monte Carlo differs"; fi
+expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
 expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
 expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
 expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
