@@ -320,6 +320,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->energy_error = out->bounces == 0 && scale > 0 ? fabs(ke - ke0 - y[6]) / scale : NAN;
     out->t_end = t;
     out->max_lateral = run.max_lateral;
+    memcpy(out->position, y, sizeof out->position);
+    memcpy(out->velocity, y + 3, sizeof out->velocity);
     felds_surrogate_free(sur);
     return FELDS_OK;
 }

@@ -54,6 +54,9 @@ static void test_friction_stall(void **state)
     struct felds_flight_result r = fly(&f);
     assert_int_equal(r.outcome, FELDS_STALL);
     assert_rel(r.t_end, 0.150 * 0.2 / 0.05, 1e-9); /* m v0 / F */
+    /* it stops m v0^2 / (2 F) short of its start, at rest */
+    assert_abs(r.position[2], f.position[2] - 0.150 * 0.04 / (2 * 0.05), 1e-11);
+    assert_abs(r.velocity[2], 0, 1e-10);
     assert_abs(r.energy_error, 0, 1e-9);
 }
 
@@ -96,6 +99,12 @@ static void test_work_energy(void **state)
     work = -work; /* the force points along -z, the motion too */
     assert_rel(r.impact_speed, sqrt(0.25 * 0.25 + 2 * work / f.mass), 1e-8);
     assert_true(r.outcome == FELDS_DOCKED);
+    /* a contact that keeps nothing ends the flight there: the integrated work then balances
+     * the kinetic energy to the integrator's accuracy */
+    f.restitution = 0;
+    struct felds_flight_result once = fly(&f);
+    assert_int_equal(once.bounces, 0);
+    assert_true(once.energy_error <= 1e-9);
 }
 
 /* the launcher's energy balance sets the launch speed when gun.compression is given */

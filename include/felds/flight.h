@@ -63,6 +63,7 @@ struct felds_flight_result {
     double energy_error; /* |change of kinetic energy - work of all forces| / scale */
     int bounces;
     long steps;
+    double position[3], velocity[3]; /* the state at t_end */
 };
 
 /* Called with each accepted step's dense output (t, state (x, y, z, vx, vy, vz) by
