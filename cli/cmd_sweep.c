@@ -14,9 +14,14 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#ifdef FELDS_HAVE_MPI
+#include <mpi.h>
+#endif
 
 static int run_sweep(int argc, char **argv);
 static int run_montecarlo(int argc, char **argv);
+struct processes;
+static int montecarlo(int argc, char **argv, struct processes *procs);
 
 static const char sweep_help[] =
     "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv] [--json]\n\n"
@@ -36,7 +41,9 @@ static const char montecarlo_help[] =
     "one CSV row per run.\n"
     "  --threads N         OpenMP threads (default: all cores); the result does not change\n"
     "  --checkpoint FILE   record the finished runs every 8; run the same command again to\n"
-    "                      resume after an interruption (Ctrl-C stops cleanly, exit 130)\n";
+    "                      resume after an interruption (Ctrl-C stops cleanly, exit 130)\n"
+    "Under mpirun -np P the runs are shared among the processes (run i to process i mod P)\n"
+    "and process 0 reports; the answer is the same as with one process.\n";
 
 const struct cli_command cli_sweep_command = {
     "sweep", run_sweep, "flights over a grid of experiment values", sweep_help};
@@ -404,7 +411,87 @@ static int write_checkpoint(const char *path, uint64_t signature, const struct m
     return felds_outfile_commit(&of, err);
 }
 
+/* Under mpirun the runs are dealt out by index (run i to process i mod P) and gathered on
+ * process 0, which alone prints; outside it, P = 1. */
+struct processes {
+    int rank, size, started;
+};
+
+static void processes_begin(struct processes *p)
+{
+    p->rank = 0, p->size = 1, p->started = 0;
+#ifdef FELDS_HAVE_MPI
+    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
+    if (!n)
+        n = getenv("PMI_SIZE");
+    if (n && atoi(n) > 1) {
+        MPI_Init(NULL, NULL);
+        MPI_Comm_rank(MPI_COMM_WORLD, &p->rank);
+        MPI_Comm_size(MPI_COMM_WORLD, &p->size);
+        p->started = 1;
+    }
+#endif
+}
+
+static int processes_end(struct processes *p, int code)
+{
+#ifdef FELDS_HAVE_MPI
+    if (p->started)
+        MPI_Finalize();
+#endif
+    (void)p;
+    return code;
+}
+
+/* Sums the runs' results onto process 0 (each run was computed by one process, the others
+ * hold zeros) and the failure flags everywhere: 1 if any process failed, -1 when out of
+ * memory for the exchange. */
+static int gather(struct processes *p, const struct batch *b, struct mc_run *runs, int failed)
+{
+#ifdef FELDS_HAVE_MPI
+    if (p->started) {
+        const int n = b->runs;
+        enum { W = 7 };
+        double *mine = calloc((size_t)n * W, sizeof *mine), *all = calloc((size_t)n * W, sizeof *all);
+        for (int i = p->rank; mine && i < n; i += p->size) {
+            const struct felds_flight_result *r = &runs[i].r;
+            double row[W] = {r->outcome, r->bounces, r->t_contact, r->impact_speed,
+                             r->launch_speed, r->max_lateral, r->t_end};
+            memcpy(mine + (size_t)i * W, row, sizeof row);
+        }
+        int have = mine && all, everyone = 0;
+        MPI_Allreduce(&have, &everyone, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+        if (everyone)
+            MPI_Reduce(mine, all, n * W, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
+        for (int i = 0; p->rank == 0 && everyone && i < n; i++) {
+            const double *row = all + (size_t)i * W;
+            runs[i].r.outcome = (enum felds_outcome)row[0];
+            runs[i].r.bounces = (int)row[1];
+            runs[i].r.t_contact = row[2], runs[i].r.impact_speed = row[3];
+            runs[i].r.launch_speed = row[4], runs[i].r.max_lateral = row[5];
+            runs[i].r.t_end = row[6];
+            draw(b, i, runs[i].v); /* the draw is a function of seed and index alone */
+        }
+        free(mine);
+        free(all);
+        int any = failed;
+        MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        return everyone ? any : -1;
+    }
+#endif
+    (void)p, (void)b, (void)runs;
+    return failed;
+}
+
 static int run_montecarlo(int argc, char **argv)
+{
+    struct processes procs;
+    processes_begin(&procs);
+    int code = montecarlo(argc, argv, &procs);
+    return processes_end(&procs, code);
+}
+
+static int montecarlo(int argc, char **argv, struct processes *procs)
 {
     static struct batch b;
     memset(&b, 0, sizeof b);
@@ -415,6 +502,8 @@ static int run_montecarlo(int argc, char **argv)
     static struct felds_config cfg;
     if ((code = cli_load_experiment(b.file, &b.co, &cfg)) != 0)
         return code;
+    if (procs->size > 1 && b.checkpoint)
+        return cli_usage(b.cmd, "--checkpoint goes with one process (no mpirun) for now");
     struct mc_run *runs = calloc((size_t)b.runs, sizeof *runs);
     if (!runs)
         return cli_usage(NULL, "out of memory for %d runs", b.runs);
@@ -443,6 +532,8 @@ static int run_montecarlo(int argc, char **argv)
 #pragma omp parallel for schedule(dynamic)
 #endif
         for (int i = done; i < end; i++) {
+            if (i % procs->size != procs->rank)
+                continue; /* another process's run */
             struct felds_error e = {0};
             draw(&b, i, runs[i].v);
             runs[i].status = fly_with(&cfg, b.axes, runs[i].v, b.naxes, &runs[i].r, &e);
@@ -463,6 +554,15 @@ static int run_montecarlo(int argc, char **argv)
     }
     progress_finish(&pg);
     sigaction(SIGINT, &old, NULL);
+    int anyone_failed = gather(procs, &b, runs, failed >= 0);
+    if (anyone_failed < 0) {
+        free(runs);
+        return cli_usage(NULL, "out of memory gathering %d runs", b.runs);
+    }
+    if (anyone_failed && failed < 0) {
+        free(runs);
+        return 1; /* another process reported its failure */
+    }
     if (failed >= 0) {
         char where[64];
         snprintf(where, sizeof where, "run %d", failed);
@@ -476,6 +576,10 @@ static int run_montecarlo(int argc, char **argv)
                 b.checkpoint ? "; the same command resumes from the checkpoint" : "");
         free(runs);
         return 130;
+    }
+    if (procs->rank != 0) { /* process 0 reports for all */
+        free(runs);
+        return 0;
     }
     int count[FELDS_TIMEOUT + 1] = {0};
     struct output out = {0};

@@ -4,6 +4,17 @@
 #include <stdio.h>
 #include <string.h>
 
+#ifdef _OPENMP
+#define HAVE_OPENMP "yes"
+#else
+#define HAVE_OPENMP "no"
+#endif
+#ifdef FELDS_HAVE_MPI
+#define HAVE_MPI "yes"
+#else
+#define HAVE_MPI "no"
+#endif
+
 static const struct cli_command *const commands[] = {
     &cli_demo_command,       &cli_config_command, &cli_coil_command,   &cli_field_command,
     &cli_force_command,      &cli_reach_command,  &cli_fly_command,    &cli_sweep_command,
@@ -60,6 +71,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(name, "--version") == 0) {
         printf("felds %s\n", felds_version());
+        printf("parallel: OpenMP %s, MPI %s\n", HAVE_OPENMP, HAVE_MPI);
         return 0;
     }
     if (strcmp(name, "help") == 0)

@@ -5,7 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake ninja-build pkg-config libgsl-dev libyaml-dev
-          libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core jq)
+          libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core jq
+          libopenmpi-dev openmpi-bin)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -11,7 +11,7 @@ cmake --build build
 ctest --test-dir build --output-on-failure -j "$jobs"
 
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFELDS_WERROR=ON \
-      -DFELDS_SANITIZE=ON >/dev/null
+      -DFELDS_SANITIZE=ON -DFELDS_MPI=OFF >/dev/null
 cmake --build build-sanitize
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
   LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp":print_suppressions=0 \

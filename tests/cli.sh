@@ -35,6 +35,7 @@ json_true() {
 
 # --- usage, help, version ---
 expect 0 '^felds [0-9]+\.[0-9]+\.[0-9]+$' -- "$felds" --version
+expect 0 '^parallel: OpenMP (yes|no), MPI (yes|no)$' -- "$felds" --version
 expect 2 'usage: felds' -- "$felds"
 expect 2 "unknown command 'bogus'" -- "$felds" bogus
 expect 0 'demo' -- "$felds" --help
@@ -246,6 +247,20 @@ timeout -s INT 0.3 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&
 timeout -s KILL 0.5 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&1
 expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck"
 if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a resumed Monte Carlo differs"; fi
+# under mpirun the runs are shared among processes and the answer does not change
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+if ! "$felds" --version | grep -q 'MPI yes'; then
+  echo "skip: felds built without MPI"
+elif ! mpirun -np 2 true >/dev/null 2>&1; then
+  echo "skip: mpirun cannot start processes here"
+else
+  expect 0 '' -- mpirun -np 3 "$felds" montecarlo $mc
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "Monte Carlo under mpirun differs"; fi
+  "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-serial" >/dev/null
+  expect 0 '' -- mpirun -np 2 "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-mpi"
+  if diff -r "$tmp/mc-serial" "$tmp/mc-mpi" >/dev/null; then ok; else ko "mpirun result files differ"; fi
+  expect 2 'one process' -- mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
+fi
 expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
 expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
 expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
