@@ -40,6 +40,7 @@ tether:
   length: 55 cm
   friction: 0 N                # fitted per drop in the analysis (thesis §5.2)
   lateral_friction: 0 N
+  viscous_friction: 0 N s/m
 
 sec:
   structure_mass: 410 g        # m1 of Fig. 3.1

@@ -96,6 +96,7 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     f->drag_coefficient = cfg->probe.drag_coefficient;
     f->axial_friction = cfg->tether.friction;
     f->lateral_friction = cfg->tether.lateral_friction;
+    f->viscous_friction = cfg->tether.viscous_friction;
     f->duration = cfg->environment.duration;
     f->escape_gap = 0.1;
     f->restitution = 0.5;
@@ -139,7 +140,7 @@ int felds_flight_force(const struct felds_flight *f, const double p[3], const do
     out->gravity[2] = f->mass * f->gravity;
     if (deploying) {
         if (v[2] != 0)
-            out->tether[2] = -copysign(f->axial_friction, v[2]);
+            out->tether[2] = -copysign(f->axial_friction + f->viscous_friction * fabs(v[2]), v[2]);
         double lat = hypot(v[0], v[1]);
         if (lat > 0)
             out->tether[0] = -f->lateral_friction * v[0] / lat,

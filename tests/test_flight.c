@@ -60,6 +60,22 @@ static void test_friction_stall(void **state)
     assert_abs(r.energy_error, 0, 1e-9);
 }
 
+/* m dv/dt = -(F0 + c v): v = (v0 + F0/c) exp(-t/tau) - F0/c with tau = m/c, so it stops at
+ * t = tau ln(1 + c v0/F0), after m v0/c - (F0/c) t */
+static void test_viscous_friction_stall(void **state)
+{
+    (void)state;
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0", "gun.speed=0.2",
+                          "tether.friction=0.05", "tether.viscous_friction=0.5", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    double m = 0.150, v0 = 0.2, F0 = 0.05, c = 0.5, t_stop = m / c * log(1 + c * v0 / F0);
+    assert_int_equal(r.outcome, FELDS_STALL);
+    assert_rel(r.t_end, t_stop, 1e-9);
+    assert_abs(r.position[2], f.position[2] - (m * v0 / c - F0 / c * t_stop), 1e-11);
+    assert_abs(r.energy_error, 0, 1e-9);
+}
+
 static void test_drag_only(void **state)
 {
     (void)state;
@@ -189,7 +205,8 @@ static void test_table_flight(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_friction_stall), cmocka_unit_test(test_drag_only),
+        cmocka_unit_test(test_friction_stall),
+        cmocka_unit_test(test_viscous_friction_stall), cmocka_unit_test(test_drag_only),
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
         cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_table_flight),
     };

@@ -95,6 +95,7 @@ struct felds_tether {
     double length;           /* m */
     double friction;         /* N, axial, against the motion while deploying */
     double lateral_friction; /* N */
+    double viscous_friction; /* N s/m: axial friction grows with the payout speed */
 };
 
 struct felds_sec_cells {

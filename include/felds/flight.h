@@ -37,6 +37,7 @@ struct felds_flight {
     double gravity; /* m/s^2 along +z */
     double air_density, drag_coefficient;
     double axial_friction, lateral_friction; /* N, while the tether deploys */
+    double viscous_friction;                 /* N s/m, added to the axial one per m/s */
     double anchor[3], tether_length;         /* the tether's fixed end */
     double restitution;                      /* of a bounce on the face */
     double duration;                         /* s */
