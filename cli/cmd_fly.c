@@ -49,7 +49,7 @@ static void sample(const void *dense, void *user)
         felds_ode_dense_eval(d, s->next, y);
         struct felds_flight_forces fo;
         double *row = s->row[s->n];
-        if (felds_flight_force(s->f, y, y + 3, &fo, NULL) != FELDS_OK)
+        if (felds_flight_force(s->f, s->next, y, y + 3, &fo, NULL) != FELDS_OK)
             memset(&fo, 0, sizeof fo);
         row[0] = s->next;
         for (int k = 0; k < 3; k++) {

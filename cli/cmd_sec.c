@@ -164,7 +164,7 @@ static int estimate_impact(struct felds_config *cfg, double compression, double 
     double at[3] = {0, 0, f.radius + 1e-3}, v[3] = {0, 0, 0};
     struct felds_flight_forces fo;
     if (st == FELDS_OK)
-        st = felds_flight_force(&f, at, v, &fo, err);
+        st = felds_flight_force(&f, 0.0, at, v, &fo, err);
     felds_flight_free(&f);
     if (st != FELDS_OK)
         return st;

@@ -46,6 +46,23 @@ static int launch_speed(const struct felds_config *cfg, double *speed, struct fe
     return felds_launch_speed(&l, cfg->gun.compression, speed, err);
 }
 
+/* The tether's friction against time since launch (the stalled drops, thesis Fig. 5.26). */
+static int read_friction(const struct felds_config *cfg, struct felds_flight *f,
+                         struct felds_error *err)
+{
+    char path[FELDS_PATH_MAX];
+    if (felds_config_path(cfg, cfg->tether.friction_table, path, sizeof path) != FELDS_OK)
+        return felds_error_set(err, FELDS_ERR_INVALID, "tether.friction_table: path too long");
+    int st = felds_series_read_csv(&f->friction_in_time, path, "t", "s", "friction", "N", err);
+    for (int i = 0; st == FELDS_OK && i < f->friction_in_time.n; i++)
+        if (f->friction_in_time.y[i] < 0) {
+            felds_error_set(err, FELDS_ERR_RANGE, "row %d: friction must be >= 0", i + 1);
+            felds_error_locate(err, path, 0, NULL);
+            st = FELDS_ERR_RANGE;
+        }
+    return st;
+}
+
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err)
 {
@@ -97,6 +114,10 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     f->axial_friction = cfg->tether.friction;
     f->lateral_friction = cfg->tether.lateral_friction;
     f->viscous_friction = cfg->tether.viscous_friction;
+    if (cfg->tether.friction_table[0] && (st = read_friction(cfg, f, err)) != FELDS_OK) {
+        felds_flight_free(f);
+        return st;
+    }
     f->duration = cfg->environment.duration;
     f->escape_gap = 0.1;
     f->restitution = 0.5;
@@ -113,9 +134,16 @@ void felds_flight_free(struct felds_flight *f)
     if (f->has_table)
         felds_force_table_free(&f->table);
     f->has_table = 0;
+    felds_series_free(&f->friction_in_time);
 }
 
-int felds_flight_force(const struct felds_flight *f, const double p[3], const double v[3],
+static double axial_friction(const struct felds_flight *f, double t)
+{
+    return f->friction_in_time.n > 0 ? felds_series_eval(&f->friction_in_time, t)
+                                     : f->axial_friction;
+}
+
+int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
@@ -140,7 +168,7 @@ int felds_flight_force(const struct felds_flight *f, const double p[3], const do
     out->gravity[2] = f->mass * f->gravity;
     if (deploying) {
         if (v[2] != 0)
-            out->tether[2] = -copysign(f->axial_friction + f->viscous_friction * fabs(v[2]), v[2]);
+            out->tether[2] = -copysign(axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
         double lat = hypot(v[0], v[1]);
         if (lat > 0)
             out->tether[0] = -f->lateral_friction * v[0] / lat,
@@ -165,11 +193,10 @@ struct flight_run {
 /* y = (x, y, z, vx, vy, vz, w), w the work done by all forces (for the energy check). */
 static int rhs(double t, const double *y, double *dy, void *p)
 {
-    (void)t;
     struct flight_run *r = p;
     const struct felds_flight *f = r->f;
     struct felds_flight_forces fo;
-    if (felds_flight_force(f, y, y + 3, &fo, r->err) != FELDS_OK) {
+    if (felds_flight_force(f, t, y, y + 3, &fo, r->err) != FELDS_OK) {
         r->failed = 1;
         return 1;
     }

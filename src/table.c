@@ -485,3 +485,92 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     free(m.v);
     return st;
 }
+
+/* ---- functions of one variable ------------------------------------------------------------ */
+
+static int header_columns(char *header, const char *const prefix[2], const char *const si[2],
+                          int col[2], double scale[2])
+{
+    col[0] = col[1] = -1;
+    int ncols = 0;
+    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
+         name = strtok_r(NULL, ",", &save), ncols++)
+        for (int k = 0; k < 2; k++)
+            if (col[k] < 0 && (scale[k] = column_unit(name, prefix[k], si[k])) > 0)
+                col[k] = ncols;
+    return col[0] >= 0 && col[1] >= 0;
+}
+
+int felds_series_read_csv(struct felds_series *s, const char *path, const char *x_name,
+                          const char *x_si, const char *y_name, const char *y_si,
+                          struct felds_error *err)
+{
+    memset(s, 0, sizeof *s);
+    FILE *f = open_input(path, err);
+    if (!f)
+        return FELDS_ERR_NOFILE;
+    char header[4096], prefix[2][64];
+    if (!fgets(header, sizeof header, f)) {
+        fclose(f);
+        return fail_file(err, path, FELDS_ERR_SYNTAX, "empty file");
+    }
+    header[strcspn(header, "\r\n")] = '\0';
+    snprintf(prefix[0], sizeof prefix[0], "%s_", x_name);
+    snprintf(prefix[1], sizeof prefix[1], "%s_", y_name);
+    const char *const prefixes[2] = {prefix[0], prefix[1]}, *const si[2] = {x_si, y_si};
+    int col[2];
+    double scale[2];
+    if (!header_columns(header, prefixes, si, col, scale)) {
+        fclose(f);
+        felds_error_set(err, FELDS_ERR_SYNTAX, "the header needs columns %s%s and %s%s (or "
+                        "other units of the same kind)", prefix[0], x_si, prefix[1], y_si);
+        felds_error_locate(err, path, 1, NULL);
+        return FELDS_ERR_SYNTAX;
+    }
+    struct numbers m;
+    int st = read_numbers(f, path, 1, &m, err);
+    if (st != FELDS_OK)
+        return st;
+    if (m.cols <= (col[0] > col[1] ? col[0] : col[1]))
+        st = fail_file(err, path, FELDS_ERR_SYNTAX, "rows have too few columns");
+    else if (!(s->x = malloc(sizeof *s->x * 2 * (size_t)m.rows)))
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (int r = 0; st == FELDS_OK && r < m.rows; r++) {
+        s->x[r] = m.v[(size_t)r * m.cols + col[0]] * scale[0];
+        s->x[m.rows + r] = m.v[(size_t)r * m.cols + col[1]] * scale[1];
+        if (r > 0 && !(s->x[r] > s->x[r - 1]))
+            st = fail_file(err, path, FELDS_ERR_SYNTAX, "the first column must increase");
+    }
+    free(m.v);
+    if (st != FELDS_OK) {
+        felds_series_free(s);
+        return st;
+    }
+    s->y = s->x + m.rows;
+    s->n = m.rows;
+    return FELDS_OK;
+}
+
+double felds_series_eval(const struct felds_series *s, double x)
+{
+    if (x <= s->x[0])
+        return s->y[0];
+    if (x >= s->x[s->n - 1])
+        return s->y[s->n - 1];
+    int lo = 0, hi = s->n - 1; /* bisection: x[lo] <= x < x[hi] */
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (s->x[mid] <= x)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    double w = (x - s->x[lo]) / (s->x[hi] - s->x[lo]);
+    return s->y[lo] + w * (s->y[hi] - s->y[lo]);
+}
+
+void felds_series_free(struct felds_series *s)
+{
+    free(s->x);
+    memset(s, 0, sizeof *s);
+}

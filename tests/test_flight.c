@@ -76,6 +76,31 @@ static void test_viscous_friction_stall(void **state)
     assert_abs(r.energy_error, 0, 1e-9);
 }
 
+/* A friction table rising as k t: m dv/dt = -k t, so it stops at t = sqrt(2 m v0 / k) after
+ * v0 t - k t^3 / (6 m) */
+static void test_friction_in_time_stall(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/felds-friction-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    FILE *csv = fdopen(fd, "w");
+    fputs("t_ms,friction_mN\n0,0\n10000,1000\n", csv); /* k = 0.1 N/s */
+    fclose(csv);
+    char set[300];
+    snprintf(set, sizeof set, "tether.friction_table=%s", path);
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0", "gun.speed=0.2",
+                          "tether.friction=5", set, NULL}; /* the table replaces 5 N */
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    felds_flight_free(&f);
+    remove(path);
+    double m = 0.150, v0 = 0.2, k = 0.1, t_stop = sqrt(2 * m * v0 / k);
+    assert_int_equal(r.outcome, FELDS_STALL);
+    assert_rel(r.t_end, t_stop, 1e-9);
+    assert_abs(r.position[2], f.position[2] - (v0 * t_stop - k * pow(t_stop, 3) / (6 * m)), 1e-11);
+}
+
 static void test_drag_only(void **state)
 {
     (void)state;
@@ -93,7 +118,7 @@ static double axial_force(double z, void *p)
     const struct felds_flight *f = p;
     double at[3] = {0, 0, z}, v[3] = {0, 0, 0};
     struct felds_flight_forces fo;
-    felds_flight_force(f, at, v, &fo, NULL);
+    felds_flight_force(f, 0.0, at, v, &fo, NULL);
     return fo.magnetic[2];
 }
 
@@ -206,7 +231,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_friction_stall),
-        cmocka_unit_test(test_viscous_friction_stall), cmocka_unit_test(test_drag_only),
+        cmocka_unit_test(test_viscous_friction_stall),
+        cmocka_unit_test(test_friction_in_time_stall), cmocka_unit_test(test_drag_only),
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
         cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_table_flight),
     };

@@ -96,6 +96,7 @@ struct felds_tether {
     double friction;         /* N, axial, against the motion while deploying */
     double lateral_friction; /* N */
     double viscous_friction; /* N s/m: axial friction grows with the payout speed */
+    char friction_table[FELDS_CONFIG_PATH_MAX]; /* t, friction: replaces friction; "" none */
 };
 
 struct felds_sec_cells {

@@ -38,6 +38,7 @@ struct felds_flight {
     double air_density, drag_coefficient;
     double axial_friction, lateral_friction; /* N, while the tether deploys */
     double viscous_friction;                 /* N s/m, added to the axial one per m/s */
+    struct felds_series friction_in_time;    /* replaces axial_friction when n > 0 */
     double anchor[3], tether_length;         /* the tether's fixed end */
     double restitution;                      /* of a bounce on the face */
     double duration;                         /* s */
@@ -50,7 +51,8 @@ struct felds_flight {
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err);
 
-/* Releases the force table a setup may have loaded (the struct is plain data otherwise). */
+/* Releases the force table and friction series a setup may have loaded (the struct is plain
+ * data otherwise). */
 void felds_flight_free(struct felds_flight *f);
 
 struct felds_flight_result {
@@ -79,7 +81,7 @@ struct felds_flight_forces {
     double magnetic[3], drag[3], gravity[3], tether[3], total[3];
 };
 
-int felds_flight_force(const struct felds_flight *f, const double p[3], const double v[3],
+int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err);
 
 #endif
