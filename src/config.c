@@ -95,6 +95,8 @@ static const struct field fields[] = {
     Q("tether.friction", tether.friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
     Q("tether.lateral_friction", tether.lateral_friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
     {"tether.friction_table", K_PATH, "", "", CF(tether.friction_table), 0, 0, NULL},
+    Q("tether.stiffness", tether.stiffness, "N/m", "N/m", F_POSITIVE, 0),
+    Q("tether.damping", tether.damping, "N s/m", "N s/m", F_NONNEG | F_DEFAULT, 0.0),
     Q("tether.viscous_friction", tether.viscous_friction, "N s/m", "N s/m", F_NONNEG | F_DEFAULT, 0.0),
     Q("sec.structure_mass", sec.structure_mass, "kg", "g", F_POSITIVE, 0),
     Q("sec.magnet_mass", sec.magnet_mass, "kg", "g", F_POSITIVE, 0),

@@ -108,6 +108,8 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     f->velocity[2] = -speed * cos(psi);
     memcpy(f->anchor, f->position, sizeof f->anchor);
     f->tether_length = cfg->tether.length;
+    f->tether_stiffness = isnan(cfg->tether.stiffness) ? 0.0 : cfg->tether.stiffness;
+    f->tether_damping = cfg->tether.damping;
     f->gravity = cfg->environment.gravity;
     f->air_density = cfg->environment.air_density;
     f->drag_coefficient = cfg->probe.drag_coefficient;
@@ -161,8 +163,9 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
                                            f->radius * f->radius * speed;
     double d[3] = {p[0] - f->anchor[0], p[1] - f->anchor[1], p[2] - f->anchor[2]};
     /* the tether pays out while the probe moves away from its anchor (at the anchor itself,
-     * whichever way it moves) */
-    int deploying = dot(d, v) > 0 || dot(d, d) < 1e-18;
+     * whichever way it moves) and until it has run out */
+    double reach = sqrt(dot(d, d));
+    int deploying = (dot(d, v) > 0 || reach < 1e-9) && reach < f->tether_length;
     for (int k = 0; k < 3; k++)
         out->drag[k] = -drag * v[k];
     out->gravity[2] = f->mass * f->gravity;
@@ -173,6 +176,14 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
         if (lat > 0)
             out->tether[0] = -f->lateral_friction * v[0] / lat,
             out->tether[1] = -f->lateral_friction * v[1] / lat;
+    }
+    if (reach > f->tether_length && f->tether_stiffness > 0) {
+        /* a stretched elastic tether pulls towards its anchor; a rope never pushes */
+        double rate = dot(d, v) / reach;
+        double tension = fmax(0.0, f->tether_stiffness * (reach - f->tether_length) +
+                                       f->tether_damping * rate);
+        for (int k = 0; k < 3; k++)
+            out->tether[k] -= tension * d[k] / reach;
     }
     for (int k = 0; k < 3; k++)
         out->total[k] = out->magnetic[k] + out->drag[k] + out->gravity[k] + out->tether[k];
@@ -278,7 +289,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     double ke0 = 0.5 * f->mass * dot(f->velocity, f->velocity), t = 0;
     out->launch_speed = sqrt(dot(f->velocity, f->velocity));
     run.max_lateral = hypot(y[0], y[1]);
-    int contacted = 0;
+    int contacted = 0, stretched = 0;
     for (;;) {
         /* before contact: touching, turning back (a stall), the tether; after a bounce:
          * touching again, the tether, getting away */
@@ -289,7 +300,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
                                       .direction = contacted ? dir_after : dir_before,
-                                      .nevents = 3,
+                                      .nevents = stretched && !contacted ? 2 : 3,
                                       .on_step = step};
         struct felds_ode_result r;
         int st = felds_ode_solve(rhs, 7, t, y, f->duration, &o, &run, &r, err);
@@ -304,9 +315,13 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
             break;
         }
         const felds_ode_event which = o.events[r.event];
-        if (which == ev_turn) {
-            out->outcome = FELDS_STALL;
+        if (which == ev_turn) { /* turned back by friction, or by the stretched tether */
+            out->outcome = stretched ? FELDS_TAUT : FELDS_STALL;
             break;
+        }
+        if (which == ev_taut && f->tether_stiffness > 0 && !contacted) {
+            stretched = 1; /* on to the tether's full stretch, where the probe turns back */
+            continue;
         }
         if (which == ev_taut) {
             out->outcome = FELDS_TAUT;

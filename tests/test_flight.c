@@ -101,6 +101,22 @@ static void test_friction_in_time_stall(void **state)
     assert_abs(r.position[2], f.position[2] - (v0 * t_stop - k * pow(t_stop, 3) / (6 * m)), 1e-11);
 }
 
+/* An elastic tether of stiffness k, no other force: the probe runs its length L at v0, then
+ * a quarter period of m, k later stops v0 sqrt(m/k) beyond it; energy is kept throughout */
+static void test_elastic_tether(void **state)
+{
+    (void)state;
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0", "gun.speed=0.2",
+                          "tether.length=0.2", "tether.stiffness=10", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    double m = 0.150, v0 = 0.2, k = 10, L = 0.2;
+    assert_int_equal(r.outcome, FELDS_TAUT);
+    assert_rel(r.t_end, L / v0 + 0.5 * FELDS_PI * sqrt(m / k), 1e-9);
+    assert_abs(f.position[2] - r.position[2], L + v0 * sqrt(m / k), 1e-10);
+    assert_abs(r.energy_error, 0, 1e-9);
+}
+
 static void test_drag_only(void **state)
 {
     (void)state;
@@ -232,7 +248,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_friction_stall),
         cmocka_unit_test(test_viscous_friction_stall),
-        cmocka_unit_test(test_friction_in_time_stall), cmocka_unit_test(test_drag_only),
+        cmocka_unit_test(test_friction_in_time_stall),
+        cmocka_unit_test(test_elastic_tether), cmocka_unit_test(test_drag_only),
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
         cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_table_flight),
     };

@@ -97,6 +97,7 @@ struct felds_tether {
     double lateral_friction; /* N */
     double viscous_friction; /* N s/m: axial friction grows with the payout speed */
     char friction_table[FELDS_CONFIG_PATH_MAX]; /* t, friction: replaces friction; "" none */
+    double stiffness, damping; /* N/m (NaN: it stops the probe dead), N s/m past its length */
 };
 
 struct felds_sec_cells {

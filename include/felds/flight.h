@@ -40,6 +40,7 @@ struct felds_flight {
     double viscous_friction;                 /* N s/m, added to the axial one per m/s */
     struct felds_series friction_in_time;    /* replaces axial_friction when n > 0 */
     double anchor[3], tether_length;         /* the tether's fixed end */
+    double tether_stiffness, tether_damping; /* past its length; stiffness 0: it stops dead */
     double restitution;                      /* of a bounce on the face */
     double duration;                         /* s */
     double escape_gap; /* m: a bounce that carries the probe this far escapes */
