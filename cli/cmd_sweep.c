@@ -4,6 +4,8 @@
 #include "cli.h"
 #include "json.h"
 #include "progress.h"
+#include "felds/ode.h"
+#include "felds/plot.h"
 
 #include <math.h>
 #include <signal.h>
@@ -24,12 +26,15 @@ struct processes;
 static int montecarlo(int argc, char **argv, struct processes *procs);
 
 static const char sweep_help[] =
-    "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv] [--json]\n\n"
+    "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv]\n"
+    "                   [--paths FIGURE.png|svg|pdf] [--json]\n\n"
     "One flight (felds fly) for every combination of the varied experiment values (SI\n"
     "numbers; COUNT points from START to STOP), e.g. --vary gun.distance=0.1:0.7:7\n"
     "--vary probe.mass=0.1:0.5:3 for the design study of §2.2.1 (Fig. 2.4). Writes a CSV row\n"
     "per flight: the varied values, outcome, t_contact_s, impact_speed_m_s, launch_speed_m_s,\n"
-    "max_lateral_m, t_end_s (default sweep.csv). JSON: {flights, outcomes:{...}, file}.\n";
+    "max_lateral_m, t_end_s (default sweep.csv). JSON: {flights, outcomes:{...}, file}.\n"
+    "  --paths FIGURE  every flight's path (distance from the axis against height above the\n"
+    "                  face) with the face's edge, as in Fig. 2.4 (at most 200 flights)\n";
 
 static const char montecarlo_help[] =
     "usage: felds montecarlo [FILE] --runs N [--seed S] --dist key=normal:MEAN:SD|uniform:LO:HI\n"
@@ -57,7 +62,9 @@ enum {
     OPT_DIST,
     OPT_THREADS,
     OPT_CHECKPOINT,
-    MAX_AXES = 8
+    OPT_PATHS,
+    MAX_AXES = 8,
+    MAX_PATHS = 200
 };
 
 struct axis {
@@ -92,9 +99,32 @@ static int parse_axis(const struct cli_command *cmd, const char *text, int dist,
     return 0;
 }
 
-/* One flight of cfg with the axes' values; reports errors against the assignment. */
+/* A flight's path sampled every 5 ms from the integrator's dense output: distance from the
+ * axis and height of the centre above the face, in mm. */
+enum { PATH_POINTS = 2000 };
+struct path {
+    double r[PATH_POINTS], z[PATH_POINTS];
+    int n;
+    double next, face_radius, probe_radius;
+};
+
+static void record(const void *dense, void *user)
+{
+    const struct felds_ode_dense *d = dense;
+    struct path *p = user;
+    for (; p->next <= d->t_stop && p->n < PATH_POINTS; p->next += 5e-3, p->n++) {
+        double y[FELDS_ODE_MAX_DIM];
+        felds_ode_dense_eval(d, p->next, y);
+        p->r[p->n] = 1e3 * hypot(y[0], y[1]);
+        p->z[p->n] = 1e3 * (y[2] - p->probe_radius);
+    }
+}
+
+/* One flight of cfg with the axes' values, its path into path unless NULL; reports errors
+ * against the assignment. */
 static int fly_with(const struct felds_config *base, const struct axis *axes, const double *v,
-                    int n, struct felds_flight_result *r, struct felds_error *err)
+                    int n, struct felds_flight_result *r, struct path *path,
+                    struct felds_error *err)
 {
     struct felds_config cfg = *base; /* each flight its own copy: threads may share base */
     for (int i = 0; i < n; i++) {
@@ -109,7 +139,10 @@ static int fly_with(const struct felds_config *base, const struct axis *axes, co
     if (st == FELDS_OK)
         st = felds_flight_setup(&cfg, &f, err);
     if (st == FELDS_OK) {
-        st = felds_fly(&f, 1e-8, NULL, NULL, r, err);
+        if (path)
+            path->n = 0, path->next = 0, path->face_radius = f.face_radius,
+            path->probe_radius = f.radius;
+        st = felds_fly(&f, 1e-8, path ? record : NULL, path, r, err);
         felds_flight_free(&f);
     }
     return st;
@@ -173,6 +206,7 @@ struct batch {
     int naxes, runs, threads;
     unsigned long long seed;
     const char *checkpoint;
+    const char *paths; /* --paths FIGURE */
 };
 
 static int parse(int argc, char **argv, struct batch *b, int dist)
@@ -183,14 +217,20 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                                             {"dist", required_argument, NULL, OPT_DIST},
                                             {"threads", required_argument, NULL, OPT_THREADS},
                                             {"checkpoint", required_argument, NULL, OPT_CHECKPOINT},
+                                            {"paths", required_argument, NULL, OPT_PATHS},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, b->cmd, &b->co, &c)) == CLI_OPTION) {
-        if ((c == OPT_VARY && dist) || (c != OPT_VARY && !dist))
-            return cli_usage(b->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
+        int sweep_only = c == OPT_VARY || c == OPT_PATHS;
+        if ((sweep_only && dist) || (!sweep_only && !dist)) {
+            const struct option *o = options;
+            while (o->val != c)
+                o++;
+            return cli_usage(b->cmd, "option '--%s' does not go with felds %s", o->name,
                              b->cmd->name);
+        }
         if (c == OPT_RUNS) {
             if (cli_count("runs", optarg, &b->runs))
                 return 2;
@@ -199,6 +239,11 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                 return 2;
         } else if (c == OPT_CHECKPOINT) {
             b->checkpoint = optarg;
+        } else if (c == OPT_PATHS) {
+            const char *dot = strrchr(optarg, '.');
+            if (!dot || (strcmp(dot, ".png") && strcmp(dot, ".svg") && strcmp(dot, ".pdf")))
+                return cli_usage(b->cmd, "--paths names a .png, .svg or .pdf figure");
+            b->paths = optarg;
         } else if (c == OPT_SEED) {
             char *end;
             b->seed = strtoull(optarg, &end, 10);
@@ -225,6 +270,27 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
     return -1;
 }
 
+static int draw_paths(const char *figure, const struct path *paths, int n,
+                      struct felds_error *err)
+{
+    struct felds_plot_series *series = calloc((size_t)n, sizeof *series);
+    if (!series)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (int i = 0; i < n; i++)
+        series[i] = (struct felds_plot_series){paths[i].r, paths[i].z, paths[i].n, NULL, 0};
+    double edge = 1e3 * paths[0].face_radius;
+    struct felds_plot plot = {.title = "Sweep: the probe's paths and the face's edge",
+                              .xlabel = "distance from the axis (mm)",
+                              .ylabel = "height above the face (mm)",
+                              .series = series,
+                              .nseries = n,
+                              .markers = &edge,
+                              .nmarkers = 1};
+    int st = felds_plot_write(&plot, figure, err);
+    free(series);
+    return st;
+}
+
 static int run_sweep(int argc, char **argv)
 {
     static struct batch b;
@@ -241,6 +307,11 @@ static int run_sweep(int argc, char **argv)
         total *= b.axes[i].count;
     if (total > 1000000)
         return cli_usage(b.cmd, "%ld flights is too many for one sweep", total);
+    if (b.paths && total > MAX_PATHS)
+        return cli_usage(b.cmd, "--paths draws at most %d flights, not %ld", MAX_PATHS, total);
+    struct path *paths = b.paths ? calloc((size_t)total, sizeof *paths) : NULL;
+    if (b.paths && !paths)
+        return cli_usage(NULL, "out of memory for %ld paths", total);
     struct felds_error err;
     felds_error_clear(&err);
     struct output out = {0};
@@ -260,9 +331,10 @@ static int run_sweep(int argc, char **argv)
             v[i] = ax->count > 1 ? ax->a + (ax->b - ax->a) * idx / (ax->count - 1) : ax->a;
         }
         struct felds_flight_result r;
-        if (fly_with(&cfg, b.axes, v, b.naxes, &r, &err) != FELDS_OK) {
+        if (fly_with(&cfg, b.axes, v, b.naxes, &r, paths ? &paths[k] : NULL, &err) != FELDS_OK) {
             felds_outfile_abort(&out.of);
             progress_finish(&pg);
+            free(paths);
             return cli_report(&err);
         }
         count[r.outcome]++;
@@ -270,7 +342,11 @@ static int run_sweep(int argc, char **argv)
         progress_update(&pg, (double)(k + 1) / total);
     }
     progress_finish(&pg);
-    if (felds_outfile_commit(&out.of, &err) != FELDS_OK)
+    int st = felds_outfile_commit(&out.of, &err);
+    if (st == FELDS_OK && paths)
+        st = draw_paths(b.paths, paths, (int)total, &err);
+    free(paths);
+    if (st != FELDS_OK)
         return cli_report(&err);
     if (b.co.json) {
         struct json j;
@@ -536,7 +612,7 @@ static int montecarlo(int argc, char **argv, struct processes *procs)
                 continue; /* another process's run */
             struct felds_error e = {0};
             draw(&b, i, runs[i].v);
-            runs[i].status = fly_with(&cfg, b.axes, runs[i].v, b.naxes, &runs[i].r, &e);
+            runs[i].status = fly_with(&cfg, b.axes, runs[i].v, b.naxes, &runs[i].r, NULL, &e);
 #ifdef _OPENMP
 #pragma omp critical
 #endif

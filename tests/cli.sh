@@ -239,6 +239,11 @@ expect 2 'magnet.table.file: required' -- "$felds" fly --set magnet.model=table 
 expect 0 '' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --vary gun.speed=0.1:0.3:2 --out "$tmp/sweep.csv" --json
 json_true '.flights == 4 and .outcomes.docked == 4'
 if [ "$(wc -l < "$tmp/sweep.csv")" -eq 5 ]; then ok; else ko "sweep rows"; fi
+expect 0 '' -- "$felds" sweep --quiet --vary gun.distance=0.1:0.3:2 --out "$tmp/sweep2.csv" --paths "$tmp/paths.png"
+if [ "$(head -c 4 "$tmp/paths.png" | od -An -c | tr -d ' ')" = '211PNG' ]; then ok; else ko "sweep --paths wrote no PNG"; fi
+expect 2 'a .png, .svg or .pdf' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --paths "$tmp/paths.jpg"
+expect 2 'at most 200 flights' -- "$felds" sweep --vary gun.distance=0.1:0.3:201 --paths "$tmp/paths.png"
+expect 2 "option '--paths' does not go with felds montecarlo" -- "$felds" montecarlo --runs 2 --dist gun.speed=normal:0.3:0.01 --paths "$tmp/p.png"
 expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
 json_true '.runs == 20 and .p_docked == 1 and (.ci95[0] - 0.8389 | fabs) < 1e-3 and .ci95[1] == 1'
 expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
