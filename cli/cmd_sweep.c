@@ -100,7 +100,7 @@ static int parse_axis(const struct cli_command *cmd, const char *text, int dist,
 }
 
 /* A flight's path sampled every 5 ms from the integrator's dense output: distance from the
- * axis and height of the centre above the face, in mm. */
+ * axis and height of its lowest point above the face, in mm. */
 enum { PATH_POINTS = 2000 };
 struct path {
     double r[PATH_POINTS], z[PATH_POINTS];

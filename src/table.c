@@ -410,6 +410,25 @@ static double column_unit(const char *name, const char *prefix, const char *si)
     return felds_unit_same_dimension(&u, &want) ? u.scale : 0;
 }
 
+/* Finds n columns named prefix[k] + a unit of si[k]'s kind in a CSV header (modified); col[k]
+ * their indices and scale[k] their units; returns the first k not found, or -1. */
+static int header_columns(char *header, int n, const char *const *prefix,
+                          const char *const *si, int *col, double *scale)
+{
+    for (int k = 0; k < n; k++)
+        col[k] = -1;
+    int ncols = 0;
+    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
+         name = strtok_r(NULL, ",", &save), ncols++)
+        for (int k = 0; k < n; k++)
+            if (col[k] < 0 && (scale[k] = column_unit(name, prefix[k], si[k])) > 0)
+                col[k] = ncols;
+    for (int k = 0; k < n; k++)
+        if (col[k] < 0)
+            return k;
+    return -1;
+}
+
 int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
                                struct felds_error *err)
 {
@@ -424,15 +443,11 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     header[strcspn(header, "\r\n")] = '\0';
     static const char *const prefixes[4] = {"x_", "z_", "fx_", "fz_"};
     static const char *const si[4] = {"m", "m", "N", "N"};
-    int col[4] = {-1, -1, -1, -1}, ncols = 0, need = 0;
-    double scale[4] = {0};
-    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
-         name = strtok_r(NULL, ",", &save), ncols++)
-        for (int k = 0; k < 4; k++)
-            if (col[k] < 0 && (scale[k] = column_unit(name, prefixes[k], si[k])) > 0)
-                col[k] = ncols;
+    int col[4], need = 0;
+    double scale[4];
+    int missing = header_columns(header, 4, prefixes, si, col, scale);
     for (int k = 0; k < 4; k++) {
-        if (col[k] < 0) {
+        if (k == missing) {
             fclose(f);
             felds_error_set(err, FELDS_ERR_SYNTAX,
                             "the header needs x, z, fx and fz columns with units "
@@ -488,19 +503,6 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
 
 /* ---- functions of one variable ------------------------------------------------------------ */
 
-static int header_columns(char *header, const char *const prefix[2], const char *const si[2],
-                          int col[2], double scale[2])
-{
-    col[0] = col[1] = -1;
-    int ncols = 0;
-    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
-         name = strtok_r(NULL, ",", &save), ncols++)
-        for (int k = 0; k < 2; k++)
-            if (col[k] < 0 && (scale[k] = column_unit(name, prefix[k], si[k])) > 0)
-                col[k] = ncols;
-    return col[0] >= 0 && col[1] >= 0;
-}
-
 int felds_series_read_csv(struct felds_series *s, const char *path, const char *x_name,
                           const char *x_si, const char *y_name, const char *y_si,
                           struct felds_error *err)
@@ -520,7 +522,7 @@ int felds_series_read_csv(struct felds_series *s, const char *path, const char *
     const char *const prefixes[2] = {prefix[0], prefix[1]}, *const si[2] = {x_si, y_si};
     int col[2];
     double scale[2];
-    if (!header_columns(header, prefixes, si, col, scale)) {
+    if (header_columns(header, 2, prefixes, si, col, scale) >= 0) {
         fclose(f);
         felds_error_set(err, FELDS_ERR_SYNTAX, "the header needs columns %s%s and %s%s (or "
                         "other units of the same kind)", prefix[0], x_si, prefix[1], y_si);
@@ -538,8 +540,10 @@ int felds_series_read_csv(struct felds_series *s, const char *path, const char *
     for (int r = 0; st == FELDS_OK && r < m.rows; r++) {
         s->x[r] = m.v[(size_t)r * m.cols + col[0]] * scale[0];
         s->x[m.rows + r] = m.v[(size_t)r * m.cols + col[1]] * scale[1];
-        if (r > 0 && !(s->x[r] > s->x[r - 1]))
-            st = fail_file(err, path, FELDS_ERR_SYNTAX, "the first column must increase");
+        if (r > 0 && !(s->x[r] > s->x[r - 1])) {
+            st = felds_error_set(err, FELDS_ERR_SYNTAX, "row %d: %s must increase", r + 1, x_name);
+            felds_error_locate(err, path, 0, NULL);
+        }
     }
     free(m.v);
     if (st != FELDS_OK) {

@@ -220,7 +220,7 @@ printf 't_s,friction_mN\n0,0\n1,200\n' >"$tmp/friction.csv"
 expect 0 '' -- "$felds" fly --set "tether.friction_table=$tmp/friction.csv" --json
 json_true '.outcome == "stall"'
 printf 't_s,friction_N\n0,0.01\n0.5,0.02\n0.4,0.03\n' >"$tmp/friction-bad.csv"
-expect 2 'friction-bad.csv: the first column must increase' -- "$felds" fly --set "tether.friction_table=$tmp/friction-bad.csv"
+expect 2 'friction-bad.csv: row 3: t must increase' -- "$felds" fly --set "tether.friction_table=$tmp/friction-bad.csv"
 printf 'time,force\n0,1\n1,2\n' >"$tmp/friction-header.csv"
 expect 2 'friction-header.csv:1: the header needs columns t_s and friction_N' -- "$felds" fly --set "tether.friction_table=$tmp/friction-header.csv"
 grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
