@@ -264,15 +264,15 @@ if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a resumed Monte Carlo
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 if ! "$felds" --version | grep -q 'MPI yes'; then
   echo "skip: felds built without MPI"
-elif ! mpirun -np 2 true >/dev/null 2>&1; then
+elif ! timeout 60 mpirun -np 2 true >/dev/null 2>&1; then
   echo "skip: mpirun cannot start processes here"
 else
-  expect 0 '' -- mpirun -np 3 "$felds" montecarlo $mc
+  expect 0 '' -- timeout 300 mpirun -np 3 "$felds" montecarlo $mc
   if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "Monte Carlo under mpirun differs"; fi
   "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-serial" >/dev/null
-  expect 0 '' -- mpirun -np 2 "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-mpi"
+  expect 0 '' -- timeout 300 mpirun -np 2 "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-mpi"
   if diff -r "$tmp/mc-serial" "$tmp/mc-mpi" >/dev/null; then ok; else ko "mpirun result files differ"; fi
-  expect 2 'one process' -- mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
+  expect 2 'one process' -- timeout 300 mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
 fi
 expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
 expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
