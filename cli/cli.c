@@ -148,6 +148,15 @@ int cli_next_option(int argc, char **argv, const struct option *options,
     }
 }
 
+int cli_experiment_argument(const struct cli_command *cmd, int argc, char **argv,
+                            const char **file)
+{
+    *file = optind < argc ? argv[optind++] : NULL;
+    if (optind < argc)
+        return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    return 0;
+}
+
 int cli_check_format(const struct cli_command *cmd, const char *format)
 {
     if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))

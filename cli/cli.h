@@ -41,6 +41,11 @@ void cli_options_begin(void);
 int cli_next_option(int argc, char **argv, const struct option *options,
                     const struct cli_command *cmd, struct cli_common *co, int *c);
 
+/* Takes the optional experiment FILE left after the options into *file (NULL when none:
+ * the built-in experiment); reports any further argument and returns 2, else 0. */
+int cli_experiment_argument(const struct cli_command *cmd, int argc, char **argv,
+                            const char **file);
+
 /* Checks a --format value: png, svg or pdf; reports and returns 2 otherwise, else 0. */
 int cli_check_format(const struct cli_command *cmd, const char *format);
 

@@ -112,10 +112,8 @@ static int parse(int argc, char **argv, struct coil_args *a)
     }
     if (code != CLI_DONE)
         return code;
-    if (optind < argc)
-        a->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(&cli_coil_command, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(&cli_coil_command, argc, argv, &a->file))
+        return 2;
     return -1;
 }
 
@@ -360,9 +358,9 @@ static int compare(int argc, char **argv)
     }
     if (code != CLI_DONE)
         return code;
-    const char *file = optind < argc ? argv[optind++] : NULL;
-    if (optind < argc)
-        return cli_usage(&cli_coil_command, "unexpected argument '%s'", argv[optind]);
+    const char *file;
+    if (cli_experiment_argument(&cli_coil_command, argc, argv, &file))
+        return 2;
     if (n == 0) {
         const double defaults[3][2] = {{0.020, 0.035}, {0.035, 0.050}, {0.050, 0.065}};
         for (n = 0; n < 3; n++)

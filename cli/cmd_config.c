@@ -35,11 +35,8 @@ static int parse(int argc, char **argv, struct cli_common *co, const char **file
     }
     if (code != CLI_DONE)
         return code;
-    *file = NULL;
-    if (optind < argc)
-        *file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(&cli_config_command, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(&cli_config_command, argc, argv, file))
+        return 2;
     return -1;
 }
 

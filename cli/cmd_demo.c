@@ -74,10 +74,8 @@ static int parse(int argc, char **argv, struct demo *d)
         return code;
     if (cli_check_format(&cli_demo_command, d->format))
         return 2;
-    if (optind < argc)
-        d->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(&cli_demo_command, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(&cli_demo_command, argc, argv, &d->file))
+        return 2;
     return -1;
 }
 

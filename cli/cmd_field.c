@@ -221,10 +221,8 @@ static int parse(int argc, char **argv, struct magnet_args *a)
     }
     if (code != CLI_DONE)
         return code;
-    if (optind < argc)
-        a->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(a->cmd, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(a->cmd, argc, argv, &a->file))
+        return 2;
     if ((a->extent || a->step) && a->cmd == &cli_field_command && !a->map)
         return cli_usage(a->cmd, "--extent and --step go with --map");
     if (a->nat == 0 && a->cmd != &cli_reach_command && !a->map)

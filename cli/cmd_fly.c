@@ -123,9 +123,9 @@ static int run(int argc, char **argv)
         return code;
     if (cli_check_format(&cli_fly_command, format))
         return 2;
-    const char *file = optind < argc ? argv[optind++] : NULL;
-    if (optind < argc)
-        return cli_usage(&cli_fly_command, "unexpected argument '%s'", argv[optind]);
+    const char *file;
+    if (cli_experiment_argument(&cli_fly_command, argc, argv, &file))
+        return 2;
     double rtol = 1e-9;
     if (rtol_text && (cli_quantity("rtol", rtol_text, "", &rtol) || !(rtol > 0 && rtol < 1)))
         return cli_usage(&cli_fly_command, "--rtol must be in (0, 1)");

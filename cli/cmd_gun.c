@@ -141,10 +141,8 @@ static int parse(int argc, char **argv, struct args *a)
     }
     if (code != CLI_DONE)
         return code;
-    if (optind < argc)
-        a->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(a->cmd, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(a->cmd, argc, argv, &a->file))
+        return 2;
     return -1;
 }
 

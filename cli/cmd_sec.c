@@ -65,9 +65,9 @@ static int modes(int argc, char **argv)
         return code;
     if (cli_check_format(&cli_sec_command, format))
         return 2;
-    const char *file = optind < argc ? argv[optind++] : NULL;
-    if (optind < argc)
-        return cli_usage(&cli_sec_command, "unexpected argument '%s'", argv[optind]);
+    const char *file;
+    if (cli_experiment_argument(&cli_sec_command, argc, argv, &file))
+        return 2;
     struct felds_config cfg;
     if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
         return code;
@@ -200,9 +200,9 @@ static int simulate(int argc, char **argv)
         return code;
     if (cli_check_format(&cli_sec_command, format))
         return 2;
-    const char *file = optind < argc ? argv[optind++] : NULL;
-    if (optind < argc)
-        return cli_usage(&cli_sec_command, "unexpected argument '%s'", argv[optind]);
+    const char *file;
+    if (cli_experiment_argument(&cli_sec_command, argc, argv, &file))
+        return 2;
     static struct felds_config cfg;
     if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
         return code;

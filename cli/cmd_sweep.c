@@ -259,10 +259,8 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
     }
     if (code != CLI_DONE)
         return code;
-    if (optind < argc)
-        b->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(b->cmd, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(b->cmd, argc, argv, &b->file))
+        return 2;
     if (b->naxes == 0)
         return cli_usage(b->cmd, dist ? "give at least one --dist" : "give at least one --vary");
     if (dist && b->runs < 1)

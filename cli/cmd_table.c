@@ -84,10 +84,8 @@ static int parse(int argc, char **argv, struct table_args *a)
         *slot[c - OPT_XR] = optarg;
     if (code != CLI_DONE)
         return code;
-    if (optind < argc)
-        a->file = argv[optind++];
-    if (optind < argc)
-        return cli_usage(&cli_table_command, "unexpected argument '%s'", argv[optind]);
+    if (cli_experiment_argument(&cli_table_command, argc, argv, &a->file))
+        return 2;
     if (!a->co.out_dir)
         return cli_usage(&cli_table_command, "--out TABLE.csv is required");
     return -1;
