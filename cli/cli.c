@@ -105,6 +105,18 @@ int cli_count(const char *name, const char *text, int *v)
     return 0;
 }
 
+int cli_tolerance(const char *text, double *rtol)
+{
+    char *end;
+    double r = strtod(text, &end);
+    if (end == text || *end || !(r > 0 && r < 1)) {
+        fprintf(stderr, "felds: error: --rtol: expected a number in (0, 1), got '%s'\n", text);
+        return 2;
+    }
+    *rtol = r;
+    return 0;
+}
+
 int cli_make_out_dir(const char *dir)
 {
     struct felds_error err;

@@ -69,6 +69,10 @@ int cli_quantity(const char *name, const char *text, const char *unit, double *v
 /* Parses a positive whole number; reports and returns 2 on error. */
 int cli_count(const char *name, const char *text, int *v);
 
+/* Parses --rtol, the integrator's relative tolerance, in (0, 1); reports and returns 2 on
+ * error. */
+int cli_tolerance(const char *text, double *rtol);
+
 /* Creates the output directory; reports and returns an exit code. */
 int cli_make_out_dir(const char *dir);
 

@@ -12,11 +12,12 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds bench field [--json]\n"
-    "       felds bench flight [--json]\n\n"
+    "       felds bench flight [--rtol R] [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment flown through the 101 x 101\n"
     "       force table of its probe and coil (felds table make's default grid, made first),\n"
-    "       repeated: trajectories per second and steps per trajectory. JSON keys:\n"
-    "       trajectories_per_s, steps_per_trajectory, table_s, outcome.\n"
+    "       repeated, at tolerance R (default 1e-6, felds montecarlo's): trajectories per\n"
+    "       second and steps per trajectory. JSON keys: trajectories_per_s,\n"
+    "       steps_per_trajectory, rtol, impact_speed, table_s, outcome.\n"
     "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
     "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points "
     "off the\n"
@@ -132,11 +133,16 @@ static int field(int argc, char **argv)
 static int flight(int argc, char **argv)
 {
     struct cli_common co = {0};
-    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    enum { OPT_RTOL = OPT_FIRST_COMMAND_OPTION };
+    static const struct option options[] = {
+        {"rtol", required_argument, NULL, OPT_RTOL}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
+    double rtol = 1e-6;
     cli_options_begin();
-    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) == CLI_OPTION)
-        ;
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION)
+        if (cli_tolerance(optarg, &rtol))
+            return 2;
     if (code != CLI_DONE)
         return code;
     struct felds_config cfg;
@@ -159,7 +165,7 @@ static int flight(int argc, char **argv)
     long steps = 0;
     t0 = now();
     for (int i = 0; i < N && st == FELDS_OK; i++) {
-        st = felds_fly(&f, 1e-8, NULL, NULL, &res, &err);
+        st = felds_fly(&f, rtol, NULL, NULL, &res, &err);
         steps += res.steps;
     }
     double secs = now() - t0;
@@ -172,13 +178,16 @@ static int flight(int argc, char **argv)
         json_object_begin(&j, NULL);
         json_number(&j, "trajectories_per_s", N / secs);
         json_number(&j, "steps_per_trajectory", (double)steps / N);
+        json_number(&j, "rtol", rtol);
+        json_number(&j, "impact_speed", res.impact_speed);
         json_number(&j, "table_s", table);
         json_string(&j, "outcome", felds_outcome_name(res.outcome));
         json_object_end(&j);
     } else {
-        printf("flight through a force table: %.4g trajectories/s, %.0f steps each (%s); table "
-               "made in %.2f s\n",
-               N / secs, (double)steps / N, felds_outcome_name(res.outcome), table);
+        printf("flight through a force table at rtol %g: %.4g trajectories/s, %.0f steps each "
+               "(%s at %.6f m/s); table made in %.2f s\n",
+               rtol, N / secs, (double)steps / N, felds_outcome_name(res.outcome),
+               res.impact_speed, table);
     }
     return 0;
 }

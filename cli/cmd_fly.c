@@ -127,8 +127,8 @@ static int run(int argc, char **argv)
     if (cli_experiment_argument(&cli_fly_command, argc, argv, &file))
         return 2;
     double rtol = 1e-9;
-    if (rtol_text && (cli_quantity("rtol", rtol_text, "", &rtol) || !(rtol > 0 && rtol < 1)))
-        return cli_usage(&cli_fly_command, "--rtol must be in (0, 1)");
+    if (rtol_text && cli_tolerance(rtol_text, &rtol))
+        return 2;
     static struct felds_config cfg;
     if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
         return code;

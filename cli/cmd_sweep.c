@@ -7,12 +7,15 @@
 #include "felds/ode.h"
 #include "felds/plot.h"
 
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -27,28 +30,33 @@ static int montecarlo(int argc, char **argv, struct processes *procs);
 
 static const char sweep_help[] =
     "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv]\n"
-    "                   [--paths FIGURE.png|svg|pdf] [--json]\n\n"
+    "                   [--paths FIGURE.png|svg|pdf] [--rtol R] [--json]\n\n"
     "One flight (felds fly) for every combination of the varied experiment values (SI\n"
     "numbers; COUNT points from START to STOP), e.g. --vary gun.distance=0.1:0.7:7\n"
     "--vary probe.mass=0.1:0.5:3 for the design study of §2.2.1 (Fig. 2.4). Writes a CSV row\n"
     "per flight: the varied values, outcome, t_contact_s, impact_speed_m_s, launch_speed_m_s,\n"
     "max_lateral_m, t_end_s (default sweep.csv). JSON: {flights, outcomes:{...}, file}.\n"
     "  --paths FIGURE  every flight's path (distance from the axis against height above the\n"
-    "                  face) with the face's edge, as in Fig. 2.4 (at most 200 flights)\n";
+    "                  face) with the face's edge, as in Fig. 2.4 (at most 200 flights)\n"
+    "  --rtol R        integrator tolerance (default 1e-8)\n";
 
 static const char montecarlo_help[] =
     "usage: felds montecarlo [FILE] --runs N [--seed S] --dist key=normal:MEAN:SD|uniform:LO:HI\n"
-    "                        ... [--threads N] [--checkpoint FILE] [--out RUNS.csv] [--json]\n\n"
+    "                        ... [--threads N] [--checkpoint FILE] [--rtol R] [--out RUNS.csv]\n"
+    "                        [--json]\n\n"
     "The capture probability: N flights with the experiment values drawn from the given\n"
     "distributions (SI numbers). Run i draws its numbers from a generator seeded by (S, i)\n"
     "alone, so results do not depend on how the runs are split. The 95 % interval is\n"
     "Wilson's. JSON: {runs, docked, p_docked, ci95:[lo,hi], outcomes:{...}}; --out writes\n"
     "one CSV row per run.\n"
     "  --threads N         OpenMP threads (default: all cores); the result does not change\n"
-    "  --checkpoint FILE   record the finished runs every 8; run the same command again to\n"
-    "                      resume after an interruption (Ctrl-C stops cleanly, exit 130)\n"
+    "  --rtol R            integrator tolerance (default 1e-6: impact speeds to ~1e-6)\n"
+    "  --checkpoint FILE   record the finished runs about every quarter second; run the\n"
+    "                      same command again to resume after an interruption (Ctrl-C\n"
+    "                      stops cleanly, exit 130) or a kill\n"
     "Under mpirun -np P the runs are shared among the processes (run i to process i mod P)\n"
-    "and process 0 reports; the answer is the same as with one process.\n";
+    "and process 0 reports and keeps the checkpoint; the answer is the same as with one\n"
+    "process.\n";
 
 const struct cli_command cli_sweep_command = {
     "sweep", run_sweep, "flights over a grid of experiment values", sweep_help};
@@ -63,6 +71,7 @@ enum {
     OPT_THREADS,
     OPT_CHECKPOINT,
     OPT_PATHS,
+    OPT_RTOL,
     MAX_AXES = 8,
     MAX_PATHS = 200
 };
@@ -120,29 +129,47 @@ static void record(const void *dense, void *user)
     }
 }
 
-/* One flight of cfg with the axes' values, its path into path unless NULL; reports errors
- * against the assignment. */
-static int fly_with(const struct felds_config *base, const struct axis *axes, const double *v,
-                    int n, struct felds_flight_result *r, struct path *path,
-                    struct felds_error *err)
+/* base with the axes' values v applied, finished into cfg; errors name the assignment. */
+static int configure(const struct felds_config *base, const struct axis *axes, const double *v,
+                     int n, struct felds_config *cfg, struct felds_error *err)
 {
-    struct felds_config cfg = *base; /* each flight its own copy: threads may share base */
+    *cfg = *base; /* each flight its own copy: threads may share base */
     for (int i = 0; i < n; i++) {
         char set[FELDS_ERROR_KEY_MAX + 40];
         snprintf(set, sizeof set, "%s=%.17g", axes[i].key, v[i]);
-        int st = felds_config_set(&cfg, set, err);
+        int st = felds_config_set(cfg, set, err);
         if (st != FELDS_OK)
             return st;
     }
+    return felds_config_finish(cfg, err);
+}
+
+/* The flight for the values v, set up once so that every other flight borrows the files it
+ * read (force table, friction series) instead of reading them again. */
+static int load_files(const struct felds_config *base, const struct axis *axes, const double *v,
+                      int n, struct felds_flight *loaded, struct felds_error *err)
+{
+    static struct felds_config cfg;
+    int st = configure(base, axes, v, n, &cfg, err);
+    return st == FELDS_OK ? felds_flight_setup(&cfg, loaded, err) : st;
+}
+
+/* One flight of base with the axes' values, borrowing loaded's files, its path into path
+ * unless NULL. */
+static int fly_with(const struct felds_config *base, const struct felds_flight *loaded,
+                    const struct axis *axes, const double *v, int n, double rtol,
+                    struct felds_flight_result *r, struct path *path, struct felds_error *err)
+{
+    struct felds_config cfg;
     struct felds_flight f;
-    int st = felds_config_finish(&cfg, err);
+    int st = configure(base, axes, v, n, &cfg, err);
     if (st == FELDS_OK)
-        st = felds_flight_setup(&cfg, &f, err);
+        st = felds_flight_setup_sharing(&cfg, loaded, &f, err);
     if (st == FELDS_OK) {
         if (path)
             path->n = 0, path->next = 0, path->face_radius = f.face_radius,
             path->probe_radius = f.radius;
-        st = felds_fly(&f, 1e-8, path ? record : NULL, path, r, err);
+        st = felds_fly(&f, rtol, path ? record : NULL, path, r, err);
         felds_flight_free(&f);
     }
     return st;
@@ -207,6 +234,7 @@ struct batch {
     unsigned long long seed;
     const char *checkpoint;
     const char *paths; /* --paths FIGURE */
+    double rtol;       /* the integrator's relative tolerance */
 };
 
 static int parse(int argc, char **argv, struct batch *b, int dist)
@@ -218,9 +246,11 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                                             {"threads", required_argument, NULL, OPT_THREADS},
                                             {"checkpoint", required_argument, NULL, OPT_CHECKPOINT},
                                             {"paths", required_argument, NULL, OPT_PATHS},
+                                            {"rtol", required_argument, NULL, OPT_RTOL},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
+    b->rtol = dist ? 1e-6 : 1e-8;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, b->cmd, &b->co, &c)) == CLI_OPTION) {
         int sweep_only = c == OPT_VARY || c == OPT_PATHS;
@@ -236,6 +266,9 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                 return 2;
         } else if (c == OPT_THREADS) {
             if (cli_count("threads", optarg, &b->threads))
+                return 2;
+        } else if (c == OPT_RTOL) {
+            if (cli_tolerance(optarg, &b->rtol))
                 return 2;
         } else if (c == OPT_CHECKPOINT) {
             b->checkpoint = optarg;
@@ -289,6 +322,17 @@ static int draw_paths(const char *figure, const struct path *paths, int n,
     return st;
 }
 
+/* The values of the sweep's k-th flight (the last axis varies fastest). */
+static void sweep_values(const struct batch *b, long k, double *v)
+{
+    for (int i = b->naxes - 1; i >= 0; i--) {
+        const struct axis *ax = &b->axes[i];
+        int idx = (int)(k % ax->count);
+        k /= ax->count;
+        v[i] = ax->count > 1 ? ax->a + (ax->b - ax->a) * idx / (ax->count - 1) : ax->a;
+    }
+}
+
 static int run_sweep(int argc, char **argv)
 {
     static struct batch b;
@@ -319,28 +363,29 @@ static int run_sweep(int argc, char **argv)
     int count[FELDS_TIMEOUT + 1] = {0};
     struct progress pg;
     progress_start(&pg, "sweep", b.co.quiet || b.co.json);
-    for (long k = 0; k < total; k++) {
-        double v[MAX_AXES];
-        long rest = k;
-        for (int i = b.naxes - 1; i >= 0; i--) {
-            const struct axis *ax = &b.axes[i];
-            int idx = (int)(rest % ax->count);
-            rest /= ax->count;
-            v[i] = ax->count > 1 ? ax->a + (ax->b - ax->a) * idx / (ax->count - 1) : ax->a;
-        }
+    double v[MAX_AXES];
+    static struct felds_flight loaded;
+    sweep_values(&b, 0, v);
+    int st = load_files(&cfg, b.axes, v, b.naxes, &loaded, &err);
+    for (long k = 0; k < total && st == FELDS_OK; k++) {
         struct felds_flight_result r;
-        if (fly_with(&cfg, b.axes, v, b.naxes, &r, paths ? &paths[k] : NULL, &err) != FELDS_OK) {
-            felds_outfile_abort(&out.of);
-            progress_finish(&pg);
-            free(paths);
-            return cli_report(&err);
+        sweep_values(&b, k, v);
+        st = fly_with(&cfg, &loaded, b.axes, v, b.naxes, b.rtol, &r, paths ? &paths[k] : NULL,
+                      &err);
+        if (st == FELDS_OK) {
+            count[r.outcome]++;
+            row(&out, v, b.naxes, &r);
+            progress_update(&pg, (double)(k + 1) / total);
         }
-        count[r.outcome]++;
-        row(&out, v, b.naxes, &r);
-        progress_update(&pg, (double)(k + 1) / total);
     }
+    felds_flight_free(&loaded);
     progress_finish(&pg);
-    int st = felds_outfile_commit(&out.of, &err);
+    if (st != FELDS_OK) {
+        felds_outfile_abort(&out.of);
+        free(paths);
+        return cli_report(&err);
+    }
+    st = felds_outfile_commit(&out.of, &err);
     if (st == FELDS_OK && paths)
         st = draw_paths(b.paths, paths, (int)total, &err);
     free(paths);
@@ -378,15 +423,49 @@ static double uniform01(uint64_t *s)
     return ((mix(s) >> 11) + 0.5) / 9007199254740992.0; /* in (0, 1) */
 }
 
-/* ---- the Monte Carlo runs, in batches that threads share and checkpoints record ----------- */
+/* ---- the Monte Carlo runs, in batches that threads and processes share ----------------------
+ *
+ * A batch's runs are dealt out by index (run i to process i mod P under mpirun, P = 1
+ * without) and among each process's threads; after each batch process 0 gathers the results
+ * in run order, counts them, writes their CSV rows and appends them to the checkpoint. So
+ * memory does not grow with the number of runs, and a checkpoint is a journal that a kill can
+ * cut only in its last line. */
 
-enum { BATCH = 8 }; /* runs between checkpoints */
+/* Batches of about a quarter of a second of work: short enough for Ctrl-C and a kill to lose
+ * little, long enough that the processes seldom wait for each other. */
+enum { MIN_BATCH = 16, MAX_BATCH = 16384 };
 
-struct mc_run {
-    double v[MAX_AXES];
-    struct felds_flight_result r;
-    int status;
-};
+static double seconds_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+/* The next batch's size from the last one's, which took `took` seconds. */
+static int next_batch(int size, double took)
+{
+    double want = took > 0 ? size * 0.25 / took : 4.0 * size;
+    want = fmin(want, 4.0 * size); /* grow gradually: the first runs may be quick */
+    return want < MIN_BATCH ? MIN_BATCH : want > MAX_BATCH ? MAX_BATCH : (int)want;
+}
+
+/* What a run reports, as the processes exchange and the checkpoint records it. */
+enum { R_OUTCOME, R_CONTACT, R_IMPACT, R_LAUNCH, R_LATERAL, R_END, RECORD };
+
+static void to_record(const struct felds_flight_result *r, double *rec)
+{
+    rec[R_OUTCOME] = r->outcome, rec[R_CONTACT] = r->t_contact, rec[R_IMPACT] = r->impact_speed;
+    rec[R_LAUNCH] = r->launch_speed, rec[R_LATERAL] = r->max_lateral, rec[R_END] = r->t_end;
+}
+
+static void from_record(const double *rec, struct felds_flight_result *r)
+{
+    memset(r, 0, sizeof *r);
+    r->outcome = (enum felds_outcome)rec[R_OUTCOME];
+    r->t_contact = rec[R_CONTACT], r->impact_speed = rec[R_IMPACT];
+    r->launch_speed = rec[R_LAUNCH], r->max_lateral = rec[R_LATERAL], r->t_end = rec[R_END];
+}
 
 static volatile sig_atomic_t interrupted;
 
@@ -410,6 +489,23 @@ static void draw(const struct batch *b, int i, double *v)
     }
 }
 
+/* The tally of the runs so far on process 0: outcome counts and the CSV rows. */
+struct tally {
+    const struct batch *b;
+    int count[FELDS_TIMEOUT + 1];
+    struct output out;
+};
+
+static void tally_add(struct tally *t, int i, const double *rec)
+{
+    double v[MAX_AXES];
+    struct felds_flight_result r;
+    from_record(rec, &r);
+    draw(t->b, i, v); /* the draw is a function of seed and index alone */
+    t->count[r.outcome]++;
+    row(&t->out, v, t->b->naxes, &r);
+}
+
 /* What a checkpoint must match: the runs' definition (FNV-1a over the spec and the
  * experiment as felds writes it). */
 static uint64_t run_signature(const struct batch *b, const struct felds_config *cfg)
@@ -420,7 +516,7 @@ static uint64_t run_signature(const struct batch *b, const struct felds_config *
     for (int k = -1; k < b->naxes; k++) {
         const char *text = buf;
         if (k < 0)
-            snprintf(buf, sizeof buf, "%llu %d", b->seed, b->runs);
+            snprintf(buf, sizeof buf, "%llu %d %.17g", b->seed, b->runs, b->rtol);
         else
             snprintf(buf, sizeof buf, "%s %d %.17g %.17g", b->axes[k].key, b->axes[k].normal,
                      b->axes[k].a, b->axes[k].b);
@@ -433,60 +529,82 @@ static uint64_t run_signature(const struct batch *b, const struct felds_config *
     return h;
 }
 
-/* Reads the runs a checkpoint holds; returns how many (0 without one), or -1 (reported) if it
- * belongs to other runs. */
-static int read_checkpoint(const char *path, uint64_t signature, const struct batch *b,
-                           struct mc_run *runs)
+/* The checkpoint: a header line with the signature, then one line per finished run in run
+ * order (hexadecimal floats: exact on reading back). */
+static const char checkpoint_header[] = "felds-montecarlo-checkpoint 2 %llx\n";
+
+static int checkpoint_line(const char *line, double *rec)
 {
-    FILE *f = fopen(path, "r");
-    if (!f)
+    int outcome, used = 0;
+    if (sscanf(line, "%d %la %la %la %la %la%n", &outcome, &rec[R_CONTACT], &rec[R_IMPACT],
+               &rec[R_LAUNCH], &rec[R_LATERAL], &rec[R_END], &used) != 6 ||
+        outcome < 0 || outcome > FELDS_TIMEOUT || line[used] != '\n')
         return 0;
-    unsigned long long sig;
-    int done = -1;
-    if (fscanf(f, "felds-montecarlo-checkpoint 1 %llx %d\n", &sig, &done) != 2 ||
-        sig != signature || done < 0 || done > b->runs) {
-        fclose(f);
-        cli_usage(b->cmd,
-                  "%s is the checkpoint of other runs (or damaged); remove it to start "
-                  "afresh",
-                  path);
-        return -1;
-    }
-    for (int i = 0; i < done; i++) {
-        struct mc_run *r = &runs[i];
-        int outcome, bounces;
-        if (fscanf(f, "%d %d %la %la %la %la %la", &outcome, &bounces, &r->r.t_contact,
-                   &r->r.impact_speed, &r->r.launch_speed, &r->r.max_lateral, &r->r.t_end) != 7 ||
-            outcome < 0 || outcome > FELDS_TIMEOUT) {
+    rec[R_OUTCOME] = outcome;
+    return 1;
+}
+
+/* Opens the checkpoint for appending, after tallying the runs it holds; returns how many
+ * (0 for a new one), or -1 (reported) if it belongs to other runs or cannot be written. A last
+ * line cut by a kill is dropped. */
+static int checkpoint_open(const char *path, uint64_t signature, struct tally *t, FILE **fp)
+{
+    const struct batch *b = t->b;
+    FILE *f = fopen(path, "r");
+    int done = 0;
+    long good = 0;
+    if (f) {
+        char line[512];
+        unsigned long long sig;
+        if (!fgets(line, sizeof line, f) || sscanf(line, checkpoint_header, &sig) != 1 ||
+            sig != signature) {
             fclose(f);
-            cli_usage(b->cmd, "%s: damaged at run %d; remove it to start afresh", path, i);
+            cli_usage(b->cmd, "%s is the checkpoint of other runs (or damaged); remove it to "
+                              "start afresh", path);
             return -1;
         }
-        r->r.outcome = outcome;
-        r->r.bounces = bounces;
-        draw(b, i, r->v);
+        good = ftell(f);
+        double rec[RECORD];
+        while (done < b->runs && fgets(line, sizeof line, f) && checkpoint_line(line, rec)) {
+            tally_add(t, done++, rec);
+            good = ftell(f);
+        }
+        int trailing = fgets(line, sizeof line, f) != NULL;
+        fclose(f);
+        if (trailing) { /* only the very last line can be cut short */
+            cli_usage(b->cmd, "%s: damaged after run %d; remove it to start afresh", path, done);
+            return -1;
+        }
+        if (truncate(path, good) != 0) {
+            cli_usage(NULL, "%s: cannot be written", path);
+            return -1;
+        }
+    } else {
+        struct felds_outfile of;
+        struct felds_error err;
+        felds_error_clear(&err);
+        if (felds_outfile_open(&of, path, &err) == FELDS_OK)
+            fprintf(of.fp, checkpoint_header, (unsigned long long)signature);
+        if (err.status || felds_outfile_commit(&of, &err) != FELDS_OK) {
+            cli_report(&err);
+            return -1;
+        }
     }
-    fclose(f);
+    if (!(*fp = fopen(path, "a"))) {
+        cli_usage(NULL, "%s: cannot be written", path);
+        return -1;
+    }
     return done;
 }
 
-static int write_checkpoint(const char *path, uint64_t signature, const struct mc_run *runs,
-                            int done, struct felds_error *err)
+static int checkpoint_append(FILE *fp, const double *rec, int n)
 {
-    struct felds_outfile of;
-    int st = felds_outfile_open(&of, path, err);
-    if (st != FELDS_OK)
-        return st;
-    fprintf(of.fp, "felds-montecarlo-checkpoint 1 %llx %d\n", (unsigned long long)signature, done);
-    for (int i = 0; i < done; i++) /* hexadecimal floats: exact on reading back */
-        fprintf(of.fp, "%d %d %a %a %a %a %a\n", (int)runs[i].r.outcome, runs[i].r.bounces,
-                runs[i].r.t_contact, runs[i].r.impact_speed, runs[i].r.launch_speed,
-                runs[i].r.max_lateral, runs[i].r.t_end);
-    return felds_outfile_commit(&of, err);
+    for (int i = 0; i < n; i++, rec += RECORD)
+        fprintf(fp, "%d %a %a %a %a %a\n", (int)rec[R_OUTCOME], rec[R_CONTACT], rec[R_IMPACT],
+                rec[R_LAUNCH], rec[R_LATERAL], rec[R_END]);
+    return fflush(fp) == 0 && !ferror(fp);
 }
 
-/* Under mpirun the runs are dealt out by index (run i to process i mod P) and gathered on
- * process 0, which alone prints; outside it, P = 1. */
 struct processes {
     int rank, size, started;
 };
@@ -517,44 +635,31 @@ static int processes_end(struct processes *p, int code)
     return code;
 }
 
-/* Sums the runs' results onto process 0 (each run was computed by one process, the others
- * hold zeros) and the failure flags everywhere: 1 if any process failed, -1 when out of
- * memory for the exchange. */
-static int gather(struct processes *p, const struct batch *b, struct mc_run *runs, int failed)
+/* Process 0's value of *n, everywhere. */
+static void share(struct processes *p, int *n)
+{
+#ifdef FELDS_HAVE_MPI
+    if (p->started)
+        MPI_Bcast(n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+#endif
+    (void)p, (void)n;
+}
+
+/* After a batch: its n records summed onto process 0 (each run was flown by one process, the
+ * others hold zeros), and everywhere the first failed run and whether any process must stop. */
+static void collect(struct processes *p, double *rec, int n, int *failed, int *stop)
 {
 #ifdef FELDS_HAVE_MPI
     if (p->started) {
-        const int n = b->runs;
-        enum { W = 7 };
-        double *mine = calloc((size_t)n * W, sizeof *mine), *all = calloc((size_t)n * W, sizeof *all);
-        for (int i = p->rank; mine && i < n; i += p->size) {
-            const struct felds_flight_result *r = &runs[i].r;
-            double row[W] = {r->outcome, r->bounces, r->t_contact, r->impact_speed,
-                             r->launch_speed, r->max_lateral, r->t_end};
-            memcpy(mine + (size_t)i * W, row, sizeof row);
-        }
-        int have = mine && all, everyone = 0;
-        MPI_Allreduce(&have, &everyone, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-        if (everyone)
-            MPI_Reduce(mine, all, n * W, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
-        for (int i = 0; p->rank == 0 && everyone && i < n; i++) {
-            const double *row = all + (size_t)i * W;
-            runs[i].r.outcome = (enum felds_outcome)row[0];
-            runs[i].r.bounces = (int)row[1];
-            runs[i].r.t_contact = row[2], runs[i].r.impact_speed = row[3];
-            runs[i].r.launch_speed = row[4], runs[i].r.max_lateral = row[5];
-            runs[i].r.t_end = row[6];
-            draw(b, i, runs[i].v); /* the draw is a function of seed and index alone */
-        }
-        free(mine);
-        free(all);
-        int any = failed;
-        MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-        return everyone ? any : -1;
+        static double all[MAX_BATCH * RECORD];
+        int flags[2] = {-*failed, *stop}, any[2];
+        MPI_Reduce(rec, all, n * RECORD, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
+        MPI_Allreduce(flags, any, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+        memcpy(rec, all, sizeof(double) * (size_t)(n * RECORD));
+        *failed = -any[0], *stop = any[1];
     }
 #endif
-    (void)p, (void)b, (void)runs;
-    return failed;
+    (void)p, (void)rec, (void)n, (void)failed, (void)stop;
 }
 
 static int run_montecarlo(int argc, char **argv)
@@ -563,6 +668,61 @@ static int run_montecarlo(int argc, char **argv)
     processes_begin(&procs);
     int code = montecarlo(argc, argv, &procs);
     return processes_end(&procs, code);
+}
+
+/* Flies the runs [from, to) that are this process's, in its threads; their records into rec
+ * (zeros for the others'); the first failure's index into *failed (INT_MAX if none) and its
+ * error into err. */
+static void fly_batch(const struct batch *b, const struct felds_config *cfg,
+                      const struct felds_flight *loaded, const struct processes *procs, int from,
+                      int to, double *rec, int *failed, struct felds_error *err)
+{
+    memset(rec, 0, sizeof(double) * (size_t)((to - from) * RECORD));
+    *failed = INT_MAX;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic)
+#endif
+    for (int i = from; i < to; i++) {
+        if (i % procs->size != procs->rank)
+            continue; /* another process's run */
+        struct felds_error e = {0};
+        struct felds_flight_result r;
+        double v[MAX_AXES];
+        draw(b, i, v);
+        if (fly_with(cfg, loaded, b->axes, v, b->naxes, b->rtol, &r, NULL, &e) == FELDS_OK) {
+            to_record(&r, rec + (size_t)(i - from) * RECORD);
+            continue;
+        }
+#ifdef _OPENMP
+#pragma omp critical
+#endif
+        if (i < *failed) {
+            *failed = i;
+            *err = e;
+        }
+    }
+}
+
+static void report(const struct batch *b, const int *count)
+{
+    double n = b->runs, p = count[FELDS_DOCKED] / n, z = 1.959963984540054, z2 = z * z;
+    double centre = (p + z2 / (2 * n)) / (1 + z2 / n);
+    double half = z * sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n);
+    double ci[2] = {fmax(0.0, centre - half), fmin(1.0, centre + half)};
+    if (b->co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "runs", b->runs);
+        json_int(&j, "docked", count[FELDS_DOCKED]);
+        json_number(&j, "p_docked", p);
+        json_numbers(&j, "ci95", ci, 2);
+        outcomes_json(&j, count);
+        json_object_end(&j);
+    } else {
+        printf("%d runs: %d docked, p = %.4f (95 %% interval %.4f..%.4f)\n", b->runs,
+               count[FELDS_DOCKED], p, ci[0], ci[1]);
+    }
 }
 
 static int montecarlo(int argc, char **argv, struct processes *procs)
@@ -576,115 +736,93 @@ static int montecarlo(int argc, char **argv, struct processes *procs)
     static struct felds_config cfg;
     if ((code = cli_load_experiment(b.file, &b.co, &cfg)) != 0)
         return code;
-    if (procs->size > 1 && b.checkpoint)
-        return cli_usage(b.cmd, "--checkpoint goes with one process (no mpirun) for now");
-    struct mc_run *runs = calloc((size_t)b.runs, sizeof *runs);
-    if (!runs)
-        return cli_usage(NULL, "out of memory for %d runs", b.runs);
-    uint64_t signature = run_signature(&b, &cfg);
-    int done = b.checkpoint ? read_checkpoint(b.checkpoint, signature, &b, runs) : 0;
+    const int lead = procs->rank == 0; /* process 0 tallies, writes and reports */
+    static struct tally t;
+    memset(&t, 0, sizeof t);
+    t.b = &b;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (lead && b.co.out_dir && open_output(&t.out, b.co.out_dir, b.axes, b.naxes, &err) != FELDS_OK)
+        cli_report(&err);
+    FILE *journal = NULL;
+    int done = err.status ? -1 : 0;
+    if (lead && done == 0 && b.checkpoint)
+        done = checkpoint_open(b.checkpoint, run_signature(&b, &cfg), &t, &journal);
+    share(procs, &done);
     if (done < 0) {
-        free(runs);
+        if (t.out.open)
+            felds_outfile_abort(&t.out.of);
         return 2;
     }
 #ifdef _OPENMP
     if (b.threads > 0)
         omp_set_num_threads(b.threads);
 #endif
+    static struct felds_flight loaded;
+    static double rec[MAX_BATCH * RECORD];
+    double v[MAX_AXES];
+    draw(&b, done, v);
+    int failed = INT_MAX, stop = 0, written = 1, size = MIN_BATCH;
+    if (done < b.runs && load_files(&cfg, b.axes, v, b.naxes, &loaded, &err) != FELDS_OK)
+        failed = done;
+    int lead_failed = failed != INT_MAX; /* then process 0 alone reports it */
+    share(procs, &lead_failed);
+    if (!lead && lead_failed)
+        felds_error_clear(&err);
+    collect(procs, rec, 0, &failed, &stop);
     interrupted = 0;
     struct sigaction sa = {0}, old;
     sa.sa_handler = on_sigint;
     sigaction(SIGINT, &sa, &old);
-    struct felds_error err;
-    felds_error_clear(&err);
     struct progress pg;
-    progress_start(&pg, "montecarlo", b.co.quiet || b.co.json);
-    int failed = -1;
-    while (done < b.runs && failed < 0 && !interrupted) {
-        int end = done + BATCH < b.runs ? done + BATCH : b.runs;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic)
-#endif
-        for (int i = done; i < end; i++) {
-            if (i % procs->size != procs->rank)
-                continue; /* another process's run */
-            struct felds_error e = {0};
-            draw(&b, i, runs[i].v);
-            runs[i].status = fly_with(&cfg, b.axes, runs[i].v, b.naxes, &runs[i].r, NULL, &e);
-#ifdef _OPENMP
-#pragma omp critical
-#endif
-            if (runs[i].status != FELDS_OK && (failed < 0 || i < failed)) {
-                failed = i;
-                err = e;
-            }
-        }
-        if (failed < 0)
-            done = end;
-        if (b.checkpoint && failed < 0 &&
-            write_checkpoint(b.checkpoint, signature, runs, done, &err) != FELDS_OK)
-            failed = done;
+    progress_start(&pg, "montecarlo", b.co.quiet || b.co.json || !lead);
+    while (done < b.runs && failed == INT_MAX && !stop) {
+        int end = done + size < b.runs ? done + size : b.runs;
+        double start = seconds_now();
+        fly_batch(&b, &cfg, &loaded, procs, done, end, rec, &failed, &err);
+        stop = interrupted || !written;
+        collect(procs, rec, end - done, &failed, &stop);
+        if (failed != INT_MAX)
+            break;
+        for (int i = done; lead && i < end; i++)
+            tally_add(&t, i, rec + (size_t)(i - done) * RECORD);
+        if (journal)
+            written = checkpoint_append(journal, rec, end - done);
+        done = end;
         progress_update(&pg, (double)done / b.runs);
+        size = next_batch(size, seconds_now() - start);
+        share(procs, &size); /* process 0's timing sets everyone's batches */
     }
     progress_finish(&pg);
     sigaction(SIGINT, &old, NULL);
-    int anyone_failed = gather(procs, &b, runs, failed >= 0);
-    if (anyone_failed < 0) {
-        free(runs);
-        return cli_usage(NULL, "out of memory gathering %d runs", b.runs);
+    felds_flight_free(&loaded);
+    if (journal && (fclose(journal) != 0 || !written)) {
+        fprintf(stderr, "felds: error: %s: cannot be written\n", b.checkpoint);
+        failed = INT_MAX, stop = 2;
     }
-    if (anyone_failed && failed < 0) {
-        free(runs);
-        return 1; /* another process reported its failure */
-    }
-    if (failed >= 0) {
-        char where[64];
-        snprintf(where, sizeof where, "run %d", failed);
-        if (!err.key[0])
-            felds_error_locate(&err, NULL, 0, where);
-        free(runs);
-        return cli_report(&err);
-    }
-    if (interrupted) {
-        fprintf(stderr, "felds: interrupted after %d of %d runs%s\n", done, b.runs,
-                b.checkpoint ? "; the same command resumes from the checkpoint" : "");
-        free(runs);
+    if (failed != INT_MAX || stop) {
+        if (t.out.open)
+            felds_outfile_abort(&t.out.of);
+        if (failed != INT_MAX && !err.status)
+            return 1; /* another process reports its failure */
+        if (failed != INT_MAX) {
+            char where[64];
+            snprintf(where, sizeof where, "run %d", failed);
+            if (!err.key[0])
+                felds_error_locate(&err, NULL, 0, where);
+            return cli_report(&err);
+        }
+        if (stop == 2)
+            return 2;
+        if (lead)
+            fprintf(stderr, "felds: interrupted after %d of %d runs%s\n", done, b.runs,
+                    b.checkpoint ? "; the same command resumes from the checkpoint" : "");
         return 130;
     }
-    if (procs->rank != 0) { /* process 0 reports for all */
-        free(runs);
+    if (!lead)
         return 0;
-    }
-    int count[FELDS_TIMEOUT + 1] = {0};
-    struct output out = {0};
-    if (b.co.out_dir && open_output(&out, b.co.out_dir, b.axes, b.naxes, &err) != FELDS_OK) {
-        free(runs);
+    if (t.out.open && felds_outfile_commit(&t.out.of, &err) != FELDS_OK)
         return cli_report(&err);
-    }
-    for (int i = 0; i < b.runs; i++) {
-        count[runs[i].r.outcome]++;
-        row(&out, runs[i].v, b.naxes, &runs[i].r);
-    }
-    free(runs);
-    if (out.open && felds_outfile_commit(&out.of, &err) != FELDS_OK)
-        return cli_report(&err);
-    double n = b.runs, p = count[FELDS_DOCKED] / n, z = 1.959963984540054, z2 = z * z;
-    double centre = (p + z2 / (2 * n)) / (1 + z2 / n);
-    double half = z * sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n);
-    double ci[2] = {fmax(0.0, centre - half), fmin(1.0, centre + half)};
-    if (b.co.json) {
-        struct json j;
-        json_init(&j, stdout);
-        json_object_begin(&j, NULL);
-        json_int(&j, "runs", b.runs);
-        json_int(&j, "docked", count[FELDS_DOCKED]);
-        json_number(&j, "p_docked", p);
-        json_numbers(&j, "ci95", ci, 2);
-        outcomes_json(&j, count);
-        json_object_end(&j);
-    } else {
-        printf("%d runs: %d docked, p = %.4f (95 %% interval %.4f..%.4f)\n", b.runs,
-               count[FELDS_DOCKED], p, ci[0], ci[1]);
-    }
+    report(&b, t.count);
     return 0;
 }

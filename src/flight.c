@@ -66,9 +66,19 @@ static int read_friction(const struct felds_config *cfg, struct felds_flight *f,
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err)
 {
+    return felds_flight_setup_sharing(cfg, NULL, f, err);
+}
+
+int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
+                               struct felds_flight *f, struct felds_error *err)
+{
     memset(f, 0, sizeof *f);
     int st;
-    if (cfg->magnet.model == FELDS_MAGNET_TABLE) {
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE && loaded && loaded->has_table) {
+        f->table = loaded->table;
+        f->table.scale = cfg->magnet.table.scale;
+        f->has_table = f->has_magnet = f->borrows_table = 1;
+    } else if (cfg->magnet.model == FELDS_MAGNET_TABLE) {
         char path[FELDS_PATH_MAX];
         if (felds_config_path(cfg, cfg->magnet.table.file, path, sizeof path) != FELDS_OK)
             return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
@@ -116,7 +126,10 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     f->axial_friction = cfg->tether.friction;
     f->lateral_friction = cfg->tether.lateral_friction;
     f->viscous_friction = cfg->tether.viscous_friction;
-    if (cfg->tether.friction_table[0] && (st = read_friction(cfg, f, err)) != FELDS_OK) {
+    if (cfg->tether.friction_table[0] && loaded && loaded->friction_in_time.n > 0) {
+        f->friction_in_time = loaded->friction_in_time;
+        f->borrows_friction = 1;
+    } else if (cfg->tether.friction_table[0] && (st = read_friction(cfg, f, err)) != FELDS_OK) {
         felds_flight_free(f);
         return st;
     }
@@ -133,10 +146,12 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
 
 void felds_flight_free(struct felds_flight *f)
 {
-    if (f->has_table)
+    if (f->has_table && !f->borrows_table)
         felds_force_table_free(&f->table);
-    f->has_table = 0;
-    felds_series_free(&f->friction_in_time);
+    if (!f->borrows_friction)
+        felds_series_free(&f->friction_in_time);
+    f->has_table = f->borrows_table = f->borrows_friction = 0;
+    memset(&f->friction_in_time, 0, sizeof f->friction_in_time);
 }
 
 static double axial_friction(const struct felds_flight *f, double t)
@@ -149,12 +164,13 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
                        struct felds_flight_forces *out, struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
+    /* trial stages may peek past the contact plane: take the force there from just above it
+     * (0.1 mm for the series, which converges there), so that a step which would jump the
+     * whole well sees it and is refused */
+    double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
     if (f->has_table) {
-        felds_force_table_eval(&f->table, p, out->magnetic);
+        felds_force_table_eval(&f->table, q, out->magnetic);
     } else if (f->has_magnet) {
-        /* trial stages may peek a hair past the contact plane: take the force there from
-         * 0.1 mm above it, where the expansion still converges */
-        double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
         int st = felds_probe_force(&f->magnet, 1, &f->probe, q, out->magnetic, err);
         if (st != FELDS_OK)
             return st;

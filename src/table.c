@@ -166,36 +166,43 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
 
 /* ---- interpolation ------------------------------------------------------------------------ */
 
-/* Cubic Hermite on [p1, p2] with Catmull-Rom slopes from p0 and p3 (C1 across cells). */
-static double hermite(double p0, double p1, double p2, double p3, double u)
+/* The weights of p0..p3 in the cubic Hermite interpolant on [p1, p2] at u in [0, 1], with
+ * Catmull-Rom slopes (p2 - p0)/2 and (p3 - p1)/2 (C1 across cells). */
+static void hermite_weights(double u, double w[4])
 {
-    double m1 = 0.5 * (p2 - p0), m2 = 0.5 * (p3 - p1);
     double u2 = u * u, u3 = u2 * u;
-    return (2 * u3 - 3 * u2 + 1) * p1 + (u3 - 2 * u2 + u) * m1 + (-2 * u3 + 3 * u2) * p2 +
-           (u3 - u2) * m2;
+    double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2,
+           h11 = u3 - u2;
+    w[0] = -0.5 * h10;
+    w[1] = h00 - 0.5 * h11;
+    w[2] = h01 + 0.5 * h10;
+    w[3] = 0.5 * h11;
 }
 
-/* A value at (ix, iz), extended linearly past the edges so that edge slopes are one-sided. */
-static double at(const double *v, int nx, int nz, int ix, int iz)
+/* The grid indices i-1..i+2 around cell i of n and their weights, the linear extension past
+ * the edges (so that edge slopes are one-sided) folded in: v(-1) = 2 v(0) - v(1) and
+ * v(n) = 2 v(n-1) - v(n-2). */
+static void fold_edges(int i, int n, double w[4], int idx[4])
 {
-    if (ix < 0)
-        return 2 * at(v, nx, nz, 0, iz) - at(v, nx, nz, 1, iz);
-    if (ix >= nx)
-        return 2 * at(v, nx, nz, nx - 1, iz) - at(v, nx, nz, nx - 2, iz);
-    if (iz < 0)
-        return 2 * at(v, nx, nz, ix, 0) - at(v, nx, nz, ix, 1);
-    if (iz >= nz)
-        return 2 * at(v, nx, nz, ix, nz - 1) - at(v, nx, nz, ix, nz - 2);
-    return v[(size_t)iz * nx + ix];
+    for (int k = 0; k < 4; k++)
+        idx[k] = i - 1 + k;
+    if (idx[0] < 0) {
+        w[1] += 2 * w[0], w[2] -= w[0], w[0] = 0, idx[0] = 0;
+    }
+    if (idx[3] >= n) {
+        w[2] += 2 * w[3], w[1] -= w[3], w[3] = 0, idx[3] = n - 1;
+    }
 }
 
-static double bicubic(const double *v, int nx, int nz, int ix, int iz, double u, double w)
+static double bicubic(const double *v, int nx, const int ix[4], const int iz[4],
+                      const double wx[4], const double wz[4])
 {
-    double col[4];
-    for (int j = 0; j < 4; j++)
-        col[j] = hermite(at(v, nx, nz, ix - 1, iz + j - 1), at(v, nx, nz, ix, iz + j - 1),
-                         at(v, nx, nz, ix + 1, iz + j - 1), at(v, nx, nz, ix + 2, iz + j - 1), u);
-    return hermite(col[0], col[1], col[2], col[3], w);
+    double sum = 0;
+    for (int j = 0; j < 4; j++) {
+        const double *p = v + (size_t)iz[j] * nx;
+        sum += wz[j] * (wx[0] * p[ix[0]] + wx[1] * p[ix[1]] + wx[2] * p[ix[2]] + wx[3] * p[ix[3]]);
+    }
+    return sum;
 }
 
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3])
@@ -216,9 +223,14 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
         ix = t->nx - 2;
     if (iz > t->nz - 2)
         iz = t->nz - 2;
-    double u = gx - ix, w = gz - iz;
-    double fx = t->scale * bicubic(t->fx, t->nx, t->nz, ix, iz, u, w);
-    f[2] = t->scale * bicubic(t->fz, t->nx, t->nz, ix, iz, u, w);
+    double wx[4], wz[4];
+    int jx[4], jz[4];
+    hermite_weights(gx - ix, wx);
+    hermite_weights(gz - iz, wz);
+    fold_edges(ix, t->nx, wx, jx);
+    fold_edges(iz, t->nz, wz, jz);
+    double fx = t->scale * bicubic(t->fx, t->nx, jx, jz, wx, wz);
+    f[2] = t->scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
     if (t->axisymmetric) {
         f[0] = rho > 0 ? fx * p[0] / rho : 0.0;
         f[1] = rho > 0 ? fx * p[1] / rho : 0.0;

@@ -260,6 +260,12 @@ timeout -s INT 0.3 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&
 timeout -s KILL 0.5 "$felds" montecarlo $mc --checkpoint "$tmp/ck" >/dev/null 2>&1
 expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck"
 if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a resumed Monte Carlo differs"; fi
+# a kill can cut the checkpoint's last line: that run is flown again; damage elsewhere is refused
+head -n 120 "$tmp/ck" | head -c -9 >"$tmp/ck-cut"
+expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-cut"
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a cut checkpoint resumed differs"; fi
+{ head -n 50 "$tmp/ck"; echo '0 0x1p+0 oops'; tail -n 5 "$tmp/ck"; } >"$tmp/ck-bad"
+expect 2 'damaged after run 49' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-bad"
 # under mpirun the runs are shared among processes and the answer does not change
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 if ! "$felds" --version | grep -q 'MPI yes'; then
@@ -272,10 +278,18 @@ else
   "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-serial" >/dev/null
   expect 0 '' -- timeout 300 mpirun -np 2 "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-mpi"
   if diff -r "$tmp/mc-serial" "$tmp/mc-mpi" >/dev/null; then ok; else ko "mpirun result files differ"; fi
-  expect 2 'one process' -- timeout 300 mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
+  # process 0 keeps the checkpoint: interrupted under mpirun, resumed with another count
+  timeout -s INT 1 mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi" >/dev/null 2>&1
+  expect 0 '' -- timeout 300 mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a Monte Carlo resumed under mpirun differs"; fi
+  head -n 120 "$tmp/ck" | head -c -9 >"$tmp/ck-cut"
+  expect 0 '' -- timeout 300 mpirun -np 3 "$felds" montecarlo $mc --checkpoint "$tmp/ck-cut"
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a serial checkpoint resumed under mpirun differs"; fi
 fi
 expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
 expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
+expect 2 '--rtol: expected a number in .0, 1., got .2.' -- "$felds" montecarlo --runs 3 --dist gun.speed=normal:0.3:0.01 --rtol 2
+expect 2 '--rtol: expected a number in .0, 1., got .x.' -- "$felds" bench flight --rtol x
 expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
 expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
 expect 2 'probe.mas: unknown key' -- "$felds" sweep --vary probe.mas=0.1:0.2:2 --out "$tmp/bad-sweep.csv"

@@ -198,22 +198,18 @@ static void test_outcomes(void **state)
     assert_string_equal(felds_outcome_name(FELDS_TAUT), "taut");
 }
 
-/* magnet.model: table, the file next to the experiment: the flight through the exact force
- * sampled on a grid docks at the speed of the direct flight (the force beyond the table's
- * reach, which the table takes as 0, does a negligible work). */
-static void test_table_flight(void **state)
+/* The flight through direct's force sampled on the grid x0..x1 (nx) by z0..z1 (nz), read as
+ * magnet.model: table from a file beside the experiment, at tolerance rtol. */
+static struct felds_flight_result table_flight(const struct felds_flight *direct, double x0,
+                                               double x1, int nx, double z0, double z1, int nz,
+                                               double rtol)
 {
-    (void)state;
-    const char *sets[] = {"environment.air_density=0", NULL};
-    struct felds_flight direct = setup(sets);
-    struct felds_flight_result a = fly(&direct);
     struct felds_force_table t;
     struct felds_error err;
     felds_error_clear(&err);
-    double r = direct.radius;
-    assert_int_equal(felds_force_table_make(&t, &direct.magnet, 1, &direct.probe.sphere,
-                                            FELDS_FORCE_MULTIPOLE, 1e-10, 0, 0.05, 51, r + 0.0005,
-                                            r + 0.1505, 151, 0, NULL, NULL, &err),
+    assert_int_equal(felds_force_table_make(&t, &direct->magnet, 1, &direct->probe.sphere,
+                                            FELDS_FORCE_MULTIPOLE, 1e-10, x0, x1, nx, z0, z1, nz,
+                                            0, NULL, NULL, &err),
                      FELDS_OK);
     char dir[] = "/tmp/felds-flight-XXXXXX", path[128];
     assert_non_null(mkdtemp(dir));
@@ -234,13 +230,33 @@ static void test_table_flight(void **state)
     if (felds_flight_setup(&c, &f, &err) != FELDS_OK)
         fail_msg("%s", err.message);
     assert_true(f.has_table);
-    struct felds_flight_result b = fly(&f);
+    struct felds_flight_result r;
+    if (felds_fly(&f, rtol, NULL, NULL, &r, &err) != FELDS_OK)
+        fail_msg("%s", err.message);
     felds_flight_free(&f);
-    assert_int_equal(b.outcome, FELDS_DOCKED);
-    assert_rel(b.impact_speed, a.impact_speed, 1e-3);
     char cmd[160];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     assert_int_equal(system(cmd), 0);
+    return r;
+}
+
+/* Through a force table the flight docks at the speed of the direct flight (the force beyond
+ * the table's reach, which the table takes as 0, does a negligible work) — also at a loose
+ * tolerance, where a step from beyond the table could otherwise jump the whole well if the
+ * stages past the face saw no force (it was 4 % fast so). */
+static void test_table_flight(void **state)
+{
+    (void)state;
+    const char *sets[] = {"environment.air_density=0", NULL};
+    struct felds_flight direct = setup(sets);
+    struct felds_flight_result a = fly(&direct), b;
+    double r = direct.radius;
+    b = table_flight(&direct, 0, 0.05, 51, r + 0.0005, r + 0.1505, 151, 1e-11);
+    assert_int_equal(b.outcome, FELDS_DOCKED);
+    assert_rel(b.impact_speed, a.impact_speed, 1e-3);
+    b = table_flight(&direct, -0.05, 0.05, 101, r + 0.001, r + 0.101, 101, 1e-6);
+    assert_int_equal(b.outcome, FELDS_DOCKED);
+    assert_rel(b.impact_speed, a.impact_speed, 2e-3);
 }
 
 int main(void)

@@ -44,6 +44,7 @@ struct felds_flight {
     double restitution;                      /* of a bounce on the face */
     double duration;                         /* s */
     double escape_gap; /* m: a bounce that carries the probe this far escapes */
+    int borrows_table, borrows_friction; /* 1: the table or series belongs to another flight */
 };
 
 /* The flight of a finished experiment: launched from its surface gun.distance above the face
@@ -52,8 +53,15 @@ struct felds_flight {
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err);
 
-/* Releases the force table and friction series a setup may have loaded (the struct is plain
- * data otherwise). */
+/* As felds_flight_setup, but the force table and the friction series come from `loaded` (a
+ * flight set up from an experiment with the same files) instead of being read again: many
+ * flights of one experiment share them. f borrows them: `loaded` must outlive f, and
+ * felds_flight_free(f) leaves them alone. `loaded` may be NULL. */
+int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
+                               struct felds_flight *f, struct felds_error *err);
+
+/* Releases the force table and friction series a setup loaded (not those it borrowed; the
+ * struct is plain data otherwise). */
 void felds_flight_free(struct felds_flight *f);
 
 struct felds_flight_result {
