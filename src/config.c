@@ -87,6 +87,8 @@ static const struct field fields[] = {
     Q("gun.misalignment", gun.misalignment, "rad", "deg", F_DEFAULT, 0.0),
     Q("gun.speed", gun.speed, "m/s", "m/s", F_NONNEG, 0),
     Q("gun.lateral_velocity_ratio", gun.lateral_velocity_ratio, "", "", F_DEFAULT, 0.0),
+    Q("gun.offset_x", gun.offset[0], "m", "mm", F_DEFAULT, 0.0),
+    Q("gun.offset_y", gun.offset[1], "m", "mm", F_DEFAULT, 0.0),
     Q("gun.ring_mass", gun.ring_mass, "kg", "g", F_NONNEG | F_DEFAULT, 0.0),
     Q("gun.friction", gun.friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
     Q("gun.spring.stiffness", gun.spring.stiffness, "N/m", "N/m", F_POSITIVE, 0),

@@ -112,6 +112,8 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
         return st;
     }
     double psi = cfg->gun.misalignment;
+    f->position[0] = cfg->gun.offset[0];
+    f->position[1] = cfg->gun.offset[1];
     f->position[2] = cfg->gun.distance + f->radius;
     f->velocity[0] = speed * sin(psi);
     f->velocity[1] = speed * cfg->gun.lateral_velocity_ratio;

@@ -198,6 +198,23 @@ static void test_outcomes(void **state)
     assert_string_equal(felds_outcome_name(FELDS_TAUT), "taut");
 }
 
+/* A launch point off the axis: without a field or drag the probe flies straight down to the
+ * face below it (inside the face: a bounce away; outside: a miss). */
+static void test_launch_offset(void **state)
+{
+    (void)state;
+    const char *inside[] = {"gun.speed=0.3", "magnet.supply.current=0", "environment.air_density=0",
+                            "gun.offset_x=12 mm", "gun.offset_y=-5 mm", NULL};
+    struct felds_flight f = setup(inside);
+    struct felds_flight_result r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_ESCAPED);
+    assert_true(fabs(r.contact_point[0] - 0.012) < 1e-12 && fabs(r.contact_point[1] + 0.005) < 1e-12);
+    assert_rel(r.t_contact, 0.34 / 0.3, 1e-9);
+    const char *outside[] = {"gun.speed=0.3", "magnet.supply.current=0", "gun.offset_y=36 mm", NULL};
+    f = setup(outside);
+    assert_int_equal(fly(&f).outcome, FELDS_MISS);
+}
+
 /* The flight through direct's force sampled on the grid x0..x1 (nx) by z0..z1 (nz), read as
  * magnet.model: table from a file beside the experiment, at tolerance rtol. */
 static struct felds_flight_result table_flight(const struct felds_flight *direct, double x0,
@@ -267,7 +284,8 @@ int main(void)
         cmocka_unit_test(test_friction_in_time_stall),
         cmocka_unit_test(test_elastic_tether), cmocka_unit_test(test_drag_only),
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
-        cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_table_flight),
+        cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_launch_offset),
+        cmocka_unit_test(test_table_flight),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

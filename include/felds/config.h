@@ -86,6 +86,7 @@ struct felds_gun {
     double misalignment;           /* rad */
     double speed;                  /* m/s at launch; NaN = from the spring and gun.compression */
     double lateral_velocity_ratio; /* lateral / axial launch velocity (Table 2.2) */
+    double offset[2];              /* m, the launch point's x and y off the magnet's axis */
     double ring_mass;              /* kg, the ring the spring pushes */
     double friction;               /* N, guide friction over the stroke */
     struct felds_spring spring;
