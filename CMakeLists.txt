@@ -17,6 +17,12 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
+# The FEM's mesher (Gmsh's C API) and sparse Cholesky (SuiteSparse CHOLMOD): Debian's
+# libgmsh-dev and libsuitesparse-dev, which ship no pkg-config files.
+find_path(GMSH_INCLUDE_DIR gmshc.h REQUIRED)
+find_library(GMSH_LIBRARY gmsh REQUIRED)
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
 find_package(OpenMP COMPONENTS C)
 option(FELDS_MPI "Build felds montecarlo with MPI when Open MPI is found" ON)
 if(FELDS_MPI)
@@ -41,7 +47,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/contour.c src/output.c src/plot.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/fem.c src/contour.c src/output.c src/plot.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -50,7 +56,9 @@ set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VE
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_include_directories(libfelds PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::PLPLOT PkgConfig::GSL m)
+target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::PLPLOT PkgConfig::GSL
+  ${GMSH_LIBRARY} ${CHOLMOD_LIBRARY} m)
+target_include_directories(libfelds PRIVATE ${GMSH_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
 if(OpenMP_C_FOUND)
   target_link_libraries(libfelds PRIVATE OpenMP::OpenMP_C)
 endif()
@@ -58,7 +66,7 @@ target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
-  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/cmd_fly.c cli/cmd_sweep.c)
+  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/cmd_fly.c cli/cmd_sweep.c cli/cmd_fem.c)
 target_link_libraries(felds PRIVATE libfelds m)
 if(OpenMP_C_FOUND)
   target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)

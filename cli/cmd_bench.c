@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 #include "json.h"
+#include "felds/fem.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -12,12 +13,17 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds bench field [--json]\n"
-    "       felds bench flight [--rtol R] [--json]\n\n"
+    "       felds bench flight [--rtol R] [--json]\n"
+    "       felds bench fem [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment flown through the 101 x 101\n"
     "       force table of its probe and coil (felds table make's default grid, made first),\n"
     "       repeated, at tolerance R (default 1e-6, felds montecarlo's): trajectories per\n"
     "       second and steps per trajectory. JSON keys: trajectories_per_s,\n"
     "       steps_per_trajectory, rtol, impact_speed, table_s, outcome.\n"
+    "fem    on one core: the FELDs pot core (grey cast iron) with the probe at a 5 mm gap,\n"
+    "       normal mesh: nodes, Newton iterations, the seconds for meshing and for the\n"
+    "       solve (assembly, factorisations, Newton), and the force. JSON keys: nodes,\n"
+    "       newton_iterations, mesh_s, solve_s, force.\n"
     "field  on one core: loop field evaluations per second (points spread around a 30 mm\n"
     "       loop, in batches of 256), thick-coil evaluations per second (the FELDs coil, points "
     "off the\n"
@@ -192,8 +198,54 @@ static int flight(int argc, char **argv)
     return 0;
 }
 
+static int fem(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION)
+        ;
+    if (code != CLI_DONE)
+        return code;
+    static struct felds_config cfg;
+    static struct felds_fem_model m;
+    struct felds_fem_solution s;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_config_default(&cfg, &err) ||
+        felds_config_set(&cfg, "magnet.model=pot-core", &err) ||
+        felds_config_finish(&cfg, &err) ||
+        felds_fem_model_from_config(&cfg, 0.005, 1e-3, &m, &err) ||
+        felds_fem_solve(&m.problem, &s, &err)) {
+        felds_fem_model_free(&m);
+        return cli_report(&err);
+    }
+    double force = felds_fem_force(&s);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "nodes", s.n_nodes);
+        json_int(&j, "newton_iterations", s.newton_iterations);
+        json_number(&j, "mesh_s", s.mesh_s);
+        json_number(&j, "solve_s", s.solve_s);
+        json_number(&j, "force", force);
+        json_object_end(&j);
+    } else {
+        printf("FELDs pot core, probe at 5 mm: %d nodes, %d Newton iterations, mesh %.2f s, "
+               "solve %.2f s, force %.4g N\n",
+               s.n_nodes, s.newton_iterations, s.mesh_s, s.solve_s, force);
+    }
+    felds_fem_free(&s);
+    felds_fem_model_free(&m);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"field", field}, {"flight", flight}};
-    return cli_dispatch(&cli_bench_command, subs, 2, argc, argv);
+    static const struct cli_subcommand subs[] = {
+        {"field", field}, {"flight", flight}, {"fem", fem}};
+    return cli_dispatch(&cli_bench_command, subs, 3, argc, argv);
 }

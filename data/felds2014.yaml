@@ -9,7 +9,7 @@ environment:
   air_density: 1.225 kg/m^3    # the capsule holds air (thesis eq. 5.1)
 
 magnet:
-  model: coil                  # the iron pot core needs the FEM solver (pot-core)
+  model: coil                  # the bare coil; pot-core adds the iron (felds fem)
   coil:
     r_inner: 20 mm
     r_outer: 35 mm
@@ -20,6 +20,10 @@ magnet:
     # length: absent, so it follows from turns, wire and fill (26.4 mm)
   supply:
     voltage: 12 V              # the 24 V magnet run at 12 V, 13 W (thesis §2.1)
+  core:                        # for magnet.model: pot-core
+    radius: 50 mm              # Table 2.1
+    height: 40 mm              # not in the thesis: 2.2 kg with the copper (§6.1.1)
+    material: grey-cast-iron   # §6.1
 
 probe:
   model: sphere

@@ -39,6 +39,7 @@ struct field {
 
 static const char *const magnet_models[] = {NULL, "coil", "pot-core", "table", NULL};
 static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
+static const char *const core_materials[] = {NULL, "linear", "soft-iron", "grey-cast-iron", NULL};
 
 #define CF(member) offsetof(struct felds_config, member)
 #define Q(key, member, unit, show, flags, def)                                                     \
@@ -72,6 +73,12 @@ static const struct field fields[] = {
     Q("magnet.supply.voltage", magnet.supply.voltage, "V", "V", F_POSITIVE, 0),
     Q("magnet.supply.current", magnet.supply.current, "A", "A", F_NONNEG, 0),
     Q("magnet.face_radius", magnet.face_radius, "m", "mm", F_POSITIVE, 0),
+    Q("magnet.core.radius", magnet.core.radius, "m", "mm", F_POSITIVE, 0),
+    Q("magnet.core.height", magnet.core.height, "m", "mm", F_POSITIVE, 0),
+    {"magnet.core.pole", K_BOOL, "", "", CF(magnet.core.pole), 0, 0, NULL},
+    E("magnet.core.material", magnet.core.material, core_materials),
+    Q("magnet.core.mu_r", magnet.core.mu_r, "", "", F_POSITIVE, 0),
+    Q("magnet.core.density", magnet.core.density, "kg/m^3", "kg/m^3", F_POSITIVE, 0),
     {"magnet.table.file", K_PATH, "", "", CF(magnet.table.file), 0, 0, NULL},
     Q("magnet.table.scale", magnet.table.scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
     E("probe.model", probe.model, probe_models),
@@ -263,6 +270,11 @@ void felds_config_init(struct felds_config *cfg)
 const char *felds_magnet_model_name(enum felds_magnet_model m)
 {
     return (m > FELDS_MAGNET_UNSET && m <= FELDS_MAGNET_TABLE) ? magnet_models[m] : NULL;
+}
+
+const char *felds_core_material_name(enum felds_core_material m)
+{
+    return (m > FELDS_CORE_UNSET && m <= FELDS_CORE_GREY_CAST_IRON) ? core_materials[m] : NULL;
 }
 
 const char *felds_probe_model_name(enum felds_probe_model m)
@@ -742,6 +754,34 @@ static int check_ranges(struct checker *ck)
     return FELDS_OK;
 }
 
+/* The pot core: its size (enclosing the coil), the material, and the defaults: pole on,
+ * grey cast iron (the FELDs magnet's, thesis §6.1). */
+static int check_core(struct checker *ck)
+{
+    struct felds_core *c = &ck->cfg->magnet.core;
+    const struct felds_coil_geometry *g = &ck->cfg->magnet.coil;
+    int st;
+    if ((st = require(ck, "magnet.core.radius", "for magnet.model: pot-core")) ||
+        (st = require(ck, "magnet.core.height", "for magnet.model: pot-core")))
+        return st;
+    if (!(c->radius > g->r_outer))
+        return bad(ck, "magnet.core.radius", FELDS_ERR_RANGE,
+                   "must be > magnet.coil.r_outer (%g m)", g->r_outer);
+    if (!(c->height > g->length))
+        return bad(ck, "magnet.core.height", FELDS_ERR_RANGE,
+                   "must be > magnet.coil.length (%g m)", g->length);
+    if (c->pole < 0)
+        c->pole = 1;
+    if (c->material == FELDS_CORE_UNSET)
+        c->material = isnan(c->mu_r) ? FELDS_CORE_GREY_CAST_IRON : FELDS_CORE_LINEAR;
+    if (c->material == FELDS_CORE_LINEAR &&
+        (st = require(ck, "magnet.core.mu_r", "for magnet.core.material: linear")))
+        return st;
+    if (isnan(c->density))
+        c->density = c->material == FELDS_CORE_GREY_CAST_IRON ? 7200 : 7874;
+    return FELDS_OK;
+}
+
 static int check_coil(struct checker *ck)
 {
     const struct felds_coil_geometry *g = &ck->cfg->magnet.coil;
@@ -826,6 +866,8 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
         (st = require(&ck, "magnet.model", "")))
         return st;
     if (cfg->magnet.model != FELDS_MAGNET_TABLE && (st = check_coil(&ck)))
+        return st;
+    if (cfg->magnet.model == FELDS_MAGNET_POT_CORE && (st = check_core(&ck)))
         return st;
     if (cfg->magnet.model == FELDS_MAGNET_TABLE &&
         ((st = require(&ck, "magnet.table.file", "for magnet.model: table")) ||

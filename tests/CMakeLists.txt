@@ -3,7 +3,7 @@ if(NOT CMOCKA_FOUND)
   return()
 endif()
 
-foreach(name units config coil field output magnetics probe table launcher sec ode flight)
+foreach(name units config coil field output magnetics probe table launcher sec ode flight fem)
   add_executable(test_${name} test_${name}.c)
   target_link_libraries(test_${name} PRIVATE libfelds PkgConfig::CMOCKA PkgConfig::GSL m)
   target_compile_definitions(test_${name} PRIVATE FELDS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

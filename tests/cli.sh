@@ -295,6 +295,23 @@ expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
 expect 2 'probe.mas: unknown key' -- "$felds" sweep --vary probe.mas=0.1:0.2:2 --out "$tmp/bad-sweep.csv"
 if [ ! -e "$tmp/bad-sweep.csv" ]; then ok; else ko "a failed sweep left its file"; fi
 
+# --- fem ---
+expect 0 '' -- "$felds" fem field --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
+json_true '.nodes > 1000 and .newton_iterations == 1 and .iron_mass == 0 and (.points[0].B[2] - 0.0193324 | fabs) < 2e-4 * 0.0193324'
+expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --gap 5mm --gap 2mm --mesh coarse --out "$tmp/fem-force.csv" --json
+json_true '(.points | length) == 2 and .points[0].F[2] < 0 and .points[1].F[2] < .points[0].F[2] and .points[0].newton_iterations > 1 and (.iron_mass - 1.769 | fabs) < 0.01 and (.copper_mass - 0.4815 | fabs) < 0.001'
+if [ "$(head -1 "$tmp/fem-force.csv")" = "gap_m,fz_N" ] && [ "$(wc -l <"$tmp/fem-force.csv")" -eq 3 ]; then ok; else ko "fem force --out"; fi
+expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.pole=false --gap 5mm --mesh coarse --json
+json_true '(.iron_mass - 1.530 | fabs) < 0.01'
+expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0
+expect 2 'at takes X,Y,Z' -- "$felds" fem field --at 1,2
+expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field --gap 1mm
+expect 2 'mesh: an element size' -- "$felds" fem force --gap 1mm --mesh 1m
+expect 2 'magnet.core.radius: must be > magnet.coil.r_outer' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.radius=30mm --gap 1mm
+expect 2 'magnet.core.material' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=brass --gap 1mm
+expect 0 '' -- "$felds" bench fem --json
+json_true '.nodes >= 50000 and .newton_iterations > 1 and .solve_s > 0 and .force < 0'
+
 # --- demo ---
 expect 0 'coil_axial_field.png' -- "$felds" demo --quiet --out "$tmp/demo"
 for f in coil_design.json coil_axial_field.csv coil_axial_field.png probe_axial_force.csv probe_axial_force.png \

@@ -20,7 +20,7 @@
 #define FELDS_NAME_MAX 32
 #define FELDS_MAX_DROPS 16
 #define FELDS_MAX_CAMERAS 8
-#define FELDS_CONFIG_MAX_FIELDS 64 /* scalar keys outside the named collections */
+#define FELDS_CONFIG_MAX_FIELDS 96 /* scalar keys outside the named collections */
 #define FELDS_ENTRY_MAX_FIELDS 8   /* keys of one drop or camera */
 #define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
 
@@ -32,6 +32,22 @@ enum felds_magnet_model {
 };
 
 enum felds_probe_model { FELDS_PROBE_UNSET = 0, FELDS_PROBE_SPHERE, FELDS_PROBE_DIPOLE };
+
+enum felds_core_material {
+    FELDS_CORE_UNSET = 0,
+    FELDS_CORE_LINEAR,        /* magnet.core.mu_r */
+    FELDS_CORE_SOFT_IRON,     /* built-in B-H curve */
+    FELDS_CORE_GREY_CAST_IRON /* built-in B-H curve */
+};
+
+/* The iron pot core of magnet.model: pot-core (docs/fem.md). */
+struct felds_core {
+    double radius, height; /* m; the face is z = 0, the body z < 0 */
+    int pole;              /* 1: the pole inside the coil is there; -1 unset */
+    enum felds_core_material material;
+    double mu_r;    /* for material: linear */
+    double density; /* kg/m^3; NaN: the material's */
+};
 
 struct felds_environment {
     double gravity;     /* m/s^2 along +z (0 in microgravity) */
@@ -58,6 +74,7 @@ struct felds_magnet {
     struct felds_coil_geometry coil;
     struct felds_supply supply;
     double face_radius; /* m, the pole face's radius; NaN = the coil's outer radius */
+    struct felds_core core;
     struct {
         char file[FELDS_CONFIG_PATH_MAX]; /* magnet.model: table; relative to the experiment */
         double scale;                     /* multiplies the table's forces */
@@ -212,5 +229,6 @@ const char *felds_config_builtin_yaml(void);
 /* Names of the enum values as used in files ("pot-core"); NULL for unset. */
 const char *felds_magnet_model_name(enum felds_magnet_model m);
 const char *felds_probe_model_name(enum felds_probe_model m);
+const char *felds_core_material_name(enum felds_core_material m);
 
 #endif

@@ -12,9 +12,13 @@
 #include "felds/field.h"
 #include "felds/probe.h"
 
+/* The coil current of a finished experiment (coil or pot-core): magnet.supply.current, or
+ * the supply voltage over the winding's resistance. FELDS_ERR_INVALID for a force table. */
+int felds_magnet_current(const struct felds_config *cfg, double *current, struct felds_error *err);
+
 /* The coil of a finished experiment as a placed source; *current gets the current used (A).
- * FELDS_ERR_INVALID for magnet models felds cannot yet turn into sources (pot-core needs
- * the FEM solver; table magnets are force tables, not sources). */
+ * FELDS_ERR_INVALID for magnet models that are no closed-form source (a pot core's field
+ * comes from the FEM; table magnets are force tables). */
 int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out, double *current,
                         struct felds_error *err);
 

@@ -1,0 +1,122 @@
+/* felds — axisymmetric nonlinear magnetostatics by finite elements: an iron pot-core magnet
+ * (or the bare coil) and the iron probe on its axis, in the r–z half-plane.
+ *
+ * Unknown: the vector potential A_phi on second-order triangles (Gmsh's mesher), with
+ * B = curl(A phi^), A = 0 on the axis and an asymptotic (dipole) condition on a far
+ * semicircle; nonlinear iron by Newton's method on a monotone B–H curve; sparse Cholesky
+ * (CHOLMOD) for every linear solve; the force on the probe by the weighted Maxwell stress
+ * tensor. docs/fem.md gives the formulation, the checks and the limits.
+ *
+ * Frame: r >= 0 the distance from the axis, z along it; the pole face is z = 0 with the
+ * magnet's body at z < 0.
+ */
+#ifndef FELDS_FEM_H
+#define FELDS_FEM_H
+
+#include "felds/config.h"
+#include "felds/status.h"
+
+/* A magnetisation curve: linear (n == 0, relative permeability mu_r), or H(B) through the
+ * points (b[k], h[k]), b[0] = h[0] = 0, interpolated by monotone cubics (Fritsch–Carlson)
+ * and continued with the slope of vacuum beyond the last point. The arrays belong to the
+ * curve: felds_bh_free releases them. */
+struct felds_bh {
+    double mu_r;
+    int n;
+    double *b, *h, *slope; /* T, A/m, dH/dB at the points */
+};
+
+/* A linear material. */
+void felds_bh_linear(struct felds_bh *m, double mu_r);
+
+/* The curve through n >= 2 points (h[k] A/m, b[k] T), both strictly increasing from
+ * (0, 0); FELDS_ERR_INVALID if not. Copies the points. */
+int felds_bh_table(struct felds_bh *m, const double *h, const double *b, int n,
+                   struct felds_error *err);
+
+/* A soft magnetic material of initial relative permeability mu_r whose polarisation
+ * saturates at js (T): J = (2 js / pi) atan(pi (mu_r - 1) mu0 H / (2 js)), B = mu0 H + J;
+ * tabulated over six decades of H around the knee. */
+int felds_bh_saturating(struct felds_bh *m, double mu_r, double js, struct felds_error *err);
+
+/* The built-in curves by name: "soft-iron" and "grey-cast-iron" (their sources in
+ * docs/fem.md). FELDS_ERR_INVALID for another name. */
+int felds_bh_builtin(struct felds_bh *m, const char *name, struct felds_error *err);
+
+/* H (A/m) at flux density b >= 0 (T). */
+double felds_bh_h(const struct felds_bh *m, double b);
+
+void felds_bh_free(struct felds_bh *m);
+
+/* What to solve. Lengths in m. The curves are borrowed and must outlive the solution. */
+struct felds_fem_problem {
+    /* the coil's winding: r_inner..r_outer, z from -length to 0, carrying ampere_turns
+     * (A, N I) spread evenly; ampere_turns 0 and length 0 for no coil */
+    double coil_r_inner, coil_r_outer, coil_length, ampere_turns;
+    /* the pot core: the cylinder r < core_radius, -core_height < z < 0 less the coil's slot;
+     * without its pole (core_pole 0) also less r < coil_r_inner, -coil_length < z < 0 */
+    int has_core, core_pole;
+    double core_radius, core_height;
+    const struct felds_bh *core;
+    /* the probe: a sphere of radius sphere_radius centred on the axis at z = sphere_z, solid
+     * or a shell of thickness sphere_shell (0: solid) */
+    int has_sphere;
+    double sphere_radius, sphere_shell, sphere_z;
+    const struct felds_bh *sphere;
+    /* a uniform applied field B along z (T): the outer boundary then holds A = B r / 2
+     * instead of the open-boundary condition (the analytic checks use it) */
+    double uniform_bz;
+    double element_size;  /* near the magnet and the probe; the gap is resolved finer */
+    double domain_radius; /* the far semicircle; 0: ten times the model's extent */
+};
+
+/* The solved field. Owned by the caller after felds_fem_solve; felds_fem_free releases it. */
+struct felds_fem_solution {
+    struct felds_fem_problem problem; /* a copy (the curves still borrowed) */
+    int n_nodes, n_elements;
+    double *r, *z;          /* node coordinates */
+    int *element;           /* 6 node indices per element: corners, then mid-edges 01 12 20 */
+    unsigned char *region;  /* per element: FELDS_FEM_AIR, _COIL, _CORE, _PROBE */
+    double *a;              /* A_phi at the nodes, T m */
+    int newton_iterations;  /* 1 when every material is linear */
+    double residual;        /* final residual norm relative to the first */
+    double mesh_s, solve_s; /* wall-clock seconds for meshing, and for assembly and solves */
+    double force_band;      /* m, the weighted stress tensor's shell around the probe */
+    /* point location: a grid of cells listing the elements that overlap them */
+    int grid_n;
+    double grid_r1, grid_z0, grid_z1;
+    int *cell_start, *cell_elements;
+};
+
+enum { FELDS_FEM_AIR, FELDS_FEM_COIL, FELDS_FEM_CORE, FELDS_FEM_PROBE };
+
+/* Meshes and solves. Not thread-safe (Gmsh holds global state). FELDS_ERR_INVALID for a
+ * geometry that cannot be meshed (a probe that touches the magnet, ...), FELDS_ERR_NUMERIC
+ * when Newton's method does not converge. */
+int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution *s,
+                    struct felds_error *err);
+
+/* B (T) at (r, z): B[0] radial, B[1] axial. FELDS_ERR_RANGE outside the mesh. */
+int felds_fem_field(const struct felds_fem_solution *s, double r, double z, double B[2],
+                    struct felds_error *err);
+
+/* The axial force on the probe (N; < 0 towards the magnet) by the weighted Maxwell stress
+ * tensor over a shell of air around it. */
+double felds_fem_force(const struct felds_fem_solution *s);
+
+void felds_fem_free(struct felds_fem_solution *s);
+
+/* A problem from an experiment (magnet.model pot-core or coil; the probe a sphere at `gap`
+ * from the face, or none when gap is NaN), with the curves it needs, and the magnet's iron
+ * and copper masses. Owns its curves: felds_fem_model_free releases them. */
+struct felds_fem_model {
+    struct felds_fem_problem problem;
+    struct felds_bh core, probe;
+    double iron_mass, copper_mass; /* kg */
+};
+
+int felds_fem_model_from_config(const struct felds_config *cfg, double gap, double element_size,
+                                struct felds_fem_model *m, struct felds_error *err);
+void felds_fem_model_free(struct felds_fem_model *m);
+
+#endif
