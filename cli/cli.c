@@ -117,6 +117,25 @@ int cli_tolerance(const char *text, double *rtol)
     return 0;
 }
 
+int cli_mesh_size(const char *text, double *size)
+{
+    static const char *const names[] = {"fine", "normal", "coarse"};
+    static const double sizes[] = {5e-4, 1e-3, 2e-3};
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(text, names[i])) {
+            *size = sizes[i];
+            return 0;
+        }
+    if (cli_quantity("mesh", text, "m", size))
+        return 2;
+    if (!(*size >= 1e-5 && *size <= 0.1)) {
+        fprintf(stderr, "felds: error: --mesh: an element size between 0.01 mm and 10 cm, or "
+                        "fine, normal, coarse\n");
+        return 2;
+    }
+    return 0;
+}
+
 int cli_make_out_dir(const char *dir)
 {
     struct felds_error err;

@@ -73,6 +73,10 @@ int cli_count(const char *name, const char *text, int *v);
  * error. */
 int cli_tolerance(const char *text, double *rtol);
 
+/* Parses --mesh for the FEM: fine (0.5 mm), normal (1 mm), coarse (2 mm) or an element size;
+ * reports and returns 2 on error. */
+int cli_mesh_size(const char *text, double *size);
+
 /* Creates the output directory; reports and returns an exit code. */
 int cli_make_out_dir(const char *dir);
 

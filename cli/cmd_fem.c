@@ -41,22 +41,6 @@ struct request {
     double v[MAX_POINTS][3]; /* field: x, y, z; force: the gap */
 };
 
-static int parse_mesh(const char *text, double *size)
-{
-    static const char *const names[] = {"fine", "normal", "coarse"};
-    static const double sizes[] = {5e-4, 1e-3, 2e-3};
-    for (int i = 0; i < 3; i++)
-        if (!strcmp(text, names[i])) {
-            *size = sizes[i];
-            return 0;
-        }
-    if (cli_quantity("mesh", text, "m", size))
-        return 2;
-    if (!(*size >= 1e-5 && *size <= 0.1))
-        return cli_usage(&cli_fem_command, "--mesh: an element size between 0.01 mm and 10 cm");
-    return 0;
-}
-
 static int parse_point(const char *text, double p[3])
 {
     char buf[256];
@@ -83,7 +67,7 @@ static int parse(int argc, char **argv, int field, struct request *q)
     while ((code = cli_next_option(argc, argv, options, &cli_fem_command, &q->co, &c)) ==
            CLI_OPTION) {
         if (c == OPT_MESH) {
-            if ((code = parse_mesh(optarg, &q->element_size)) != 0)
+            if ((code = cli_mesh_size(optarg, &q->element_size)) != 0)
                 return code;
             continue;
         }

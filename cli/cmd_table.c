@@ -2,6 +2,7 @@
 /* felds CLI — `felds table make|import`: force tables for the flight simulation. */
 #include "cli.h"
 #include "json.h"
+#include "felds/fem.h"
 #include "progress.h"
 
 #include <math.h>
@@ -14,7 +15,7 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds table make [FILE] [--x-range X0:X1] [--z-range Z0:Z1] [--step S]\n"
     "                        [--model multipole|dipole] [--tolerance T] [--threads N]\n"
-    "                        --out TABLE.csv [--json]\n"
+    "                        [--mesh M] --out TABLE.csv [--json]\n"
     "       felds table import (TABLE.csv | --matrices X,Y,FX,FY) [--length-unit U]\n"
     "                        [--force-unit U] [--scale K] --out TABLE.csv [--json]\n\n"
     "make    samples the force on the experiment's probe (FILE, default the built-in one) in\n"
@@ -22,7 +23,10 @@ static const char help_text[] =
     "        z = 0. Default: x from -50 mm to 50 mm and z from R + 1 mm to R + 101 mm (R the\n"
     "        probe radius) at 1 mm, the thesis's 10 cm x 10 cm grid. The exact multipole\n"
     "        force by default; a grid point where the sphere would reach the winding is\n"
-    "        refused (exit 2).\n"
+    "        refused (exit 2). A pot-core magnet (magnet.model: pot-core) goes through the\n"
+    "        FEM: its own field map acting on the sphere's multipole response, each row\n"
+    "        scaled by the ratio of the FEM force with the probe in place to that on the\n"
+    "        axis (10 FEM solves, reported; --mesh coarse|normal|fine or a size). docs/fem.md\n"
     "import  reads a table made elsewhere: a long CSV whose header names x, z, fx and fz\n"
     "        with units (x_mm, fz_N, ...), or the thesis's MATLAB/ANSYS layout of four\n"
     "        matrices (X along the axis, Y lateral, FX, FY), checks that it is a complete\n"
@@ -50,6 +54,7 @@ enum {
     OPT_MODEL,
     OPT_TOL,
     OPT_THREADS,
+    OPT_MESH,
     OPT_MATRICES,
     OPT_LUNIT,
     OPT_FUNIT,
@@ -58,7 +63,8 @@ enum {
 
 struct table_args {
     struct cli_common co;
-    const char *file, *xr, *zr, *step, *model, *tol, *threads, *matrices, *lunit, *funit, *scale;
+    const char *file, *xr, *zr, *step, *model, *tol, *threads, *matrices, *lunit, *funit, *scale,
+        *mesh;
 };
 
 static int parse(int argc, char **argv, struct table_args *a)
@@ -69,14 +75,16 @@ static int parse(int argc, char **argv, struct table_args *a)
                                             {"model", required_argument, NULL, OPT_MODEL},
                                             {"tolerance", required_argument, NULL, OPT_TOL},
                                             {"threads", required_argument, NULL, OPT_THREADS},
+                                            {"mesh", required_argument, NULL, OPT_MESH},
                                             {"matrices", required_argument, NULL, OPT_MATRICES},
                                             {"length-unit", required_argument, NULL, OPT_LUNIT},
                                             {"force-unit", required_argument, NULL, OPT_FUNIT},
                                             {"scale", required_argument, NULL, OPT_SCALE},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
-    const char **slot[] = {&a->xr,      &a->zr,       &a->step,  &a->model, &a->tol,
-                           &a->threads, &a->matrices, &a->lunit, &a->funit, &a->scale};
+    const char **slot[] = {&a->xr,      &a->zr,   &a->step,     &a->model, &a->tol,
+                           &a->threads, &a->mesh, &a->matrices, &a->lunit, &a->funit,
+                           &a->scale};
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_table_command, &a->co, &c)) ==
@@ -122,7 +130,23 @@ static void show_progress(double fraction, void *user)
     progress_update(user, fraction);
 }
 
-static void report(const struct table_args *a, const struct felds_force_table *t, double secs)
+/* The pot core's check on the axis: FEM with the probe against the combined method. */
+static void axis_json(struct json *j, const struct felds_fem_axis_check *axis)
+{
+    json_array_begin(j, "axis_checks");
+    for (int k = 0; k < FELDS_FEM_AXIS_CHECKS; k++) {
+        json_object_begin(j, NULL);
+        json_number(j, "gap", axis[k].gap);
+        json_number(j, "fem", axis[k].fem);
+        json_number(j, "combined", axis[k].combined);
+        json_number(j, "ratio", axis[k].fem / axis[k].combined);
+        json_object_end(j);
+    }
+    json_array_end(j);
+}
+
+static void report(const struct table_args *a, const struct felds_force_table *t, double secs,
+                   const struct felds_fem_axis_check *axis)
 {
     double fmax = 0, edge = 0, tmax = 0;
     for (int iz = 0; iz < t->nz; iz++)
@@ -150,9 +174,14 @@ static void report(const struct table_args *a, const struct felds_force_table *t
         if (t->truncation)
             json_number(&j, "max_truncation", tmax);
         json_number(&j, "seconds", secs);
+        if (axis)
+            axis_json(&j, axis);
         json_object_end(&j);
         return;
     }
+    for (int k = 0; axis && k < FELDS_FEM_AXIS_CHECKS; k++)
+        printf("on the axis at %6.2f mm: FEM %.5g N, field map + multipole %.5g N, ratio %.4f\n",
+               1e3 * axis[k].gap, axis[k].fem, axis[k].combined, axis[k].fem / axis[k].combined);
     printf("%s: %d x %d points, x %.4g..%.4g m, z %.4g..%.4g m%s\n", a->co.out_dir, t->nx, t->nz,
            t->x0, t->x1, t->z0, t->z1, t->axisymmetric ? " (axisymmetric)" : "");
     printf("largest force %.4g N; on the table's edge %.3g N (%.2g %% of it: beyond the edge "
@@ -176,18 +205,20 @@ static int make(int argc, char **argv)
     struct felds_error err;
     felds_error_clear(&err);
     double current;
-    if (felds_magnet_source(&cfg, &src, &current, &err) != FELDS_OK ||
+    const int fem = cfg.magnet.model == FELDS_MAGNET_POT_CORE;
+    if ((!fem && felds_magnet_source(&cfg, &src, &current, &err) != FELDS_OK) ||
         felds_probe_sphere(&cfg, &sphere, &err) != FELDS_OK)
         return cli_report(&err);
     double r = sphere.radius, x0 = -0.05, x1 = 0.05, z0 = r + 0.001, z1 = r + 0.101, step = 0.001;
-    double tol = 1e-10;
+    double tol = 1e-10, element_size = 1e-3;
     int threads = 0;
     enum felds_force_model model = FELDS_FORCE_MULTIPOLE;
     if ((a.xr && parse_range("x-range", a.xr, &x0, &x1)) ||
         (a.zr && parse_range("z-range", a.zr, &z0, &z1)) ||
         (a.step && cli_quantity("step", a.step, "m", &step)) ||
         (a.tol && cli_quantity("tolerance", a.tol, "", &tol)) ||
-        (a.threads && cli_count("threads", a.threads, &threads)))
+        (a.threads && cli_count("threads", a.threads, &threads)) ||
+        (a.mesh && cli_mesh_size(a.mesh, &element_size)))
         return 2;
     if (a.model && strcmp(a.model, "dipole") == 0)
         model = FELDS_FORCE_DIPOLE;
@@ -203,15 +234,18 @@ static int make(int argc, char **argv)
     struct timespec t0;
     progress_start(&pg, "table", a.co.quiet || a.co.json);
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    int st = felds_force_table_make(&t, &src, 1, &sphere, model, tol, x0, x1, nx, z0, z1, nz,
-                                    threads, show_progress, &pg, &err);
+    struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
+    int st = fem ? felds_fem_force_table(&cfg, element_size, x0, x1, nx, z0, z1, nz, threads, &t, axis,
+                                         &err)
+                 : felds_force_table_make(&t, &src, 1, &sphere, model, tol, x0, x1, nx, z0, z1,
+                                          nz, threads, show_progress, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
         return cli_report(&err);
     double secs = seconds_since(&t0);
     st = felds_force_table_write_csv(&t, a.co.out_dir, &err);
     if (st == FELDS_OK)
-        report(&a, &t, secs);
+        report(&a, &t, secs, fem ? axis : NULL);
     felds_force_table_free(&t);
     return st == FELDS_OK ? 0 : cli_report(&err);
 }
@@ -256,7 +290,7 @@ static int import(int argc, char **argv)
         t.fx[k] *= scale, t.fz[k] *= scale;
     st = felds_force_table_write_csv(&t, a.co.out_dir, &err);
     if (st == FELDS_OK)
-        report(&a, &t, 0);
+        report(&a, &t, 0, NULL);
     felds_force_table_free(&t);
     return st == FELDS_OK ? 0 : cli_report(&err);
 }

@@ -2,6 +2,7 @@
 #include "felds/fem.h"
 #include "felds/constants.h"
 #include "felds/magnet.h"
+#include "felds/probe.h"
 
 #include <cholmod.h>
 #include <gmshc.h>
@@ -598,6 +599,18 @@ int felds_fem_field(const struct felds_fem_solution *s, double r, double z, doub
     return FELDS_OK;
 }
 
+void felds_fem_map_field(const void *solution, const double p[3], double b[3])
+{
+    const struct felds_fem_solution *s = solution;
+    double rho = hypot(p[0], p[1]), L[3], B[2] = {0, 0};
+    int e = locate(s, rho, p[2], L);
+    if (e >= 0)
+        element_field(s, e, L, B);
+    b[0] = rho > 0 ? B[0] * p[0] / rho : 0;
+    b[1] = rho > 0 ? B[0] * p[1] / rho : 0;
+    b[2] = B[1];
+}
+
 /* Dunavant's 6-point rule, exact to degree 4 (weights sum to 1). */
 static const double quad_L[6][3] = {
     {0.445948490915965, 0.445948490915965, 0.108103018168070},
@@ -1088,4 +1101,91 @@ void felds_fem_model_free(struct felds_fem_model *m)
     felds_bh_free(&m->core);
     felds_bh_free(&m->probe);
     memset(m, 0, sizeof *m);
+}
+
+/* ---- force tables for the flight ---------------------------------------------------------- */
+
+/* The axial force on the probe at `gap` by the FEM with the probe in place. */
+static int fem_axial_force(const struct felds_config *cfg, double gap, double element_size,
+                           double *fz, struct felds_error *err)
+{
+    struct felds_fem_model m;
+    struct felds_fem_solution s;
+    int st = felds_fem_model_from_config(cfg, gap, element_size, &m, err);
+    if (st == FELDS_OK && (st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+        *fz = felds_fem_force(&s);
+        felds_fem_free(&s);
+    }
+    felds_fem_model_free(&m);
+    return st;
+}
+
+/* The FEM-to-combined ratio at gap, interpolated linearly in log(gap) between the checks and
+ * held beyond them. */
+static double axis_ratio(const struct felds_fem_axis_check *a, double gap)
+{
+    const int n = FELDS_FEM_AXIS_CHECKS;
+    if (gap <= a[0].gap)
+        return a[0].fem / a[0].combined;
+    for (int k = 0; k + 1 < n; k++)
+        if (gap <= a[k + 1].gap) {
+            double t = log(gap / a[k].gap) / log(a[k + 1].gap / a[k].gap);
+            return (1 - t) * a[k].fem / a[k].combined + t * a[k + 1].fem / a[k + 1].combined;
+        }
+    return a[n - 1].fem / a[n - 1].combined;
+}
+
+int felds_fem_force_table(const struct felds_config *cfg, double element_size, double x0,
+                          double x1, int nx, double z0, double z1, int nz, int threads,
+                          struct felds_force_table *t,
+                          struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
+                          struct felds_error *err)
+{
+    memset(t, 0, sizeof *t);
+    struct felds_sphere sphere;
+    int st = felds_probe_sphere(cfg, &sphere, err);
+    if (st != FELDS_OK)
+        return st;
+    double R = sphere.radius, gap0 = z0 - R, gap1 = z1 - R;
+    if (!(gap0 > 0) || !(gap1 > gap0))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the table's rows must keep the probe clear of the face (z > "
+                               "probe radius)");
+    struct felds_fem_model m;
+    struct felds_fem_solution s;
+    if ((st = felds_fem_model_from_config(cfg, NAN, element_size, &m, err)) != FELDS_OK)
+        return st;
+    /* the magnet alone, out to where the probe's surface reaches */
+    m.problem.domain_radius = 10 * fmax(z1 + R, fmax(fabs(x0), fabs(x1)) + R);
+    st = felds_fem_solve(&m.problem, &s, err);
+    felds_fem_model_free(&m);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_source map;
+    felds_source_map(&map, felds_fem_map_field, &s, 0);
+    st = felds_force_table_make(t, &map, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-6, x0, x1, nx, z0,
+                                z1, nz, threads, NULL, NULL, err);
+    for (int k = 0; st == FELDS_OK && k < FELDS_FEM_AXIS_CHECKS; k++) {
+        struct felds_force_result r;
+        axis[k].gap = gap0 * pow(gap1 / gap0, (double)k / (FELDS_FEM_AXIS_CHECKS - 1));
+        double c[3] = {0, 0, axis[k].gap + R};
+        if ((st = felds_sphere_force(&map, 1, &sphere, c, FELDS_FORCE_MULTIPOLE, 1e-6, &r, err)) ==
+            FELDS_OK)
+            st = fem_axial_force(cfg, axis[k].gap, element_size, &axis[k].fem, err);
+        axis[k].combined = r.force[2];
+        if (st == FELDS_OK && !(axis[k].combined < 0 && axis[k].fem < 0))
+            st = felds_error_set(err, FELDS_ERR_NUMERIC,
+                                 "no attraction on the axis at a %g m gap", axis[k].gap);
+    }
+    felds_fem_free(&s);
+    if (st != FELDS_OK) {
+        felds_force_table_free(t);
+        return st;
+    }
+    for (int iz = 0; iz < nz; iz++) {
+        double ratio = axis_ratio(axis, z0 + (z1 - z0) * iz / (nz - 1) - R);
+        for (int ix = 0; ix < nx; ix++)
+            t->fx[(size_t)iz * nx + ix] *= ratio, t->fz[(size_t)iz * nx + ix] *= ratio;
+    }
+    return FELDS_OK;
 }

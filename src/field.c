@@ -323,6 +323,15 @@ void felds_source_polyline(struct felds_source *s, const double (*vertices)[3], 
     s->current = current;
 }
 
+void felds_source_map(struct felds_source *s, felds_field_map_fn map, const void *user,
+                      double top)
+{
+    source_init(s, FELDS_SOURCE_MAP);
+    s->map = map;
+    s->map_user = user;
+    s->map_top = top;
+}
+
 int felds_source_place(struct felds_source *s, const double centre[3], const double axis[3])
 {
     double n = sqrt(dot(axis, axis));
@@ -354,6 +363,10 @@ int felds_source_check(const struct felds_source *s, struct felds_error *err)
         if (s->nvertices < 2 || !s->vertices)
             return felds_error_set(err, FELDS_ERR_INVALID, "a polyline needs two vertices");
         return FELDS_OK;
+    case FELDS_SOURCE_MAP:
+        if (!s->map)
+            return felds_error_set(err, FELDS_ERR_INVALID, "a field map needs its function");
+        return FELDS_OK;
     }
     return felds_error_set(err, FELDS_ERR_INVALID, "unknown source kind");
 }
@@ -374,6 +387,10 @@ static double local(const struct felds_source *s, const double p[3], double *z, 
 
 static void source_field(const struct felds_source *s, const double p[3], double b[3])
 {
+    if (s->kind == FELDS_SOURCE_MAP) {
+        s->map(s->map_user, p, b);
+        return;
+    }
     if (s->kind == FELDS_SOURCE_POLYLINE) {
         felds_polyline_field(s->vertices, s->nvertices, s->current, p, b);
         return;
@@ -426,7 +443,9 @@ double felds_source_distance(const struct felds_source *src, int n, const double
                 d = fmin(d, segment_distance(s->vertices[v], s->vertices[v + 1], p));
         } else {
             double z, e[3], rho = local(s, p, &z, e);
-            if (s->kind == FELDS_SOURCE_LOOP) {
+            if (s->kind == FELDS_SOURCE_MAP) {
+                d = fmax(0.0, z - s->map_top);
+            } else if (s->kind == FELDS_SOURCE_LOOP) {
                 d = hypot(rho - s->radius, z);
             } else {
                 double h = 0.5 * s->length;
@@ -512,6 +531,9 @@ int felds_axial_taylor(const struct felds_source *src, int n, const double p[3],
     double origin[3], axis[3];
     if (order < 0 || order > TAYLOR_MAX || !felds_sources_coaxial(src, n, origin, axis))
         return FELDS_ERR_INVALID;
+    for (int i = 0; i < n; i++)
+        if (src[i].kind == FELDS_SOURCE_MAP)
+            return FELDS_ERR_INVALID; /* no derivatives on the axis */
     memset(t, 0, sizeof(double) * (size_t)(order + 1));
     for (int i = 0; i < n; i++) {
         double z, e[3], rho = local(&src[i], p, &z, e);

@@ -92,7 +92,8 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
      * region the probe's surface sweeps (tolerance well below the series') */
     struct felds_source fast;
     struct felds_surrogate *sur = NULL;
-    if (n == 1 && src[0].kind != FELDS_SOURCE_POLYLINE && !src[0].surrogate && symmetric) {
+    if (n == 1 && (src[0].kind == FELDS_SOURCE_LOOP || src[0].kind == FELDS_SOURCE_COIL) &&
+        !src[0].surrogate && symmetric) {
         double rho = fmax(fabs(x0), fabs(x1)) + s->radius, zc = src[0].centre[2];
         double sign = src[0].axis[2] > 0 ? 1.0 : -1.0;
         double za = sign * (z0 - s->radius - zc), zb = sign * (z1 + s->radius - zc);

@@ -309,6 +309,12 @@ expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field
 expect 2 'mesh: an element size' -- "$felds" fem force --gap 1mm --mesh 1m
 expect 2 'magnet.core.radius: must be > magnet.coil.r_outer' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.radius=30mm --gap 1mm
 expect 2 'magnet.core.material' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=brass --gap 1mm
+# a pot core's table: the field map + multipole method meets the FEM on the axis far away,
+# and the core's answer to the probe multiplies the force near the face
+expect 0 '' -- "$felds" table make --set magnet.model=pot-core --step 10mm --mesh coarse --out "$tmp/pot.csv" --json
+json_true '(.axis_checks | length) == 10 and (.axis_checks[9].ratio - 1 | fabs) < 5e-3 and (.axis_checks[8].ratio - 1 | fabs) < 5e-3 and .axis_checks[0].ratio > 2 and .nx == 11'
+expect 0 '' -- "$felds" fly --set magnet.model=table --set "magnet.table.file=$tmp/pot.csv" --set magnet.face_radius=50mm --json
+json_true '.outcome == "docked" and .impact_speed > 0.8'
 expect 0 '' -- "$felds" bench fem --json
 json_true '.nodes >= 50000 and .newton_iterations > 1 and .solve_s > 0 and .force < 0'
 

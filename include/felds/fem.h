@@ -14,7 +14,9 @@
 #define FELDS_FEM_H
 
 #include "felds/config.h"
+#include "felds/field.h"
 #include "felds/status.h"
+#include "felds/table.h"
 
 /* A magnetisation curve: linear (n == 0, relative permeability mu_r), or H(B) through the
  * points (b[k], h[k]), b[0] = h[0] = 0, interpolated by monotone cubics (Fritsch–Carlson)
@@ -106,6 +108,10 @@ double felds_fem_force(const struct felds_fem_solution *s);
 
 void felds_fem_free(struct felds_fem_solution *s);
 
+/* A felds_field_map_fn over a solution (user: the struct felds_fem_solution): B in 3-D from
+ * the axisymmetric field, 0 outside the mesh. Thread-safe. */
+void felds_fem_map_field(const void *solution, const double p[3], double b[3]);
+
 /* A problem from an experiment (magnet.model pot-core or coil; the probe a sphere at `gap`
  * from the face, or none when gap is NaN), with the curves it needs, and the magnet's iron
  * and copper masses. Owns its curves: felds_fem_model_free releases them. */
@@ -118,5 +124,27 @@ struct felds_fem_model {
 int felds_fem_model_from_config(const struct felds_config *cfg, double gap, double element_size,
                                 struct felds_fem_model *m, struct felds_error *err);
 void felds_fem_model_free(struct felds_fem_model *m);
+
+/* On the axis, the force on the probe by the FEM with the probe in place against the force
+ * from the magnet's own FEM field and the sphere's multipole response (the method of the
+ * off-axis table points). */
+enum { FELDS_FEM_AXIS_CHECKS = 10 };
+struct felds_fem_axis_check {
+    double gap, fem, combined; /* m, N, N */
+};
+
+/* The force table of the experiment's pot-core magnet on its probe over the grid x0..x1 (nx)
+ * by z0..z1 (nz) (as felds_force_table_make): everywhere the magnet's FEM field (solved once,
+ * elements of element_size) acting on the sphere's exact multipole response, each row
+ * multiplied by the ratio of the two forces on the axis at its gap. That ratio comes from
+ * FELDS_FEM_AXIS_CHECKS FEM solves with the probe in place at gaps spread geometrically over
+ * the table's, interpolated in log(gap); they are returned in `axis`. It carries what the
+ * free-space response leaves out: the core's own answer to the magnetised probe. t is the
+ * caller's to free. */
+int felds_fem_force_table(const struct felds_config *cfg, double element_size, double x0,
+                          double x1, int nx, double z0, double z1, int nz, int threads,
+                          struct felds_force_table *t,
+                          struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
+                          struct felds_error *err);
 
 #endif

@@ -52,7 +52,15 @@ double felds_thick_coil_axial_field(double r_inner, double r_outer, double lengt
 void felds_polyline_field(const double (*v)[3], int n, double current, const double p[3],
                           double b[3]);
 
-enum felds_source_kind { FELDS_SOURCE_LOOP, FELDS_SOURCE_COIL, FELDS_SOURCE_POLYLINE };
+enum felds_source_kind {
+    FELDS_SOURCE_LOOP,
+    FELDS_SOURCE_COIL,
+    FELDS_SOURCE_POLYLINE,
+    FELDS_SOURCE_MAP /* a field given by a function, e.g. a FEM solution (felds/fem.h) */
+};
+
+/* A map source's field at p (global frame), T. */
+typedef void (*felds_field_map_fn)(const void *user, const double p[3], double b[3]);
 
 /* One source placed in space. Loops and coils sit at `centre` with their axis along the
  * unit vector `axis`; a polyline's vertices are in the global frame already and are not
@@ -69,6 +77,11 @@ struct felds_source {
     /* Optional fast stand-in for a loop's or coil's field (felds/surrogate.h), not owned;
      * NULL computes exactly. */
     const struct felds_surrogate *surrogate;
+    /* map: the field function and its data (not owned), axisymmetric about the z axis, its
+     * sources (currents, iron) all at z <= map_top */
+    felds_field_map_fn map;
+    const void *map_user;
+    double map_top;
 };
 
 /* Sources at the origin with their axis along +z. */
@@ -77,6 +90,10 @@ void felds_source_coil(struct felds_source *s, double r_inner, double r_outer, d
                        double turns, double current);
 void felds_source_polyline(struct felds_source *s, const double (*vertices)[3], int n,
                            double current);
+/* A field map symmetric about the z axis whose sources lie at z <= top. It has no Taylor
+ * series on the axis, so forces on spheres come from the field on their surface. */
+void felds_source_map(struct felds_source *s, felds_field_map_fn map, const void *user,
+                      double top);
 
 /* Moves a loop or coil: centre, and axis (normalised here). FELDS_ERR_INVALID for a zero or
  * non-finite axis. */
