@@ -5,6 +5,7 @@
 #include "json.h"
 #include "felds/fem.h"
 #include "felds/output.h"
+#include "felds/plot.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -14,17 +15,20 @@
 static int run(int argc, char **argv);
 
 static const char help_text[] =
-    "usage: felds fem field [FILE] --at X,Y,Z [--at ...] [--mesh M] [--json]\n"
-    "       felds fem force [FILE] --gap G [--gap ...] [--mesh M] [--out CURVE.csv] [--json]\n\n"
+    "usage: felds fem field [FILE] [--at X,Y,Z ...] [--mesh M] [--out DIR] [--json]\n"
+    "       felds fem force [FILE] --gap G [--gap ...] [--mesh M] [--out DIR] [--json]\n\n"
     "The magnet of FILE (default the built-in experiment; magnet.model pot-core or coil) by\n"
     "the axisymmetric finite-element solver: second-order triangles, nonlinear iron by\n"
     "Newton's method, an open boundary. docs/fem.md.\n"
     "field  B of the magnet alone at each point (lengths take units, e.g. 0,0,10mm).\n"
     "       JSON {points:[{at:[x,y,z], B:[Bx,By,Bz]}], nodes, newton_iterations,\n"
-    "       iron_mass, copper_mass}.\n"
+    "       iron_mass, copper_mass}. --out DIR draws fem_map.png (|B| and flux lines, as\n"
+    "       Fig. 6.2) and fem_axis.png (B and mu0 H along the axis, as Fig. 6.1), with\n"
+    "       fem_map.csv and fem_axis.csv.\n"
     "force  the axial force on the probe (a sphere on the axis) with its surface G from the\n"
     "       face, one solve per gap; Fz < 0 is attraction. JSON {points:[{gap, F:[0,0,Fz],\n"
-    "       nodes, newton_iterations}], iron_mass, copper_mass}; --out writes gap_m,fz_N.\n"
+    "       nodes, newton_iterations}], iron_mass, copper_mass}. --out DIR draws the\n"
+    "       force-gap curve fem_force.png with fem_force.csv.\n"
     "  --mesh M   coarse (2 mm elements near the magnet), normal (1 mm, the default), fine\n"
     "             (0.5 mm), or an element size; the gap is always resolved finer\n";
 
@@ -86,8 +90,8 @@ static int parse(int argc, char **argv, int field, struct request *q)
         return code;
     if (cli_experiment_argument(&cli_fem_command, argc, argv, &q->file))
         return 2;
-    if (q->n == 0)
-        return cli_usage(&cli_fem_command, field ? "give at least one --at" : "give --gap");
+    if (q->n == 0 && !(field && q->co.out_dir))
+        return cli_usage(&cli_fem_command, field ? "give --at or --out" : "give --gap");
     return -1;
 }
 
@@ -115,6 +119,93 @@ static void masses_json(struct json *j, const struct felds_fem_model *m)
     json_number(j, "copper_mass", m->copper_mass);
 }
 
+/* The |B| map with flux lines over the magnet and the space in front of it (1 mm grid). */
+static int map_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
+                      const char *dir, struct felds_error *err)
+{
+    double reach = (p->has_core ? p->core_radius : p->coil_r_outer) + 0.04;
+    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.01, step = 1e-3;
+    int nx = 2 * (int)ceil(reach / step) + 1, nz = (int)ceil((depth + 0.08) / step) + 1;
+    size_t n = (size_t)nx * nz;
+    double *b = malloc(n * sizeof *b), *flux = malloc(n * sizeof *flux),
+           *rows = malloc(5 * n * sizeof *rows);
+    int st = b && flux && rows ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    double x0 = -(nx / 2) * step, z0 = -depth;
+    for (size_t k = 0; st == FELDS_OK && k < n; k++) {
+        double x = x0 + (double)(k % nx) * step, z = z0 + (double)(k / nx) * step, B[2];
+        st = felds_fem_field(s, x, z, B, NULL, &flux[k], err);
+        b[k] = hypot(B[0], B[1]);
+        double row[5] = {x, z, B[0], B[1], b[k]};
+        memcpy(rows + 5 * k, row, sizeof row);
+    }
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_map.csv", err)) &&
+        !(st = felds_output_join(png, sizeof png, dir, "fem_map.png", err))) {
+        static const char *const cols[] = {"x_m", "z_m", "bx_T", "bz_T", "b_T"};
+        struct felds_plot_map map = {.title = "FEM: |B| and flux lines (the magnet alone)",
+                                     .xlabel = "x (mm)",
+                                     .zlabel = "z (mm), pole face at 0",
+                                     .colour_label = "|B| (T)",
+                                     .nx = nx,
+                                     .nz = nz,
+                                     .x0 = 1e3 * x0,
+                                     .x1 = 1e3 * (x0 + (nx - 1) * step),
+                                     .z0 = 1e3 * z0,
+                                     .z1 = 1e3 * (z0 + (nz - 1) * step),
+                                     .values = b,
+                                     .log_colour = 1,
+                                     .lines = flux,
+                                     .nlevels = 24};
+        if (!(st = felds_csv_write(csv, cols, 5, (int)n, rows, err)))
+            st = felds_plot_map_write(&map, png, err);
+    }
+    free(b), free(flux), free(rows);
+    return st;
+}
+
+/* B_z and mu0 H_z along the axis, through the core and out to 10 cm. */
+static int axis_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
+                       const char *dir, struct felds_error *err)
+{
+    enum { N = 1001 };
+    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.005;
+    static double z[N], bz[N], mh[N], rows[3 * N];
+    int st = FELDS_OK;
+    for (int k = 0; st == FELDS_OK && k < N; k++) {
+        double zz = -depth + (0.1 + depth) * k / (N - 1), B[2], H[2];
+        st = felds_fem_field(s, 0, zz, B, H, NULL, err);
+        z[k] = 1e3 * zz, bz[k] = 1e3 * B[1], mh[k] = 1e3 * 4e-7 * 3.14159265358979323846 * H[1];
+        rows[3 * k] = zz, rows[3 * k + 1] = B[1], rows[3 * k + 2] = H[1];
+    }
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_axis.csv", err)) &&
+        !(st = felds_output_join(png, sizeof png, dir, "fem_axis.png", err))) {
+        static const char *const cols[] = {"z_m", "bz_T", "hz_A_m"};
+        const struct felds_plot_series series[] = {{z, bz, N, "B_z", 0},
+                                                   {z, mh, N, "mu0 H_z", 1}};
+        const double face = 0;
+        const struct felds_plot plot = {.title = "FEM: along the axis (H vanishes in the iron)",
+                                        .xlabel = "z (mm), pole face at 0",
+                                        .ylabel = "B_z, mu0 H_z (mT)",
+                                        .series = series,
+                                        .nseries = 2,
+                                        .markers = &face,
+                                        .nmarkers = 1};
+        if (!(st = felds_csv_write(csv, cols, 3, N, rows, err)))
+            st = felds_plot_write(&plot, png, err);
+    }
+    return st;
+}
+
+static int field_figures(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
+                         const char *dir, struct felds_error *err)
+{
+    int st = felds_output_mkdir(dir, err);
+    if (st == FELDS_OK)
+        st = map_figure(s, p, dir, err);
+    return st == FELDS_OK ? axis_figure(s, p, dir, err) : st;
+}
+
 static int field(int argc, char **argv)
 {
     static struct request q;
@@ -133,10 +224,12 @@ static int field(int argc, char **argv)
     for (int i = 0; st == FELDS_OK && i < q.n; i++) {
         const double *p = q.v[i];
         double rho = hypot(p[0], p[1]), b[2];
-        st = felds_fem_field(&s, rho, p[2], b, &err);
+        st = felds_fem_field(&s, rho, p[2], b, NULL, NULL, &err);
         B[i][0] = rho > 0 ? b[0] * p[0] / rho : 0, B[i][1] = rho > 0 ? b[0] * p[1] / rho : 0;
         B[i][2] = b[1];
     }
+    if (st == FELDS_OK && q.co.out_dir)
+        st = field_figures(&s, &m.problem, q.co.out_dir, &err);
     if (st != FELDS_OK) {
         felds_fem_free(&s);
         felds_fem_model_free(&m);
@@ -175,17 +268,32 @@ struct force_point {
     int nodes, iterations;
 };
 
-static int write_curve(const char *path, const struct request *q, const struct force_point *f,
-                       struct felds_error *err)
+/* The force-gap curve, fem_force.csv and fem_force.png in dir. */
+static int force_figure(const char *dir, const struct request *q, const struct force_point *f,
+                        struct felds_error *err)
 {
-    struct felds_outfile of;
-    int st = felds_outfile_open(&of, path, err);
-    if (st != FELDS_OK)
-        return st;
-    fputs("gap_m,fz_N\n", of.fp);
-    for (int i = 0; i < q->n; i++)
-        fprintf(of.fp, "%.9g,%.9g\n", q->v[i][0], f[i].fz);
-    return felds_outfile_commit(&of, err);
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    static double gap[MAX_POINTS], pull[MAX_POINTS], rows[2 * MAX_POINTS];
+    for (int i = 0; i < q->n; i++) {
+        gap[i] = 1e3 * q->v[i][0], pull[i] = -f[i].fz;
+        rows[2 * i] = q->v[i][0], rows[2 * i + 1] = f[i].fz;
+    }
+    int st = felds_output_mkdir(dir, err);
+    if (st == FELDS_OK)
+        st = felds_output_join(csv, sizeof csv, dir, "fem_force.csv", err);
+    if (st == FELDS_OK)
+        st = felds_output_join(png, sizeof png, dir, "fem_force.png", err);
+    static const char *const cols[] = {"gap_m", "fz_N"};
+    if (st == FELDS_OK)
+        st = felds_csv_write(csv, cols, 2, q->n, rows, err);
+    const struct felds_plot_series series = {gap, pull, q->n, "FEM", 0};
+    const struct felds_plot plot = {.title = "FEM: attraction on the probe against the gap",
+                                    .xlabel = "gap from the face (mm)",
+                                    .ylabel = "-F_z (N)",
+                                    .series = &series,
+                                    .nseries = 1,
+                                    .logy = 1};
+    return st == FELDS_OK ? felds_plot_write(&plot, png, err) : st;
 }
 
 static int force(int argc, char **argv)
@@ -213,7 +321,7 @@ static int force(int argc, char **argv)
         if (i < q.n - 1)
             felds_fem_model_free(&m);
     }
-    if (q.co.out_dir && write_curve(q.co.out_dir, &q, f, &err) != FELDS_OK) {
+    if (q.co.out_dir && force_figure(q.co.out_dir, &q, f, &err) != FELDS_OK) {
         felds_fem_model_free(&m);
         return cli_report(&err);
     }

@@ -586,16 +586,39 @@ static void element_field(const struct felds_fem_solution *s, int e, const doubl
     B[1] = dadr + (r > 1e-12 ? a / r : dadr);
 }
 
-int felds_fem_field(const struct felds_fem_solution *s, double r, double z, double B[2],
-                    struct felds_error *err)
+static const struct felds_bh *material(const struct felds_fem_problem *p, int region)
 {
-    double L[3];
-    int e = locate(s, fabs(r), z, L);
+    return region == FELDS_FEM_CORE ? p->core : region == FELDS_FEM_PROBE ? p->sphere : NULL;
+}
+
+int felds_fem_field(const struct felds_fem_solution *s, double r, double z, double B[2],
+                    double H[2], double *flux, struct felds_error *err)
+{
+    double L[3], rho = fabs(r);
+    int e = locate(s, rho, z, L);
     if (e < 0)
         return felds_error_set(err, FELDS_ERR_RANGE, "(%g m, %g m) is outside the mesh", r, z);
     element_field(s, e, L, B);
-    if (r < 0)
+    if (H) {
+        const struct felds_bh *m = material(&s->problem, s->region[e]);
+        double nu = 1 / MU0, dnu;
+        if (m)
+            reluctivity(m, B[0] * B[0] + B[1] * B[1], &nu, &dnu);
+        H[0] = nu * B[0], H[1] = nu * B[1];
+    }
+    if (flux) {
+        double N[6], dN[6][2], gL[3][2], a = 0;
+        corner_gradients(s, s->element + 6 * e, gL);
+        shape(L, gL, N, dN);
+        for (int k = 0; k < 6; k++)
+            a += N[k] * s->a[s->element[6 * e + k]];
+        *flux = rho * a;
+    }
+    if (r < 0) {
         B[0] = -B[0];
+        if (H)
+            H[0] = -H[0];
+    }
     return FELDS_OK;
 }
 
@@ -622,10 +645,6 @@ static const double quad_L[6][3] = {
 static const double quad_w[6] = {0.223381589678011, 0.223381589678011, 0.223381589678011,
                                  0.109951743655322, 0.109951743655322, 0.109951743655322};
 
-static const struct felds_bh *material(const struct felds_fem_problem *p, int region)
-{
-    return region == FELDS_FEM_CORE ? p->core : region == FELDS_FEM_PROBE ? p->sphere : NULL;
-}
 
 /* Element e's tangent matrix K (6 x 6) and residual R: the weak form
  * sum_q w r [nu c_i.c_j + 2 nu' (B.c_i)(B.c_j)] - J N_i r, with c_i = curl(N_i phi^). */

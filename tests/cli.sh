@@ -298,9 +298,13 @@ if [ ! -e "$tmp/bad-sweep.csv" ]; then ok; else ko "a failed sweep left its file
 # --- fem ---
 expect 0 '' -- "$felds" fem field --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
 json_true '.nodes > 1000 and .newton_iterations == 1 and .iron_mass == 0 and (.points[0].B[2] - 0.0193324 | fabs) < 2e-4 * 0.0193324'
-expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --gap 5mm --gap 2mm --mesh coarse --out "$tmp/fem-force.csv" --json
+expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --gap 5mm --gap 2mm --mesh coarse --out "$tmp/fem" --json
 json_true '(.points | length) == 2 and .points[0].F[2] < 0 and .points[1].F[2] < .points[0].F[2] and .points[0].newton_iterations > 1 and (.iron_mass - 1.769 | fabs) < 0.01 and (.copper_mass - 0.4815 | fabs) < 0.001'
-if [ "$(head -1 "$tmp/fem-force.csv")" = "gap_m,fz_N" ] && [ "$(wc -l <"$tmp/fem-force.csv")" -eq 3 ]; then ok; else ko "fem force --out"; fi
+if [ "$(head -1 "$tmp/fem/fem_force.csv")" = "gap_m,fz_N" ] && [ "$(wc -l <"$tmp/fem/fem_force.csv")" -eq 3 ] && [ -s "$tmp/fem/fem_force.png" ]; then ok; else ko "fem force --out"; fi
+# the figures of Fig. 6.1 and 6.2: the field along the axis (H vanishes in the iron) and the map
+expect 0 '' -- "$felds" fem field --set magnet.model=pot-core --mesh coarse --out "$tmp/fem"
+if [ -s "$tmp/fem/fem_map.png" ] && [ -s "$tmp/fem/fem_axis.png" ] && [ -s "$tmp/fem/fem_map.csv" ]; then ok; else ko "fem field --out figures"; fi
+awk -F, 'NR > 1 && $1 > -0.03 && $1 < -0.005 { if ($3 * 4e-7 * 3.14159 > 0.01 * $2) bad = 1; n++ } END { exit bad || n < 10 }' "$tmp/fem/fem_axis.csv" && ok || ko "mu0 H in the pole is not small against B"
 expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.pole=false --gap 5mm --mesh coarse --json
 json_true '(.iron_mass - 1.530 | fabs) < 0.01'
 expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0

@@ -51,7 +51,7 @@ static void test_air_coil_field(void **state)
     for (size_t i = 0; i < sizeof at / sizeof at[0]; i++) {
         double B[2], p3[3] = {at[i][0], 0, at[i][1]}, e[3];
         struct felds_error err;
-        assert_int_equal(felds_fem_field(&s, at[i][0], at[i][1], B, &err), FELDS_OK);
+        assert_int_equal(felds_fem_field(&s, at[i][0], at[i][1], B, NULL, NULL, &err), FELDS_OK);
         felds_field(&src, 1, p3, e);
         assert_true(fabs(B[1] - e[2]) < 1e-3 * hypot(e[0], e[2]));
         assert_true(fabs(B[0] - e[0]) < 1e-3 * hypot(e[0], e[2]));
@@ -72,13 +72,18 @@ static void test_sphere_in_uniform_field(void **state)
         struct felds_fem_solution s = solve(&p);
         const double inside[][2] = {{0, 0}, {0.01, 0.005}, {0.02, -0.01}, {0, 0.02}};
         for (int i = 0; i < 4; i++) {
-            double B[2];
+            double B[2], H[2];
             struct felds_error err;
-            assert_int_equal(felds_fem_field(&s, inside[i][0], inside[i][1], B, &err), FELDS_OK);
+            assert_int_equal(felds_fem_field(&s, inside[i][0], inside[i][1], B, H, NULL, &err), FELDS_OK);
             assert_rel(B[1], 3 * mu[k] / (mu[k] + 2) * 0.01, 1e-3);
+            assert_rel(H[1], 3 / (mu[k] + 2) * 0.01 / (4e-7 * FELDS_PI), 1e-3); /* H = B / mu */
             assert_true(fabs(B[0]) < 1e-5);
         }
         assert_true(fabs(felds_fem_force(&s)) < 1e-6); /* no gradient, no force */
+        double B[2], flux;
+        struct felds_error err;
+        assert_int_equal(felds_fem_field(&s, 0.01, 0, B, NULL, &flux, &err), FELDS_OK);
+        assert_rel(flux, 0.5 * B[1] * 0.01 * 0.01, 1e-3); /* r A = B r^2 / 2 in a uniform B */
         felds_fem_free(&s);
     }
 }

@@ -98,9 +98,11 @@ enum { FELDS_FEM_AIR, FELDS_FEM_COIL, FELDS_FEM_CORE, FELDS_FEM_PROBE };
 int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution *s,
                     struct felds_error *err);
 
-/* B (T) at (r, z): B[0] radial, B[1] axial. FELDS_ERR_RANGE outside the mesh. */
+/* At (r, z): B (T; [0] radial, [1] axial), H (A/m, from the material there; may be NULL) and
+ * the flux function r A_phi (T m^2: the flux through the circle of radius r is 2 pi r A_phi;
+ * may be NULL). FELDS_ERR_RANGE outside the mesh. */
 int felds_fem_field(const struct felds_fem_solution *s, double r, double z, double B[2],
-                    struct felds_error *err);
+                    double H[2], double *flux, struct felds_error *err);
 
 /* The axial force on the probe (N; < 0 towards the magnet) by the weighted Maxwell stress
  * tensor over a shell of air around it. */
