@@ -39,7 +39,8 @@ struct field {
 
 static const char *const magnet_models[] = {NULL, "coil", "pot-core", "table", NULL};
 static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
-static const char *const core_materials[] = {NULL, "linear", "soft-iron", "grey-cast-iron", NULL};
+static const char *const core_materials[] = {NULL,    "linear", "soft-iron", "grey-cast-iron",
+                                             "table", NULL};
 
 #define CF(member) offsetof(struct felds_config, member)
 #define Q(key, member, unit, show, flags, def)                                                     \
@@ -79,6 +80,7 @@ static const struct field fields[] = {
     E("magnet.core.material", magnet.core.material, core_materials),
     Q("magnet.core.mu_r", magnet.core.mu_r, "", "", F_POSITIVE, 0),
     Q("magnet.core.density", magnet.core.density, "kg/m^3", "kg/m^3", F_POSITIVE, 0),
+    {"magnet.core.bh_table", K_PATH, "", "", CF(magnet.core.bh_table), 0, 0, NULL},
     {"magnet.table.file", K_PATH, "", "", CF(magnet.table.file), 0, 0, NULL},
     Q("magnet.table.scale", magnet.table.scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
     E("probe.model", probe.model, probe_models),
@@ -89,6 +91,7 @@ static const struct field fields[] = {
     Q("probe.moment", probe.moment, "A m^2", "A m^2", F_POSITIVE, 0),
     Q("probe.saturation", probe.saturation, "T", "T", F_POSITIVE | F_DEFAULT, 2.0),
     Q("probe.drag_coefficient", probe.drag_coefficient, "", "", F_NONNEG | F_DEFAULT, 0.5),
+    {"probe.bh_table", K_PATH, "", "", CF(probe.bh_table), 0, 0, NULL},
     Q("gun.distance", gun.distance, "m", "cm", F_POSITIVE, 0),
     Q("gun.compression", gun.compression, "m", "mm", F_NONNEG, 0),
     Q("gun.misalignment", gun.misalignment, "rad", "deg", F_DEFAULT, 0.0),
@@ -274,7 +277,7 @@ const char *felds_magnet_model_name(enum felds_magnet_model m)
 
 const char *felds_core_material_name(enum felds_core_material m)
 {
-    return (m > FELDS_CORE_UNSET && m <= FELDS_CORE_GREY_CAST_IRON) ? core_materials[m] : NULL;
+    return (m > FELDS_CORE_UNSET && m <= FELDS_CORE_TABLE) ? core_materials[m] : NULL;
 }
 
 const char *felds_probe_model_name(enum felds_probe_model m)
@@ -773,9 +776,16 @@ static int check_core(struct checker *ck)
     if (c->pole < 0)
         c->pole = 1;
     if (c->material == FELDS_CORE_UNSET)
-        c->material = isnan(c->mu_r) ? FELDS_CORE_GREY_CAST_IRON : FELDS_CORE_LINEAR;
-    if (c->material == FELDS_CORE_LINEAR &&
-        (st = require(ck, "magnet.core.mu_r", "for magnet.core.material: linear")))
+        c->material = c->bh_table[0]   ? FELDS_CORE_TABLE
+                      : isnan(c->mu_r) ? FELDS_CORE_GREY_CAST_IRON
+                                       : FELDS_CORE_LINEAR;
+    if (c->bh_table[0] && c->material != FELDS_CORE_TABLE)
+        return bad(ck, "magnet.core.bh_table", FELDS_ERR_INVALID,
+                   "goes with magnet.core.material: table", 0);
+    if ((c->material == FELDS_CORE_LINEAR &&
+         (st = require(ck, "magnet.core.mu_r", "for magnet.core.material: linear"))) ||
+        (c->material == FELDS_CORE_TABLE &&
+         (st = require(ck, "magnet.core.bh_table", "for magnet.core.material: table"))))
         return st;
     if (isnan(c->density))
         c->density = c->material == FELDS_CORE_GREY_CAST_IRON ? 7200 : 7874;

@@ -2,7 +2,9 @@
 #include "felds/fem.h"
 #include "felds/constants.h"
 #include "felds/magnet.h"
+#include "felds/output.h"
 #include "felds/probe.h"
+#include "felds/table.h"
 
 #include <cholmod.h>
 #include <gmshc.h>
@@ -120,6 +122,31 @@ int felds_bh_saturating(struct felds_bh *m, double mu_r, double js, struct felds
         b[k] = MU0 * h[k] + 2 * js / FELDS_PI * atan(FELDS_PI * chi * h[k] / (2 * js));
     }
     return felds_bh_table(m, h, b, N, err);
+}
+
+int felds_bh_read_csv(struct felds_bh *m, const char *path, struct felds_error *err)
+{
+    struct felds_series t;
+    memset(m, 0, sizeof *m);
+    int st = felds_series_read_csv(&t, path, "H", "A/m", "B", "T", err);
+    if (st != FELDS_OK)
+        return st;
+    int origin = !(t.x[0] == 0 && t.y[0] == 0), n = t.n + origin;
+    double *h = malloc(2 * (size_t)n * sizeof *h), *b = h + n;
+    if (!h) {
+        felds_series_free(&t);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    }
+    h[0] = b[0] = 0;
+    memcpy(h + origin, t.x, (size_t)t.n * sizeof *h);
+    memcpy(b + origin, t.y, (size_t)t.n * sizeof *b);
+    st = h[0] < 0 || b[0] < 0 ? felds_error_set(err, FELDS_ERR_INVALID, "H and B must be >= 0")
+                              : felds_bh_table(m, h, b, n, err);
+    if (st != FELDS_OK && !err->key[0])
+        felds_error_locate(err, path, 0, NULL);
+    free(h);
+    felds_series_free(&t);
+    return st;
 }
 
 int felds_bh_builtin(struct felds_bh *m, const char *name, struct felds_error *err)
@@ -1065,14 +1092,36 @@ void felds_fem_free(struct felds_fem_solution *s)
 
 /* ---- from an experiment --------------------------------------------------------------------- */
 
-static int curve(enum felds_core_material material, double mu_r, struct felds_bh *m,
-                 struct felds_error *err)
+static int read_curve(const struct felds_config *cfg, const char *file, struct felds_bh *m,
+                      struct felds_error *err)
 {
-    if (material == FELDS_CORE_LINEAR) {
-        felds_bh_linear(m, mu_r);
+    char path[FELDS_PATH_MAX];
+    if (felds_config_path(cfg, file, path, sizeof path) != FELDS_OK)
+        return felds_error_set(err, FELDS_ERR_INVALID, "%s: path too long", file);
+    return felds_bh_read_csv(m, path, err);
+}
+
+static int core_curve(const struct felds_config *cfg, struct felds_bh *m, struct felds_error *err)
+{
+    const struct felds_core *c = &cfg->magnet.core;
+    if (c->material == FELDS_CORE_LINEAR) {
+        felds_bh_linear(m, c->mu_r);
         return FELDS_OK;
     }
-    return felds_bh_builtin(m, felds_core_material_name(material), err);
+    if (c->material == FELDS_CORE_TABLE)
+        return read_curve(cfg, c->bh_table, m, err);
+    return felds_bh_builtin(m, felds_core_material_name(c->material), err);
+}
+
+static int probe_curve(const struct felds_config *cfg, struct felds_bh *m, struct felds_error *err)
+{
+    const struct felds_probe *p = &cfg->probe;
+    if (p->bh_table[0])
+        return read_curve(cfg, p->bh_table, m, err);
+    if (p->saturation > 0 && !isnan(p->saturation))
+        return felds_bh_saturating(m, p->mu_r, p->saturation, err);
+    felds_bh_linear(m, p->mu_r);
+    return FELDS_OK;
 }
 
 int felds_fem_model_from_config(const struct felds_config *cfg, double gap, double element_size,
@@ -1094,7 +1143,7 @@ int felds_fem_model_from_config(const struct felds_config *cfg, double gap, doub
         const struct felds_core *c = &cfg->magnet.core;
         p->has_core = 1, p->core_pole = c->pole != 0;
         p->core_radius = c->radius, p->core_height = c->height;
-        if ((st = curve(c->material, c->mu_r, &m->core, err)) != FELDS_OK)
+        if ((st = core_curve(cfg, &m->core, err)) != FELDS_OK)
             return st;
         p->core = &m->core;
         double pole = p->core_pole ? 0 : FELDS_PI * g->r_inner * g->r_inner * g->length;
@@ -1105,14 +1154,12 @@ int felds_fem_model_from_config(const struct felds_config *cfg, double gap, doub
         p->sphere_radius = cfg->probe.radius;
         p->sphere_shell = isnan(cfg->probe.shell) ? 0 : cfg->probe.shell;
         p->sphere_z = gap + cfg->probe.radius;
-        double js = cfg->probe.saturation;
-        if (js > 0 && !isnan(js))
-            st = felds_bh_saturating(&m->probe, cfg->probe.mu_r, js, err);
-        else
-            felds_bh_linear(&m->probe, cfg->probe.mu_r);
+        st = probe_curve(cfg, &m->probe, err);
         p->sphere = &m->probe;
     }
-    return FELDS_OK;
+    if (st != FELDS_OK)
+        felds_fem_model_free(m);
+    return st;
 }
 
 void felds_fem_model_free(struct felds_fem_model *m)

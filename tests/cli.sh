@@ -307,6 +307,13 @@ if [ -s "$tmp/fem/fem_map.png" ] && [ -s "$tmp/fem/fem_axis.png" ] && [ -s "$tmp
 awk -F, 'NR > 1 && $1 > -0.03 && $1 < -0.005 { if ($3 * 4e-7 * 3.14159 > 0.01 * $2) bad = 1; n++ } END { exit bad || n < 10 }' "$tmp/fem/fem_axis.csv" && ok || ko "mu0 H in the pole is not small against B"
 expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.pole=false --gap 5mm --mesh coarse --json
 json_true '(.iron_mass - 1.530 | fabs) < 0.01'
+printf 'H_kA/m,B_T\n0.1,0.2\n0.5,0.8\n2,1.3\n10,1.6\n100,2.0\n' >"$tmp/bh.csv"
+printf 'H_kA/m,B_T\n0.1,0.2\n0.05,0.8\n' >"$tmp/bh-bad.csv"
+expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --set "magnet.core.bh_table=$tmp/bh.csv" --gap 5mm --mesh coarse --json
+json_true '.points[0].F[2] < -1 and .points[0].newton_iterations > 1'
+expect 2 'bh-bad.csv: row 2: H must increase' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --set "magnet.core.bh_table=$tmp/bh-bad.csv" --gap 5mm
+expect 2 'magnet.core.bh_table: goes with magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set "magnet.core.bh_table=$tmp/bh.csv" --gap 5mm
+expect 2 'magnet.core.bh_table: required for magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --gap 5mm
 expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0
 expect 2 'at takes X,Y,Z' -- "$felds" fem field --at 1,2
 expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field --gap 1mm

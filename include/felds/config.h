@@ -37,7 +37,8 @@ enum felds_core_material {
     FELDS_CORE_UNSET = 0,
     FELDS_CORE_LINEAR,        /* magnet.core.mu_r */
     FELDS_CORE_SOFT_IRON,     /* built-in B-H curve */
-    FELDS_CORE_GREY_CAST_IRON /* built-in B-H curve */
+    FELDS_CORE_GREY_CAST_IRON, /* built-in B-H curve */
+    FELDS_CORE_TABLE           /* magnet.core.bh_table */
 };
 
 /* The iron pot core of magnet.model: pot-core (docs/fem.md). */
@@ -47,6 +48,7 @@ struct felds_core {
     enum felds_core_material material;
     double mu_r;    /* for material: linear */
     double density; /* kg/m^3; NaN: the material's */
+    char bh_table[FELDS_CONFIG_PATH_MAX]; /* material: table; relative to the experiment */
 };
 
 struct felds_environment {
@@ -90,6 +92,7 @@ struct felds_probe {
     double moment;           /* A m^2, dipole probes only; NaN otherwise */
     double saturation;       /* T, saturation polarisation of the iron */
     double drag_coefficient; /* C_d of the quadratic air drag (thesis eq. 5.1: 0.5) */
+    char bh_table[FELDS_CONFIG_PATH_MAX]; /* the FEM's B-H curve for the probe; "" none */
 };
 
 struct felds_spring {

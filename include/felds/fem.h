@@ -41,6 +41,11 @@ int felds_bh_table(struct felds_bh *m, const double *h, const double *b, int n,
  * tabulated over six decades of H around the knee. */
 int felds_bh_saturating(struct felds_bh *m, double mu_r, double js, struct felds_error *err);
 
+/* A measured curve from a CSV whose header names the columns H and B with their units
+ * (H_A/m or H_kA/m, B_T or B_mT; other columns are ignored), H increasing; (0, 0) is added
+ * when the table does not start there. Errors name the file and row. */
+int felds_bh_read_csv(struct felds_bh *m, const char *path, struct felds_error *err);
+
 /* The built-in curves by name: "soft-iron" and "grey-cast-iron" (their sources in
  * docs/fem.md). FELDS_ERR_INVALID for another name. */
 int felds_bh_builtin(struct felds_bh *m, const char *name, struct felds_error *err);
