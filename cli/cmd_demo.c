@@ -3,6 +3,7 @@
 #include "cli.h"
 #include "json.h"
 #include "progress.h"
+#include "felds/fem.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -24,6 +25,9 @@ static const char help_text[] =
     "  4. the probe's flight to docking (felds fly): flight.csv (t_s, z_m, vz_m_s), flight.png\n"
     "  5. the SEC through the drop with that impact (felds sec simulate): sec_drop.csv\n"
     "     (t_s, cell_force_N) and sec_drop.png\n"
+    "  6. the coil in its iron pot core (magnet.core.*) by the FEM (felds fem, coarse mesh):\n"
+    "     the force at 1 and 5 mm against the bare coil's, the masses, fem_map.png (|B| and\n"
+    "     flux lines) and fem_axis.png (B and mu0 H along the axis) with their CSV\n"
     "z is in the magnet frame: the pole face is z = 0, the winding fills -length <= z <= 0.\n\n"
     "options:\n"
     "  --out DIR          output directory (created if missing)\n"
@@ -51,8 +55,13 @@ struct demo {
     struct felds_flight_result flight;         /* stage 4 */
     struct felds_sec_result sec;               /* stage 5 */
     double sec_freq[FELDS_SEC_MAX_DOF];
-    int flown, simulated;
-    char files[12][FELDS_PATH_MAX];
+    struct { /* stage 6 */
+        double force_1mm, force_5mm, face_field, iron_mass, copper_mass;
+        int newton_iterations;
+    } pot;
+    struct felds_config pot_cfg; /* the experiment with magnet.model: pot-core */
+    int has_pot, flown, simulated, pot_solved;
+    char files[16][FELDS_PATH_MAX];
     int nfiles;
 };
 
@@ -334,6 +343,72 @@ static int stage_sec(struct demo *d, struct felds_error *err)
     return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
 }
 
+/* ---- stage 6: the pot core by the FEM ---------------------------------------------------- */
+
+/* The axial force on the probe at gap through the pot core (coarse mesh). */
+static int pot_force(const struct felds_config *cfg, double gap, double *fz, int *iterations,
+                     struct felds_error *err)
+{
+    static struct felds_fem_model m;
+    struct felds_fem_solution s;
+    int st = felds_fem_model_from_config(cfg, gap, 2e-3, &m, err);
+    if (st == FELDS_OK && (st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+        *fz = felds_fem_force(&s);
+        *iterations = s.newton_iterations;
+        felds_fem_free(&s);
+    }
+    felds_fem_model_free(&m);
+    return st;
+}
+
+/* The experiment as a pot core when it describes one (magnet.core.radius and height), checked
+ * before anything is written. */
+static int pot_experiment(struct demo *d, struct felds_error *err)
+{
+    const struct felds_core *c = &d->cfg.magnet.core;
+    d->has_pot = !isnan(c->radius) && !isnan(c->height) && d->cfg.probe.model == FELDS_PROBE_SPHERE;
+    if (!d->has_pot)
+        return FELDS_OK;
+    d->pot_cfg = d->cfg;
+    int st = felds_config_set(&d->pot_cfg, "magnet.model=pot-core", err);
+    return st == FELDS_OK ? felds_config_finish(&d->pot_cfg, err) : st;
+}
+
+static int stage_pot_core(struct demo *d, struct progress *pg, struct felds_error *err)
+{
+    const struct felds_config *cfg = &d->pot_cfg;
+    int st = pot_force(cfg, 0.001, &d->pot.force_1mm, &d->pot.newton_iterations, err);
+    progress_update(pg, 0.4);
+    int iterations;
+    if (st == FELDS_OK)
+        st = pot_force(cfg, 0.005, &d->pot.force_5mm, &iterations, err);
+    progress_update(pg, 0.7);
+    static struct felds_fem_model m;
+    struct felds_fem_solution s;
+    if (st == FELDS_OK && (st = felds_fem_model_from_config(cfg, NAN, 2e-3, &m, err)) == FELDS_OK) {
+        d->pot.iron_mass = m.iron_mass, d->pot.copper_mass = m.copper_mass;
+        if ((st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+            double B[2];
+            st = felds_fem_field(&s, 0, 0, B, NULL, NULL, err);
+            d->pot.face_field = B[1];
+            if (st == FELDS_OK)
+                st = cli_fem_figures(&s, &m.problem, d->co.out_dir, d->format, err);
+            felds_fem_free(&s);
+        }
+        felds_fem_model_free(&m);
+    }
+    static const char *const names[] = {"fem_map.csv", "fem_map", "fem_axis.csv", "fem_axis"};
+    for (int i = 0; st == FELDS_OK && i < 4; i++) {
+        char name[32];
+        snprintf(name, sizeof name, i % 2 ? "%s.%s" : "%s", names[i], d->format);
+        if (!out_path(d, name, err))
+            st = FELDS_ERR_INVALID;
+    }
+    d->pot_solved = st == FELDS_OK;
+    progress_update(pg, 1.0);
+    return st;
+}
+
 static void report(const struct demo *d)
 {
     if (d->co.json) {
@@ -372,6 +447,16 @@ static void report(const struct demo *d)
             json_number(&j, "damping_time", d->sec.damping_time);
             json_object_end(&j);
         }
+        if (d->pot_solved) {
+            json_object_begin(&j, "pot_core");
+            json_number(&j, "force_at_1mm", d->pot.force_1mm);
+            json_number(&j, "force_at_5mm", d->pot.force_5mm);
+            json_number(&j, "face_field", d->pot.face_field);
+            json_number(&j, "iron_mass", d->pot.iron_mass);
+            json_number(&j, "copper_mass", d->pot.copper_mass);
+            json_int(&j, "newton_iterations", d->pot.newton_iterations);
+            json_object_end(&j);
+        }
         json_array_begin(&j, "files");
         for (int i = 0; i < d->nfiles; i++)
             json_string(&j, NULL, d->files[i]);
@@ -399,6 +484,16 @@ static void report(const struct demo *d)
         printf("5. SEC: first mode %.1f Hz; %.2f N per load cell in 1 g, release ringing gone in "
                "%.2f s\n",
                d->sec_freq[0], d->sec.preload, d->sec.damping_time);
+    if (d->pot_solved) {
+        printf("6. pot core (FEM, %s): %.2f N at a 1 mm gap",
+               felds_core_material_name(d->pot_cfg.magnet.core.material), -d->pot.force_1mm);
+        if (d->force_1mm != 0)
+            printf(" (%.0f times the bare coil's)", d->pot.force_1mm / d->force_1mm);
+        printf(",\n   %.2f N at 5 mm; %.1f mT on the axis at the face; iron %.2f kg, copper "
+               "%.2f kg\n",
+               -d->pot.force_5mm, 1e3 * d->pot.face_field, d->pot.iron_mass,
+               d->pot.copper_mass);
+    }
     printf("\n");
     printf("wrote:\n");
     for (int i = 0; i < d->nfiles; i++)
@@ -415,12 +510,14 @@ static int run(int argc, char **argv)
     if ((code = cli_load_experiment(d.file, &d.co, &d.cfg)) != 0)
         return code;
     if (d.cfg.magnet.model == FELDS_MAGNET_TABLE)
-        return cli_usage(&cli_demo_command, "the demo needs a coil magnet (magnet.model: coil "
-                                            "or pot-core)");
-    if ((code = cli_make_out_dir(d.co.out_dir)) != 0)
-        return code;
+        return cli_usage(&cli_demo_command, "the demo needs a coil magnet (magnet.model: coil; "
+                                            "its pot core, magnet.core.*, goes to the FEM)");
     struct felds_error err;
     felds_error_clear(&err);
+    if (pot_experiment(&d, &err) != FELDS_OK)
+        return cli_report(&err);
+    if ((code = cli_make_out_dir(d.co.out_dir)) != 0)
+        return code;
     struct progress pg;
     progress_start(&pg, "demo", d.co.quiet || d.co.json);
     int st = stage_coil_design(&d, &err);
@@ -433,6 +530,8 @@ static int run(int argc, char **argv)
         st = stage_flight(&d, &err);
     if (st == FELDS_OK && d.flown && !isnan(d.cfg.sec.dampers.stiffness))
         st = stage_sec(&d, &err);
+    if (st == FELDS_OK && d.has_pot)
+        st = stage_pot_core(&d, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
         return cli_report(&err);

@@ -121,7 +121,7 @@ static void masses_json(struct json *j, const struct felds_fem_model *m)
 
 /* The |B| map with flux lines over the magnet and the space in front of it (1 mm grid). */
 static int map_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                      const char *dir, struct felds_error *err)
+                      const char *dir, const char *format, struct felds_error *err)
 {
     double reach = (p->has_core ? p->core_radius : p->coil_r_outer) + 0.04;
     double depth = (p->has_core ? p->core_height : p->coil_length) + 0.01, step = 1e-3;
@@ -138,9 +138,10 @@ static int map_figure(const struct felds_fem_solution *s, const struct felds_fem
         double row[5] = {x, z, B[0], B[1], b[k]};
         memcpy(rows + 5 * k, row, sizeof row);
     }
-    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX], name[32];
+    snprintf(name, sizeof name, "fem_map.%s", format);
     if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_map.csv", err)) &&
-        !(st = felds_output_join(png, sizeof png, dir, "fem_map.png", err))) {
+        !(st = felds_output_join(png, sizeof png, dir, name, err))) {
         static const char *const cols[] = {"x_m", "z_m", "bx_T", "bz_T", "b_T"};
         struct felds_plot_map map = {.title = "FEM: |B| and flux lines (the magnet alone)",
                                      .xlabel = "x (mm)",
@@ -165,7 +166,7 @@ static int map_figure(const struct felds_fem_solution *s, const struct felds_fem
 
 /* B_z and mu0 H_z along the axis, through the core and out to 10 cm. */
 static int axis_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                       const char *dir, struct felds_error *err)
+                       const char *dir, const char *format, struct felds_error *err)
 {
     enum { N = 1001 };
     double depth = (p->has_core ? p->core_height : p->coil_length) + 0.005;
@@ -177,9 +178,10 @@ static int axis_figure(const struct felds_fem_solution *s, const struct felds_fe
         z[k] = 1e3 * zz, bz[k] = 1e3 * B[1], mh[k] = 1e3 * 4e-7 * 3.14159265358979323846 * H[1];
         rows[3 * k] = zz, rows[3 * k + 1] = B[1], rows[3 * k + 2] = H[1];
     }
-    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
+    char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX], name[32];
+    snprintf(name, sizeof name, "fem_axis.%s", format);
     if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_axis.csv", err)) &&
-        !(st = felds_output_join(png, sizeof png, dir, "fem_axis.png", err))) {
+        !(st = felds_output_join(png, sizeof png, dir, name, err))) {
         static const char *const cols[] = {"z_m", "bz_T", "hz_A_m"};
         const struct felds_plot_series series[] = {{z, bz, N, "B_z", 0},
                                                    {z, mh, N, "mu0 H_z", 1}};
@@ -197,13 +199,13 @@ static int axis_figure(const struct felds_fem_solution *s, const struct felds_fe
     return st;
 }
 
-static int field_figures(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                         const char *dir, struct felds_error *err)
+int cli_fem_figures(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
+                    const char *dir, const char *format, struct felds_error *err)
 {
     int st = felds_output_mkdir(dir, err);
     if (st == FELDS_OK)
-        st = map_figure(s, p, dir, err);
-    return st == FELDS_OK ? axis_figure(s, p, dir, err) : st;
+        st = map_figure(s, p, dir, format, err);
+    return st == FELDS_OK ? axis_figure(s, p, dir, format, err) : st;
 }
 
 static int field(int argc, char **argv)
@@ -229,7 +231,7 @@ static int field(int argc, char **argv)
         B[i][2] = b[1];
     }
     if (st == FELDS_OK && q.co.out_dir)
-        st = field_figures(&s, &m.problem, q.co.out_dir, &err);
+        st = cli_fem_figures(&s, &m.problem, q.co.out_dir, "png", &err);
     if (st != FELDS_OK) {
         felds_fem_free(&s);
         felds_fem_model_free(&m);
