@@ -276,6 +276,16 @@ static int region_at(const struct felds_fem_problem *p, double r, double z)
     return FELDS_FEM_AIR;
 }
 
+/* Releases what an OCC boolean operation returns. */
+static void free_boolean(int *out, int **map, size_t *n_map, size_t nn_map)
+{
+    gmshFree(out);
+    for (size_t i = 0; i < nn_map; i++)
+        gmshFree(map[i]);
+    gmshFree(map);
+    gmshFree(n_map);
+}
+
 /* A half-disk of radius rad centred on the axis at z0, as an OCC surface tag. */
 static int half_disk(double z0, double rad, int *ierr)
 {
@@ -285,21 +295,22 @@ static int half_disk(double z0, double rad, int *ierr)
     size_t n_out = 0, *n_map = NULL, nn_map = 0;
     gmshModelOccIntersect(disk, 2, rect, 2, &out, &n_out, &map, &n_map, &nn_map, -1, 1, 1, ierr);
     int tag = n_out >= 2 ? out[1] : -1;
-    gmshFree(out);
-    for (size_t i = 0; i < nn_map; i++)
-        gmshFree(map[i]);
-    gmshFree(map);
-    gmshFree(n_map);
+    free_boolean(out, map, n_map, nn_map);
     return tag;
+}
+
+/* Appends a surface to the (dim, tag) list of n; returns the new count. */
+static int add_surface(int *tags, int n, int tag)
+{
+    tags[2 * n] = 2, tags[2 * n + 1] = tag;
+    return n + 1;
 }
 
 static int add_rectangle(int *tags, int n, double r0, double z0, double dr, double dz, int *ierr)
 {
     if (dr <= 0 || dz <= 0)
         return n;
-    tags[2 * n] = 2;
-    tags[2 * n + 1] = gmshModelOccAddRectangle(r0, z0, 0, dr, dz, -1, 0, ierr);
-    return n + 1;
+    return add_surface(tags, n, gmshModelOccAddRectangle(r0, z0, 0, dr, dz, -1, 0, ierr));
 }
 
 /* The regions' shapes, fragmented so that the mesh conforms to every interface. */
@@ -314,24 +325,16 @@ static void build_geometry(const struct felds_fem_problem *p, int *ierr)
     if (p->coil_length > 0)
         n = add_rectangle(tools, n, p->coil_r_inner, -p->coil_length,
                           p->coil_r_outer - p->coil_r_inner, p->coil_length, ierr);
-    if (p->has_sphere) {
-        tools[2 * n] = 2, tools[2 * n + 1] = half_disk(p->sphere_z, p->sphere_radius, ierr), n++;
-        if (p->sphere_shell > 0)
-            tools[2 * n] = 2,
-                      tools[2 * n + 1] =
-                          half_disk(p->sphere_z, p->sphere_radius - p->sphere_shell, ierr),
-                      n++;
-    }
+    if (p->has_sphere)
+        n = add_surface(tools, n, half_disk(p->sphere_z, p->sphere_radius, ierr));
+    if (p->has_sphere && p->sphere_shell > 0)
+        n = add_surface(tools, n, half_disk(p->sphere_z, p->sphere_radius - p->sphere_shell, ierr));
     int domain[2] = {2, half_disk(0, domain_radius(p), ierr)};
     int *out = NULL, **map = NULL;
     size_t n_out = 0, *n_map = NULL, nn_map = 0;
     gmshModelOccFragment(domain, 2, tools, 2 * (size_t)n, &out, &n_out, &map, &n_map, &nn_map, -1,
                          1, 1, ierr);
-    gmshFree(out);
-    for (size_t i = 0; i < nn_map; i++)
-        gmshFree(map[i]);
-    gmshFree(map);
-    gmshFree(n_map);
+    free_boolean(out, map, n_map, nn_map);
     gmshModelOccSynchronize(ierr);
 }
 
@@ -364,7 +367,7 @@ static void size_field(const struct felds_fem_problem *p, double size, double ba
     gmshModelMeshFieldSetNumber(grow, "SizeMax", size + size_growth * R, ierr);
     gmshModelMeshFieldSetNumber(grow, "DistMin", 2 * size, ierr);
     gmshModelMeshFieldSetNumber(grow, "DistMax", R, ierr);
-    double fields[2] = {grow, grow};
+    double fields[2] = {grow, 0};
     int nf = 1;
     if (p->has_sphere) { /* the probe's shell, and with it the gap */
         double fine = fmin(size, band / 3);
