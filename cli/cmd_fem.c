@@ -95,21 +95,16 @@ static int parse(int argc, char **argv, int field, struct request *q)
     return -1;
 }
 
-/* The experiment as a FEM model, the probe at gap (NaN: none). */
-static int model(const struct request *q, double gap, struct felds_fem_model *m)
+/* The experiment, checked for the FEM (a coil or pot-core magnet; a sphere when `probe`). */
+static int experiment(const struct request *q, int probe, struct felds_config *cfg)
 {
-    static struct felds_config cfg;
-    int code = cli_load_experiment(q->file, &q->co, &cfg);
+    int code = cli_load_experiment(q->file, &q->co, cfg);
     if (code != 0)
         return code;
-    if (cfg.magnet.model != FELDS_MAGNET_POT_CORE && cfg.magnet.model != FELDS_MAGNET_COIL)
+    if (cfg->magnet.model != FELDS_MAGNET_POT_CORE && cfg->magnet.model != FELDS_MAGNET_COIL)
         return cli_usage(&cli_fem_command, "magnet.model must be pot-core or coil");
-    if (!isnan(gap) && cfg.probe.model != FELDS_PROBE_SPHERE)
+    if (probe && cfg->probe.model != FELDS_PROBE_SPHERE)
         return cli_usage(&cli_fem_command, "the probe must be a sphere (probe.model: sphere)");
-    struct felds_error err;
-    felds_error_clear(&err);
-    if (felds_fem_model_from_config(&cfg, gap, q->element_size, m, &err) != FELDS_OK)
-        return cli_report(&err);
     return 0;
 }
 
@@ -215,12 +210,15 @@ static int field(int argc, char **argv)
     int code = parse(argc, argv, 1, &q);
     if (code >= 0)
         return code;
+    static struct felds_config cfg;
     static struct felds_fem_model m;
-    if ((code = model(&q, NAN, &m)) != 0)
+    if ((code = experiment(&q, 0, &cfg)) != 0)
         return code;
     struct felds_fem_solution s;
     struct felds_error err;
     felds_error_clear(&err);
+    if (felds_fem_model_from_config(&cfg, NAN, q.element_size, &m, &err) != FELDS_OK)
+        return cli_report(&err);
     int st = felds_fem_solve(&m.problem, &s, &err);
     double B[MAX_POINTS][3];
     for (int i = 0; st == FELDS_OK && i < q.n; i++) {
@@ -305,23 +303,27 @@ static int force(int argc, char **argv)
     int code = parse(argc, argv, 0, &q);
     if (code >= 0)
         return code;
+    static struct felds_config cfg;
     static struct force_point f[MAX_POINTS];
     static struct felds_fem_model m;
+    if ((code = experiment(&q, 1, &cfg)) != 0)
+        return code;
     struct felds_error err;
     felds_error_clear(&err);
-    for (int i = 0; i < q.n; i++) {
-        if ((code = model(&q, q.v[i][0], &m)) != 0)
-            return code;
+    int st = FELDS_OK;
+    for (int i = 0; st == FELDS_OK && i < q.n; i++) {
         struct felds_fem_solution s;
-        int st = felds_fem_solve(&m.problem, &s, &err);
-        if (st != FELDS_OK) {
-            felds_fem_model_free(&m);
-            return cli_report(&err);
-        }
+        if ((st = felds_fem_model_from_config(&cfg, q.v[i][0], q.element_size, &m, &err)) ||
+            (st = felds_fem_solve(&m.problem, &s, &err)))
+            break;
         f[i] = (struct force_point){felds_fem_force(&s), s.n_nodes, s.newton_iterations};
         felds_fem_free(&s);
         if (i < q.n - 1)
-            felds_fem_model_free(&m);
+            felds_fem_model_free(&m); /* the last one's masses are reported */
+    }
+    if (st != FELDS_OK) {
+        felds_fem_model_free(&m);
+        return cli_report(&err);
     }
     if (q.co.out_dir && force_figure(q.co.out_dir, &q, f, &err) != FELDS_OK) {
         felds_fem_model_free(&m);
