@@ -991,8 +991,10 @@ static int check_problem(const struct felds_fem_problem *p, struct felds_error *
     if (p->has_sphere && !(p->sphere_radius > 0 && p->sphere_shell < p->sphere_radius))
         return felds_error_set(err, FELDS_ERR_INVALID, "the probe needs radius > shell >= 0");
     if (p->has_sphere && (p->has_core || p->coil_length > 0) &&
-        !(p->sphere_z - p->sphere_radius > 0))
-        return felds_error_set(err, FELDS_ERR_INVALID, "the probe must be clear of the face");
+        !(p->sphere_z - p->sphere_radius >= 5e-5))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the probe must be at least 0.05 mm from the face (the mesh "
+                               "resolves the gap)");
     if (p->domain_radius > 0 && p->domain_radius < 2 * extent(p))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the domain radius must be at least twice the model's extent");

@@ -315,6 +315,7 @@ expect 2 'bh-bad.csv: row 2: H must increase' -- "$felds" fem force --set magnet
 expect 2 'magnet.core.bh_table: goes with magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set "magnet.core.bh_table=$tmp/bh.csv" --gap 5mm
 expect 2 'magnet.core.bh_table: required for magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --gap 5mm
 expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0
+expect 2 'at least 0.05 mm from the face' -- "$felds" fem force --gap 0.01mm
 expect 2 'at takes X,Y,Z' -- "$felds" fem field --at 1,2
 expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field --gap 1mm
 expect 2 'mesh: an element size' -- "$felds" fem force --gap 1mm --mesh 1m

@@ -98,8 +98,9 @@ struct felds_fem_solution {
 enum { FELDS_FEM_AIR, FELDS_FEM_COIL, FELDS_FEM_CORE, FELDS_FEM_PROBE };
 
 /* Meshes and solves. Not thread-safe (Gmsh holds global state). FELDS_ERR_INVALID for a
- * geometry that cannot be meshed (a probe that touches the magnet, ...), FELDS_ERR_NUMERIC
- * when Newton's method does not converge. */
+ * geometry that cannot be meshed, FELDS_ERR_RANGE for a probe closer than 0.05 mm to the
+ * face (the mesh resolves the gap), FELDS_ERR_NUMERIC when Newton's method does not
+ * converge. */
 int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution *s,
                     struct felds_error *err);
 
