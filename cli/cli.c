@@ -128,8 +128,8 @@ int cli_mesh_size(const char *text, double *size)
         }
     if (cli_quantity("mesh", text, "m", size))
         return 2;
-    if (!(*size >= 1e-5 && *size <= 0.1)) {
-        fprintf(stderr, "felds: error: --mesh: an element size between 0.01 mm and 10 cm, or "
+    if (!(*size >= 1e-4 && *size <= 0.01)) {
+        fprintf(stderr, "felds: error: --mesh: an element size between 0.1 mm and 10 mm, or "
                         "fine, normal, coarse\n");
         return 2;
     }
