@@ -165,6 +165,14 @@ static void test_bh_curves(void **state)
     double x = 1.0 / 1.27, mu_r = 1 + (122 + 44410 * x) / (1 + 6.4 * x + pow(x, 10));
     assert_rel(felds_bh_h(&m, 1.0), 1.0 / (4e-7 * FELDS_PI * mu_r), 1e-9);
     felds_bh_free(&m);
+    /* the probe's law keeps its initial permeability and saturates at J_s */
+    assert_int_equal(felds_bh_saturating(&m, 1000, 2.0, &err), FELDS_OK);
+    double mu0 = 4e-7 * FELDS_PI, knee = 2.0 / (999 * mu0);
+    double b_low = 1e-4 * 2.0, b_high = 2.0 + mu0 * 1e3 * knee; /* far below, far above */
+    assert_rel(felds_bh_h(&m, b_low), b_low / (1000 * mu0), 1e-3);
+    double h_high = felds_bh_h(&m, b_high);
+    assert_rel(b_high - mu0 * h_high, 2.0, 2e-3); /* J = B - mu0 H -> J_s */
+    felds_bh_free(&m);
     const double h[] = {0, 100, 50}, b[] = {0, 0.5, 1};
     assert_int_equal(felds_bh_table(&m, h, b, 3, &err), FELDS_ERR_INVALID);
     assert_int_equal(felds_bh_builtin(&m, "brass", &err), FELDS_ERR_INVALID);
