@@ -1,6 +1,7 @@
 /* felds — the probe's flight. */
 #include "felds/flight.h"
 #include "felds/constants.h"
+#include "felds/fem.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
 #include "felds/ode.h"
@@ -8,6 +9,7 @@
 #include "felds/surrogate.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 static const char *const outcome_names[] = {"docked", "escaped", "miss",
@@ -69,28 +71,79 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     return felds_flight_setup_sharing(cfg, NULL, f, err);
 }
 
-int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
-                               struct felds_flight *f, struct felds_error *err)
+static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
 {
-    memset(f, 0, sizeof *f);
+    const unsigned char *c = data;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ c[i]) * 1099511628211ULL;
+    return h;
+}
+
+/* What a pot core's force table depends on: the magnet, and the probe's shape and iron (not
+ * its mass or drag, which Monte Carlo runs may vary). */
+static uint64_t pot_core_signature(const struct felds_config *cfg)
+{
+    const struct felds_probe *p = &cfg->probe;
+    double probe[4] = {p->radius, p->shell, p->mu_r, p->saturation};
+    uint64_t h = fnv1a(1469598103934665603ULL, &cfg->magnet, sizeof cfg->magnet);
+    h = fnv1a(h, &p->model, sizeof p->model);
+    h = fnv1a(h, probe, sizeof probe);
+    return fnv1a(h, p->bh_table, strlen(p->bh_table));
+}
+
+/* The magnet's forces: a table read from its file or made by the FEM for a pot core (both
+ * borrowed from `loaded` when it has the same), or the coil as a source. */
+static int setup_magnet(const struct felds_config *cfg, const struct felds_flight *loaded,
+                        struct felds_flight *f, struct felds_error *err)
+{
+    const enum felds_magnet_model model = cfg->magnet.model;
     int st;
-    if (cfg->magnet.model == FELDS_MAGNET_TABLE && loaded && loaded->has_table) {
+    if (model == FELDS_MAGNET_COIL) {
+        double current;
+        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
+            return st;
+        f->has_magnet = current != 0.0;
+        return FELDS_OK;
+    }
+    if (model == FELDS_MAGNET_POT_CORE) {
+        double current;
+        if ((st = felds_magnet_current(cfg, &current, err)) != FELDS_OK)
+            return st;
+        if (current == 0)
+            return FELDS_OK; /* no field, no table */
+        f->table_signature = pot_core_signature(cfg);
+    }
+    f->has_table = f->has_magnet = 1;
+    if (loaded && loaded->has_table && loaded->table_signature == f->table_signature) {
         f->table = loaded->table;
-        f->table.scale = cfg->magnet.table.scale;
-        f->has_table = f->has_magnet = f->borrows_table = 1;
-    } else if (cfg->magnet.model == FELDS_MAGNET_TABLE) {
+        f->borrows_table = 1;
+    } else if (model == FELDS_MAGNET_POT_CORE) {
+        /* the FELDs grid of the thesis (10 cm by 10 cm from a 1 mm gap) at 2 mm, coarse
+         * mesh: within 0.05 % of the fine one (docs/fem.md) */
+        struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
+        double r = cfg->probe.radius;
+        if ((st = felds_fem_force_table(cfg, 2e-3, -0.05, 0.05, 51, r + 0.001, r + 0.101, 51, 0,
+                                        &f->table, axis, err)) != FELDS_OK)
+            return st;
+    } else {
         char path[FELDS_PATH_MAX];
         if (felds_config_path(cfg, cfg->magnet.table.file, path, sizeof path) != FELDS_OK)
             return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
         if ((st = felds_force_table_read_csv(&f->table, path, err)) != FELDS_OK)
             return st;
-        f->table.scale = cfg->magnet.table.scale;
-        f->has_table = f->has_magnet = 1;
-    } else {
-        double current;
-        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
-            return st;
-        f->has_magnet = current != 0.0;
+    }
+    f->table.scale = model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
+    return FELDS_OK;
+}
+
+int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
+                               struct felds_flight *f, struct felds_error *err)
+{
+    memset(f, 0, sizeof *f);
+    int st = setup_magnet(cfg, loaded, f, err);
+    if (st != FELDS_OK) {
+        f->has_table = 0;
+        return st;
     }
     if (cfg->probe.model == FELDS_PROBE_DIPOLE) {
         f->probe.dipole = 1;
@@ -104,8 +157,9 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
     f->probe.tolerance = 1e-8;
     f->mass = cfg->probe.mass;
     f->radius = cfg->probe.radius;
-    f->face_radius =
-        isnan(cfg->magnet.face_radius) ? cfg->magnet.coil.r_outer : cfg->magnet.face_radius;
+    f->face_radius = !isnan(cfg->magnet.face_radius)               ? cfg->magnet.face_radius
+                     : cfg->magnet.model == FELDS_MAGNET_POT_CORE ? cfg->magnet.core.radius
+                                                                  : cfg->magnet.coil.r_outer;
     double speed;
     if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK) {
         felds_flight_free(f);

@@ -29,9 +29,8 @@ int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out
     const struct felds_magnet *m = &cfg->magnet;
     if (m->model == FELDS_MAGNET_POT_CORE)
         return felds_error_set(err, FELDS_ERR_INVALID,
-                               "magnet.model pot-core has no closed-form field: the FEM gives it "
-                               "(felds fem); to fly, make its force table (felds table make "
-                               "--out T.csv) and use magnet.model: table");
+                               "magnet.model pot-core has no closed-form field: felds fem "
+                               "gives its field and forces, felds table make its force table");
     double i;
     int st = felds_magnet_current(cfg, &i, err);
     if (st != FELDS_OK)

@@ -327,6 +327,14 @@ expect 0 '' -- "$felds" table make --set magnet.model=pot-core --step 10mm --mes
 json_true '(.axis_checks | length) == 10 and (.axis_checks[9].ratio - 1 | fabs) < 5e-3 and (.axis_checks[8].ratio - 1 | fabs) < 5e-3 and .axis_checks[0].ratio > 2 and .nx == 11'
 expect 0 '' -- "$felds" fly --set magnet.model=table --set "magnet.table.file=$tmp/pot.csv" --set magnet.face_radius=50mm --json
 json_true '.outcome == "docked" and .impact_speed > 0.8'
+# a pot core flies through the table the FEM makes for it at set-up (made once for a Monte Carlo)
+expect 0 '' -- "$felds" fly --set magnet.model=pot-core --json
+json_true '.outcome == "docked" and (.impact_speed - 1.19 | fabs) < 0.02 and .t_contact < 1.06'
+expect 0 '' -- "$felds" montecarlo --set magnet.model=pot-core --runs 40 --dist probe.mass=normal:0.15:0.01 --json
+json_true '.runs == 40 and .docked == 40'
+# its face is the core's: 45 mm off the axis meets the face (the bare coil's 35 mm face is missed)
+expect 0 '' -- "$felds" fly --set magnet.model=pot-core --set magnet.supply.current=0 --set gun.offset_y=45mm --set gun.speed=0.3 --json
+json_true '.outcome == "escaped" and .contact_point[1] == 0.045'
 expect 0 '' -- "$felds" bench fem --json
 json_true '.nodes >= 50000 and .newton_iterations > 1 and .solve_s > 0 and .force < 0'
 

@@ -45,17 +45,21 @@ struct felds_flight {
     double duration;                         /* s */
     double escape_gap; /* m: a bounce that carries the probe this far escapes */
     int borrows_table, borrows_friction; /* 1: the table or series belongs to another flight */
+    unsigned long long table_signature;  /* a pot core's: what its FEM table was made for */
 };
 
 /* The flight of a finished experiment: launched from its surface gun.distance above the face
  * at gun.speed, or at the launcher's speed for gun.compression (felds_launch_speed), tilted by
- * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. */
+ * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. A pot-core
+ * magnet's forces come from a force table the FEM makes here (felds_fem_force_table: 51 x 51
+ * points at 2 mm, coarse mesh; some seconds). */
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err);
 
 /* As felds_flight_setup, but the force table and the friction series come from `loaded` (a
- * flight set up from an experiment with the same files) instead of being read again: many
- * flights of one experiment share them. f borrows them: `loaded` must outlive f, and
+ * flight set up from an experiment with the same files; for a pot core, the same magnet and
+ * probe, else its table is made anew) instead of being read or made again: many flights of
+ * one experiment share them. f borrows them: `loaded` must outlive f, and
  * felds_flight_free(f) leaves them alone. `loaded` may be NULL. */
 int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
                                struct felds_flight *f, struct felds_error *err);
