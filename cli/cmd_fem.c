@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 #include "json.h"
+#include "felds/constants.h"
 #include "felds/fem.h"
 #include "felds/output.h"
 #include "felds/plot.h"
@@ -170,7 +171,7 @@ static int axis_figure(const struct felds_fem_solution *s, const struct felds_fe
     for (int k = 0; st == FELDS_OK && k < N; k++) {
         double zz = -depth + (0.1 + depth) * k / (N - 1), B[2], H[2];
         st = felds_fem_field(s, 0, zz, B, H, NULL, err);
-        z[k] = 1e3 * zz, bz[k] = 1e3 * B[1], mh[k] = 1e3 * 4e-7 * 3.14159265358979323846 * H[1];
+        z[k] = 1e3 * zz, bz[k] = 1e3 * B[1], mh[k] = 1e3 * FELDS_MU0 * H[1];
         rows[3 * k] = zz, rows[3 * k + 1] = B[1], rows[3 * k + 2] = H[1];
     }
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX], name[32];
