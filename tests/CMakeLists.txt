@@ -18,3 +18,6 @@ if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
   add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
          ${CMAKE_SOURCE_DIR})
 endif()
+add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
+         ${CMAKE_SOURCE_DIR})
+set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
