@@ -71,11 +71,14 @@ int cli_report(const struct felds_error *err)
     return felds_status_is_input_error(err->status) ? 2 : 1;
 }
 
-int cli_load_experiment(const char *path, const struct cli_common *co, struct felds_config *cfg)
+int cli_load_experiment(const char *path, const char *drop, const struct cli_common *co,
+                        struct felds_config *cfg)
 {
     struct felds_error err;
     felds_error_clear(&err);
     int st = path ? felds_config_load_file(cfg, path, &err) : felds_config_default(cfg, &err);
+    if (st == FELDS_OK && drop)
+        st = felds_config_apply_drop(cfg, drop, &err);
     for (int i = 0; st == FELDS_OK && i < co->nsets; i++)
         st = felds_config_set(cfg, co->sets[i], &err);
     if (st == FELDS_OK)

@@ -58,9 +58,10 @@ int cli_usage(const struct cli_command *cmd, const char *fmt, ...)
 int cli_report(const struct felds_error *err);
 
 /* Loads the experiment: the file at path (or the built-in default when path is NULL), then
- * the --set overrides, then finishes it. Returns an exit code (0 on success), reporting
- * any error. */
-int cli_load_experiment(const char *path, const struct cli_common *co, struct felds_config *cfg);
+ * the drop called drop (unless NULL), then the --set overrides, then finishes it. Returns an
+ * exit code (0 on success), reporting any error. */
+int cli_load_experiment(const char *path, const char *drop, const struct cli_common *co,
+                        struct felds_config *cfg);
 
 /* Parses the quantity text of option name in the SI unit `unit`; reports and returns 2 on
  * error, 0 on success. */

@@ -213,7 +213,7 @@ static int design_from(const char *from, struct felds_coil_design *d)
 {
     struct cli_common none = {0};
     struct felds_config cfg;
-    int code = cli_load_experiment(strcmp(from, "default") == 0 ? NULL : from, &none, &cfg);
+    int code = cli_load_experiment(strcmp(from, "default") == 0 ? NULL : from, NULL, &none, &cfg);
     if (code)
         return code;
     struct felds_coil_spec spec;
@@ -230,7 +230,7 @@ static int design(int argc, char **argv)
     if (code >= 0)
         return code;
     struct felds_config cfg;
-    if ((code = cli_load_experiment(a.file, &a.co, &cfg)) != 0)
+    if ((code = cli_load_experiment(a.file, NULL, &a.co, &cfg)) != 0)
         return code;
     struct felds_coil_spec spec;
     felds_coil_spec_from_config(&cfg, &spec);
@@ -367,7 +367,7 @@ static int compare(int argc, char **argv)
             c[n].r_inner = defaults[n][0], c[n].r_outer = defaults[n][1];
     }
     struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
     struct felds_coil_spec spec;
     struct felds_coil_design from;

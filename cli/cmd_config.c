@@ -48,7 +48,7 @@ static int show(int argc, char **argv)
     if (code >= 0)
         return code;
     struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
     char *yaml;
     struct felds_error err;
@@ -70,7 +70,7 @@ static int check(int argc, char **argv)
     if (!file)
         return cli_usage(&cli_config_command, "config check needs a FILE");
     struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
     if (co.json) {
         struct json j;

@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static int run(int argc, char **argv);
@@ -231,58 +232,48 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
 
 /* ---- stages 4 and 5: the flight and the SEC's response ---------------------------------- */
 
-enum { TRACK_MAX = 20000 };
-
-struct track {
-    int n;
-    double next;
-    double t[TRACK_MAX], z[TRACK_MAX], v[TRACK_MAX];
-};
-
-static void track_step(const void *dense, void *user)
-{
-    const struct felds_ode_dense *dd = dense;
-    struct track *tr = user;
-    while (tr->next <= dd->t_stop && tr->n < TRACK_MAX) {
-        double y[FELDS_ODE_MAX_DIM];
-        felds_ode_dense_eval(dd, tr->next, y);
-        tr->t[tr->n] = tr->next, tr->z[tr->n] = 1e3 * y[2], tr->v[tr->n] = -1e3 * y[5];
-        tr->n++;
-        tr->next += 1e-3;
-    }
-}
-
 static int stage_flight(struct demo *d, struct felds_error *err)
 {
-    static struct track tr;
     struct felds_flight f;
-    tr.n = 0, tr.next = 0;
+    struct felds_trajectory tr;
+    felds_trajectory_init(&tr, NULL, 1e-3);
     int st = felds_flight_setup(&d->cfg, &f, err);
     if (st != FELDS_OK)
         return st;
-    st = felds_fly(&f, 1e-9, track_step, &tr, &d->flight, err);
+    st = felds_fly(&f, 1e-9, felds_trajectory_step, &tr, &d->flight, err);
     felds_flight_free(&f);
-    if (st != FELDS_OK)
+    double *t = st == FELDS_OK ? malloc(sizeof *t * 6 * (size_t)(tr.n + 1)) : NULL;
+    if (st == FELDS_OK && (!t || tr.truncated))
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    if (st != FELDS_OK) {
+        felds_trajectory_free(&tr);
+        free(t);
         return st;
+    }
     d->flown = 1;
-    static double rows[TRACK_MAX][3];
-    for (int i = 0; i < tr.n; i++)
-        rows[i][0] = tr.t[i], rows[i][1] = 1e-3 * tr.z[i], rows[i][2] = -1e-3 * tr.v[i];
+    double *z = t + tr.n, *v = z + tr.n, *rows = v + tr.n;
+    for (int i = 0; i < tr.n; i++) {
+        const double *row = tr.rows + (size_t)i * FELDS_TRAJECTORY_COLUMNS;
+        t[i] = row[0], z[i] = 1e3 * row[3], v[i] = -1e3 * row[6];
+        rows[3 * i] = row[0], rows[3 * i + 1] = row[3], rows[3 * i + 2] = row[6];
+    }
     static const char *const cols[] = {"t_s", "z_m", "vz_m_s"};
     const char *csv = out_path(d, "flight.csv", err);
-    st = csv ? felds_csv_write(csv, cols, 3, tr.n, &rows[0][0], err) : FELDS_ERR_INVALID;
-    if (st != FELDS_OK)
-        return st;
+    st = csv ? felds_csv_write(csv, cols, 3, tr.n, rows, err) : FELDS_ERR_INVALID;
     char name[64], title[128];
     snprintf(name, sizeof name, "flight.%s", d->format);
     snprintf(title, sizeof title, "Flight: %s, first contact at %.3g m/s",
              felds_outcome_name(d->flight.outcome), d->flight.impact_speed);
-    struct felds_plot_series series[2] = {{tr.t, tr.z, tr.n, "height of the centre (mm)", 0},
-                                          {tr.t, tr.v, tr.n, "approach speed (mm/s)", 1}};
+    struct felds_plot_series series[2] = {{t, z, tr.n, "height of the centre (mm)", 0},
+                                          {t, v, tr.n, "approach speed (mm/s)", 1}};
     struct felds_plot plot = {
         .title = title, .xlabel = "time (s)", .ylabel = "mm, mm/s", .series = series, .nseries = 2};
-    const char *png = out_path(d, name, err);
-    return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    const char *png = st == FELDS_OK ? out_path(d, name, err) : NULL;
+    if (st == FELDS_OK)
+        st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    felds_trajectory_free(&tr);
+    free(t);
+    return st;
 }
 
 struct cell_track {
@@ -507,7 +498,7 @@ static int run(int argc, char **argv)
     int code = parse(argc, argv, &d);
     if (code >= 0)
         return code;
-    if ((code = cli_load_experiment(d.file, &d.co, &d.cfg)) != 0)
+    if ((code = cli_load_experiment(d.file, NULL, &d.co, &d.cfg)) != 0)
         return code;
     if (d.cfg.magnet.model == FELDS_MAGNET_TABLE)
         return cli_usage(&cli_demo_command, "the demo needs a coil magnet (magnet.model: coil; "

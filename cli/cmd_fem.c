@@ -99,7 +99,7 @@ static int parse(int argc, char **argv, int field, struct request *q)
 /* The experiment, checked for the FEM (a coil or pot-core magnet; a sphere when `probe`). */
 static int experiment(const struct request *q, int probe, struct felds_config *cfg)
 {
-    int code = cli_load_experiment(q->file, &q->co, cfg);
+    int code = cli_load_experiment(q->file, NULL, &q->co, cfg);
     if (code != 0)
         return code;
     if (cfg->magnet.model != FELDS_MAGNET_POT_CORE && cfg->magnet.model != FELDS_MAGNET_COIL)

@@ -281,7 +281,7 @@ static int prepare(int argc, char **argv, struct magnet_args *a, struct felds_co
     int code = parse(argc, argv, a);
     if (code >= 0)
         return code;
-    if ((code = cli_load_experiment(a->file, &a->co, cfg)) != 0)
+    if ((code = cli_load_experiment(a->file, NULL, &a->co, cfg)) != 0)
         return code;
     return make_source(a, cfg, src);
 }

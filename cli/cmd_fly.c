@@ -30,46 +30,16 @@ const struct cli_command cli_fly_command = {"fly", run, "the probe's flight to d
 
 enum { OPT_DROP = OPT_FIRST_COMMAND_OPTION, OPT_TRAJECTORY, OPT_FORMAT, OPT_RTOL };
 
-#define SAMPLE_DT 1e-3
-#define MAX_SAMPLES 20000
-
-struct samples {
-    const struct felds_flight *f;
-    int n;
-    double next;
-    double row[MAX_SAMPLES][22];
-};
-
-static void sample(const void *dense, void *user)
+static int figures(const struct felds_trajectory *s, const struct felds_flight *f,
+                   const char *dir, const char *format, struct felds_error *err)
 {
-    const struct felds_ode_dense *d = dense;
-    struct samples *s = user;
-    while (s->next <= d->t_stop + 1e-15 && s->n < MAX_SAMPLES) {
-        double y[FELDS_ODE_MAX_DIM];
-        felds_ode_dense_eval(d, s->next, y);
-        struct felds_flight_forces fo;
-        double *row = s->row[s->n];
-        if (felds_flight_force(s->f, s->next, y, y + 3, &fo, NULL) != FELDS_OK)
-            memset(&fo, 0, sizeof fo);
-        row[0] = s->next;
-        for (int k = 0; k < 3; k++) {
-            row[1 + k] = y[k], row[4 + k] = y[3 + k];
-            row[7 + k] = fo.total[k] / s->f->mass;
-            row[10 + k] = fo.magnetic[k], row[13 + k] = fo.drag[k];
-            row[16 + k] = fo.gravity[k], row[19 + k] = fo.tether[k];
-        }
-        s->n++;
-        s->next += SAMPLE_DT;
-    }
-}
-
-static int figures(const struct samples *s, const struct felds_flight *f, const char *dir,
-                   const char *format, struct felds_error *err)
-{
-    static double t[MAX_SAMPLES], zmm[MAX_SAMPLES], vmm[MAX_SAMPLES], xmm[MAX_SAMPLES];
+    double *t = malloc(sizeof *t * 4 * (size_t)(s->n + 1));
+    if (!t)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    double *zmm = t + s->n, *vmm = zmm + s->n, *xmm = vmm + s->n;
     for (int i = 0; i < s->n; i++) {
-        t[i] = s->row[i][0], zmm[i] = 1e3 * s->row[i][3], xmm[i] = 1e3 * s->row[i][1];
-        vmm[i] = 1e3 * -s->row[i][6];
+        const double *row = s->rows + (size_t)i * FELDS_TRAJECTORY_COLUMNS;
+        t[i] = row[0], zmm[i] = 1e3 * row[3], xmm[i] = 1e3 * row[1], vmm[i] = 1e3 * -row[6];
     }
     char a[FELDS_PATH_MAX], b[FELDS_PATH_MAX], na[32], nb[32];
     snprintf(na, sizeof na, "flight_z.%s", format);
@@ -90,11 +60,15 @@ static int figures(const struct samples *s, const struct felds_flight *f, const 
                             .series = path,
                             .nseries = 2,
                             .equal_axes = 1};
-    if (felds_output_join(a, sizeof a, dir, na, err) ||
-        felds_output_join(b, sizeof b, dir, nb, err))
-        return FELDS_ERR_INVALID;
-    int st = felds_plot_write(&pz, a, err);
-    return st == FELDS_OK ? felds_plot_write(&pp, b, err) : st;
+    int st = felds_output_join(a, sizeof a, dir, na, err);
+    if (st == FELDS_OK)
+        st = felds_output_join(b, sizeof b, dir, nb, err);
+    if (st == FELDS_OK)
+        st = felds_plot_write(&pz, a, err);
+    if (st == FELDS_OK)
+        st = felds_plot_write(&pp, b, err);
+    free(t);
+    return st;
 }
 
 static int run(int argc, char **argv)
@@ -130,42 +104,31 @@ static int run(int argc, char **argv)
     if (rtol_text && cli_tolerance(rtol_text, &rtol))
         return 2;
     static struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, drop, &co, &cfg)) != 0)
         return code;
-    if (drop) {
-        const struct felds_drop *d = felds_config_find_drop(&cfg, drop);
-        if (!d)
-            return cli_usage(&cli_fly_command, "no drop '%s' in the experiment", drop);
-        if (!isnan(d->compression))
-            cfg.gun.compression = d->compression, cfg.gun.speed = NAN;
-        if (!isnan(d->distance))
-            cfg.gun.distance = d->distance;
-        cfg.gun.misalignment = d->misalignment;
-    }
     struct felds_flight f;
     struct felds_error err;
     felds_error_clear(&err);
     if (felds_flight_setup(&cfg, &f, &err) != FELDS_OK)
         return cli_report(&err);
-    static struct samples s;
-    s.f = &f, s.n = 0, s.next = 0;
+    struct felds_trajectory s;
+    felds_trajectory_init(&s, &f, 1e-3);
     struct felds_flight_result r;
-    int st = felds_fly(&f, rtol, trajectory || co.out_dir ? sample : NULL, &s, &r, &err);
+    int st = felds_fly(&f, rtol, trajectory || co.out_dir ? felds_trajectory_step : NULL, &s, &r,
+                       &err);
+    if (st == FELDS_OK && s.truncated)
+        st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory for the trajectory");
+    if (st == FELDS_OK && trajectory)
+        st = felds_csv_write(trajectory, felds_trajectory_columns, FELDS_TRAJECTORY_COLUMNS, s.n,
+                             s.rows, &err);
+    if (st == FELDS_OK && co.out_dir && (code = cli_make_out_dir(co.out_dir)) == 0)
+        st = figures(&s, &f, co.out_dir, format, &err);
     felds_flight_free(&f);
+    felds_trajectory_free(&s);
+    if (code != 0)
+        return code;
     if (st != FELDS_OK)
         return cli_report(&err);
-    if (trajectory) {
-        static const char *const cols[] = {
-            "t_s",       "x_m",         "y_m",         "z_m",        "vx_m_s",    "vy_m_s",
-            "vz_m_s",    "ax_m_s2",     "ay_m_s2",     "az_m_s2",    "fmag_x_N",  "fmag_y_N",
-            "fmag_z_N",  "fdrag_x_N",   "fdrag_y_N",   "fdrag_z_N",  "fgrav_x_N", "fgrav_y_N",
-            "fgrav_z_N", "ftether_x_N", "ftether_y_N", "ftether_z_N"};
-        if (felds_csv_write(trajectory, cols, 22, s.n, &s.row[0][0], &err) != FELDS_OK)
-            return cli_report(&err);
-    }
-    if (co.out_dir && ((code = cli_make_out_dir(co.out_dir)) != 0 ||
-                       figures(&s, &f, co.out_dir, format, &err) != FELDS_OK))
-        return code ? code : cli_report(&err);
     if (co.json) {
         struct json j;
         json_init(&j, stdout);

@@ -183,7 +183,7 @@ static int spring(int argc, char **argv)
 static int launch_from(struct args *a, struct felds_launch *l)
 {
     struct felds_config cfg;
-    int code = cli_load_experiment(a->file, &a->co, &cfg);
+    int code = cli_load_experiment(a->file, NULL, &a->co, &cfg);
     if (code)
         return code;
     *l = (struct felds_launch){cfg.gun.spring.stiffness,

@@ -69,7 +69,7 @@ static int modes(int argc, char **argv)
     if (cli_experiment_argument(&cli_sec_command, argc, argv, &file))
         return 2;
     struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
     struct felds_sec_model m;
     struct felds_error err;
@@ -150,13 +150,11 @@ static void record(double t, double force, void *user)
 
 /* The impact speed from the experiment's flight (felds fly), and the pull at a 1 mm gap.
  * A flight without contact leaves the speed 0: no probe arrives. */
-static int estimate_impact(struct felds_config *cfg, double compression, double *speed,
-                           double *hold, struct felds_error *err)
+static int estimate_impact(const struct felds_config *cfg, double *speed, double *hold,
+                           struct felds_error *err)
 {
     struct felds_flight f;
     struct felds_flight_result r;
-    if (!isnan(compression))
-        cfg->gun.compression = compression;
     int st = felds_flight_setup(cfg, &f, err);
     if (st != FELDS_OK)
         return st;
@@ -204,25 +202,14 @@ static int simulate(int argc, char **argv)
     if (cli_experiment_argument(&cli_sec_command, argc, argv, &file))
         return 2;
     static struct felds_config cfg;
-    if ((code = cli_load_experiment(file, &co, &cfg)) != 0)
+    if ((code = cli_load_experiment(file, drop_name, &co, &cfg)) != 0)
         return code;
     struct felds_sec_drop drop = {
         2.0, 4.3, 0, FELDS_G0, NAN, NAN, cfg.load_cells.sample_rate, 50 * FELDS_G0, 0.3};
     drop.t_end = drop.t_release + cfg.environment.duration;
-    double compression = cfg.gun.compression;
-    if (drop_name) {
-        const struct felds_drop *d = felds_config_find_drop(&cfg, drop_name);
-        if (!d)
-            return cli_usage(&cli_sec_command, "no drop '%s' in the experiment", drop_name);
-        if (!isnan(d->compression))
-            compression = d->compression;
-        if (!isnan(d->load_cell_rate))
-            drop.sample_rate = d->load_cell_rate;
-        if (!isnan(d->distance))
-            cfg.gun.distance = d->distance;
-        cfg.gun.misalignment = d->misalignment;
-        cfg.gun.speed = NAN; /* the drop's compression decides */
-    }
+    const struct felds_drop *d = drop_name ? felds_config_find_drop(&cfg, drop_name) : NULL;
+    if (d && !isnan(d->load_cell_rate))
+        drop.sample_rate = d->load_cell_rate;
     if ((speed_text && cli_quantity("impact-speed", speed_text, "m/s", &drop.impact_speed)) ||
         (hold_text && cli_quantity("holding-force", hold_text, "N", &drop.holding_force)))
         return 2;
@@ -230,7 +217,7 @@ static int simulate(int argc, char **argv)
     felds_error_clear(&err);
     if (isnan(drop.impact_speed) || isnan(drop.holding_force)) {
         double v, h;
-        if (estimate_impact(&cfg, compression, &v, &h, &err) != FELDS_OK)
+        if (estimate_impact(&cfg, &v, &h, &err) != FELDS_OK)
             return cli_report(&err);
         drop.impact_speed = isnan(drop.impact_speed) ? v : drop.impact_speed;
         drop.holding_force = isnan(drop.holding_force) ? h : drop.holding_force;

@@ -198,7 +198,7 @@ static int make(int argc, char **argv)
     if (code >= 0)
         return code;
     struct felds_config cfg;
-    if ((code = cli_load_experiment(a.file, &a.co, &cfg)) != 0)
+    if ((code = cli_load_experiment(a.file, NULL, &a.co, &cfg)) != 0)
         return code;
     struct felds_source src;
     struct felds_sphere sphere;

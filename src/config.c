@@ -623,37 +623,23 @@ int felds_config_default(struct felds_config *cfg, struct felds_error *err)
 
 /* ---- overrides ----------------------------------------------------------------------------- */
 
-static int set_fail(struct felds_error *err, const char *key, int status, const char *fmt,
-                    const char *arg)
+static int set_fail(struct felds_error *err, const char *source, const char *key, int status,
+                    const char *fmt, const char *arg)
 {
     felds_error_set(err, status, fmt, arg);
-    felds_error_locate(err, "--set", 0, key);
+    felds_error_locate(err, source, 0, key);
     return status;
 }
 
-int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err)
+/* Where key lives: the struct holding it (cfg, or a drop or camera, added when new) and its
+ * field; its line slot in *line (NULL for entries). Errors are located at source. */
+static int resolve(struct felds_config *cfg, const char *key, const char *source, void **base,
+                   const struct field **field, unsigned short **line, struct felds_error *err)
 {
-    char key[FELDS_ERROR_KEY_MAX];
-    const char *eq = strchr(assignment, '=');
-    if (!eq || eq == assignment || (size_t)(eq - assignment) >= sizeof key)
-        return set_fail(err, "", FELDS_ERR_INVALID, "expected key.path=value, got '%s'",
-                        assignment);
-    memcpy(key, assignment, (size_t)(eq - assignment));
-    key[eq - assignment] = '\0';
-    const char *value = eq + 1;
-    while (*value == ' ')
-        value++;
-    if (!*value)
-        return set_fail(err, key, FELDS_ERR_MISSING, "has no value%s", "");
-
     const struct field *f = find_field(fields, NFIELDS, key);
     if (f) {
-        int st = assign(cfg, f, value, err);
-        if (st == FELDS_OK)
-            cfg->line[field_index(f)] = 0;
-        else
-            felds_error_locate(err, "--set", 0, key);
-        return st;
+        *base = cfg, *field = f, *line = &cfg->line[field_index(f)];
+        return FELDS_OK;
     }
     for (size_t i = 0; i < NCOLLECTIONS; i++) {
         const struct collection *c = &collections[i];
@@ -663,21 +649,75 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
         char name[FELDS_NAME_MAX + 1];
         const char *dot = strchr(key + n + 1, '.');
         if (!dot || (size_t)(dot - (key + n + 1)) > FELDS_NAME_MAX)
-            return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "expected %s.NAME.key", c->key);
+            return set_fail(err, source, key, FELDS_ERR_UNKNOWN_KEY, "expected %s.NAME.key",
+                            c->key);
         memcpy(name, key + n + 1, (size_t)(dot - (key + n + 1)));
         name[dot - (key + n + 1)] = '\0';
         const struct field *ef = find_field(c->fields, c->nfields, dot + 1);
         if (!ef)
-            return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+            return set_fail(err, source, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
         void *e = find_entry(cfg, c, name, 1, err);
-        int st = e ? assign(e, ef, value, err) : (err ? err->status : FELDS_ERR_INVALID);
-        if (st != FELDS_OK)
-            felds_error_locate(err, "--set", 0, key);
-        return st;
+        if (!e) {
+            felds_error_locate(err, source, 0, key);
+            return err ? err->status : FELDS_ERR_INVALID;
+        }
+        *base = e, *field = ef, *line = NULL;
+        return FELDS_OK;
     }
     if (is_section(key) || find_collection(key))
-        return set_fail(err, key, FELDS_ERR_TYPE, "is a section; set one of its keys%s", "");
-    return set_fail(err, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+        return set_fail(err, source, key, FELDS_ERR_TYPE, "is a section; set one of its keys%s",
+                        "");
+    return set_fail(err, source, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
+}
+
+int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err)
+{
+    char key[FELDS_ERROR_KEY_MAX];
+    const char *eq = strchr(assignment, '=');
+    if (!eq || eq == assignment || (size_t)(eq - assignment) >= sizeof key)
+        return set_fail(err, "--set", "", FELDS_ERR_INVALID, "expected key.path=value, got '%s'",
+                        assignment);
+    memcpy(key, assignment, (size_t)(eq - assignment));
+    key[eq - assignment] = '\0';
+    const char *value = eq + 1;
+    while (*value == ' ')
+        value++;
+    if (!*value)
+        return set_fail(err, "--set", key, FELDS_ERR_MISSING, "has no value%s", "");
+    void *base;
+    const struct field *f;
+    unsigned short *line;
+    int st = resolve(cfg, key, "--set", &base, &f, &line, err);
+    if (st == FELDS_OK && (st = assign(base, f, value, err)) != FELDS_OK)
+        felds_error_locate(err, "--set", 0, key);
+    if (st == FELDS_OK && line)
+        *line = 0;
+    return st;
+}
+
+int felds_config_set_number(struct felds_config *cfg, const char *key, double value,
+                            struct felds_error *err)
+{
+    void *base;
+    const struct field *f;
+    unsigned short *line;
+    int st = resolve(cfg, key, "", &base, &f, &line, err);
+    if (st != FELDS_OK)
+        return st;
+    if (f->kind == K_QUANTITY) {
+        *dbl(base, f) = value;
+    } else if (f->kind == K_INT || f->kind == K_BOOL) {
+        if (!(value == floor(value)) || fabs(value) > INT_MAX ||
+            (f->kind == K_BOOL && value != 0 && value != 1))
+            return set_fail(err, "", key, FELDS_ERR_TYPE, "takes a whole number, not %s",
+                            f->kind == K_BOOL ? "anything but 0 or 1" : "a fraction");
+        *integer(base, f) = (int)value;
+    } else {
+        return set_fail(err, "", key, FELDS_ERR_TYPE, "is not a number%s", "");
+    }
+    if (line)
+        *line = 0;
+    return FELDS_OK;
 }
 
 /* ---- defaults, derived values and checks ---------------------------------------------------- */
@@ -891,6 +931,23 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
         cells->stiffness = cells->capacity * FELDS_G0 / cells->deflection;
     if (cfg->load_cells.adc_bits > 32)
         return bad(&ck, "load_cells.adc_bits", FELDS_ERR_RANGE, "must be <= %g", 32);
+    return FELDS_OK;
+}
+
+int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err)
+{
+    const struct felds_drop *d = felds_config_find_drop(cfg, name);
+    if (!d) {
+        felds_error_set(err, FELDS_ERR_INVALID, "no drop '%s' in the experiment", name);
+        felds_error_locate(err, cfg->source, 0, "drops");
+        return FELDS_ERR_INVALID;
+    }
+    if (!isnan(d->compression))
+        cfg->gun.compression = d->compression, cfg->gun.speed = NAN;
+    if (!isnan(d->distance))
+        cfg->gun.distance = d->distance;
+    if (!isnan(d->misalignment))
+        cfg->gun.misalignment = d->misalignment;
     return FELDS_OK;
 }
 

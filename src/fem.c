@@ -7,20 +7,14 @@
 #include "felds/table.h"
 
 #include <cholmod.h>
+#include "internal.h"
+
 #include <gmshc.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#define MU0 (4e-7 * FELDS_PI)
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 /* ---- magnetisation curves ----------------------------------------------------------------- */
 
@@ -68,7 +62,7 @@ int felds_bh_table(struct felds_bh *m, const double *h, const double *b, int n,
     memcpy(m->b, b, (size_t)n * sizeof *b);
     memcpy(m->h, h, (size_t)n * sizeof *h);
     monotone_slopes(m->b, m->h, n, m->slope);
-    m->mu_r = b[1] / (MU0 * h[1]); /* the initial permeability, for reports */
+    m->mu_r = b[1] / (FELDS_MU0 * h[1]); /* the initial permeability, for reports */
     return FELDS_OK;
 }
 
@@ -83,7 +77,7 @@ static int soft_iron(struct felds_bh *m, struct felds_error *err)
         b[k] = 0.05 * k;
         double x = b[k] / 1.27;
         double mu_r = 1 + (123 - 1 + 44410 * x) / (1 + 6.4 * x + pow(x, 10));
-        h[k] = b[k] / (MU0 * mu_r);
+        h[k] = b[k] / (FELDS_MU0 * mu_r);
     }
     return felds_bh_table(m, h, b, N, err);
 }
@@ -104,10 +98,10 @@ static int grey_cast_iron(struct felds_bh *m, struct felds_error *err)
     static const double extra[NX] = {2.5e4, 3e4, 4e4, 6e4, 1e5, 2e5, 5e5, 1e6};
     double h[NT + NX], b[NT + NX];
     for (int k = 0; k < NT; k++)
-        h[k] = hd[k], b[k] = MU0 * hd[k] + jd[k];
+        h[k] = hd[k], b[k] = FELDS_MU0 * hd[k] + jd[k];
     for (int k = 0; k < NX; k++) {
         double j = jd[NT - 1] + (1.27765 - jd[NT - 1]) * (1 - exp(-(extra[k] - 2e4) / 9901.06));
-        h[NT + k] = extra[k], b[NT + k] = MU0 * extra[k] + j;
+        h[NT + k] = extra[k], b[NT + k] = FELDS_MU0 * extra[k] + j;
     }
     return felds_bh_table(m, h, b, NT + NX, err);
 }
@@ -115,11 +109,11 @@ static int grey_cast_iron(struct felds_bh *m, struct felds_error *err)
 int felds_bh_saturating(struct felds_bh *m, double mu_r, double js, struct felds_error *err)
 {
     enum { N = 64 };
-    double h[N], b[N], chi = (mu_r - 1) * MU0;
+    double h[N], b[N], chi = (mu_r - 1) * FELDS_MU0;
     h[0] = b[0] = 0;
     for (int k = 1; k < N; k++) { /* H from far below to far above the knee J_s / chi */
         h[k] = js / chi * pow(10, -3 + 6.0 * (k - 1) / (N - 2));
-        b[k] = MU0 * h[k] + 2 * js / FELDS_PI * atan(FELDS_PI * chi * h[k] / (2 * js));
+        b[k] = FELDS_MU0 * h[k] + 2 * js / FELDS_PI * atan(FELDS_PI * chi * h[k] / (2 * js));
     }
     return felds_bh_table(m, h, b, N, err);
 }
@@ -178,14 +172,14 @@ static int interval(const double *b, int n, double x)
 static void bh_eval(const struct felds_bh *m, double b, double *h, double *dh)
 {
     if (m->n == 0) {
-        *dh = 1 / (MU0 * m->mu_r);
+        *dh = 1 / (FELDS_MU0 * m->mu_r);
         *h = b * *dh;
         return;
     }
     const int n = m->n;
     if (b >= m->b[n - 1]) {
-        *dh = 1 / MU0;
-        *h = m->h[n - 1] + (b - m->b[n - 1]) / MU0;
+        *dh = 1 / FELDS_MU0;
+        *h = m->h[n - 1] + (b - m->b[n - 1]) / FELDS_MU0;
         return;
     }
     int k = interval(m->b, n, b);
@@ -211,7 +205,7 @@ double felds_bh_h(const struct felds_bh *m, double b)
 static void reluctivity(const struct felds_bh *m, double b2, double *nu, double *dnu)
 {
     if (m->n == 0) {
-        *nu = 1 / (MU0 * m->mu_r), *dnu = 0;
+        *nu = 1 / (FELDS_MU0 * m->mu_r), *dnu = 0;
         return;
     }
     double b = sqrt(b2);
@@ -631,7 +625,7 @@ int felds_fem_field(const struct felds_fem_solution *s, double r, double z, doub
     element_field(s, e, L, B);
     if (H) {
         const struct felds_bh *m = material(&s->problem, s->region[e]);
-        double nu = 1 / MU0, dnu;
+        double nu = 1 / FELDS_MU0, dnu;
         if (m)
             reluctivity(m, B[0] * B[0] + B[1] * B[1], &nu, &dnu);
         H[0] = nu * B[0], H[1] = nu * B[1];
@@ -700,7 +694,7 @@ static void element_system(const struct felds_fem_solution *s, int e, double cur
             B[0] += s->a[el[i]] * c[i][0];
             B[1] += s->a[el[i]] * c[i][1];
         }
-        double nu = 1 / MU0, dnu = 0;
+        double nu = 1 / FELDS_MU0, dnu = 0;
         if (m)
             reluctivity(m, B[0] * B[0] + B[1] * B[1], &nu, &dnu);
         double w = quad_w[q] * area * r, bc[6];
@@ -758,7 +752,7 @@ static void edge_system(const struct felds_fem_solution *s, const int *ed, doubl
         double r = (1 - t[q]) * s->r[ed[0]] + t[q] * s->r[ed[1]], a = 0;
         for (int i = 0; i < 3; i++)
             a += N[i] * s->a[ed[i]];
-        double f = w[q] * len * r / (MU0 * R);
+        double f = w[q] * len * r / (FELDS_MU0 * R);
         for (int i = 0; i < 3; i++) {
             Rv[i] += f * a * N[i];
             for (int j = 0; j < 3; j++)
@@ -1013,13 +1007,13 @@ int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution
     s->force_band = p->has_sphere ? (gap > 0 ? fmin(0.5 * gap, 0.25 * p->sphere_radius)
                                              : 0.25 * p->sphere_radius)
                                   : 0;
-    double t0 = now();
+    double t0 = felds_seconds_now();
     if ((st = mesh(s, err)) != FELDS_OK) {
         felds_fem_free(s);
         return st;
     }
-    s->mesh_s = now() - t0;
-    t0 = now();
+    s->mesh_s = felds_seconds_now() - t0;
+    t0 = felds_seconds_now();
     struct system sys = {0};
     struct boundary bd = {0};
     cholmod_start(&sys.c);
@@ -1039,7 +1033,7 @@ int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution
     free(sys.dof);
     free(sys.slot);
     free(bd.edge);
-    s->solve_s = now() - t0;
+    s->solve_s = felds_seconds_now() - t0;
     if (st != FELDS_OK)
         felds_fem_free(s);
     return st;
@@ -1081,7 +1075,7 @@ double felds_fem_force(const struct felds_fem_solution *s)
                 dg[0] += g[k] * dN[k][0], dg[1] += g[k] * dN[k][1];
             element_field(s, e, quad_L[q], B);
             /* T_zr = nu0 B_z B_r, T_zz = nu0 (B_z^2 - B_r^2) / 2; F = -integral T . grad g */
-            double tzr = B[1] * B[0] / MU0, tzz = 0.5 * (B[1] * B[1] - B[0] * B[0]) / MU0;
+            double tzr = B[1] * B[0] / FELDS_MU0, tzz = 0.5 * (B[1] * B[1] - B[0] * B[0]) / FELDS_MU0;
             fz -= 2 * FELDS_PI * quad_w[q] * area * r * (tzr * dg[0] + tzz * dg[1]);
         }
     }

@@ -7,9 +7,11 @@
 #include "felds/ode.h"
 #include "felds/output.h"
 #include "felds/surrogate.h"
+#include "internal.h"
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 static const char *const outcome_names[] = {"docked", "escaped", "miss",
@@ -71,24 +73,16 @@ int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
     return felds_flight_setup_sharing(cfg, NULL, f, err);
 }
 
-static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
-{
-    const unsigned char *c = data;
-    for (size_t i = 0; i < n; i++)
-        h = (h ^ c[i]) * 1099511628211ULL;
-    return h;
-}
-
 /* What a pot core's force table depends on: the magnet, and the probe's shape and iron (not
  * its mass or drag, which Monte Carlo runs may vary). */
 static uint64_t pot_core_signature(const struct felds_config *cfg)
 {
     const struct felds_probe *p = &cfg->probe;
     double probe[4] = {p->radius, p->shell, p->mu_r, p->saturation};
-    uint64_t h = fnv1a(1469598103934665603ULL, &cfg->magnet, sizeof cfg->magnet);
-    h = fnv1a(h, &p->model, sizeof p->model);
-    h = fnv1a(h, probe, sizeof probe);
-    return fnv1a(h, p->bh_table, strlen(p->bh_table));
+    uint64_t h = felds_fnv1a(FELDS_FNV1A_START, &cfg->magnet, sizeof cfg->magnet);
+    h = felds_fnv1a(h, &p->model, sizeof p->model);
+    h = felds_fnv1a(h, probe, sizeof probe);
+    return felds_fnv1a(h, p->bh_table, strlen(p->bh_table));
 }
 
 /* The magnet's forces: a table read from its file or made by the FEM for a pot core (both
@@ -439,4 +433,69 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     memcpy(out->velocity, y + 3, sizeof out->velocity);
     felds_surrogate_free(sur);
     return FELDS_OK;
+}
+
+/* ---- the trajectory sampler ------------------------------------------------------------------ */
+
+const char *const felds_trajectory_columns[FELDS_TRAJECTORY_COLUMNS] = {
+    "t_s",       "x_m",         "y_m",         "z_m",        "vx_m_s",    "vy_m_s",
+    "vz_m_s",    "ax_m_s2",     "ay_m_s2",     "az_m_s2",    "fmag_x_N",  "fmag_y_N",
+    "fmag_z_N",  "fdrag_x_N",   "fdrag_y_N",   "fdrag_z_N",  "fgrav_x_N", "fgrav_y_N",
+    "fgrav_z_N", "ftether_x_N", "ftether_y_N", "ftether_z_N"};
+
+void felds_trajectory_init(struct felds_trajectory *tr, const struct felds_flight *flight,
+                           double dt)
+{
+    memset(tr, 0, sizeof *tr);
+    tr->flight = flight;
+    tr->dt = dt;
+}
+
+static int trajectory_grow(struct felds_trajectory *tr)
+{
+    if (tr->n < tr->cap)
+        return 1;
+    int cap = tr->cap ? 2 * tr->cap : 1024;
+    double *rows = cap > tr->cap ? realloc(tr->rows, sizeof *rows * FELDS_TRAJECTORY_COLUMNS *
+                                                         (size_t)cap)
+                                 : NULL;
+    if (!rows) {
+        tr->truncated = 1;
+        return 0;
+    }
+    tr->rows = rows, tr->cap = cap;
+    return 1;
+}
+
+static void trajectory_row(const struct felds_trajectory *tr, double t, const double *y,
+                           double *row)
+{
+    struct felds_flight_forces fo;
+    int forces = tr->flight && felds_flight_force(tr->flight, t, y, y + 3, &fo, NULL) == FELDS_OK;
+    row[0] = t;
+    for (int k = 0; k < 3; k++) {
+        row[1 + k] = y[k], row[4 + k] = y[3 + k];
+        row[7 + k] = forces ? fo.total[k] / tr->flight->mass : NAN;
+        row[10 + k] = forces ? fo.magnetic[k] : NAN, row[13 + k] = forces ? fo.drag[k] : NAN;
+        row[16 + k] = forces ? fo.gravity[k] : NAN, row[19 + k] = forces ? fo.tether[k] : NAN;
+    }
+}
+
+void felds_trajectory_step(const struct felds_ode_dense *d, void *trajectory)
+{
+    struct felds_trajectory *tr = trajectory;
+    while (!tr->truncated && tr->next <= d->t_stop + 1e-15 && trajectory_grow(tr)) {
+        double y[FELDS_ODE_MAX_DIM];
+        felds_ode_dense_eval(d, tr->next, y);
+        trajectory_row(tr, tr->next, y, tr->rows + (size_t)tr->n * FELDS_TRAJECTORY_COLUMNS);
+        tr->n++;
+        tr->next = tr->n * tr->dt; /* no drift from repeated addition */
+    }
+}
+
+void felds_trajectory_free(struct felds_trajectory *tr)
+{
+    free(tr->rows);
+    tr->rows = NULL;
+    tr->n = tr->cap = 0;
 }

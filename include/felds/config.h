@@ -210,6 +210,18 @@ int felds_config_load_string(struct felds_config *cfg, const char *yaml, unsigne
  * Keys of drops and cameras are "drops.NAME.key"; a new NAME adds an entry. */
 int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err);
 
+/* Sets one number: key as for felds_config_set, value in SI (0 or 1 for a flag; a whole
+ * number for a count). For studies, which vary values without writing and re-reading text.
+ * FELDS_ERR_TYPE for a key that takes a name or a path. */
+int felds_config_set_number(struct felds_config *cfg, const char *key, double value,
+                            struct felds_error *err);
+
+/* Applies the drop called name (Table 4.1): each of its compression, distance and
+ * misalignment that is given replaces the gun's (a compression unsets gun.speed, so that the
+ * launcher decides it). Apply it after loading the file and before felds_config_set, so that
+ * an override beats the drop: file < drop < --set. FELDS_ERR_INVALID if there is no such drop. */
+int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err);
+
 /* Fills the documented defaults of unset optional values, derives what follows from others
  * (the coil length from turns, wire and fill), and checks required values and physical
  * ranges. Returns FELDS_OK or an input error naming the key and its line. */

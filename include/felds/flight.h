@@ -7,7 +7,9 @@
 #define FELDS_FLIGHT_H
 
 #include "felds/config.h"
+#include "felds/export.h"
 #include "felds/field.h"
+#include "felds/ode.h"
 #include "felds/probe.h"
 #include "felds/status.h"
 #include "felds/table.h"
@@ -84,7 +86,7 @@ struct felds_flight_result {
 
 /* Called with each accepted step's dense output (t, state (x, y, z, vx, vy, vz) by
  * felds_ode_dense_eval). May be NULL. */
-typedef void (*felds_flight_step_fn)(const void *dense, void *user);
+typedef felds_ode_step_fn felds_flight_step_fn;
 
 int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on_step, void *user,
               struct felds_flight_result *out, struct felds_error *err);
@@ -96,5 +98,28 @@ struct felds_flight_forces {
 
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err);
+
+/* A flight's trajectory sampled at a fixed interval from the integrator's dense output: pass
+ * felds_trajectory_step as felds_fly's on_step and the trajectory as its user pointer. Each row
+ * has FELDS_TRAJECTORY_COLUMNS values, named by felds_trajectory_columns: t, position,
+ * velocity, acceleration and the forces part by part (magnetic, drag, gravity, tether). The
+ * accelerations and forces are filled when a flight is given, NaN otherwise (positions and
+ * velocities are then all it costs). rows is allocated as the flight goes and owned by the
+ * trajectory: felds_trajectory_free releases it. When memory runs out, sampling stops and
+ * `truncated` is set. */
+#define FELDS_TRAJECTORY_COLUMNS 22
+struct felds_trajectory {
+    const struct felds_flight *flight; /* NULL: no forces */
+    double dt, next;                   /* s: the interval, the next sample's time */
+    int n, cap, truncated;
+    double *rows; /* n rows of FELDS_TRAJECTORY_COLUMNS */
+};
+extern const char *const felds_trajectory_columns[FELDS_TRAJECTORY_COLUMNS];
+
+/* Starts an empty trajectory sampled every dt seconds from t = 0 (rows NULL). */
+void felds_trajectory_init(struct felds_trajectory *tr, const struct felds_flight *flight,
+                           double dt);
+void felds_trajectory_step(const struct felds_ode_dense *d, void *trajectory);
+void felds_trajectory_free(struct felds_trajectory *tr);
 
 #endif

@@ -24,7 +24,8 @@
     X(FELDS_ERR_RANGE, -9, 1, "value out of its physical range")                                   \
     X(FELDS_ERR_INVALID, -10, 1, "invalid argument")                                               \
     X(FELDS_ERR_NUMERIC, -11, 0, "numerical failure")                                              \
-    X(FELDS_ERR_PLOT, -12, 0, "plotting failed")
+    X(FELDS_ERR_PLOT, -12, 0, "plotting failed")                                                 \
+    X(FELDS_ERR_INTERRUPTED, -13, 0, "interrupted")
 
 enum felds_status {
 #define FELDS_STATUS_ENUM(name, value, input, text) name = value,
