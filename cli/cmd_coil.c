@@ -1,5 +1,6 @@
 /* felds CLI — `felds coil design`: a round-wire coil from its electrical specification. */
 #include "cli.h"
+#include "felds/reach.h"
 #include "json.h"
 
 #include <math.h>
@@ -10,12 +11,12 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds coil design [FILE] [options]\n"
-    "       felds coil compare [FILE] [--geometry R_IN,R_OUT ...] [--threshold F] [--out DIR]\n"
+    "       felds coil compare [FILE] [--geometry R_IN,R_OUT ...] [--out DIR]\n"
     "                          [--json]\n\n"
     "compare: coils of the given winding radii with the electrical specification of FILE's\n"
     "coil (same resistance, voltage, current and power; thesis §6.1.2, Fig. 6.5), each with\n"
     "its face at z = 0: their axial field and the exact force on FILE's probe along the axis,\n"
-    "with the reach at --threshold (default 15 mN). Default geometries: 20-35, 35-50 and\n"
+    "with the reach at 15 mN (the launcher's perturbation). Default geometries: 20-35, 35-50 and\n"
     "50-65 mm (the thesis's same width at three radii). Writes coil_compare.csv,\n"
     "coil_compare_field.png and coil_compare_force.png to DIR (default felds-out).\n\n"
     "design:\n"
@@ -288,8 +289,8 @@ static int compare_curves(struct compared *c, const struct felds_sphere *sphere,
             return st;
         c->gap_mm[i] = 1e3 * gap, c->bz_mt[i] = 1e3 * b[2], c->f_mn[i] = -1e3 * f[2];
     }
-    return felds_axial_reach(&c->src, 1, &probe, 0.015, sphere->radius + 1e-4, 10.0, &c->reach,
-                             err);
+    return felds_reach_gap(&c->src, 1, &probe, FELDS_PERTURBATION_FORCE, sphere->radius,
+                           &c->reach, err);
 }
 
 static int compare_files(const char *dir, struct compared *c, int n, char files[3][FELDS_PATH_MAX],
@@ -319,7 +320,7 @@ static int compare_files(const char *dir, struct compared *c, int n, char files[
                             .ylabel = "B_z (mT)",
                             .series = field,
                             .nseries = n};
-    double threshold = 15.0;
+    double threshold = 1e3 * FELDS_PERTURBATION_FORCE;
     struct felds_plot pm = {.title = "Same electrical specification: force on the probe",
                             .xlabel = "gap from the face (mm)",
                             .ylabel = "attractive force (mN)",
@@ -408,7 +409,7 @@ static int compare(int argc, char **argv)
             json_number(&j, "current", c[k].d.current);
             json_number(&j, "power", c[k].d.power);
             json_number(&j, "face_field", 1e-3 * c[k].bz_mt[0]);
-            json_number(&j, "axial_reach", c[k].reach - sphere.radius);
+            json_number(&j, "axial_reach", c[k].reach);
             json_object_end(&j);
         }
         json_array_end(&j);
@@ -424,7 +425,7 @@ static int compare(int argc, char **argv)
     for (int k = 0; k < n; k++)
         printf("%-24s %6.1f mm %7.4f A %7.2f W %9.3f mT %11.2f mm\n", c[k].label,
                1e3 * c[k].d.length, c[k].d.current, c[k].d.power, c[k].bz_mt[0],
-               1e3 * (c[k].reach - sphere.radius));
+               1e3 * (c[k].reach));
     printf("wrote:\n  %s\n  %s\n  %s\n", files[0], files[1], files[2]);
     return 0;
 }

@@ -1,6 +1,7 @@
 /* felds CLI — `felds demo`: the main job on an experiment, stage by stage. Each capability of
  * felds adds its stage here, until the demo simulates a whole drop and writes its report. */
 #include "cli.h"
+#include "felds/reach.h"
 #include "json.h"
 #include "progress.h"
 #include "felds/fem.h"
@@ -200,10 +201,9 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
         progress_update(pg, 0.5 + 0.4 * (i + 1) / FORCE_POINTS);
     }
     if (st == FELDS_OK)
-        st = felds_axial_reach(&src, 1, &exact, 0.015, r + 1e-4, 10.0, &d->reach, err);
+        st = felds_reach_gap(&src, 1, &exact, FELDS_PERTURBATION_FORCE, r, &d->reach, err);
     if (st != FELDS_OK)
         return st;
-    d->reach -= r;
     d->force_1mm = rows[0][1];
     d->dipole_ratio_1mm = rows[0][2] / rows[0][1];
     static const char *const cols[] = {"gap_m", "f_N", "f_dipole_model_N"};
@@ -215,7 +215,7 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
     snprintf(name, sizeof name, "probe_axial_force.%s", d->format);
     struct felds_plot_series series[2] = {{gap_mm, fm, FORCE_POINTS, "multipole (exact)", 0},
                                           {gap_mm, fd, FORCE_POINTS, "point-dipole model", 1}};
-    double threshold = 15.0;
+    double threshold = 1e3 * FELDS_PERTURBATION_FORCE;
     struct felds_plot plot = {.title = "Attraction on the probe along the axis",
                               .xlabel = "gap from the pole face (mm)",
                               .ylabel = "attractive force (mN)",

@@ -3,6 +3,7 @@
  * probe, at given points. */
 #include "cli.h"
 #include "json.h"
+#include "felds/reach.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -475,56 +476,41 @@ static int run_force(int argc, char **argv)
 
 /* ---- reach ------------------------------------------------------------------------------- */
 
-enum { AXIS_POINTS = 200 };
-
-struct reach {
-    struct magnet_args a;
-    struct felds_config cfg;
-    struct felds_source src;
-    struct felds_probe_spec probe, dipole_model;
-    double threshold, extent[3], step, offset; /* offset: the probe's surface below its centre */
-    double axial_z, lateral;
-    int nsegments;
-    char files[4][FELDS_PATH_MAX];
-    int nfiles;
+struct reach_files {
+    char path[4][FELDS_PATH_MAX];
+    int n;
 };
 
-static const char *reach_path(struct reach *r, const char *name, struct felds_error *err)
+static const char *reach_path(struct reach_files *files, const char *dir, const char *name,
+                              struct felds_error *err)
 {
-    char *slot = r->files[r->nfiles];
-    if (felds_output_join(slot, FELDS_PATH_MAX, r->a.co.out_dir, name, err) != FELDS_OK)
+    char *slot = files->path[files->n];
+    if (felds_output_join(slot, FELDS_PATH_MAX, dir, name, err) != FELDS_OK)
         return NULL;
-    r->nfiles++;
+    files->n++;
     return slot;
 }
 
-/* |F| along the axis from a 1 mm gap to the extent, log-spaced: CSV and figure. */
-static int reach_axis(struct reach *r, struct felds_error *err)
+/* The attraction on the axis: CSV and figure. */
+static int reach_axis_files(const struct felds_reach *r, const struct felds_reach_spec *spec,
+                            int sphere, const char *dir, struct reach_files *files,
+                            struct felds_error *err)
 {
-    static double rows[AXIS_POINTS][4], gap_mm[AXIS_POINTS], fm[AXIS_POINTS], fd[AXIS_POINTS];
-    double g0 = 1e-3, g1 = r->extent[2];
-    int sphere = !r->probe.dipole;
-    for (int i = 0; i < AXIS_POINTS; i++) {
-        double g = g0 * pow(g1 / g0, (double)i / (AXIS_POINTS - 1)), at[3] = {0, 0, g + r->offset};
-        double f[3], f2[3] = {NAN, NAN, NAN};
-        int st = felds_probe_force(&r->src, 1, &r->probe, at, f, err);
-        if (st == FELDS_OK && sphere)
-            st = felds_probe_force(&r->src, 1, &r->dipole_model, at, f2, err);
-        if (st != FELDS_OK)
-            return st;
-        rows[i][0] = g, rows[i][1] = at[2], rows[i][2] = -f[2], rows[i][3] = -f2[2];
-        gap_mm[i] = 1e3 * g, fm[i] = 1e3 * -f[2], fd[i] = 1e3 * -f2[2];
-    }
+    static double gap_mm[FELDS_REACH_AXIS_POINTS], fm[FELDS_REACH_AXIS_POINTS],
+        fd[FELDS_REACH_AXIS_POINTS];
+    for (int i = 0; i < FELDS_REACH_AXIS_POINTS; i++)
+        gap_mm[i] = 1e3 * r->axis[i][0], fm[i] = 1e3 * r->axis[i][2], fd[i] = 1e3 * r->axis[i][3];
     static const char *const cols[] = {"gap_m", "z_m", "f_N", "f_dipole_model_N"};
-    const char *csv = reach_path(r, "reach_axis.csv", err);
+    const char *csv = reach_path(files, dir, "reach_axis.csv", err);
     /* a dipole probe has no dipole model: that column stays empty (NaN) */
-    int st = csv ? felds_csv_write(csv, cols, 4, AXIS_POINTS, &rows[0][0], err) : FELDS_ERR_INVALID;
+    int st = csv ? felds_csv_write(csv, cols, 4, FELDS_REACH_AXIS_POINTS, &r->axis[0][0], err)
+                 : FELDS_ERR_INVALID;
     if (st != FELDS_OK)
         return st;
     struct felds_plot_series series[2] = {
-        {gap_mm, fm, AXIS_POINTS, sphere ? "multipole (exact)" : "active dipole", 0},
-        {gap_mm, fd, AXIS_POINTS, "point-dipole model", 1}};
-    double line = 1e3 * r->threshold;
+        {gap_mm, fm, FELDS_REACH_AXIS_POINTS, sphere ? "multipole (exact)" : "active dipole", 0},
+        {gap_mm, fd, FELDS_REACH_AXIS_POINTS, "point-dipole model", 1}};
+    double line = 1e3 * spec->threshold;
     char title[128];
     snprintf(title, sizeof title, "Attraction on the axis; threshold %.3g mN", line);
     struct felds_plot plot = {.title = title,
@@ -535,164 +521,135 @@ static int reach_axis(struct reach *r, struct felds_error *err)
                               .hlines = &line,
                               .nhlines = 1,
                               .logy = 1};
-    const char *png = reach_path(r, "reach_axis.png", err);
+    const char *png = reach_path(files, dir, "reach_axis.png", err);
     return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
 }
 
-/* |F| on the r-z grid and its threshold contour: CSV of segments and figure. */
-static int reach_contour(struct reach *r, struct felds_error *err)
+/* The threshold contour: CSV of segments and figure (in mm). */
+static int reach_contour_files(const struct felds_reach *r, const struct felds_reach_spec *spec,
+                               double face_radius, const char *dir, struct reach_files *files,
+                               struct felds_error *err)
 {
-    int nr = (int)floor(r->extent[0] / r->step + 1e-9) + 1;
-    double z0 = r->offset + 1e-3, z1 = r->offset + r->extent[2];
-    int nz = (int)floor((z1 - z0) / r->step + 1e-9) + 1;
-    if (nr < 2 || nz < 2)
-        return felds_error_set(err, FELDS_ERR_INVALID, "--extent and --step give no grid");
-    double *mag = malloc(sizeof *mag * (size_t)nr * nz);
-    if (!mag)
-        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    int st = FELDS_OK;
-    if (!r->probe.dipole) {
-        struct felds_force_table t;
-        st = felds_force_table_make(&t, &r->src, 1, &r->probe.sphere, r->probe.model, 1e-8, 0,
-                                    (nr - 1) * r->step, nr, z0, z0 + (nz - 1) * r->step, nz, 0,
-                                    NULL, NULL, err);
-        for (size_t k = 0; st == FELDS_OK && k < (size_t)nr * nz; k++)
-            mag[k] = hypot(t.fx[k], t.fz[k]);
-        if (st == FELDS_OK)
-            felds_force_table_free(&t);
-    } else {
-        for (int iz = 0; iz < nz && st == FELDS_OK; iz++)
-            for (int ir = 0; ir < nr && st == FELDS_OK; ir++) {
-                double at[3] = {ir * r->step, 0, z0 + iz * r->step}, f[3];
-                st = felds_probe_force(&r->src, 1, &r->probe, at, f, err);
-                mag[(size_t)iz * nr + ir] = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-            }
-    }
-    struct felds_segment *seg = NULL;
-    if (st == FELDS_OK)
-        st = felds_contour(mag, nr, nz, 0, (nr - 1) * r->step, z0, z0 + (nz - 1) * r->step,
-                           r->threshold, &seg, &r->nsegments, err);
-    free(mag);
-    if (st != FELDS_OK)
-        return st;
-    double *rows = malloc(sizeof *rows * 4 * (size_t)(r->nsegments + 1));
-    st = rows ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    r->lateral = 0;
-    for (int i = 0; st == FELDS_OK && i < r->nsegments; i++) {
-        rows[4 * i] = seg[i].x[0], rows[4 * i + 1] = seg[i].z[0];
-        rows[4 * i + 2] = seg[i].x[1], rows[4 * i + 3] = seg[i].z[1];
-        r->lateral = fmax(r->lateral, fmax(seg[i].x[0], seg[i].x[1]));
-        for (int k = 0; k < 2; k++) /* the figure in mm */
-            seg[i].x[k] *= 1e3, seg[i].z[k] *= 1e3;
+    int n = r->nsegments;
+    struct felds_segment *mm = malloc(sizeof *mm * (size_t)(n + 1));
+    double *rows = malloc(sizeof *rows * 4 * (size_t)(n + 1));
+    int st = mm && rows ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (int i = 0; st == FELDS_OK && i < n; i++) {
+        const struct felds_segment *g = &r->segments[i];
+        rows[4 * i] = g->x[0], rows[4 * i + 1] = g->z[0];
+        rows[4 * i + 2] = g->x[1], rows[4 * i + 3] = g->z[1];
+        for (int k = 0; k < 2; k++)
+            mm[i].x[k] = 1e3 * g->x[k], mm[i].z[k] = 1e3 * g->z[k];
     }
     static const char *const cols[] = {"r0_m", "z0_m", "r1_m", "z1_m"};
-    const char *csv = st == FELDS_OK ? reach_path(r, "reach_contour.csv", err) : NULL;
+    const char *csv = st == FELDS_OK ? reach_path(files, dir, "reach_contour.csv", err) : NULL;
     if (st == FELDS_OK)
-        st = csv ? felds_csv_write(csv, cols, 4, r->nsegments, rows, err) : FELDS_ERR_INVALID;
+        st = csv ? felds_csv_write(csv, cols, 4, n, rows, err) : FELDS_ERR_INVALID;
     free(rows);
-    double face_r[2] = {0, 1e3 * r->cfg.magnet.coil.r_outer}, face_z[2] = {0, 0};
+    double face_r[2] = {0, 1e3 * face_radius}, face_z[2] = {0, 0};
     struct felds_plot_series face = {face_r, face_z, 2, "pole face", 0};
     char title[128];
-    snprintf(title, sizeof title, "Probe centres where |F| = %.3g mN", 1e3 * r->threshold);
+    snprintf(title, sizeof title, "Probe centres where |F| = %.3g mN", 1e3 * spec->threshold);
     struct felds_plot plot = {.title = title,
                               .xlabel = "distance from the axis (mm)",
                               .ylabel = "height of the probe's centre above the face (mm)",
                               .series = &face,
                               .nseries = 1,
-                              .segments = seg,
-                              .nsegments = r->nsegments,
+                              .segments = mm,
+                              .nsegments = n,
                               .segments_label = "|F| = threshold",
                               .equal_axes = 1};
-    const char *png = st == FELDS_OK ? reach_path(r, "reach_contour.png", err) : NULL;
+    const char *png = st == FELDS_OK ? reach_path(files, dir, "reach_contour.png", err) : NULL;
     if (st == FELDS_OK)
         st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
-    free(seg);
+    free(mm);
     return st;
 }
 
-static void reach_report(const struct reach *r)
+static void reach_report(const struct felds_reach *r, const struct felds_reach_spec *spec,
+                         const struct reach_files *files, int json)
 {
-    double gap = r->axial_z - r->offset;
-    if (r->a.co.json) {
+    if (r->lateral_at_edge)
+        fprintf(stderr, "felds: warning: the contour meets the grid's edge at %.1f mm from the "
+                        "axis: the lateral reach is larger (widen --extent)\n",
+                1e3 * r->lateral);
+    if (json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
-        json_number(&j, "threshold", r->threshold);
-        json_number(&j, "axial_reach", gap);
+        json_number(&j, "threshold", spec->threshold);
+        json_number(&j, "axial_reach", r->axial_gap);
         json_number(&j, "axial_reach_z", r->axial_z);
         json_number(&j, "lateral_reach", r->lateral);
+        json_bool(&j, "lateral_reach_at_edge", r->lateral_at_edge);
         json_int(&j, "contour_segments", r->nsegments);
         json_array_begin(&j, "files");
-        for (int i = 0; i < r->nfiles; i++)
-            json_string(&j, NULL, r->files[i]);
+        for (int i = 0; i < files->n; i++)
+            json_string(&j, NULL, files->path[i]);
         json_array_end(&j);
         json_object_end(&j);
         return;
     }
-    if (isnan(gap))
-        printf("the force stays below %.3g mN on the whole axis\n", 1e3 * r->threshold);
+    if (isnan(r->axial_gap))
+        printf("the force stays below %.3g mN on the whole axis\n", 1e3 * spec->threshold);
     else
         printf("|F| >= %.3g mN up to a gap of %.2f mm on the axis (probe centre at z = %.2f "
                "mm)\n",
-               1e3 * r->threshold, 1e3 * gap, 1e3 * r->axial_z);
-    printf("contour: %d segments, reaching %.1f mm from the axis\nwrote:\n", r->nsegments,
-           1e3 * r->lateral);
-    for (int i = 0; i < r->nfiles; i++)
-        printf("  %s\n", r->files[i]);
+               1e3 * spec->threshold, 1e3 * r->axial_gap, 1e3 * r->axial_z);
+    printf("contour: %d segments, reaching %s%.1f mm from the axis\nwrote:\n", r->nsegments,
+           r->lateral_at_edge ? "beyond " : "", 1e3 * r->lateral);
+    for (int i = 0; i < files->n; i++)
+        printf("  %s\n", files->path[i]);
 }
 
 static int run_reach(int argc, char **argv)
 {
-    static struct reach r;
-    memset(&r, 0, sizeof r);
-    r.a.cmd = &cli_reach_command;
-    r.a.co.out_dir = "felds-out";
-    int code = prepare(argc, argv, &r.a, &r.cfg, &r.src), dipole, aligned;
-    struct felds_sphere sphere = {0};
-    double moment[3];
-    enum felds_force_model model;
+    struct magnet_args a = {.cmd = &cli_reach_command};
+    a.co.out_dir = "felds-out";
+    static struct felds_config cfg;
+    struct felds_source src;
+    int code = prepare(argc, argv, &a, &cfg, &src), dipole, aligned;
+    struct felds_probe_spec probe = {0};
     if (code == -1 || code == 0)
-        code = make_probe(&r.a, &r.cfg, &sphere, moment, &dipole, &aligned);
+        code = make_probe(&a, &cfg, &probe.sphere, probe.moment, &dipole, &aligned);
     if (code == 0)
-        code = parse_model(&r.a, &model);
-    r.threshold = 0.015, r.extent[0] = 0.08, r.extent[2] = 0.15, r.step = 0.002;
+        code = parse_model(&a, &probe.model);
+    struct felds_reach_spec spec;
+    felds_reach_spec_default(&spec);
     if (code == 0 &&
-        ((r.a.threshold && cli_quantity("threshold", r.a.threshold, "N", &r.threshold)) ||
-         (r.a.step && cli_quantity("step", r.a.step, "m", &r.step))))
+        ((a.threshold && cli_quantity("threshold", a.threshold, "N", &spec.threshold)) ||
+         (a.step && cli_quantity("step", a.step, "m", &spec.step))))
         code = 2;
-    if (code == 0 && r.a.extent) {
+    if (code == 0 && a.extent) {
         char buf[128];
-        snprintf(buf, sizeof buf, "%s,0", r.a.extent); /* R,Z -> R,Z,0 for parse_triple */
+        snprintf(buf, sizeof buf, "%s,0", a.extent); /* R,Z -> R,Z,0 for parse_triple */
         double e[3];
         if (parse_triple("extent", buf, "m", e))
             code = 2;
-        r.extent[0] = e[0], r.extent[2] = e[1];
+        spec.extent_r = e[0], spec.extent_z = e[1];
     }
-    free(r.a.at);
+    free(a.at);
     if (code != 0)
         return code;
-    if (!(r.threshold > 0) || !(r.step > 0) || !(r.extent[0] > 0) || !(r.extent[2] > 0.001))
-        return cli_usage(r.a.cmd, "--threshold, --step and --extent must be > 0");
-    r.probe = (struct felds_probe_spec){
-        .dipole = dipole, .sphere = sphere, .model = model, .aligned = aligned};
-    memcpy(r.probe.moment, moment, sizeof moment);
-    r.dipole_model = r.probe;
-    r.dipole_model.model = FELDS_FORCE_DIPOLE;
-    r.offset = dipole ? 0.0 : sphere.radius;
+    if (!(spec.threshold > 0) || !(spec.step > 0) || !(spec.extent_r > 0) ||
+        !(spec.extent_z > 0.001))
+        return cli_usage(a.cmd, "--threshold, --step and --extent must be > 0");
+    probe.dipole = dipole, probe.aligned = aligned;
+    if ((code = cli_make_out_dir(a.co.out_dir)) != 0)
+        return code;
     struct felds_error err;
     felds_error_clear(&err);
-    if ((code = cli_make_out_dir(r.a.co.out_dir)) != 0)
-        return code;
-    int st = felds_axial_reach(&r.src, 1, &r.probe, r.threshold, r.offset + 1e-4, 10.0, &r.axial_z,
-                               &err);
+    struct felds_reach r;
+    struct reach_files files = {0};
+    int st = felds_reach_compute(&src, 1, &probe, &spec, &r, &err);
     if (st == FELDS_OK)
-        st = reach_axis(&r, &err);
+        st = reach_axis_files(&r, &spec, !dipole, a.co.out_dir, &files, &err);
     if (st == FELDS_OK)
-        st = reach_contour(&r, &err);
-    if (st != FELDS_OK)
-        return cli_report(&err);
-    reach_report(&r);
-    return 0;
+        st = reach_contour_files(&r, &spec, cfg.magnet.coil.r_outer, a.co.out_dir, &files, &err);
+    if (st == FELDS_OK)
+        reach_report(&r, &spec, &files, a.co.json);
+    felds_reach_free(&r);
+    return st == FELDS_OK ? 0 : cli_report(&err);
 }
 
 /* ---- field maps ------------------------------------------------------------------------------ */

@@ -1,0 +1,129 @@
+/* felds — the magnet's reach along the axis and in the r-z plane. */
+#include "felds/reach.h"
+#include "felds/table.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+int felds_reach_gap(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                    double threshold, double offset, double *gap, struct felds_error *err)
+{
+    double z;
+    int st = felds_axial_reach(src, n, probe, threshold, offset + 1e-4, 10.0, &z, err);
+    *gap = z - offset;
+    return st;
+}
+
+void felds_reach_spec_default(struct felds_reach_spec *spec)
+{
+    spec->threshold = FELDS_PERTURBATION_FORCE;
+    spec->extent_r = 0.08, spec->extent_z = 0.15, spec->step = 0.002;
+}
+
+/* The attraction on the axis from a 1 mm gap to extent_z, log-spaced, by the probe's model
+ * and (for a sphere) by the point-dipole model. */
+static int axis_curve(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                      double extent_z, struct felds_reach *r, struct felds_error *err)
+{
+    struct felds_probe_spec dipole_model = *probe;
+    dipole_model.model = FELDS_FORCE_DIPOLE;
+    double g0 = 1e-3, g1 = extent_z;
+    for (int i = 0; i < FELDS_REACH_AXIS_POINTS; i++) {
+        double g = g0 * pow(g1 / g0, (double)i / (FELDS_REACH_AXIS_POINTS - 1));
+        double at[3] = {0, 0, g + r->offset}, f[3], f2[3] = {NAN, NAN, NAN};
+        int st = felds_probe_force(src, n, probe, at, f, err);
+        if (st == FELDS_OK && !probe->dipole)
+            st = felds_probe_force(src, n, &dipole_model, at, f2, err);
+        if (st != FELDS_OK)
+            return st;
+        r->axis[i][0] = g, r->axis[i][1] = at[2], r->axis[i][2] = -f[2], r->axis[i][3] = -f2[2];
+    }
+    return FELDS_OK;
+}
+
+/* |F| on the r-z grid of probe centres from a 1 mm gap: through a force table for a sphere
+ * (threads), point by point for a dipole. */
+static int force_magnitudes(const struct felds_source *src, int n,
+                            const struct felds_probe_spec *probe, double step, int nr, double z0,
+                            int nz, double *mag, struct felds_error *err)
+{
+    if (!probe->dipole) {
+        struct felds_force_table t;
+        int st = felds_force_table_make(&t, src, n, &probe->sphere, probe->model, 1e-8, 0,
+                                        (nr - 1) * step, nr, z0, z0 + (nz - 1) * step, nz, 0, NULL,
+                                        NULL, err);
+        if (st != FELDS_OK)
+            return st;
+        for (size_t k = 0; k < (size_t)nr * nz; k++)
+            mag[k] = hypot(t.fx[k], t.fz[k]);
+        felds_force_table_free(&t);
+        return FELDS_OK;
+    }
+    for (int iz = 0; iz < nz; iz++)
+        for (int ir = 0; ir < nr; ir++) {
+            double at[3] = {ir * step, 0, z0 + iz * step}, f[3];
+            int st = felds_probe_force(src, n, probe, at, f, err);
+            if (st != FELDS_OK)
+                return st;
+            mag[(size_t)iz * nr + ir] = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+        }
+    return FELDS_OK;
+}
+
+static int contour(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                   const struct felds_reach_spec *spec, struct felds_reach *r,
+                   struct felds_error *err)
+{
+    double step = spec->step;
+    int nr = (int)floor(spec->extent_r / step + 1e-9) + 1;
+    double z0 = r->offset + 1e-3, z1 = r->offset + spec->extent_z;
+    int nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
+    if (nr < 2 || nz < 2 || (double)nr * nz > 1e8)
+        return felds_error_set(err, FELDS_ERR_INVALID, "the extent and step give no usable grid");
+    double *mag = malloc(sizeof *mag * (size_t)nr * nz);
+    if (!mag)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    double r1 = (nr - 1) * step;
+    int st = force_magnitudes(src, n, probe, step, nr, z0, nz, mag, err);
+    if (st == FELDS_OK)
+        st = felds_contour(mag, nr, nz, 0, r1, z0, z0 + (nz - 1) * step, spec->threshold,
+                           &r->segments, &r->nsegments, err);
+    free(mag);
+    for (int i = 0; st == FELDS_OK && i < r->nsegments; i++)
+        r->lateral = fmax(r->lateral, fmax(r->segments[i].x[0], r->segments[i].x[1]));
+    r->lateral_at_edge = r->nsegments > 0 && r->lateral >= r1 - 1e-12;
+    return st;
+}
+
+int felds_reach_compute(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                        const struct felds_reach_spec *spec, struct felds_reach *r,
+                        struct felds_error *err)
+{
+    memset(r, 0, sizeof *r);
+    if (!(spec->threshold > 0) || !(spec->step > 0) || !(spec->extent_r > 0) ||
+        !(spec->extent_z > 0.001))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the threshold, step and extent must be > 0 (height > 1 mm)");
+    r->offset = probe->dipole ? 0.0 : probe->sphere.radius;
+    r->axis = malloc(sizeof *r->axis * FELDS_REACH_AXIS_POINTS);
+    if (!r->axis)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    int st = felds_axial_reach(src, n, probe, spec->threshold, r->offset + 1e-4, 10.0,
+                               &r->axial_z, err);
+    r->axial_gap = r->axial_z - r->offset;
+    if (st == FELDS_OK)
+        st = axis_curve(src, n, probe, spec->extent_z, r, err);
+    if (st == FELDS_OK)
+        st = contour(src, n, probe, spec, r, err);
+    if (st != FELDS_OK)
+        felds_reach_free(r);
+    return st;
+}
+
+void felds_reach_free(struct felds_reach *r)
+{
+    free(r->axis);
+    free(r->segments);
+    r->axis = NULL, r->segments = NULL, r->nsegments = 0;
+}
