@@ -3,6 +3,7 @@
  * probe, at given points. */
 #include "cli.h"
 #include "json.h"
+#include "felds/fieldmap.h"
 #include "felds/reach.h"
 
 #include <math.h>
@@ -654,125 +655,78 @@ static int run_reach(int argc, char **argv)
 
 /* ---- field maps ------------------------------------------------------------------------------ */
 
-/* |B| over the x-z plane with field lines (the flux function rho A_phi by the trapezoidal rule
- * on x B_z along each row) and the exact force on the probe as arrows where the expansion
- * holds. */
+static int field_map_files(const struct felds_field_map *m, int arrows, const char *csv,
+                           const char *png, struct felds_error *err)
+{
+    static const char *const cols[] = {"x_m", "z_m", "bx_T", "bz_T", "b_T"};
+    int st = felds_csv_write(csv, cols, 5, m->nx * m->nz, m->table, err);
+    struct felds_plot_map map = {.title = "|B| and field lines; arrows: direction of the "
+                                          "force on the probe",
+                                 .xlabel = "x (mm)",
+                                 .zlabel = "z (mm), pole face at 0",
+                                 .colour_label = "|B| (T)",
+                                 .nx = m->nx,
+                                 .nz = m->nz,
+                                 .x0 = 1e3 * m->x0,
+                                 .x1 = 1e3 * (m->x0 + (m->nx - 1) * m->step),
+                                 .z0 = 1e3 * m->z0,
+                                 .z1 = 1e3 * (m->z0 + (m->nz - 1) * m->step),
+                                 .values = m->b,
+                                 .log_colour = 1,
+                                 .lines = m->psi,
+                                 .nlevels = 24,
+                                 .ux = arrows ? m->ux : NULL,
+                                 .uz = arrows ? m->uz : NULL,
+                                 .arrow_step = m->arrow_step};
+    return st == FELDS_OK ? felds_plot_map_write(&map, png, err) : st;
+}
+
+/* |B| over the x-z plane with field lines and the direction of the force on the probe. */
 static int field_map(struct magnet_args *a, const struct felds_config *cfg,
                      const struct felds_source *src)
 {
-    double ext[3] = {0.08, 0.12, 0}, step = 0.001;
+    struct felds_field_map_spec spec = {0.08, 0.12, 0.001, 0};
     if (a->extent) {
         char buf[128];
+        double ext[3];
         snprintf(buf, sizeof buf, "%s,0", a->extent);
         if (parse_triple("extent", buf, "m", ext))
             return 2;
+        spec.extent_x = ext[0], spec.extent_z = ext[1];
     }
-    if (a->step && cli_quantity("step", a->step, "m", &step))
+    if (a->step && cli_quantity("step", a->step, "m", &spec.step))
         return 2;
-    double depth = cfg->magnet.model == FELDS_MAGNET_COIL ? cfg->magnet.coil.length : 0.0;
-    double x0 = -ext[0], z0 = -depth - 0.03, z1 = ext[1];
-    int nx = (int)floor(2 * ext[0] / step + 1e-9) + 1, nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
-    if (!(step > 0) || nx < 3 || nz < 3 || (size_t)nx * nz > 4000000)
-        return cli_usage(a->cmd, "--extent and --step give no usable grid");
-    size_t n = (size_t)nx * nz;
-    double *b = calloc(n, sizeof *b), *psi = calloc(n, sizeof *psi),
-           *rows = calloc(5 * n, sizeof *rows);
-    double *fx = calloc(n, sizeof *fx), *fz = calloc(n, sizeof *fz);
+    spec.depth = cfg->magnet.model == FELDS_MAGNET_COIL ? cfg->magnet.coil.length : 0.0;
+    struct felds_sphere sphere;
+    int arrows = felds_probe_sphere(cfg, &sphere, NULL) == FELDS_OK;
     struct felds_error err;
     felds_error_clear(&err);
-    int code = 0, st = FELDS_OK;
-    if (!b || !psi || !rows || !fx || !fz)
-        code = cli_usage(NULL, "out of memory");
-    struct felds_probe_spec probe = {.model = FELDS_FORCE_MULTIPOLE, .tolerance = 1e-6};
-    int arrows = code == 0 && felds_probe_sphere(cfg, &probe.sphere, NULL) == FELDS_OK;
-    int every = (int)ceil(0.01 / step);
-    for (int iz = 0; code == 0 && iz < nz; iz++) {
-        double z = z0 + iz * step;
-        for (int ix = 0; ix < nx; ix++) {
-            double x = x0 + ix * step, p[3] = {x, 0, z}, f[3] = {NAN, NAN, NAN}, bb[3];
-            size_t k = (size_t)iz * nx + ix;
-            felds_field(src, 1, p, bb);
-            b[k] = sqrt(bb[0] * bb[0] + bb[1] * bb[1] + bb[2] * bb[2]);
-            double *row = rows + 5 * k;
-            row[0] = x, row[1] = z, row[2] = bb[0], row[3] = bb[2], row[4] = b[k];
-            psi[k] = bb[2] * fabs(x); /* integrated below */
-            if (arrows && ix % every == 0 && iz % every == 0 &&
-                felds_source_distance(src, 1, p) > 1.05 * probe.sphere.radius &&
-                z > probe.sphere.radius)
-                st = felds_probe_force(src, 1, &probe, p, f, &err);
-            if (st != FELDS_OK)
-                break;
-            fx[k] = f[0], fz[k] = f[2];
-        }
-        /* psi(x) = integral from the axis of |x'| B_z dx', mirrored for x < 0 */
-        double acc = 0;
-        int mid = nx / 2;
-        double *line = psi + (size_t)iz * nx, left = line[mid];
-        line[mid] = 0;
-        for (int ix = mid + 1; ix < nx; ix++) {
-            double here = line[ix];
-            acc += 0.5 * step * (left + here);
-            left = here;
-            line[ix] = acc;
-        }
-        for (int ix = 0; ix < mid; ix++)
-            line[ix] = line[nx - 1 - ix];
-    }
-    if (code == 0 && st != FELDS_OK)
-        code = cli_report(&err);
+    struct felds_field_map m;
+    int st = felds_field_map_compute(src, 1, arrows ? &sphere : NULL, &spec, &m, &err);
+    if (st == FELDS_ERR_INVALID)
+        return cli_usage(a->cmd, "--extent and --step give no usable grid");
+    if (st != FELDS_OK)
+        return cli_report(&err);
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
-    if (code == 0)
-        code = cli_make_out_dir(a->co.out_dir);
+    int code = cli_make_out_dir(a->co.out_dir);
     if (code == 0 && (felds_output_join(csv, sizeof csv, a->co.out_dir, "field_map.csv", &err) ||
-                      felds_output_join(png, sizeof png, a->co.out_dir, "field_map.png", &err)))
+                      felds_output_join(png, sizeof png, a->co.out_dir, "field_map.png", &err) ||
+                      field_map_files(&m, arrows, csv, png, &err)))
         code = cli_report(&err);
-    if (code == 0) {
-        static const char *const cols[] = {"x_m", "z_m", "bx_T", "bz_T", "b_T"};
-        st = felds_csv_write(csv, cols, 5, (int)n, rows, &err);
-        for (size_t k = 0; k < n; k++) { /* arrows show the direction only: |F| spans decades */
-            double m = hypot(fx[k], fz[k]);
-            fx[k] = m > 0 ? fx[k] / m : NAN, fz[k] = m > 0 ? fz[k] / m : NAN;
-        }
-        struct felds_plot_map map = {.title = "|B| and field lines; arrows: direction of the "
-                                              "force on the probe",
-                                     .xlabel = "x (mm)",
-                                     .zlabel = "z (mm), pole face at 0",
-                                     .colour_label = "|B| (T)",
-                                     .nx = nx,
-                                     .nz = nz,
-                                     .x0 = 1e3 * x0,
-                                     .x1 = 1e3 * (x0 + (nx - 1) * step),
-                                     .z0 = 1e3 * z0,
-                                     .z1 = 1e3 * (z0 + (nz - 1) * step),
-                                     .values = b,
-                                     .log_colour = 1,
-                                     .lines = psi,
-                                     .nlevels = 24,
-                                     .ux = arrows ? fx : NULL,
-                                     .uz = arrows ? fz : NULL,
-                                     .arrow_step = every};
-        if (st == FELDS_OK)
-            st = felds_plot_map_write(&map, png, &err);
-        code = st == FELDS_OK ? 0 : cli_report(&err);
-    }
     if (code == 0 && a->co.json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
-        json_int(&j, "nx", nx);
-        json_int(&j, "nz", nz);
+        json_int(&j, "nx", m.nx);
+        json_int(&j, "nz", m.nz);
         json_array_begin(&j, "files");
         json_string(&j, NULL, csv);
         json_string(&j, NULL, png);
         json_array_end(&j);
         json_object_end(&j);
     } else if (code == 0) {
-        printf("field map %d x %d: wrote\n  %s\n  %s\n", nx, nz, csv, png);
+        printf("field map %d x %d: wrote\n  %s\n  %s\n", m.nx, m.nz, csv, png);
     }
-    free(b);
-    free(psi);
-    free(rows);
-    free(fx);
-    free(fz);
+    felds_field_map_free(&m);
     return code;
 }
