@@ -323,72 +323,29 @@ static void contact_json(const struct felds_contact *c)
     json_object_end(&j);
 }
 
-/* Many drops from a CSV: h0, h, contact time, mass; means and sample standard deviations. */
+/* Many drops from a CSV: means and sample standard deviations. */
 static int averaged(const struct args *a)
 {
-    FILE *f = fopen(a->measurements, "r");
-    if (!f) {
-        fprintf(stderr, "felds: error: %s: cannot open\n", a->measurements);
-        return 2;
-    }
-    char line[1024];
-    double sum[3] = {0}, sq[3] = {0};
-    int n = 0, lineno = 1;
-    if (!fgets(line, sizeof line, f) || !strstr(line, "h0_m") || !strstr(line, "contact_time_s")) {
-        fclose(f);
-        fprintf(stderr, "felds: error: %s:1: the header must be h0_m,h_m,contact_time_s,mass_kg\n",
-                a->measurements);
-        return 2;
-    }
-    while (fgets(line, sizeof line, f)) {
-        lineno++;
-        double h0, h, dt, m;
-        if (sscanf(line, "%lf,%lf,%lf,%lf", &h0, &h, &dt, &m) != 4) {
-            if (strspn(line, " \t\r\n") == strlen(line))
-                continue;
-            fclose(f);
-            fprintf(stderr, "felds: error: %s:%d: expected four numbers\n", a->measurements,
-                    lineno);
-            return 2;
-        }
-        struct felds_contact c;
-        struct felds_error err;
-        felds_error_clear(&err);
-        if (felds_contact_from_drop(h0, h, dt, m, &c, &err) != FELDS_OK) {
-            fclose(f);
-            felds_error_locate(&err, a->measurements, lineno, NULL);
-            return cli_report(&err);
-        }
-        double v[3] = {c.xi, c.stiffness, c.damping};
-        for (int k = 0; k < 3; k++)
-            sum[k] += v[k], sq[k] += v[k] * v[k];
-        n++;
-    }
-    fclose(f);
-    if (n == 0) {
-        fprintf(stderr, "felds: error: %s: no drops\n", a->measurements);
-        return 2;
-    }
-    double mean[3], sd[3];
-    for (int k = 0; k < 3; k++) {
-        mean[k] = sum[k] / n;
-        sd[k] = n > 1 ? sqrt(fmax(0.0, (sq[k] - n * mean[k] * mean[k]) / (n - 1))) : 0.0;
-    }
+    struct felds_contact_stats s;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_contact_from_measurements(a->measurements, &s, &err) != FELDS_OK)
+        return cli_report(&err);
     if (a->co.json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
-        json_int(&j, "drops", n);
-        json_number(&j, "xi", mean[0]);
-        json_number(&j, "k", mean[1]);
-        json_number(&j, "c", mean[2]);
-        json_number(&j, "xi_sd", sd[0]);
-        json_number(&j, "k_sd", sd[1]);
-        json_number(&j, "c_sd", sd[2]);
+        json_int(&j, "drops", s.drops);
+        json_number(&j, "xi", s.mean[0]);
+        json_number(&j, "k", s.mean[1]);
+        json_number(&j, "c", s.mean[2]);
+        json_number(&j, "xi_sd", s.sd[0]);
+        json_number(&j, "k_sd", s.sd[1]);
+        json_number(&j, "c_sd", s.sd[2]);
         json_object_end(&j);
     } else {
-        printf("%d drops: xi %.4g +- %.2g, k %.4g +- %.2g N/m, c %.4g +- %.2g N s/m\n", n, mean[0],
-               sd[0], mean[1], sd[1], mean[2], sd[2]);
+        printf("%d drops: xi %.4g +- %.2g, k %.4g +- %.2g N/m, c %.4g +- %.2g N s/m\n", s.drops,
+               s.mean[0], s.sd[0], s.mean[1], s.sd[1], s.mean[2], s.sd[2]);
     }
     return 0;
 }

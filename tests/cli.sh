@@ -177,6 +177,15 @@ json_true '(.restitution - 0.7746 | fabs) < 1e-4 and .xi > 0.08 and .xi < 0.082'
 printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.06,1.8e-4,0.032\n0.1,0.062,1.9e-4,0.032\n' >"$tmp/drops.csv"
 expect 0 '' -- "$felds" impact contact --measurements "$tmp/drops.csv" --json
 json_true '.drops == 2 and .xi_sd > 0'
+cp "$tmp/out" "$tmp/drops.json"
+# columns are taken by name: the same drops in another column order give the same answer
+printf 'mass_kg,contact_time_s,h_m,h0_m\n0.032,1.8e-4,0.06,0.1\n0.032,1.9e-4,0.062,0.1\n' >"$tmp/drops-reordered.csv"
+expect 0 '' -- "$felds" impact contact --measurements "$tmp/drops-reordered.csv" --json
+if cmp -s "$tmp/out" "$tmp/drops.json"; then ok; else ko "reordered measurement columns change the answer"; fi
+printf 'h0_m,h_m,contact_time_s,mass_g\n0.1,0.06,1.8e-4,32\n' >"$tmp/drops-unknown.csv"
+expect 2 "drops-unknown.csv:1: unknown column 'mass_g'" -- "$felds" impact contact --measurements "$tmp/drops-unknown.csv"
+printf 'h0_m,h_m,h_m,mass_kg\n0.1,0.06,0.06,0.032\n' >"$tmp/drops-twice.csv"
+expect 2 "drops-twice.csv:1: column 'h_m' appears twice" -- "$felds" impact contact --measurements "$tmp/drops-twice.csv"
 printf 'h0_m,h_m,contact_time_s,mass_kg\n0.1,0.2,1e-4,0.03\n' >"$tmp/bad-drop.csv"
 expect 2 'bad-drop.csv:2: the bounce height' -- "$felds" impact contact --measurements "$tmp/bad-drop.csv"
 expect 2 'needs --h0' -- "$felds" impact contact --contact-time 1e-4

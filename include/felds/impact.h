@@ -24,6 +24,17 @@ struct felds_contact {
 int felds_contact_from_drop(double h0, double h, double dt, double mass, struct felds_contact *out,
                             struct felds_error *err);
 
+/* Contact constants from many drop tests: the mean and sample standard deviation of xi, k
+ * and c over the drops of a CSV file whose header names the columns h0_m, h_m,
+ * contact_time_s and mass_kg (in any order; an unknown or repeated column is refused). Errors
+ * name the file and line. */
+struct felds_contact_stats {
+    int drops;
+    double mean[3], sd[3]; /* xi, k (N/m), c (N s/m); sd 0 for one drop */
+};
+int felds_contact_from_measurements(const char *path, struct felds_contact_stats *out,
+                                    struct felds_error *err);
+
 /* Velocities after a head-on impact of the probe (mass mp, speed v0) on the resting magnet
  * (mass me): perfectly inelastic, both move at mp v0 / (mp + me) (eq. 3.2); elastic, the probe
  * at (mp - me) v0 / (mp + me) and the magnet at 2 mp v0 / (mp + me) (eq. 3.3, written there
