@@ -297,16 +297,10 @@ static int stage_sec(struct demo *d, struct felds_error *err)
         st = felds_sec_modes(&m, d->sec_freq, xi, err);
     if (st != FELDS_OK)
         return st;
-    double rate = isnan(d->cfg.load_cells.sample_rate) ? 1000 : d->cfg.load_cells.sample_rate;
-    struct felds_sec_drop drop = {2.0,
-                                  4.3,
-                                  2.0 + d->cfg.environment.duration,
-                                  FELDS_G0,
-                                  isnan(d->flight.impact_speed) ? 0 : d->flight.impact_speed,
-                                  fabs(d->force_1mm),
-                                  rate,
-                                  50 * FELDS_G0,
-                                  0.3};
+    struct felds_sec_drop drop;
+    felds_sec_drop_zarm(&d->cfg, &drop);
+    drop.impact_speed = isnan(d->flight.impact_speed) ? 0 : d->flight.impact_speed;
+    drop.holding_force = fabs(d->force_1mm);
     static double t[200000], f[200000], rows[200000][2];
     struct cell_track ct = {0, 200000, t, f};
     if ((st = felds_sec_simulate(&d->cfg, &drop, cell_sample, &ct, &d->sec, err)) != FELDS_OK)
@@ -337,21 +331,6 @@ static int stage_sec(struct demo *d, struct felds_error *err)
 /* ---- stage 6: the pot core by the FEM ---------------------------------------------------- */
 
 /* The axial force on the probe at gap through the pot core (coarse mesh). */
-static int pot_force(const struct felds_config *cfg, double gap, double *fz, int *iterations,
-                     struct felds_error *err)
-{
-    static struct felds_fem_model m;
-    struct felds_fem_solution s;
-    int st = felds_fem_model_from_config(cfg, gap, 2e-3, &m, err);
-    if (st == FELDS_OK && (st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
-        *fz = felds_fem_force(&s);
-        *iterations = s.newton_iterations;
-        felds_fem_free(&s);
-    }
-    felds_fem_model_free(&m);
-    return st;
-}
-
 /* The experiment as a pot core when it describes one (magnet.core.radius and height), checked
  * before anything is written. */
 static int pot_experiment(struct demo *d, struct felds_error *err)
@@ -368,11 +347,13 @@ static int pot_experiment(struct demo *d, struct felds_error *err)
 static int stage_pot_core(struct demo *d, struct progress *pg, struct felds_error *err)
 {
     const struct felds_config *cfg = &d->pot_cfg;
-    int st = pot_force(cfg, 0.001, &d->pot.force_1mm, &d->pot.newton_iterations, err);
+    struct felds_fem_axial_force at1 = {0}, at5 = {0};
+    int st = felds_fem_axial_force(cfg, 0.001, 2e-3, &at1, err);
+    d->pot.force_1mm = at1.fz, d->pot.newton_iterations = at1.newton_iterations;
     progress_update(pg, 0.4);
-    int iterations;
     if (st == FELDS_OK)
-        st = pot_force(cfg, 0.005, &d->pot.force_5mm, &iterations, err);
+        st = felds_fem_axial_force(cfg, 0.005, 2e-3, &at5, err);
+    d->pot.force_5mm = at5.fz;
     progress_update(pg, 0.7);
     static struct felds_fem_model m;
     struct felds_fem_solution s;

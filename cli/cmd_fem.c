@@ -109,10 +109,10 @@ static int experiment(const struct request *q, int probe, struct felds_config *c
     return 0;
 }
 
-static void masses_json(struct json *j, const struct felds_fem_model *m)
+static void masses_json(struct json *j, double iron, double copper)
 {
-    json_number(j, "iron_mass", m->iron_mass);
-    json_number(j, "copper_mass", m->copper_mass);
+    json_number(j, "iron_mass", iron);
+    json_number(j, "copper_mass", copper);
 }
 
 /* The |B| map with flux lines over the magnet and the space in front of it (1 mm grid). */
@@ -250,7 +250,7 @@ static int field(int argc, char **argv)
         json_array_end(&j);
         json_int(&j, "nodes", s.n_nodes);
         json_int(&j, "newton_iterations", s.newton_iterations);
-        masses_json(&j, &m);
+        masses_json(&j, m.iron_mass, m.copper_mass);
         json_object_end(&j);
     } else {
         for (int i = 0; i < q.n; i++)
@@ -264,13 +264,8 @@ static int field(int argc, char **argv)
     return 0;
 }
 
-struct force_point {
-    double fz;
-    int nodes, iterations;
-};
-
 /* The force-gap curve, fem_force.csv and fem_force.png in dir. */
-static int force_figure(const char *dir, const struct request *q, const struct force_point *f,
+static int force_figure(const char *dir, const struct request *q, const struct felds_fem_axial_force *f,
                         struct felds_error *err)
 {
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
@@ -305,31 +300,18 @@ static int force(int argc, char **argv)
     if (code >= 0)
         return code;
     static struct felds_config cfg;
-    static struct force_point f[MAX_POINTS];
-    static struct felds_fem_model m;
+    static struct felds_fem_axial_force f[MAX_POINTS];
     if ((code = experiment(&q, 1, &cfg)) != 0)
         return code;
     struct felds_error err;
     felds_error_clear(&err);
     int st = FELDS_OK;
-    for (int i = 0; st == FELDS_OK && i < q.n; i++) {
-        struct felds_fem_solution s;
-        if ((st = felds_fem_model_from_config(&cfg, q.v[i][0], q.element_size, &m, &err)) ||
-            (st = felds_fem_solve(&m.problem, &s, &err)))
-            break;
-        f[i] = (struct force_point){felds_fem_force(&s), s.n_nodes, s.newton_iterations};
-        felds_fem_free(&s);
-        if (i < q.n - 1)
-            felds_fem_model_free(&m); /* the last one's masses are reported */
-    }
-    if (st != FELDS_OK) {
-        felds_fem_model_free(&m);
+    for (int i = 0; st == FELDS_OK && i < q.n; i++)
+        st = felds_fem_axial_force(&cfg, q.v[i][0], q.element_size, &f[i], &err);
+    if (st == FELDS_OK && q.co.out_dir)
+        st = force_figure(q.co.out_dir, &q, f, &err);
+    if (st != FELDS_OK)
         return cli_report(&err);
-    }
-    if (q.co.out_dir && force_figure(q.co.out_dir, &q, f, &err) != FELDS_OK) {
-        felds_fem_model_free(&m);
-        return cli_report(&err);
-    }
     if (q.co.json) {
         struct json j;
         json_init(&j, stdout);
@@ -341,19 +323,19 @@ static int force(int argc, char **argv)
             json_number(&j, "gap", q.v[i][0]);
             json_numbers(&j, "F", F, 3);
             json_int(&j, "nodes", f[i].nodes);
-            json_int(&j, "newton_iterations", f[i].iterations);
+            json_int(&j, "newton_iterations", f[i].newton_iterations);
             json_object_end(&j);
         }
         json_array_end(&j);
-        masses_json(&j, &m);
+        json_number(&j, "iron_mass", f[q.n - 1].iron_mass);
+        json_number(&j, "copper_mass", f[q.n - 1].copper_mass);
         json_object_end(&j);
     } else {
         for (int i = 0; i < q.n; i++)
             printf("gap %g mm: Fz = %.6g N (%d nodes, %d Newton iterations)\n", 1e3 * q.v[i][0],
-                   f[i].fz, f[i].nodes, f[i].iterations);
-        printf("iron %.3f kg, copper %.3f kg\n", m.iron_mass, m.copper_mass);
+                   f[i].fz, f[i].nodes, f[i].newton_iterations);
+        printf("iron %.3f kg, copper %.3f kg\n", f[q.n - 1].iron_mass, f[q.n - 1].copper_mass);
     }
-    felds_fem_model_free(&m);
     return 0;
 }
 

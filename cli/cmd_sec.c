@@ -150,27 +150,6 @@ static void record(double t, double force, void *user)
 
 /* The impact speed from the experiment's flight (felds fly), and the pull at a 1 mm gap.
  * A flight without contact leaves the speed 0: no probe arrives. */
-static int estimate_impact(const struct felds_config *cfg, double *speed, double *hold,
-                           struct felds_error *err)
-{
-    struct felds_flight f;
-    struct felds_flight_result r;
-    int st = felds_flight_setup(cfg, &f, err);
-    if (st != FELDS_OK)
-        return st;
-    st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);
-    double at[3] = {0, 0, f.radius + 1e-3}, v[3] = {0, 0, 0};
-    struct felds_flight_forces fo;
-    if (st == FELDS_OK)
-        st = felds_flight_force(&f, 0.0, at, v, &fo, err);
-    felds_flight_free(&f);
-    if (st != FELDS_OK)
-        return st;
-    *speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
-    *hold = -fo.magnetic[2];
-    return FELDS_OK;
-}
-
 static int simulate(int argc, char **argv)
 {
     static const struct option options[] = {{"drop", required_argument, NULL, OPT_DROP},
@@ -204,9 +183,8 @@ static int simulate(int argc, char **argv)
     static struct felds_config cfg;
     if ((code = cli_load_experiment(file, drop_name, &co, &cfg)) != 0)
         return code;
-    struct felds_sec_drop drop = {
-        2.0, 4.3, 0, FELDS_G0, NAN, NAN, cfg.load_cells.sample_rate, 50 * FELDS_G0, 0.3};
-    drop.t_end = drop.t_release + cfg.environment.duration;
+    struct felds_sec_drop drop;
+    felds_sec_drop_zarm(&cfg, &drop);
     const struct felds_drop *d = drop_name ? felds_config_find_drop(&cfg, drop_name) : NULL;
     if (d && !isnan(d->load_cell_rate))
         drop.sample_rate = d->load_cell_rate;
@@ -217,13 +195,11 @@ static int simulate(int argc, char **argv)
     felds_error_clear(&err);
     if (isnan(drop.impact_speed) || isnan(drop.holding_force)) {
         double v, h;
-        if (estimate_impact(&cfg, &v, &h, &err) != FELDS_OK)
+        if (felds_sec_impact_from_flight(&cfg, &v, &h, &err) != FELDS_OK)
             return cli_report(&err);
         drop.impact_speed = isnan(drop.impact_speed) ? v : drop.impact_speed;
         drop.holding_force = isnan(drop.holding_force) ? h : drop.holding_force;
     }
-    if (isnan(drop.sample_rate))
-        drop.sample_rate = 1000;
     static struct recording rec;
     rec.cfg = &cfg;
     rec.n = 0;

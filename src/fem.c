@@ -1254,3 +1254,20 @@ int felds_fem_force_table(const struct felds_config *cfg, double element_size, d
     }
     return FELDS_OK;
 }
+
+int felds_fem_axial_force(const struct felds_config *cfg, double gap, double element_size,
+                          struct felds_fem_axial_force *out, struct felds_error *err)
+{
+    struct felds_fem_model m;
+    struct felds_fem_solution s;
+    int st = felds_fem_model_from_config(cfg, gap, element_size, &m, err);
+    if (st != FELDS_OK)
+        return st;
+    if ((st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+        *out = (struct felds_fem_axial_force){felds_fem_force(&s), s.n_nodes, s.newton_iterations,
+                                              m.iron_mass, m.copper_mass};
+        felds_fem_free(&s);
+    }
+    felds_fem_model_free(&m);
+    return st;
+}

@@ -1,6 +1,7 @@
 /* felds — the SEC's lumped model: modes and frequency response. */
 #include "felds/sec.h"
 #include "felds/constants.h"
+#include "felds/flight.h"
 
 #include <complex.h>
 #include <gsl/gsl_eigen.h>
@@ -310,4 +311,39 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
     gsl_odeiv2_driver_free(d);
     out->damping_time = last_big - drop->t_release;
     return st;
+}
+
+void felds_sec_drop_zarm(const struct felds_config *cfg, struct felds_sec_drop *drop)
+{
+    double rate = cfg->load_cells.sample_rate;
+    *drop = (struct felds_sec_drop){FELDS_ZARM_RELEASE_TIME,
+                                    FELDS_ZARM_IMPACT_TIME,
+                                    FELDS_ZARM_RELEASE_TIME + cfg->environment.duration,
+                                    FELDS_G0,
+                                    NAN,
+                                    NAN,
+                                    isnan(rate) ? 1000 : rate,
+                                    FELDS_ZARM_DECELERATION,
+                                    FELDS_ZARM_DECELERATION_TIME};
+}
+
+int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_speed,
+                                 double *holding_force, struct felds_error *err)
+{
+    struct felds_flight f;
+    struct felds_flight_result r;
+    int st = felds_flight_setup(cfg, &f, err);
+    if (st != FELDS_OK)
+        return st;
+    st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);
+    double at[3] = {0, 0, f.radius + 1e-3}, v[3] = {0, 0, 0};
+    struct felds_flight_forces fo;
+    if (st == FELDS_OK)
+        st = felds_flight_force(&f, 0.0, at, v, &fo, err);
+    felds_flight_free(&f);
+    if (st != FELDS_OK)
+        return st;
+    *impact_speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
+    *holding_force = -fo.magnetic[2];
+    return FELDS_OK;
 }

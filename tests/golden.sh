@@ -52,6 +52,7 @@ check sec_modes -- "$felds" sec modes --json
 check sec_simulate -- "$felds" sec simulate --out sec --json
 check sec_simulate_drop -- "$felds" sec simulate --drop drop3 --out sec3 --json
 check table_make -- "$felds" table make --out t.csv --json
+check fem_force -- "$felds" fem force --gap 1mm --gap 5mm --mesh coarse --json
 
 if [ "$update" != --update ]; then
   # the files behind the JSON, too

@@ -133,6 +133,17 @@ int felds_fem_model_from_config(const struct felds_config *cfg, double gap, doub
                                 struct felds_fem_model *m, struct felds_error *err);
 void felds_fem_model_free(struct felds_fem_model *m);
 
+/* The axial force on the probe of a finished experiment (magnet.model: pot-core, or a coil)
+ * at gap (m) from the face: one model, one solve. Also reports the mesh's nodes, Newton's
+ * iterations and the model's masses. */
+struct felds_fem_axial_force {
+    double fz; /* N */
+    int nodes, newton_iterations;
+    double iron_mass, copper_mass; /* kg */
+};
+int felds_fem_axial_force(const struct felds_config *cfg, double gap, double element_size,
+                          struct felds_fem_axial_force *out, struct felds_error *err);
+
 /* On the axis, the force on the probe by the FEM with the probe in place against the force
  * from the magnet's own FEM field and the sphere's multipole response (the method of the
  * off-axis table points). */

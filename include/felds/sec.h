@@ -7,6 +7,7 @@
 #define FELDS_SEC_H
 
 #include "felds/config.h"
+#include "felds/constants.h"
 #include "felds/status.h"
 
 #define FELDS_SEC_MAX_DOF 3
@@ -69,6 +70,22 @@ struct felds_sec_drop {
     double deceleration;               /* m/s^2 from t_end on (50 g0 at ZARM), 0 for none */
     double deceleration_time;          /* s of it; the cells sit on their end stops meanwhile */
 };
+
+/* The ZARM drop-tower timeline (thesis §3.1.3, Fig. 4.4): release into microgravity at 2 s
+ * after the recording starts, the experiment's environment.duration of microgravity, then
+ * 50 g0 of deceleration for 0.3 s; 1 g before release; impact at 4.3 s; samples at
+ * load_cells.sample_rate (1000 Hz when unset). impact_speed and holding_force are left NaN
+ * for the caller (felds_sec_impact_from_flight). */
+#define FELDS_ZARM_RELEASE_TIME 2.0
+#define FELDS_ZARM_IMPACT_TIME 4.3
+#define FELDS_ZARM_DECELERATION (50 * FELDS_G0)
+#define FELDS_ZARM_DECELERATION_TIME 0.3
+void felds_sec_drop_zarm(const struct felds_config *cfg, struct felds_sec_drop *drop);
+
+/* What the flight of a finished experiment brings to the SEC: its impact speed (0 when it
+ * makes no contact) and the magnet's pull on the docked probe (the force at a 1 mm gap). */
+int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_speed,
+                                 double *holding_force, struct felds_error *err);
 
 struct felds_sec_result {
     double peak_cell_force; /* N on one cell, largest |F| after release */
