@@ -346,7 +346,7 @@ static void fly_batch(const struct study *st, const struct felds_flight *shared,
             continue;
         }
 #ifdef _OPENMP
-#pragma omp critical(felds_study_failure)
+#pragma omp critical
 #endif
         if (i < *failed) {
             *failed = (int)i;

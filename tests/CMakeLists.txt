@@ -3,7 +3,7 @@ if(NOT CMOCKA_FOUND)
   return()
 endif()
 
-foreach(name units config coil field output magnetics probe table launcher sec ode flight fem)
+foreach(name units config coil field output magnetics probe table launcher sec ode flight fem study)
   add_executable(test_${name} test_${name}.c)
   target_link_libraries(test_${name} PRIVATE libfelds PkgConfig::CMOCKA PkgConfig::GSL m)
   target_compile_definitions(test_${name} PRIVATE FELDS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -13,7 +13,7 @@ endforeach()
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:felds>
          ${CMAKE_SOURCE_DIR})
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
-         $<TARGET_FILE:libfelds>)
+         $<TARGET_FILE:libfelds> ${CMAKE_SOURCE_DIR})
 if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
   add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
          ${CMAKE_SOURCE_DIR})

@@ -224,6 +224,13 @@ json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
 expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
 json_true '.outcome == "miss"'
 expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
+# file < drop < --set: an override beats the drop's values
+expect 0 '' -- "$felds" fly --drop drop2 --set gun.speed=0.2 --json
+json_true '.launch_speed == 0.2'
+expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 2 --rtol 1e-6 --out "$tmp/sw2.csv" --json
+json_true '.flights == 2'
+expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 1 --rtol 1e-6 --out "$tmp/sw1.csv" --json
+if cmp -s "$tmp/sw1.csv" "$tmp/sw2.csv"; then ok; else ko "a sweep on two threads differs from one"; fi
 # tether friction against time: a rising table stalls the probe, a bad one is refused
 printf 't_s,friction_mN\n0,0\n1,200\n' >"$tmp/friction.csv"
 expect 0 '' -- "$felds" fly --set "tether.friction_table=$tmp/friction.csv" --json

@@ -10,8 +10,12 @@
 #ifndef FELDS_COIL_H
 #define FELDS_COIL_H
 
+#include "felds/export.h"
+
 #include "felds/config.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_coil_spec {
     double voltage;       /* V across the coil (used when current is NaN) */
@@ -65,5 +69,7 @@ int felds_coil_design(const struct felds_coil_spec *spec, struct felds_coil_desi
  * are replaced by from's. */
 int felds_coil_redesign(const struct felds_coil_design *from, const struct felds_coil_spec *to,
                         struct felds_coil_design *out, struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

@@ -14,7 +14,11 @@
 #ifndef FELDS_CONFIG_H
 #define FELDS_CONFIG_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 #define FELDS_CONFIG_VERSION 1
 #define FELDS_NAME_MAX 32
@@ -245,5 +249,7 @@ const char *felds_config_builtin_yaml(void);
 const char *felds_magnet_model_name(enum felds_magnet_model m);
 const char *felds_probe_model_name(enum felds_probe_model m);
 const char *felds_core_material_name(enum felds_core_material m);
+
+FELDS_END_DECLS
 
 #endif

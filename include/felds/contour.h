@@ -2,7 +2,11 @@
 #ifndef FELDS_CONTOUR_H
 #define FELDS_CONTOUR_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 /* A segment of the line v = level, from (x[0], z[0]) to (x[1], z[1]). */
 struct felds_segment {
@@ -15,5 +19,7 @@ struct felds_segment {
  * is 0). */
 int felds_contour(const double *v, int nx, int nz, double x0, double x1, double z0, double z1,
                   double level, struct felds_segment **out, int *count, struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

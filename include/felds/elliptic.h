@@ -10,6 +10,10 @@
 #ifndef FELDS_ELLIPTIC_H
 #define FELDS_ELLIPTIC_H
 
+#include "felds/export.h"
+
+FELDS_BEGIN_DECLS
+
 /* cel(kc, p, c, s) to full double precision; NaN when kc == 0 (it diverges). */
 double felds_cel(double kc, double p, double c, double s);
 
@@ -23,5 +27,7 @@ double felds_cel_continued(double kc, double c1, double s1);
  * *r1 for (c1, s1), *r2 for (c2, s2). */
 void felds_cel_continued2(double kc, double c1, double s1, double c2, double s2, double *r1,
                           double *r2);
+
+FELDS_END_DECLS
 
 #endif

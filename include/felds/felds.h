@@ -7,12 +7,15 @@
 #ifndef FELDS_FELDS_H
 #define FELDS_FELDS_H
 
+#include "felds/export.h"
+
 #include "felds/coil.h"
 #include "felds/config.h"
 #include "felds/contour.h"
 #include "felds/constants.h"
 #include "felds/elliptic.h"
 #include "felds/field.h"
+#include "felds/fieldmap.h"
 #include "felds/flight.h"
 #include "felds/impact.h"
 #include "felds/launcher.h"
@@ -22,13 +25,19 @@
 #include "felds/plot.h"
 #include "felds/probe.h"
 #include "felds/quadrature.h"
+#include "felds/reach.h"
 #include "felds/sec.h"
 #include "felds/table.h"
 #include "felds/status.h"
+#include "felds/study.h"
 #include "felds/surrogate.h"
 #include "felds/units.h"
 
+FELDS_BEGIN_DECLS
+
 /* The library's version, "MAJOR.MINOR.PATCH" (static storage). */
 const char *felds_version(void);
+
+FELDS_END_DECLS
 
 #endif

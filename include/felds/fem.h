@@ -13,10 +13,14 @@
 #ifndef FELDS_FEM_H
 #define FELDS_FEM_H
 
+#include "felds/export.h"
+
 #include "felds/config.h"
 #include "felds/field.h"
 #include "felds/status.h"
 #include "felds/table.h"
+
+FELDS_BEGIN_DECLS
 
 /* A magnetisation curve: linear (n == 0, relative permeability mu_r), or H(B) through the
  * points (b[k], h[k]), b[0] = h[0] = 0, interpolated by monotone cubics (Fritsch–Carlson)
@@ -165,5 +169,7 @@ int felds_fem_force_table(const struct felds_config *cfg, double element_size, d
                           struct felds_force_table *t,
                           struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
                           struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

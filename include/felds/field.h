@@ -9,7 +9,11 @@
 #ifndef FELDS_FIELD_H
 #define FELDS_FIELD_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_surrogate;
 
@@ -119,5 +123,7 @@ int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3
  * the windings. FELDS_ERR_INVALID if the sources are not coaxial or p is not on the axis. */
 int felds_axial_taylor(const struct felds_source *src, int n, const double p[3], int order,
                        double *t);
+
+FELDS_END_DECLS
 
 #endif

@@ -5,9 +5,13 @@
 #ifndef FELDS_FIELDMAP_H
 #define FELDS_FIELDMAP_H
 
+#include "felds/export.h"
+
 #include "felds/field.h"
 #include "felds/probe.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 /* The map's grid: x from -extent_x to extent_x, z from -depth - 30 mm (below the winding)
  * to extent_z, at spacing step; at most 4e6 points. */
@@ -35,5 +39,7 @@ int felds_field_map_compute(const struct felds_source *src, int n,
                             const struct felds_field_map_spec *spec, struct felds_field_map *map,
                             struct felds_error *err);
 void felds_field_map_free(struct felds_field_map *map);
+
+FELDS_END_DECLS
 
 #endif

@@ -6,6 +6,8 @@
 #ifndef FELDS_FLIGHT_H
 #define FELDS_FLIGHT_H
 
+#include "felds/export.h"
+
 #include "felds/config.h"
 #include "felds/export.h"
 #include "felds/field.h"
@@ -13,6 +15,8 @@
 #include "felds/probe.h"
 #include "felds/status.h"
 #include "felds/table.h"
+
+FELDS_BEGIN_DECLS
 
 enum felds_outcome {
     FELDS_DOCKED,  /* stays in the magnetic well after contact */
@@ -121,5 +125,7 @@ void felds_trajectory_init(struct felds_trajectory *tr, const struct felds_fligh
                            double dt);
 void felds_trajectory_step(const struct felds_ode_dense *d, void *trajectory);
 void felds_trajectory_free(struct felds_trajectory *tr);
+
+FELDS_END_DECLS
 
 #endif

@@ -8,7 +8,11 @@
 #ifndef FELDS_IMPACT_H
 #define FELDS_IMPACT_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_contact {
     double xi;          /* damping ratio */
@@ -56,5 +60,7 @@ struct felds_brinell {
 
 int felds_brinell_contact(double hb, double radius, double mass, double speed,
                           struct felds_brinell *out, struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

@@ -8,7 +8,11 @@
 #ifndef FELDS_LAUNCHER_H
 #define FELDS_LAUNCHER_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_spring_geometry {
     double wire_diameter; /* d, m */
@@ -55,5 +59,7 @@ int felds_launch_speed(const struct felds_launch *l, double compression, double 
  * angle theta to the guides (eq. 3.24). */
 double felds_friction_from_incline(double angle);
 double felds_spring_side_friction(double mu, double stiffness, double compression, double angle);
+
+FELDS_END_DECLS
 
 #endif

@@ -8,9 +8,13 @@
 #ifndef FELDS_MAGNET_H
 #define FELDS_MAGNET_H
 
+#include "felds/export.h"
+
 #include "felds/config.h"
 #include "felds/field.h"
 #include "felds/probe.h"
+
+FELDS_BEGIN_DECLS
 
 /* The coil current of a finished experiment (coil or pot-core): magnet.supply.current, or
  * the supply voltage over the winding's resistance. FELDS_ERR_INVALID for a force table. */
@@ -26,5 +30,7 @@ int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out
  * FELDS_ERR_INVALID for a dipole probe. */
 int felds_probe_sphere(const struct felds_config *cfg, struct felds_sphere *out,
                        struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

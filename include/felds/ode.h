@@ -10,7 +10,11 @@
 #ifndef FELDS_ODE_H
 #define FELDS_ODE_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 #define FELDS_ODE_MAX_DIM 16
 #define FELDS_ODE_MAX_EVENTS 8
@@ -56,5 +60,7 @@ struct felds_ode_result {
 int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
                     const struct felds_ode_options *opt, void *user,
                     struct felds_ode_result *result, struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

@@ -8,9 +8,13 @@
 #ifndef FELDS_OUTPUT_H
 #define FELDS_OUTPUT_H
 
+#include "felds/export.h"
+
 #include <stdio.h>
 
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 #define FELDS_PATH_MAX 4096
 
@@ -58,5 +62,7 @@ void felds_csv_abort(struct felds_csv *csv);
 /* Writes a whole table: nrows rows of ncols values, row-major in data. */
 int felds_csv_write(const char *path, const char *const *columns, int ncols, int nrows,
                     const double *data, struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

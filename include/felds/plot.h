@@ -7,8 +7,12 @@
 #ifndef FELDS_PLOT_H
 #define FELDS_PLOT_H
 
+#include "felds/export.h"
+
 #include "felds/contour.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_plot_series {
     const double *x, *y; /* n points, in the axis units (scale SI values before) */
@@ -58,5 +62,7 @@ int felds_plot_write(const struct felds_plot *plot, const char *path, struct fel
 /* Draws the map to path (.png, .svg or .pdf). */
 int felds_plot_map_write(const struct felds_plot_map *map, const char *path,
                          struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

@@ -13,8 +13,12 @@
 #ifndef FELDS_PROBE_H
 #define FELDS_PROBE_H
 
+#include "felds/export.h"
+
 #include "felds/field.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_sphere {
     double radius;     /* m */
@@ -92,5 +96,7 @@ int felds_axial_reach(const struct felds_source *src, int n, const struct felds_
  * the distance to the nearest current (relative error ~1e-10). Used by the dipole models. */
 void felds_field_gradient(const struct felds_source *src, int n, const double p[3],
                           double jacobian[3][3]);
+
+FELDS_END_DECLS
 
 #endif

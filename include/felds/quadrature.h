@@ -2,6 +2,10 @@
 #ifndef FELDS_QUADRATURE_H
 #define FELDS_QUADRATURE_H
 
+#include "felds/export.h"
+
+FELDS_BEGIN_DECLS
+
 /* Nodes x[i] and weights w[i] (i < n) of the n-point Gauss–Legendre rule on [-1, 1], n >= 1,
  * found by Newton's method on the Legendre recurrence (accurate to a few ulp). The caller
  * owns x and w. */
@@ -15,5 +19,7 @@ struct felds_gl_rule {
     const double *x, *w;
 };
 const struct felds_gl_rule *felds_gl_rule(int index);
+
+FELDS_END_DECLS
 
 #endif

@@ -5,10 +5,14 @@
 #ifndef FELDS_REACH_H
 #define FELDS_REACH_H
 
+#include "felds/export.h"
+
 #include "felds/contour.h"
 #include "felds/field.h"
 #include "felds/probe.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 /* N: the launcher's perturbation (thesis §6.1.2), every reach's default threshold. */
 #define FELDS_PERTURBATION_FORCE 0.015
@@ -51,5 +55,7 @@ int felds_reach_compute(const struct felds_source *src, int n, const struct feld
                         const struct felds_reach_spec *spec, struct felds_reach *r,
                         struct felds_error *err);
 void felds_reach_free(struct felds_reach *r);
+
+FELDS_END_DECLS
 
 #endif

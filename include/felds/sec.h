@@ -6,9 +6,13 @@
 #ifndef FELDS_SEC_H
 #define FELDS_SEC_H
 
+#include "felds/export.h"
+
 #include "felds/config.h"
 #include "felds/constants.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 #define FELDS_SEC_MAX_DOF 3
 
@@ -103,5 +107,7 @@ typedef void (*felds_sec_sample_fn)(double t, double cell_force, void *user);
 int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
                        felds_sec_sample_fn sample, void *user, struct felds_sec_result *out,
                        struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif

@@ -8,7 +8,11 @@
 #ifndef FELDS_STATUS_H
 #define FELDS_STATUS_H
 
+#include "felds/export.h"
+
 #include <stddef.h>
+
+FELDS_BEGIN_DECLS
 
 /* X(name, value, is_input_error, description) */
 #define FELDS_STATUS_LIST(X)                                                                       \
@@ -69,5 +73,7 @@ void felds_error_locate(struct felds_error *err, const char *source, int line, c
 /* Writes "SOURCE:LINE: KEY: MESSAGE" (parts that are unknown are left out) into buf of size
  * n, always NUL-terminated. Returns buf. */
 char *felds_error_format(const struct felds_error *err, char *buf, size_t n);
+
+FELDS_END_DECLS
 
 #endif

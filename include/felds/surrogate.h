@@ -11,8 +11,12 @@
 #ifndef FELDS_SURROGATE_H
 #define FELDS_SURROGATE_H
 
+#include "felds/export.h"
+
 #include "felds/field.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_surrogate;
 
@@ -31,5 +35,7 @@ int felds_surrogate_eval(const struct felds_surrogate *sur, double rho, double z
 
 /* The number of interpolating patches and of patches kept exact (for reports). */
 void felds_surrogate_stats(const struct felds_surrogate *sur, int *patches, int *exact);
+
+FELDS_END_DECLS
 
 #endif

@@ -11,8 +11,12 @@
 #ifndef FELDS_TABLE_H
 #define FELDS_TABLE_H
 
+#include "felds/export.h"
+
 #include "felds/probe.h"
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 struct felds_force_table {
     int nx, nz;
@@ -75,5 +79,7 @@ int felds_series_read_csv(struct felds_series *s, const char *path, const char *
                           struct felds_error *err);
 double felds_series_eval(const struct felds_series *s, double x);
 void felds_series_free(struct felds_series *s);
+
+FELDS_END_DECLS
 
 #endif

@@ -11,7 +11,11 @@
 #ifndef FELDS_UNITS_H
 #define FELDS_UNITS_H
 
+#include "felds/export.h"
+
 #include "felds/status.h"
+
+FELDS_BEGIN_DECLS
 
 /* Base dimensions: length, mass, time, current, temperature, angle. */
 #define FELDS_DIM_COUNT 6
@@ -34,5 +38,7 @@ int felds_unit_same_dimension(const struct felds_unit *a, const struct felds_uni
  * or FELDS_ERR_UNIT (unknown unit or wrong dimension), with a message in err. */
 int felds_quantity_parse(const char *text, const char *expected, double *si,
                          struct felds_error *err);
+
+FELDS_END_DECLS
 
 #endif
