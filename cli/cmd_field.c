@@ -68,8 +68,8 @@ static const char reach_help[] =
     "  --step S                 its spacing (default 2 mm)\n"
     "  --out DIR                output directory\n"
     "\nJSON: "
-    "{\"threshold\",\"axial_reach\",\"axial_reach_z\",\"lateral_reach\",\"contour_segments\",\n"
-    "\"files\"}; axial_reach is the gap (m) from the face to the probe's surface (null if the\n"
+    "{\"threshold\",\"axial_reach\",\"axial_reach_z\",\"lateral_reach\",\"lateral_reach_at_edge\",\n"
+    "\"contour_segments\",\"files\"}; axial_reach is the gap (m) from the face to the probe's surface (null if the\n"
     "force is below the threshold everywhere).\n";
 
 const struct cli_command cli_reach_command = {

@@ -21,7 +21,7 @@ static int run_montecarlo(int argc, char **argv);
 
 static const char sweep_help[] =
     "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv]\n"
-    "                   [--paths FIGURE.png|svg|pdf] [--rtol R] [--json]\n\n"
+    "                   [--paths FIGURE.png|svg|pdf] [--threads N] [--rtol R] [--json]\n\n"
     "One flight (felds fly) for every combination of the varied experiment values (SI\n"
     "numbers; COUNT points from START to STOP), e.g. --vary gun.distance=0.1:0.7:7\n"
     "--vary probe.mass=0.1:0.5:3 for the design study of §2.2.1 (Fig. 2.4). Writes a CSV row\n"
@@ -29,6 +29,7 @@ static const char sweep_help[] =
     "max_lateral_m, t_end_s (default sweep.csv). JSON: {flights, outcomes:{...}, file}.\n"
     "  --paths FIGURE  every flight's path (distance from the axis against height above the\n"
     "                  face) with the face's edge, as in Fig. 2.4 (at most 200 flights)\n"
+    "  --threads N     OpenMP threads (default: all cores); the CSV does not change\n"
     "  --rtol R        integrator tolerance (default 1e-8)\n";
 
 static const char montecarlo_help[] =

@@ -5,3 +5,11 @@ foreach(name coil_design)
   add_test(NAME example_${name} COMMAND example_${name})
   set_tests_properties(example_${name} PROPERTIES PASS_REGULAR_EXPRESSION "1100 turns")
 endforeach()
+
+add_executable(example_capture_probability capture_probability.c)
+target_link_libraries(example_capture_probability PRIVATE libfelds)
+# once afresh, then resumed from the complete checkpoint: the same answer both times
+add_test(NAME example_capture_probability
+         COMMAND sh -c "rm -f capture.ckpt && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
+set_tests_properties(example_capture_probability PROPERTIES
+  PASS_REGULAR_EXPRESSION "drop2: docked.*2000 runs: p_docked 0\\.[0-9]+" TIMEOUT 120)
