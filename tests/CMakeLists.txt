@@ -18,6 +18,10 @@ if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
   add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
          ${CMAKE_SOURCE_DIR})
 endif()
-add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
-         ${CMAKE_SOURCE_DIR})
-set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
+# The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
+# them, e.g. in the SEC's eigenvalues); cli.sh runs the same commands under the sanitizers.
+if(NOT FELDS_SANITIZE)
+  add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
+           ${CMAKE_SOURCE_DIR})
+  set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
+endif()
