@@ -81,7 +81,7 @@ void felds_sweep_values(const struct felds_study *s, long i, double *v)
 }
 
 /* Run i's generator seed: a 64-bit mix of the study's seed, plus the index, so that runs
- * below 2^32 never share a seed (GSL's mt19937 takes 32 bits of it). */
+ * below 2^32 never share a seed (GSL's taus2 takes 32 bits of it). */
 static unsigned long run_seed(unsigned long long seed, long i)
 {
     unsigned long long z = seed + 0x9e3779b97f4a7c15ULL;
@@ -93,7 +93,7 @@ static unsigned long run_seed(unsigned long long seed, long i)
 
 void felds_montecarlo_draw(const struct felds_study *s, long i, double *v)
 {
-    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_taus2);
     if (!r) { /* out of memory: no draw can be made; NaN fails the run's configuration */
         for (int k = 0; k < s->naxes; k++)
             v[k] = NAN;

@@ -4,7 +4,7 @@
  * from it. docs/flight.md describes both.
  *
  * Every run i is defined by its index alone: a sweep's values by the grid (the last axis
- * varies fastest), a Monte Carlo's by a GSL generator (mt19937) seeded from (seed, i). So the
+ * varies fastest), a Monte Carlo's by a GSL generator (taus2) seeded from (seed, i). So the
  * results are bit-identical however the runs are split among threads and processes.
  * All structs here are plain data owned by the caller; nothing to free.
  */
