@@ -218,19 +218,13 @@ static void outcomes_json(struct json *j, const long *count)
 static int draw_paths(const char *figure, struct felds_trajectory *paths, int n,
                       const struct felds_config *cfg, struct felds_error *err)
 {
-    struct felds_flight f;
-    int st = felds_flight_setup(cfg, &f, err);
-    double edge = 1e3 * f.face_radius, radius = cfg->probe.radius;
-    if (st == FELDS_OK)
-        felds_flight_free(&f);
-    struct felds_plot_series *series = calloc((size_t)n, sizeof *series);
-    double *xy = NULL;
+    double edge = 1e3 * felds_flight_face_radius(cfg), radius = cfg->probe.radius;
     size_t rows = 0;
     for (int i = 0; i < n; i++)
         rows += (size_t)paths[i].n;
-    xy = malloc(sizeof *xy * 2 * (rows + 1));
-    if (st == FELDS_OK && (!series || !xy))
-        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    struct felds_plot_series *series = calloc((size_t)n, sizeof *series);
+    double *xy = malloc(sizeof *xy * 2 * (rows + 1));
+    int st = series && xy ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     double *at = xy;
     for (int i = 0; st == FELDS_OK && i < n; i++) {
         double *r = at, *z = at + paths[i].n;
@@ -323,7 +317,7 @@ struct processes {
 #ifdef FELDS_HAVE_MPI
 static void mpi_collect(double *rec, int n, int *failed, int *stop, void *user)
 {
-    static double all[16384 * FELDS_STUDY_RECORD];
+    static double all[FELDS_STUDY_MAX_BATCH * FELDS_STUDY_RECORD];
     int flags[2] = {-*failed, *stop}, any[2];
     (void)user;
     MPI_Reduce(rec, all, n * FELDS_STUDY_RECORD, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);

@@ -6,14 +6,13 @@
 #include "felds/probe.h"
 #include "felds/table.h"
 
-#include <cholmod.h>
 #include "internal.h"
 
+#include <cholmod.h>
 #include <gmshc.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 
 /* ---- magnetisation curves ----------------------------------------------------------------- */

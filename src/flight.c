@@ -9,6 +9,7 @@
 #include "felds/surrogate.h"
 #include "internal.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -65,6 +66,14 @@ static int read_friction(const struct felds_config *cfg, struct felds_flight *f,
             st = FELDS_ERR_RANGE;
         }
     return st;
+}
+
+double felds_flight_face_radius(const struct felds_config *cfg)
+{
+    const struct felds_magnet *m = &cfg->magnet;
+    return !isnan(m->face_radius)               ? m->face_radius
+           : m->model == FELDS_MAGNET_POT_CORE ? m->core.radius
+                                                : m->coil.r_outer;
 }
 
 int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
@@ -151,9 +160,7 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
     f->probe.tolerance = 1e-8;
     f->mass = cfg->probe.mass;
     f->radius = cfg->probe.radius;
-    f->face_radius = !isnan(cfg->magnet.face_radius)               ? cfg->magnet.face_radius
-                     : cfg->magnet.model == FELDS_MAGNET_POT_CORE ? cfg->magnet.core.radius
-                                                                  : cfg->magnet.coil.r_outer;
+    f->face_radius = felds_flight_face_radius(cfg);
     double speed;
     if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK) {
         felds_flight_free(f);
@@ -456,9 +463,9 @@ static int trajectory_grow(struct felds_trajectory *tr)
     if (tr->n < tr->cap)
         return 1;
     int cap = tr->cap ? 2 * tr->cap : 1024;
-    double *rows = cap > tr->cap ? realloc(tr->rows, sizeof *rows * FELDS_TRAJECTORY_COLUMNS *
-                                                         (size_t)cap)
-                                 : NULL;
+    double *rows = tr->cap < INT_MAX / 2
+                       ? realloc(tr->rows, sizeof *rows * FELDS_TRAJECTORY_COLUMNS * (size_t)cap)
+                       : NULL;
     if (!rows) {
         tr->truncated = 1;
         return 0;

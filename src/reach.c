@@ -6,11 +6,18 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The centre's height of the axial reach, searched from a 0.1 mm gap out to 10 m. */
+static int reach_z(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                   double threshold, double offset, double *z, struct felds_error *err)
+{
+    return felds_axial_reach(src, n, probe, threshold, offset + 1e-4, 10.0, z, err);
+}
+
 int felds_reach_gap(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
                     double threshold, double offset, double *gap, struct felds_error *err)
 {
     double z;
-    int st = felds_axial_reach(src, n, probe, threshold, offset + 1e-4, 10.0, &z, err);
+    int st = reach_z(src, n, probe, threshold, offset, &z, err);
     *gap = z - offset;
     return st;
 }
@@ -109,8 +116,7 @@ int felds_reach_compute(const struct felds_source *src, int n, const struct feld
     r->axis = malloc(sizeof *r->axis * FELDS_REACH_AXIS_POINTS);
     if (!r->axis)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    int st = felds_axial_reach(src, n, probe, spec->threshold, r->offset + 1e-4, 10.0,
-                               &r->axial_z, err);
+    int st = reach_z(src, n, probe, spec->threshold, r->offset, &r->axial_z, err);
     r->axial_gap = r->axial_z - r->offset;
     if (st == FELDS_OK)
         st = axis_curve(src, n, probe, spec->extent_z, r, err);

@@ -175,7 +175,6 @@ static void tally_add(struct study *st, long i, const double *rec)
     struct felds_flight_result r;
     from_record(rec, &r);
     st->tally->count[r.outcome]++;
-    st->tally->done = i + 1;
     if (st->hooks && st->hooks->on_run) {
         double v[FELDS_STUDY_MAX_AXES];
         values_of(st, i, v); /* a function of the index alone */
@@ -292,7 +291,7 @@ static int checkpoint_append(FILE *fp, const double *rec, int n)
 
 /* Batches of about a quarter of a second of work: short enough for an interruption or a kill
  * to lose little, long enough that the processes seldom wait for each other. */
-enum { MIN_BATCH = 16, MAX_BATCH = 16384 };
+enum { MIN_BATCH = 16, MAX_BATCH = FELDS_STUDY_MAX_BATCH };
 
 static int next_batch(int size, double took)
 {

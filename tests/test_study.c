@@ -103,25 +103,31 @@ static void test_set_number_and_drop(void **state)
 
 struct seen {
     long n, order_ok;
-    double speed[64];
+    double launch[64], impact[64];
 };
 
 static void on_run(long i, const double *v, const struct felds_flight_result *r, void *user)
 {
     struct seen *s = user;
-    (void)r;
     s->order_ok += i == s->n;
-    s->speed[s->n++] = v[0];
+    s->launch[s->n] = v[0], s->impact[s->n++] = r->impact_speed;
+}
+
+/* The built-in drop 1 launched at a speed drawn uniformly from 0.1 to 0.8 m/s, on one thread. */
+static struct felds_study launch_study(struct felds_config *cfg, long runs)
+{
+    assert_int_equal(felds_config_default(cfg, NULL), FELDS_OK);
+    struct felds_study s = {.naxes = 1, .runs = runs, .seed = 3, .rtol = 1e-6, .threads = 1};
+    assert_int_equal(felds_study_axis_parse("gun.speed=uniform:0.1:0.8", 1, &s.axes[0], NULL),
+                     FELDS_OK);
+    return s;
 }
 
 static void test_threads_agree(void **state)
 {
     (void)state;
     struct felds_config cfg;
-    assert_int_equal(felds_config_default(&cfg, NULL), FELDS_OK);
-    struct felds_study s = {.naxes = 1, .runs = 40, .seed = 3, .rtol = 1e-6, .threads = 1};
-    assert_int_equal(felds_study_axis_parse("gun.speed=uniform:0.1:0.8", 1, &s.axes[0], NULL),
-                     FELDS_OK);
+    struct felds_study s = launch_study(&cfg, 40);
     struct seen one = {0}, two = {0};
     struct felds_study_hooks h1 = {on_run, NULL, NULL, NULL, &one}, h2 = h1;
     h2.user = &two;
@@ -133,7 +139,8 @@ static void test_threads_agree(void **state)
     assert_int_equal(one.order_ok, 40);
     assert_int_equal(two.order_ok, 40);
     assert_memory_equal(t1.count, t2.count, sizeof t1.count);
-    assert_memory_equal(one.speed, two.speed, sizeof one.speed);
+    assert_memory_equal(one.launch, two.launch, sizeof one.launch);
+    assert_memory_equal(one.impact, two.impact, sizeof one.impact);
     /* fast launches escape, slow ones dock: both outcomes occur in this range */
     assert_true(t1.count[FELDS_DOCKED] > 0 && t1.count[FELDS_ESCAPED] > 0);
     assert_rel(t1.p_docked, (double)t1.count[FELDS_DOCKED] / 40, 1e-15);
@@ -143,16 +150,13 @@ static void test_interrupt(void **state)
 {
     (void)state;
     struct felds_config cfg;
-    assert_int_equal(felds_config_default(&cfg, NULL), FELDS_OK);
-    struct felds_study s = {.naxes = 1, .runs = 100, .seed = 3, .rtol = 1e-6, .threads = 1};
-    assert_int_equal(felds_study_axis_parse("gun.speed=uniform:0.1:0.8", 1, &s.axes[0], NULL),
-                     FELDS_OK);
+    struct felds_study s = launch_study(&cfg, 100);
     volatile sig_atomic_t stop = 1; /* set before the first batch: it alone is flown */
     struct felds_study_hooks h = {NULL, NULL, &stop, NULL, NULL};
     struct felds_study_tally t;
     assert_int_equal(felds_study_run(&cfg, &s, 1, NULL, NULL, &h, &t, NULL),
                      FELDS_ERR_INTERRUPTED);
-    assert_int_equal(t.done, 16);
+    assert_int_equal(t.done, 16); /* the first batch's size */
 }
 
 int main(void)

@@ -54,6 +54,10 @@ struct felds_flight {
     unsigned long long table_signature;  /* a pot core's: what its FEM table was made for */
 };
 
+/* The radius of the magnet's face (m): magnet.face_radius, else the pot core's radius, else
+ * the coil's outer radius. */
+double felds_flight_face_radius(const struct felds_config *cfg);
+
 /* The flight of a finished experiment: launched from its surface gun.distance above the face
  * at gun.speed, or at the launcher's speed for gun.compression (felds_launch_speed), tilted by
  * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. A pot-core

@@ -65,8 +65,9 @@ int felds_study_configure(const struct felds_config *base, const struct felds_st
                                     const double *v, struct felds_config *cfg,
                                     struct felds_error *err);
 
-/* What a run reports, as processes exchange it and the checkpoint records it. */
-enum { FELDS_STUDY_RECORD = 6 };
+/* What a run reports, as processes exchange it and the checkpoint records it; a batch holds
+ * at most FELDS_STUDY_MAX_BATCH runs. */
+enum { FELDS_STUDY_RECORD = 6, FELDS_STUDY_MAX_BATCH = 16384 };
 
 /* The split among processes (NULL: one process). collect sums n records of
  * FELDS_STUDY_RECORD doubles onto process 0 (each run was flown by one process, the others
