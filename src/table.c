@@ -112,9 +112,9 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
     struct felds_error first_err = {0};
     long total = (long)nx * nz;
 #ifdef _OPENMP
-    if (threads > 0)
-        omp_set_num_threads(threads);
-#pragma omp parallel for schedule(dynamic, 4)
+    /* a clause, not omp_set_num_threads: the caller's own thread count stays as it was */
+    int team = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 4) num_threads(team)
 #endif
     for (long k = 0; k < total; k++) {
         int ix = (int)(k % nx), iz = (int)(k / nx);

@@ -10,8 +10,12 @@ foreach(name units config coil field output magnetics probe table launcher sec o
   add_test(NAME ${name} COMMAND test_${name})
 endforeach()
 
-add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli.sh $<TARGET_FILE:felds>
-         ${CMAKE_SOURCE_DIR})
+# The CLI tests, one ctest entry per part (label cli), each bounded in time.
+foreach(part basics magnetics launcher_sec flight studies fem demo)
+  add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
+           $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600)
+endforeach()
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
          $<TARGET_FILE:libfelds> ${CMAKE_SOURCE_DIR})
 if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
@@ -19,7 +23,7 @@ if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
          ${CMAKE_SOURCE_DIR})
 endif()
 # The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
-# them, e.g. in the SEC's eigenvalues); cli.sh runs the same commands under the sanitizers.
+# them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
 if(NOT FELDS_SANITIZE)
   add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
            ${CMAKE_SOURCE_DIR})

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# CLI tests: usage, help, version, coil design, experiment files.
+. "$(dirname "$0")/common.sh"
+
+# --- usage, help, version ---
+expect 0 '^felds [0-9]+\.[0-9]+\.[0-9]+$' -- "$felds" --version
+expect 0 '^parallel: OpenMP (yes|no), MPI (yes|no)$' -- "$felds" --version
+expect 2 'usage: felds' -- "$felds"
+expect 2 "unknown command 'bogus'" -- "$felds" bogus
+expect 0 'demo' -- "$felds" --help
+expect 0 'usage: felds coil design' -- "$felds" help coil
+expect 0 'usage: felds coil design' -- "$felds" coil design --help
+expect 0 'usage: felds config show' -- "$felds" config --help
+expect 2 "unknown command 'nope'" -- "$felds" help nope
+expect 2 "option '--bogus'" -- "$felds" coil design --bogus
+expect 2 "needs a value" -- "$felds" coil design --turns
+expect 2 "unknown coil command" -- "$felds" coil redesign
+expect 2 "unexpected argument" -- "$felds" config show a.yaml b.yaml
+
+# --- coil design ---
+expect 0 '' -- "$felds" coil design --json
+json_true '.turns == 1100 and (.current - 1.1 | fabs) < 0.044 and (.power - 13 | fabs) < 0.4
+           and (.wire_length - 190.07 | fabs) < 0.01 and (.length - 0.0264 | fabs) < 1e-9
+           and (keys | contains(["turns","length","wire_length","resistance","current","power","copper_mass"]))'
+expect 0 'resistance +11.293 Ohm' -- "$felds" coil design
+expect 0 '' -- "$felds" coil design --voltage 12V --wire-diameter 0.512mm --r-inner 15.6mm \
+  --r-outer "28.6 mm" --turns 1520 --json
+json_true '(.wire_length / 212 - 1 | fabs) < 0.01 and (.current / 0.690 - 1 | fabs) < 0.015'
+expect 0 '' -- "$felds" coil design --length 52.8mm --json
+json_true '.turns == 2200'
+expect 0 '' -- "$felds" coil design --current 1.1A --json
+json_true '.current == 1.1 and (.voltage - 1.1 * .resistance | fabs) < 1e-12'
+expect 0 '' -- "$felds" coil design --keep-electrical default --r-inner 35mm --r-outer 50mm --json
+json_true '.turns == 712 and .kept_from.turns == 1100 and (.current / .kept_from.current - 1 | fabs) < 1e-3'
+expect 0 '' -- "$felds" coil design --set magnet.coil.turns=2200 --json
+json_true '.turns == 2200'
+expect 2 'felds: error: --r-outer: must be > r_inner' -- "$felds" coil design --r-outer 10mm
+expect 2 "felds: error: --voltage: unit 'kg'" -- "$felds" coil design --voltage 12kg
+expect 2 'felds: error: --fill' -- "$felds" coil design --fill 0.95
+expect 2 'felds: error: --set: probe.mas: unknown key' -- "$felds" coil design --set probe.mas=1
+expect 2 'felds: error: --set: probe.mass: must be > 0' -- "$felds" coil design --set probe.mass=-1g
+expect 2 'cannot open' -- "$felds" coil design --keep-electrical "$tmp/none.yaml"
+
+# --- experiment files ---
+expect 0 '^felds: 1' -- "$felds" config show
+cp "$tmp/out" "$tmp/shown.yaml"
+expect 0 'valid felds experiment \(5 drops, 4 cameras\)' -- "$felds" config check "$tmp/shown.yaml"
+expect 0 '' -- "$felds" config show "$tmp/shown.yaml"
+if cmp -s "$tmp/out" "$tmp/shown.yaml"; then ok; else ko "config show is not a fixed point"; fi
+expect 0 '' -- "$felds" config check "$tmp/shown.yaml" --json
+json_true '.valid == true and .drops == 5'
+expect 0 'distance: 41 cm' -- "$felds" config show --set gun.distance=41cm
+for f in "$src"/examples/*.yaml "$src"/data/felds2014.yaml; do
+  expect 0 'valid' -- "$felds" config check "$f"
+done
+
+sed 's/^  mass: 150 g/  mas: 150 g/' "$src/data/felds2014.yaml" >"$tmp/bad.yaml"
+line=$(grep -n '^  mas: ' "$tmp/bad.yaml" | cut -d: -f1)
+expect 2 "^felds: error: $tmp/bad.yaml:$line: probe.mas: unknown key$" -- "$felds" config check "$tmp/bad.yaml"
+sed 's/^  mass: 150 g/  mass: -150 g/' "$src/data/felds2014.yaml" >"$tmp/neg.yaml"
+expect 2 "^felds: error: $tmp/neg.yaml:$line: probe.mass: must be > 0$" -- "$felds" config check "$tmp/neg.yaml"
+sed 's/^  mass: 150 g/  mass: 150 cm/' "$src/data/felds2014.yaml" >"$tmp/unit.yaml"
+expect 2 "unit.yaml:$line: probe.mass: unit 'cm'" -- "$felds" config check "$tmp/unit.yaml"
+sed 's/^    r_outer: 35 mm/    r_outer: 15 mm/' "$src/data/felds2014.yaml" >"$tmp/ro.yaml"
+expect 2 'ro.yaml:[0-9]+: magnet.coil.r_outer: must be > magnet.coil.r_inner' -- "$felds" config check "$tmp/ro.yaml"
+printf 'felds: 1\nprobe: {radius: 1\n' >"$tmp/syntax.yaml"
+expect 2 'syntax.yaml:[0-9]+: YAML syntax error' -- "$felds" config check "$tmp/syntax.yaml"
+grep -v '^  radius:' "$src/data/felds2014.yaml" >"$tmp/missing.yaml"
+expect 2 'missing.yaml: probe.radius: required' -- "$felds" config check "$tmp/missing.yaml"
+expect 2 'none.yaml: cannot open' -- "$felds" config check "$tmp/none.yaml"
+expect 2 'needs a FILE' -- "$felds" config check
+expect 2 'cannot (open|read)' -- "$felds" config check "$tmp"
+
+cli_summary

@@ -1,0 +1,40 @@
+# What the CLI tests share: run the felds binary and check exit codes, messages, JSON and
+# files. Each tests/cli/NAME.sh sources this file and ends with cli_summary.
+# Usage: bash tests/cli/NAME.sh path/to/felds path/to/source-tree
+set -u
+felds=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+passed=0
+failed=0
+
+ok() { passed=$((passed + 1)); }
+ko() { failed=$((failed + 1)); echo "FAIL: $*"; }
+
+# expect CODE PATTERN -- command...: exit code CODE, and PATTERN (grep -E) in stdout+stderr.
+expect() {
+  local code=$1 pattern=$2
+  shift 3
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local got=$?
+  if [ "$got" -ne "$code" ]; then
+    ko "$* -> exit $got, expected $code"; sed 's/^/    /' "$tmp/err" | head -5; return
+  fi
+  if [ -n "$pattern" ] && ! cat "$tmp/out" "$tmp/err" | grep -q -E -- "$pattern"; then
+    ko "$* -> output lacks /$pattern/"; sed 's/^/    /' "$tmp/out" "$tmp/err" | head -5; return
+  fi
+  ok
+}
+
+# json_true FILTER: the last command's stdout is exactly one JSON object satisfying FILTER.
+json_true() {
+  if jq -e -s 'length == 1 and (.[0] | type) == "object"' "$tmp/out" >/dev/null 2>&1 &&
+     jq -e "$1" "$tmp/out" >/dev/null 2>&1; then ok; else ko "json: $1"; head -c 300 "$tmp/out"; echo; fi
+}
+
+# The closing line ctest and CI read; the exit status says whether all passed.
+cli_summary() {
+  echo "$passed passed, $failed failed"
+  [ "$failed" -eq 0 ]
+}

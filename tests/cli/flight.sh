@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# CLI tests: flight.
+. "$(dirname "$0")/common.sh"
+
+# --- flight ---
+expect 0 '' -- "$felds" fly --json --trajectory "$tmp/traj.csv" --out "$tmp/fly"
+json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.002 and (.launch_speed - 0.3179 | fabs) < 1e-4 and .bounces > 0'
+if [ "$(head -1 "$tmp/traj.csv" | cut -d, -f1-4)" = 't_s,x_m,y_m,z_m' ]; then ok; else ko "trajectory header"; fi
+for f in flight_z.png flight_path.png; do
+  if [ -s "$tmp/fly/$f" ]; then ok; else ko "fly did not write $f"; fi
+done
+expect 0 '' -- "$felds" fly --drop drop5 --set tether.friction=40mN --json
+json_true '.outcome == "stall" and .t_contact == null'
+expect 0 '' -- "$felds" fly --set magnet.supply.current=0 --json
+json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
+expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
+json_true '.outcome == "miss"'
+expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
+# file < drop < --set: an override beats the drop's values
+expect 0 '' -- "$felds" fly --drop drop2 --set gun.speed=0.2 --json
+json_true '.launch_speed == 0.2'
+expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 2 --rtol 1e-6 --out "$tmp/sw2.csv" --json
+json_true '.flights == 2'
+expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 1 --rtol 1e-6 --out "$tmp/sw1.csv" --json
+if cmp -s "$tmp/sw1.csv" "$tmp/sw2.csv"; then ok; else ko "a sweep on two threads differs from one"; fi
+# tether friction against time: a rising table stalls the probe, a bad one is refused
+printf 't_s,friction_mN\n0,0\n1,200\n' >"$tmp/friction.csv"
+expect 0 '' -- "$felds" fly --set "tether.friction_table=$tmp/friction.csv" --json
+json_true '.outcome == "stall"'
+printf 't_s,friction_N\n0,0.01\n0.5,0.02\n0.4,0.03\n' >"$tmp/friction-bad.csv"
+expect 2 'friction-bad.csv: row 3: t must increase' -- "$felds" fly --set "tether.friction_table=$tmp/friction-bad.csv"
+printf 'time,force\n0,1\n1,2\n' >"$tmp/friction-header.csv"
+expect 2 'friction-header.csv:1: the header needs columns t_s and friction_N' -- "$felds" fly --set "tether.friction_table=$tmp/friction-header.csv"
+grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
+expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
+
+# a flight through a force table beside its experiment file
+mkdir -p "$tmp/tab"
+expect 0 '' -- "$felds" table make --z-range 25.5mm:175.5mm --x-range 0:50mm --step 2.5mm --out "$tmp/tab/forces.csv" --quiet
+expect 0 'file: "forces.csv"' -- "$felds" config show --set magnet.model=table --set magnet.table.file=forces.csv --set magnet.face_radius=35mm
+cp "$tmp/out" "$tmp/tab/exp.yaml"
+expect 0 '' -- "$felds" fly "$tmp/tab/exp.yaml" --json
+json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.004'
+expect 2 'magnet.table.file: required' -- "$felds" fly --set magnet.model=table --set magnet.face_radius=35mm
+
+cli_summary

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# CLI tests: fields and forces, reach, coil comparison, field maps, force tables.
+. "$(dirname "$0")/common.sh"
+
+# --- fields and forces ---
+expect 0 '' -- "$felds" field --loop 1 --current 1 --at 1,0,1 --json
+json_true '(.points[0].H[0] - 0.0910 | fabs) < 5e-4 and (.points[0].H[2] - 0.0768 | fabs) < 5e-4'
+expect 0 '' -- "$felds" field --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0625737898465166 --at 0,0,0 --json
+json_true '(.points[0].B[2] - 0.024428026045 | fabs) < 1e-12'
+expect 0 '' -- "$felds" field --at 0,0,-13.2mm --at 0,0,5cm --json
+json_true '(.points | length) == 2 and (.points[0].B[2] - 0.024428025 | fabs) < 1e-8'
+expect 2 'expected X,Y,Z' -- "$felds" field --loop 1 --current 1 --at 1,2
+expect 2 'give at least one point' -- "$felds" field --loop 1 --current 1
+expect 2 'loop radius must be > 0' -- "$felds" field --loop -1 --current 1 --at 0,0,0
+expect 2 'does not go with felds field' -- "$felds" field --sphere 1 --at 0,0,0
+expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --json
+cp "$tmp/out" "$tmp/multipole.json"
+expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --model dipole --json
+ratio=$(jq -n --slurpfile a "$tmp/multipole.json" --slurpfile b "$tmp/out" '$b[0].points[0].F[2] / $a[0].points[0].F[2]')
+if jq -e -n "$ratio > 0.55 and $ratio < 0.7" >/dev/null; then ok; else ko "dipole/multipole ratio $ratio"; fi
+expect 0 '' -- "$felds" force --at 0,0,60mm --at 20mm,0,60mm --json
+json_true '.points[0].F[2] < 0 and .points[1].F[0] < 0 and .points[0].saturated == false'
+expect 2 'does not converge' -- "$felds" force --at 27.5mm,0,20mm
+expect 0 '' -- "$felds" force --dipole 0.8 --moment-axis 1,0,0 --at 0,0,0.1 --json
+json_true '(.points[0].torque | length) == 3 and .points[0].torque[1] < 0'
+expect 2 'model must be multipole or dipole' -- "$felds" force --model exact --at 0,0,0.1
+
+# --- reach, coil comparison, field maps ---
+expect 0 '' -- "$felds" reach --out "$tmp/reach" --json --step 4mm
+json_true '(.axial_reach - 0.0317 | fabs) < 0.001 and .lateral_reach > 0.04 and (.files | length) == 4'
+for f in reach_axis.csv reach_axis.png reach_contour.csv reach_contour.png; do
+  if [ -s "$tmp/reach/$f" ]; then ok; else ko "reach did not write $f"; fi
+done
+expect 0 'stays below' -- "$felds" reach --threshold 10N --out "$tmp/reach2" --step 5mm
+expect 0 '' -- "$felds" reach --dipole 0.8 --out "$tmp/reach3" --json --step 5mm
+json_true '.axial_reach > 0.05'
+expect 2 'does not go with felds reach' -- "$felds" reach --map
+expect 0 '' -- "$felds" coil compare --out "$tmp/compare" --json
+json_true '(.coils | length) == 3 and .coils[1].turns == 712 and (.coils[0].current / .coils[2].current - 1 | fabs) < 1e-3
+           and .coils[1].axial_reach > .coils[0].axial_reach'
+expect 2 'geometry' -- "$felds" coil compare --geometry 20mm
+expect 0 '' -- "$felds" field --map --extent 40mm,60mm --step 2mm --out "$tmp/map" --json
+json_true '.nx == 41 and (.files | length) == 2'
+if [ "$(head -1 "$tmp/map/field_map.csv")" = 'x_m,z_m,bx_T,bz_T,b_T' ]; then ok; else ko "map CSV header"; fi
+expect 2 'go with --map' -- "$felds" field --extent 1,1 --at 0,0,0
+
+# --- force tables ---
+expect 0 '' -- "$felds" table make --x-range 0:10mm --z-range 40mm:60mm --step 5mm --out "$tmp/table.csv" --json --quiet
+json_true '.nx == 3 and .nz == 5 and .axisymmetric == true and .max_force > 0'
+if [ "$(head -1 "$tmp/table.csv")" = 'x_m,z_m,fx_N,fz_N,truncation' ]; then ok; else ko "table header"; fi
+expect 0 '' -- "$felds" table import "$tmp/table.csv" --scale 1.33 --out "$tmp/scaled.csv" --json
+json_true '.nx == 3 and .nz == 5'
+a=$(awk -F, 'NR==2{print $4}' "$tmp/table.csv"); b=$(awk -F, 'NR==2{print $4}' "$tmp/scaled.csv")
+if jq -e -n "($b / $a - 1.33 | fabs) < 1e-9" >/dev/null; then ok; else ko "scale: $a -> $b"; fi
+printf '0,10\n0,10\n' >"$tmp/X"; printf '0,0\n5,5\n' >"$tmp/Y"; printf '1,2\n3,4\n' >"$tmp/FX"; printf '0,0\n0,0\n' >"$tmp/FY"
+expect 0 '2 x 2 points' -- "$felds" table import --matrices "$tmp/X,$tmp/Y,$tmp/FX,$tmp/FY" --length-unit mm --out "$tmp/m.csv"
+expect 2 'header needs x, z, fx and fz' -- "$felds" table import "$tmp/X" --out "$tmp/bad.csv"
+printf 'x_m,z_m,fx_N,fz_N\n0,0,1,1\n1,0,1,1\n0,1,1,1\n' >"$tmp/gap.csv"
+expect 2 'complete regular' -- "$felds" table import "$tmp/gap.csv" --out "$tmp/bad.csv"
+expect 2 'does not converge' -- "$felds" table make --z-range 0:30mm --out "$tmp/bad.csv" --quiet
+if [ ! -e "$tmp/bad.csv" ]; then ok; else ko "a refused table was written"; fi
+expect 2 'required' -- "$felds" table make
+
+cli_summary

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# CLI tests: sweeps and Monte Carlo.
+. "$(dirname "$0")/common.sh"
+
+# --- sweeps and Monte Carlo ---
+expect 0 '' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --vary gun.speed=0.1:0.3:2 --out "$tmp/sweep.csv" --json
+json_true '.flights == 4 and .outcomes.docked == 4'
+if [ "$(wc -l < "$tmp/sweep.csv")" -eq 5 ]; then ok; else ko "sweep rows"; fi
+expect 0 '' -- "$felds" sweep --quiet --vary gun.distance=0.1:0.3:2 --out "$tmp/sweep2.csv" --paths "$tmp/paths.png"
+if [ "$(head -c 4 "$tmp/paths.png" | od -An -c | tr -d ' ')" = '211PNG' ]; then ok; else ko "sweep --paths wrote no PNG"; fi
+expect 2 'a .png, .svg or .pdf' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --paths "$tmp/paths.jpg"
+expect 2 'at most 200 flights' -- "$felds" sweep --vary gun.distance=0.1:0.3:201 --paths "$tmp/paths.png"
+expect 2 "option '--paths' does not go with felds montecarlo" -- "$felds" montecarlo --runs 2 --dist gun.speed=normal:0.3:0.01 --paths "$tmp/p.png"
+expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
+json_true '.runs == 20 and .p_docked == 1 and (.ci95[0] - 0.8389 | fabs) < 1e-3 and .ci95[1] == 1'
+expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
+cp "$tmp/out" "$tmp/mc1.json"
+expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
+if cmp -s "$tmp/out" "$tmp/mc1.json"; then ok; else ko "Monte Carlo is not reproducible"; fi
+# any thread count, and an interrupted run resumed from its checkpoint, give the same answer
+mc="--runs 300 --seed 9 --dist gun.speed=uniform:0.05:0.3 --json"
+expect 0 '' -- "$felds" montecarlo $mc --threads 1
+cp "$tmp/out" "$tmp/mc-one.json"
+expect 0 '' -- "$felds" montecarlo $mc --threads 2
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "Monte Carlo depends on the thread count"; fi
+# signal_when SIGNAL FILE LINES -- command...: runs the command and sends it SIGNAL as soon as
+# FILE has more than LINES lines (at most 60 s later); its exit status. Job control keeps
+# SIGINT from being ignored in the background command.
+signal_when() {
+  local sig=$1 file=$2 lines=$3
+  shift 4
+  (
+    set -m
+    "$@" >/dev/null 2>&1 &
+    pid=$!
+    for _ in $(seq 6000); do
+      kill -0 "$pid" 2>/dev/null || break
+      [ "$(cat "$file" 2>/dev/null | wc -l)" -gt "$lines" ] && break
+      sleep 0.01
+    done
+    kill -s "$sig" "$pid" 2>/dev/null
+    wait "$pid"
+  )
+}
+# The interruptions must really happen, between batches (16, 64, 256 runs, ...; one thread):
+# Ctrl-C after the first batch ends with 130 and part of the runs recorded, a kill after the
+# resumed first batch with 137 and more of them (a header line, then a line per run).
+signal_when INT "$tmp/ck" 1 -- "$felds" montecarlo $mc --threads 1 --checkpoint "$tmp/ck"
+got=$?
+lines=$(wc -l <"$tmp/ck")
+if [ "$got" -eq 130 ] && [ "$lines" -gt 1 ] && [ "$lines" -lt 301 ]; then ok; else ko "Ctrl-C: exit $got, $lines checkpoint lines"; fi
+signal_when KILL "$tmp/ck" "$lines" -- "$felds" montecarlo $mc --threads 1 --checkpoint "$tmp/ck"
+got=$?
+after=$(wc -l <"$tmp/ck")
+if [ "$got" -eq 137 ] && [ "$after" -gt "$lines" ] && [ "$after" -lt 301 ]; then ok; else ko "kill: exit $got, $lines then $after checkpoint lines"; fi
+expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck"
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a resumed Monte Carlo differs"; fi
+# a kill can cut the checkpoint's last line: that run is flown again; damage elsewhere is refused
+head -n 120 "$tmp/ck" | head -c -9 >"$tmp/ck-cut"
+expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-cut"
+if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a cut checkpoint resumed differs"; fi
+{ head -n 50 "$tmp/ck"; echo '0 0x1p+0 oops'; tail -n 5 "$tmp/ck"; } >"$tmp/ck-bad"
+expect 2 'damaged after run 49' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-bad"
+# under mpirun the runs are shared among processes and the answer does not change
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+if ! "$felds" --version | grep -q 'MPI yes'; then
+  echo "skip: felds built without MPI"
+elif ! timeout 60 mpirun -np 2 true >/dev/null 2>&1; then
+  echo "skip: mpirun cannot start processes here"
+else
+  expect 0 '' -- timeout 300 mpirun -np 3 "$felds" montecarlo $mc
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "Monte Carlo under mpirun differs"; fi
+  "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-serial" >/dev/null
+  expect 0 '' -- timeout 300 mpirun -np 2 "$felds" montecarlo --runs 12 --seed 2 --dist gun.speed=uniform:0.1:0.3 --out "$tmp/mc-mpi"
+  if diff -r "$tmp/mc-serial" "$tmp/mc-mpi" >/dev/null; then ok; else ko "mpirun result files differ"; fi
+  # process 0 keeps the checkpoint: interrupted under mpirun, resumed with another count
+  # (mpirun does not pass Ctrl-C on: the processes get it themselves, as a terminal's would)
+  timeout 300 mpirun -np 2 "$felds" montecarlo $mc --threads 1 --checkpoint "$tmp/ck-mpi" >/dev/null 2>&1 &
+  pid=$!
+  for _ in $(seq 6000); do
+    [ "$(cat "$tmp/ck-mpi" 2>/dev/null | wc -l)" -gt 1 ] && break
+    sleep 0.01
+  done
+  pkill -INT -f "^$felds montecarlo .*ck-mpi"
+  wait "$pid"
+  got=$?
+  lines=$(wc -l <"$tmp/ck-mpi")
+  if [ "$got" -eq 130 ] && [ "$lines" -gt 1 ] && [ "$lines" -lt 301 ]; then ok; else ko "mpirun Ctrl-C: exit $got, $lines checkpoint lines"; fi
+  expect 0 '' -- timeout 300 mpirun -np 2 "$felds" montecarlo $mc --checkpoint "$tmp/ck-mpi"
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a Monte Carlo resumed under mpirun differs"; fi
+  head -n 120 "$tmp/ck" | head -c -9 >"$tmp/ck-cut"
+  expect 0 '' -- timeout 300 mpirun -np 3 "$felds" montecarlo $mc --checkpoint "$tmp/ck-cut"
+  if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a serial checkpoint resumed under mpirun differs"; fi
+fi
+expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
+expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
+expect 2 '--rtol: expected a number in .0, 1., got .2.' -- "$felds" montecarlo --runs 3 --dist gun.speed=normal:0.3:0.01 --rtol 2
+expect 2 '--rtol: expected a number in .0, 1., got .x.' -- "$felds" bench flight --rtol x
+expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
+expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
+expect 2 'probe.mas: unknown key' -- "$felds" sweep --vary probe.mas=0.1:0.2:2 --out "$tmp/bad-sweep.csv"
+if [ ! -e "$tmp/bad-sweep.csv" ]; then ok; else ko "a failed sweep left its file"; fi
+
+cli_summary
