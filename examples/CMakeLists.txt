@@ -13,3 +13,14 @@ add_test(NAME example_capture_probability
          COMMAND sh -c "rm -f capture.ckpt && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
 set_tests_properties(example_capture_probability PROPERTIES
   PASS_REGULAR_EXPRESSION "drop2: docked.*2000 runs: p_docked 0\\.[0-9]+" TIMEOUT 120)
+
+add_executable(example_force_table force_table.c)
+target_link_libraries(example_force_table PRIVATE libfelds)
+add_test(NAME example_force_table COMMAND example_force_table)
+set_tests_properties(example_force_table PROPERTIES
+  PASS_REGULAR_EXPRESSION "table 51 x 51.*through the table: docked" TIMEOUT 120)
+
+add_executable(example_fem_force_curve fem_force_curve.c)
+target_link_libraries(example_fem_force_curve PRIVATE libfelds)
+add_test(NAME example_fem_force_curve COMMAND example_fem_force_curve)
+set_tests_properties(example_fem_force_curve PROPERTIES PASS_REGULAR_EXPRESSION "20.0 " TIMEOUT 300)

@@ -14,6 +14,7 @@
 #include "felds/contour.h"
 #include "felds/constants.h"
 #include "felds/elliptic.h"
+#include "felds/fem.h"
 #include "felds/field.h"
 #include "felds/fieldmap.h"
 #include "felds/flight.h"
