@@ -155,16 +155,17 @@ static int flight(int argc, char **argv)
     struct felds_flight f;
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_config_default(&cfg, &err) || felds_flight_setup(&cfg, &f, &err))
+    if (felds_config_default(&cfg, &err) || felds_flight_from_config(&cfg, NULL, &f, &err))
         return cli_report(&err);
     double r = f.radius, t0 = now();
-    int st = felds_force_table_make(&f.table, &f.magnet, 1, &f.probe.sphere, FELDS_FORCE_MULTIPOLE,
+    struct felds_force_table t;
+    int st = felds_force_table_make(&t, &f.magnet, 1, &f.probe.sphere, FELDS_FORCE_MULTIPOLE,
                                     1e-10, -0.05, 0.05, 101, r + 0.001, r + 0.101, 101, 1, NULL,
                                     NULL, &err);
     double table = now() - t0;
     if (st != FELDS_OK)
         return cli_report(&err);
-    f.has_table = 1;
+    f.table = &t, f.table_scale = 1;
     /* the launch sits beyond the table's reach: there the force is taken as 0 */
     enum { N = 2000 };
     struct felds_flight_result res;
@@ -176,6 +177,7 @@ static int flight(int argc, char **argv)
     }
     double secs = now() - t0;
     felds_flight_free(&f);
+    felds_force_table_free(&t);
     if (st != FELDS_OK)
         return cli_report(&err);
     if (co.json) {

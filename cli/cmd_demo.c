@@ -237,7 +237,7 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     struct felds_flight f;
     struct felds_trajectory tr;
     felds_trajectory_init(&tr, NULL, 1e-3);
-    int st = felds_flight_setup(&d->cfg, &f, err);
+    int st = felds_flight_from_config(&d->cfg, NULL, &f, err);
     if (st != FELDS_OK)
         return st;
     st = felds_fly(&f, 1e-9, felds_trajectory_step, &tr, &d->flight, err);

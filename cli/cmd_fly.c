@@ -109,7 +109,7 @@ static int run(int argc, char **argv)
     struct felds_flight f;
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_flight_setup(&cfg, &f, &err) != FELDS_OK)
+    if (felds_flight_from_config(&cfg, NULL, &f, &err) != FELDS_OK)
         return cli_report(&err);
     struct felds_trajectory s;
     felds_trajectory_init(&s, &f, 1e-3);

@@ -26,7 +26,7 @@ int main(int argc, char **argv)
     struct felds_flight_result r;
     if (felds_config_apply_drop(&drop2, "drop2", &err) != FELDS_OK ||
         felds_config_finish(&drop2, &err) != FELDS_OK ||
-        felds_flight_setup(&drop2, &f, &err) != FELDS_OK)
+        felds_flight_from_config(&drop2, NULL, &f, &err) != FELDS_OK)
         return fail(&err);
     int st = felds_fly(&f, 1e-9, NULL, NULL, &r, &err);
     felds_flight_free(&f);

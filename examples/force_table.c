@@ -55,7 +55,7 @@ int main(void)
         return fail(&err);
     struct felds_flight fl;
     struct felds_flight_result r;
-    if (felds_flight_setup(&cfg, &fl, &err) != FELDS_OK)
+    if (felds_flight_from_config(&cfg, NULL, &fl, &err) != FELDS_OK)
         return fail(&err);
     int st = felds_fly(&fl, 1e-8, NULL, NULL, &r, &err);
     felds_flight_free(&fl);

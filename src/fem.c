@@ -13,6 +13,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 
 
 /* ---- magnetisation curves ----------------------------------------------------------------- */
@@ -450,7 +451,28 @@ static int read_mesh(struct felds_fem_solution *s, struct felds_error *err)
     return st == FELDS_OK ? FELDS_OK : felds_error_set(err, st, "out of memory for the mesh");
 }
 
+/* Gmsh keeps global state: one mesh at a time in the process, whichever thread asks. The
+ * rest of a solve (assembly, CHOLMOD) is the caller's own and runs in parallel. */
+static once_flag gmsh_once = ONCE_FLAG_INIT;
+static mtx_t gmsh_lock;
+
+static void gmsh_lock_init(void)
+{
+    mtx_init(&gmsh_lock, mtx_plain);
+}
+
+static int mesh_alone(struct felds_fem_solution *s, struct felds_error *err);
+
 static int mesh(struct felds_fem_solution *s, struct felds_error *err)
+{
+    call_once(&gmsh_once, gmsh_lock_init);
+    mtx_lock(&gmsh_lock);
+    int st = mesh_alone(s, err);
+    mtx_unlock(&gmsh_lock);
+    return st;
+}
+
+static int mesh_alone(struct felds_fem_solution *s, struct felds_error *err)
 {
     const struct felds_fem_problem *p = &s->problem;
     int ierr = 0;

@@ -7,13 +7,13 @@
 #include "felds/ode.h"
 #include "felds/output.h"
 #include "felds/surrogate.h"
-#include "internal.h"
 
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 
 static const char *const outcome_names[] = {"docked", "escaped", "miss",
                                             "stall",  "taut",    "timeout"};
@@ -51,22 +51,263 @@ static int launch_speed(const struct felds_config *cfg, double *speed, struct fe
     return felds_launch_speed(&l, cfg->gun.compression, speed, err);
 }
 
-/* The tether's friction against time since launch (the stalled drops, thesis Fig. 5.26). */
-static int read_friction(const struct felds_config *cfg, struct felds_flight *f,
-                         struct felds_error *err)
+/* ---- what flights share ---------------------------------------------------------------------- */
+
+enum { KEY_MAX = 1024 };
+
+/* One thing made once and borrowed by the flights whose inputs (the key) are the same. */
+struct shared_table {
+    char key[KEY_MAX];
+    struct felds_force_table table;
+};
+struct shared_series {
+    char key[KEY_MAX];
+    struct felds_series series;
+};
+struct shared_standin {
+    char key[KEY_MAX];
+    struct felds_surrogate *surrogate;
+};
+
+struct felds_flight_shared {
+    mtx_t lock;
+    int has_table, has_series, has_standin;
+    struct shared_table table;
+    struct shared_series series;
+    struct shared_standin standin;
+};
+
+int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err)
 {
-    char path[FELDS_PATH_MAX];
-    if (felds_config_path(cfg, cfg->tether.friction_table, path, sizeof path) != FELDS_OK)
-        return felds_error_set(err, FELDS_ERR_INVALID, "tether.friction_table: path too long");
-    int st = felds_series_read_csv(&f->friction_in_time, path, "t", "s", "friction", "N", err);
-    for (int i = 0; st == FELDS_OK && i < f->friction_in_time.n; i++)
-        if (f->friction_in_time.y[i] < 0) {
+    *out = calloc(1, sizeof **out);
+    if (!*out)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    if (mtx_init(&(*out)->lock, mtx_plain) != thrd_success) {
+        free(*out);
+        *out = NULL;
+        return felds_error_set(err, FELDS_ERR_NOMEM, "cannot make a lock");
+    }
+    return FELDS_OK;
+}
+
+void felds_flight_shared_free(struct felds_flight_shared *shared)
+{
+    if (!shared)
+        return;
+    if (shared->has_table)
+        felds_force_table_free(&shared->table.table);
+    if (shared->has_series)
+        felds_series_free(&shared->series.series);
+    if (shared->has_standin)
+        felds_surrogate_free(shared->standin.surrogate);
+    mtx_destroy(&shared->lock);
+    free(shared);
+}
+
+/* The flight's own context, made when it first needs one. */
+static struct felds_flight_shared *own_context(struct felds_flight *f, struct felds_error *err)
+{
+    if (!f->own && felds_flight_shared_create(&f->own, err) != FELDS_OK)
+        return NULL;
+    return f->own;
+}
+
+/* ---- the magnet's force table ----------------------------------------------------------------- */
+
+/* What a force table depends on, as text: a file's resolved path, or for a pot core the
+ * magnet and the probe's shape and iron (not its mass or drag, which studies may vary). */
+static int table_key(const struct felds_config *cfg, char *key, struct felds_error *err)
+{
+    const struct felds_magnet *m = &cfg->magnet;
+    if (m->model == FELDS_MAGNET_TABLE) {
+        char path[FELDS_PATH_MAX];
+        if (felds_config_path(cfg, m->table.file, path, sizeof path) != FELDS_OK ||
+            snprintf(key, KEY_MAX, "file %s", path) >= KEY_MAX)
+            return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
+        return FELDS_OK;
+    }
+    const struct felds_coil_geometry *c = &m->coil;
+    const struct felds_core *k = &m->core;
+    const struct felds_probe *p = &cfg->probe;
+    int n = snprintf(key, KEY_MAX,
+                     "pot-core %a %a %a %d %a %a %a %a %a %a | %a %a %d %d %a %a %s | %d %a %a "
+                     "%a %a %s",
+                     c->r_inner, c->r_outer, c->length, c->turns, c->wire_diameter, c->fill,
+                     c->resistivity, m->supply.voltage, m->supply.current, m->face_radius,
+                     k->radius, k->height, k->pole, (int)k->material, k->mu_r, k->density,
+                     k->bh_table, (int)p->model, p->radius, p->shell, p->mu_r, p->saturation,
+                     p->bh_table);
+    if (n >= KEY_MAX)
+        return felds_error_set(err, FELDS_ERR_INVALID, "the magnet's file names are too long");
+    return FELDS_OK;
+}
+
+/* Reads or makes the table of key into t. */
+static int make_table(const struct felds_config *cfg, const char *key, struct felds_force_table *t,
+                      struct felds_error *err)
+{
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE)
+        return felds_force_table_read_csv(t, key + strlen("file "), err);
+    /* the FELDs grid of the thesis (10 cm by 10 cm from a 1 mm gap) at 2 mm, coarse mesh:
+     * within 0.05 % of the fine one (docs/fem.md) */
+    struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
+    double r = cfg->probe.radius;
+    return felds_fem_force_table(cfg, 2e-3, -0.05, 0.05, 51, r + 0.001, r + 0.101, 51, 0, t, axis,
+                                 err);
+}
+
+/* The table for cfg from ctx when ctx has it or has none yet (then it is made there, under
+ * the lock); NULL with *st FELDS_OK when ctx holds another one. */
+static const struct felds_force_table *table_in(struct felds_flight_shared *ctx,
+                                                const struct felds_config *cfg, const char *key,
+                                                int *st, struct felds_error *err)
+{
+    const struct felds_force_table *t = NULL;
+    *st = FELDS_OK;
+    mtx_lock(&ctx->lock);
+    if (!ctx->has_table) {
+        *st = make_table(cfg, key, &ctx->table.table, err);
+        if (*st == FELDS_OK) {
+            snprintf(ctx->table.key, KEY_MAX, "%s", key);
+            ctx->has_table = 1;
+        }
+    }
+    if (*st == FELDS_OK && strcmp(ctx->table.key, key) == 0)
+        t = &ctx->table.table;
+    mtx_unlock(&ctx->lock);
+    return t;
+}
+
+/* The magnet's forces: a table (read from its file, or made by the FEM for a pot core), or
+ * the coil as a source. */
+static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                        struct felds_flight *f, struct felds_error *err)
+{
+    const enum felds_magnet_model model = cfg->magnet.model;
+    double current;
+    int st;
+    if (model == FELDS_MAGNET_COIL) {
+        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
+            return st;
+        f->has_magnet = current != 0.0;
+        return FELDS_OK;
+    }
+    if (model == FELDS_MAGNET_POT_CORE) {
+        if ((st = felds_magnet_current(cfg, &current, err)) != FELDS_OK)
+            return st;
+        if (current == 0)
+            return FELDS_OK; /* no field, no table */
+    }
+    char key[KEY_MAX];
+    if ((st = table_key(cfg, key, err)) != FELDS_OK)
+        return st;
+    if (shared)
+        f->table = table_in(shared, cfg, key, &st, err);
+    if (st == FELDS_OK && !f->table) {
+        struct felds_flight_shared *own = own_context(f, err);
+        f->table = own ? table_in(own, cfg, key, &st, err) : NULL;
+        if (!own)
+            st = FELDS_ERR_NOMEM;
+    }
+    f->has_magnet = f->table != NULL;
+    f->table_scale = model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
+    return st;
+}
+
+/* ---- the tether's friction in time ------------------------------------------------------------ */
+
+/* The friction against time since launch (the stalled drops, thesis Fig. 5.26) of file path. */
+static int read_friction(const char *path, struct felds_series *s, struct felds_error *err)
+{
+    int st = felds_series_read_csv(s, path, "t", "s", "friction", "N", err);
+    for (int i = 0; st == FELDS_OK && i < s->n; i++)
+        if (s->y[i] < 0) {
             felds_error_set(err, FELDS_ERR_RANGE, "row %d: friction must be >= 0", i + 1);
             felds_error_locate(err, path, 0, NULL);
+            felds_series_free(s);
             st = FELDS_ERR_RANGE;
         }
     return st;
 }
+
+static const struct felds_series *series_in(struct felds_flight_shared *ctx, const char *path,
+                                            int *st, struct felds_error *err)
+{
+    const struct felds_series *s = NULL;
+    *st = FELDS_OK;
+    mtx_lock(&ctx->lock);
+    if (!ctx->has_series && (*st = read_friction(path, &ctx->series.series, err)) == FELDS_OK) {
+        snprintf(ctx->series.key, KEY_MAX, "%s", path);
+        ctx->has_series = 1;
+    }
+    if (*st == FELDS_OK && strcmp(ctx->series.key, path) == 0)
+        s = &ctx->series.series;
+    mtx_unlock(&ctx->lock);
+    return s;
+}
+
+static int setup_friction(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                          struct felds_flight *f, struct felds_error *err)
+{
+    char path[FELDS_PATH_MAX];
+    if (felds_config_path(cfg, cfg->tether.friction_table, path, sizeof path) != FELDS_OK ||
+        strlen(path) >= KEY_MAX)
+        return felds_error_set(err, FELDS_ERR_INVALID, "tether.friction_table: path too long");
+    int st = FELDS_OK;
+    if (shared)
+        f->friction_in_time = series_in(shared, path, &st, err);
+    if (st == FELDS_OK && !f->friction_in_time) {
+        struct felds_flight_shared *own = own_context(f, err);
+        if (!own)
+            return FELDS_ERR_NOMEM;
+        f->friction_in_time = series_in(own, path, &st, err);
+    }
+    return st;
+}
+
+/* ---- the coil's stand-in off the axis --------------------------------------------------------- */
+
+/* Off the axis the field on the probe's surface comes from a Chebyshev stand-in of the coil
+ * over the region the flight can reach: out to the tether's half length (or what the launch
+ * speed covers in the time), from the coil's centre to above the launch point. */
+static int setup_standin(struct felds_flight_shared *shared, struct felds_flight *f,
+                         struct felds_error *err)
+{
+    if (!f->has_magnet || f->table || f->magnet.kind != FELDS_SOURCE_COIL ||
+        (f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
+         f->position[1] == 0))
+        return FELDS_OK; /* on the axis the series of the axial field serves */
+    const struct felds_source *m = &f->magnet;
+    double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
+    double h = 0.5 * m->length, top = f->position[2] + f->radius - m->centre[2];
+    double rho = fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, z1 = fmax(top, h + 2.0 * f->radius);
+    char key[KEY_MAX];
+    snprintf(key, sizeof key, "coil %a %a %a %a %a %a %a %a | %a %a %a", m->r_inner, m->r_outer,
+             m->length, m->turns, m->current, m->centre[0], m->centre[1], m->centre[2], rho, h, z1);
+    struct felds_flight_shared *ctx[2] = {shared, NULL};
+    for (int i = 0; i < 2; i++) {
+        if (i == 1 && !(ctx[1] = own_context(f, err)))
+            return FELDS_ERR_NOMEM;
+        if (!ctx[i])
+            continue;
+        mtx_lock(&ctx[i]->lock);
+        if (!ctx[i]->has_standin &&
+            felds_surrogate_build(m, rho, h, z1, 1e-12, &ctx[i]->standin.surrogate, NULL) ==
+                FELDS_OK) {
+            snprintf(ctx[i]->standin.key, KEY_MAX, "%s", key);
+            ctx[i]->has_standin = 1;
+        }
+        int same = ctx[i]->has_standin && strcmp(ctx[i]->standin.key, key) == 0;
+        if (same)
+            f->magnet.surrogate = ctx[i]->standin.surrogate;
+        mtx_unlock(&ctx[i]->lock);
+        if (same || !ctx[i]->has_standin) /* shared, or none to be had: exact */
+            return FELDS_OK;
+    }
+    return FELDS_OK;
+}
+
+/* ---- the flight -------------------------------------------------------------------------------- */
 
 double felds_flight_face_radius(const struct felds_config *cfg)
 {
@@ -76,96 +317,32 @@ double felds_flight_face_radius(const struct felds_config *cfg)
                                                 : m->coil.r_outer;
 }
 
-int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
+static int setup_probe(const struct felds_config *cfg, struct felds_flight *f,
                        struct felds_error *err)
 {
-    return felds_flight_setup_sharing(cfg, NULL, f, err);
-}
-
-/* What a pot core's force table depends on: the magnet, and the probe's shape and iron (not
- * its mass or drag, which Monte Carlo runs may vary). */
-static uint64_t pot_core_signature(const struct felds_config *cfg)
-{
-    const struct felds_probe *p = &cfg->probe;
-    double probe[4] = {p->radius, p->shell, p->mu_r, p->saturation};
-    uint64_t h = felds_fnv1a(FELDS_FNV1A_START, &cfg->magnet, sizeof cfg->magnet);
-    h = felds_fnv1a(h, &p->model, sizeof p->model);
-    h = felds_fnv1a(h, probe, sizeof probe);
-    return felds_fnv1a(h, p->bh_table, strlen(p->bh_table));
-}
-
-/* The magnet's forces: a table read from its file or made by the FEM for a pot core (both
- * borrowed from `loaded` when it has the same), or the coil as a source. */
-static int setup_magnet(const struct felds_config *cfg, const struct felds_flight *loaded,
-                        struct felds_flight *f, struct felds_error *err)
-{
-    const enum felds_magnet_model model = cfg->magnet.model;
-    int st;
-    if (model == FELDS_MAGNET_COIL) {
-        double current;
-        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
-            return st;
-        f->has_magnet = current != 0.0;
-        return FELDS_OK;
-    }
-    if (model == FELDS_MAGNET_POT_CORE) {
-        double current;
-        if ((st = felds_magnet_current(cfg, &current, err)) != FELDS_OK)
-            return st;
-        if (current == 0)
-            return FELDS_OK; /* no field, no table */
-        f->table_signature = pot_core_signature(cfg);
-    }
-    f->has_table = f->has_magnet = 1;
-    if (loaded && loaded->has_table && loaded->table_signature == f->table_signature) {
-        f->table = loaded->table;
-        f->borrows_table = 1;
-    } else if (model == FELDS_MAGNET_POT_CORE) {
-        /* the FELDs grid of the thesis (10 cm by 10 cm from a 1 mm gap) at 2 mm, coarse
-         * mesh: within 0.05 % of the fine one (docs/fem.md) */
-        struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
-        double r = cfg->probe.radius;
-        if ((st = felds_fem_force_table(cfg, 2e-3, -0.05, 0.05, 51, r + 0.001, r + 0.101, 51, 0,
-                                        &f->table, axis, err)) != FELDS_OK)
-            return st;
-    } else {
-        char path[FELDS_PATH_MAX];
-        if (felds_config_path(cfg, cfg->magnet.table.file, path, sizeof path) != FELDS_OK)
-            return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
-        if ((st = felds_force_table_read_csv(&f->table, path, err)) != FELDS_OK)
-            return st;
-    }
-    f->table.scale = model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
-    return FELDS_OK;
-}
-
-int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
-                               struct felds_flight *f, struct felds_error *err)
-{
-    memset(f, 0, sizeof *f);
-    int st = setup_magnet(cfg, loaded, f, err);
-    if (st != FELDS_OK) {
-        f->has_table = 0;
-        return st;
-    }
     if (cfg->probe.model == FELDS_PROBE_DIPOLE) {
         f->probe.dipole = 1;
         f->probe.aligned = 1;
         f->probe.moment[2] = cfg->probe.moment;
-    } else if ((st = felds_probe_sphere(cfg, &f->probe.sphere, err)) != FELDS_OK) {
-        felds_flight_free(f);
-        return st;
+    } else {
+        int st = felds_probe_sphere(cfg, &f->probe.sphere, err);
+        if (st != FELDS_OK)
+            return st;
     }
     f->probe.model = FELDS_FORCE_MULTIPOLE;
     f->probe.tolerance = 1e-8;
     f->mass = cfg->probe.mass;
     f->radius = cfg->probe.radius;
-    f->face_radius = felds_flight_face_radius(cfg);
+    return FELDS_OK;
+}
+
+static int setup_launch(const struct felds_config *cfg, struct felds_flight *f,
+                        struct felds_error *err)
+{
     double speed;
-    if ((st = launch_speed(cfg, &speed, err)) != FELDS_OK) {
-        felds_flight_free(f);
+    int st = launch_speed(cfg, &speed, err);
+    if (st != FELDS_OK)
         return st;
-    }
     double psi = cfg->gun.misalignment;
     f->position[0] = cfg->gun.offset[0];
     f->position[1] = cfg->gun.offset[1];
@@ -174,6 +351,12 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
     f->velocity[1] = speed * cfg->gun.lateral_velocity_ratio;
     f->velocity[2] = -speed * cos(psi);
     memcpy(f->anchor, f->position, sizeof f->anchor);
+    return FELDS_OK;
+}
+
+static void setup_environment(const struct felds_config *cfg, struct felds_flight *f)
+{
+    f->face_radius = felds_flight_face_radius(cfg);
     f->tether_length = cfg->tether.length;
     f->tether_stiffness = isnan(cfg->tether.stiffness) ? 0.0 : cfg->tether.stiffness;
     f->tether_damping = cfg->tether.damping;
@@ -183,13 +366,6 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
     f->axial_friction = cfg->tether.friction;
     f->lateral_friction = cfg->tether.lateral_friction;
     f->viscous_friction = cfg->tether.viscous_friction;
-    if (cfg->tether.friction_table[0] && loaded && loaded->friction_in_time.n > 0) {
-        f->friction_in_time = loaded->friction_in_time;
-        f->borrows_friction = 1;
-    } else if (cfg->tether.friction_table[0] && (st = read_friction(cfg, f, err)) != FELDS_OK) {
-        felds_flight_free(f);
-        return st;
-    }
     f->duration = cfg->environment.duration;
     f->escape_gap = 0.1;
     f->restitution = 0.5;
@@ -198,23 +374,40 @@ int felds_flight_setup_sharing(const struct felds_config *cfg, const struct feld
         double xi = c->damping / (2.0 * sqrt(c->stiffness * f->mass));
         f->restitution = xi < 1 ? exp(-FELDS_PI * xi / sqrt(1.0 - xi * xi)) : 0.0;
     }
-    return FELDS_OK;
+}
+
+int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                             struct felds_flight *f, struct felds_error *err)
+{
+    memset(f, 0, sizeof *f);
+    int st = setup_magnet(cfg, shared, f, err);
+    if (st == FELDS_OK)
+        st = setup_probe(cfg, f, err);
+    if (st == FELDS_OK)
+        st = setup_launch(cfg, f, err);
+    if (st == FELDS_OK)
+        setup_environment(cfg, f);
+    if (st == FELDS_OK && cfg->tether.friction_table[0])
+        st = setup_friction(cfg, shared, f, err);
+    if (st == FELDS_OK)
+        st = setup_standin(shared, f, err);
+    if (st != FELDS_OK)
+        felds_flight_free(f);
+    return st;
 }
 
 void felds_flight_free(struct felds_flight *f)
 {
-    if (f->has_table && !f->borrows_table)
-        felds_force_table_free(&f->table);
-    if (!f->borrows_friction)
-        felds_series_free(&f->friction_in_time);
-    f->has_table = f->borrows_table = f->borrows_friction = 0;
-    memset(&f->friction_in_time, 0, sizeof f->friction_in_time);
+    felds_flight_shared_free(f->own);
+    f->own = NULL;
+    f->table = NULL;
+    f->friction_in_time = NULL;
+    f->magnet.surrogate = NULL;
 }
 
 static double axial_friction(const struct felds_flight *f, double t)
 {
-    return f->friction_in_time.n > 0 ? felds_series_eval(&f->friction_in_time, t)
-                                     : f->axial_friction;
+    return f->friction_in_time ? felds_series_eval(f->friction_in_time, t) : f->axial_friction;
 }
 
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
@@ -225,8 +418,10 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
      * (0.1 mm for the series, which converges there), so that a step which would jump the
      * whole well sees it and is refused */
     double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
-    if (f->has_table) {
-        felds_force_table_eval(&f->table, q, out->magnetic);
+    if (f->table) {
+        felds_force_table_eval(f->table, q, out->magnetic);
+        for (int k = 0; k < 3; k++)
+            out->magnetic[k] *= f->table_scale;
     } else if (f->has_magnet) {
         int st = felds_probe_force(&f->magnet, 1, &f->probe, q, out->magnetic, err);
         if (st != FELDS_OK)
@@ -335,22 +530,6 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->t_contact = out->impact_speed = NAN;
     for (int k = 0; k < 3; k++)
         out->contact_point[k] = NAN;
-    /* off the axis the field on the probe's surface comes from a Chebyshev stand-in of the
-     * magnet over the region of the flight (10^-12 of the field; built in ~0.2 s) */
-    struct felds_flight fast = *f;
-    struct felds_surrogate *sur = NULL;
-    double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
-    if (f->has_magnet && !f->has_table && f->magnet.kind == FELDS_SOURCE_COIL &&
-        !f->magnet.surrogate &&
-        (f->velocity[0] != 0 || f->velocity[1] != 0 || f->position[0] != 0 ||
-         f->position[1] != 0)) {
-        double h = 0.5 * f->magnet.length, top = f->position[2] + f->radius - f->magnet.centre[2];
-        double rho = fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius;
-        if (felds_surrogate_build(&f->magnet, rho, h, fmax(top, h + 2.0 * f->radius), 1e-12, &sur,
-                                  NULL) == FELDS_OK)
-            fast.magnet.surrogate = sur;
-    }
-    f = &fast;
     struct flight_run run = {f, err, 0, 0, on_step, user};
     double y[7] = {f->position[0],
                    f->position[1],
@@ -379,10 +558,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         int st = felds_ode_solve(rhs, 7, t, y, f->duration, &o, &run, &r, err);
         out->steps += r.steps;
         t = r.t;
-        if (st != FELDS_OK) {
-            felds_surrogate_free(sur);
+        if (st != FELDS_OK)
             return run.failed && err && err->status ? err->status : st;
-        }
         if (r.event < 0) {
             out->outcome = contacted ? FELDS_DOCKED : FELDS_TIMEOUT;
             break;
@@ -438,7 +615,6 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->max_lateral = run.max_lateral;
     memcpy(out->position, y, sizeof out->position);
     memcpy(out->velocity, y + 3, sizeof out->velocity);
-    felds_surrogate_free(sur);
     return FELDS_OK;
 }
 

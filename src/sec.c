@@ -332,7 +332,7 @@ int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_
 {
     struct felds_flight f;
     struct felds_flight_result r;
-    int st = felds_flight_setup(cfg, &f, err);
+    int st = felds_flight_from_config(cfg, NULL, &f, err);
     if (st != FELDS_OK)
         return st;
     st = felds_fly(&f, 1e-9, NULL, NULL, &r, err);

@@ -300,8 +300,8 @@ static int next_batch(int size, double took)
     return want < MIN_BATCH ? MIN_BATCH : want > MAX_BATCH ? MAX_BATCH : (int)want;
 }
 
-/* One run of the study, borrowing what `shared` loaded; its path into path unless NULL. */
-static int fly_run(const struct study *st, const struct felds_flight *shared, long i,
+/* One run of the study, borrowing what `shared` holds; its path into path unless NULL. */
+static int fly_run(const struct study *st, struct felds_flight_shared *shared, long i,
                    struct felds_trajectory *path, struct felds_flight_result *r,
                    struct felds_error *err)
 {
@@ -311,7 +311,7 @@ static int fly_run(const struct study *st, const struct felds_flight *shared, lo
     values_of(st, i, v);
     int status = felds_study_configure(st->base, st->s, v, &cfg, err);
     if (status == FELDS_OK)
-        status = felds_flight_setup_sharing(&cfg, shared, &f, err);
+        status = felds_flight_from_config(&cfg, shared, &f, err);
     if (status != FELDS_OK)
         return status;
     if (path)
@@ -324,7 +324,7 @@ static int fly_run(const struct study *st, const struct felds_flight *shared, lo
 /* Flies the runs [from, to) that are this process's, in its threads; their records into rec
  * (zeros for the others'); the first failure's index into *failed (INT_MAX if none) and its
  * error into err. */
-static void fly_batch(const struct study *st, const struct felds_flight *shared,
+static void fly_batch(const struct study *st, struct felds_flight_shared *shared,
                       const struct felds_study_processes *procs, long from, long to, double *rec,
                       int *failed, struct felds_error *err)
 {
@@ -385,7 +385,7 @@ static int interrupted(const struct felds_study_hooks *h)
 }
 
 /* The batches from run `done` on; the shared set-up already made (or failed: *failed). */
-static int fly_all(struct study *st, const struct felds_flight *shared,
+static int fly_all(struct study *st, struct felds_flight_shared *shared,
                    const struct felds_study_processes *procs, FILE *journal, long done,
                    int failed, double *rec, struct felds_error *err)
 {
@@ -459,28 +459,32 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
     share(procs, &shared_done);
     done = shared_done;
 
-    /* the first run to fly reads the files every other one borrows */
-    struct felds_flight shared;
+    /* the first run to fly reads or makes what every other one borrows */
+    struct felds_flight_shared *shared = NULL;
     int failed = INT_MAX;
-    memset(&shared, 0, sizeof shared);
+    if (felds_flight_shared_create(&shared, err) != FELDS_OK)
+        return err ? err->status : FELDS_ERR_NOMEM;
     if (done < st.total) {
         double v[FELDS_STUDY_MAX_AXES];
         struct felds_config cfg;
+        struct felds_flight first;
         values_of(&st, done, v);
         if (felds_study_configure(base, s, v, &cfg, err) != FELDS_OK ||
-            felds_flight_setup(&cfg, &shared, err) != FELDS_OK) {
+            felds_flight_from_config(&cfg, shared, &first, err) != FELDS_OK) {
             failed = (int)done;
             if (procs->rank != 0) /* every process met it: process 0 alone reports it */
                 felds_error_clear(err);
+        } else {
+            felds_flight_free(&first);
         }
     }
     double *rec = malloc(sizeof *rec * MAX_BATCH * FELDS_STUDY_RECORD);
     if (rec)
-        status = fly_all(&st, &shared, procs, journal, done, failed, rec, err);
+        status = fly_all(&st, shared, procs, journal, done, failed, rec, err);
     else
         status = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     free(rec);
-    felds_flight_free(&shared);
+    felds_flight_shared_free(shared);
     if (journal && fclose(journal) != 0 && status == FELDS_OK)
         status = felds_error_set(err, FELDS_ERR_IO, "the checkpoint cannot be written");
     if (status == FELDS_OK || status == FELDS_ERR_INTERRUPTED) {

@@ -10,6 +10,7 @@
 #include "felds/probe.h"
 
 #include <math.h>
+#include <threads.h>
 
 /* The FELDs coil (Table 2.1): 20-35 mm, 26.4 mm long, 1100 turns at 1.0626 A. */
 static struct felds_fem_problem felds_coil(double size)
@@ -125,6 +126,52 @@ static void test_force_near_coil(void **state)
     }
 }
 
+/* Gmsh keeps global state: solves from several threads at once (a Monte Carlo that varies a
+ * magnet key) must each get the answer of a solve alone. */
+struct threaded_solve {
+    struct felds_fem_problem p;
+    double force;
+    int status;
+};
+
+static int solve_in_thread(void *arg)
+{
+    struct threaded_solve *t = arg;
+    struct felds_fem_solution s;
+    t->status = felds_fem_solve(&t->p, &s, NULL);
+    if (t->status == FELDS_OK) {
+        t->force = felds_fem_force(&s);
+        felds_fem_free(&s);
+    }
+    return 0;
+}
+
+static void test_solves_from_threads(void **state)
+{
+    (void)state;
+    struct felds_bh iron;
+    felds_bh_linear(&iron, 1000);
+    enum { N = 4 };
+    struct threaded_solve t[N];
+    thrd_t th[N];
+    for (int i = 0; i < N; i++) {
+        t[i].p = felds_coil(4e-3);
+        t[i].p.has_sphere = 1, t[i].p.sphere_radius = 0.025;
+        t[i].p.sphere_z = 0.025 + (i % 2 ? 0.005 : 0.002), t[i].p.sphere = &iron;
+    }
+    struct threaded_solve alone[2] = {t[0], t[1]};
+    solve_in_thread(&alone[0]);
+    solve_in_thread(&alone[1]);
+    for (int i = 0; i < N; i++)
+        assert_int_equal(thrd_create(&th[i], solve_in_thread, &t[i]), thrd_success);
+    for (int i = 0; i < N; i++)
+        thrd_join(th[i], NULL);
+    for (int i = 0; i < N; i++) {
+        assert_int_equal(t[i].status, FELDS_OK);
+        assert_true(t[i].force == alone[i % 2].force);
+    }
+}
+
 /* The FELDs pot core in grey cast iron: Newton converges; at twenty times the current the
  * iron saturates, so the force grows far less than the 400 times of linear iron. */
 static void test_nonlinear_pot_core(void **state)
@@ -185,6 +232,7 @@ int main(void)
         cmocka_unit_test(test_air_coil_field),
         cmocka_unit_test(test_sphere_in_uniform_field),
         cmocka_unit_test(test_force_near_coil),
+        cmocka_unit_test(test_solves_from_threads),
         cmocka_unit_test(test_nonlinear_pot_core),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

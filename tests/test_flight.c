@@ -30,7 +30,7 @@ static struct felds_flight setup(const char *const *sets)
     if (felds_config_finish(&cfg, &err) != FELDS_OK)
         fail_msg("%s: %s", err.key, err.message);
     struct felds_flight f;
-    if (felds_flight_setup(&cfg, &f, &err) != FELDS_OK)
+    if (felds_flight_from_config(&cfg, NULL, &f, &err) != FELDS_OK)
         fail_msg("%s: %s", err.key, err.message);
     return f;
 }
@@ -243,14 +243,34 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
     assert_int_equal(felds_config_set(&c, "magnet.face_radius=35mm", &err), FELDS_OK);
     assert_int_equal(felds_config_set(&c, "environment.air_density=0", &err), FELDS_OK);
     assert_int_equal(felds_config_finish(&c, &err), FELDS_OK);
-    struct felds_flight f;
-    if (felds_flight_setup(&c, &f, &err) != FELDS_OK)
+    struct felds_flight f, g, h;
+    if (felds_flight_from_config(&c, NULL, &f, &err) != FELDS_OK)
         fail_msg("%s", err.message);
-    assert_true(f.has_table);
+    assert_true(f.table != NULL);
     struct felds_flight_result r;
     if (felds_fly(&f, rtol, NULL, NULL, &r, &err) != FELDS_OK)
         fail_msg("%s", err.message);
     felds_flight_free(&f);
+    /* flights of one shared context borrow the one table read (its scale is each flight's
+     * own); a table of another file is the flight's own */
+    struct felds_flight_shared *shared;
+    assert_int_equal(felds_flight_shared_create(&shared, &err), FELDS_OK);
+    struct felds_config scaled = c, other = c;
+    assert_int_equal(felds_config_set(&scaled, "magnet.table.scale=1.5", &err), FELDS_OK);
+    assert_int_equal(felds_config_set(&other, "magnet.table.file=./forces.csv", &err), FELDS_OK);
+    assert_int_equal(felds_flight_from_config(&c, shared, &f, &err), FELDS_OK);
+    assert_int_equal(felds_flight_from_config(&scaled, shared, &g, &err), FELDS_OK);
+    assert_int_equal(felds_flight_from_config(&other, shared, &h, &err), FELDS_OK);
+    assert_ptr_equal(f.table, g.table);
+    assert_true(f.own == NULL && g.own == NULL);
+    assert_true(h.table != f.table && h.own != NULL);
+    struct felds_flight_forces ff, fg;
+    const double at[3] = {0.01, 0, 0.04}, v[3] = {0};
+    assert_int_equal(felds_flight_force(&f, 0, at, v, &ff, &err), FELDS_OK);
+    assert_int_equal(felds_flight_force(&g, 0, at, v, &fg, &err), FELDS_OK);
+    assert_rel(fg.magnetic[2], 1.5 * ff.magnetic[2], 1e-15);
+    felds_flight_free(&f), felds_flight_free(&g), felds_flight_free(&h);
+    felds_flight_shared_free(shared);
     char cmd[160];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     assert_int_equal(system(cmd), 0);

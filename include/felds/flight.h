@@ -30,28 +30,38 @@ enum felds_outcome {
 /* "docked", "escaped", ... (static storage). */
 const char *felds_outcome_name(enum felds_outcome o);
 
-/* Everything the flight needs, in SI; felds_flight_setup fills it from an experiment. */
+/* What many flights of one experiment share: the force table read from its file or made by
+ * the FEM for a pot core, the tether's friction series, and the coil's stand-in for flights
+ * off the axis. The first flight that needs one makes it here; the others with the same
+ * inputs (compared by value) borrow it. Thread-safe: flights may be set up from several
+ * threads at once, and the context makes one thing at a time (the FEM, through Gmsh, can only
+ * run one at a time anyway). Created by felds_flight_shared_create and owned by the caller,
+ * who frees it with felds_flight_shared_free after the last flight that borrows from it. */
+struct felds_flight_shared;
+int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err);
+void felds_flight_shared_free(struct felds_flight_shared *shared);
+
+/* Everything the flight needs, in SI; felds_flight_from_config fills it from an experiment. */
 struct felds_flight {
     struct felds_source magnet; /* no field when the current is 0 */
     int has_magnet;
-    struct felds_force_table table; /* magnet.model: table: the forces come from here */
-    int has_table;
+    const struct felds_force_table *table; /* when set, the forces come from here ... */
+    double table_scale;                    /* ... times this (magnet.table.scale) */
     struct felds_probe_spec probe;
     double mass, radius; /* kg, m */
     double face_radius;  /* m */
     double position[3], velocity[3];
     double gravity; /* m/s^2 along +z */
     double air_density, drag_coefficient;
-    double axial_friction, lateral_friction; /* N, while the tether deploys */
-    double viscous_friction;                 /* N s/m, added to the axial one per m/s */
-    struct felds_series friction_in_time;    /* replaces axial_friction when n > 0 */
-    double anchor[3], tether_length;         /* the tether's fixed end */
+    double axial_friction, lateral_friction;        /* N, while the tether deploys */
+    double viscous_friction;                        /* N s/m, added to the axial one per m/s */
+    const struct felds_series *friction_in_time;    /* replaces axial_friction when set */
+    double anchor[3], tether_length;                /* the tether's fixed end */
     double tether_stiffness, tether_damping; /* past its length; stiffness 0: it stops dead */
     double restitution;                      /* of a bounce on the face */
     double duration;                         /* s */
     double escape_gap; /* m: a bounce that carries the probe this far escapes */
-    int borrows_table, borrows_friction; /* 1: the table or series belongs to another flight */
-    unsigned long long table_signature;  /* a pot core's: what its FEM table was made for */
+    struct felds_flight_shared *own; /* private: what this flight made for itself alone */
 };
 
 /* The radius of the magnet's face (m): magnet.face_radius, else the pot core's radius, else
@@ -62,20 +72,14 @@ double felds_flight_face_radius(const struct felds_config *cfg);
  * at gun.speed, or at the launcher's speed for gun.compression (felds_launch_speed), tilted by
  * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. A pot-core
  * magnet's forces come from a force table the FEM makes here (felds_fem_force_table: 51 x 51
- * points at 2 mm, coarse mesh; some seconds). */
-int felds_flight_setup(const struct felds_config *cfg, struct felds_flight *f,
-                       struct felds_error *err);
+ * points at 2 mm, coarse mesh; some seconds); a coil flown off the axis gets a Chebyshev
+ * stand-in of its field over the flight's region (10^-12 of the field; ~0.2 s). What it reads
+ * or makes comes from shared (NULL: the flight keeps its own). Release with
+ * felds_flight_free. */
+int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                             struct felds_flight *f, struct felds_error *err);
 
-/* As felds_flight_setup, but the force table and the friction series come from `loaded` (a
- * flight set up from an experiment with the same files; for a pot core, the same magnet and
- * probe, else its table is made anew) instead of being read or made again: many flights of
- * one experiment share them. f borrows them: `loaded` must outlive f, and
- * felds_flight_free(f) leaves them alone. `loaded` may be NULL. */
-int felds_flight_setup_sharing(const struct felds_config *cfg, const struct felds_flight *loaded,
-                               struct felds_flight *f, struct felds_error *err);
-
-/* Releases the force table and friction series a setup loaded (not those it borrowed; the
- * struct is plain data otherwise). */
+/* Releases what the flight made for itself (not what it borrows from a shared context). */
 void felds_flight_free(struct felds_flight *f);
 
 struct felds_flight_result {
