@@ -107,8 +107,8 @@ static int field(int argc, char **argv)
     struct felds_error err;
     double current;
     felds_error_clear(&err);
-    if (felds_config_default(&cfg, &err) || felds_magnet_source(&cfg, &src, &current, &err) ||
-        felds_probe_sphere(&cfg, &sphere, &err))
+    if (felds_config_default(&cfg, &err) || felds_source_from_config(&cfg, &src, &current, &err) ||
+        felds_sphere_from_config(&cfg, &sphere, &err))
         return cli_report(&err);
     double loops = bench_loop(), coils = bench_coil(&src);
     struct felds_force_table t;

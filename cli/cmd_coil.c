@@ -378,7 +378,7 @@ static int compare(int argc, char **argv)
     felds_coil_spec_from_config(&cfg, &spec);
     if (felds_coil_design(&spec, &from, &err) != FELDS_OK)
         return design_error(&err);
-    if (felds_probe_sphere(&cfg, &sphere, &err) != FELDS_OK)
+    if (felds_sphere_from_config(&cfg, &sphere, &err) != FELDS_OK)
         return cli_report(&err);
     for (int k = 0; k < n; k++) {
         spec.r_inner = c[k].r_inner, spec.r_outer = c[k].r_outer;

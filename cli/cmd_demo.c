@@ -182,9 +182,9 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
     struct felds_source src;
     struct felds_probe_spec exact = {.model = FELDS_FORCE_MULTIPOLE}, dipole;
     double current;
-    int st = felds_magnet_source(&d->cfg, &src, &current, err);
+    int st = felds_source_from_config(&d->cfg, &src, &current, err);
     if (st == FELDS_OK)
-        st = felds_probe_sphere(&d->cfg, &exact.sphere, err);
+        st = felds_sphere_from_config(&d->cfg, &exact.sphere, err);
     if (st != FELDS_OK)
         return st;
     dipole = exact;
@@ -292,13 +292,13 @@ static int stage_sec(struct demo *d, struct felds_error *err)
 {
     struct felds_sec_model m;
     double xi[FELDS_SEC_MAX_DOF];
-    int st = felds_sec_model_build(&d->cfg, 1, &m, err);
+    int st = felds_sec_model_from_config(&d->cfg, 1, &m, err);
     if (st == FELDS_OK)
         st = felds_sec_modes(&m, d->sec_freq, xi, err);
     if (st != FELDS_OK)
         return st;
     struct felds_sec_drop drop;
-    felds_sec_drop_zarm(&d->cfg, &drop);
+    felds_sec_drop_from_config(&d->cfg, &drop);
     drop.impact_speed = isnan(d->flight.impact_speed) ? 0 : d->flight.impact_speed;
     drop.holding_force = fabs(d->force_1mm);
     static double t[200000], f[200000], rows[200000][2];

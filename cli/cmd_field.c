@@ -246,7 +246,7 @@ static int make_source(const struct magnet_args *a, const struct felds_config *c
         double current;
         if (a->turns || a->current)
             return cli_usage(a->cmd, "--turns and --current go with --loop or --coil");
-        return felds_magnet_source(cfg, src, &current, &err) == FELDS_OK ? 0 : cli_report(&err);
+        return felds_source_from_config(cfg, src, &current, &err) == FELDS_OK ? 0 : cli_report(&err);
     }
     double current, turns = 1;
     if (!a->current)
@@ -361,7 +361,7 @@ static int make_probe(const struct magnet_args *a, const struct felds_config *cf
     }
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_probe_sphere(cfg, sphere, &err) != FELDS_OK && !a->sphere)
+    if (felds_sphere_from_config(cfg, sphere, &err) != FELDS_OK && !a->sphere)
         return cli_report(&err);
     if (a->sphere) {
         sphere->shell = 0;
@@ -698,7 +698,7 @@ static int field_map(struct magnet_args *a, const struct felds_config *cfg,
         return 2;
     spec.depth = cfg->magnet.model == FELDS_MAGNET_COIL ? cfg->magnet.coil.length : 0.0;
     struct felds_sphere sphere;
-    int arrows = felds_probe_sphere(cfg, &sphere, NULL) == FELDS_OK;
+    int arrows = felds_sphere_from_config(cfg, &sphere, NULL) == FELDS_OK;
     struct felds_error err;
     felds_error_clear(&err);
     struct felds_field_map m;

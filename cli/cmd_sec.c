@@ -75,7 +75,7 @@ static int modes(int argc, char **argv)
     struct felds_error err;
     felds_error_clear(&err);
     double freq[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF];
-    if (felds_sec_model_build(&cfg, with_probe, &m, &err) != FELDS_OK ||
+    if (felds_sec_model_from_config(&cfg, with_probe, &m, &err) != FELDS_OK ||
         felds_sec_modes(&m, freq, xi, &err) != FELDS_OK)
         return cli_report(&err);
     static double rows[FRF_POINTS][3], f[FRF_POINTS], mag[FRF_POINTS];
@@ -184,7 +184,7 @@ static int simulate(int argc, char **argv)
     if ((code = cli_load_experiment(file, drop_name, &co, &cfg)) != 0)
         return code;
     struct felds_sec_drop drop;
-    felds_sec_drop_zarm(&cfg, &drop);
+    felds_sec_drop_from_config(&cfg, &drop);
     const struct felds_drop *d = drop_name ? felds_config_find_drop(&cfg, drop_name) : NULL;
     if (d && !isnan(d->load_cell_rate))
         drop.sample_rate = d->load_cell_rate;
@@ -210,7 +210,7 @@ static int simulate(int argc, char **argv)
     ts = malloc(sizeof *ts * (size_t)rec.cap), fs = malloc(sizeof *fs * (size_t)rec.cap);
     rec.rows = rows, rec.t = ts, rec.f = fs;
     struct felds_sec_result res;
-    int st = rows && ts && fs ? felds_cell_chain(&cfg, &rec.chain, &err)
+    int st = rows && ts && fs ? felds_cell_chain_from_config(&cfg, &rec.chain, &err)
                               : felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
     if (st == FELDS_OK)
         st = felds_sec_simulate(&cfg, &drop, record, &rec, &res, &err);
@@ -250,7 +250,7 @@ static int simulate(int argc, char **argv)
         json_number(&j, "resolution_g", 1e3 * rec.chain.resolution);
         struct felds_sec_model m;
         double freq[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF];
-        if (felds_sec_model_build(&cfg, 1, &m, &err) == FELDS_OK &&
+        if (felds_sec_model_from_config(&cfg, 1, &m, &err) == FELDS_OK &&
             felds_sec_modes(&m, freq, xi, &err) == FELDS_OK) {
             json_numbers(&j, "frequencies_hz", freq, m.n); /* with the docked probe */
             json_numbers(&j, "damping_ratios", xi, m.n);

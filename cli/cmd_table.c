@@ -206,8 +206,8 @@ static int make(int argc, char **argv)
     felds_error_clear(&err);
     double current;
     const int fem = cfg.magnet.model == FELDS_MAGNET_POT_CORE;
-    if ((!fem && felds_magnet_source(&cfg, &src, &current, &err) != FELDS_OK) ||
-        felds_probe_sphere(&cfg, &sphere, &err) != FELDS_OK)
+    if ((!fem && felds_source_from_config(&cfg, &src, &current, &err) != FELDS_OK) ||
+        felds_sphere_from_config(&cfg, &sphere, &err) != FELDS_OK)
         return cli_report(&err);
     double r = sphere.radius, x0 = -0.05, x1 = 0.05, z0 = r + 0.001, z1 = r + 0.101, step = 0.001;
     double tol = 1e-10, element_size = 1e-3;

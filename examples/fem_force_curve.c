@@ -24,8 +24,8 @@ int main(void)
     struct felds_source src;
     struct felds_sphere probe;
     double current;
-    if (felds_magnet_source(&coil, &src, &current, &err) != FELDS_OK ||
-        felds_probe_sphere(&coil, &probe, &err) != FELDS_OK)
+    if (felds_source_from_config(&coil, &src, &current, &err) != FELDS_OK ||
+        felds_sphere_from_config(&coil, &probe, &err) != FELDS_OK)
         return fail(&err);
     static const double gaps[] = {0.001, 0.005, 0.02};
     printf("gap_mm  pot_core_N  bare_coil_N\n");

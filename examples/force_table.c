@@ -21,8 +21,8 @@ int main(void)
     struct felds_sphere probe;
     double current;
     if (felds_config_default(&cfg, &err) != FELDS_OK ||
-        felds_magnet_source(&cfg, &coil, &current, &err) != FELDS_OK ||
-        felds_probe_sphere(&cfg, &probe, &err) != FELDS_OK)
+        felds_source_from_config(&cfg, &coil, &current, &err) != FELDS_OK ||
+        felds_sphere_from_config(&cfg, &probe, &err) != FELDS_OK)
         return fail(&err);
 
     /* x from -50 to 50 mm, the probe's centre from a 1 mm gap to 10 cm above the face */

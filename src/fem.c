@@ -4,6 +4,7 @@
 #include "felds/magnet.h"
 #include "felds/output.h"
 #include "felds/probe.h"
+#include "felds/series.h"
 #include "felds/table.h"
 
 #include "internal.h"
@@ -1229,7 +1230,7 @@ int felds_fem_force_table(const struct felds_config *cfg, double element_size, d
 {
     memset(t, 0, sizeof *t);
     struct felds_sphere sphere;
-    int st = felds_probe_sphere(cfg, &sphere, err);
+    int st = felds_sphere_from_config(cfg, &sphere, err);
     if (st != FELDS_OK)
         return st;
     double R = sphere.radius, gap0 = z0 - R, gap1 = z1 - R;

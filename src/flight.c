@@ -187,7 +187,7 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
     double current;
     int st;
     if (model == FELDS_MAGNET_COIL) {
-        if ((st = felds_magnet_source(cfg, &f->magnet, &current, err)) != FELDS_OK)
+        if ((st = felds_source_from_config(cfg, &f->magnet, &current, err)) != FELDS_OK)
             return st;
         f->has_magnet = current != 0.0;
         return FELDS_OK;
@@ -325,7 +325,7 @@ static int setup_probe(const struct felds_config *cfg, struct felds_flight *f,
         f->probe.aligned = 1;
         f->probe.moment[2] = cfg->probe.moment;
     } else {
-        int st = felds_probe_sphere(cfg, &f->probe.sphere, err);
+        int st = felds_sphere_from_config(cfg, &f->probe.sphere, err);
         if (st != FELDS_OK)
             return st;
     }

@@ -12,4 +12,34 @@ unsigned long long felds_fnv1a(unsigned long long h, const void *data, size_t n)
 /* Seconds on the monotonic clock, for timings and batch sizes. */
 double felds_seconds_now(void);
 
+/* ---- text input (textin.c) ---- */
+
+#include <stdio.h>
+
+struct felds_error;
+
+/* Every number of a text file in a growing array, with the row lengths. */
+struct felds_numbers {
+    double *v;
+    size_t n, cap;
+    int rows, cols; /* cols: of the first row */
+};
+
+/* fopen for reading; NULL with err naming the file. */
+FILE *felds_open_input(const char *path, struct felds_error *err);
+
+/* Reads the rest of f from line lineno + 1 on (numbers separated by spaces, tabs, commas or
+ * semicolons; # and % start comments); at least 2 rows of equal length; closes f. m->v is
+ * malloc'd and the caller's on success. */
+int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbers *m,
+                       struct felds_error *err);
+
+/* Sets err to status with msg at file path; returns status. */
+int felds_fail_file(struct felds_error *err, const char *path, int status, const char *msg);
+
+/* Finds n columns named prefix[k] + a unit of si[k]'s kind in a CSV header (modified); col[k]
+ * their indices and scale[k] their units; returns the first k not found, or -1. */
+int felds_header_columns(char *header, int n, const char *const *prefix, const char *const *si,
+                         int *col, double *scale);
+
 #endif

@@ -23,7 +23,7 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
     return FELDS_OK;
 }
 
-int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out, double *current,
+int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out, double *current,
                         struct felds_error *err)
 {
     const struct felds_magnet *m = &cfg->magnet;
@@ -39,17 +39,5 @@ int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out
     const double centre[3] = {0, 0, -0.5 * m->coil.length}, axis[3] = {0, 0, 1};
     felds_source_place(out, centre, axis);
     *current = i;
-    return FELDS_OK;
-}
-
-int felds_probe_sphere(const struct felds_config *cfg, struct felds_sphere *out,
-                       struct felds_error *err)
-{
-    if (cfg->probe.model != FELDS_PROBE_SPHERE)
-        return felds_error_set(err, FELDS_ERR_INVALID, "the probe is not an iron sphere");
-    out->radius = cfg->probe.radius;
-    out->shell = cfg->probe.shell;
-    out->mu_r = cfg->probe.mu_r;
-    out->saturation = cfg->probe.saturation;
     return FELDS_OK;
 }

@@ -1,5 +1,6 @@
 /* felds — forces on iron spheres and active dipoles. */
 #include "felds/probe.h"
+#include "felds/config.h"
 #include "felds/constants.h"
 #include "felds/quadrature.h"
 
@@ -423,5 +424,17 @@ int felds_axial_reach(const struct felds_source *src, int n, const struct felds_
             hi = mid;
     }
     *z_reach = lo;
+    return FELDS_OK;
+}
+
+int felds_sphere_from_config(const struct felds_config *cfg, struct felds_sphere *out,
+                             struct felds_error *err)
+{
+    if (cfg->probe.model != FELDS_PROBE_SPHERE)
+        return felds_error_set(err, FELDS_ERR_INVALID, "the probe is not an iron sphere");
+    out->radius = cfg->probe.radius;
+    out->shell = cfg->probe.shell;
+    out->mu_r = cfg->probe.mu_r;
+    out->saturation = cfg->probe.saturation;
     return FELDS_OK;
 }

@@ -18,7 +18,7 @@ static int need(struct felds_error *err, const char *key)
     return FELDS_ERR_MISSING;
 }
 
-int felds_sec_model_build(const struct felds_config *cfg, int with_probe,
+int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
                           struct felds_sec_model *out, struct felds_error *err)
 {
     const struct felds_sec *s = &cfg->sec;
@@ -139,7 +139,7 @@ void felds_sec_transmissibility(const struct felds_sec_model *model, int in, dou
     *phase = carg(t);
 }
 
-int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *out,
+int felds_cell_chain_from_config(const struct felds_config *cfg, struct felds_cell_chain *out,
                      struct felds_error *err)
 {
     const struct felds_load_cells *lc = &cfg->load_cells;
@@ -229,7 +229,7 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
                        struct felds_error *err)
 {
     struct sim s = {0};
-    int st = felds_sec_model_build(cfg, 0, &s.m, err);
+    int st = felds_sec_model_from_config(cfg, 0, &s.m, err);
     if (st != FELDS_OK)
         return st;
     if (!(drop->t_release >= 0) || !(drop->t_impact >= drop->t_release) ||
@@ -313,7 +313,7 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
     return st;
 }
 
-void felds_sec_drop_zarm(const struct felds_config *cfg, struct felds_sec_drop *drop)
+void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec_drop *drop)
 {
     double rate = cfg->load_cells.sample_rate;
     *drop = (struct felds_sec_drop){FELDS_ZARM_RELEASE_TIME,

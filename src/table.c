@@ -4,9 +4,8 @@
 #include "felds/output.h"
 #include "felds/surrogate.h"
 #include "felds/units.h"
+#include "internal.h"
 
-#include <ctype.h>
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -263,86 +262,10 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
     return felds_csv_commit(&csv, err);
 }
 
-/* Reads every number of a text file into a growing array, noting the row lengths. */
-struct numbers {
-    double *v;
-    size_t n, cap;
-    int rows, cols; /* cols: of the first row; -1 when rows differ */
-};
-
-static FILE *open_input(const char *path, struct felds_error *err)
+static int read_matrix(const char *path, struct felds_numbers *m, struct felds_error *err)
 {
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
-        felds_error_locate(err, path, 0, NULL);
-    }
-    return f;
-}
-
-/* Reads the rest of f from line lineno + 1 on; closes f. */
-static int read_numbers(FILE *f, const char *path, int lineno, struct numbers *m,
-                        struct felds_error *err)
-{
-    memset(m, 0, sizeof *m);
-    static _Thread_local char line[1 << 16];
-    int st = FELDS_OK;
-    while (st == FELDS_OK && fgets(line, sizeof line, f)) {
-        lineno++;
-        int count = 0;
-        char *p = line;
-        for (;;) {
-            while (*p == ' ' || *p == '\t' || *p == ',' || *p == ';' || *p == '\r' || *p == '\n')
-                p++;
-            if (!*p || *p == '#' || *p == '%')
-                break;
-            char *end;
-            double v = strtod(p, &end);
-            if (end == p || !isfinite(v)) {
-                felds_error_set(err, FELDS_ERR_SYNTAX, "not a finite number: '%.20s'", p);
-                felds_error_locate(err, path, lineno, NULL);
-                st = FELDS_ERR_SYNTAX;
-                break;
-            }
-            if (m->n == m->cap) {
-                double *nv = realloc(m->v, sizeof *nv * (m->cap = 2 * m->cap + 1024));
-                if (!nv) {
-                    st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-                    break;
-                }
-                m->v = nv;
-            }
-            m->v[m->n++] = v;
-            count++;
-            p = end;
-        }
-        if (count == 0 || st != FELDS_OK)
-            continue;
-        if (m->rows == 0)
-            m->cols = count;
-        else if (count != m->cols) {
-            felds_error_set(err, FELDS_ERR_SYNTAX, "row has %d numbers, the first row %d", count,
-                            m->cols);
-            felds_error_locate(err, path, lineno, NULL);
-            st = FELDS_ERR_SYNTAX;
-        }
-        m->rows++;
-    }
-    fclose(f);
-    if (st == FELDS_OK && m->rows < 2) {
-        felds_error_set(err, FELDS_ERR_SYNTAX, "a table needs at least 2 rows");
-        felds_error_locate(err, path, 0, NULL);
-        st = FELDS_ERR_SYNTAX;
-    }
-    if (st != FELDS_OK)
-        free(m->v), m->v = NULL;
-    return st;
-}
-
-static int read_matrix(const char *path, struct numbers *m, struct felds_error *err)
-{
-    FILE *f = open_input(path, err);
-    return f ? read_numbers(f, path, 0, m, err) : FELDS_ERR_NOFILE;
+    FILE *f = felds_open_input(path, err);
+    return f ? felds_read_numbers(f, path, 0, m, err) : FELDS_ERR_NOFILE;
 }
 
 /* The sorted distinct values of v (n of them) within a relative tolerance; checks that they
@@ -365,22 +288,16 @@ static int regular_axis(const double *v, size_t n, size_t stride, double *lo, do
     return expected;
 }
 
-static int fail_file(struct felds_error *err, const char *path, int status, const char *msg)
-{
-    felds_error_set(err, status, "%s", msg);
-    felds_error_locate(err, path, 0, NULL);
-    return status;
-}
 
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
                                     double length_unit, double force_unit, struct felds_error *err)
 {
-    struct numbers m[4] = {0};
+    struct felds_numbers m[4] = {0};
     int st = FELDS_OK;
     for (int i = 0; i < 4 && st == FELDS_OK; i++) {
         st = read_matrix(paths[i], &m[i], err);
         if (st == FELDS_OK && i > 0 && (m[i].rows != m[0].rows || m[i].cols != m[0].cols))
-            st = fail_file(err, paths[i], FELDS_ERR_SYNTAX, "its size differs from X's");
+            st = felds_fail_file(err, paths[i], FELDS_ERR_SYNTAX, "its size differs from X's");
     }
     if (st == FELDS_OK) {
         int rows = m[0].rows, cols = m[0].cols;
@@ -390,7 +307,7 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         double zlo, zhi, xlo, xhi;
         if (regular_axis(m[0].v, (size_t)rows * cols, 1, &zlo, &zhi, nz) < 0 ||
             regular_axis(m[1].v, (size_t)rows * cols, 1, &xlo, &xhi, nx) < 0)
-            st = fail_file(err, paths[0], FELDS_ERR_SYNTAX, "X and Y are not a regular meshgrid");
+            st = felds_fail_file(err, paths[0], FELDS_ERR_SYNTAX, "X and Y are not a regular meshgrid");
         else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
             t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
             t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
@@ -411,54 +328,25 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
     return st;
 }
 
-/* A header name's unit scale for "x_mm" etc.; 0 if the unit is not of the dimension. */
-static double column_unit(const char *name, const char *prefix, const char *si)
-{
-    size_t n = strlen(prefix);
-    if (strncmp(name, prefix, n) != 0)
-        return 0;
-    struct felds_unit u, want;
-    if (felds_unit_parse(name + n, &u, NULL) != FELDS_OK || felds_unit_parse(si, &want, NULL))
-        return 0;
-    return felds_unit_same_dimension(&u, &want) ? u.scale : 0;
-}
 
-/* Finds n columns named prefix[k] + a unit of si[k]'s kind in a CSV header (modified); col[k]
- * their indices and scale[k] their units; returns the first k not found, or -1. */
-static int header_columns(char *header, int n, const char *const *prefix,
-                          const char *const *si, int *col, double *scale)
-{
-    for (int k = 0; k < n; k++)
-        col[k] = -1;
-    int ncols = 0;
-    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
-         name = strtok_r(NULL, ",", &save), ncols++)
-        for (int k = 0; k < n; k++)
-            if (col[k] < 0 && (scale[k] = column_unit(name, prefix[k], si[k])) > 0)
-                col[k] = ncols;
-    for (int k = 0; k < n; k++)
-        if (col[k] < 0)
-            return k;
-    return -1;
-}
 
 int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
                                struct felds_error *err)
 {
-    FILE *f = open_input(path, err);
+    FILE *f = felds_open_input(path, err);
     if (!f)
         return FELDS_ERR_NOFILE;
     char header[4096];
     if (!fgets(header, sizeof header, f)) {
         fclose(f);
-        return fail_file(err, path, FELDS_ERR_SYNTAX, "empty file");
+        return felds_fail_file(err, path, FELDS_ERR_SYNTAX, "empty file");
     }
     header[strcspn(header, "\r\n")] = '\0';
     static const char *const prefixes[4] = {"x_", "z_", "fx_", "fz_"};
     static const char *const si[4] = {"m", "m", "N", "N"};
     int col[4], need = 0;
     double scale[4];
-    int missing = header_columns(header, 4, prefixes, si, col, scale);
+    int missing = felds_header_columns(header, 4, prefixes, si, col, scale);
     for (int k = 0; k < 4; k++) {
         if (k == missing) {
             fclose(f);
@@ -471,13 +359,13 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
         }
         need = need > col[k] + 1 ? need : col[k] + 1;
     }
-    struct numbers m;
-    int st = read_numbers(f, path, 1, &m, err);
+    struct felds_numbers m;
+    int st = felds_read_numbers(f, path, 1, &m, err);
     if (st != FELDS_OK)
         return st;
     int rows = m.rows, cols = m.cols, nx = 0;
     if (cols < need)
-        st = fail_file(err, path, FELDS_ERR_SYNTAX, "rows have too few columns");
+        st = felds_fail_file(err, path, FELDS_ERR_SYNTAX, "rows have too few columns");
     for (int r = 0; st == FELDS_OK && r < rows; r++) /* the rows of the first z */
         nx += m.v[(size_t)r * cols + col[1]] == m.v[col[1]];
     int nz = nx > 0 ? rows / nx : 0;
@@ -486,7 +374,7 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
         (nx < 2 || nz < 2 || nx * nz != rows ||
          regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi, nx) < 0 ||
          regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi, nz) < 0))
-        st = fail_file(err, path, FELDS_ERR_SYNTAX,
+        st = felds_fail_file(err, path, FELDS_ERR_SYNTAX,
                        "the rows do not fill a complete regular x-z grid");
     char *seen = st == FELDS_OK ? calloc((size_t)rows, 1) : NULL;
     if (st == FELDS_OK && !seen)
@@ -502,7 +390,7 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
             size_t k = (size_t)iz * nx + ix;
             if (seen[k]++) {
                 felds_force_table_free(t);
-                st = fail_file(err, path, FELDS_ERR_SYNTAX, "a grid point appears twice");
+                st = felds_fail_file(err, path, FELDS_ERR_SYNTAX, "a grid point appears twice");
                 break;
             }
             t->fx[k] = row[col[2]] * scale[2];
@@ -514,80 +402,3 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     return st;
 }
 
-/* ---- functions of one variable ------------------------------------------------------------ */
-
-int felds_series_read_csv(struct felds_series *s, const char *path, const char *x_name,
-                          const char *x_si, const char *y_name, const char *y_si,
-                          struct felds_error *err)
-{
-    memset(s, 0, sizeof *s);
-    FILE *f = open_input(path, err);
-    if (!f)
-        return FELDS_ERR_NOFILE;
-    char header[4096], prefix[2][64];
-    if (!fgets(header, sizeof header, f)) {
-        fclose(f);
-        return fail_file(err, path, FELDS_ERR_SYNTAX, "empty file");
-    }
-    header[strcspn(header, "\r\n")] = '\0';
-    snprintf(prefix[0], sizeof prefix[0], "%s_", x_name);
-    snprintf(prefix[1], sizeof prefix[1], "%s_", y_name);
-    const char *const prefixes[2] = {prefix[0], prefix[1]}, *const si[2] = {x_si, y_si};
-    int col[2];
-    double scale[2];
-    if (header_columns(header, 2, prefixes, si, col, scale) >= 0) {
-        fclose(f);
-        felds_error_set(err, FELDS_ERR_SYNTAX, "the header needs columns %s%s and %s%s (or "
-                        "other units of the same kind)", prefix[0], x_si, prefix[1], y_si);
-        felds_error_locate(err, path, 1, NULL);
-        return FELDS_ERR_SYNTAX;
-    }
-    struct numbers m;
-    int st = read_numbers(f, path, 1, &m, err);
-    if (st != FELDS_OK)
-        return st;
-    if (m.cols <= (col[0] > col[1] ? col[0] : col[1]))
-        st = fail_file(err, path, FELDS_ERR_SYNTAX, "rows have too few columns");
-    else if (!(s->x = malloc(sizeof *s->x * 2 * (size_t)m.rows)))
-        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    for (int r = 0; st == FELDS_OK && r < m.rows; r++) {
-        s->x[r] = m.v[(size_t)r * m.cols + col[0]] * scale[0];
-        s->x[m.rows + r] = m.v[(size_t)r * m.cols + col[1]] * scale[1];
-        if (r > 0 && !(s->x[r] > s->x[r - 1])) {
-            st = felds_error_set(err, FELDS_ERR_SYNTAX, "row %d: %s must increase", r + 1, x_name);
-            felds_error_locate(err, path, 0, NULL);
-        }
-    }
-    free(m.v);
-    if (st != FELDS_OK) {
-        felds_series_free(s);
-        return st;
-    }
-    s->y = s->x + m.rows;
-    s->n = m.rows;
-    return FELDS_OK;
-}
-
-double felds_series_eval(const struct felds_series *s, double x)
-{
-    if (x <= s->x[0])
-        return s->y[0];
-    if (x >= s->x[s->n - 1])
-        return s->y[s->n - 1];
-    int lo = 0, hi = s->n - 1; /* bisection: x[lo] <= x < x[hi] */
-    while (hi - lo > 1) {
-        int mid = (lo + hi) / 2;
-        if (s->x[mid] <= x)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    double w = (x - s->x[lo]) / (s->x[hi] - s->x[lo]);
-    return s->y[lo] + w * (s->y[hi] - s->y[lo]);
-}
-
-void felds_series_free(struct felds_series *s)
-{
-    free(s->x);
-    memset(s, 0, sizeof *s);
-}

@@ -80,8 +80,8 @@ static void test_model_from_experiment(void **state)
     struct felds_error err;
     assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
     struct felds_sec_model alone, docked;
-    assert_int_equal(felds_sec_model_build(&cfg, 0, &alone, &err), FELDS_OK);
-    assert_int_equal(felds_sec_model_build(&cfg, 1, &docked, &err), FELDS_OK);
+    assert_int_equal(felds_sec_model_from_config(&cfg, 0, &alone, &err), FELDS_OK);
+    assert_int_equal(felds_sec_model_from_config(&cfg, 1, &docked, &err), FELDS_OK);
     assert_rel(alone.m[1], 2.28, 1e-15);
     assert_rel(docked.m[1], 2.28 + 0.15, 1e-15);
     /* 3 cells of 3 kg at 0.4 mm: 3 g0 3 / 0.0004 */
@@ -92,7 +92,7 @@ static void test_model_from_experiment(void **state)
     felds_sec_modes(&docked, fd, xi, NULL);
     assert_true(fd[0] < fa[0]); /* the docked probe lowers the first mode */
     cfg.sec.dampers.stiffness = NAN;
-    assert_int_equal(felds_sec_model_build(&cfg, 0, &alone, &err), FELDS_ERR_MISSING);
+    assert_int_equal(felds_sec_model_from_config(&cfg, 0, &alone, &err), FELDS_ERR_MISSING);
     assert_string_equal(err.key, "sec.dampers.stiffness");
 }
 
@@ -105,7 +105,7 @@ static void test_measurement_chain(void **state)
     struct felds_error err;
     assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
     struct felds_cell_chain ch;
-    assert_int_equal(felds_cell_chain(&cfg, &ch, &err), FELDS_OK);
+    assert_int_equal(felds_cell_chain_from_config(&cfg, &ch, &err), FELDS_OK);
     assert_rel(ch.gain, 500, 1e-14);
     assert_rel(ch.lsb, 20.0 / 65536, 1e-15);
     assert_abs(ch.lsb, 0.31e-3, 0.006e-3);
@@ -114,7 +114,7 @@ static void test_measurement_chain(void **state)
     assert_abs(felds_cell_record(&cfg, &ch, FELDS_G0), 10.0 / 3.0, ch.lsb / 2);
     assert_rel(felds_cell_record(&cfg, &ch, -100.0), -10.0, 1e-15);
     cfg.load_cells.adc_bits = 0;
-    assert_int_equal(felds_cell_chain(&cfg, &ch, &err), FELDS_ERR_MISSING);
+    assert_int_equal(felds_cell_chain_from_config(&cfg, &ch, &err), FELDS_ERR_MISSING);
     assert_string_equal(err.key, "load_cells.adc_bits");
 }
 

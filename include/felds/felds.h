@@ -28,6 +28,7 @@
 #include "felds/quadrature.h"
 #include "felds/reach.h"
 #include "felds/sec.h"
+#include "felds/series.h"
 #include "felds/table.h"
 #include "felds/status.h"
 #include "felds/study.h"

@@ -14,6 +14,7 @@
 #include "felds/ode.h"
 #include "felds/probe.h"
 #include "felds/status.h"
+#include "felds/series.h"
 #include "felds/table.h"
 
 FELDS_BEGIN_DECLS

@@ -1,4 +1,4 @@
-/* felds — the experiment's magnet and probe as field sources and a force model.
+/* felds — the experiment's magnet as a field source.
  *
  * In the experiment frame the magnet's pole face is z = 0 and its axis the z axis: a
  * `magnet.model: coil` winding fills -length <= z <= 0 (its centre at z = -length/2). The coil
@@ -12,7 +12,6 @@
 
 #include "felds/config.h"
 #include "felds/field.h"
-#include "felds/probe.h"
 
 FELDS_BEGIN_DECLS
 
@@ -23,13 +22,8 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
 /* The coil of a finished experiment as a placed source; *current gets the current used (A).
  * FELDS_ERR_INVALID for magnet models that are no closed-form source (a pot core's field
  * comes from the FEM; table magnets are force tables). */
-int felds_magnet_source(const struct felds_config *cfg, struct felds_source *out, double *current,
+int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out, double *current,
                         struct felds_error *err);
-
-/* The probe of a finished experiment as a sphere (probe.model: sphere).
- * FELDS_ERR_INVALID for a dipole probe. */
-int felds_probe_sphere(const struct felds_config *cfg, struct felds_sphere *out,
-                       struct felds_error *err);
 
 FELDS_END_DECLS
 

@@ -15,6 +15,7 @@
 
 #include "felds/export.h"
 
+#include "felds/config.h"
 #include "felds/field.h"
 #include "felds/status.h"
 
@@ -96,6 +97,11 @@ int felds_axial_reach(const struct felds_source *src, int n, const struct felds_
  * the distance to the nearest current (relative error ~1e-10). Used by the dipole models. */
 void felds_field_gradient(const struct felds_source *src, int n, const double p[3],
                           double jacobian[3][3]);
+
+/* The probe of a finished experiment as a sphere (probe.model: sphere).
+ * FELDS_ERR_INVALID for a dipole probe. */
+int felds_sphere_from_config(const struct felds_config *cfg, struct felds_sphere *out,
+                             struct felds_error *err);
 
 FELDS_END_DECLS
 

@@ -27,7 +27,7 @@ struct felds_sec_model {
 /* The 2-mass model of a finished experiment; with_probe adds probe.mass to the magnet.
  * Damper damping c = 2 xi sqrt(m k) per damper with m the magnet's moving mass (eq. 3.1).
  * FELDS_ERR_MISSING naming the key when a needed sec value is unset. */
-int felds_sec_model_build(const struct felds_config *cfg, int with_probe,
+int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
                           struct felds_sec_model *out, struct felds_error *err);
 
 /* Natural frequencies (Hz, ascending) and damping ratios of the model's modes, from the
@@ -52,7 +52,7 @@ struct felds_cell_chain {
     double full_scale; /* N at the amplifier's full range */
 };
 
-int felds_cell_chain(const struct felds_config *cfg, struct felds_cell_chain *out,
+int felds_cell_chain_from_config(const struct felds_config *cfg, struct felds_cell_chain *out,
                      struct felds_error *err);
 
 /* The ADC's reading, in volts, of a force f (N) on one cell: amplified, clipped to the range
@@ -84,7 +84,7 @@ struct felds_sec_drop {
 #define FELDS_ZARM_IMPACT_TIME 4.3
 #define FELDS_ZARM_DECELERATION (50 * FELDS_G0)
 #define FELDS_ZARM_DECELERATION_TIME 0.3
-void felds_sec_drop_zarm(const struct felds_config *cfg, struct felds_sec_drop *drop);
+void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec_drop *drop);
 
 /* What the flight of a finished experiment brings to the SEC: its impact speed (0 when it
  * makes no contact) and the magnet's pull on the docked probe (the force at a 1 mm gap). */

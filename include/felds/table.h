@@ -64,21 +64,6 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
                                     double length_unit, double force_unit, struct felds_error *err);
 
-/* A measured function of one variable, y(x), with x increasing: linear between the rows,
- * constant beyond the ends. The series owns x and y (one allocation): felds_series_free. */
-struct felds_series {
-    double *x, *y; /* SI */
-    int n;
-};
-
-/* Reads a CSV whose header names the x and y columns with their units, as x_name_UNIT and
- * y_name_UNIT (t_s or t_ms, friction_N or friction_mN), converted to x_si and y_si; other
- * columns are ignored; at least 2 rows, x strictly increasing. */
-int felds_series_read_csv(struct felds_series *s, const char *path, const char *x_name,
-                          const char *x_si, const char *y_name, const char *y_si,
-                          struct felds_error *err);
-double felds_series_eval(const struct felds_series *s, double x);
-void felds_series_free(struct felds_series *s);
 
 FELDS_END_DECLS
 

@@ -1,0 +1,118 @@
+/* felds — reading numbers and CSV headers from text files, for the readers of tables and
+ * series. */
+#define _POSIX_C_SOURCE 200809L
+#include "felds/units.h"
+#include "internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+FILE *felds_open_input(const char *path, struct felds_error *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
+        felds_error_locate(err, path, 0, NULL);
+    }
+    return f;
+}
+
+/* Reads the rest of f from line lineno + 1 on; closes f. */
+int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbers *m,
+                        struct felds_error *err)
+{
+    memset(m, 0, sizeof *m);
+    static _Thread_local char line[1 << 16];
+    int st = FELDS_OK;
+    while (st == FELDS_OK && fgets(line, sizeof line, f)) {
+        lineno++;
+        int count = 0;
+        char *p = line;
+        for (;;) {
+            while (*p == ' ' || *p == '\t' || *p == ',' || *p == ';' || *p == '\r' || *p == '\n')
+                p++;
+            if (!*p || *p == '#' || *p == '%')
+                break;
+            char *end;
+            double v = strtod(p, &end);
+            if (end == p || !isfinite(v)) {
+                felds_error_set(err, FELDS_ERR_SYNTAX, "not a finite number: '%.20s'", p);
+                felds_error_locate(err, path, lineno, NULL);
+                st = FELDS_ERR_SYNTAX;
+                break;
+            }
+            if (m->n == m->cap) {
+                double *nv = realloc(m->v, sizeof *nv * (m->cap = 2 * m->cap + 1024));
+                if (!nv) {
+                    st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+                    break;
+                }
+                m->v = nv;
+            }
+            m->v[m->n++] = v;
+            count++;
+            p = end;
+        }
+        if (count == 0 || st != FELDS_OK)
+            continue;
+        if (m->rows == 0)
+            m->cols = count;
+        else if (count != m->cols) {
+            felds_error_set(err, FELDS_ERR_SYNTAX, "row has %d numbers, the first row %d", count,
+                            m->cols);
+            felds_error_locate(err, path, lineno, NULL);
+            st = FELDS_ERR_SYNTAX;
+        }
+        m->rows++;
+    }
+    fclose(f);
+    if (st == FELDS_OK && m->rows < 2) {
+        felds_error_set(err, FELDS_ERR_SYNTAX, "a table needs at least 2 rows");
+        felds_error_locate(err, path, 0, NULL);
+        st = FELDS_ERR_SYNTAX;
+    }
+    if (st != FELDS_OK)
+        free(m->v), m->v = NULL;
+    return st;
+}
+
+int felds_fail_file(struct felds_error *err, const char *path, int status, const char *msg)
+{
+    felds_error_set(err, status, "%s", msg);
+    felds_error_locate(err, path, 0, NULL);
+    return status;
+}
+
+/* A header name's unit scale for "x_mm" etc.; 0 if the unit is not of the dimension. */
+static double column_unit(const char *name, const char *prefix, const char *si)
+{
+    size_t n = strlen(prefix);
+    if (strncmp(name, prefix, n) != 0)
+        return 0;
+    struct felds_unit u, want;
+    if (felds_unit_parse(name + n, &u, NULL) != FELDS_OK || felds_unit_parse(si, &want, NULL))
+        return 0;
+    return felds_unit_same_dimension(&u, &want) ? u.scale : 0;
+}
+
+/* Finds n columns named prefix[k] + a unit of si[k]'s kind in a CSV header (modified); col[k]
+ * their indices and scale[k] their units; returns the first k not found, or -1. */
+int felds_header_columns(char *header, int n, const char *const *prefix,
+                          const char *const *si, int *col, double *scale)
+{
+    for (int k = 0; k < n; k++)
+        col[k] = -1;
+    int ncols = 0;
+    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
+         name = strtok_r(NULL, ",", &save), ncols++)
+        for (int k = 0; k < n; k++)
+            if (col[k] < 0 && (scale[k] = column_unit(name, prefix[k], si[k])) > 0)
+                col[k] = ncols;
+    for (int k = 0; k < n; k++)
+        if (col[k] < 0)
+            return k;
+    return -1;
+}
