@@ -115,6 +115,24 @@ static void test_default_is_felds_2014(void **state)
 }
 
 /* Every scalar and entry must survive show → load. */
+/* The names of the enum values are the words of the experiment file, and each reads back. */
+static void test_model_names(void **state)
+{
+    (void)state;
+    assert_string_equal(felds_magnet_model_name(FELDS_MAGNET_POT_CORE), "pot-core");
+    assert_string_equal(felds_probe_model_name(FELDS_PROBE_DIPOLE), "dipole");
+    assert_string_equal(felds_core_material_name(FELDS_CORE_GREY_CAST_IRON), "grey-cast-iron");
+    assert_null(felds_magnet_model_name(FELDS_MAGNET_UNSET));
+    struct felds_config cfg;
+    assert_int_equal(felds_config_default(&cfg, NULL), FELDS_OK);
+    for (int m = FELDS_MAGNET_COIL; m <= FELDS_MAGNET_TABLE; m++) {
+        char set[64];
+        snprintf(set, sizeof set, "magnet.model=%s", felds_magnet_model_name(m));
+        assert_int_equal(felds_config_set(&cfg, set, NULL), FELDS_OK);
+        assert_int_equal(cfg.magnet.model, m);
+    }
+}
+
 static void test_yaml_round_trip(void **state)
 {
     (void)state;
@@ -310,6 +328,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_default_is_felds_2014),
         cmocka_unit_test(test_yaml_round_trip),
+        cmocka_unit_test(test_model_names),
         cmocka_unit_test(test_minimal_and_defaults),
         cmocka_unit_test(test_set_overrides),
         cmocka_unit_test(test_syntax_and_structure_errors),
