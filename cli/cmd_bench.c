@@ -113,8 +113,9 @@ static int field(int argc, char **argv)
     double loops = bench_loop(), coils = bench_coil(&src);
     struct felds_force_table t;
     double r = sphere.radius, t0 = now();
-    int st = felds_force_table_make(&t, &src, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-10, -0.05, 0.05,
-                                    101, r + 0.001, r + 0.101, 101, 1, NULL, NULL, &err);
+    const struct felds_grid g = felds_grid_default(r, 1e-3);
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-10, 1, NULL, NULL};
+    int st = felds_force_table_make(&t, &src, 1, &sphere, &g, &o, &err);
     double table = now() - t0;
     if (st != FELDS_OK)
         return cli_report(&err);
@@ -159,9 +160,9 @@ static int flight(int argc, char **argv)
         return cli_report(&err);
     double r = f.radius, t0 = now();
     struct felds_force_table t;
-    int st = felds_force_table_make(&t, &f.magnet, 1, &f.probe.sphere, FELDS_FORCE_MULTIPOLE,
-                                    1e-10, -0.05, 0.05, 101, r + 0.001, r + 0.101, 101, 1, NULL,
-                                    NULL, &err);
+    const struct felds_grid g = felds_grid_default(r, 1e-3);
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-10, 1, NULL, NULL};
+    int st = felds_force_table_make(&t, &f.magnet, 1, &f.probe.sphere, &g, &o, &err);
     double table = now() - t0;
     if (st != FELDS_OK)
         return cli_report(&err);

@@ -200,15 +200,16 @@ static int make(int argc, char **argv)
     struct felds_config cfg;
     if ((code = cli_load_experiment(a.file, NULL, &a.co, &cfg)) != 0)
         return code;
-    struct felds_source src;
-    struct felds_sphere sphere;
     struct felds_error err;
     felds_error_clear(&err);
-    double current;
-    const int fem = cfg.magnet.model == FELDS_MAGNET_POT_CORE;
-    if ((!fem && felds_source_from_config(&cfg, &src, &current, &err) != FELDS_OK) ||
-        felds_sphere_from_config(&cfg, &sphere, &err) != FELDS_OK)
+    const struct felds_magnet_type *type = felds_magnet_type_of(&cfg);
+    if (!type->make_table)
+        return cli_usage(&cli_table_command, "a magnet.model: %s magnet's table is imported "
+                                             "(felds table import), not made", type->name);
+    struct felds_sphere sphere;
+    if (felds_sphere_from_config(&cfg, &sphere, &err) != FELDS_OK)
         return cli_report(&err);
+    const int fem = cfg.magnet.model == FELDS_MAGNET_POT_CORE;
     double r = sphere.radius, x0 = -0.05, x1 = 0.05, z0 = r + 0.001, z1 = r + 0.101, step = 0.001;
     double tol = 1e-10, element_size = 1e-3;
     int threads = 0;
@@ -226,19 +227,15 @@ static int make(int argc, char **argv)
         return cli_usage(&cli_table_command, "--model must be multipole or dipole");
     if (!(step > 0) || !(tol > 0 && tol < 1))
         return cli_usage(&cli_table_command, "--step must be > 0 and --tolerance in (0, 1)");
-    int nx = (int)floor((x1 - x0) / step + 1e-9) + 1, nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
-    x1 = x0 + (nx - 1) * step;
-    z1 = z0 + (nz - 1) * step;
-    struct felds_force_table t;
+    const struct felds_grid g = felds_grid_step(x0, x1, z0, z1, step);
     struct progress pg;
+    const struct felds_table_options o = {model, tol, threads, show_progress, &pg};
+    struct felds_force_table t;
     struct timespec t0;
     progress_start(&pg, "table", a.co.quiet || a.co.json);
     clock_gettime(CLOCK_MONOTONIC, &t0);
     struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
-    int st = fem ? felds_fem_force_table(&cfg, element_size, x0, x1, nx, z0, z1, nz, threads, &t, axis,
-                                         &err)
-                 : felds_force_table_make(&t, &src, 1, &sphere, model, tol, x0, x1, nx, z0, z1,
-                                          nz, threads, show_progress, &pg, &err);
+    int st = type->make_table(&cfg, &g, &o, element_size, &t, axis, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
         return cli_report(&err);

@@ -28,8 +28,9 @@ int main(void)
     /* x from -50 to 50 mm, the probe's centre from a 1 mm gap to 10 cm above the face */
     struct felds_force_table t, back;
     double z0 = probe.radius + 1e-3;
-    if (felds_force_table_make(&t, &coil, 1, &probe, FELDS_FORCE_MULTIPOLE, 1e-8, -0.05, 0.05, 51,
-                               z0, z0 + 0.1, 51, 0, NULL, NULL, &err) != FELDS_OK ||
+    const struct felds_grid grid = felds_grid_default(probe.radius, 2e-3);
+    const struct felds_table_options opt = {FELDS_FORCE_MULTIPOLE, 1e-8, 0, NULL, NULL};
+    if (felds_force_table_make(&t, &coil, 1, &probe, &grid, &opt, &err) != FELDS_OK ||
         felds_force_table_write_csv(&t, "coil_table.csv", &err) != FELDS_OK ||
         felds_force_table_read_csv(&back, "coil_table.csv", &err) != FELDS_OK)
         return fail(&err);

@@ -1222,12 +1222,13 @@ static double axis_ratio(const struct felds_fem_axis_check *a, double gap)
     return a[n - 1].fem / a[n - 1].combined;
 }
 
-int felds_fem_force_table(const struct felds_config *cfg, double element_size, double x0,
-                          double x1, int nx, double z0, double z1, int nz, int threads,
-                          struct felds_force_table *t,
+int felds_fem_force_table(const struct felds_config *cfg, double element_size,
+                          const struct felds_grid *g, int threads, struct felds_force_table *t,
                           struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
                           struct felds_error *err)
 {
+    const double x0 = g->x0, x1 = g->x1, z0 = g->z0, z1 = g->z1;
+    const int nx = g->nx, nz = g->nz;
     memset(t, 0, sizeof *t);
     struct felds_sphere sphere;
     int st = felds_sphere_from_config(cfg, &sphere, err);
@@ -1250,8 +1251,8 @@ int felds_fem_force_table(const struct felds_config *cfg, double element_size, d
         return st;
     struct felds_source map;
     felds_source_map(&map, felds_fem_map_field, &s, 0);
-    st = felds_force_table_make(t, &map, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-6, x0, x1, nx, z0,
-                                z1, nz, threads, NULL, NULL, err);
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-6, threads, NULL, NULL};
+    st = felds_force_table_make(t, &map, 1, &sphere, g, &o, err);
     for (int k = 0; st == FELDS_OK && k < FELDS_FEM_AXIS_CHECKS; k++) {
         struct felds_force_result r;
         axis[k].gap = gap0 * pow(gap1 / gap0, (double)k / (FELDS_FEM_AXIS_CHECKS - 1));

@@ -1,7 +1,6 @@
 /* felds — the probe's flight. */
 #include "felds/flight.h"
 #include "felds/constants.h"
-#include "felds/fem.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
 #include "felds/ode.h"
@@ -114,63 +113,19 @@ static struct felds_flight_shared *own_context(struct felds_flight *f, struct fe
 
 /* ---- the magnet's force table ----------------------------------------------------------------- */
 
-/* What a force table depends on, as text: a file's resolved path, or for a pot core the
- * magnet and the probe's shape and iron (not its mass or drag, which studies may vary). */
-static int table_key(const struct felds_config *cfg, char *key, struct felds_error *err)
-{
-    const struct felds_magnet *m = &cfg->magnet;
-    if (m->model == FELDS_MAGNET_TABLE) {
-        char path[FELDS_PATH_MAX];
-        if (felds_config_path(cfg, m->table.file, path, sizeof path) != FELDS_OK ||
-            snprintf(key, KEY_MAX, "file %s", path) >= KEY_MAX)
-            return felds_error_set(err, FELDS_ERR_INVALID, "magnet.table.file: path too long");
-        return FELDS_OK;
-    }
-    const struct felds_coil_geometry *c = &m->coil;
-    const struct felds_core *k = &m->core;
-    const struct felds_probe *p = &cfg->probe;
-    int n = snprintf(key, KEY_MAX,
-                     "pot-core %a %a %a %d %a %a %a %a %a %a | %a %a %d %d %a %a %s | %d %a %a "
-                     "%a %a %s",
-                     c->r_inner, c->r_outer, c->length, c->turns, c->wire_diameter, c->fill,
-                     c->resistivity, m->supply.voltage, m->supply.current, m->face_radius,
-                     k->radius, k->height, k->pole, (int)k->material, k->mu_r, k->density,
-                     k->bh_table, (int)p->model, p->radius, p->shell, p->mu_r, p->saturation,
-                     p->bh_table);
-    if (n >= KEY_MAX)
-        return felds_error_set(err, FELDS_ERR_INVALID, "the magnet's file names are too long");
-    return FELDS_OK;
-}
-
-/* Reads or makes the table of key into t. */
-static int make_table(const struct felds_config *cfg, const char *key, struct felds_force_table *t,
-                      struct felds_error *err)
-{
-    if (cfg->magnet.model == FELDS_MAGNET_TABLE)
-        return felds_force_table_read_csv(t, key + strlen("file "), err);
-    /* the FELDs grid of the thesis (10 cm by 10 cm from a 1 mm gap) at 2 mm, coarse mesh:
-     * within 0.05 % of the fine one (docs/fem.md) */
-    struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
-    double r = cfg->probe.radius;
-    return felds_fem_force_table(cfg, 2e-3, -0.05, 0.05, 51, r + 0.001, r + 0.101, 51, 0, t, axis,
-                                 err);
-}
-
-/* The table for cfg from ctx when ctx has it or has none yet (then it is made there, under
- * the lock); NULL with *st FELDS_OK when ctx holds another one. */
+/* The table of key from ctx when ctx has it or has none yet (then the magnet's type makes or
+ * reads it there, under the lock); NULL with *st FELDS_OK when ctx holds another one. */
 static const struct felds_force_table *table_in(struct felds_flight_shared *ctx,
+                                                const struct felds_magnet_type *type,
                                                 const struct felds_config *cfg, const char *key,
                                                 int *st, struct felds_error *err)
 {
     const struct felds_force_table *t = NULL;
     *st = FELDS_OK;
     mtx_lock(&ctx->lock);
-    if (!ctx->has_table) {
-        *st = make_table(cfg, key, &ctx->table.table, err);
-        if (*st == FELDS_OK) {
-            snprintf(ctx->table.key, KEY_MAX, "%s", key);
-            ctx->has_table = 1;
-        }
+    if (!ctx->has_table && (*st = type->flight_table(cfg, &ctx->table.table, err)) == FELDS_OK) {
+        snprintf(ctx->table.key, KEY_MAX, "%s", key);
+        ctx->has_table = 1;
     }
     if (*st == FELDS_OK && strcmp(ctx->table.key, key) == 0)
         t = &ctx->table.table;
@@ -178,39 +133,36 @@ static const struct felds_force_table *table_in(struct felds_flight_shared *ctx,
     return t;
 }
 
-/* The magnet's forces: a table (read from its file, or made by the FEM for a pot core), or
- * the coil as a source. */
+/* The magnet's forces: the table its type gives a flight (shared when shared has the same),
+ * or the coil as a source. */
 static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shared *shared,
                         struct felds_flight *f, struct felds_error *err)
 {
-    const enum felds_magnet_model model = cfg->magnet.model;
-    double current;
+    const struct felds_magnet_type *type = felds_magnet_type_of(cfg);
+    if (!type)
+        return felds_error_set(err, FELDS_ERR_MISSING, "magnet.model: required");
     int st;
-    if (model == FELDS_MAGNET_COIL) {
+    if (!type->flight_table) {
+        double current;
         if ((st = felds_source_from_config(cfg, &f->magnet, &current, err)) != FELDS_OK)
             return st;
         f->has_magnet = current != 0.0;
         return FELDS_OK;
     }
-    if (model == FELDS_MAGNET_POT_CORE) {
-        if ((st = felds_magnet_current(cfg, &current, err)) != FELDS_OK)
-            return st;
-        if (current == 0)
-            return FELDS_OK; /* no field, no table */
-    }
     char key[KEY_MAX];
-    if ((st = table_key(cfg, key, err)) != FELDS_OK)
+    size_t used = (size_t)snprintf(key, sizeof key, "%s ", type->name);
+    if ((st = type->table_key(cfg, key + used, sizeof key - used, err)) != FELDS_OK)
         return st;
-    if (shared)
-        f->table = table_in(shared, cfg, key, &st, err);
-    if (st == FELDS_OK && !f->table) {
+    const struct felds_force_table *t = shared ? table_in(shared, type, cfg, key, &st, err) : NULL;
+    if (st == FELDS_OK && !t) {
         struct felds_flight_shared *own = own_context(f, err);
-        f->table = own ? table_in(own, cfg, key, &st, err) : NULL;
         if (!own)
-            st = FELDS_ERR_NOMEM;
+            return FELDS_ERR_NOMEM;
+        t = table_in(own, type, cfg, key, &st, err);
     }
+    f->table = t && t->nx > 0 ? t : NULL; /* an empty table: no field */
     f->has_magnet = f->table != NULL;
-    f->table_scale = model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
+    f->table_scale = cfg->magnet.model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
     return st;
 }
 

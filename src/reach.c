@@ -57,9 +57,9 @@ static int force_magnitudes(const struct felds_source *src, int n,
 {
     if (!probe->dipole) {
         struct felds_force_table t;
-        int st = felds_force_table_make(&t, src, n, &probe->sphere, probe->model, 1e-8, 0,
-                                        (nr - 1) * step, nr, z0, z0 + (nz - 1) * step, nz, 0, NULL,
-                                        NULL, err);
+        const struct felds_grid g = {0, (nr - 1) * step, nr, z0, z0 + (nz - 1) * step, nz};
+        const struct felds_table_options o = {probe->model, 1e-8, 0, NULL, NULL};
+        int st = felds_force_table_make(&t, src, n, &probe->sphere, &g, &o, err);
         if (st != FELDS_OK)
             return st;
         for (size_t k = 0; k < (size_t)nr * nz; k++)

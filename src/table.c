@@ -48,12 +48,27 @@ static double grid(double a, double b, int n, int i)
 
 /* ---- making --------------------------------------------------------------------------------- */
 
-int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
-                           const struct felds_sphere *s, enum felds_force_model model, double tol,
-                           double x0, double x1, int nx, double z0, double z1, int nz, int threads,
-                           felds_progress_fn progress, void *user, struct felds_error *err)
+struct felds_grid felds_grid_step(double x0, double x1, double z0, double z1, double step)
 {
-    if (!(x1 > x0) || !(z1 > z0))
+    int nx = (int)floor((x1 - x0) / step + 1e-9) + 1, nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
+    return (struct felds_grid){x0, x0 + (nx - 1) * step, nx, z0, z0 + (nz - 1) * step, nz};
+}
+
+struct felds_grid felds_grid_default(double r, double step)
+{
+    return felds_grid_step(-0.05, 0.05, r + 0.001, r + 0.101, step);
+}
+
+int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
+                           const struct felds_sphere *s, const struct felds_grid *g,
+                           const struct felds_table_options *o, struct felds_error *err)
+{
+    const double x0 = g->x0, x1 = g->x1, z0 = g->z0, z1 = g->z1, tol = o->tolerance;
+    const int nx = g->nx, nz = g->nz, threads = o->threads;
+    const enum felds_force_model model = o->model;
+    const felds_progress_fn progress = o->progress;
+    void *const user = o->user;
+    if (!(x1 > x0) || !(z1 > z0) || nx < 2 || nz < 2)
         return felds_error_set(err, FELDS_ERR_INVALID, "the table's ranges must be increasing");
     int st = felds_force_table_alloc(t, nx, nz, err);
     if (st != FELDS_OK)

@@ -38,8 +38,9 @@ static void make(struct felds_force_table *t, double x0, double x1, int nx, doub
 {
     struct felds_error err;
     felds_error_clear(&err);
-    int st = felds_force_table_make(t, &coil, 1, &sphere, FELDS_FORCE_MULTIPOLE, 1e-12, x0, x1, nx,
-                                    z0, z1, nz, threads, NULL, NULL, &err);
+    const struct felds_grid g = {x0, x1, nx, z0, z1, nz};
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-12, threads, NULL, NULL};
+    int st = felds_force_table_make(t, &coil, 1, &sphere, &g, &o, &err);
     if (st != FELDS_OK)
         fail_msg("make: %s (%s)", err.message, err.key);
 }
@@ -229,8 +230,9 @@ static void test_bad_inputs(void **state)
     assert_int_equal(felds_force_table_read_csv(&t, path, &err), FELDS_ERR_SYNTAX);
     assert_int_equal(felds_force_table_read_csv(&t, "/nonexistent.csv", &err), FELDS_ERR_NOFILE);
     /* a grid where the sphere would reach the winding names the point */
-    int st = felds_force_table_make(&t, &coil, 1, &sphere, FELDS_FORCE_MULTIPOLE, 0, 0.0, 0.03, 4,
-                                    0.01, 0.05, 5, 1, NULL, NULL, &err);
+    const struct felds_grid g = {0.0, 0.03, 4, 0.01, 0.05, 5};
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 0, 1, NULL, NULL};
+    int st = felds_force_table_make(&t, &coil, 1, &sphere, &g, &o, &err);
     assert_int_equal(st, FELDS_ERR_RANGE);
     assert_non_null(strstr(err.key, "point x="));
 }

@@ -156,17 +156,16 @@ struct felds_fem_axis_check {
     double gap, fem, combined; /* m, N, N */
 };
 
-/* The force table of the experiment's pot-core magnet on its probe over the grid x0..x1 (nx)
- * by z0..z1 (nz) (as felds_force_table_make): everywhere the magnet's FEM field (solved once,
+/* The force table of the experiment's pot-core magnet on its probe over grid g (as
+ * felds_force_table_make): everywhere the magnet's FEM field (solved once,
  * elements of element_size) acting on the sphere's exact multipole response, each row
  * multiplied by the ratio of the two forces on the axis at its gap. That ratio comes from
  * FELDS_FEM_AXIS_CHECKS FEM solves with the probe in place at gaps spread geometrically over
  * the table's, interpolated in log(gap); they are returned in `axis`. It carries what the
  * free-space response leaves out: the core's own answer to the magnetised probe. t is the
  * caller's to free. */
-int felds_fem_force_table(const struct felds_config *cfg, double element_size, double x0,
-                          double x1, int nx, double z0, double z1, int nz, int threads,
-                          struct felds_force_table *t,
+int felds_fem_force_table(const struct felds_config *cfg, double element_size,
+                          const struct felds_grid *g, int threads, struct felds_force_table *t,
                           struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
                           struct felds_error *err);
 

@@ -11,7 +11,9 @@
 #include "felds/export.h"
 
 #include "felds/config.h"
+#include "felds/fem.h"
 #include "felds/field.h"
+#include "felds/table.h"
 
 FELDS_BEGIN_DECLS
 
@@ -24,6 +26,30 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
  * comes from the FEM; table magnets are force tables). */
 int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out, double *current,
                         struct felds_error *err);
+
+/* What differs between magnet models (magnet.model), one entry per model in the manner of
+ * GSL's types: adding a model is one entry in magnet.c. Static storage. */
+struct felds_magnet_type {
+    const char *name; /* as in files: "coil", "pot-core", "table" */
+    /* A flight's table for a finished experiment: what it depends on as text (at most n
+     * bytes, for flights to share it), and the table itself: made on felds_grid_default or
+     * read, left empty (nx 0) when there is no field. NULL when the flight takes the force
+     * from the source (felds_source_from_config) instead. */
+    int (*table_key)(const struct felds_config *cfg, char *key, size_t n, struct felds_error *err);
+    int (*flight_table)(const struct felds_config *cfg, struct felds_force_table *t,
+                        struct felds_error *err);
+    /* The force table of the experiment's probe on grid g (felds table make); the FEM's
+     * elements are of element_size and its axis checks go to axis (may be NULL). NULL for a
+     * model whose table is imported, not made. */
+    int (*make_table)(const struct felds_config *cfg, const struct felds_grid *g,
+                      const struct felds_table_options *o, double element_size,
+                      struct felds_force_table *t,
+                      struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS],
+                      struct felds_error *err);
+};
+
+/* The type of cfg's magnet.model; NULL when unset. */
+const struct felds_magnet_type *felds_magnet_type_of(const struct felds_config *cfg);
 
 FELDS_END_DECLS
 

@@ -34,15 +34,40 @@ void felds_force_table_free(struct felds_force_table *t);
 /* Progress callback for long work: fraction done in [0, 1]. */
 typedef void (*felds_progress_fn)(double fraction, void *user);
 
-/* Samples the force of sphere s in the field of the sources on the grid x0..x1 (nx points)
- * × z0..z1 (nz points) in the plane y = 0, with `threads` OpenMP threads (0: all). For
- * coaxial sources along z the table is axisymmetric and x < 0 is mirrored from x > 0.
- * The result does not depend on the thread count. FELDS_ERR_RANGE, naming the point, if
- * the sphere reaches a winding anywhere on the grid. progress may be NULL. */
+/* A regular grid of probe centres in the plane y = 0: x0..x1 (nx points) across the axis,
+ * z0..z1 (nz points) above the face. */
+struct felds_grid {
+    double x0, x1;
+    int nx;
+    double z0, z1;
+    int nz;
+};
+
+/* The grid x0..x1 by z0..z1 at spacing step (nx, nz from it; x1, z1 moved down onto the last
+ * whole step). */
+struct felds_grid felds_grid_step(double x0, double x1, double z0, double z1, double step);
+
+/* The flight's default grid (the thesis's: 10 cm across and from a 1 mm gap to 10 cm above
+ * it, for a probe of radius r) at spacing step. */
+struct felds_grid felds_grid_default(double r, double step);
+
+/* How a table is sampled: the force model, the multipole series' relative tolerance, OpenMP
+ * threads (0: all) and a progress callback (may be NULL). */
+struct felds_table_options {
+    enum felds_force_model model;
+    double tolerance;
+    int threads;
+    felds_progress_fn progress;
+    void *user;
+};
+
+/* Samples the force of sphere s in the field of the sources on grid g. For coaxial sources
+ * along z the table is axisymmetric and x < 0 is mirrored from x > 0. The result does not
+ * depend on the thread count. FELDS_ERR_RANGE, naming the point, if the sphere reaches a
+ * winding anywhere on the grid. t is the caller's to free. */
 int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
-                           const struct felds_sphere *s, enum felds_force_model model, double tol,
-                           double x0, double x1, int nx, double z0, double z1, int nz, int threads,
-                           felds_progress_fn progress, void *user, struct felds_error *err);
+                           const struct felds_sphere *s, const struct felds_grid *g,
+                           const struct felds_table_options *o, struct felds_error *err);
 
 /* The interpolated force at p (scaled; 0 outside the table). */
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
