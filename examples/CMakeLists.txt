@@ -20,7 +20,9 @@ add_test(NAME example_force_table COMMAND example_force_table)
 set_tests_properties(example_force_table PROPERTIES
   PASS_REGULAR_EXPRESSION "table 51 x 51.*through the table: docked" TIMEOUT 120)
 
-add_executable(example_fem_force_curve fem_force_curve.c)
-target_link_libraries(example_fem_force_curve PRIVATE libfelds)
-add_test(NAME example_fem_force_curve COMMAND example_fem_force_curve)
-set_tests_properties(example_fem_force_curve PROPERTIES PASS_REGULAR_EXPRESSION "20.0 " TIMEOUT 300)
+if(FELDS_FEM)
+  add_executable(example_fem_force_curve fem_force_curve.c)
+  target_link_libraries(example_fem_force_curve PRIVATE libfelds)
+  add_test(NAME example_fem_force_curve COMMAND example_fem_force_curve)
+  set_tests_properties(example_fem_force_curve PROPERTIES PASS_REGULAR_EXPRESSION "20.0 " TIMEOUT 300)
+endif()

@@ -9,8 +9,10 @@
 
 #include "internal.h"
 
+#ifdef FELDS_HAVE_FEM
 #include <cholmod.h>
 #include <gmshc.h>
+#endif
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -225,6 +227,8 @@ void felds_bh_free(struct felds_bh *m)
     free(m->b);
     memset(m, 0, sizeof *m);
 }
+
+#ifdef FELDS_HAVE_FEM /* the mesher, and what only meshing and solving need */
 
 /* ---- geometry and mesh ---------------------------------------------------------------------- */
 
@@ -503,6 +507,8 @@ static int mesh_alone(struct felds_fem_solution *s, struct felds_error *err)
     return st;
 }
 
+#endif
+
 /* ---- point location ------------------------------------------------------------------------- */
 
 static void barycentric(const struct felds_fem_solution *s, const int *el, double r, double z,
@@ -522,6 +528,7 @@ static int cell_of(const struct felds_fem_solution *s, double v, double lo, doub
     return c < 0 ? 0 : c >= s->grid_n ? s->grid_n - 1 : c;
 }
 
+#ifdef FELDS_HAVE_FEM
 static int build_grid(struct felds_fem_solution *s)
 {
     const int g = s->grid_n = (int)fmax(8, 2 * sqrt((double)s->n_elements));
@@ -563,6 +570,7 @@ static int build_grid(struct felds_fem_solution *s)
     }
     return FELDS_OK;
 }
+#endif
 
 /* The element holding (r, z) and its barycentric coordinates, or -1. */
 static int locate(const struct felds_fem_solution *s, double r, double z, double L[3])
@@ -691,6 +699,7 @@ static const double quad_L[6][3] = {
 static const double quad_w[6] = {0.223381589678011, 0.223381589678011, 0.223381589678011,
                                  0.109951743655322, 0.109951743655322, 0.109951743655322};
 
+#ifdef FELDS_HAVE_FEM
 
 /* Element e's tangent matrix K (6 x 6) and residual R: the weak form
  * sum_q w r [nu c_i.c_j + 2 nu' (B.c_i)(B.c_j)] - J N_i r, with c_i = curl(N_i phi^). */
@@ -1060,6 +1069,16 @@ int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution
         felds_fem_free(s);
     return st;
 }
+#else
+int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution *s,
+                    struct felds_error *err)
+{
+    (void)p;
+    memset(s, 0, sizeof *s);
+    return felds_error_set(err, FELDS_ERR_UNSUPPORTED,
+                           "felds was built without the FEM (Gmsh and CHOLMOD: -DFELDS_FEM=ON)");
+}
+#endif
 
 /* ---- force ---------------------------------------------------------------------------------- */
 

@@ -4,11 +4,14 @@
 #include "felds/output.h"
 
 #include <math.h>
+#ifdef FELDS_HAVE_PLOT
 #include <plplot.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
+#ifdef FELDS_HAVE_PLOT
 static const char *device_for(const char *path)
 {
     const char *dot = strrchr(path, '.');
@@ -345,3 +348,23 @@ int felds_plot_write(const struct felds_plot *plot, const char *path, struct fel
     draw(plot);
     return finish(path, &of, err);
 }
+#else
+static int unsupported(struct felds_error *err)
+{
+    return felds_error_set(err, FELDS_ERR_UNSUPPORTED,
+                           "felds was built without figures (PLplot: -DFELDS_PLOT=ON)");
+}
+
+int felds_plot_write(const struct felds_plot *plot, const char *path, struct felds_error *err)
+{
+    (void)plot, (void)path;
+    return unsupported(err);
+}
+
+int felds_plot_map_write(const struct felds_plot_map *map, const char *path,
+                         struct felds_error *err)
+{
+    (void)map, (void)path;
+    return unsupported(err);
+}
+#endif

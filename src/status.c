@@ -85,3 +85,25 @@ const char *felds_version(void)
 {
     return FELDS_VERSION;
 }
+
+int felds_built_with(const char *part)
+{
+    static const struct {
+        const char *name;
+        int on;
+    } parts[] = {
+#ifdef FELDS_HAVE_FEM
+        {"fem", 1},
+#endif
+#ifdef FELDS_HAVE_PLOT
+        {"plot", 1},
+#endif
+#ifdef _OPENMP
+        {"openmp", 1},
+#endif
+        {"", 0}};
+    for (size_t i = 0; i < sizeof parts / sizeof parts[0]; i++)
+        if (parts[i].on && strcmp(parts[i].name, part) == 0)
+            return 1;
+    return 0;
+}

@@ -3,29 +3,44 @@ if(NOT CMOCKA_FOUND)
   return()
 endif()
 
-foreach(name units config coil field output magnetics probe table launcher sec ode flight fem study)
+set(unit_tests units config coil field magnetics probe table launcher sec ode flight study)
+if(FELDS_PLOT)
+  list(APPEND unit_tests output) # its figures
+endif()
+if(FELDS_FEM)
+  list(APPEND unit_tests fem)
+endif()
+foreach(name ${unit_tests})
   add_executable(test_${name} test_${name}.c)
   target_link_libraries(test_${name} PRIVATE libfelds PkgConfig::CMOCKA PkgConfig::GSL m)
   target_compile_definitions(test_${name} PRIVATE FELDS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_test(NAME ${name} COMMAND test_${name})
 endforeach()
 
-# The CLI tests, one ctest entry per part (label cli), each bounded in time.
-foreach(part basics magnetics launcher_sec flight studies fem demo)
-  add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
-           $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600)
-endforeach()
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
          $<TARGET_FILE:libfelds> ${CMAKE_SOURCE_DIR})
 if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
   add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
          ${CMAKE_SOURCE_DIR})
 endif()
-# The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
-# them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
-if(NOT FELDS_SANITIZE)
-  add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
-           ${CMAKE_SOURCE_DIR})
-  set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
+# The CLI tests and the answer files are of the whole felds, with figures and the FEM.
+if(FELDS_PLOT AND FELDS_FEM)
+  # The CLI tests, one ctest entry per part (label cli), each bounded in time.
+  foreach(part basics magnetics launcher_sec flight studies fem demo)
+    add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
+             $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
+    set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600)
+  endforeach()
+  # The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
+  # them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
+  if(NOT FELDS_SANITIZE)
+    add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
+             ${CMAKE_SOURCE_DIR})
+    set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
+  endif()
+endif()
+if(NOT FELDS_PLOT AND NOT FELDS_FEM)
+  add_test(NAME cli_minimal COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/minimal.sh
+           $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli_minimal PROPERTIES LABELS cli TIMEOUT 300)
 endif()

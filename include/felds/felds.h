@@ -40,6 +40,10 @@ FELDS_BEGIN_DECLS
 /* The library's version, "MAJOR.MINOR.PATCH" (static storage). */
 const char *felds_version(void);
 
+/* 1 when this libfelds was built with the optional part named ("fem": Gmsh and CHOLMOD;
+ * "plot": PLplot; "openmp"), else 0. */
+int felds_built_with(const char *part);
+
 FELDS_END_DECLS
 
 #endif

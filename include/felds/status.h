@@ -29,7 +29,8 @@ FELDS_BEGIN_DECLS
     X(FELDS_ERR_INVALID, -10, 1, "invalid argument")                                               \
     X(FELDS_ERR_NUMERIC, -11, 0, "numerical failure")                                              \
     X(FELDS_ERR_PLOT, -12, 0, "plotting failed")                                                 \
-    X(FELDS_ERR_INTERRUPTED, -13, 0, "interrupted")
+    X(FELDS_ERR_INTERRUPTED, -13, 0, "interrupted")                                              \
+    X(FELDS_ERR_UNSUPPORTED, -14, 0, "not built into this felds")
 
 enum felds_status {
 #define FELDS_STATUS_ENUM(name, value, input, text) name = value,

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# CLI tests of a felds built without its optional parts (-DFELDS_FEM=OFF -DFELDS_PLOT=OFF):
+# what needs them fails with a clear message and exit 1, everything else works.
+. "$(dirname "$0")/common.sh"
+
+expect 0 '^parts: FEM no, figures no$' -- "$felds" --version
+expect 0 '' -- "$felds" fly --json
+json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 1e-3'
+expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
+json_true '.runs == 20 and .p_docked == 1'
+expect 1 'built without the FEM' -- "$felds" fly --set magnet.model=pot-core
+expect 1 'built without the FEM' -- "$felds" fem force --gap 1mm
+expect 1 'built without figures' -- "$felds" fly --out "$tmp/fly"
+cli_summary
