@@ -56,7 +56,7 @@ static int show(int argc, char **argv)
     if (felds_config_to_yaml(&cfg, &yaml, &err) != FELDS_OK)
         return cli_report(&err);
     fputs(yaml, stdout);
-    free(yaml);
+    felds_config_yaml_free(yaml);
     return 0;
 }
 

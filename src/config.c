@@ -1069,6 +1069,11 @@ int felds_config_to_yaml(const struct felds_config *cfg, char **out_text, struct
     return FELDS_OK;
 }
 
+void felds_config_yaml_free(char *yaml)
+{
+    free(yaml);
+}
+
 int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n)
 {
     const char *slash = strrchr(cfg->source, '/');

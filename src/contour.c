@@ -63,3 +63,8 @@ int felds_contour(const double *v, int nx, int nz, double x0, double x1, double 
         }
     return FELDS_OK;
 }
+
+void felds_contour_free(struct felds_segment *segments)
+{
+    free(segments);
+}

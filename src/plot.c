@@ -297,7 +297,7 @@ int felds_plot_map_write(const struct felds_plot_map *m, const char *path, struc
                 PLFLT sx[2] = {seg[i].x[0], seg[i].x[1]}, sz[2] = {seg[i].z[0], seg[i].z[1]};
                 plline(2, sx, sz);
             }
-            free(seg);
+            felds_contour_free(seg);
         }
     }
     if (m->ux && m->uz) {

@@ -130,6 +130,6 @@ int felds_reach_compute(const struct felds_source *src, int n, const struct feld
 void felds_reach_free(struct felds_reach *r)
 {
     free(r->axis);
-    free(r->segments);
+    felds_contour_free(r->segments);
     r->axis = NULL, r->segments = NULL, r->nsegments = 0;
 }

@@ -199,7 +199,7 @@ static int run_signature(const struct study *st, unsigned long long *sig, struct
         h = felds_fnv1a(h, buf, strlen(buf));
     }
     *sig = felds_fnv1a(h, yaml, strlen(yaml));
-    free(yaml);
+    felds_config_yaml_free(yaml);
     return FELDS_OK;
 }
 

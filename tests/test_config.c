@@ -146,7 +146,7 @@ static void test_yaml_round_trip(void **state)
     int st = load(yaml, &b, &err);
     if (st != FELDS_OK)
         fail_msg("reloading: %s\n%s", err.message, yaml);
-    free(yaml);
+    felds_config_yaml_free(yaml);
     const double *pa = (const double *)&a.environment, *pb = (const double *)&b.environment;
     for (size_t i = 0; i < sizeof a.environment / sizeof(double); i++)
         assert_rel(pb[i], pa[i], 1e-14);

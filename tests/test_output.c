@@ -177,7 +177,7 @@ static void test_contour_circle(void **state)
         length += hypot(seg[i].x[1] - seg[i].x[0], seg[i].z[1] - seg[i].z[0]);
     }
     assert_abs(length, 3.14159265358979, 5e-3); /* the circumference, pi */
-    free(seg);
+    felds_contour_free(seg);
     assert_int_equal(felds_contour(v, N, N, -1, 1, -1, 1, 5.0, &seg, &count, NULL), FELDS_OK);
     assert_int_equal(count, 0);
 }

@@ -232,8 +232,9 @@ int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct f
 int felds_config_finish(struct felds_config *cfg, struct felds_error *err);
 
 /* Writes cfg as YAML that felds_config_load_string reads back to the same values.
- * *out is allocated with malloc and owned by the caller. */
+ * *out is allocated and owned by the caller, who releases it with felds_config_yaml_free. */
 int felds_config_to_yaml(const struct felds_config *cfg, char **out, struct felds_error *err);
+void felds_config_yaml_free(char *yaml);
 
 /* A path from the experiment (magnet.table.file) resolved against the experiment file's
  * directory, into out of size n. FELDS_ERR_INVALID if it does not fit. */

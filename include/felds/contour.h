@@ -15,10 +15,11 @@ struct felds_segment {
 
 /* The segments of v = level for v sampled row-major (v[iz * nx + ix]) on x0..x1 (nx points)
  * × z0..z1 (nz points), linearly interpolated along cell edges; saddle cells are split by
- * the cell's mean. *out is allocated with malloc and owned by the caller (NULL when *count
- * is 0). */
+ * the cell's mean. *out is allocated and owned by the caller, who releases it with
+ * felds_contour_free (NULL when *count is 0). */
 int felds_contour(const double *v, int nx, int nz, double x0, double x1, double z0, double z1,
                   double level, struct felds_segment **out, int *count, struct felds_error *err);
+void felds_contour_free(struct felds_segment *segments);
 
 FELDS_END_DECLS
 
