@@ -280,15 +280,13 @@ static int compare_curves(struct compared *c, const struct felds_sphere *sphere,
     const double centre[3] = {0, 0, -0.5 * c->d.length}, axis[3] = {0, 0, 1};
     felds_source_place(&c->src, centre, axis);
     struct felds_probe_spec probe = {.sphere = *sphere, .model = FELDS_FORCE_MULTIPOLE};
-    for (int i = 0; i < CURVE_POINTS; i++) {
-        double gap = 1e-3 * (i + 1), at[3] = {0, 0, gap + sphere->radius}, b[3], f[3];
-        double face[3] = {0, 0, gap};
-        felds_field(&c->src, 1, face, b);
-        int st = felds_probe_force(&c->src, 1, &probe, at, f, err);
-        if (st != FELDS_OK)
-            return st;
-        c->gap_mm[i] = 1e3 * gap, c->bz_mt[i] = 1e3 * b[2], c->f_mn[i] = -1e3 * f[2];
-    }
+    double p[CURVE_POINTS][FELDS_PROFILE_COLUMNS];
+    int st = felds_axial_profile(&c->src, 1, &probe, sphere->radius, 1e-3, 1e-3 * CURVE_POINTS,
+                                 CURVE_POINTS, 0, p, err);
+    if (st != FELDS_OK)
+        return st;
+    for (int i = 0; i < CURVE_POINTS; i++) /* the figures in mm, mT and mN */
+        c->gap_mm[i] = 1e3 * p[i][0], c->bz_mt[i] = 1e3 * p[i][2], c->f_mn[i] = 1e3 * p[i][3];
     return felds_reach_gap(&c->src, 1, &probe, FELDS_PERTURBATION_FORCE, sphere->radius,
                            &c->reach, err);
 }

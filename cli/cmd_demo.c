@@ -180,26 +180,21 @@ enum { FORCE_POINTS = 150 };
 static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_error *err)
 {
     struct felds_source src;
-    struct felds_probe_spec exact = {.model = FELDS_FORCE_MULTIPOLE}, dipole;
+    struct felds_probe_spec exact = {.model = FELDS_FORCE_MULTIPOLE};
     double current;
     int st = felds_source_from_config(&d->cfg, &src, &current, err);
     if (st == FELDS_OK)
         st = felds_sphere_from_config(&d->cfg, &exact.sphere, err);
     if (st != FELDS_OK)
         return st;
-    dipole = exact;
-    dipole.model = FELDS_FORCE_DIPOLE;
-    double r = exact.sphere.radius, rows[FORCE_POINTS][3];
+    double r = exact.sphere.radius, p[FORCE_POINTS][FELDS_PROFILE_COLUMNS], rows[FORCE_POINTS][3];
     double gap_mm[FORCE_POINTS], fm[FORCE_POINTS], fd[FORCE_POINTS];
-    for (int i = 0; i < FORCE_POINTS && st == FELDS_OK; i++) {
-        double gap = 1e-3 * (i + 1), at[3] = {0, 0, r + gap}, f[3], g[3];
-        st = felds_probe_force(&src, 1, &exact, at, f, err);
-        if (st == FELDS_OK)
-            st = felds_probe_force(&src, 1, &dipole, at, g, err);
-        rows[i][0] = gap, rows[i][1] = f[2], rows[i][2] = g[2];
-        gap_mm[i] = 1e3 * gap, fm[i] = -1e3 * f[2], fd[i] = -1e3 * g[2];
-        progress_update(pg, 0.5 + 0.4 * (i + 1) / FORCE_POINTS);
+    st = felds_axial_profile(&src, 1, &exact, r, 1e-3, 1e-3 * FORCE_POINTS, FORCE_POINTS, 0, p, err);
+    for (int i = 0; st == FELDS_OK && i < FORCE_POINTS; i++) { /* the CSV has F_z, signed */
+        rows[i][0] = p[i][0], rows[i][1] = -p[i][3], rows[i][2] = -p[i][4];
+        gap_mm[i] = 1e3 * p[i][0], fm[i] = 1e3 * p[i][3], fd[i] = 1e3 * p[i][4];
     }
+    progress_update(pg, 0.9);
     if (st == FELDS_OK)
         st = felds_reach_gap(&src, 1, &exact, FELDS_PERTURBATION_FORCE, r, &d->reach, err);
     if (st != FELDS_OK)

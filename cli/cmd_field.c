@@ -58,8 +58,8 @@ static const char reach_help[] =
     "Where the magnetic force on the probe exceeds a threshold (default 15 mN, the launcher's\n"
     "perturbation of thesis §6.1.2): the reach along the axis (the gap from the pole face,\n"
     "found by bisection to 1 nm), and the contour |F| = threshold in the r-z plane (like\n"
-    "Fig. 6.6). Writes to DIR (default felds-out): reach_axis.csv (gap_m, z_m, f_N and, for a\n"
-    "sphere, f_dipole_model_N), reach_axis.png, reach_contour.csv (r0_m, z0_m, r1_m, z1_m\n"
+    "Fig. 6.6). Writes to DIR (default felds-out): reach_axis.csv (gap_m, z_m, bz_T, f_N and,\n"
+    "for a sphere, f_dipole_model_N), reach_axis.png, reach_contour.csv (r0_m, z0_m, r1_m, z1_m\n"
     "segments) and reach_contour.png.\n\n" SOURCE_HELP
     "\nprobe and model: as for felds force (--sphere, --shell, --mu-r, --dipole M, --model)\n"
     "  --threshold F            force threshold (default 15 mN)\n"
@@ -500,11 +500,12 @@ static int reach_axis_files(const struct felds_reach *r, const struct felds_reac
     static double gap_mm[FELDS_REACH_AXIS_POINTS], fm[FELDS_REACH_AXIS_POINTS],
         fd[FELDS_REACH_AXIS_POINTS];
     for (int i = 0; i < FELDS_REACH_AXIS_POINTS; i++)
-        gap_mm[i] = 1e3 * r->axis[i][0], fm[i] = 1e3 * r->axis[i][2], fd[i] = 1e3 * r->axis[i][3];
-    static const char *const cols[] = {"gap_m", "z_m", "f_N", "f_dipole_model_N"};
+        gap_mm[i] = 1e3 * r->axis[i][0], fm[i] = 1e3 * r->axis[i][3], fd[i] = 1e3 * r->axis[i][4];
+    static const char *const cols[] = {"gap_m", "z_m", "bz_T", "f_N", "f_dipole_model_N"};
     const char *csv = reach_path(files, dir, "reach_axis.csv", err);
     /* a dipole probe has no dipole model: that column stays empty (NaN) */
-    int st = csv ? felds_csv_write(csv, cols, 4, FELDS_REACH_AXIS_POINTS, &r->axis[0][0], err)
+    int st = csv ? felds_csv_write(csv, cols, FELDS_PROFILE_COLUMNS, FELDS_REACH_AXIS_POINTS,
+                                   &r->axis[0][0], err)
                  : FELDS_ERR_INVALID;
     if (st != FELDS_OK)
         return st;

@@ -28,23 +28,25 @@ void felds_reach_spec_default(struct felds_reach_spec *spec)
     spec->extent_r = 0.08, spec->extent_z = 0.15, spec->step = 0.002;
 }
 
-/* The attraction on the axis from a 1 mm gap to extent_z, log-spaced, by the probe's model
- * and (for a sphere) by the point-dipole model. */
-static int axis_curve(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
-                      double extent_z, struct felds_reach *r, struct felds_error *err)
+int felds_axial_profile(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                        double offset, double g0, double g1, int count, int log_spacing,
+                        double (*rows)[FELDS_PROFILE_COLUMNS], struct felds_error *err)
 {
     struct felds_probe_spec dipole_model = *probe;
     dipole_model.model = FELDS_FORCE_DIPOLE;
-    double g0 = 1e-3, g1 = extent_z;
-    for (int i = 0; i < FELDS_REACH_AXIS_POINTS; i++) {
-        double g = g0 * pow(g1 / g0, (double)i / (FELDS_REACH_AXIS_POINTS - 1));
-        double at[3] = {0, 0, g + r->offset}, f[3], f2[3] = {NAN, NAN, NAN};
+    for (int i = 0; i < count; i++) {
+        double u = count > 1 ? (double)i / (count - 1) : 0;
+        double g = log_spacing ? g0 * pow(g1 / g0, u) : g0 + (g1 - g0) * u;
+        double at[3] = {0, 0, g + offset}, face[3] = {0, 0, g}, b[3], f[3],
+               f2[3] = {NAN, NAN, NAN};
+        felds_field(src, n, face, b);
         int st = felds_probe_force(src, n, probe, at, f, err);
         if (st == FELDS_OK && !probe->dipole)
             st = felds_probe_force(src, n, &dipole_model, at, f2, err);
         if (st != FELDS_OK)
             return st;
-        r->axis[i][0] = g, r->axis[i][1] = at[2], r->axis[i][2] = -f[2], r->axis[i][3] = -f2[2];
+        double *row = rows[i];
+        row[0] = g, row[1] = at[2], row[2] = b[2], row[3] = -f[2], row[4] = -f2[2];
     }
     return FELDS_OK;
 }
@@ -119,7 +121,8 @@ int felds_reach_compute(const struct felds_source *src, int n, const struct feld
     int st = reach_z(src, n, probe, spec->threshold, r->offset, &r->axial_z, err);
     r->axial_gap = r->axial_z - r->offset;
     if (st == FELDS_OK)
-        st = axis_curve(src, n, probe, spec->extent_z, r, err);
+        st = felds_axial_profile(src, n, probe, r->offset, 1e-3, spec->extent_z,
+                                 FELDS_REACH_AXIS_POINTS, 1, r->axis, err);
     if (st == FELDS_OK)
         st = contour(src, n, probe, spec, r, err);
     if (st != FELDS_OK)

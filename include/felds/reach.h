@@ -24,6 +24,17 @@ FELDS_BEGIN_DECLS
 int felds_reach_gap(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
                     double threshold, double offset, double *gap, struct felds_error *err);
 
+/* The attraction on a probe centred on the axis at count gaps from g0 to g1 (m, between the
+ * face and the probe's surface; log-spaced when log_spacing, else evenly), with offset the
+ * probe's surface below its centre. Each row of rows (count of them, the caller's) holds the
+ * FELDS_PROFILE_COLUMNS values gap_m, z_m (the centre), bz_T (the field on the axis at the gap
+ * above the face), f_N (the attraction, -F_z, by the probe's own model) and f_dipole_model_N
+ * (by the point-dipole model; NaN for a dipole probe). */
+enum { FELDS_PROFILE_COLUMNS = 5 };
+int felds_axial_profile(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
+                        double offset, double g0, double g1, int count, int log_spacing,
+                        double (*rows)[FELDS_PROFILE_COLUMNS], struct felds_error *err);
+
 struct felds_reach_spec {
     double threshold;          /* N */
     double extent_r, extent_z; /* m: the contour's grid, from the axis and above the face */
@@ -35,14 +46,13 @@ void felds_reach_spec_default(struct felds_reach_spec *spec);
 
 enum { FELDS_REACH_AXIS_POINTS = 200 };
 
-/* A reach. axis holds FELDS_REACH_AXIS_POINTS rows of gap_m, z_m, f_N and
- * f_dipole_model_N (the attraction on the axis from a 1 mm gap to extent_z, log-spaced; the
- * last column NaN for a dipole probe). segments (malloc'd, nsegments of them, in m) is the
+/* A reach. axis holds FELDS_REACH_AXIS_POINTS rows of felds_axial_profile from a 1 mm gap
+ * to extent_z, log-spaced. segments (malloc'd, nsegments of them, in m) is the
  * contour of the probe centres where |F| = threshold. Owned by the struct: felds_reach_free. */
 struct felds_reach {
     double offset;          /* m: the probe's surface below its centre */
     double axial_z, axial_gap;  /* m: the centre's height and the gap; NaN when none */
-    double (*axis)[4];
+    double (*axis)[FELDS_PROFILE_COLUMNS];
     struct felds_segment *segments;
     int nsegments;
     double lateral;         /* m: the contour's largest distance from the axis */
