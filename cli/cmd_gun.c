@@ -215,14 +215,10 @@ static int energy_diagram(const struct felds_launch *l, double v, double x, cons
 {
     enum { N = 200 };
     static double xs[N], spring[N], need[N], rows[N][3];
-    double m = l->ring_mass + l->probe_mass + l->spring_mass / 3.0;
-    double r = l->friction + (l->ring_mass + l->probe_mass + 0.5 * l->spring_mass) * l->gravity;
-    double kinetic = 0.5 * m * (v * v + 2.0 * l->gravity * l->height);
     for (int i = 0; i < N; i++) {
         double c = 2.0 * x * i / (N - 1);
-        xs[i] = 1e3 * c, spring[i] = 1e3 * 0.5 * l->stiffness * c * c;
-        need[i] = 1e3 * (kinetic + r * c);
-        rows[i][0] = c, rows[i][1] = 1e-3 * spring[i], rows[i][2] = 1e-3 * need[i];
+        felds_launch_energy(l, v, c, &rows[i][1], &rows[i][2]);
+        rows[i][0] = c, xs[i] = 1e3 * c, spring[i] = 1e3 * rows[i][1], need[i] = 1e3 * rows[i][2];
     }
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
     struct felds_error err;

@@ -41,6 +41,14 @@ static double resisting_force(const struct felds_launch *l)
     return l->friction + (l->ring_mass + l->probe_mass + 0.5 * l->spring_mass) * l->gravity;
 }
 
+void felds_launch_energy(const struct felds_launch *l, double speed, double compression,
+                         double *spring, double *needed)
+{
+    double kinetic = 0.5 * moving_mass(l) * (speed * speed + 2.0 * l->gravity * l->height);
+    *spring = 0.5 * l->stiffness * compression * compression;
+    *needed = kinetic + resisting_force(l) * compression;
+}
+
 int felds_launch_compression(const struct felds_launch *l, double speed, double *compression,
                              double *friction_loss, struct felds_error *err)
 {

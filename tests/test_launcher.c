@@ -46,6 +46,13 @@ static void test_energy_balance(void **state)
                0.5 * m * (0.233 * 0.233 + 2 * 9.81 * 0.3) + 0.1 * x + mg * 9.81 * x, 1e-13);
     assert_int_equal(felds_launch_speed(&l, x, &v, NULL), FELDS_OK);
     assert_rel(v, 0.233, 1e-12);
+    /* the energy diagram's curves cross at that compression, and not at half of it */
+    double spring, needed;
+    felds_launch_energy(&l, 0.233, x, &spring, &needed);
+    assert_rel(spring, needed, 1e-13);
+    assert_rel(needed, 0.5 * m * (0.233 * 0.233 + 2 * 9.81 * 0.3) + (0.1 + mg * 9.81) * x, 1e-14);
+    felds_launch_energy(&l, 0.233, 0.5 * x, &spring, &needed);
+    assert_true(spring < needed);
     /* a spring that cannot beat the friction launches nothing */
     assert_int_equal(felds_launch_speed(&l, 1e-3, &v, NULL), FELDS_OK);
     assert_abs(v, 0, 0);

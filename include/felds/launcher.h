@@ -54,6 +54,12 @@ int felds_launch_compression(const struct felds_launch *l, double speed, double 
 int felds_launch_speed(const struct felds_launch *l, double compression, double *speed,
                        struct felds_error *err);
 
+/* The energy balance of Fig. 3.10 at compression x for launch speed v: the spring's energy
+ * k x^2 / 2, and the energy the launch needs, M v_g^2 / 2 + (F + M_g g) x (as for
+ * felds_launch_compression); they are equal at the compression to use. J. */
+void felds_launch_energy(const struct felds_launch *l, double speed, double compression,
+                         double *spring, double *needed);
+
 /* Friction from bench tests: the incline angle at which the ring starts to slide,
  * mu = tan(theta) (eq. 3.25), and the guide friction mu k x sin(theta) of a spring pushing at
  * angle theta to the guides (eq. 3.24). */
