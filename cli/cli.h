@@ -94,11 +94,10 @@ int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *
                  int argc, char **argv);
 
 struct felds_fem_solution;
-struct felds_fem_problem;
 /* The FEM's figures of the magnet alone in dir: fem_map.FORMAT (|B| and flux lines) and
  * fem_axis.FORMAT (B and mu0 H along the axis), with fem_map.csv and fem_axis.csv. */
-int cli_fem_figures(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                    const char *dir, const char *format, struct felds_error *err);
+int cli_fem_figures(const struct felds_fem_solution *s, const char *dir, const char *format,
+                    struct felds_error *err);
 
 extern const struct cli_command cli_config_command, cli_coil_command, cli_demo_command,
     cli_field_command, cli_force_command, cli_table_command, cli_bench_command, cli_reach_command,

@@ -189,7 +189,8 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
         return st;
     double r = exact.sphere.radius, p[FORCE_POINTS][FELDS_PROFILE_COLUMNS], rows[FORCE_POINTS][3];
     double gap_mm[FORCE_POINTS], fm[FORCE_POINTS], fd[FORCE_POINTS];
-    st = felds_axial_profile(&src, 1, &exact, r, 1e-3, 1e-3 * FORCE_POINTS, FORCE_POINTS, 0, p, err);
+    st = felds_axial_profile(&src, 1, &exact, r, 1e-3, 1e-3 * FORCE_POINTS, FORCE_POINTS, 0, p,
+                             err);
     for (int i = 0; st == FELDS_OK && i < FORCE_POINTS; i++) { /* the CSV has F_z, signed */
         rows[i][0] = p[i][0], rows[i][1] = -p[i][3], rows[i][2] = -p[i][4];
         gap_mm[i] = 1e3 * p[i][0], fm[i] = 1e3 * p[i][3], fd[i] = 1e3 * p[i][4];
@@ -359,7 +360,7 @@ static int stage_pot_core(struct demo *d, struct progress *pg, struct felds_erro
             st = felds_fem_field(&s, 0, 0, B, NULL, NULL, err);
             d->pot.face_field = B[1];
             if (st == FELDS_OK)
-                st = cli_fem_figures(&s, &m.problem, d->co.out_dir, d->format, err);
+                st = cli_fem_figures(&s, d->co.out_dir, d->format, err);
             felds_fem_free(&s);
         }
         felds_fem_model_free(&m);

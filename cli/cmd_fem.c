@@ -116,24 +116,13 @@ static void masses_json(struct json *j, double iron, double copper)
 }
 
 /* The |B| map with flux lines over the magnet and the space in front of it (1 mm grid). */
-static int map_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                      const char *dir, const char *format, struct felds_error *err)
+static int map_figure(const struct felds_fem_solution *s, const char *dir,
+                      const char *format, struct felds_error *err)
 {
-    double reach = (p->has_core ? p->core_radius : p->coil_r_outer) + 0.04;
-    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.01, step = 1e-3;
-    int nx = 2 * (int)ceil(reach / step) + 1, nz = (int)ceil((depth + 0.08) / step) + 1;
-    size_t n = (size_t)nx * nz;
-    double *b = malloc(n * sizeof *b), *flux = malloc(n * sizeof *flux),
-           *rows = malloc(5 * n * sizeof *rows);
-    int st = b && flux && rows ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    double x0 = -(nx / 2) * step, z0 = -depth;
-    for (size_t k = 0; st == FELDS_OK && k < n; k++) {
-        double x = x0 + (double)(k % nx) * step, z = z0 + (double)(k / nx) * step, B[2];
-        st = felds_fem_field(s, x, z, B, NULL, &flux[k], err);
-        b[k] = hypot(B[0], B[1]);
-        double row[5] = {x, z, B[0], B[1], b[k]};
-        memcpy(rows + 5 * k, row, sizeof row);
-    }
+    struct felds_field_map m;
+    int st = felds_fem_field_map(s, &m, err);
+    if (st != FELDS_OK)
+        return st;
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX], name[32];
     snprintf(name, sizeof name, "fem_map.%s", format);
     if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_map.csv", err)) &&
@@ -143,37 +132,32 @@ static int map_figure(const struct felds_fem_solution *s, const struct felds_fem
                                      .xlabel = "x (mm)",
                                      .zlabel = "z (mm), pole face at 0",
                                      .colour_label = "|B| (T)",
-                                     .nx = nx,
-                                     .nz = nz,
-                                     .x0 = 1e3 * x0,
-                                     .x1 = 1e3 * (x0 + (nx - 1) * step),
-                                     .z0 = 1e3 * z0,
-                                     .z1 = 1e3 * (z0 + (nz - 1) * step),
-                                     .values = b,
+                                     .nx = m.nx,
+                                     .nz = m.nz,
+                                     .x0 = 1e3 * m.x0,
+                                     .x1 = 1e3 * (m.x0 + (m.nx - 1) * m.step),
+                                     .z0 = 1e3 * m.z0,
+                                     .z1 = 1e3 * (m.z0 + (m.nz - 1) * m.step),
+                                     .values = m.b,
                                      .log_colour = 1,
-                                     .lines = flux,
+                                     .lines = m.psi,
                                      .nlevels = 24};
-        if (!(st = felds_csv_write(csv, cols, 5, (int)n, rows, err)))
+        if (!(st = felds_csv_write(csv, cols, 5, m.nx * m.nz, m.table, err)))
             st = felds_plot_map_write(&map, png, err);
     }
-    free(b), free(flux), free(rows);
+    felds_field_map_free(&m);
     return st;
 }
 
 /* B_z and mu0 H_z along the axis, through the core and out to 10 cm. */
-static int axis_figure(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                       const char *dir, const char *format, struct felds_error *err)
+static int axis_figure(const struct felds_fem_solution *s, const char *dir,
+                      const char *format, struct felds_error *err)
 {
     enum { N = 1001 };
-    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.005;
-    static double z[N], bz[N], mh[N], rows[3 * N];
-    int st = FELDS_OK;
-    for (int k = 0; st == FELDS_OK && k < N; k++) {
-        double zz = -depth + (0.1 + depth) * k / (N - 1), B[2], H[2];
-        st = felds_fem_field(s, 0, zz, B, H, NULL, err);
-        z[k] = 1e3 * zz, bz[k] = 1e3 * B[1], mh[k] = 1e3 * FELDS_MU0 * H[1];
-        rows[3 * k] = zz, rows[3 * k + 1] = B[1], rows[3 * k + 2] = H[1];
-    }
+    static double z[N], bz[N], mh[N], rows[N][3];
+    int st = felds_fem_axis_profile(s, N, rows, err);
+    for (int k = 0; st == FELDS_OK && k < N; k++) /* the figure in mm and mT */
+        z[k] = 1e3 * rows[k][0], bz[k] = 1e3 * rows[k][1], mh[k] = 1e3 * FELDS_MU0 * rows[k][2];
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX], name[32];
     snprintf(name, sizeof name, "fem_axis.%s", format);
     if (st == FELDS_OK && !(st = felds_output_join(csv, sizeof csv, dir, "fem_axis.csv", err)) &&
@@ -189,19 +173,19 @@ static int axis_figure(const struct felds_fem_solution *s, const struct felds_fe
                                         .nseries = 2,
                                         .markers = &face,
                                         .nmarkers = 1};
-        if (!(st = felds_csv_write(csv, cols, 3, N, rows, err)))
+        if (!(st = felds_csv_write(csv, cols, 3, N, &rows[0][0], err)))
             st = felds_plot_write(&plot, png, err);
     }
     return st;
 }
 
-int cli_fem_figures(const struct felds_fem_solution *s, const struct felds_fem_problem *p,
-                    const char *dir, const char *format, struct felds_error *err)
+int cli_fem_figures(const struct felds_fem_solution *s, const char *dir, const char *format,
+                    struct felds_error *err)
 {
     int st = felds_output_mkdir(dir, err);
     if (st == FELDS_OK)
-        st = map_figure(s, p, dir, format, err);
-    return st == FELDS_OK ? axis_figure(s, p, dir, format, err) : st;
+        st = map_figure(s, dir, format, err);
+    return st == FELDS_OK ? axis_figure(s, dir, format, err) : st;
 }
 
 static int field(int argc, char **argv)
@@ -230,7 +214,7 @@ static int field(int argc, char **argv)
         B[i][2] = b[1];
     }
     if (st == FELDS_OK && q.co.out_dir)
-        st = cli_fem_figures(&s, &m.problem, q.co.out_dir, "png", &err);
+        st = cli_fem_figures(&s, q.co.out_dir, "png", &err);
     if (st != FELDS_OK) {
         felds_fem_free(&s);
         felds_fem_model_free(&m);
@@ -265,8 +249,8 @@ static int field(int argc, char **argv)
 }
 
 /* The force-gap curve, fem_force.csv and fem_force.png in dir. */
-static int force_figure(const char *dir, const struct request *q, const struct felds_fem_axial_force *f,
-                        struct felds_error *err)
+static int force_figure(const char *dir, const struct request *q,
+                        const struct felds_fem_axial_force *f, struct felds_error *err)
 {
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
     static double gap[MAX_POINTS], pull[MAX_POINTS], rows[2 * MAX_POINTS];

@@ -246,7 +246,8 @@ static int make_source(const struct magnet_args *a, const struct felds_config *c
         double current;
         if (a->turns || a->current)
             return cli_usage(a->cmd, "--turns and --current go with --loop or --coil");
-        return felds_source_from_config(cfg, src, &current, &err) == FELDS_OK ? 0 : cli_report(&err);
+        return felds_source_from_config(cfg, src, &current, &err) == FELDS_OK ? 0
+                                                                              : cli_report(&err);
     }
     double current, turns = 1;
     if (!a->current)

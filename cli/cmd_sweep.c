@@ -362,7 +362,7 @@ static int processes_end(struct processes *p, int code)
     return code;
 }
 
-/* ---- Monte Carlo ------------------------------------------------------------------------------ */
+/* ---- Monte Carlo ----------------------------------------------------------------------------- */
 
 static volatile sig_atomic_t interrupted;
 

@@ -1080,6 +1080,51 @@ int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution
 }
 #endif
 
+/* ---- the field on the figures' grids ------------------------------------------------------- */
+
+int felds_fem_field_map(const struct felds_fem_solution *s, struct felds_field_map *map,
+                        struct felds_error *err)
+{
+    const struct felds_fem_problem *p = &s->problem;
+    double reach = (p->has_core ? p->core_radius : p->coil_r_outer) + 0.04;
+    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.01, step = 1e-3;
+    int nx = 2 * (int)ceil(reach / step) + 1, nz = (int)ceil((depth + 0.08) / step) + 1;
+    size_t n = (size_t)nx * nz;
+    *map = (struct felds_field_map){nx, nz, 0, -(nx / 2) * step, -depth, step,
+                                    malloc(5 * n * sizeof(double)), malloc(n * sizeof(double)),
+                                    malloc(n * sizeof(double)), malloc(n * sizeof(double)),
+                                    malloc(n * sizeof(double))};
+    int st = map->table && map->b && map->psi && map->ux && map->uz
+                 ? FELDS_OK
+                 : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (size_t k = 0; st == FELDS_OK && k < n; k++) {
+        double x = map->x0 + (double)(k % nx) * step, z = map->z0 + (double)(k / nx) * step, B[2];
+        st = felds_fem_field(s, x, z, B, NULL, &map->psi[k], err);
+        map->b[k] = hypot(B[0], B[1]);
+        double row[5] = {x, z, B[0], B[1], map->b[k]};
+        memcpy(map->table + 5 * k, row, sizeof row);
+        map->ux[k] = map->uz[k] = NAN;
+    }
+    if (st != FELDS_OK)
+        felds_field_map_free(map);
+    return st;
+}
+
+int felds_fem_axis_profile(const struct felds_fem_solution *s, int n, double (*rows)[3],
+                           struct felds_error *err)
+{
+    const struct felds_fem_problem *p = &s->problem;
+    double depth = (p->has_core ? p->core_height : p->coil_length) + 0.005;
+    for (int k = 0; k < n; k++) {
+        double z = -depth + (0.1 + depth) * k / (n > 1 ? n - 1 : 1), B[2], H[2];
+        int st = felds_fem_field(s, 0, z, B, H, NULL, err);
+        if (st != FELDS_OK)
+            return st;
+        rows[k][0] = z, rows[k][1] = B[1], rows[k][2] = H[1];
+    }
+    return FELDS_OK;
+}
+
 /* ---- force ---------------------------------------------------------------------------------- */
 
 /* The weight of the stress tensor: 1 on and inside the probe, falling linearly to 0 across a
@@ -1116,7 +1161,8 @@ double felds_fem_force(const struct felds_fem_solution *s)
                 dg[0] += g[k] * dN[k][0], dg[1] += g[k] * dN[k][1];
             element_field(s, e, quad_L[q], B);
             /* T_zr = nu0 B_z B_r, T_zz = nu0 (B_z^2 - B_r^2) / 2; F = -integral T . grad g */
-            double tzr = B[1] * B[0] / FELDS_MU0, tzz = 0.5 * (B[1] * B[1] - B[0] * B[0]) / FELDS_MU0;
+            double tzr = B[1] * B[0] / FELDS_MU0;
+            double tzz = 0.5 * (B[1] * B[1] - B[0] * B[0]) / FELDS_MU0;
             fz -= 2 * FELDS_PI * quad_w[q] * area * r * (tzr * dg[0] + tzz * dg[1]);
         }
     }

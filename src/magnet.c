@@ -28,8 +28,8 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
     return FELDS_OK;
 }
 
-int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out, double *current,
-                        struct felds_error *err)
+int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out,
+                             double *current, struct felds_error *err)
 {
     const struct felds_magnet *m = &cfg->magnet;
     if (m->model == FELDS_MAGNET_POT_CORE)

@@ -19,7 +19,7 @@ static int need(struct felds_error *err, const char *key)
 }
 
 int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
-                          struct felds_sec_model *out, struct felds_error *err)
+                                struct felds_sec_model *out, struct felds_error *err)
 {
     const struct felds_sec *s = &cfg->sec;
     if (isnan(s->structure_mass))
@@ -140,7 +140,7 @@ void felds_sec_transmissibility(const struct felds_sec_model *model, int in, dou
 }
 
 int felds_cell_chain_from_config(const struct felds_config *cfg, struct felds_cell_chain *out,
-                     struct felds_error *err)
+                                 struct felds_error *err)
 {
     const struct felds_load_cells *lc = &cfg->load_cells;
     const char *missing = isnan(lc->excitation)                 ? "load_cells.excitation"

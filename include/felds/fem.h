@@ -16,6 +16,7 @@
 #include "felds/export.h"
 
 #include "felds/config.h"
+#include "felds/fieldmap.h"
 #include "felds/field.h"
 #include "felds/status.h"
 #include "felds/table.h"
@@ -136,6 +137,15 @@ struct felds_fem_model {
 int felds_fem_model_from_config(const struct felds_config *cfg, double gap, double element_size,
                                 struct felds_fem_model *m, struct felds_error *err);
 void felds_fem_model_free(struct felds_fem_model *m);
+
+/* The solved field on the figures' grids: the x-z map over the magnet and 8 cm in front of it
+ * at 1 mm (|B|, the flux function r A_phi as map->psi, the force's direction left NaN; the
+ * map's arrays are freed with felds_field_map_free), and B_z, H_z at n points along the axis
+ * from below the magnet to 10 cm above the face (rows of z_m, bz_T, hz_A_m; the caller's). */
+int felds_fem_field_map(const struct felds_fem_solution *s, struct felds_field_map *map,
+                        struct felds_error *err);
+int felds_fem_axis_profile(const struct felds_fem_solution *s, int n, double (*rows)[3],
+                           struct felds_error *err);
 
 /* The axial force on the probe of a finished experiment (magnet.model: pot-core, or a coil)
  * at gap (m) from the face: one model, one solve. Also reports the mesh's nodes, Newton's

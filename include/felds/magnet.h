@@ -24,8 +24,8 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
 /* The coil of a finished experiment as a placed source; *current gets the current used (A).
  * FELDS_ERR_INVALID for magnet models that are no closed-form source (a pot core's field
  * comes from the FEM; table magnets are force tables). */
-int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out, double *current,
-                        struct felds_error *err);
+int felds_source_from_config(const struct felds_config *cfg, struct felds_source *out,
+                             double *current, struct felds_error *err);
 
 /* What differs between magnet models (magnet.model), one entry per model in the manner of
  * GSL's types: adding a model is one entry in magnet.c. Static storage. */

@@ -28,7 +28,7 @@ struct felds_sec_model {
  * Damper damping c = 2 xi sqrt(m k) per damper with m the magnet's moving mass (eq. 3.1).
  * FELDS_ERR_MISSING naming the key when a needed sec value is unset. */
 int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
-                          struct felds_sec_model *out, struct felds_error *err);
+                                struct felds_sec_model *out, struct felds_error *err);
 
 /* Natural frequencies (Hz, ascending) and damping ratios of the model's modes, from the
  * eigenvalues lambda of the first-order system: f = |lambda| / 2 pi, xi = -Re(lambda)/|lambda|.
@@ -53,7 +53,7 @@ struct felds_cell_chain {
 };
 
 int felds_cell_chain_from_config(const struct felds_config *cfg, struct felds_cell_chain *out,
-                     struct felds_error *err);
+                                 struct felds_error *err);
 
 /* The ADC's reading, in volts, of a force f (N) on one cell: amplified, clipped to the range
  * and rounded to whole steps. */
