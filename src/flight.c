@@ -222,6 +222,32 @@ static int setup_friction(const struct felds_config *cfg, struct felds_flight_sh
 /* Off the axis the field on the probe's surface comes from a Chebyshev stand-in of the coil
  * over the region the flight can reach: out to the tether's half length (or what the launch
  * speed covers in the time), from the coil's centre to above the launch point. */
+/* The region a stand-in covers: out to rho from the axis, from -h to z1 along it. */
+struct standin_region {
+    double rho, h, z1;
+};
+
+/* The stand-in of key from ctx when ctx has it or has none yet (then it is built there, under
+ * the lock); NULL when ctx holds another one, or when none can be built (the field is then
+ * computed exactly). */
+static const struct felds_surrogate *standin_in(struct felds_flight_shared *ctx,
+                                                const struct felds_source *m,
+                                                const struct standin_region *r, const char *key)
+{
+    const struct felds_surrogate *sur = NULL;
+    mtx_lock(&ctx->lock);
+    if (!ctx->has_standin &&
+        felds_surrogate_build(m, r->rho, r->h, r->z1, 1e-12, &ctx->standin.surrogate, NULL) ==
+            FELDS_OK) {
+        snprintf(ctx->standin.key, KEY_MAX, "%s", key);
+        ctx->has_standin = 1;
+    }
+    if (ctx->has_standin && strcmp(ctx->standin.key, key) == 0)
+        sur = ctx->standin.surrogate;
+    mtx_unlock(&ctx->lock);
+    return sur;
+}
+
 static int setup_standin(struct felds_flight_shared *shared, struct felds_flight *f,
                          struct felds_error *err)
 {
@@ -232,30 +258,20 @@ static int setup_standin(struct felds_flight_shared *shared, struct felds_flight
     const struct felds_source *m = &f->magnet;
     double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
     double h = 0.5 * m->length, top = f->position[2] + f->radius - m->centre[2];
-    double rho = fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, z1 = fmax(top, h + 2.0 * f->radius);
+    const struct standin_region r = {fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, h,
+                                     fmax(top, h + 2.0 * f->radius)};
     char key[KEY_MAX];
     snprintf(key, sizeof key, "coil %a %a %a %a %a %a %a %a | %a %a %a", m->r_inner, m->r_outer,
-             m->length, m->turns, m->current, m->centre[0], m->centre[1], m->centre[2], rho, h, z1);
-    struct felds_flight_shared *ctx[2] = {shared, NULL};
-    for (int i = 0; i < 2; i++) {
-        if (i == 1 && !(ctx[1] = own_context(f, err)))
+             m->length, m->turns, m->current, m->centre[0], m->centre[1], m->centre[2], r.rho,
+             r.h, r.z1);
+    const struct felds_surrogate *sur = shared ? standin_in(shared, m, &r, key) : NULL;
+    if (!sur) {
+        struct felds_flight_shared *own = own_context(f, err);
+        if (!own)
             return FELDS_ERR_NOMEM;
-        if (!ctx[i])
-            continue;
-        mtx_lock(&ctx[i]->lock);
-        if (!ctx[i]->has_standin &&
-            felds_surrogate_build(m, rho, h, z1, 1e-12, &ctx[i]->standin.surrogate, NULL) ==
-                FELDS_OK) {
-            snprintf(ctx[i]->standin.key, KEY_MAX, "%s", key);
-            ctx[i]->has_standin = 1;
-        }
-        int same = ctx[i]->has_standin && strcmp(ctx[i]->standin.key, key) == 0;
-        if (same)
-            f->magnet.surrogate = ctx[i]->standin.surrogate;
-        mtx_unlock(&ctx[i]->lock);
-        if (same || !ctx[i]->has_standin) /* shared, or none to be had: exact */
-            return FELDS_OK;
+        sur = standin_in(own, m, &r, key);
     }
+    f->magnet.surrogate = sur;
     return FELDS_OK;
 }
 
