@@ -54,26 +54,17 @@ static int launch_speed(const struct felds_config *cfg, double *speed, struct fe
 
 enum { KEY_MAX = 1024 };
 
-/* One thing made once and borrowed by the flights whose inputs (the key) are the same. */
-struct shared_table {
-    char key[KEY_MAX];
-    struct felds_force_table table;
-};
-struct shared_series {
-    char key[KEY_MAX];
-    struct felds_series series;
-};
-struct shared_standin {
-    char key[KEY_MAX];
-    struct felds_surrogate *surrogate;
-};
+/* A context holds one of each thing: made once, under the lock, by the first flight that asks,
+ * and lent to every later one that asks with the same key (a text of what it depends on). */
+enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN, SLOTS };
 
 struct felds_flight_shared {
     mtx_t lock;
-    int has_table, has_series, has_standin;
-    struct shared_table table;
-    struct shared_series series;
-    struct shared_standin standin;
+    char key[SLOTS][KEY_MAX];
+    int made[SLOTS];
+    struct felds_force_table table;
+    struct felds_series series;
+    struct felds_surrogate *standin;
 };
 
 int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err)
@@ -93,48 +84,72 @@ void felds_flight_shared_free(struct felds_flight_shared *shared)
 {
     if (!shared)
         return;
-    if (shared->has_table)
-        felds_force_table_free(&shared->table.table);
-    if (shared->has_series)
-        felds_series_free(&shared->series.series);
-    if (shared->has_standin)
-        felds_surrogate_free(shared->standin.surrogate);
+    if (shared->made[SLOT_TABLE])
+        felds_force_table_free(&shared->table);
+    if (shared->made[SLOT_SERIES])
+        felds_series_free(&shared->series);
+    if (shared->made[SLOT_STANDIN])
+        felds_surrogate_free(shared->standin);
     mtx_destroy(&shared->lock);
     free(shared);
 }
 
-/* The flight's own context, made when it first needs one. */
-static struct felds_flight_shared *own_context(struct felds_flight *f, struct felds_error *err)
+/* Makes a context's thing (where `thing` points) from `how`. */
+typedef int (*make_fn)(void *thing, const void *how, struct felds_error *err);
+
+static void *thing_of(struct felds_flight_shared *ctx, int slot)
 {
-    if (!f->own && felds_flight_shared_create(&f->own, err) != FELDS_OK)
+    return slot == SLOT_TABLE ? (void *)&ctx->table
+           : slot == SLOT_SERIES ? (void *)&ctx->series
+                                 : (void *)&ctx->standin;
+}
+
+/* ctx's thing of the slot when its key is key, made first if ctx has none yet; NULL (with
+ * *st FELDS_OK) when ctx holds another one. */
+static const void *lend(struct felds_flight_shared *ctx, int slot, const char *key, make_fn make,
+                        const void *how, int *st, struct felds_error *err)
+{
+    const void *lent = NULL;
+    mtx_lock(&ctx->lock);
+    *st = FELDS_OK;
+    if (!ctx->made[slot] && (*st = make(thing_of(ctx, slot), how, err)) == FELDS_OK) {
+        snprintf(ctx->key[slot], KEY_MAX, "%s", key);
+        ctx->made[slot] = 1;
+    }
+    if (*st == FELDS_OK && strcmp(ctx->key[slot], key) == 0)
+        lent = thing_of(ctx, slot);
+    mtx_unlock(&ctx->lock);
+    return lent;
+}
+
+/* The thing from shared when it has the same, else from the flight's own context (made when
+ * it first needs one). */
+static const void *borrow(struct felds_flight_shared *shared, struct felds_flight *f, int slot,
+                          const char *key, make_fn make, const void *how, int *st,
+                          struct felds_error *err)
+{
+    const void *lent = shared ? lend(shared, slot, key, make, how, st, err) : NULL;
+    if (lent || (shared && *st != FELDS_OK))
+        return lent;
+    if (!f->own && (*st = felds_flight_shared_create(&f->own, err)) != FELDS_OK)
         return NULL;
-    return f->own;
+    return lend(f->own, slot, key, make, how, st, err);
 }
 
 /* ---- the magnet's force table ----------------------------------------------------------------- */
 
-/* The table of key from ctx when ctx has it or has none yet (then the magnet's type makes or
- * reads it there, under the lock); NULL with *st FELDS_OK when ctx holds another one. */
-static const struct felds_force_table *table_in(struct felds_flight_shared *ctx,
-                                                const struct felds_magnet_type *type,
-                                                const struct felds_config *cfg, const char *key,
-                                                int *st, struct felds_error *err)
+struct table_how {
+    const struct felds_magnet_type *type;
+    const struct felds_config *cfg;
+};
+
+static int make_table(void *table, const void *how, struct felds_error *err)
 {
-    const struct felds_force_table *t = NULL;
-    *st = FELDS_OK;
-    mtx_lock(&ctx->lock);
-    if (!ctx->has_table && (*st = type->flight_table(cfg, &ctx->table.table, err)) == FELDS_OK) {
-        snprintf(ctx->table.key, KEY_MAX, "%s", key);
-        ctx->has_table = 1;
-    }
-    if (*st == FELDS_OK && strcmp(ctx->table.key, key) == 0)
-        t = &ctx->table.table;
-    mtx_unlock(&ctx->lock);
-    return t;
+    const struct table_how *h = how;
+    return h->type->flight_table(h->cfg, table, err);
 }
 
-/* The magnet's forces: the table its type gives a flight (shared when shared has the same),
- * or the coil as a source. */
+/* The magnet's forces: the table its type gives a flight, or the coil as a source. */
 static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shared *shared,
                         struct felds_flight *f, struct felds_error *err)
 {
@@ -153,13 +168,9 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
     size_t used = (size_t)snprintf(key, sizeof key, "%s ", type->name);
     if ((st = type->table_key(cfg, key + used, sizeof key - used, err)) != FELDS_OK)
         return st;
-    const struct felds_force_table *t = shared ? table_in(shared, type, cfg, key, &st, err) : NULL;
-    if (st == FELDS_OK && !t) {
-        struct felds_flight_shared *own = own_context(f, err);
-        if (!own)
-            return FELDS_ERR_NOMEM;
-        t = table_in(own, type, cfg, key, &st, err);
-    }
+    const struct table_how how = {type, cfg};
+    const struct felds_force_table *t = borrow(shared, f, SLOT_TABLE, key, make_table, &how, &st,
+                                               err);
     f->table = t && t->nx > 0 ? t : NULL; /* an empty table: no field */
     f->has_magnet = f->table != NULL;
     f->table_scale = cfg->magnet.model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
@@ -169,8 +180,9 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
 /* ---- the tether's friction in time ------------------------------------------------------------ */
 
 /* The friction against time since launch (the stalled drops, thesis Fig. 5.26) of file path. */
-static int read_friction(const char *path, struct felds_series *s, struct felds_error *err)
+static int read_friction(void *series, const void *path, struct felds_error *err)
 {
+    struct felds_series *s = series;
     int st = felds_series_read_csv(s, path, "t", "s", "friction", "N", err);
     for (int i = 0; st == FELDS_OK && i < s->n; i++)
         if (s->y[i] < 0) {
@@ -182,22 +194,6 @@ static int read_friction(const char *path, struct felds_series *s, struct felds_
     return st;
 }
 
-static const struct felds_series *series_in(struct felds_flight_shared *ctx, const char *path,
-                                            int *st, struct felds_error *err)
-{
-    const struct felds_series *s = NULL;
-    *st = FELDS_OK;
-    mtx_lock(&ctx->lock);
-    if (!ctx->has_series && (*st = read_friction(path, &ctx->series.series, err)) == FELDS_OK) {
-        snprintf(ctx->series.key, KEY_MAX, "%s", path);
-        ctx->has_series = 1;
-    }
-    if (*st == FELDS_OK && strcmp(ctx->series.key, path) == 0)
-        s = &ctx->series.series;
-    mtx_unlock(&ctx->lock);
-    return s;
-}
-
 static int setup_friction(const struct felds_config *cfg, struct felds_flight_shared *shared,
                           struct felds_flight *f, struct felds_error *err)
 {
@@ -205,15 +201,8 @@ static int setup_friction(const struct felds_config *cfg, struct felds_flight_sh
     if (felds_config_path(cfg, cfg->tether.friction_table, path, sizeof path) != FELDS_OK ||
         strlen(path) >= KEY_MAX)
         return felds_error_set(err, FELDS_ERR_INVALID, "tether.friction_table: path too long");
-    int st = FELDS_OK;
-    if (shared)
-        f->friction_in_time = series_in(shared, path, &st, err);
-    if (st == FELDS_OK && !f->friction_in_time) {
-        struct felds_flight_shared *own = own_context(f, err);
-        if (!own)
-            return FELDS_ERR_NOMEM;
-        f->friction_in_time = series_in(own, path, &st, err);
-    }
+    int st;
+    f->friction_in_time = borrow(shared, f, SLOT_SERIES, path, read_friction, path, &st, err);
     return st;
 }
 
@@ -222,57 +211,36 @@ static int setup_friction(const struct felds_config *cfg, struct felds_flight_sh
 /* Off the axis the field on the probe's surface comes from a Chebyshev stand-in of the coil
  * over the region the flight can reach: out to the tether's half length (or what the launch
  * speed covers in the time), from the coil's centre to above the launch point. */
-/* The region a stand-in covers: out to rho from the axis, from -h to z1 along it. */
-struct standin_region {
+struct standin_how {
+    const struct felds_source *coil;
     double rho, h, z1;
 };
 
-/* The stand-in of key from ctx when ctx has it or has none yet (then it is built there, under
- * the lock); NULL when ctx holds another one, or when none can be built (the field is then
- * computed exactly). */
-static const struct felds_surrogate *standin_in(struct felds_flight_shared *ctx,
-                                                const struct felds_source *m,
-                                                const struct standin_region *r, const char *key)
+static int build_standin(void *standin, const void *how, struct felds_error *err)
 {
-    const struct felds_surrogate *sur = NULL;
-    mtx_lock(&ctx->lock);
-    if (!ctx->has_standin &&
-        felds_surrogate_build(m, r->rho, r->h, r->z1, 1e-12, &ctx->standin.surrogate, NULL) ==
-            FELDS_OK) {
-        snprintf(ctx->standin.key, KEY_MAX, "%s", key);
-        ctx->has_standin = 1;
-    }
-    if (ctx->has_standin && strcmp(ctx->standin.key, key) == 0)
-        sur = ctx->standin.surrogate;
-    mtx_unlock(&ctx->lock);
-    return sur;
+    const struct standin_how *r = how;
+    return felds_surrogate_build(r->coil, r->rho, r->h, r->z1, 1e-12, standin, err);
 }
 
-static int setup_standin(struct felds_flight_shared *shared, struct felds_flight *f,
-                         struct felds_error *err)
+static void setup_standin(struct felds_flight_shared *shared, struct felds_flight *f)
 {
     if (!f->has_magnet || f->table || f->magnet.kind != FELDS_SOURCE_COIL ||
         (f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
          f->position[1] == 0))
-        return FELDS_OK; /* on the axis the series of the axial field serves */
+        return; /* on the axis the series of the axial field serves */
     const struct felds_source *m = &f->magnet;
     double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
     double h = 0.5 * m->length, top = f->position[2] + f->radius - m->centre[2];
-    const struct standin_region r = {fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, h,
-                                     fmax(top, h + 2.0 * f->radius)};
+    const struct standin_how how = {m, fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, h,
+                                    fmax(top, h + 2.0 * f->radius)};
     char key[KEY_MAX];
     snprintf(key, sizeof key, "coil %a %a %a %a %a %a %a %a | %a %a %a", m->r_inner, m->r_outer,
-             m->length, m->turns, m->current, m->centre[0], m->centre[1], m->centre[2], r.rho,
-             r.h, r.z1);
-    const struct felds_surrogate *sur = shared ? standin_in(shared, m, &r, key) : NULL;
-    if (!sur) {
-        struct felds_flight_shared *own = own_context(f, err);
-        if (!own)
-            return FELDS_ERR_NOMEM;
-        sur = standin_in(own, m, &r, key);
-    }
-    f->magnet.surrogate = sur;
-    return FELDS_OK;
+             m->length, m->turns, m->current, m->centre[0], m->centre[1], m->centre[2], how.rho,
+             how.h, how.z1);
+    int st;
+    struct felds_surrogate *const *sur = borrow(shared, f, SLOT_STANDIN, key, build_standin, &how,
+                                                &st, NULL);
+    f->magnet.surrogate = sur ? *sur : NULL; /* none to be had: the field is computed exactly */
 }
 
 /* ---- the flight -------------------------------------------------------------------------------- */
@@ -358,7 +326,7 @@ int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight
     if (st == FELDS_OK && cfg->tether.friction_table[0])
         st = setup_friction(cfg, shared, f, err);
     if (st == FELDS_OK)
-        st = setup_standin(shared, f, err);
+        setup_standin(shared, f);
     if (st != FELDS_OK)
         felds_flight_free(f);
     return st;
