@@ -58,6 +58,7 @@ static void test_friction_stall(void **state)
     assert_abs(r.position[2], f.position[2] - 0.150 * 0.04 / (2 * 0.05), 1e-11);
     assert_abs(r.velocity[2], 0, 1e-10);
     assert_abs(r.energy_error, 0, 1e-9);
+    felds_flight_free(&f);
 }
 
 /* m dv/dt = -(F0 + c v): v = (v0 + F0/c) exp(-t/tau) - F0/c with tau = m/c, so it stops at
@@ -74,6 +75,7 @@ static void test_viscous_friction_stall(void **state)
     assert_rel(r.t_end, t_stop, 1e-9);
     assert_abs(r.position[2], f.position[2] - (m * v0 / c - F0 / c * t_stop), 1e-11);
     assert_abs(r.energy_error, 0, 1e-9);
+    felds_flight_free(&f);
 }
 
 /* A friction table rising as k t: m dv/dt = -k t, so it stops at t = sqrt(2 m v0 / k) after
@@ -115,6 +117,7 @@ static void test_elastic_tether(void **state)
     assert_rel(r.t_end, L / v0 + 0.5 * FELDS_PI * sqrt(m / k), 1e-9);
     assert_abs(f.position[2] - r.position[2], L + v0 * sqrt(m / k), 1e-10);
     assert_abs(r.energy_error, 0, 1e-9);
+    felds_flight_free(&f);
 }
 
 static void test_drag_only(void **state)
@@ -127,6 +130,7 @@ static void test_drag_only(void **state)
     assert_int_equal(r.outcome, FELDS_ESCAPED); /* no field: the contact ends in a bounce */
     assert_rel(r.t_contact, (exp(beta * d) - 1) / (beta * 0.3), 1e-9);
     assert_rel(r.impact_speed, 0.3 * exp(-beta * d), 1e-9);
+    felds_flight_free(&f);
 }
 
 static double axial_force(double z, void *p)
@@ -162,6 +166,7 @@ static void test_work_energy(void **state)
     struct felds_flight_result once = fly(&f);
     assert_int_equal(once.bounces, 0);
     assert_true(once.energy_error <= 1e-9);
+    felds_flight_free(&f);
 }
 
 /* the launcher's energy balance sets the launch speed when gun.compression is given */
@@ -174,6 +179,7 @@ static void test_launch_from_compression(void **state)
     double v;
     felds_launch_speed(&l, 0.021, &v, NULL);
     assert_rel(-f.velocity[2], v, 1e-14);
+    felds_flight_free(&f);
 }
 
 static void test_outcomes(void **state)
@@ -183,19 +189,23 @@ static void test_outcomes(void **state)
     struct felds_flight f = setup(miss);
     assert_int_equal(fly(&f).outcome, FELDS_MISS);
     const char *taut[] = {"gun.speed=0.3", "tether.length=20 cm", NULL};
+    felds_flight_free(&f);
     f = setup(taut);
     assert_int_equal(fly(&f).outcome, FELDS_TAUT);
     const char *late[] = {"gun.speed=0.05", "environment.duration=1 s", NULL};
+    felds_flight_free(&f);
     f = setup(late);
     struct felds_flight_result r = fly(&f);
     assert_int_equal(r.outcome, FELDS_TIMEOUT);
     assert_rel(r.t_end, 1.0, 1e-12);
     const char *dock[] = {"gun.speed=0.3", NULL};
+    felds_flight_free(&f);
     f = setup(dock);
     r = fly(&f);
     assert_int_equal(r.outcome, FELDS_DOCKED);
     assert_true(r.bounces > 0);
     assert_string_equal(felds_outcome_name(FELDS_TAUT), "taut");
+    felds_flight_free(&f);
 }
 
 /* A launch point off the axis: without a field or drag the probe flies straight down to the
@@ -211,8 +221,10 @@ static void test_launch_offset(void **state)
     assert_true(fabs(r.contact_point[0] - 0.012) < 1e-12 && fabs(r.contact_point[1] + 0.005) < 1e-12);
     assert_rel(r.t_contact, 0.34 / 0.3, 1e-9);
     const char *outside[] = {"gun.speed=0.3", "magnet.supply.current=0", "gun.offset_y=36 mm", NULL};
+    felds_flight_free(&f);
     f = setup(outside);
     assert_int_equal(fly(&f).outcome, FELDS_MISS);
+    felds_flight_free(&f);
 }
 
 /* The flight through direct's force sampled on the grid x0..x1 (nx) by z0..z1 (nz), read as
@@ -295,6 +307,7 @@ static void test_table_flight(void **state)
     b = table_flight(&direct, -0.05, 0.05, 101, r + 0.001, r + 0.101, 101, 1e-6);
     assert_int_equal(b.outcome, FELDS_DOCKED);
     assert_rel(b.impact_speed, a.impact_speed, 2e-3);
+    felds_flight_free(&direct);
 }
 
 int main(void)
