@@ -131,7 +131,9 @@ void felds_wilson_interval(long k, long n, double level, double ci[2])
     double z = gsl_cdf_ugaussian_Pinv(0.5 + 0.5 * level), z2 = z * z, p = (double)k / n;
     double centre = (p + z2 / (2.0 * n)) / (1 + z2 / n);
     double half = z * sqrt(p * (1 - p) / n + z2 / (4.0 * n * n)) / (1 + z2 / n);
-    ci[0] = fmax(0.0, centre - half), ci[1] = fmin(1.0, centre + half);
+    /* at k = 0 and k = n the bound is exactly 0 or 1; rounding would leave it an ulp off */
+    ci[0] = k == 0 ? 0.0 : fmax(0.0, centre - half);
+    ci[1] = k == n ? 1.0 : fmin(1.0, centre + half);
 }
 
 /* ---- records and the checkpoint journal ------------------------------------------------------- */

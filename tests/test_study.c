@@ -21,6 +21,11 @@ static void test_wilson_interval(void **state)
     felds_wilson_interval(10, 10, 0.95, ci);
     assert_abs(ci[1], 1.0, 0);
     assert_rel(ci[0], 1 / (1 + z * z / 10), 1e-14);
+    felds_wilson_interval(40, 40, 0.95, ci); /* all of them: the upper bound is 1 exactly */
+    assert_abs(ci[1], 1.0, 0);
+    felds_wilson_interval(0, 40, 0.95, ci);
+    assert_abs(ci[0], 0.0, 0);
+    assert_rel(ci[1], (z * z / 40) / (1 + z * z / 40), 1e-14);
 }
 
 static void test_axes_and_grid(void **state)
