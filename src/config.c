@@ -691,7 +691,7 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
     if (st == FELDS_OK && (st = assign(base, f, value, err)) != FELDS_OK)
         felds_error_locate(err, "--set", 0, key);
     if (st == FELDS_OK && line)
-        *line = 0;
+        *line = 0, cfg->derived[line - cfg->line] = 0;
     return st;
 }
 
@@ -716,7 +716,7 @@ int felds_config_set_number(struct felds_config *cfg, const char *key, double va
         return set_fail(err, "", key, FELDS_ERR_TYPE, "is not a number%s", "");
     }
     if (line)
-        *line = 0;
+        *line = 0, cfg->derived[line - cfg->line] = 0;
     return FELDS_OK;
 }
 
@@ -832,6 +832,24 @@ static int check_core(struct checker *ck)
     return FELDS_OK;
 }
 
+/* Sets the derived value of key to v, marked as derived. */
+static void derive(struct felds_config *cfg, const char *key, double v)
+{
+    const struct field *f = find_field(fields, NFIELDS, key);
+    *dbl(cfg, f) = v;
+    cfg->derived[field_index(f)] = 1;
+}
+
+/* Unsets what an earlier finish derived, so that it follows the values as they are now. */
+static void forget_derived(struct felds_config *cfg)
+{
+    for (size_t i = 0; i < NFIELDS; i++)
+        if (cfg->derived[i]) {
+            unset(cfg, &fields[i]);
+            cfg->derived[i] = 0;
+        }
+}
+
 static int check_coil(struct checker *ck)
 {
     const struct felds_coil_geometry *g = &ck->cfg->magnet.coil;
@@ -862,7 +880,8 @@ static int check_coil(struct checker *ck)
                    "must be <= %.4f (hexagonal packing of round wire)", hexagonal);
     if (isnan(g->length)) {
         double copper = g->turns * 0.25 * FELDS_PI * g->wire_diameter * g->wire_diameter;
-        ck->cfg->magnet.coil.length = copper / (g->fill * (g->r_outer - g->r_inner));
+        derive(ck->cfg, "magnet.coil.length",
+               copper / (g->fill * (g->r_outer - g->r_inner)));
     }
     return FELDS_OK;
 }
@@ -906,6 +925,7 @@ static int check_angles(struct checker *ck)
 int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
 {
     struct checker ck = {cfg, err};
+    forget_derived(cfg);
     fill_defaults(cfg, fields, NFIELDS);
     for (size_t c = 0; c < NCOLLECTIONS; c++)
         for (int e = 0; e < *entry_count(cfg, &collections[c]); e++)
@@ -928,7 +948,7 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
         return st;
     struct felds_sec_cells *cells = &cfg->sec.load_cells;
     if (isnan(cells->stiffness) && cells->capacity > 0 && cells->deflection > 0)
-        cells->stiffness = cells->capacity * FELDS_G0 / cells->deflection;
+        derive(cfg, "sec.load_cells.stiffness", cells->capacity * FELDS_G0 / cells->deflection);
     if (cfg->load_cells.adc_bits > 32)
         return bad(&ck, "load_cells.adc_bits", FELDS_ERR_RANGE, "must be <= %g", 32);
     return FELDS_OK;

@@ -115,6 +115,47 @@ static void test_default_is_felds_2014(void **state)
 }
 
 /* Every scalar and entry must survive show → load. */
+/* The built-in experiment's text with `from` replaced by `to`, loaded and finished. */
+static void load_edited(const char *from, const char *to, struct felds_config *cfg)
+{
+    const char *text = felds_config_builtin_yaml(), *at = strstr(text, from);
+    assert_non_null(at);
+    size_t n = strlen(text) + strlen(to) + 1;
+    char *edited = malloc(n);
+    assert_non_null(edited);
+    snprintf(edited, n, "%.*s%s%s", (int)(at - text), text, to, at + strlen(from));
+    struct felds_error err;
+    assert_int_equal(felds_config_load_string(cfg, edited, strlen(edited), "edited.yaml", &err),
+                     FELDS_OK);
+    free(edited);
+    assert_int_equal(felds_config_finish(cfg, &err), FELDS_OK);
+}
+
+/* A value derived from others follows an override of them exactly as an edit of the file:
+ * the coil's length from its turns, the load cells' stiffness from their rating. A value
+ * given is kept. */
+static void test_derived_follow_overrides(void **state)
+{
+    (void)state;
+    struct felds_config set, edited;
+    assert_int_equal(felds_config_default(&set, NULL), FELDS_OK);
+    double length_1100 = set.magnet.coil.length;
+    assert_int_equal(felds_config_set(&set, "magnet.coil.turns=2200", NULL), FELDS_OK);
+    assert_int_equal(felds_config_set_number(&set, "sec.load_cells.capacity", 6, NULL), FELDS_OK);
+    assert_int_equal(felds_config_finish(&set, NULL), FELDS_OK);
+    load_edited("turns: 1100", "turns: 2200", &edited);
+    assert_rel(set.magnet.coil.length, edited.magnet.coil.length, 1e-15);
+    assert_rel(set.magnet.coil.length, 2 * length_1100, 1e-14);
+    load_edited("capacity: 3 kg", "capacity: 6 kg", &edited);
+    assert_rel(set.sec.load_cells.stiffness, edited.sec.load_cells.stiffness, 1e-15);
+    assert_rel(set.sec.load_cells.stiffness, 6 * FELDS_G0 / 0.4e-3, 1e-14);
+    /* a length given stays, whatever the turns */
+    assert_int_equal(felds_config_set(&set, "magnet.coil.length=30 mm", NULL), FELDS_OK);
+    assert_int_equal(felds_config_set(&set, "magnet.coil.turns=1100", NULL), FELDS_OK);
+    assert_int_equal(felds_config_finish(&set, NULL), FELDS_OK);
+    assert_rel(set.magnet.coil.length, 0.03, 1e-15);
+}
+
 /* The names of the enum values are the words of the experiment file, and each reads back. */
 static void test_model_names(void **state)
 {
@@ -329,6 +370,7 @@ int main(void)
         cmocka_unit_test(test_default_is_felds_2014),
         cmocka_unit_test(test_yaml_round_trip),
         cmocka_unit_test(test_model_names),
+        cmocka_unit_test(test_derived_follow_overrides),
         cmocka_unit_test(test_minimal_and_defaults),
         cmocka_unit_test(test_set_overrides),
         cmocka_unit_test(test_syntax_and_structure_errors),

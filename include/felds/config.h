@@ -196,6 +196,10 @@ struct felds_config {
      * 1-based line of each scalar key (0 = not from the file). */
     char source[FELDS_ERROR_SOURCE_MAX];
     unsigned short line[FELDS_CONFIG_MAX_FIELDS];
+    /* 1 for a value felds_config_finish derived from others (the coil's length from its
+     * turns, the load cells' stiffness from their rating): the next finish derives it again,
+     * so that an override of what it depends on is followed. A value given is never derived. */
+    unsigned char derived[FELDS_CONFIG_MAX_FIELDS];
 };
 
 /* Empties cfg: every value unset. */
