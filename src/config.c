@@ -197,7 +197,7 @@ static int is_unset(const void *base, const struct field *f)
         return isnan(*dbl((void *)base, f));
     if (f->kind == K_BOOL)
         return *integer((void *)base, f) < 0;
-    return *integer((void *)base, f) == 0;
+    return *integer((void *)base, f) == FELDS_UNSET_COUNT;
 }
 
 static void unset(void *base, const struct field *f)
@@ -207,7 +207,7 @@ static void unset(void *base, const struct field *f)
     else if (f->kind == K_QUANTITY)
         *dbl(base, f) = NAN;
     else
-        *integer(base, f) = f->kind == K_BOOL ? -1 : 0;
+        *integer(base, f) = f->kind == K_BOOL ? -1 : f->kind == K_INT ? FELDS_UNSET_COUNT : 0;
 }
 
 static const struct field *find_field(const struct field *table, size_t n, const char *key)

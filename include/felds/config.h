@@ -6,7 +6,8 @@
  * FELDs 2014 drop-tower set-up is compiled in as the default.
  *
  * A struct felds_config is plain data owned by the caller: no pointers inside, copy it with
- * `=`, nothing to free. Unset optional numbers are NaN; unset counts are 0.
+ * `=`, nothing to free. Unset optional numbers are NaN; unset counts are FELDS_UNSET_COUNT
+ * (a count of 0 is a value given, and refused where a count must be positive).
  * Typical use: felds_config_load_file (or felds_config_default), felds_config_set for each
  * override, then felds_config_finish, which fills defaults, derives what follows and checks
  * the whole experiment.
@@ -27,6 +28,7 @@ FELDS_BEGIN_DECLS
 #define FELDS_CONFIG_MAX_FIELDS 96 /* scalar keys outside the named collections */
 #define FELDS_ENTRY_MAX_FIELDS 8   /* keys of one drop or camera */
 #define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
+#define FELDS_UNSET_COUNT (-2147483647 - 1) /* INT_MIN: a count not given */
 
 enum felds_magnet_model {
     FELDS_MAGNET_UNSET = 0,

@@ -49,6 +49,9 @@ json_true '(.preload - 8.793 | fabs) < 1e-3 and .impact_speed > 0.2 and .impact_
 if [ "$(head -1 "$tmp/sec/sec_drop.csv")" = 't_s,cell_force_N,deflection_percent,recorded_V,recorded_g' ]; then ok; else ko "drop CSV header"; fi
 expect 0 'bounced' -- "$felds" sec simulate --set sec.contact.stiffness=1e6 --set sec.contact.damping=1 --out "$tmp/sec"
 expect 2 "no drop 'drop9'" -- "$felds" sec simulate --drop drop9 --out "$tmp/sec"
-expect 2 'sec.dampers.count: required' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"
+expect 2 'sec.dampers.count: must be > 0' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"
+# a count of 0 is a value given (refused where it must be positive), not an absent one
+expect 2 'load_cells.adc_bits: must be > 0' -- "$felds" sec modes --set load_cells.adc_bits=0
+expect 2 'drops.drop1.release: must be > 0' -- "$felds" sec modes --set drops.drop1.release=0
 
 cli_summary
