@@ -183,6 +183,10 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
     double dir = t_end >= t0 ? 1.0 : -1.0, t = t0, span = fabs(t_end - t0);
     if (span == 0)
         return FELDS_OK;
+    for (int i = 0; i < n; i++)
+        if (!isfinite(y[i]))
+            return felds_error_set(err, FELDS_ERR_NUMERIC, "the initial state is not finite "
+                                   "(component %d)", i);
     struct stages s;
     if (f(t, y, s.k[0], user))
         return felds_error_set(err, FELDS_ERR_NUMERIC, "the right-hand side failed");
@@ -202,10 +206,14 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
         if (trial(f, n, t, y, dir * h, &s, y1, o.rtol, o.atol, &norm, user))
             return felds_error_set(err, FELDS_ERR_NUMERIC, "the right-hand side failed");
         res->evaluations += 6;
-        double factor = norm > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(norm, -0.2))) : 5.0;
+        /* a non-finite error (a step so long that the state overflows) shrinks the step as
+         * much as any rejection does; it never leaves it as it was */
+        double factor = !isfinite(norm) ? 0.2
+                        : norm > 0      ? fmin(5.0, fmax(0.2, 0.9 * pow(norm, -0.2)))
+                                        : 5.0;
         if (!(norm <= 1.0)) {
             res->rejected++;
-            h *= isfinite(factor) ? fmin(factor, 1.0) : 0.2;
+            h *= fmin(factor, 1.0);
             if (h < 1e-14 * fmax(fabs(t), span))
                 return felds_error_set(err, FELDS_ERR_NUMERIC, "the step size underflowed");
             continue;

@@ -58,6 +58,32 @@ static void test_decay(void **state)
     assert_rel(y[0], 1.0, 1e-9);
 }
 
+/* y' = -y / (1 + t)^2, y(0) = 1: y = exp(1/(1 + t) - 1), undefined (NaN) beyond |y| = 10 as
+ * a model far out of its range is: a first step long enough to leave it must shrink, not
+ * repeat for ever. */
+static int decay_near(double t, const double *y, double *dy, void *p)
+{
+    (void)p;
+    dy[0] = fabs(y[0]) > 10 ? NAN : -y[0] / ((1 + t) * (1 + t));
+    return 0;
+}
+
+static void test_non_finite_error_shrinks_the_step(void **state)
+{
+    (void)state;
+    double y[1] = {1.0};
+    struct felds_ode_options o = {.rtol = 1e-9, .max_steps = 20000};
+    struct felds_ode_result r;
+    assert_int_equal(felds_ode_solve(decay_near, 1, 0.0, y, 1e7, &o, NULL, &r, NULL), FELDS_OK);
+    assert_rel(y[0], exp(1 / (1 + 1e7) - 1), 1e-8);
+    assert_rel(r.t, 1e7, 0);
+    double bad[1] = {NAN};
+    struct felds_error err;
+    assert_int_equal(felds_ode_solve(decay, 1, 0.0, bad, 1.0, &o, NULL, &r, &err),
+                     FELDS_ERR_NUMERIC);
+    assert_non_null(strstr(err.message, "not finite"));
+}
+
 static void test_oscillator_energy(void **state)
 {
     (void)state;
@@ -138,6 +164,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_decay),
+        cmocka_unit_test(test_non_finite_error_shrinks_the_step),
         cmocka_unit_test(test_oscillator_energy),
         cmocka_unit_test(test_dense_output),
         cmocka_unit_test(test_events),
