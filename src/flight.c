@@ -434,6 +434,29 @@ static double ev_turn(double t, const double *y, void *p)
     return y[5];
 }
 
+/* The top of a bounce, where the probe turns back towards the face: its speed falls to
+ * APEX_SPEED, not to 0 itself, which the integrator may never step across when friction
+ * switches on beyond it (it hovers within 1e-10 m/s of it). */
+#define APEX_SPEED 1e-9
+static double ev_apex(double t, const double *y, void *p)
+{
+    (void)t, (void)p;
+    return y[5] - APEX_SPEED;
+}
+
+/* At the top of a bounce the tether's friction holds the probe when the pull towards the face
+ * does not exceed it: the probe would start back, the tether pay out, and the friction stop
+ * it at once (Coulomb friction sticking; left to the integrator, the probe hovers at the top
+ * for ever, ten million steps of 10 ns). */
+static int held_by_friction(const struct felds_flight *f, double t, const double *y)
+{
+    struct felds_flight_forces fo;
+    const double still[3] = {0, 0, 0};
+    if (felds_flight_force(f, t, y, still, &fo, NULL) != FELDS_OK)
+        return 0;
+    return -(fo.magnetic[2] + fo.gravity[2]) <= axial_friction(f, t);
+}
+
 static double ev_taut(double t, const double *y, void *p)
 {
     (void)t;
@@ -482,13 +505,15 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         /* before contact: touching, turning back (a stall), the tether; after a bounce:
          * touching again, the tether, getting away */
         felds_ode_event before[3] = {ev_contact, ev_turn, ev_taut};
-        felds_ode_event after[3] = {ev_contact, ev_taut, ev_escape};
-        int dir_before[3] = {-1, 1, 1}, dir_after[3] = {-1, 1, 1};
+        felds_ode_event after[4] = {ev_contact, ev_taut, ev_escape, ev_apex};
+        int dir_before[3] = {-1, 1, 1}, dir_after[4] = {-1, 1, 1, -1};
+        /* a bounce's top matters only where friction can hold the probe there */
+        int friction = f->axial_friction > 0 || f->friction_in_time;
         struct felds_ode_options o = {.rtol = rtol > 0 ? rtol : 1e-9,
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
                                       .direction = contacted ? dir_after : dir_before,
-                                      .nevents = stretched && !contacted ? 2 : 3,
+                                      .nevents = contacted ? 3 + friction : stretched ? 2 : 3,
                                       .on_step = step};
         struct felds_ode_result r;
         int st = felds_ode_solve(rhs, 7, t, y, f->duration, &o, &run, &r, err);
@@ -501,6 +526,13 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
             break;
         }
         const felds_ode_event which = o.events[r.event];
+        if (which == ev_apex) { /* held there by the tether's friction, or falls back */
+            if (held_by_friction(f, t, y)) {
+                out->outcome = FELDS_STALL;
+                break;
+            }
+            continue;
+        }
         if (which == ev_turn) { /* turned back by friction, or by the stretched tether */
             out->outcome = stretched ? FELDS_TAUT : FELDS_STALL;
             break;

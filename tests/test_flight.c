@@ -208,6 +208,31 @@ static void test_outcomes(void **state)
     felds_flight_free(&f);
 }
 
+/* A bounce whose top the tether's friction holds: the pull there does not exceed the
+ * friction, so the probe stays (a stall after a bounce) instead of hovering there for ten
+ * million steps. */
+static void test_bounce_held_by_friction(void **state)
+{
+    (void)state;
+    const char *sets[] = {"gun.speed=0.42793563501909371", "tether.friction=6.4111335179768501 mN",
+                          NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r;
+    struct felds_error err;
+    if (felds_fly(&f, 1e-6, NULL, NULL, &r, &err) != FELDS_OK)
+        fail_msg("%s", err.message);
+    assert_int_equal(r.outcome, FELDS_STALL);
+    assert_int_equal(r.bounces, 1);
+    assert_true(r.steps < 1000);
+    assert_abs(r.velocity[2], 0, 1e-8); /* at rest at the top */
+    struct felds_flight_forces fo;
+    const double still[3] = {0, 0, 0};
+    assert_int_equal(felds_flight_force(&f, r.t_end, r.position, still, &fo, &err), FELDS_OK);
+    double pull = -(fo.magnetic[2] + fo.gravity[2]);
+    assert_true(pull > 0 && pull <= 6.4111335179768501e-3);
+    felds_flight_free(&f);
+}
+
 /* A launch point off the axis: without a field or drag the probe flies straight down to the
  * face below it (inside the face: a bounce away; outside: a miss). */
 static void test_launch_offset(void **state)
@@ -320,6 +345,7 @@ int main(void)
         cmocka_unit_test(test_work_energy),    cmocka_unit_test(test_launch_from_compression),
         cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_launch_offset),
         cmocka_unit_test(test_table_flight),
+        cmocka_unit_test(test_bounce_held_by_friction),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -23,7 +23,8 @@ enum felds_outcome {
     FELDS_DOCKED,  /* stays in the magnetic well after contact */
     FELDS_ESCAPED, /* bounces off and leaves */
     FELDS_MISS,    /* reaches the face plane outside the face */
-    FELDS_STALL,   /* stops and turns back before contact */
+    FELDS_STALL,   /* stops and turns back before contact, or is held by the tether's friction
+                      at the top of a bounce */
     FELDS_TAUT,    /* the tether runs out */
     FELDS_TIMEOUT  /* microgravity ends first */
 };
