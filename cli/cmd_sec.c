@@ -203,7 +203,16 @@ static int simulate(int argc, char **argv)
     static struct recording rec;
     rec.cfg = &cfg;
     rec.n = 0;
-    rec.cap = (int)((drop.t_end + drop.deceleration_time) * drop.sample_rate) + 2;
+    /* counted in double before it becomes a size: a rate of 1e9 Hz must not overflow it */
+    double samples = (drop.t_end + drop.deceleration_time) * drop.sample_rate + 2;
+    if (!(samples <= 1e8)) {
+        char key[FELDS_ERROR_KEY_MAX] = "load_cells.sample_rate";
+        if (d && !isnan(d->load_cell_rate))
+            snprintf(key, sizeof key, "drops.%s.load_cell_rate", d->name);
+        return cli_usage(&cli_sec_command, "%s: %.3g Hz gives %.3g samples over the drop (at most "
+                         "1e8)", key, drop.sample_rate, samples);
+    }
+    rec.cap = (int)samples;
     static double(*rows)[5], *ts, *fs;
     free(rows), free(ts), free(fs);
     rows = malloc(sizeof *rows * (size_t)rec.cap);

@@ -7,6 +7,7 @@
 #include "felds/plot.h"
 #include "felds/study.h"
 
+#include <errno.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -130,9 +131,11 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
             b->paths = optarg;
         } else if (c == OPT_SEED) {
             char *end;
+            errno = 0;
             b->study.seed = strtoull(optarg, &end, 10);
-            if (*end || end == optarg)
-                return cli_usage(b->cmd, "--seed takes a whole number");
+            if (*end || end == optarg || errno == ERANGE || optarg[strspn(optarg, " ")] == '-')
+                return cli_usage(b->cmd, "--seed takes a whole number from 0 to %llu, not '%s'",
+                                 (unsigned long long)-1, optarg);
         } else if ((code = parse_axis(b, optarg, dist)) != 0) {
             return code;
         }
