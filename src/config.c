@@ -437,6 +437,10 @@ static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pa
         yaml_node_t *v = yaml_document_get_node(ld->doc, p->value);
         if (k->type != YAML_SCALAR_NODE)
             return fail_at(ld, k, prefix, FELDS_ERR_SYNTAX, "keys must be plain names%s", "");
+        /* a dotted key would stand beside the nested one and silently win over it */
+        if (strchr(scalar_text(k), '.'))
+            return fail_at(ld, k, scalar_text(k), FELDS_ERR_SYNTAX,
+                           "a dotted key in a file; write it nested, one section a line%s", "");
         for (yaml_node_pair_t *q = map->data.mapping.pairs.start; q < p; q++) {
             yaml_node_t *k2 = yaml_document_get_node(ld->doc, q->key);
             if (k2->type == YAML_SCALAR_NODE && strcmp(scalar_text(k2), scalar_text(k)) == 0) {
@@ -570,6 +574,14 @@ int felds_config_load_string(struct felds_config *cfg, const char *yaml, unsigne
     struct loader ld = {cfg, &doc, cfg->source, err};
     int st = load_document(&ld);
     yaml_document_delete(&doc);
+    /* a second document would be ignored: refuse it */
+    if (st == FELDS_OK && yaml_parser_load(&parser, &doc)) {
+        yaml_node_t *second = yaml_document_get_root_node(&doc);
+        if (second)
+            st = fail_at(&ld, second, NULL, FELDS_ERR_SYNTAX,
+                         "a second YAML document; an experiment file holds one%s", "");
+        yaml_document_delete(&doc);
+    }
     yaml_parser_delete(&parser);
     return st;
 }

@@ -43,6 +43,11 @@ expect 2 'felds: error: --set: probe.mass: must be > 0' -- "$felds" coil design 
 expect 2 'cannot open' -- "$felds" coil design --keep-electrical "$tmp/none.yaml"
 
 # --- experiment files ---
+# what would be silently ignored or would silently win is refused, with its line
+printf 'felds: 1\n---\nfelds: 1\n' >"$tmp/two-docs.yaml"
+expect 2 'two-docs.yaml:3: a second YAML document' -- "$felds" config check "$tmp/two-docs.yaml"
+{ cat "$src/data/felds2014.yaml"; printf 'magnet.coil.r_inner: 30 mm\n'; } >"$tmp/dotted.yaml"
+expect 2 'dotted.yaml:[0-9]+: magnet.coil.r_inner: a dotted key in a file' -- "$felds" config check "$tmp/dotted.yaml"
 expect 0 '^felds: 1' -- "$felds" config show
 cp "$tmp/out" "$tmp/shown.yaml"
 expect 0 'valid felds experiment \(5 drops, 4 cameras\)' -- "$felds" config check "$tmp/shown.yaml"
