@@ -204,10 +204,42 @@ static int begin(const char *path, struct felds_outfile *of, struct felds_error 
 }
 
 /* Closes the stream and puts the file in place. */
+/* 1 when the file ends as a whole PNG (its IEND chunk), SVG (</svg>) or PDF (%%EOF) does:
+ * PLplot reports no write errors, so a full disk would otherwise leave half a figure. */
+static int ends_whole(const char *path, const char *device)
+{
+    static const unsigned char png_end[] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60,
+                                            0x82};
+    unsigned char tail[32] = {0};
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    long n = fseek(f, -(long)sizeof tail, SEEK_END) == 0 ? (long)sizeof tail : 0;
+    if (n == 0)
+        rewind(f);
+    size_t got = fread(tail, 1, sizeof tail, f);
+    fclose(f);
+    if (strcmp(device, "pngcairo") == 0)
+        return got >= sizeof png_end &&
+               memcmp(tail + got - sizeof png_end, png_end, sizeof png_end) == 0;
+    const char *mark = strcmp(device, "svgcairo") == 0 ? "</svg>" : "%%EOF";
+    size_t m = strlen(mark);
+    for (size_t i = 0; i + m <= got; i++)
+        if (memcmp(tail + i, mark, m) == 0)
+            return 1;
+    return 0;
+}
+
 static int finish(const char *path, struct felds_outfile *of, struct felds_error *err)
 {
     plend1();
     struct stat sb;
+    if (stat(of->temp, &sb) == 0 && sb.st_size > 0 && !ends_whole(of->temp, device_for(path))) {
+        felds_outfile_abort(of);
+        felds_error_set(err, FELDS_ERR_IO, "the figure was not written whole (is the disk full?)");
+        felds_error_locate(err, path, 0, NULL);
+        return FELDS_ERR_IO;
+    }
     if (stat(of->temp, &sb) != 0 || sb.st_size == 0) {
         felds_outfile_abort(of);
         felds_error_set(err, FELDS_ERR_PLOT,

@@ -43,4 +43,15 @@ expect 0 '' -- "$felds" fly "$tmp/tab/exp.yaml" --json
 json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.004'
 expect 2 'magnet.table.file: required' -- "$felds" fly --set magnet.model=table --set magnet.face_radius=35mm
 
+# a full disk: a figure cut short is refused (exit 1), and no half figure is left behind
+mkdir -p "$tmp/tiny"
+if mount -t tmpfs -o size=60k tmpfs "$tmp/tiny" 2>/dev/null; then
+  dd if=/dev/zero of="$tmp/tiny/fill" bs=1k count=40 2>/dev/null
+  expect 1 'flight_z.png: the figure was not written whole' -- "$felds" fly --out "$tmp/tiny/fly"
+  if [ -z "$(ls -A "$tmp/tiny/fly" 2>/dev/null)" ]; then ok; else ko "a full disk left files: $(ls "$tmp/tiny/fly")"; fi
+  umount "$tmp/tiny"
+else
+  echo "skip: no tmpfs can be mounted here for the full-disk test"
+fi
+
 cli_summary
