@@ -256,9 +256,9 @@ static char *entry_name(void *entry, const struct collection *c)
     return (char *)entry + c->name_offset;
 }
 
-static unsigned short *entry_lines(void *entry, const struct collection *c)
+static unsigned int *entry_lines(void *entry, const struct collection *c)
 {
-    return (unsigned short *)((char *)entry + c->line_offset);
+    return (unsigned int *)((char *)entry + c->line_offset);
 }
 
 /* ---- init, names --------------------------------------------------------------------------- */
@@ -462,7 +462,7 @@ static int each_pair(struct loader *ld, yaml_node_t *map, const char *prefix, pa
 }
 
 static int load_scalar(struct loader *ld, void *base, const struct field *f, const char *path,
-                       yaml_node_t *v, unsigned short *line)
+                       yaml_node_t *v, unsigned int *line)
 {
     if (v->type != YAML_SCALAR_NODE)
         return fail_at(ld, v, path, FELDS_ERR_TYPE, "must be a single value, not a %s",
@@ -474,7 +474,7 @@ static int load_scalar(struct loader *ld, void *base, const struct field *f, con
         felds_error_locate(ld->err, ld->source, node_line(v), path);
         return st;
     }
-    *line = (unsigned short)(node_line(v) > USHRT_MAX ? USHRT_MAX : node_line(v));
+    *line = (unsigned int)node_line(v);
     return FELDS_OK;
 }
 
@@ -646,7 +646,7 @@ static int set_fail(struct felds_error *err, const char *source, const char *key
 /* Where key lives: the struct holding it (cfg, or a drop or camera, added when new) and its
  * field; its line slot in *line (NULL for entries). Errors are located at source. */
 static int resolve(struct felds_config *cfg, const char *key, const char *source, void **base,
-                   const struct field **field, unsigned short **line, struct felds_error *err)
+                   const struct field **field, unsigned int **line, struct felds_error *err)
 {
     const struct field *f = find_field(fields, NFIELDS, key);
     if (f) {
@@ -698,7 +698,7 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
         return set_fail(err, "--set", key, FELDS_ERR_MISSING, "has no value%s", "");
     void *base;
     const struct field *f;
-    unsigned short *line;
+    unsigned int *line;
     int st = resolve(cfg, key, "--set", &base, &f, &line, err);
     if (st == FELDS_OK && (st = assign(base, f, value, err)) != FELDS_OK)
         felds_error_locate(err, "--set", 0, key);
@@ -712,7 +712,7 @@ int felds_config_set_number(struct felds_config *cfg, const char *key, double va
 {
     void *base;
     const struct field *f;
-    unsigned short *line;
+    unsigned int *line;
     int st = resolve(cfg, key, "", &base, &f, &line, err);
     if (st != FELDS_OK)
         return st;
@@ -760,7 +760,7 @@ static int require(struct checker *ck, const char *key, const char *why)
     return FELDS_ERR_MISSING;
 }
 
-static int check_flags(void *base, const struct field *f, const char *key, unsigned short line,
+static int check_flags(void *base, const struct field *f, const char *key, unsigned int line,
                        struct checker *ck)
 {
     if (is_unset(base, f) || f->kind == K_PATH)

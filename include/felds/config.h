@@ -166,7 +166,7 @@ struct felds_camera {
     char name[FELDS_NAME_MAX];
     double fps;
     int width, height; /* pixels */
-    unsigned short line[FELDS_ENTRY_MAX_FIELDS];
+    unsigned int line[FELDS_ENTRY_MAX_FIELDS];
 };
 
 struct felds_drop {
@@ -177,7 +177,7 @@ struct felds_drop {
     int release;           /* release system type, 1 or 2 (Table 4.1) */
     int docked;            /* observed result: 1 docked, 0 not, -1 unknown */
     double load_cell_rate; /* Hz */
-    unsigned short line[FELDS_ENTRY_MAX_FIELDS];
+    unsigned int line[FELDS_ENTRY_MAX_FIELDS];
 };
 
 struct felds_config {
@@ -197,7 +197,7 @@ struct felds_config {
     /* Where each value came from, for messages: the file name ("" for the default) and the
      * 1-based line of each scalar key (0 = not from the file). */
     char source[FELDS_ERROR_SOURCE_MAX];
-    unsigned short line[FELDS_CONFIG_MAX_FIELDS];
+    unsigned int line[FELDS_CONFIG_MAX_FIELDS];
     /* 1 for a value felds_config_finish derived from others (the coil's length from its
      * turns, the load cells' stiffness from their rating): the next finish derives it again,
      * so that an override of what it depends on is followed. A value given is never derived. */

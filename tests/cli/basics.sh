@@ -48,6 +48,10 @@ printf 'felds: 1\n---\nfelds: 1\n' >"$tmp/two-docs.yaml"
 expect 2 'two-docs.yaml:3: a second YAML document' -- "$felds" config check "$tmp/two-docs.yaml"
 { cat "$src/data/felds2014.yaml"; printf 'magnet.coil.r_inner: 30 mm\n'; } >"$tmp/dotted.yaml"
 expect 2 'dotted.yaml:[0-9]+: magnet.coil.r_inner: a dotted key in a file' -- "$felds" config check "$tmp/dotted.yaml"
+# line numbers past 65535 are right
+{ for i in $(seq 70000); do echo "# $i"; done; sed 's/mass: 150 g/mass: -1 g/' "$src/data/felds2014.yaml"; } >"$tmp/long.yaml"
+line=$(grep -n 'mass: -1 g' "$tmp/long.yaml" | cut -d: -f1)
+expect 2 "long.yaml:$line: probe.mass: must be > 0" -- "$felds" config check "$tmp/long.yaml"
 expect 0 '^felds: 1' -- "$felds" config show
 cp "$tmp/out" "$tmp/shown.yaml"
 expect 0 'valid felds experiment \(5 drops, 4 cameras\)' -- "$felds" config check "$tmp/shown.yaml"
