@@ -21,10 +21,12 @@ static const char help_text[] =
     "  1. coil design of the magnet's coil (thesis Table 2.1): coil_design.json\n"
     "  2. the coil's field along its axis, air core, closed form:\n"
     "     coil_axial_field.csv (z_m, bz_T, hz_A_m) and coil_axial_field.png\n"
-    "  3. the exact multipole force on the probe along the axis against the thesis's\n"
-    "     point-dipole model, and the reach at 15 mN: probe_axial_force.csv (gap_m, f_N,\n"
-    "     f_dipole_model_N) and probe_axial_force.png\n"
-    "  4. the probe's flight to docking (felds fly): flight.csv (t_s, z_m, vz_m_s), flight.png\n"
+    "  3. the bare coil's exact multipole force on the probe along the axis against the\n"
+    "     thesis's point-dipole model, and the reach at 15 mN: probe_axial_force.csv (gap_m,\n"
+    "     f_N, f_dipole_model_N) and probe_axial_force.png\n"
+    "  4. the probe's flight to docking through the experiment's magnet (felds fly; a pot\n"
+    "     core's force table made by the FEM, or read from the cache): flight.csv (t_s, z_m,\n"
+    "     vz_m_s), flight.png\n"
     "  5. the SEC through the drop with that impact (felds sec simulate): sec_drop.csv\n"
     "     (t_s, cell_force_N) and sec_drop.png\n"
     "  6. the coil in its iron pot core (magnet.core.*) by the FEM (felds fem, coarse mesh):\n"
@@ -61,7 +63,9 @@ struct demo {
         double force_1mm, force_5mm, face_field, iron_mass, copper_mass;
         int newton_iterations;
     } pot;
-    struct felds_config pot_cfg; /* the experiment with magnet.model: pot-core */
+    struct felds_config pot_cfg;  /* the experiment with magnet.model: pot-core */
+    struct felds_config coil_cfg; /* and with magnet.model: coil, the bare coil of stage 3 */
+    double holding_force;         /* N, the flight's magnet on the probe at a 1 mm gap */
     int has_pot, flown, simulated, pot_solved;
     char files[16][FELDS_PATH_MAX];
     int nfiles;
@@ -182,9 +186,9 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
     struct felds_source src;
     struct felds_probe_spec exact = {.model = FELDS_FORCE_MULTIPOLE};
     double current;
-    int st = felds_source_from_config(&d->cfg, &src, &current, err);
+    int st = felds_source_from_config(&d->coil_cfg, &src, &current, err);
     if (st == FELDS_OK)
-        st = felds_sphere_from_config(&d->cfg, &exact.sphere, err);
+        st = felds_sphere_from_config(&d->coil_cfg, &exact.sphere, err);
     if (st != FELDS_OK)
         return st;
     double r = exact.sphere.radius, p[FORCE_POINTS][FELDS_PROFILE_COLUMNS], rows[FORCE_POINTS][3];
@@ -237,6 +241,10 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     if (st != FELDS_OK)
         return st;
     st = felds_fly(&f, 1e-9, felds_trajectory_step, &tr, &d->flight, err);
+    struct felds_flight_forces at_1mm;
+    const double p1[3] = {0, 0, f.radius + 1e-3}, still[3] = {0, 0, 0};
+    if (st == FELDS_OK && (st = felds_flight_force(&f, 0, p1, still, &at_1mm, err)) == FELDS_OK)
+        d->holding_force = -at_1mm.magnetic[2];
     felds_flight_free(&f);
     double *t = st == FELDS_OK ? malloc(sizeof *t * 6 * (size_t)(tr.n + 1)) : NULL;
     if (st == FELDS_OK && (!t || tr.truncated))
@@ -296,7 +304,7 @@ static int stage_sec(struct demo *d, struct felds_error *err)
     struct felds_sec_drop drop;
     felds_sec_drop_from_config(&d->cfg, &drop);
     drop.impact_speed = isnan(d->flight.impact_speed) ? 0 : d->flight.impact_speed;
-    drop.holding_force = fabs(d->force_1mm);
+    drop.holding_force = d->holding_force;
     static double t[200000], f[200000], rows[200000][2];
     struct cell_track ct = {0, 200000, t, f};
     if ((st = felds_sec_simulate(&d->cfg, &drop, cell_sample, &ct, &d->sec, err)) != FELDS_OK)
@@ -331,12 +339,16 @@ static int stage_sec(struct demo *d, struct felds_error *err)
  * before anything is written. */
 static int pot_experiment(struct demo *d, struct felds_error *err)
 {
+    d->coil_cfg = d->cfg;
+    int st = felds_config_set(&d->coil_cfg, "magnet.model=coil", err);
+    if (st != FELDS_OK || (st = felds_config_finish(&d->coil_cfg, err)) != FELDS_OK)
+        return st;
     const struct felds_core *c = &d->cfg.magnet.core;
     d->has_pot = !isnan(c->radius) && !isnan(c->height) && d->cfg.probe.model == FELDS_PROBE_SPHERE;
     if (!d->has_pot)
         return FELDS_OK;
     d->pot_cfg = d->cfg;
-    int st = felds_config_set(&d->pot_cfg, "magnet.model=pot-core", err);
+    st = felds_config_set(&d->pot_cfg, "magnet.model=pot-core", err);
     return st == FELDS_OK ? felds_config_finish(&d->pot_cfg, err) : st;
 }
 
@@ -440,7 +452,8 @@ static void report(const struct demo *d)
            d->coil.voltage, d->coil.current, d->coil.power, 1e3 * d->coil.copper_mass);
     printf("2. axial field (air core): %.3f mT at the coil's centre\n", 1e3 * d->centre_field);
     if (d->force_1mm != 0)
-        printf("3. force on the probe: %.1f mN at a 1 mm gap (the point-dipole model gives "
+        printf("3. the bare coil's force on the probe: %.1f mN at a 1 mm gap (the point-dipole "
+               "model gives "
                "%.0f %% of it);\n   15 mN is reached at a %.1f mm gap\n",
                -1e3 * d->force_1mm, 100 * d->dipole_ratio_1mm, 1e3 * d->reach);
     if (d->flown)
@@ -491,8 +504,7 @@ static int run(int argc, char **argv)
     int st = stage_coil_design(&d, &err);
     if (st == FELDS_OK)
         st = stage_axial_field(&d, &pg, &err);
-    if (st == FELDS_OK && d.cfg.magnet.model == FELDS_MAGNET_COIL &&
-        d.cfg.probe.model == FELDS_PROBE_SPHERE)
+    if (st == FELDS_OK && d.cfg.probe.model == FELDS_PROBE_SPHERE)
         st = stage_probe_force(&d, &pg, &err);
     if (st == FELDS_OK && d.force_1mm != 0)
         st = stage_flight(&d, &err);

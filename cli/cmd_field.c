@@ -236,6 +236,90 @@ static int parse(int argc, char **argv, struct magnet_args *a)
     return -1;
 }
 
+/* ---- the pot core: its field by the FEM, its force through the flight's table ------------ */
+
+/* The experiment's pot core (when no --loop or --coil replaces it), and what stands for it
+ * while a command runs: the FEM's solution for the magnet alone (its field), the flight,
+ * which holds the FEM's force table (made once, then read from the cache). */
+static struct felds_fem_solution pot_core_fem;
+static int pot_core_solved;
+static struct felds_flight pot_core_flight;
+static int pot_core_flown;
+
+static int uses_pot_core(const struct magnet_args *a, const struct felds_config *cfg)
+{
+    return !a->loop && !a->coil && cfg->magnet.model == FELDS_MAGNET_POT_CORE;
+}
+
+static int pot_core_field(const struct felds_config *cfg, struct felds_source *src)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_fem_model m;
+    int st = felds_fem_model_from_config(cfg, NAN, 1e-3, &m, &err);
+    if (st == FELDS_OK)
+        st = felds_fem_solve(&m.problem, &pot_core_fem, &err);
+    felds_fem_model_free(&m);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    pot_core_solved = 1;
+    felds_source_map(src, felds_fem_map_field, &pot_core_fem, 0);
+    return 0;
+}
+
+static const struct felds_force_table *pot_core_table(const struct felds_config *cfg, int *code)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_flight_from_config(cfg, NULL, &pot_core_flight, &err) != FELDS_OK) {
+        *code = cli_report(&err);
+        return NULL;
+    }
+    pot_core_flown = 1;
+    if (!pot_core_flight.table)
+        *code = cli_usage(NULL, "the pot core has no current: no force to show");
+    return pot_core_flight.table;
+}
+
+/* Whichever of them the command made. */
+static int pot_core_release(int code)
+{
+    if (pot_core_solved)
+        felds_fem_free(&pot_core_fem);
+    if (pot_core_flown)
+        felds_flight_free(&pot_core_flight);
+    pot_core_solved = pot_core_flown = 0;
+    return code;
+}
+
+/* A pot core's forces are tabulated for the experiment's own probe. */
+static int pot_core_probe_options(const struct magnet_args *a)
+{
+    if (a->sphere || a->shell || a->mu || a->saturation || a->dipole || a->axis || a->model)
+        return cli_usage(a->cmd, "the pot core's forces are the FEM's for the experiment's own "
+                                 "probe: change it with --set probe.*, or use --set "
+                                 "magnet.model=coil for the bare coil");
+    return 0;
+}
+
+/* The force at each point through the pot core's table: the points must lie in it. */
+static int pot_core_forces(const struct magnet_args *a, const struct felds_config *cfg,
+                           double (*f)[3])
+{
+    int code = pot_core_probe_options(a);
+    const struct felds_force_table *t = code ? NULL : pot_core_table(cfg, &code);
+    for (int i = 0; t && i < a->nat; i++) {
+        const double *p = a->at[i];
+        if (!(hypot(p[0], p[1]) <= t->x1 && p[2] >= t->z0 && p[2] <= t->z1))
+            return cli_usage(a->cmd,
+                             "--at %g,%g,%g: outside the pot core's force table (up to %g m "
+                             "from the axis, %g to %g m above the face)",
+                             p[0], p[1], p[2], t->x1, t->z0, t->z1);
+        felds_force_table_eval(t, p, f[i]);
+    }
+    return code;
+}
+
 /* The source from --loop/--coil, or the experiment's magnet. */
 static int make_source(const struct magnet_args *a, const struct felds_config *cfg,
                        struct felds_source *src)
@@ -246,6 +330,8 @@ static int make_source(const struct magnet_args *a, const struct felds_config *c
         double current;
         if (a->turns || a->current)
             return cli_usage(a->cmd, "--turns and --current go with --loop or --coil");
+        if (uses_pot_core(a, cfg))
+            return a->cmd == &cli_field_command ? pot_core_field(cfg, src) : 0;
         return felds_source_from_config(cfg, src, &current, &err) == FELDS_OK ? 0
                                                                               : cli_report(&err);
     }
@@ -292,7 +378,7 @@ static int prepare(int argc, char **argv, struct magnet_args *a, struct felds_co
 static int field_map(struct magnet_args *a, const struct felds_config *cfg,
                      const struct felds_source *src);
 
-static int run_field(int argc, char **argv)
+static int field_body(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_field_command};
     a.co.out_dir = "felds-out";
@@ -339,6 +425,11 @@ static int run_field(int argc, char **argv)
     }
     free(a.at);
     return 0;
+}
+
+static int run_field(int argc, char **argv)
+{
+    return pot_core_release(field_body(argc, argv));
 }
 
 /* The probe from the options, else from the experiment. */
@@ -410,7 +501,7 @@ static void point_json(struct json *j, const double at[3], const double f[3],
     json_object_end(j);
 }
 
-static int run_force(int argc, char **argv)
+static int force_body(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_force_command};
     struct felds_config cfg;
@@ -432,7 +523,13 @@ static int run_force(int argc, char **argv)
     struct felds_force_result *res = calloc((size_t)a.nat, sizeof *res);
     struct felds_error err;
     felds_error_clear(&err);
-    for (int i = 0; f && tq && res && i < a.nat && code == 0; i++) {
+    if (f && tq && res && uses_pot_core(&a, &cfg)) {
+        code = pot_core_forces(&a, &cfg, f);
+        dipole = 0;
+        for (int i = 0; i < a.nat; i++)
+            res[i].iron_field = NAN; /* the FEM's: not the series' */
+    }
+    for (int i = 0; f && tq && res && !uses_pot_core(&a, &cfg) && i < a.nat && code == 0; i++) {
         int st = dipole ? felds_dipole_force(&src, 1, moment, aligned, a.at[i], f[i], tq[i], &err)
                         : felds_sphere_force(&src, 1, &sphere, a.at[i], model, 0, &res[i], &err);
         if (st != FELDS_OK) {
@@ -476,6 +573,11 @@ static int run_force(int argc, char **argv)
     return code;
 }
 
+static int run_force(int argc, char **argv)
+{
+    return pot_core_release(force_body(argc, argv));
+}
+
 /* ---- reach ------------------------------------------------------------------------------- */
 
 struct reach_files {
@@ -495,8 +597,8 @@ static const char *reach_path(struct reach_files *files, const char *dir, const 
 
 /* The attraction on the axis: CSV and figure. */
 static int reach_axis_files(const struct felds_reach *r, const struct felds_reach_spec *spec,
-                            int sphere, const char *dir, struct reach_files *files,
-                            struct felds_error *err)
+                            const char *label, int dipole_model, const char *dir,
+                            struct reach_files *files, struct felds_error *err)
 {
     static double gap_mm[FELDS_REACH_AXIS_POINTS], fm[FELDS_REACH_AXIS_POINTS],
         fd[FELDS_REACH_AXIS_POINTS];
@@ -504,14 +606,14 @@ static int reach_axis_files(const struct felds_reach *r, const struct felds_reac
         gap_mm[i] = 1e3 * r->axis[i][0], fm[i] = 1e3 * r->axis[i][3], fd[i] = 1e3 * r->axis[i][4];
     static const char *const cols[] = {"gap_m", "z_m", "bz_T", "f_N", "f_dipole_model_N"};
     const char *csv = reach_path(files, dir, "reach_axis.csv", err);
-    /* a dipole probe has no dipole model: that column stays empty (NaN) */
+    /* a dipole probe has no dipole model, a table no field: those columns stay empty (NaN) */
     int st = csv ? felds_csv_write(csv, cols, FELDS_PROFILE_COLUMNS, FELDS_REACH_AXIS_POINTS,
                                    &r->axis[0][0], err)
                  : FELDS_ERR_INVALID;
     if (st != FELDS_OK)
         return st;
     struct felds_plot_series series[2] = {
-        {gap_mm, fm, FELDS_REACH_AXIS_POINTS, sphere ? "multipole (exact)" : "active dipole", 0},
+        {gap_mm, fm, FELDS_REACH_AXIS_POINTS, label, 0},
         {gap_mm, fd, FELDS_REACH_AXIS_POINTS, "point-dipole model", 1}};
     double line = 1e3 * spec->threshold;
     char title[128];
@@ -520,7 +622,7 @@ static int reach_axis_files(const struct felds_reach *r, const struct felds_reac
                               .xlabel = "gap from the pole face (mm)",
                               .ylabel = "attractive force (mN)",
                               .series = series,
-                              .nseries = sphere ? 2 : 1,
+                              .nseries = dipole_model ? 2 : 1,
                               .hlines = &line,
                               .nhlines = 1,
                               .logy = 1};
@@ -605,7 +707,7 @@ static void reach_report(const struct felds_reach *r, const struct felds_reach_s
         printf("  %s\n", files->path[i]);
 }
 
-static int run_reach(int argc, char **argv)
+static int reach_body(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_reach_command};
     a.co.out_dir = "felds-out";
@@ -644,15 +746,31 @@ static int run_reach(int argc, char **argv)
     felds_error_clear(&err);
     struct felds_reach r;
     struct reach_files files = {0};
-    int st = felds_reach_compute(&src, 1, &probe, &spec, &r, &err);
+    int st, pot_core = uses_pot_core(&a, &cfg);
+    if (pot_core) {
+        const struct felds_force_table *t = NULL;
+        if ((code = pot_core_probe_options(&a)) != 0 || !(t = pot_core_table(&cfg, &code)))
+            return code;
+        st = felds_reach_from_table(t, cfg.probe.radius, &spec, &r, &err);
+    } else {
+        st = felds_reach_compute(&src, 1, &probe, &spec, &r, &err);
+    }
+    const char *label = pot_core ? "FEM (the flight's force table)"
+                        : dipole ? "active dipole"
+                                 : "multipole (exact)";
     if (st == FELDS_OK)
-        st = reach_axis_files(&r, &spec, !dipole, a.co.out_dir, &files, &err);
+        st = reach_axis_files(&r, &spec, label, !dipole && !pot_core, a.co.out_dir, &files, &err);
     if (st == FELDS_OK)
         st = reach_contour_files(&r, &spec, cfg.magnet.coil.r_outer, a.co.out_dir, &files, &err);
     if (st == FELDS_OK)
         reach_report(&r, &spec, &files, a.co.json);
     felds_reach_free(&r);
     return st == FELDS_OK ? 0 : cli_report(&err);
+}
+
+static int run_reach(int argc, char **argv)
+{
+    return pot_core_release(reach_body(argc, argv));
 }
 
 /* ---- field maps ------------------------------------------------------------------------------ */

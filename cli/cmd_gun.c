@@ -26,8 +26,8 @@ static const char gun_help[] =
     "velocity     the launch speed for a compression\n\n"
     "launch options (default: FILE's gun and probe, else the built-in experiment):\n"
     "  --stiffness k       spring stiffness          --probe-mass m   probe mass\n"
-    "  --ring-mass mr      pushing ring (default 0)  --spring-mass ms spring mass\n"
-    "  --friction F        guide friction over the stroke (default 0)\n"
+    "  --ring-mass mr      pushing ring              --spring-mass ms spring mass\n"
+    "  --friction F        guide friction over the stroke\n"
     "  --gravity g --distance h   a 1 g ground test: the probe must climb h after the stroke\n"
     "JSON: spring {stiffness, mass, solid_length}; compression {compression,\n"
     "friction_loss_fraction}; velocity {velocity}. docs/launcher.md.\n";
@@ -188,9 +188,9 @@ static int launch_from(struct args *a, struct felds_launch *l)
         return code;
     *l = (struct felds_launch){cfg.gun.spring.stiffness,
                                cfg.probe.mass,
-                               0.0,
+                               cfg.gun.ring_mass,
                                isnan(cfg.gun.spring.mass) ? 0.0 : cfg.gun.spring.mass,
-                               0.0,
+                               cfg.gun.friction,
                                0.0,
                                0.0};
     const struct {

@@ -2,6 +2,7 @@
 #include "cli.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #ifdef _OPENMP
@@ -35,6 +36,19 @@ static void print_usage(FILE *out)
     fputs("\nExit status: 0 success, 1 runtime failure, 2 bad input or usage.\n"
           "Documentation: docs/ (cli.md lists every command and option).\n",
           out);
+}
+
+/* The cache of costly results (docs/cli.md): $XDG_CACHE_HOME/felds, else ~/.cache/felds;
+ * none when neither is set. */
+static void set_cache_dir(void)
+{
+    const char *xdg = getenv("XDG_CACHE_HOME"), *home = getenv("HOME");
+    char dir[FELDS_PATH_MAX] = "";
+    if (xdg && xdg[0] == '/')
+        snprintf(dir, sizeof dir, "%s/felds", xdg);
+    else if (home && home[0] == '/')
+        snprintf(dir, sizeof dir, "%s/.cache/felds", home);
+    felds_cache_set_dir(dir, NULL); /* too long a name: no cache */
 }
 
 static const struct cli_command *find_command(const char *name)
@@ -81,5 +95,6 @@ int main(int argc, char **argv)
     const struct cli_command *cmd = find_command(name);
     if (!cmd)
         return cli_usage(NULL, "unknown command '%s' (see 'felds --help')", name);
+    set_cache_dir();
     return cmd->run(argc - 1, argv + 1);
 }

@@ -1,6 +1,8 @@
 # The FELDs experiment, ZARM drop tower, Bremen, November 2014 (felds' built-in default).
 # Sources: thesis Table 2.1 (magnet, "hypothesized" by its author), §1.3 (probe, tether),
-# §3.1 and §3.4 (SEC masses, springs), §4.2 (load cells, cameras), Table 4.1 (drops).
+# §3.1 and §3.4 (SEC masses, springs), §4.2 (load cells, cameras), Table 4.1 (drops), ch. 5
+# (what the drops' recordings showed). A value the thesis does not give is marked "assumed",
+# with the figure it was chosen to match (docs/campaign.md).
 felds: 1
 
 environment:
@@ -9,7 +11,8 @@ environment:
   air_density: 1.225 kg/m^3    # the capsule holds air (thesis eq. 5.1)
 
 magnet:
-  model: coil                  # the bare coil; pot-core adds the iron (felds fem)
+  model: pot-core              # the coil in its grey-iron pot core, as flown (§6.1), by the FEM;
+                               # magnet.model=coil for the bare coil
   coil:
     r_inner: 20 mm
     r_outer: 35 mm
@@ -22,29 +25,41 @@ magnet:
     voltage: 12 V              # the 24 V magnet run at 12 V, 13 W (thesis §2.1)
   core:                        # for magnet.model: pot-core
     radius: 50 mm              # Table 2.1
-    height: 40 mm              # not in the thesis: 2.2 kg with the copper (§6.1.1)
+    height: 40 mm              # assumed, not in the thesis: with it iron and copper weigh 2.25 kg,
+                               # the 2.2 kg of §6.1.1
     material: grey-cast-iron   # §6.1
 
 probe:
   model: sphere
   radius: 25 mm                # 5 cm hollow iron sphere
   shell: 3 mm
-  mass: 150 g
+  mass: 218 g                  # weighed (§5.3.1); the design's 150 g (§1.3) before the shell
   mu_r: 1000
 
 gun:
   distance: 34 cm              # magnet face to probe surface (Table 4.1, D)
   compression: 21 mm           # drop 1 (Table 4.1, S)
   misalignment: 0 deg
+  friction: 0.1 N              # guide friction, the largest of the pulley tests (§3.4.3)
+  ring_mass: 0 g               # assumed: not in the thesis; with 0 g drop 4 leaves at 0.1094 m/s
+                               # against the 0.1096 m/s measured on video (§5.2.1)
+  release: spring              # Table 4.1, R = 1: a torsion spring opens the restraint
   spring:
     stiffness: 35 N/m          # §3.4: the microgravity springs were 17 and 35 N/m
     mass: 8.185 g
 
-tether:
+tether:                        # as for drop 1; each drop below sets its own (thesis §5.1.2-5.1.6)
   length: 55 cm
-  friction: 0 N                # fitted per drop in the analysis (thesis §5.2)
-  lateral_friction: 0 N
+  friction: 10 mN              # drop 1's axial friction (§5.1.2, +-2 mN) ...
+  friction_time: 0.4 s         # ... over the 0.4 s it was measured; none after (assumed: it "acts
+                               # for a limited period of time", §5.1.3)
+  lateral_friction: 0.5 mN     # drop 1's (§5.1.6)
   viscous_friction: 0 N s/m
+  jam:                         # the tether bunched at the GUN's central screw (§4.1, §5.2)
+    mu: 0.2                    # assumed: a textile line on steel
+    wrap: 180 deg              # assumed: with mu, 6 mN becomes the ~11 mN of drop 4 (§5.2.1)
+    spring: {time: 1.5 s, form_time: 0.2 s} # drop 4 (§5.2.1); form time assumed
+    thread: {time: 1.0 s, form_time: 0.2 s} # drop 5 (§5.2.2); form time assumed
 
 sec:
   structure_mass: 410 g        # m1 of Fig. 3.1
@@ -55,7 +70,7 @@ sec:
     deflection: 0.4 mm         # full scale (§3.2): about 73.6 kN/m each (§5.3: ~75000 N/m)
   dampers:
     count: 3
-    stiffness: 25 kN/m         # not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
+    stiffness: 25 kN/m         # assumed, not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
     damping_ratio: 0.05        # natural rubber (§3.1)
 
 load_cells:                    # the measurement chain (§4.2.1)
@@ -71,9 +86,25 @@ cameras:
   gopro_1: {fps: 100, width: 1280, height: 960}
   gopro_2: {fps: 100, width: 1280, height: 960}
 
-drops:                         # Table 4.1
-  drop1: {compression: 21 mm, distance: 34 cm, misalignment: 0 deg, release: 1, docked: true, load_cell_rate: 4950 Hz}
-  drop2: {compression: 12 mm, distance: 34 cm, misalignment: 0 deg, release: 1, docked: true, load_cell_rate: 1000 Hz}
-  drop3: {compression: 12 mm, distance: 34 cm, misalignment: 0 deg, release: 1, docked: true, load_cell_rate: 1000 Hz}
-  drop4: {compression: 12 mm, distance: 34 cm, misalignment: 2.5 deg, release: 1, docked: false, load_cell_rate: 1000 Hz}
-  drop5: {compression: 12 mm, distance: 41 cm, misalignment: 2.5 deg, release: 2, docked: false, load_cell_rate: 1000 Hz}
+# Table 4.1 (compression, distance, misalignment, release, docked), with what the analysis of
+# each drop's video found: the tether's axial friction and the time it was measured over
+# (§5.1.2-5.1.3, §5.2), its lateral friction (§5.1.6), whether the tether jammed (§4.1);
+# and what was recorded: the launch speed (§5.2.1), the gap where the path bent towards the
+# axis (§5.1.6). Drops 4 and 5: the friction before the jam is drop 4's (§5.2.1), and its
+# lateral friction is not known (0).
+drops:
+  drop1: {compression: 21 mm, distance: 34 cm, misalignment: 0 deg, release: 1, jammed: false,
+          tether_friction: 10 mN, friction_time: 0.4 s, lateral_friction: 0.5 mN,
+          load_cell_rate: 4950 Hz, docked: true, recorded_bend: 3.2 cm}
+  drop2: {compression: 12 mm, distance: 34 cm, misalignment: 0 deg, release: 1, jammed: false,
+          tether_friction: 6 mN, friction_time: 1.0 s, lateral_friction: 0.8 mN,
+          load_cell_rate: 1000 Hz, docked: true, recorded_bend: 5.5 cm}
+  drop3: {compression: 12 mm, distance: 34 cm, misalignment: 0 deg, release: 1, jammed: false,
+          tether_friction: 3 mN, friction_time: 0.45 s, lateral_friction: 0.1 mN,
+          load_cell_rate: 1000 Hz, docked: true, recorded_bend: 5 cm}
+  drop4: {compression: 12 mm, distance: 34 cm, misalignment: 2.5 deg, release: 1, jammed: true,
+          tether_friction: 6 mN, friction_time: 1.5 s, lateral_friction: 0 mN,
+          load_cell_rate: 1000 Hz, docked: false, recorded_launch_speed: 0.1096 m/s}
+  drop5: {compression: 12 mm, distance: 41 cm, misalignment: 2.5 deg, release: 2, jammed: true,
+          tether_friction: 6 mN, friction_time: 1.0 s, lateral_friction: 0 mN,
+          load_cell_rate: 1000 Hz, docked: false}

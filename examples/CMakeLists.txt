@@ -6,21 +6,20 @@ foreach(name coil_design)
   set_tests_properties(example_${name} PROPERTIES PASS_REGULAR_EXPRESSION "1100 turns")
 endforeach()
 
-add_executable(example_capture_probability capture_probability.c)
-target_link_libraries(example_capture_probability PRIVATE libfelds)
-# once afresh, then resumed from the complete checkpoint: the same answer both times
-add_test(NAME example_capture_probability
-         COMMAND sh -c "rm -f capture.ckpt && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
-set_tests_properties(example_capture_probability PROPERTIES
-  PASS_REGULAR_EXPRESSION "drop2: docked.*2000 runs: p_docked 0\\.[0-9]+" TIMEOUT 120)
-
 add_executable(example_force_table force_table.c)
 target_link_libraries(example_force_table PRIVATE libfelds)
 add_test(NAME example_force_table COMMAND example_force_table)
 set_tests_properties(example_force_table PROPERTIES
   PASS_REGULAR_EXPRESSION "table 51 x 51.*through the table: docked" TIMEOUT 120)
 
-if(FELDS_FEM)
+if(FELDS_FEM) # the built-in experiment's pot core needs it
+  add_executable(example_capture_probability capture_probability.c)
+  target_link_libraries(example_capture_probability PRIVATE libfelds)
+  # once afresh, then resumed from the complete checkpoint: the same answer both times
+  add_test(NAME example_capture_probability
+           COMMAND sh -c "rm -rf capture.ckpt felds-cache && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
+  set_tests_properties(example_capture_probability PROPERTIES
+    PASS_REGULAR_EXPRESSION "drop2: docked.*2000 runs: p_docked [01]\\.[0-9]+" TIMEOUT 600)
   add_executable(example_fem_force_curve fem_force_curve.c)
   target_link_libraries(example_fem_force_curve PRIVATE libfelds)
   add_test(NAME example_fem_force_curve COMMAND example_fem_force_curve)

@@ -1,6 +1,7 @@
 /* Example: the capture probability of the built-in FELDs drop 1 under a launch-speed
  * dispersion, by a Monte Carlo that keeps a checkpoint journal (run it twice: the second run
- * resumes from capture.ckpt and gives the same answer), and drop 2's flight.
+ * resumes from capture.ckpt and gives the same answer), and drop 2's flight, both through
+ * the pot core's force table from the on-disk cache.
  * Build against an installed felds: cc capture_probability.c $(pkg-config --cflags --libs felds) */
 #include <felds/felds.h>
 #include <stdio.h>
@@ -17,7 +18,10 @@ int main(int argc, char **argv)
     const char *checkpoint = argc > 1 ? argv[1] : "capture.ckpt";
     struct felds_config cfg;
     struct felds_error err;
-    if (felds_config_default(&cfg, &err) != FELDS_OK)
+    /* the pot core's force table, which the FEM makes in some seconds, is kept in a cache
+     * beside the checkpoint: the first flight makes it, every later one reads it */
+    if (felds_cache_set_dir("felds-cache", &err) != FELDS_OK ||
+        felds_config_default(&cfg, &err) != FELDS_OK)
         return fail(&err);
 
     /* drop 2 of Table 4.1 (file < drop < overrides), one flight */

@@ -15,11 +15,11 @@ int main(void)
 {
     struct felds_config coil, pot;
     struct felds_error err;
-    if (felds_config_default(&coil, &err) != FELDS_OK)
+    if (felds_config_default(&pot, &err) != FELDS_OK) /* the pot core, as flown */
         return fail(&err);
-    pot = coil;
-    if (felds_config_set(&pot, "magnet.model=pot-core", &err) != FELDS_OK ||
-        felds_config_finish(&pot, &err) != FELDS_OK)
+    coil = pot;
+    if (felds_config_set(&coil, "magnet.model=coil", &err) != FELDS_OK ||
+        felds_config_finish(&coil, &err) != FELDS_OK)
         return fail(&err);
     struct felds_source src;
     struct felds_sphere probe;

@@ -21,6 +21,8 @@ int main(void)
     struct felds_sphere probe;
     double current;
     if (felds_config_default(&cfg, &err) != FELDS_OK ||
+        felds_config_set(&cfg, "magnet.model=coil", &err) != FELDS_OK || /* the bare coil */
+        felds_config_finish(&cfg, &err) != FELDS_OK ||
         felds_source_from_config(&cfg, &coil, &current, &err) != FELDS_OK ||
         felds_sphere_from_config(&cfg, &probe, &err) != FELDS_OK)
         return fail(&err);

@@ -41,6 +41,7 @@ static const char *const magnet_models[] = {NULL, "coil", "pot-core", "table", N
 static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
 static const char *const core_materials[] = {NULL,    "linear", "soft-iron", "grey-cast-iron",
                                              "table", NULL};
+static const char *const releases[] = {NULL, "spring", "thread", NULL};
 
 #define CF(member) offsetof(struct felds_config, member)
 #define Q(key, member, unit, show, flags, def)                                                     \
@@ -101,15 +102,25 @@ static const struct field fields[] = {
     Q("gun.offset_y", gun.offset[1], "m", "mm", F_DEFAULT, 0.0),
     Q("gun.ring_mass", gun.ring_mass, "kg", "g", F_NONNEG | F_DEFAULT, 0.0),
     Q("gun.friction", gun.friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
+    E("gun.release", gun.release, releases),
     Q("gun.spring.stiffness", gun.spring.stiffness, "N/m", "N/m", F_POSITIVE, 0),
     Q("gun.spring.mass", gun.spring.mass, "kg", "g", F_NONNEG, 0),
     Q("tether.length", tether.length, "m", "cm", F_POSITIVE, 0),
     Q("tether.friction", tether.friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
+    Q("tether.friction_time", tether.friction_time, "s", "s", F_NONNEG, 0),
     Q("tether.lateral_friction", tether.lateral_friction, "N", "mN", F_NONNEG | F_DEFAULT, 0.0),
     {"tether.friction_table", K_PATH, "", "", CF(tether.friction_table), 0, 0, NULL},
     Q("tether.stiffness", tether.stiffness, "N/m", "N/m", F_POSITIVE, 0),
     Q("tether.damping", tether.damping, "N s/m", "N s/m", F_NONNEG | F_DEFAULT, 0.0),
     Q("tether.viscous_friction", tether.viscous_friction, "N s/m", "N s/m", F_NONNEG | F_DEFAULT, 0.0),
+    {"tether.jam.active", K_BOOL, "", "", CF(tether.jam.active), 0, 0, NULL},
+    Q("tether.jam.mu", tether.jam.mu, "", "", F_NONNEG | F_DEFAULT, 0.0),
+    Q("tether.jam.wrap", tether.jam.wrap, "rad", "deg", F_NONNEG | F_DEFAULT, 0.0),
+    Q("tether.jam.tension", tether.jam.tension, "N", "mN", F_NONNEG, 0),
+    Q("tether.jam.spring.time", tether.jam.spring.time, "s", "s", F_NONNEG, 0),
+    Q("tether.jam.spring.form_time", tether.jam.spring.form_time, "s", "s", F_NONNEG | F_DEFAULT, 0.0),
+    Q("tether.jam.thread.time", tether.jam.thread.time, "s", "s", F_NONNEG, 0),
+    Q("tether.jam.thread.form_time", tether.jam.thread.form_time, "s", "s", F_NONNEG | F_DEFAULT, 0.0),
     Q("sec.structure_mass", sec.structure_mass, "kg", "g", F_POSITIVE, 0),
     Q("sec.magnet_mass", sec.magnet_mass, "kg", "g", F_POSITIVE, 0),
     I("sec.load_cells.count", sec.load_cells.count, F_POSITIVE, 0),
@@ -142,8 +153,15 @@ static const struct field drop_fields[] = {
     {"distance", K_QUANTITY, "m", "cm", DF(distance), F_POSITIVE, 0, NULL},
     {"misalignment", K_QUANTITY, "rad", "deg", DF(misalignment), F_DEFAULT, 0.0, NULL},
     {"release", K_INT, "", "", DF(release), F_POSITIVE, 0, NULL},
-    {"docked", K_BOOL, "", "", DF(docked), 0, 0, NULL},
+    {"jammed", K_BOOL, "", "", DF(jammed), 0, 0, NULL},
+    {"tether_friction", K_QUANTITY, "N", "mN", DF(tether_friction), F_NONNEG, 0, NULL},
+    {"lateral_friction", K_QUANTITY, "N", "mN", DF(lateral_friction), F_NONNEG, 0, NULL},
+    {"friction_time", K_QUANTITY, "s", "s", DF(friction_time), F_NONNEG, 0, NULL},
     {"load_cell_rate", K_QUANTITY, "Hz", "Hz", DF(load_cell_rate), F_POSITIVE, 0, NULL},
+    {"docked", K_BOOL, "", "", DF(docked), 0, 0, NULL},
+    {"recorded_launch_speed", K_QUANTITY, "m/s", "m/s", DF(recorded_launch_speed), F_POSITIVE, 0,
+     NULL},
+    {"recorded_bend", K_QUANTITY, "m", "cm", DF(recorded_bend), F_POSITIVE, 0, NULL},
 };
 static const struct field camera_fields[] = {
     {"fps", K_QUANTITY, "Hz", "", KF(fps), F_POSITIVE, 0, NULL},
@@ -278,6 +296,11 @@ const char *felds_magnet_model_name(enum felds_magnet_model m)
 const char *felds_core_material_name(enum felds_core_material m)
 {
     return (m > FELDS_CORE_UNSET && m <= FELDS_CORE_TABLE) ? core_materials[m] : NULL;
+}
+
+const char *felds_release_name(enum felds_release r)
+{
+    return (r > FELDS_RELEASE_UNSET && r <= FELDS_RELEASE_THREAD) ? releases[r] : NULL;
 }
 
 const char *felds_probe_model_name(enum felds_probe_model m)
@@ -934,6 +957,31 @@ static int check_angles(struct checker *ck)
     return FELDS_OK;
 }
 
+/* The release (spring unless given), each drop's release type (1 or 2), and a jam's onset for
+ * the release in use. */
+static int check_release(struct checker *ck)
+{
+    struct felds_config *cfg = ck->cfg;
+    if (cfg->gun.release == FELDS_RELEASE_UNSET)
+        cfg->gun.release = FELDS_RELEASE_SPRING;
+    for (int i = 0; i < cfg->n_drops; i++) {
+        const struct felds_drop *d = &cfg->drops[i];
+        if (d->release != FELDS_UNSET_COUNT && d->release != 1 && d->release != 2) {
+            char key[FELDS_ERROR_KEY_MAX];
+            snprintf(key, sizeof key, "drops.%s.release", d->name);
+            felds_error_set(ck->err, FELDS_ERR_RANGE,
+                            "must be 1 (torsion spring) or 2 (textile thread)");
+            felds_error_locate(ck->err, cfg->source, d->line[3], key);
+            return FELDS_ERR_RANGE;
+        }
+    }
+    if (cfg->tether.jam.active != 1)
+        return FELDS_OK;
+    return cfg->gun.release == FELDS_RELEASE_THREAD
+               ? require(ck, "tether.jam.thread.time", "for a jam with gun.release: thread")
+               : require(ck, "tether.jam.spring.time", "for a jam with gun.release: spring");
+}
+
 int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
 {
     struct checker ck = {cfg, err};
@@ -956,7 +1004,8 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
          (st = require(&ck, "magnet.face_radius", "for magnet.model: table"))))
         return st;
     if ((st = check_probe(&ck)) || (st = require(&ck, "gun.distance", "")) ||
-        (st = require(&ck, "tether.length", "")) || (st = check_angles(&ck)))
+        (st = require(&ck, "tether.length", "")) || (st = check_angles(&ck)) ||
+        (st = check_release(&ck)))
         return st;
     struct felds_sec_cells *cells = &cfg->sec.load_cells;
     if (isnan(cells->stiffness) && cells->capacity > 0 && cells->deflection > 0)
@@ -980,6 +1029,16 @@ int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct f
         cfg->gun.distance = d->distance;
     if (!isnan(d->misalignment))
         cfg->gun.misalignment = d->misalignment;
+    if (d->release != FELDS_UNSET_COUNT)
+        cfg->gun.release = d->release == 2 ? FELDS_RELEASE_THREAD : FELDS_RELEASE_SPRING;
+    if (d->jammed >= 0)
+        cfg->tether.jam.active = d->jammed;
+    if (!isnan(d->tether_friction))
+        cfg->tether.friction = d->tether_friction;
+    if (!isnan(d->lateral_friction))
+        cfg->tether.lateral_friction = d->lateral_friction;
+    if (!isnan(d->friction_time))
+        cfg->tether.friction_time = d->friction_time;
     return FELDS_OK;
 }
 

@@ -1,5 +1,7 @@
 /* felds — the probe's flight. */
 #include "felds/flight.h"
+#include "felds/cache.h"
+#include "felds/felds.h"
 #include "felds/constants.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
@@ -141,12 +143,26 @@ static const void *borrow(struct felds_flight_shared *shared, struct felds_fligh
 struct table_how {
     const struct felds_magnet_type *type;
     const struct felds_config *cfg;
+    const char *key;
 };
 
+/* A table that is made, not read, comes from the on-disk cache when it holds one of the same
+ * key (felds' version included: a new release may make it differently), and goes there after
+ * it is made. The cache is a convenience: when it cannot be written the table still is. */
 static int make_table(void *table, const void *how, struct felds_error *err)
 {
     const struct table_how *h = how;
-    return h->type->flight_table(h->cfg, table, err);
+    char path[FELDS_PATH_MAX], key[KEY_MAX + 64];
+    snprintf(key, sizeof key, "felds %s | %s", felds_version(), h->key);
+    int cached = h->type->make_table && felds_cache_path("table", key, path, sizeof path, NULL) ==
+                                            FELDS_OK;
+    if (cached && felds_force_table_load(table, key, path, NULL) == FELDS_OK)
+        return FELDS_OK;
+    int st = h->type->flight_table(h->cfg, table, err);
+    const struct felds_force_table *t = table;
+    if (st == FELDS_OK && cached && t->nx > 0)
+        felds_force_table_save(t, key, path, NULL);
+    return st;
 }
 
 /* The magnet's forces: the table its type gives a flight, or the coil as a source. */
@@ -168,7 +184,7 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
     size_t used = (size_t)snprintf(key, sizeof key, "%s ", type->name);
     if ((st = type->table_key(cfg, key + used, sizeof key - used, err)) != FELDS_OK)
         return st;
-    const struct table_how how = {type, cfg};
+    const struct table_how how = {type, cfg, key};
     const struct felds_force_table *t = borrow(shared, f, SLOT_TABLE, key, make_table, &how, &st,
                                                err);
     f->table = t && t->nx > 0 ? t : NULL; /* an empty table: no field */
@@ -300,7 +316,16 @@ static void setup_environment(const struct felds_config *cfg, struct felds_fligh
     f->air_density = cfg->environment.air_density;
     f->drag_coefficient = cfg->probe.drag_coefficient;
     f->axial_friction = cfg->tether.friction;
+    f->friction_time = isnan(cfg->tether.friction_time) ? INFINITY : cfg->tether.friction_time;
     f->lateral_friction = cfg->tether.lateral_friction;
+    const struct felds_jam *jam = &cfg->tether.jam;
+    if (jam->active == 1) {
+        const struct felds_jam_onset *on =
+            cfg->gun.release == FELDS_RELEASE_THREAD ? &jam->thread : &jam->spring;
+        f->jam = (struct felds_flight_jam){1,         on->time, on->form_time, jam->mu, jam->wrap,
+                                           isnan(jam->tension) ? cfg->tether.friction
+                                                               : jam->tension};
+    }
     f->viscous_friction = cfg->tether.viscous_friction;
     f->duration = cfg->environment.duration;
     f->escape_gap = 0.1;
@@ -341,10 +366,19 @@ void felds_flight_free(struct felds_flight *f)
     f->magnet.surrogate = NULL;
 }
 
-static double axial_friction(const struct felds_flight *f, double t)
+double felds_flight_axial_friction(const struct felds_flight *f, double t)
 {
-    return f->friction_in_time ? felds_series_eval(f->friction_in_time, t) : f->axial_friction;
+    if (f->friction_in_time)
+        return felds_series_eval(f->friction_in_time, t);
+    const struct felds_flight_jam *j = &f->jam;
+    if (j->active && t >= j->start) {
+        double formed = j->form_time > 0 ? fmin(1.0, (t - j->start) / j->form_time) : 1.0;
+        return j->tension * exp(j->mu * j->wrap * formed);
+    }
+    return t < f->friction_time ? f->axial_friction : 0.0;
 }
+
+#define LATERAL_SLIP 1e-6 /* m/s */
 
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err)
@@ -375,11 +409,12 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
     out->gravity[2] = f->mass * f->gravity;
     if (deploying) {
         if (v[2] != 0)
-            out->tether[2] = -copysign(axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
-        double lat = hypot(v[0], v[1]);
-        if (lat > 0)
-            out->tether[0] = -f->lateral_friction * v[0] / lat,
-            out->tether[1] = -f->lateral_friction * v[1] / lat;
+            out->tether[2] = -copysign(felds_flight_axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
+        /* Coulomb friction, eased in below LATERAL_SLIP: a probe flown along the axis, whose
+         * lateral speed is rounding, is not kicked about by it (the integrator would crawl) */
+        double lat = fmax(hypot(v[0], v[1]), LATERAL_SLIP);
+        out->tether[0] = -f->lateral_friction * v[0] / lat;
+        out->tether[1] = -f->lateral_friction * v[1] / lat;
     }
     if (reach > f->tether_length && f->tether_stiffness > 0) {
         /* a stretched elastic tether pulls towards its anchor; a rope never pushes */
@@ -454,7 +489,7 @@ static int held_by_friction(const struct felds_flight *f, double t, const double
     const double still[3] = {0, 0, 0};
     if (felds_flight_force(f, t, y, still, &fo, NULL) != FELDS_OK)
         return 0;
-    return -(fo.magnetic[2] + fo.gravity[2]) <= axial_friction(f, t);
+    return -(fo.magnetic[2] + fo.gravity[2]) <= felds_flight_axial_friction(f, t);
 }
 
 static double ev_taut(double t, const double *y, void *p)
@@ -480,6 +515,29 @@ static void step(const struct felds_ode_dense *d, void *p)
     r->max_lateral = fmax(r->max_lateral, hypot(y[0], y[1]));
     if (r->on_step)
         r->on_step(d, r->user);
+}
+
+/* The first time after t where the tether's friction jumps or bends (its window's end, a
+ * jam's start and full wrap), or the end: the integrator stops there rather than stepping
+ * across it, where its error estimate would not hold. */
+static double next_break(const struct felds_flight *f, double t)
+{
+    double breaks[3] = {f->friction_time, f->jam.active ? f->jam.start : INFINITY,
+                        f->jam.active ? f->jam.start + f->jam.form_time : INFINITY};
+    double next = f->duration;
+    for (int k = 0; k < 3; k++)
+        if (!f->friction_in_time && breaks[k] > t && breaks[k] < next)
+            next = breaks[k];
+    return next;
+}
+
+/* |change of kinetic energy - work of all forces| / the larger of them, for state y (with the
+ * work in y[6]); NaN when nothing moves. */
+static double energy_error(const struct felds_flight *f, double ke0, const double *y)
+{
+    double ke = 0.5 * f->mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
+    double scale = fmax(ke0, fmax(ke, fabs(y[6])));
+    return scale > 0 ? fabs(ke - ke0 - y[6]) / scale : NAN;
 }
 
 int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on_step, void *user,
@@ -508,7 +566,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         felds_ode_event after[4] = {ev_contact, ev_taut, ev_escape, ev_apex};
         int dir_before[3] = {-1, 1, 1}, dir_after[4] = {-1, 1, 1, -1};
         /* a bounce's top matters only where friction can hold the probe there */
-        int friction = f->axial_friction > 0 || f->friction_in_time;
+        int friction = f->axial_friction > 0 || f->friction_in_time || f->jam.active;
         struct felds_ode_options o = {.rtol = rtol > 0 ? rtol : 1e-9,
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
@@ -516,11 +574,14 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                       .nevents = contacted ? 3 + friction : stretched ? 2 : 3,
                                       .on_step = step};
         struct felds_ode_result r;
-        int st = felds_ode_solve(rhs, 7, t, y, f->duration, &o, &run, &r, err);
+        double until = next_break(f, t);
+        int st = felds_ode_solve(rhs, 7, t, y, until, &o, &run, &r, err);
         out->steps += r.steps;
         t = r.t;
         if (st != FELDS_OK)
             return run.failed && err && err->status ? err->status : st;
+        if (r.event < 0 && until < f->duration)
+            continue; /* on past the friction's change */
         if (r.event < 0) {
             out->outcome = contacted ? FELDS_DOCKED : FELDS_TIMEOUT;
             break;
@@ -555,6 +616,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
             break;
         }
         if (!contacted) {
+            out->energy_error = energy_error(f, ke0, y);
             out->t_contact = t;
             out->impact_speed = sqrt(y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
             memcpy(out->contact_point, y, sizeof out->contact_point);
@@ -575,10 +637,10 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         y[2] = f->radius + 1e-12; /* just clear of the face */
         out->bounces++;
     }
-    double ke = 0.5 * f->mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]);
-    double scale = fmax(ke0, fmax(ke, fabs(y[6])));
-    /* the bounces change the kinetic energy outside the integration */
-    out->energy_error = out->bounces == 0 && scale > 0 ? fabs(ke - ke0 - y[6]) / scale : NAN;
+    /* the bounces change the kinetic energy outside the integration: after a contact the
+     * check is the one made at the first */
+    if (!contacted)
+        out->energy_error = energy_error(f, ke0, y);
     out->t_end = t;
     out->max_lateral = run.max_lateral;
     memcpy(out->position, y, sizeof out->position);

@@ -99,7 +99,9 @@ static int pot_core_flight_table(const struct felds_config *cfg, struct felds_fo
         return st;
     struct felds_fem_axis_check axis[FELDS_FEM_AXIS_CHECKS];
     const struct felds_grid g = felds_grid_default(cfg->probe.radius, 2e-3);
-    return felds_fem_force_table(cfg, 2e-3, &g, 0, t, axis, err);
+    st = felds_fem_force_table(cfg, 2e-3, &g, 0, t, axis, err);
+    t->far_tail = 1; /* the flight starts above the table: no step at its top */
+    return st;
 }
 
 static int pot_core_make_table(const struct felds_config *cfg, const struct felds_grid *g,

@@ -130,6 +130,78 @@ int felds_reach_compute(const struct felds_source *src, int n, const struct feld
     return st;
 }
 
+/* ---- from a force table ------------------------------------------------------------------ */
+
+static double table_pull(const struct felds_force_table *t, double z)
+{
+    double p[3] = {0, 0, z}, f[3];
+    felds_force_table_eval(t, p, f);
+    return -f[2];
+}
+
+/* The highest centre on the axis where the table's pull reaches threshold: scanned down from
+ * the table's top in 0.1 mm steps, then bisected to 1 nm; NaN when it never does. */
+static double table_reach_z(const struct felds_force_table *t, double threshold)
+{
+    double hi = t->z1;
+    if (table_pull(t, hi) >= threshold)
+        return hi; /* at the table's edge already */
+    for (double lo = hi - 1e-4; lo >= t->z0 - 1e-12; hi = lo, lo -= 1e-4)
+        if (table_pull(t, fmax(lo, t->z0)) >= threshold) {
+            lo = fmax(lo, t->z0);
+            while (hi - lo > 1e-9) {
+                double mid = 0.5 * (lo + hi);
+                *(table_pull(t, mid) >= threshold ? &lo : &hi) = mid;
+            }
+            return lo;
+        }
+    return NAN;
+}
+
+int felds_reach_from_table(const struct felds_force_table *t, double offset,
+                           const struct felds_reach_spec *spec, struct felds_reach *r,
+                           struct felds_error *err)
+{
+    memset(r, 0, sizeof *r);
+    double extent_r = fmin(spec->extent_r, t->x1), top = fmin(offset + spec->extent_z, t->z1);
+    double z0 = fmax(offset + 1e-3, t->z0);
+    int nr = (int)floor(extent_r / spec->step + 1e-9) + 1;
+    int nz = (int)floor((top - z0) / spec->step + 1e-9) + 1;
+    if (!(spec->threshold > 0) || !(spec->step > 0) || nr < 2 || nz < 2 ||
+        (double)nr * nz > 1e8)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the threshold, step and extent give no usable grid in the table");
+    r->offset = offset;
+    r->axial_z = table_reach_z(t, spec->threshold);
+    r->axial_gap = r->axial_z - offset;
+    r->axis = malloc(sizeof *r->axis * FELDS_REACH_AXIS_POINTS);
+    double *mag = malloc(sizeof *mag * (size_t)nr * nz);
+    int st = r->axis && mag ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (int i = 0; st == FELDS_OK && i < FELDS_REACH_AXIS_POINTS; i++) {
+        double g = 1e-3 * pow((top - offset) / 1e-3, (double)i / (FELDS_REACH_AXIS_POINTS - 1));
+        double *row = r->axis[i];
+        row[0] = g, row[1] = g + offset, row[2] = NAN, row[3] = table_pull(t, g + offset);
+        row[4] = NAN;
+    }
+    for (int iz = 0; st == FELDS_OK && iz < nz; iz++)
+        for (int ir = 0; ir < nr; ir++) {
+            double p[3] = {ir * spec->step, 0, z0 + iz * spec->step}, f[3];
+            felds_force_table_eval(t, p, f);
+            mag[(size_t)iz * nr + ir] = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+        }
+    double r1 = (nr - 1) * spec->step;
+    if (st == FELDS_OK)
+        st = felds_contour(mag, nr, nz, 0, r1, z0, z0 + (nz - 1) * spec->step, spec->threshold,
+                           &r->segments, &r->nsegments, err);
+    free(mag);
+    for (int i = 0; st == FELDS_OK && i < r->nsegments; i++)
+        r->lateral = fmax(r->lateral, fmax(r->segments[i].x[0], r->segments[i].x[1]));
+    r->lateral_at_edge = r->nsegments > 0 && r->lateral >= r1 - 1e-12;
+    if (st != FELDS_OK)
+        felds_reach_free(r);
+    return st;
+}
+
 void felds_reach_free(struct felds_reach *r)
 {
     free(r->axis);

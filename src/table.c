@@ -169,13 +169,16 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
         return first_err.status ? first_err.status : FELDS_ERR_RANGE;
     }
     if (mirror)
-        for (int iz = 0; iz < nz; iz++)
+        for (int iz = 0; iz < nz; iz++) {
+            if (nx % 2) /* on the axis the force is along it: no rounding's worth of push off */
+                t->fx[(size_t)iz * nx + nx / 2] = 0.0;
             for (int ix = 0; 2 * ix < nx - 1; ix++) {
                 size_t to = (size_t)iz * nx + ix, from = (size_t)iz * nx + (nx - 1 - ix);
                 t->fx[to] = -t->fx[from];
                 t->fz[to] = t->fz[from];
                 t->truncation[to] = t->truncation[from];
             }
+        }
     return FELDS_OK;
 }
 
@@ -229,6 +232,11 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
      * the winding) the first row holds; everywhere else outside, the force is 0 */
     if (z < t->z0 && z >= 0.0)
         z = t->z0;
+    double tail = 1.0;
+    if (t->far_tail && z > t->z1) {
+        tail = pow(t->z1 / z, 7);
+        z = t->z1;
+    }
     if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
         return;
     double gx = (x - t->x0) / (t->x1 - t->x0) * (t->nx - 1);
@@ -244,8 +252,8 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
     hermite_weights(gz - iz, wz);
     fold_edges(ix, t->nx, wx, jx);
     fold_edges(iz, t->nz, wz, jz);
-    double fx = t->scale * bicubic(t->fx, t->nx, jx, jz, wx, wz);
-    f[2] = t->scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
+    double fx = tail * t->scale * bicubic(t->fx, t->nx, jx, jz, wx, wz);
+    f[2] = tail * t->scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
     if (t->axisymmetric) {
         f[0] = rho > 0 ? fx * p[0] / rho : 0.0;
         f[1] = rho > 0 ? fx * p[1] / rho : 0.0;
@@ -275,6 +283,93 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
         return st;
     }
     return felds_csv_commit(&csv, err);
+}
+
+/* ---- the cache's binary form ------------------------------------------------------------ */
+
+static const char table_magic[8] = "FELDSTB2";
+
+struct table_header {
+    char magic[8];
+    double one; /* 1.0: the byte order and the format of doubles */
+    unsigned long long key_length;
+    int nx, nz, axisymmetric, far_tail, has_truncation;
+    double x0, x1, z0, z1, scale;
+};
+
+int felds_force_table_save(const struct felds_force_table *t, const char *key, const char *path,
+                           struct felds_error *err)
+{
+    struct table_header h = {.one = 1.0,
+                             .key_length = strlen(key),
+                             .nx = t->nx,
+                             .nz = t->nz,
+                             .axisymmetric = t->axisymmetric,
+                             .far_tail = t->far_tail,
+                             .has_truncation = t->truncation != NULL,
+                             .x0 = t->x0,
+                             .x1 = t->x1,
+                             .z0 = t->z0,
+                             .z1 = t->z1,
+                             .scale = t->scale};
+    memcpy(h.magic, table_magic, sizeof h.magic);
+    struct felds_outfile of;
+    int st = felds_outfile_open(&of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    size_t n = (size_t)t->nx * (size_t)t->nz;
+    int ok = fwrite(&h, sizeof h, 1, of.fp) == 1 && fwrite(key, 1, h.key_length, of.fp) ==
+                                                        h.key_length &&
+             fwrite(t->fx, sizeof *t->fx, n, of.fp) == n &&
+             fwrite(t->fz, sizeof *t->fz, n, of.fp) == n &&
+             (!t->truncation || fwrite(t->truncation, sizeof *t->truncation, n, of.fp) == n);
+    if (!ok) {
+        felds_outfile_abort(&of);
+        return felds_fail_file(err, path, FELDS_ERR_IO, "cannot write the table");
+    }
+    return felds_outfile_commit(&of, err);
+}
+
+static int read_values(FILE *f, double **v, size_t n)
+{
+    *v = malloc(n * sizeof **v);
+    return *v && fread(*v, sizeof **v, n, f) == n;
+}
+
+/* The header and key of an entry in f, checked against key. */
+static int table_header_matches(FILE *f, const char *key, struct table_header *h)
+{
+    size_t len = strlen(key);
+    if (fread(h, sizeof *h, 1, f) != 1 || memcmp(h->magic, table_magic, sizeof h->magic) != 0 ||
+        h->one != 1.0 || h->key_length != len || h->nx < 2 || h->nz < 2 ||
+        (double)h->nx * h->nz > 1e8)
+        return 0;
+    char *stored = malloc(len + 1);
+    int same = stored && fread(stored, 1, len, f) == len && memcmp(stored, key, len) == 0;
+    free(stored);
+    return same;
+}
+
+int felds_force_table_load(struct felds_force_table *t, const char *key, const char *path,
+                           struct felds_error *err)
+{
+    memset(t, 0, sizeof *t);
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return felds_fail_file(err, path, FELDS_ERR_NOFILE, "no such table");
+    struct table_header h;
+    int ok = table_header_matches(f, key, &h);
+    size_t n = ok ? (size_t)h.nx * (size_t)h.nz : 0;
+    ok = ok && read_values(f, &t->fx, n) && read_values(f, &t->fz, n) &&
+         (!h.has_truncation || read_values(f, &t->truncation, n)) && fgetc(f) == EOF;
+    fclose(f);
+    if (!ok) {
+        felds_force_table_free(t);
+        return felds_fail_file(err, path, FELDS_ERR_INVALID, "not a whole table of this key");
+    }
+    t->nx = h.nx, t->nz = h.nz, t->axisymmetric = h.axisymmetric, t->far_tail = h.far_tail;
+    t->x0 = h.x0, t->x1 = h.x1, t->z0 = h.z0, t->z1 = h.z1, t->scale = h.scale;
+    return FELDS_OK;
 }
 
 static int read_matrix(const char *path, struct felds_numbers *m, struct felds_error *err)

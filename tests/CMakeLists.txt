@@ -24,19 +24,27 @@ if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
          ${CMAKE_SOURCE_DIR})
 endif()
 # The CLI tests and the answer files are of the whole felds, with figures and the FEM.
+# The CLI's cache (the pot core's force table) is the build's own, filled once by the first
+# test, so that the others find it there instead of each making it at once.
+set(test_cache "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
 if(FELDS_PLOT AND FELDS_FEM)
+  add_test(NAME cache COMMAND $<TARGET_FILE:felds> fly --json)
+  set_tests_properties(cache PROPERTIES ENVIRONMENT "${test_cache}" FIXTURES_SETUP cache
+                       TIMEOUT 600)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
   foreach(part basics magnetics launcher_sec flight studies fem demo)
     add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
              $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
-    set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600)
+    set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600 ENVIRONMENT "${test_cache}"
+                         FIXTURES_REQUIRED cache)
   endforeach()
   # The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
   # them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
   if(NOT FELDS_SANITIZE)
     add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
              ${CMAKE_SOURCE_DIR})
-    set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300)
+    set_tests_properties(golden PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${test_cache}"
+                         FIXTURES_REQUIRED cache)
   endif()
 endif()
 if(NOT FELDS_PLOT AND NOT FELDS_FEM)

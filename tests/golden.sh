@@ -34,13 +34,17 @@ check() {
 
 check coil_design -- "$felds" coil design --json
 check coil_compare -- "$felds" coil compare --out cmp --json
-check field -- "$felds" field --at 0,0,5cm --at 1cm,2mm,3cm --json
-check field_map -- "$felds" field --map --step 4mm --out map --json
-check force -- "$felds" force --at 0,0,4.5cm --at 1cm,0,5cm --json
-check force_dipole -- "$felds" force --model dipole --at 0,0,4.5cm --json
-check reach -- "$felds" reach --out reach --json
+coil="--set magnet.model=coil" # the bare coil's exact fields and forces
+check field -- "$felds" field $coil --at 0,0,5cm --at 1cm,2mm,3cm --json
+check field_map -- "$felds" field $coil --map --step 4mm --out map --json
+check force -- "$felds" force $coil --at 0,0,4.5cm --at 1cm,0,5cm --json
+check force_dipole -- "$felds" force $coil --model dipole --at 0,0,4.5cm --json
+check reach -- "$felds" reach $coil --out reach --json
+check reach_pot_core -- "$felds" reach --out reach-pot --json
+check force_pot_core -- "$felds" force --at 0,0,4.5cm --at 1cm,0,5cm --json
 check fly -- "$felds" fly --json
 check fly_drop2 -- "$felds" fly --drop drop2 --json
+check fly_drop4 -- "$felds" fly --drop drop4 --json
 check fly_lateral -- "$felds" fly --set gun.offset_x=5mm --set gun.lateral_velocity_ratio=0.02 --json
 check sweep -- "$felds" sweep --vary gun.distance=0.2:0.4:3 --vary probe.mass=0.1:0.2:2 --out sweep.csv --json
 check montecarlo -- "$felds" montecarlo --runs 300 --seed 7 --dist gun.speed=uniform:0.1:0.8 \
@@ -51,7 +55,7 @@ check impact_contact -- "$felds" impact contact --h0 10cm --h 2cm --contact-time
 check sec_modes -- "$felds" sec modes --json
 check sec_simulate -- "$felds" sec simulate --out sec --json
 check sec_simulate_drop -- "$felds" sec simulate --drop drop3 --out sec3 --json
-check table_make -- "$felds" table make --out t.csv --json
+check table_make -- "$felds" table make $coil --out t.csv --json
 check fem_force -- "$felds" fem force --gap 1mm --gap 5mm --mesh coarse --json
 
 if [ "$update" != --update ]; then

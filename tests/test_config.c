@@ -75,7 +75,7 @@ static void test_default_is_felds_2014(void **state)
     struct felds_config c;
     struct felds_error err;
     assert_int_equal(felds_config_default(&c, &err), FELDS_OK);
-    assert_int_equal(c.magnet.model, FELDS_MAGNET_COIL);
+    assert_int_equal(c.magnet.model, FELDS_MAGNET_POT_CORE); /* as flown */
     assert_rel(c.magnet.coil.r_inner, 0.020, 1e-15); /* Table 2.1 */
     assert_rel(c.magnet.coil.r_outer, 0.035, 1e-15);
     assert_int_equal(c.magnet.coil.turns, 1100);
@@ -86,7 +86,8 @@ static void test_default_is_felds_2014(void **state)
     assert_rel(c.magnet.coil.length, 1100 * 0.36e-6 / 0.015, 1e-12);
     assert_rel(c.probe.radius, 0.025, 1e-15); /* 5 cm sphere, 3 mm shell */
     assert_rel(c.probe.shell, 0.003, 1e-15);
-    assert_rel(c.probe.mass, 0.150, 1e-15);
+    assert_rel(c.probe.mass, 0.218, 1e-15); /* weighed, §5.3.1 */
+    assert_rel(c.gun.friction, 0.1, 1e-15);  /* §3.4.3 */
     assert_rel(c.gun.distance, 0.34, 1e-15);
     assert_rel(c.tether.length, 0.55, 1e-15);
     assert_rel(c.environment.duration, 4.74, 1e-15);
@@ -109,6 +110,16 @@ static void test_default_is_felds_2014(void **state)
         assert_rel(d->misalignment, psi[i] * FELDS_PI / 180, 1e-14);
         assert_int_equal(d->release, r[i]);
         assert_int_equal(d->docked, y[i]);
+        assert_int_equal(d->jammed, i >= 3); /* §4.1 */
+    }
+    /* the tether's friction found from each drop's video (§5.1.2-5.1.6, §5.2.1) */
+    static const double axial_mN[] = {10, 6, 3, 6, 6}, lateral_mN[] = {0.5, 0.8, 0.1, 0, 0};
+    static const double window_s[] = {0.4, 1.0, 0.45, 1.5, 1.0};
+    for (int i = 0; i < 5; i++) {
+        const struct felds_drop *d = &c.drops[i];
+        assert_rel(d->tether_friction, 1e-3 * axial_mN[i], 1e-14);
+        assert_rel(d->lateral_friction, 1e-3 * lateral_mN[i], 1e-14);
+        assert_rel(d->friction_time, window_s[i], 1e-14);
     }
     assert_rel(felds_config_find_drop(&c, "drop1")->load_cell_rate, 4950, 0);
     assert_null(felds_config_find_drop(&c, "drop6"));
@@ -140,12 +151,12 @@ static void test_derived_follow_overrides(void **state)
     struct felds_config set, edited;
     assert_int_equal(felds_config_default(&set, NULL), FELDS_OK);
     double length_1100 = set.magnet.coil.length;
-    assert_int_equal(felds_config_set(&set, "magnet.coil.turns=2200", NULL), FELDS_OK);
+    assert_int_equal(felds_config_set(&set, "magnet.coil.turns=900", NULL), FELDS_OK);
     assert_int_equal(felds_config_set_number(&set, "sec.load_cells.capacity", 6, NULL), FELDS_OK);
     assert_int_equal(felds_config_finish(&set, NULL), FELDS_OK);
-    load_edited("turns: 1100", "turns: 2200", &edited);
+    load_edited("turns: 1100", "turns: 900", &edited);
     assert_rel(set.magnet.coil.length, edited.magnet.coil.length, 1e-15);
-    assert_rel(set.magnet.coil.length, 2 * length_1100, 1e-14);
+    assert_rel(set.magnet.coil.length, 900.0 / 1100 * length_1100, 1e-14);
     load_edited("capacity: 3 kg", "capacity: 6 kg", &edited);
     assert_rel(set.sec.load_cells.stiffness, edited.sec.load_cells.stiffness, 1e-15);
     assert_rel(set.sec.load_cells.stiffness, 6 * FELDS_G0 / 0.4e-3, 1e-14);
@@ -154,6 +165,9 @@ static void test_derived_follow_overrides(void **state)
     assert_int_equal(felds_config_set(&set, "magnet.coil.turns=1100", NULL), FELDS_OK);
     assert_int_equal(felds_config_finish(&set, NULL), FELDS_OK);
     assert_rel(set.magnet.coil.length, 0.03, 1e-15);
+    /* in the pot core a longer coil than the core is refused */
+    assert_int_equal(felds_config_set(&set, "magnet.coil.length=45 mm", NULL), FELDS_OK);
+    assert_int_equal(felds_config_finish(&set, NULL), FELDS_ERR_RANGE);
 }
 
 /* The names of the enum values are the words of the experiment file, and each reads back. */

@@ -18,12 +18,19 @@
 
 static struct felds_config cfg;
 
+/* the bare coil and a 150 g probe with no tether friction, that the tests then set */
+static const char *const base[] = {"magnet.model=coil", "probe.mass=150g", "tether.friction=0",
+                                   "tether.friction_time=1e9", "tether.lateral_friction=0", NULL};
+
 static struct felds_flight setup(const char *const *sets)
 {
     struct felds_error err;
     felds_error_clear(&err);
     if (felds_config_default(&cfg, &err) != FELDS_OK)
         fail_msg("%s", err.message);
+    for (int i = 0; base[i]; i++)
+        if (felds_config_set(&cfg, base[i], &err) != FELDS_OK)
+            fail_msg("%s: %s", base[i], err.message);
     for (int i = 0; sets[i]; i++)
         if (felds_config_set(&cfg, sets[i], &err) != FELDS_OK)
             fail_msg("%s: %s", sets[i], err.message);
@@ -233,6 +240,52 @@ static void test_bounce_held_by_friction(void **state)
     felds_flight_free(&f);
 }
 
+/* The capstan law of a jammed tether: T0 e^(mu theta), theta growing linearly to the full
+ * wrap over the form time; before the jam the deployment friction for its window, then none. */
+static void test_jam_capstan(void **state)
+{
+    (void)state;
+    const char *sets[] = {"tether.friction=6 mN",      "tether.friction_time=0.5 s",
+                          "tether.jam.active=true",    "tether.jam.mu=0.25",
+                          "tether.jam.wrap=2 rad",     "tether.jam.spring.time=1.2 s",
+                          "tether.jam.spring.form_time=0.4 s", "tether.jam.tension=4 mN", NULL};
+    struct felds_flight f = setup(sets);
+    assert_rel(felds_flight_axial_friction(&f, 0.3), 6e-3, 1e-15);
+    assert_true(felds_flight_axial_friction(&f, 0.7) == 0.0); /* after its window */
+    assert_rel(felds_flight_axial_friction(&f, 1.2), 4e-3, 1e-15); /* theta = 0: T0 */
+    assert_rel(felds_flight_axial_friction(&f, 1.3), 4e-3 * exp(0.25 * 2 * 0.25), 1e-14);
+    assert_rel(felds_flight_axial_friction(&f, 5.0), 4e-3 * exp(0.25 * 2), 1e-14);
+    /* a thread release jams at its own time */
+    const char *thread[] = {"gun.release=thread", "tether.jam.active=true",
+                            "tether.jam.thread.time=0.8 s", "tether.jam.wrap=3 rad",
+                            "tether.jam.thread.form_time=0", "tether.jam.mu=0.2",
+                            "tether.friction=5 mN", NULL};
+    felds_flight_free(&f);
+    f = setup(thread);
+    assert_rel(felds_flight_axial_friction(&f, 0.79), 5e-3, 1e-15);
+    assert_rel(felds_flight_axial_friction(&f, 0.8), 5e-3 * exp(0.6), 1e-14); /* at once */
+    felds_flight_free(&f);
+}
+
+/* Friction for a window only: the probe slows by F T / m over it, then coasts: with no field
+ * or drag its arrival time is known in closed form. */
+static void test_friction_window(void **state)
+{
+    (void)state;
+    const char *sets[] = {"magnet.supply.current=0", "environment.air_density=0",
+                          "gun.speed=0.2", "tether.friction=0.03", "tether.friction_time=0.5",
+                          "gun.distance=0.3", NULL};
+    struct felds_flight f = setup(sets);
+    struct felds_flight_result r = fly(&f);
+    double a = 0.03 / 0.150, v1 = 0.2 - a * 0.5, s1 = 0.2 * 0.5 - 0.5 * a * 0.25;
+    assert_int_equal(r.outcome, FELDS_ESCAPED); /* no field: it bounces away */
+    assert_rel(r.t_contact, 0.5 + (0.3 - s1) / v1, 1e-9);
+    assert_rel(r.impact_speed, v1, 1e-9);
+    /* the energy check is made up to the first contact, also when a bounce follows */
+    assert_true(r.energy_error < 1e-9);
+    felds_flight_free(&f);
+}
+
 /* A launch point off the axis: without a field or drag the probe flies straight down to the
  * face below it (inside the face: a bounce away; outside: a miss). */
 static void test_launch_offset(void **state)
@@ -276,6 +329,8 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
     struct felds_config c;
     snprintf(path, sizeof path, "%s/exp.yaml", dir);
     assert_int_equal(felds_config_load_string(&c, text, strlen(text), path, &err), FELDS_OK);
+    for (int i = 0; base[i]; i++)
+        assert_int_equal(felds_config_set(&c, base[i], &err), FELDS_OK);
     assert_int_equal(felds_config_set(&c, "magnet.model=table", &err), FELDS_OK);
     assert_int_equal(felds_config_set(&c, "magnet.table.file=forces.csv", &err), FELDS_OK);
     assert_int_equal(felds_config_set(&c, "magnet.face_radius=35mm", &err), FELDS_OK);
@@ -346,6 +401,7 @@ int main(void)
         cmocka_unit_test(test_outcomes),       cmocka_unit_test(test_launch_offset),
         cmocka_unit_test(test_table_flight),
         cmocka_unit_test(test_bounce_held_by_friction),
+        cmocka_unit_test(test_jam_capstan),    cmocka_unit_test(test_friction_window),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -83,7 +83,7 @@ static void test_model_from_experiment(void **state)
     assert_int_equal(felds_sec_model_from_config(&cfg, 0, &alone, &err), FELDS_OK);
     assert_int_equal(felds_sec_model_from_config(&cfg, 1, &docked, &err), FELDS_OK);
     assert_rel(alone.m[1], 2.28, 1e-15);
-    assert_rel(docked.m[1], 2.28 + 0.15, 1e-15);
+    assert_rel(docked.m[1], 2.28 + 0.218, 1e-15);
     /* 3 cells of 3 kg at 0.4 mm: 3 g0 3 / 0.0004 */
     assert_rel(alone.cell_stiffness, 3 * 3 * FELDS_G0 / 0.0004, 1e-14);
     assert_rel(alone.c[1][1], 3 * 2 * 0.05 * sqrt(2.28 * 25000), 1e-14);
@@ -146,7 +146,7 @@ static void test_drop_simulation(void **state)
     struct impulse imp = {0, 1.0 / 20000};
     assert_int_equal(felds_sec_simulate(&cfg, &hit, accumulate, &imp, &r, &err), FELDS_OK);
     /* the probe moves up (-z): the cells feel it as compression, negative tension */
-    assert_rel(-3 * imp.sum, 0.15 * 0.4, 2e-3);
+    assert_rel(-3 * imp.sum, 0.218 * 0.4, 2e-3);
     /* with a contact and no pull the probe bounces off */
     cfg.sec.contact.stiffness = 1e6, cfg.sec.contact.damping = 0;
     assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_OK);

@@ -101,8 +101,15 @@ static void test_set_number_and_drop(void **state)
     assert_rel(cfg.gun.distance, 0.41, 1e-15);
     assert_rel(cfg.gun.misalignment, 2.5 * 3.14159265358979323846 / 180, 1e-15);
     assert_true(isnan(cfg.gun.speed));
+    /* its thread release, its jam and its friction (the file's are drop 1's) */
+    assert_int_equal(cfg.gun.release, FELDS_RELEASE_THREAD);
+    assert_int_equal(cfg.tether.jam.active, 1);
+    assert_rel(cfg.tether.friction, 6e-3, 1e-15);
+    assert_rel(cfg.tether.friction_time, 1.0, 1e-15);
     assert_int_equal(felds_config_set(&cfg, "gun.distance=30 cm", NULL), FELDS_OK);
     assert_rel(cfg.gun.distance, 0.30, 1e-15);
+    assert_int_equal(felds_config_set(&cfg, "tether.friction=2 mN", NULL), FELDS_OK);
+    assert_rel(cfg.tether.friction, 2e-3, 1e-15);
     assert_int_equal(felds_config_apply_drop(&cfg, "drop9", &err), FELDS_ERR_INVALID);
 }
 
@@ -118,10 +125,13 @@ static void on_run(long i, const double *v, const struct felds_flight_result *r,
     s->launch[s->n] = v[0], s->impact[s->n++] = r->impact_speed;
 }
 
-/* The built-in drop 1 launched at a speed drawn uniformly from 0.1 to 0.8 m/s, on one thread. */
+/* The built-in drop 1 (with the bare coil) launched at a speed drawn uniformly from 0.1 to 0.8 m/s, on one thread. */
 static struct felds_study launch_study(struct felds_config *cfg, long runs)
 {
     assert_int_equal(felds_config_default(cfg, NULL), FELDS_OK);
+    /* the bare coil: its exact force, no FEM to wait for */
+    assert_int_equal(felds_config_set(cfg, "magnet.model=coil", NULL), FELDS_OK);
+    assert_int_equal(felds_config_finish(cfg, NULL), FELDS_OK);
     struct felds_study s = {.naxes = 1, .runs = runs, .seed = 3, .rtol = 1e-6, .threads = 1};
     assert_int_equal(felds_study_axis_parse("gun.speed=uniform:0.1:0.8", 1, &s.axes[0], NULL),
                      FELDS_OK);

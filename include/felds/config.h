@@ -26,7 +26,7 @@ FELDS_BEGIN_DECLS
 #define FELDS_MAX_DROPS 16
 #define FELDS_MAX_CAMERAS 8
 #define FELDS_CONFIG_MAX_FIELDS 96 /* scalar keys outside the named collections */
-#define FELDS_ENTRY_MAX_FIELDS 8   /* keys of one drop or camera */
+#define FELDS_ENTRY_MAX_FIELDS 16  /* keys of one drop or camera */
 #define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
 #define FELDS_UNSET_COUNT (-2147483647 - 1) /* INT_MIN: a count not given */
 
@@ -38,6 +38,13 @@ enum felds_magnet_model {
 };
 
 enum felds_probe_model { FELDS_PROBE_UNSET = 0, FELDS_PROBE_SPHERE, FELDS_PROBE_DIPOLE };
+
+/* The GUN's release (Table 4.1, R): what lets the tether go when the constantan wire burns. */
+enum felds_release {
+    FELDS_RELEASE_UNSET = 0,
+    FELDS_RELEASE_SPRING, /* R = 1: a torsion spring opens the restraint */
+    FELDS_RELEASE_THREAD  /* R = 2: a textile thread, burnt through */
+};
 
 enum felds_core_material {
     FELDS_CORE_UNSET = 0,
@@ -115,16 +122,36 @@ struct felds_gun {
     double offset[2];              /* m, the launch point's x and y off the magnet's axis */
     double ring_mass;              /* kg, the ring the spring pushes */
     double friction;               /* N, guide friction over the stroke */
+    enum felds_release release;    /* default: spring */
     struct felds_spring spring;
+};
+
+/* How a jam forms with one release: when the bunch starts (s after launch) and how long it
+ * takes to reach its full wrap. */
+struct felds_jam_onset {
+    double time, form_time; /* s */
+};
+
+/* The tether bunched around the GUN's central screw (thesis §4.1, §5.2): from the onset the
+ * line is drawn over the screw, and the capstan law sets the friction, T0 e^(mu theta), with
+ * the wrap angle theta growing linearly to `wrap` over the onset's form_time (docs/flight.md). */
+struct felds_jam {
+    int active;             /* 1: this flight jams (a drop's `jammed`); 0 or -1: it does not */
+    double mu;              /* the line's friction coefficient on the screw */
+    double wrap;            /* rad, the final wrap angle */
+    double tension;         /* N, T0, the line's back tension; NaN: tether.friction */
+    struct felds_jam_onset spring, thread; /* per release */
 };
 
 struct felds_tether {
     double length;           /* m */
     double friction;         /* N, axial, against the motion while deploying */
+    double friction_time;    /* s after launch that the axial friction acts; NaN: all flight */
     double lateral_friction; /* N */
     double viscous_friction; /* N s/m: axial friction grows with the payout speed */
     char friction_table[FELDS_CONFIG_PATH_MAX]; /* t, friction: replaces friction; "" none */
     double stiffness, damping; /* N/m (NaN: it stops the probe dead), N s/m past its length */
+    struct felds_jam jam;
 };
 
 struct felds_sec_cells {
@@ -169,14 +196,24 @@ struct felds_camera {
     unsigned int line[FELDS_ENTRY_MAX_FIELDS];
 };
 
+/* One drop of a campaign: its parameters (Table 4.1 and what the analysis of its recordings
+ * found: the tether's friction, whether it jammed) and what was recorded, to set against the
+ * simulation. Unset values are NaN (booleans -1): the experiment's own hold. */
 struct felds_drop {
     char name[FELDS_NAME_MAX];
-    double compression;    /* m */
-    double distance;       /* m */
-    double misalignment;   /* rad */
-    int release;           /* release system type, 1 or 2 (Table 4.1) */
-    int docked;            /* observed result: 1 docked, 0 not, -1 unknown */
-    double load_cell_rate; /* Hz */
+    double compression;      /* m */
+    double distance;         /* m */
+    double misalignment;     /* rad */
+    int release;             /* release system type, 1 or 2 (Table 4.1) */
+    int jammed;              /* 1: the tether jammed (tether.jam applies) */
+    double tether_friction;  /* N, axial */
+    double lateral_friction; /* N */
+    double friction_time;    /* s */
+    double load_cell_rate;   /* Hz */
+    /* recorded */
+    int docked;                   /* 1 docked, 0 not, -1 unknown */
+    double recorded_launch_speed; /* m/s */
+    double recorded_bend;         /* m, the gap where the path bent towards the axis */
     unsigned int line[FELDS_ENTRY_MAX_FIELDS];
 };
 
@@ -226,9 +263,10 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
 int felds_config_set_number(struct felds_config *cfg, const char *key, double value,
                             struct felds_error *err);
 
-/* Applies the drop called name (Table 4.1): each of its compression, distance and
- * misalignment that is given replaces the gun's (a compression unsets gun.speed, so that the
- * launcher decides it). Apply it after loading the file and before felds_config_set, so that
+/* Applies the drop called name (Table 4.1): each of its parameters that is given replaces the
+ * experiment's (compression, distance, misalignment and release the gun's, a compression
+ * unsetting gun.speed so that the launcher decides it; the frictions and friction_time the
+ * tether's; jammed sets tether.jam.active). Apply it after loading the file and before felds_config_set, so that
  * an override beats the drop: file < drop < --set. FELDS_ERR_INVALID if there is no such drop. */
 int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err);
 
@@ -256,6 +294,7 @@ const char *felds_config_builtin_yaml(void);
 const char *felds_magnet_model_name(enum felds_magnet_model m);
 const char *felds_probe_model_name(enum felds_probe_model m);
 const char *felds_core_material_name(enum felds_core_material m);
+const char *felds_release_name(enum felds_release r);
 
 FELDS_END_DECLS
 

@@ -56,8 +56,14 @@ struct felds_flight {
     double gravity; /* m/s^2 along +z */
     double air_density, drag_coefficient;
     double axial_friction, lateral_friction;        /* N, while the tether deploys */
+    double friction_time; /* s after launch that axial_friction acts (INFINITY: all flight) */
     double viscous_friction;                        /* N s/m, added to the axial one per m/s */
     const struct felds_series *friction_in_time;    /* replaces axial_friction when set */
+    struct felds_flight_jam {                       /* the tether's jam, when active */
+        int active;
+        double start, form_time; /* s after launch; s to the full wrap */
+        double mu, wrap, tension; /* the capstan: tension e^(mu theta), theta -> wrap */
+    } jam;
     double anchor[3], tether_length;                /* the tether's fixed end */
     double tether_stiffness, tether_damping; /* past its length; stiffness 0: it stops dead */
     double restitution;                      /* of a bounce on the face */
@@ -81,6 +87,12 @@ double felds_flight_face_radius(const struct felds_config *cfg);
 int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
                              struct felds_flight *f, struct felds_error *err);
 
+/* The tether's axial friction at time t after launch (N, >= 0, before the viscous part): the
+ * friction series when there is one; else axial_friction until friction_time; from a jam's
+ * start the capstan's tension e^(mu theta(t)), theta growing linearly from 0 to wrap over
+ * form_time (at once when form_time is 0). */
+double felds_flight_axial_friction(const struct felds_flight *f, double t);
+
 /* Releases what the flight made for itself (not what it borrows from a shared context). */
 void felds_flight_free(struct felds_flight *f);
 
@@ -92,7 +104,8 @@ struct felds_flight_result {
     double contact_point[3];
     double launch_speed;
     double max_lateral;  /* m, the largest distance from the axis */
-    double energy_error; /* |change of kinetic energy - work of all forces| / scale */
+    double energy_error; /* |change of kinetic energy - work of all forces| / scale, up to the
+                            first contact (or the end without one) */
     int bounces;
     long steps;
     double position[3], velocity[3]; /* the state at t_end */

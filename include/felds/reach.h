@@ -11,6 +11,7 @@
 #include "felds/field.h"
 #include "felds/probe.h"
 #include "felds/status.h"
+#include "felds/table.h"
 
 FELDS_BEGIN_DECLS
 
@@ -64,6 +65,14 @@ struct felds_reach {
 int felds_reach_compute(const struct felds_source *src, int n, const struct felds_probe_spec *probe,
                         const struct felds_reach_spec *spec, struct felds_reach *r,
                         struct felds_error *err);
+/* The reach through a force table (an iron-core magnet's, which has no closed-form field):
+ * the axial reach on the table's interpolant (to 1 nm), the profile from a 1 mm gap with no
+ * field and no dipole model (NaN columns), and the contour over the part of the spec's grid
+ * the table covers (lateral_at_edge when it meets the table's edge). offset as for
+ * felds_reach_compute: the probe's radius. */
+int felds_reach_from_table(const struct felds_force_table *t, double offset,
+                           const struct felds_reach_spec *spec, struct felds_reach *r,
+                           struct felds_error *err);
 void felds_reach_free(struct felds_reach *r);
 
 FELDS_END_DECLS

@@ -25,6 +25,7 @@ struct felds_force_table {
     double *truncation;    /* per point, the multipole series' truncation estimate, or NULL */
     double scale;          /* multiplies every force on evaluation (1 by default) */
     int axisymmetric;      /* 1: x is the radius and F_x the radial force */
+    int far_tail;          /* 1: above the last row the force falls off as z^-7 (below) */
 };
 
 /* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
@@ -69,8 +70,22 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
                            const struct felds_sphere *s, const struct felds_grid *g,
                            const struct felds_table_options *o, struct felds_error *err);
 
-/* The interpolated force at p (scaled; 0 outside the table). */
+/* The interpolated force at p (scaled; 0 outside the table). With far_tail, a point above
+ * the last row (and within the table's x range) gets the force at (x, z1) times (z1 / z)^7:
+ * an induced dipole's pull in a dipole's field, which a magnet's is far away, so that a table
+ * of the near field does not end in a step (felds sets it on the FEM's flight tables). */
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
+
+/* Saves t exactly (binary, this machine's byte order) with the key it was made from, for the
+ * cache; written whole or not at all. */
+int felds_force_table_save(const struct felds_force_table *t, const char *key, const char *path,
+                           struct felds_error *err);
+
+/* Loads what felds_force_table_save wrote under the same key into t (the caller's to free).
+ * FELDS_ERR_NOFILE when there is no such file; FELDS_ERR_INVALID when it holds another key
+ * or is not whole. */
+int felds_force_table_load(struct felds_force_table *t, const char *key, const char *path,
+                           struct felds_error *err);
 
 /* Writes the long CSV x_m,z_m,fx_N,fz_N (unscaled; plus truncation when known). */
 int felds_force_table_write_csv(const struct felds_force_table *t, const char *path,

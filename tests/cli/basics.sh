@@ -33,8 +33,9 @@ expect 0 '' -- "$felds" coil design --current 1.1A --json
 json_true '.current == 1.1 and (.voltage - 1.1 * .resistance | fabs) < 1e-12'
 expect 0 '' -- "$felds" coil design --keep-electrical default --r-inner 35mm --r-outer 50mm --json
 json_true '.turns == 712 and .kept_from.turns == 1100 and (.current / .kept_from.current - 1 | fabs) < 1e-3'
-expect 0 '' -- "$felds" coil design --set magnet.coil.turns=2200 --json
+expect 0 '' -- "$felds" coil design --set magnet.model=coil --set magnet.coil.turns=2200 --json
 json_true '.turns == 2200'
+expect 2 'magnet.core.height: must be > magnet.coil.length' -- "$felds" coil design --set magnet.coil.turns=2200
 expect 2 'felds: error: --r-outer: must be > r_inner' -- "$felds" coil design --r-outer 10mm
 expect 2 "felds: error: --voltage: unit 'kg'" -- "$felds" coil design --voltage 12kg
 expect 2 'felds: error: --fill' -- "$felds" coil design --fill 0.95
@@ -49,7 +50,7 @@ expect 2 'two-docs.yaml:3: a second YAML document' -- "$felds" config check "$tm
 { cat "$src/data/felds2014.yaml"; printf 'magnet.coil.r_inner: 30 mm\n'; } >"$tmp/dotted.yaml"
 expect 2 'dotted.yaml:[0-9]+: magnet.coil.r_inner: a dotted key in a file' -- "$felds" config check "$tmp/dotted.yaml"
 # line numbers past 65535 are right
-{ for i in $(seq 70000); do echo "# $i"; done; sed 's/mass: 150 g/mass: -1 g/' "$src/data/felds2014.yaml"; } >"$tmp/long.yaml"
+{ for i in $(seq 70000); do echo "# $i"; done; sed 's/mass: 218 g/mass: -1 g/' "$src/data/felds2014.yaml"; } >"$tmp/long.yaml"
 line=$(grep -n 'mass: -1 g' "$tmp/long.yaml" | cut -d: -f1)
 expect 2 "long.yaml:$line: probe.mass: must be > 0" -- "$felds" config check "$tmp/long.yaml"
 expect 0 '^felds: 1' -- "$felds" config show
@@ -64,12 +65,12 @@ for f in "$src"/examples/*.yaml "$src"/data/felds2014.yaml; do
   expect 0 'valid' -- "$felds" config check "$f"
 done
 
-sed 's/^  mass: 150 g/  mas: 150 g/' "$src/data/felds2014.yaml" >"$tmp/bad.yaml"
+sed 's/^  mass: 218 g/  mas: 218 g/' "$src/data/felds2014.yaml" >"$tmp/bad.yaml"
 line=$(grep -n '^  mas: ' "$tmp/bad.yaml" | cut -d: -f1)
 expect 2 "^felds: error: $tmp/bad.yaml:$line: probe.mas: unknown key$" -- "$felds" config check "$tmp/bad.yaml"
-sed 's/^  mass: 150 g/  mass: -150 g/' "$src/data/felds2014.yaml" >"$tmp/neg.yaml"
+sed 's/^  mass: 218 g/  mass: -218 g/' "$src/data/felds2014.yaml" >"$tmp/neg.yaml"
 expect 2 "^felds: error: $tmp/neg.yaml:$line: probe.mass: must be > 0$" -- "$felds" config check "$tmp/neg.yaml"
-sed 's/^  mass: 150 g/  mass: 150 cm/' "$src/data/felds2014.yaml" >"$tmp/unit.yaml"
+sed 's/^  mass: 218 g/  mass: 218 cm/' "$src/data/felds2014.yaml" >"$tmp/unit.yaml"
 expect 2 "unit.yaml:$line: probe.mass: unit 'cm'" -- "$felds" config check "$tmp/unit.yaml"
 sed 's/^    r_outer: 35 mm/    r_outer: 15 mm/' "$src/data/felds2014.yaml" >"$tmp/ro.yaml"
 expect 2 'ro.yaml:[0-9]+: magnet.coil.r_outer: must be > magnet.coil.r_inner' -- "$felds" config check "$tmp/ro.yaml"

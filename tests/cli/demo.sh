@@ -13,7 +13,7 @@ if [ "$(head -1 "$tmp/demo/coil_axial_field.csv")" = 'z_m,bz_T,hz_A_m' ]; then o
 if [ -z "$(find "$tmp/demo" -name '*.tmp.*')" ]; then ok; else ko "temporary files left"; fi
 expect 0 '' -- "$felds" demo --json --out "$tmp/demo2" --format svg
 json_true '(.pot_core.force_at_1mm - -21.6 | fabs) < 0.2 and (.pot_core.iron_mass - 1.769 | fabs) < 0.01 and .pot_core.force_at_5mm > .pot_core.force_at_1mm and (.files | map(select(endswith(".svg"))) | length) == 6'
-json_true '.coil.turns == 1100 and (.files | length) == 13 and (.coil.centre_field > 0.02) and .flight.outcome == "docked" and (.sec.first_mode_hz - 24.08 | fabs) < 0.05 and (.probe.reach_15mN - 0.0317 | fabs) < 5e-4 and .probe.dipole_model_ratio_at_1mm < 0.7'
+json_true '.coil.turns == 1100 and (.files | length) == 13 and (.coil.centre_field > 0.02) and .flight.outcome == "docked" and .flight.impact_speed > 0.9 and (.sec.first_mode_hz - 23.75 | fabs) < 0.05 and (.probe.reach_15mN - 0.0317 | fabs) < 5e-4 and .probe.dipole_model_ratio_at_1mm < 0.7'
 expect 2 'format must be png, svg or pdf' -- "$felds" demo --format gif
 expect 1 'cannot create directory' -- "$felds" demo --out /proc/felds-demo
 expect 2 'probe.mass: must be > 0' -- "$felds" demo --set probe.mass=0 --out "$tmp/demo3"

@@ -3,7 +3,7 @@
 . "$(dirname "$0")/common.sh"
 
 # --- fem ---
-expect 0 '' -- "$felds" fem field --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
+expect 0 '' -- "$felds" fem field --set magnet.model=coil --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
 json_true '.nodes > 1000 and .newton_iterations == 1 and .iron_mass == 0 and (.points[0].B[2] - 0.0193324 | fabs) < 2e-4 * 0.0193324'
 expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --gap 5mm --gap 2mm --mesh coarse --out "$tmp/fem" --json
 json_true '(.points | length) == 2 and .points[0].F[2] < 0 and .points[1].F[2] < .points[0].F[2] and .points[0].newton_iterations > 1 and (.iron_mass - 1.769 | fabs) < 0.01 and (.copper_mass - 0.4815 | fabs) < 0.001'
@@ -36,7 +36,7 @@ expect 0 '' -- "$felds" fly --set magnet.model=table --set "magnet.table.file=$t
 json_true '.outcome == "docked" and .impact_speed > 0.8'
 # a pot core flies through the table the FEM makes for it at set-up (made once for a Monte Carlo)
 expect 0 '' -- "$felds" fly --set magnet.model=pot-core --json
-json_true '.outcome == "docked" and (.impact_speed - 1.19 | fabs) < 0.02 and .t_contact < 1.06'
+json_true '.outcome == "docked" and (.impact_speed - 0.974 | fabs) < 0.02 and .t_contact < 1.6'
 expect 0 '' -- "$felds" montecarlo --set magnet.model=pot-core --runs 40 --dist probe.mass=normal:0.15:0.01 --json
 json_true '.runs == 40 and .docked == 40'
 # its face is the core's: 45 mm off the axis meets the face (the bare coil's 35 mm face is missed)

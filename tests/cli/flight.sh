@@ -4,7 +4,9 @@
 
 # --- flight ---
 expect 0 '' -- "$felds" fly --json --trajectory "$tmp/traj.csv" --out "$tmp/fly"
-json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.002 and (.launch_speed - 0.3179 | fabs) < 1e-4 and .bounces > 0'
+# the built-in drop 1: the pot core's pull brings the probe in at about 1 m/s (thesis §5.1.5
+# put it near 2 m/s with its forces raised by a third); launched as felds gun velocity says
+json_true '.outcome == "docked" and .impact_speed > 0.9 and .impact_speed < 1.05 and (.launch_speed - 0.225610 | fabs) < 1e-6 and .bounces > 0 and .energy_error < 1e-8'
 if [ "$(head -1 "$tmp/traj.csv" | cut -d, -f1-4)" = 't_s,x_m,y_m,z_m' ]; then ok; else ko "trajectory header"; fi
 for f in flight_z.png flight_path.png; do
   if [ -s "$tmp/fly/$f" ]; then ok; else ko "fly did not write $f"; fi
@@ -34,13 +36,17 @@ expect 2 'friction-header.csv:1: the header needs columns t_s and friction_N' --
 grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
 expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
 
-# a flight through a force table beside its experiment file
+# a flight through a force table beside its experiment file: the bare coil's, against its
+# direct flight
 mkdir -p "$tmp/tab"
-expect 0 '' -- "$felds" table make --z-range 25.5mm:175.5mm --x-range 0:50mm --step 2.5mm --out "$tmp/tab/forces.csv" --quiet
-expect 0 'file: "forces.csv"' -- "$felds" config show --set magnet.model=table --set magnet.table.file=forces.csv --set magnet.face_radius=35mm
+"$felds" config show --set magnet.model=coil >"$tmp/coil.yaml"
+expect 0 '' -- "$felds" fly "$tmp/coil.yaml" --json
+direct=$(jq .impact_speed "$tmp/out")
+expect 0 '' -- "$felds" table make "$tmp/coil.yaml" --z-range 25.5mm:175.5mm --x-range 0:50mm --step 2.5mm --out "$tmp/tab/forces.csv" --quiet
+expect 0 'file: "forces.csv"' -- "$felds" config show "$tmp/coil.yaml" --set magnet.model=table --set magnet.table.file=forces.csv --set magnet.face_radius=35mm
 cp "$tmp/out" "$tmp/tab/exp.yaml"
 expect 0 '' -- "$felds" fly "$tmp/tab/exp.yaml" --json
-json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 0.004'
+json_true ".outcome == \"docked\" and (.impact_speed / $direct - 1 | fabs) < 0.004"
 expect 2 'magnet.table.file: required' -- "$felds" fly --set magnet.model=table --set magnet.face_radius=35mm
 
 # a full disk: a figure cut short is refused (exit 1), and no half figure is left behind

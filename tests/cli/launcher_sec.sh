@@ -10,7 +10,8 @@ json_true '(.compression - 0.0299 | fabs) < 5e-5 and (.friction_loss_fraction - 
 expect 0 'gun_energy.png' -- "$felds" gun compression --velocity 0.233 --friction 0.1N --out "$tmp/gun"
 if [ "$(head -1 "$tmp/gun/gun_energy.csv")" = 'x_m,spring_J,needed_J' ]; then ok; else ko "energy CSV header"; fi
 expect 0 '' -- "$felds" gun velocity --compression 21mm --json
-json_true '.velocity > 0.3 and .velocity < 0.33'
+# 218 g probe, 0.1 N guide friction: v = sqrt((35 0.021^2 - 2 0.1 0.021) / (0.218 + 0.008185 / 3))
+json_true '(.velocity - 0.225610 | fabs) < 1e-6'
 expect 2 'needs --velocity' -- "$felds" gun compression
 expect 2 "unit 'kg'" -- "$felds" gun velocity --compression 2kg
 expect 0 '' -- "$felds" impact contact --h0 10cm --h 6cm --frames 40 --fps 220472 --mass 32g --json
@@ -44,7 +45,7 @@ f0=$(jq '.frequencies_hz[0]' "$tmp/alone.json"); f1=$(jq '.frequencies_hz[0]' "$
 if jq -e -n "$f1 < $f0" >/dev/null; then ok; else ko "the docked probe should lower the first mode"; fi
 if [ "$(head -1 "$tmp/sec/sec_frf.csv")" = 'f_Hz,magnitude,phase_rad' ]; then ok; else ko "FRF header"; fi
 expect 0 '' -- "$felds" sec simulate --drop drop2 --out "$tmp/sec" --json
-json_true '(.preload - 8.793 | fabs) < 1e-3 and .impact_speed > 0.2 and .impact_speed < 0.6
+json_true '(.preload - 8.793 | fabs) < 1e-3 and .impact_speed > 0.8 and .impact_speed < 1.1
            and (.resolution_g - 0.0916 | fabs) < 1e-3 and (.files | length) == 2'
 if [ "$(head -1 "$tmp/sec/sec_drop.csv")" = 't_s,cell_force_N,deflection_percent,recorded_V,recorded_g' ]; then ok; else ko "drop CSV header"; fi
 expect 0 'bounced' -- "$felds" sec simulate --set sec.contact.stiffness=1e6 --set sec.contact.damping=1 --out "$tmp/sec"

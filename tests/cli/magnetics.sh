@@ -2,12 +2,16 @@
 # CLI tests: fields and forces, reach, coil comparison, field maps, force tables.
 . "$(dirname "$0")/common.sh"
 
+# The bare coil, whose fields and forces are exact (the built-in magnet is its pot core).
+"$felds" config show --set magnet.model=coil >"$tmp/coil.yaml"
+coil=$tmp/coil.yaml
+
 # --- fields and forces ---
 expect 0 '' -- "$felds" field --loop 1 --current 1 --at 1,0,1 --json
 json_true '(.points[0].H[0] - 0.0910 | fabs) < 5e-4 and (.points[0].H[2] - 0.0768 | fabs) < 5e-4'
 expect 0 '' -- "$felds" field --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0625737898465166 --at 0,0,0 --json
 json_true '(.points[0].B[2] - 0.024428026045 | fabs) < 1e-12'
-expect 0 '' -- "$felds" field --at 0,0,-13.2mm --at 0,0,5cm --json
+expect 0 '' -- "$felds" field "$coil" --at 0,0,-13.2mm --at 0,0,5cm --json
 json_true '(.points | length) == 2 and (.points[0].B[2] - 0.024428025 | fabs) < 1e-8'
 expect 2 'expected X,Y,Z' -- "$felds" field --loop 1 --current 1 --at 1,2
 expect 2 'give at least one point' -- "$felds" field --loop 1 --current 1
@@ -18,23 +22,36 @@ cp "$tmp/out" "$tmp/multipole.json"
 expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --model dipole --json
 ratio=$(jq -n --slurpfile a "$tmp/multipole.json" --slurpfile b "$tmp/out" '$b[0].points[0].F[2] / $a[0].points[0].F[2]')
 if jq -e -n "$ratio > 0.55 and $ratio < 0.7" >/dev/null; then ok; else ko "dipole/multipole ratio $ratio"; fi
-expect 0 '' -- "$felds" force --at 0,0,60mm --at 20mm,0,60mm --json
+expect 0 '' -- "$felds" force "$coil" --at 0,0,60mm --at 20mm,0,60mm --json
 json_true '.points[0].F[2] < 0 and .points[1].F[0] < 0 and .points[0].saturated == false'
-expect 2 'does not converge' -- "$felds" force --at 27.5mm,0,20mm
-expect 0 '' -- "$felds" force --dipole 0.8 --moment-axis 1,0,0 --at 0,0,0.1 --json
+expect 2 'does not converge' -- "$felds" force "$coil" --at 27.5mm,0,20mm
+expect 0 '' -- "$felds" force "$coil" --dipole 0.8 --moment-axis 1,0,0 --at 0,0,0.1 --json
 json_true '(.points[0].torque | length) == 3 and .points[0].torque[1] < 0'
 expect 2 'model must be multipole or dipole' -- "$felds" force --model exact --at 0,0,0.1
 
 # --- reach, coil comparison, field maps ---
-expect 0 '' -- "$felds" reach --out "$tmp/reach" --json --step 4mm
+expect 0 '' -- "$felds" reach "$coil" --out "$tmp/reach" --json --step 4mm
 json_true '(.axial_reach - 0.0317 | fabs) < 0.001 and .lateral_reach > 0.04 and (.files | length) == 4'
 for f in reach_axis.csv reach_axis.png reach_contour.csv reach_contour.png; do
   if [ -s "$tmp/reach/$f" ]; then ok; else ko "reach did not write $f"; fi
 done
-expect 0 'stays below' -- "$felds" reach --threshold 10N --out "$tmp/reach2" --step 5mm
-expect 0 '' -- "$felds" reach --dipole 0.8 --out "$tmp/reach3" --json --step 5mm
+expect 0 'stays below' -- "$felds" reach "$coil" --threshold 10N --out "$tmp/reach2" --step 5mm
+expect 0 '' -- "$felds" reach "$coil" --dipole 0.8 --out "$tmp/reach3" --json --step 5mm
 json_true '.axial_reach > 0.05'
 expect 2 'does not go with felds reach' -- "$felds" reach --map
+# the pot core as flown: its 15 mN reach within 10 % of where drop 2's path bent (5.5 cm,
+# thesis §5.1.6), through the flight's force table; its field by the FEM, above the coil's
+expect 0 '' -- "$felds" reach --out "$tmp/reach4" --json
+json_true '(.axial_reach / 0.055 - 1 | fabs) < 0.1 and (.files | length) == 4'
+expect 0 '' -- "$felds" force --at 0,0,60mm --json
+json_true '.points[0].F[2] < -0.05 and .points[0].F[0] == 0'
+expect 2 'outside the pot core.s force table' -- "$felds" force --at 0,0,50cm
+expect 2 'the experiment.s own probe' -- "$felds" force --dipole 0.8 --at 0,0,0.1
+expect 0 '' -- "$felds" field --at 0,0,5cm --json
+b_iron=$(jq '.points[0].B[2]' "$tmp/out")
+expect 0 '' -- "$felds" field "$coil" --at 0,0,5cm --json
+b_coil=$(jq '.points[0].B[2]' "$tmp/out")
+if jq -e -n "$b_iron > 2 * $b_coil" >/dev/null; then ok; else ko "pot core $b_iron T vs coil $b_coil T"; fi
 expect 0 '' -- "$felds" coil compare --out "$tmp/compare" --json
 json_true '(.coils | length) == 3 and .coils[1].turns == 712 and (.coils[0].current / .coils[2].current - 1 | fabs) < 1e-3
            and .coils[1].axial_reach > .coils[0].axial_reach'
@@ -57,7 +74,7 @@ expect 0 '2 x 2 points' -- "$felds" table import --matrices "$tmp/X,$tmp/Y,$tmp/
 expect 2 'header needs x, z, fx and fz' -- "$felds" table import "$tmp/X" --out "$tmp/bad.csv"
 printf 'x_m,z_m,fx_N,fz_N\n0,0,1,1\n1,0,1,1\n0,1,1,1\n' >"$tmp/gap.csv"
 expect 2 'complete regular' -- "$felds" table import "$tmp/gap.csv" --out "$tmp/bad.csv"
-expect 2 'does not converge' -- "$felds" table make --z-range 0:30mm --out "$tmp/bad.csv" --quiet
+expect 2 'does not converge' -- "$felds" table make "$coil" --z-range 0:30mm --out "$tmp/bad.csv" --quiet
 if [ ! -e "$tmp/bad.csv" ]; then ok; else ko "a refused table was written"; fi
 expect 2 'required' -- "$felds" table make
 

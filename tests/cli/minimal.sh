@@ -4,11 +4,12 @@
 . "$(dirname "$0")/common.sh"
 
 expect 0 '^parts: FEM no, figures no$' -- "$felds" --version
-expect 0 '' -- "$felds" fly --json
-json_true '.outcome == "docked" and (.impact_speed - 0.390 | fabs) < 1e-3'
-expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
+# the built-in magnet is a pot core, which needs the FEM; its bare coil flies without
+expect 1 'built without the FEM' -- "$felds" fly
+expect 0 '' -- "$felds" fly --set magnet.model=coil --json
+json_true '.outcome == "docked" and (.launch_speed - 0.225610 | fabs) < 1e-6'
+expect 0 '' -- "$felds" montecarlo --set magnet.model=coil --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
 json_true '.runs == 20 and .p_docked == 1'
-expect 1 'built without the FEM' -- "$felds" fly --set magnet.model=pot-core
 expect 1 'built without the FEM' -- "$felds" fem force --gap 1mm
 expect 1 'built without figures' -- "$felds" fly --out "$tmp/fly"
 cli_summary

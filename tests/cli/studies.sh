@@ -18,7 +18,8 @@ cp "$tmp/out" "$tmp/mc1.json"
 expect 0 '' -- "$felds" montecarlo --runs 30 --seed 5 --dist gun.speed=uniform:0.02:0.3 --dist tether.friction=uniform:0:0.03 --json
 if cmp -s "$tmp/out" "$tmp/mc1.json"; then ok; else ko "Monte Carlo is not reproducible"; fi
 # any thread count, and an interrupted run resumed from its checkpoint, give the same answer
-mc="--runs 300 --seed 9 --dist gun.speed=uniform:0.05:0.3 --json"
+# (the bare coil: its exact forces take long enough per run to interrupt between batches)
+mc="--runs 300 --seed 9 --dist gun.speed=uniform:0.05:0.3 --set magnet.model=coil --json"
 expect 0 '' -- "$felds" montecarlo $mc --threads 1
 cp "$tmp/out" "$tmp/mc-one.json"
 expect 0 '' -- "$felds" montecarlo $mc --threads 2
