@@ -17,14 +17,15 @@ static const char help_text[] =
     "gun.speed, or at the launcher's speed for gun.compression (docs/launcher.md), tilted by\n"
     "gun.misalignment, with gun.lateral_velocity_ratio sideways; under the exact magnetic\n"
     "force, quadratic air drag, gravity along +z and the tether's friction while it pays out.\n"
-    "--drop takes a drop of Table 4.1 (its compression, distance and misalignment).\n"
+    "--drop takes a drop of Table 4.1 (its parameters, over the file's; --set over both) and\n"
+    "says when the outcome differs from the drop's recorded one (felds campaign: all drops).\n"
     "Outcome: docked, escaped, miss, stall, taut or timeout (docs/flight.md).\n\n"
     "  --trajectory FILE.csv  t, position, velocity, acceleration and each force, every ms\n"
     "  --out DIR              also flight_z.png (height and speed against time) and\n"
     "                         flight_path.png (the x-z path with the magnet's face)\n"
     "  --rtol R               integrator tolerance (default 1e-9)\n"
-    "JSON: {outcome, t_end, t_contact, impact_speed, contact_point, launch_speed, max_lateral,\n"
-    "energy_error, bounces}.\n";
+    "JSON: {outcome, recorded_docked (with --drop, when recorded), t_end, t_contact,\n"
+    "impact_speed, contact_point, launch_speed, max_lateral, energy_error, bounces}.\n";
 
 const struct cli_command cli_fly_command = {"fly", run, "the probe's flight to docking", help_text};
 
@@ -129,11 +130,19 @@ static int run(int argc, char **argv)
         return code;
     if (st != FELDS_OK)
         return cli_report(&err);
+    /* a drop's recorded outcome (Table 4.1), when the model's differs */
+    const struct felds_drop *d = drop ? felds_config_find_drop(&cfg, drop) : NULL;
+    int recorded = d ? d->docked : -1;
+    if (recorded >= 0 && (r.outcome == FELDS_DOCKED) != recorded)
+        fprintf(stderr, "felds: note: %s was recorded as %s; the model gives %s\n", drop,
+                recorded ? "docked" : "not docked", felds_outcome_name(r.outcome));
     if (co.json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
         json_string(&j, "outcome", felds_outcome_name(r.outcome));
+        if (recorded >= 0)
+            json_bool(&j, "recorded_docked", recorded);
         json_number(&j, "t_end", r.t_end);
         json_number(&j, "t_contact", r.t_contact);
         json_number(&j, "impact_speed", r.impact_speed);

@@ -45,6 +45,7 @@ check force_pot_core -- "$felds" force --at 0,0,4.5cm --at 1cm,0,5cm --json
 check fly -- "$felds" fly --json
 check fly_drop2 -- "$felds" fly --drop drop2 --json
 check fly_drop4 -- "$felds" fly --drop drop4 --json
+check campaign -- "$felds" campaign --out camp --json
 check fly_lateral -- "$felds" fly --set gun.offset_x=5mm --set gun.lateral_velocity_ratio=0.02 --json
 check sweep -- "$felds" sweep --vary gun.distance=0.2:0.4:3 --vary probe.mass=0.1:0.2:2 --out sweep.csv --json
 check montecarlo -- "$felds" montecarlo --runs 300 --seed 7 --dist gun.speed=uniform:0.1:0.8 \

@@ -10,6 +10,7 @@
 #include "felds/export.h"
 
 #include "felds/cache.h"
+#include "felds/campaign.h"
 #include "felds/coil.h"
 #include "felds/config.h"
 #include "felds/contour.h"

@@ -36,6 +36,23 @@ expect 2 'friction-header.csv:1: the header needs columns t_s and friction_N' --
 grep -v '^  compression:' "$src/data/felds2014.yaml" >"$tmp/nospeed.yaml"
 expect 2 'gun.speed: required' -- "$felds" fly "$tmp/nospeed.yaml"
 
+# --- the campaign as flown (Table 4.1): drops 1-3 dock, 4-5 stall on their jammed tether ---
+expect 0 '' -- "$felds" campaign --out "$tmp/camp" --json
+json_true '[.drops[].simulated.outcome] == ["docked","docked","docked","stall","stall"] and .agreeing == 5 and .recorded == 5
+           and (.drops[3].simulated.launch_speed / .drops[3].recorded.launch_speed - 1 | fabs) < 0.05
+           and (.drops[1].simulated.bend / .drops[1].recorded.bend - 1 | fabs) < 0.1
+           and ([.drops[3,4].simulated.t_end] | all(. > 1.5 and . < 3.5)) and (.files | length) == 11'
+if [ "$(head -1 "$tmp/camp/campaign_drop4.csv")" = 't_s,gap_m,vz_m_s,tether_friction_N,magnetic_force_N' ] &&
+   [ "$(grep -c . "$tmp/camp/campaign.csv")" -eq 6 ]; then ok; else ko "campaign CSV files"; fi
+# the jam, not the magnet, stops drop 4: without it the probe docks, and fly says so
+expect 0 'drop4 was recorded as not docked; the model gives docked' -- "$felds" fly --drop drop4 --set tether.jam.active=false --json
+json_true '.outcome == "docked" and .recorded_docked == false'
+# --set beats every drop's own values: without their jams drops 4 and 5 dock too
+expect 0 '' -- "$felds" campaign --set tether.jam.active=false --out "$tmp/camp2" --json
+json_true '[.drops[].simulated.outcome] == ["docked","docked","docked","docked","docked"] and .agreeing == 3'
+expect 2 'drops.drop2.release: must be 1 .torsion spring. or 2' -- "$felds" campaign --set drops.drop2.release=3 --out "$tmp/camp3"
+if [ ! -e "$tmp/camp3" ]; then ok; else ko "a refused campaign wrote its folder"; fi
+
 # a flight through a force table beside its experiment file: the bare coil's, against its
 # direct flight
 mkdir -p "$tmp/tab"
