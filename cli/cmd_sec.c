@@ -14,15 +14,16 @@ static const char help_text[] =
     "       felds sec simulate [FILE] [--drop NAME] [--impact-speed V] [--holding-force F]\n"
     "                          [--out DIR] [--format F] [--json]\n\n"
     "simulate: the whole drop as the load cells see it (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g\n"
-    "preload, release into microgravity at 2.0 s, the probe's impact at 4.3 s, the end of\n"
+    "preload, release into microgravity at 2.0 s, the probe's impact, the end of\n"
     "microgravity (release + environment.duration) and 0.3 s of the 50 g deceleration, the\n"
-    "cells on their end stops. The\n"
-    "impact speed defaults to the first contact's of the experiment's flight (felds fly, with\n"
-    "the drop's compression, distance and misalignment); the magnet's pull on the docked\n"
-    "probe to the exact force at a 1 mm gap. Writes sec_drop.csv (t_s, cell_force_N, "
-    "deflection_percent, recorded_V,\n"
-    "recorded_g) and sec_drop.png. JSON: {preload, peak_cell_force, peak_deflection_percent,\n"
-    "damping_time, bounce_gap, impact_speed, holding_force, resolution_g, frequencies_hz,\n"
+    "cells on their end stops. The impact comes from the experiment's flight (felds fly, with\n"
+    "the drop's values), launched at the release: its first contact's time and speed, none\n"
+    "when the probe never arrives; the magnet's pull on the docked probe is the flight's force\n"
+    "at a 1 mm gap. With both --impact-speed and --holding-force no flight is flown and the\n"
+    "impact is at 4.3 s (Fig. 4.4). Writes sec_drop.csv (t_s, cell_force_N,\n"
+    "deflection_percent, recorded_V, recorded_g) and sec_drop.png. JSON: {preload,\n"
+    "peak_cell_force, peak_deflection_percent, damping_time, bounce_gap, t_impact,\n"
+    "impact_speed, holding_force (null without an impact), resolution_g, frequencies_hz,\n"
     "damping_ratios (with the docked probe), files}.\n\n"
     "modes:\n"
     "The SEC's lumped model (thesis §3.1, eq. 3.4, Fig. 3.1: the plate on the load cells, the\n"
@@ -193,13 +194,9 @@ static int simulate(int argc, char **argv)
         return 2;
     struct felds_error err;
     felds_error_clear(&err);
-    if (isnan(drop.impact_speed) || isnan(drop.holding_force)) {
-        double v, h;
-        if (felds_sec_impact_from_flight(&cfg, &v, &h, &err) != FELDS_OK)
-            return cli_report(&err);
-        drop.impact_speed = isnan(drop.impact_speed) ? v : drop.impact_speed;
-        drop.holding_force = isnan(drop.holding_force) ? h : drop.holding_force;
-    }
+    if ((isnan(drop.impact_speed) || isnan(drop.holding_force)) &&
+        felds_sec_impact_from_flight(&cfg, &drop, &err) != FELDS_OK)
+        return cli_report(&err);
     static struct recording rec;
     rec.cfg = &cfg;
     rec.n = 0;
@@ -228,14 +225,18 @@ static int simulate(int argc, char **argv)
     static const char *const cols[] = {"t_s", "cell_force_N", "deflection_percent", "recorded_V",
                                        "recorded_g"};
     struct felds_plot_series s = {ts, fs, rec.n, "one load cell", 0};
-    double marks[3] = {drop.t_release, drop.t_impact, drop.t_end};
-    struct felds_plot plot = {.title = "Load-cell force through the drop (release, impact, end)",
+    int arrives = !isnan(drop.t_impact);
+    double marks[3] = {drop.t_release, arrives ? drop.t_impact : drop.t_end, drop.t_end};
+    struct felds_plot plot = {.title = arrives
+                                           ? "Load-cell force through the drop (release, impact, end)"
+                                           : "Load-cell force through the drop (release, end; no "
+                                             "impact)",
                               .xlabel = "time (s)",
                               .ylabel = "force on one cell (N)",
                               .series = &s,
                               .nseries = 1,
                               .markers = marks,
-                              .nmarkers = 3};
+                              .nmarkers = arrives ? 3 : 2};
     if (st == FELDS_OK && (code = cli_make_out_dir(co.out_dir)) != 0)
         return code;
     if (st == FELDS_OK && (felds_output_join(csv, sizeof csv, co.out_dir, "sec_drop.csv", &err) ||
@@ -254,8 +255,9 @@ static int simulate(int argc, char **argv)
         json_number(&j, "peak_deflection_percent", 100 * res.peak_deflection);
         json_number(&j, "damping_time", res.damping_time);
         json_number(&j, "bounce_gap", res.bounce_gap);
-        json_number(&j, "impact_speed", drop.impact_speed);
-        json_number(&j, "holding_force", drop.holding_force);
+        json_number(&j, "t_impact", drop.t_impact);
+        json_number(&j, "impact_speed", arrives ? drop.impact_speed : NAN);
+        json_number(&j, "holding_force", arrives ? drop.holding_force : NAN);
         json_number(&j, "resolution_g", 1e3 * rec.chain.resolution);
         struct felds_sec_model m;
         double freq[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF];
@@ -275,11 +277,12 @@ static int simulate(int argc, char **argv)
            "full scale)\n",
            res.preload, res.peak_cell_force, 100 * res.peak_deflection);
     printf("the release oscillation decays below 5 %% in %.3f s; ", res.damping_time);
-    if (drop.impact_speed > 0)
-        printf("impact at %.3f m/s, pull %.3f N%s\n", drop.impact_speed, drop.holding_force,
+    if (arrives)
+        printf("impact at %.3f s, %.3f m/s, pull %.3f N%s\n", drop.t_impact, drop.impact_speed,
+               drop.holding_force,
                res.bounce_gap > 0 ? "" : " (the probe sticks: no sec.contact given)");
     else
-        printf("no probe arrives (the flight makes no contact)\n");
+        printf("no probe arrives (its flight makes no contact)\n");
     if (res.bounce_gap > 0)
         printf("the probe bounced up to %.2f mm off the face\n", 1e3 * res.bounce_gap);
     printf("recorded with a step of %.3f g\nwrote:\n  %s\n  %s\n", 1e3 * rec.chain.resolution, csv,

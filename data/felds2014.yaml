@@ -72,6 +72,9 @@ sec:
     count: 3
     stiffness: 25 kN/m         # assumed, not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
     damping_ratio: 0.05        # natural rubber (§3.1)
+  contact:                     # probe on magnet (eq. 3.5); §3.3 measured it but gives no values:
+    stiffness: 5.6e7 N/m       # assumed: a 0.2 ms contact, as the Brinell estimates of Table 2.3
+    damping: 1500 N s/m        # assumed: restitution 0.5 on a fixed face (linear contact law)
 
 load_cells:                    # the measurement chain (§4.2.1)
   excitation: 10 V

@@ -334,6 +334,9 @@ static void setup_environment(const struct felds_config *cfg, struct felds_fligh
     if (!isnan(c->stiffness) && !isnan(c->damping)) {
         double xi = c->damping / (2.0 * sqrt(c->stiffness * f->mass));
         f->restitution = xi < 1 ? exp(-FELDS_PI * xi / sqrt(1.0 - xi * xi)) : 0.0;
+        /* with the SEC described, the face is its magnet, which recoils */
+        f->sec_impact = felds_sec_model_from_config(cfg, 0, &f->sec, NULL) == FELDS_OK;
+        f->contact_stiffness = c->stiffness, f->contact_damping = c->damping;
     }
 }
 
@@ -517,6 +520,35 @@ static void step(const struct felds_ode_dense *d, void *p)
         r->on_step(d, r->user);
 }
 
+/* The SEC's magnet as the probe meets it again and again: its motion, and when and with what
+ * pull the probe last parted from it. */
+struct magnet_motion {
+    struct felds_sec_state state;
+    double parted, pull, contact_time; /* s, N, s */
+};
+
+/* The probe (state y at time t, touching the face) recoils off the SEC's magnet, which has
+ * moved freely since the last parting: *rebound is the probe's speed away from the magnet
+ * after the contact (0 when the pull keeps it there). The flight goes on with the face at
+ * z = 0: the magnet moves by tenths of a millimetre. */
+static int recoil(const struct felds_flight *f, double t, const double *y,
+                  struct magnet_motion *m, double *rebound, struct felds_error *err)
+{
+    struct felds_flight_forces fo;
+    int st = felds_flight_force(f, t, y, y + 3, &fo, err);
+    if (st == FELDS_OK)
+        st = felds_sec_free(&f->sec, m->pull, &m->state, t - m->parted, err);
+    double v3 = y[5];
+    int stuck = 0;
+    m->pull = fmax(0.0, -fo.magnetic[2]);
+    if (st == FELDS_OK)
+        st = felds_sec_contact(&f->sec, f->mass, f->contact_stiffness, f->contact_damping, m->pull,
+                               &m->state, &v3, &m->contact_time, &stuck, err);
+    m->parted = t + m->contact_time;
+    *rebound = stuck ? 0.0 : v3 - m->state.v[1];
+    return st;
+}
+
 /* The first time after t where the tether's friction jumps or bends (its window's end, a
  * jam's start and full wrap), or the end: the integrator stops there rather than stepping
  * across it, where its error estimate would not hold. */
@@ -559,6 +591,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->launch_speed = sqrt(dot(f->velocity, f->velocity));
     run.max_lateral = hypot(y[0], y[1]);
     int contacted = 0, stretched = 0;
+    struct magnet_motion magnet = {{{0, 0}, {0, 0}}, 0, 0, 0};
     for (;;) {
         /* before contact: touching, turning back (a stall), the tether; after a bounce:
          * touching again, the tether, getting away */
@@ -628,7 +661,14 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
             out->outcome = FELDS_ESCAPED;
             break;
         }
-        double rebound = -f->restitution * y[5];
+        double rebound;
+        if (f->sec_impact) {
+            if ((st = recoil(f, t, y, &magnet, &rebound, err)) != FELDS_OK)
+                return st;
+            t += magnet.contact_time;
+        } else {
+            rebound = -f->restitution * y[5];
+        }
         if (rebound < 1e-3 || out->bounces >= 200) { /* settled on the face */
             out->outcome = FELDS_DOCKED;
             break;

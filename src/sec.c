@@ -168,6 +168,101 @@ double felds_cell_record(const struct felds_config *cfg, const struct felds_cell
     return chain->lsb * floor(v / chain->lsb + 0.5);
 }
 
+/* ---- an impact on the recoiling SEC -------------------------------------------------------- */
+
+struct contact {
+    const struct felds_sec_model *m;
+    double m3, k3, c3, hold;
+    int with_probe;
+};
+
+/* The contact's push: compression p = u2 - x3 > 0 (the magnet's face at u2, the probe's
+ * surface at x3), only pushing. */
+static double contact_force(const struct contact *c, const double y[])
+{
+    double pen = y[1] - y[4], rate = y[3] - y[5];
+    return pen > 0 ? fmax(0.0, c->k3 * pen + c->c3 * rate) : 0.0;
+}
+
+/* y = (u1, u2, v1, v2, x3, v3). */
+static int contact_rhs(double t, const double y[], double dy[], void *p)
+{
+    (void)t;
+    const struct contact *c = p;
+    const struct felds_sec_model *m = c->m;
+    double f[2] = {0, 0};
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++)
+            f[i] -= m->k[i][j] * y[j] + m->c[i][j] * y[2 + j];
+    double fc = c->with_probe ? contact_force(c, y) : 0.0;
+    f[1] += c->hold - fc; /* the pull draws the magnet towards the probe, +z */
+    dy[0] = y[2], dy[1] = y[3];
+    dy[2] = f[0] / m->m[0], dy[3] = f[1] / m->m[1];
+    dy[4] = y[5];
+    dy[5] = c->with_probe ? (fc - c->hold) / c->m3 : 0.0;
+    return GSL_SUCCESS;
+}
+
+/* Steps the system of c from state y over dt in steps of at most h; when `parted` is set, stops
+ * early once the probe has come off the face (returns 1 then). */
+static int contact_run(const struct contact *c, double y[6], double dt, double h, int parted,
+                       double *elapsed, struct felds_error *err)
+{
+    gsl_odeiv2_system sys = {contact_rhs, NULL, 6, (void *)c};
+    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, h, 1e-13,
+                                                         1e-10);
+    if (!d)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    gsl_odeiv2_driver_set_hmax(d, h);
+    double t = 0;
+    int off = 0, st = FELDS_OK;
+    long steps = (long)ceil(dt / h);
+    for (long i = 1; i <= steps && !off; i++) {
+        if (gsl_odeiv2_driver_apply(d, &t, fmin(dt, i * h), y) != GSL_SUCCESS) {
+            st = felds_error_set(err, FELDS_ERR_NUMERIC, "the impact's integration failed");
+            break;
+        }
+        off = parted && y[1] - y[4] <= 0 && y[5] >= y[3];
+    }
+    gsl_odeiv2_driver_free(d);
+    *elapsed = t;
+    return st != FELDS_OK ? st : off;
+}
+
+int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3, double c3,
+                      double hold, struct felds_sec_state *s, double *v3, double *duration,
+                      int *stuck, struct felds_error *err)
+{
+    if (!(m3 > 0) || !(k3 > 0) || !(c3 >= 0) || !(hold >= 0))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the impact needs a probe mass and contact stiffness > 0, and no "
+                               "negative damping or pull");
+    const struct contact c = {model, m3, k3, c3, hold, 1};
+    double mu = m3 * model->m[1] / (m3 + model->m[1]);
+    double period = FELDS_PI * sqrt(mu / k3); /* the contact's half period, undamped */
+    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], s->u[1], *v3};
+    int st = contact_run(&c, y, 100 * period, period / 400, 1, duration, err);
+    if (st < 0)
+        return st;
+    *stuck = st == 0;
+    s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
+    *v3 = *stuck ? y[3] : y[5];
+    return FELDS_OK;
+}
+
+int felds_sec_free(const struct felds_sec_model *model, double pull, struct felds_sec_state *s,
+                   double dt, struct felds_error *err)
+{
+    if (!(dt > 0))
+        return FELDS_OK;
+    const struct contact c = {model, 1, 0, 0, pull, 0};
+    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0}, elapsed;
+    double w = sqrt(model->k[0][0] / model->m[0]) + sqrt(model->k[1][1] / model->m[1]);
+    int st = contact_run(&c, y, dt, fmin(dt, 0.05 / w), 0, &elapsed, err);
+    s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
+    return st < 0 ? st : FELDS_OK;
+}
+
 /* ---- the drop timeline ------------------------------------------------------------------- */
 
 struct sim {
@@ -232,9 +327,11 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
     int st = felds_sec_model_from_config(cfg, 0, &s.m, err);
     if (st != FELDS_OK)
         return st;
-    if (!(drop->t_release >= 0) || !(drop->t_impact >= drop->t_release) ||
-        !(drop->t_end > drop->t_impact) || !(drop->sample_rate > 0) || !(drop->impact_speed >= 0) ||
-        !(drop->holding_force >= 0))
+    int arrives = !isnan(drop->t_impact);
+    if (!(drop->t_release >= 0) ||
+        (arrives && (!(drop->t_impact >= drop->t_release) || !(drop->t_end > drop->t_impact) ||
+                     !(drop->impact_speed >= 0) || !(drop->holding_force >= 0))) ||
+        !(drop->t_end > drop->t_release) || !(drop->sample_rate > 0))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the timeline needs 0 <= release <= impact < end, a sample rate, "
                                "and no negative speed or force");
@@ -269,8 +366,8 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         double events[3] = {drop->t_release, drop->t_impact, drop->t_end};
         for (int e = 0; e < 3 && st == FELDS_OK; e++) {
             int *done = e == 0 ? &released : e == 1 ? &impacted : &decelerating;
-            if (*done || events[e] > next || (e == 2 && !(drop->deceleration > 0)))
-                continue;
+            if (*done || !(events[e] <= next) || (e == 2 && !(drop->deceleration > 0)))
+                continue; /* (an impact at NaN never comes) */
             if (gsl_odeiv2_driver_apply(d, &t, events[e], y) != GSL_SUCCESS)
                 st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
             *done = 1;
@@ -300,12 +397,12 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
             out->peak_cell_force = fmax(out->peak_cell_force, fabs(force));
             out->peak_deflection = fmax(out->peak_deflection, fabs(force) / full);
         }
-        if (released && !impacted) { /* the free decay after release */
+        if (released && !impacted && !decelerating) { /* the free decay after release */
             swing = fmax(swing, fabs(force));
             if (fabs(force) > 0.05 * swing)
                 last_big = next;
         }
-        if (impacted && s.k3 > 0)
+        if (impacted && s.k3 > 0 && !decelerating) /* in the deceleration nothing holds it */
             out->bounce_gap = fmax(out->bounce_gap, y[2] - y[1]);
     }
     gsl_odeiv2_driver_free(d);
@@ -327,8 +424,8 @@ void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec
                                     FELDS_ZARM_DECELERATION_TIME};
 }
 
-int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_speed,
-                                 double *holding_force, struct felds_error *err)
+int felds_sec_impact_from_flight(const struct felds_config *cfg, struct felds_sec_drop *drop,
+                                 struct felds_error *err)
 {
     struct felds_flight f;
     struct felds_flight_result r;
@@ -343,7 +440,10 @@ int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_
     felds_flight_free(&f);
     if (st != FELDS_OK)
         return st;
-    *impact_speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
-    *holding_force = -fo.magnetic[2];
+    drop->t_impact = drop->t_release + r.t_contact; /* NaN without a contact */
+    if (isnan(drop->impact_speed))
+        drop->impact_speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
+    if (isnan(drop->holding_force))
+        drop->holding_force = -fo.magnetic[2];
     return FELDS_OK;
 }

@@ -169,7 +169,7 @@ static void test_work_energy(void **state)
     assert_true(r.outcome == FELDS_DOCKED);
     /* a contact that keeps nothing ends the flight there: the integrated work then balances
      * the kinetic energy to the integrator's accuracy */
-    f.restitution = 0;
+    f.restitution = 0, f.sec_impact = 0;
     struct felds_flight_result once = fly(&f);
     assert_int_equal(once.bounces, 0);
     assert_true(once.energy_error <= 1e-9);
@@ -224,6 +224,7 @@ static void test_bounce_held_by_friction(void **state)
     const char *sets[] = {"gun.speed=0.42793563501909371", "tether.friction=6.4111335179768501 mN",
                           NULL};
     struct felds_flight f = setup(sets);
+    f.sec_impact = 0, f.restitution = 0.5; /* a fixed face, as the speed was found for */
     struct felds_flight_result r;
     struct felds_error err;
     if (felds_fly(&f, 1e-6, NULL, NULL, &r, &err) != FELDS_OK)
@@ -283,6 +284,28 @@ static void test_friction_window(void **state)
     assert_rel(r.impact_speed, v1, 1e-9);
     /* the energy check is made up to the first contact, also when a bounce follows */
     assert_true(r.energy_error < 1e-9);
+    felds_flight_free(&f);
+}
+
+/* Drop 1 as flown but with the bare coil: the probe hits the SEC's magnet, which recoils on
+ * its dampers, bounces and comes back under the pull to stay (the thesis saw drop 1 bounce
+ * then dock, §4.1); with a weak pull the same bounce carries it away. */
+static void test_bounce_then_dock(void **state)
+{
+    (void)state;
+    const char *sets[] = {"tether.friction=10 mN", "tether.friction_time=0.4 s", NULL};
+    struct felds_flight f = setup(sets);
+    assert_true(f.sec_impact);
+    struct felds_flight_result r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_DOCKED);
+    assert_true(r.bounces >= 2 && r.t_end > r.t_contact);
+    assert_true(r.energy_error < 1e-9); /* checked up to the first contact */
+    felds_flight_free(&f);
+    const char *weak[] = {"magnet.supply.voltage=2 V", NULL};
+    f = setup(weak);
+    r = fly(&f);
+    assert_int_equal(r.outcome, FELDS_ESCAPED);
+    assert_int_equal(r.bounces, 1);
     felds_flight_free(&f);
 }
 
@@ -402,6 +425,7 @@ int main(void)
         cmocka_unit_test(test_table_flight),
         cmocka_unit_test(test_bounce_held_by_friction),
         cmocka_unit_test(test_jam_capstan),    cmocka_unit_test(test_friction_window),
+        cmocka_unit_test(test_bounce_then_dock),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

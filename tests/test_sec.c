@@ -144,6 +144,7 @@ static void test_drop_simulation(void **state)
     assert_true(r.damping_time > 0.1 && r.damping_time < 0.5);
     struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000, 0, 0};
     struct impulse imp = {0, 1.0 / 20000};
+    cfg.sec.contact.stiffness = cfg.sec.contact.damping = NAN; /* the probe sticks at once */
     assert_int_equal(felds_sec_simulate(&cfg, &hit, accumulate, &imp, &r, &err), FELDS_OK);
     /* the probe moves up (-z): the cells feel it as compression, negative tension */
     assert_rel(-3 * imp.sum, 0.218 * 0.4, 2e-3);
@@ -155,8 +156,58 @@ static void test_drop_simulation(void **state)
     struct felds_sec_drop brake = {0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1000, 50 * FELDS_G0, 0.3};
     assert_int_equal(felds_sec_simulate(&cfg, &brake, NULL, NULL, &r, &err), FELDS_OK);
     assert_int_equal(r.samples, 801);
+    /* a probe that never arrives: the cells ring from the release only */
+    struct felds_sec_drop none = {0.5, NAN, 1.5, FELDS_G0, NAN, NAN, 1000, 0, 0};
+    assert_int_equal(felds_sec_simulate(&cfg, &none, NULL, NULL, &r, &err), FELDS_OK);
+    assert_true(r.bounce_gap == 0 && r.peak_cell_force <= r.preload * (1 + 1e-12));
     hit.t_end = -1;
     assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_ERR_INVALID);
+}
+
+/* A SEC of free masses (no springs): the impact conserves momentum, and the probe and magnet
+ * part with their relative speed reversed by the restitution of a contact that only pushes,
+ * for their reduced mass mu (docs/impact.md): the push k x + c x' ends at the phase
+ * theta* = pi - atan(2 xi sqrt(1 - xi^2) / (1 - 2 xi^2)) of the damped oscillation, where the
+ * relative speed is v e^(-xi theta* / sqrt(1 - xi^2)) (cos theta* - xi sin theta* /
+ * sqrt(1 - xi^2)); after it they drift apart, x* / |x'*| more to part. */
+static void test_recoiling_impact(void **state)
+{
+    (void)state;
+    struct felds_sec_model free_masses = {.n = 2, .m = {0.41, 2.28}};
+    const double m3 = 0.218, k3 = 5.6e7, c3 = 1500, v_in = -0.97;
+    struct felds_sec_state s = {{0, 0}, {0, 0.01}};
+    double v3 = v_in, duration;
+    int stuck;
+    struct felds_error err;
+    assert_int_equal(felds_sec_contact(&free_masses, m3, k3, c3, 0, &s, &v3, &duration, &stuck,
+                                       &err),
+                     FELDS_OK);
+    assert_false(stuck);
+    double before = m3 * v_in + 2.28 * 0.01, after = m3 * v3 + 2.28 * s.v[1] + 0.41 * s.v[0];
+    assert_abs(after, before, 1e-12);
+    double mu = m3 * 2.28 / (m3 + 2.28), xi = c3 / (2 * sqrt(k3 * mu)), sq = sqrt(1 - xi * xi);
+    double theta = FELDS_PI - atan(2 * xi * sq / (1 - 2 * xi * xi)), decay = exp(-xi * theta / sq);
+    double e = -decay * (cos(theta) - xi / sq * sin(theta)), wd = sqrt(k3 / mu) * sq;
+    assert_true(e > exp(-FELDS_PI * xi / sq)); /* more than the linear law's, which also pulls */
+    assert_rel((v3 - s.v[1]) / (v_in - 0.01), -e, 1e-5);
+    /* to the parting, to the integration's step (1/400 of the contact) */
+    double x_star = decay * sin(theta) / wd, t_star = theta / wd;
+    assert_rel(duration, t_star + x_star / e, 3e-3);
+    /* the kinetic energy lost is the contact's: (1 - e^2) of the relative motion's */
+    double lost = 0.5 * mu * (v_in - 0.01) * (v_in - 0.01) * (1 - e * e);
+    double ke0 = 0.5 * m3 * v_in * v_in + 0.5 * 2.28 * 0.01 * 0.01;
+    double ke1 = 0.5 * m3 * v3 * v3 + 0.5 * 2.28 * s.v[1] * s.v[1];
+    assert_rel(ke0 - ke1, lost, 1e-6);
+    /* a pull that a slow probe cannot break away from keeps it on the face */
+    struct felds_sec_state rest = {{0, 0}, {0, 0}};
+    v3 = -0.01;
+    assert_int_equal(felds_sec_contact(&free_masses, m3, k3, c3, 20, &rest, &v3, &duration,
+                                       &stuck, &err),
+                     FELDS_OK);
+    assert_true(stuck);
+    assert_int_equal(felds_sec_contact(&free_masses, m3, 0, c3, 0, &rest, &v3, &duration,
+                                       &stuck, &err),
+                     FELDS_ERR_INVALID);
 }
 
 int main(void)
@@ -165,6 +216,7 @@ int main(void)
         cmocka_unit_test(test_undamped_modes),        cmocka_unit_test(test_proportional_damping),
         cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
         cmocka_unit_test(test_measurement_chain),     cmocka_unit_test(test_drop_simulation),
+        cmocka_unit_test(test_recoiling_impact),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

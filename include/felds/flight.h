@@ -13,6 +13,7 @@
 #include "felds/field.h"
 #include "felds/ode.h"
 #include "felds/probe.h"
+#include "felds/sec.h"
 #include "felds/status.h"
 #include "felds/series.h"
 #include "felds/table.h"
@@ -66,7 +67,10 @@ struct felds_flight {
     } jam;
     double anchor[3], tether_length;                /* the tether's fixed end */
     double tether_stiffness, tether_damping; /* past its length; stiffness 0: it stops dead */
-    double restitution;                      /* of a bounce on the face */
+    double restitution;                      /* of a bounce on a fixed face ... */
+    int sec_impact; /* ... or 1: the probe meets the SEC's recoiling magnet (felds_sec_contact) */
+    struct felds_sec_model sec;                   /* the SEC without the probe */
+    double contact_stiffness, contact_damping; /* N/m, N s/m (sec.contact) */
     double duration;                         /* s */
     double escape_gap; /* m: a bounce that carries the probe this far escapes */
     struct felds_flight_shared *own; /* private: what this flight made for itself alone */

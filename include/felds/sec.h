@@ -42,6 +42,29 @@ int felds_sec_modes(const struct felds_sec_model *model, double *freq, double *x
 void felds_sec_transmissibility(const struct felds_sec_model *model, int in, double f,
                                 double *magnitude, double *phase);
 
+/* The SEC's motion: the plate's and the magnet's displacement (m, along +z, towards the GUN
+ * and the probe, from where the springs rest) and velocity (m/s). */
+struct felds_sec_state {
+    double u[2], v[2];
+};
+
+/* A probe of mass m3 that touches the magnet's face moving at *v3 (m/s along +z: negative
+ * towards the magnet) recoils off the model's magnet through the contact law of eq. 3.5 (a
+ * spring k3 and dashpot c3 that push only in compression), the magnet's pull `hold` (N, >= 0)
+ * drawing the two together, the SEC's springs and dampers behind. Integrated from the touch
+ * to the parting: *v3 and *s become their states then, *duration the contact's time (s).
+ * When the pull keeps them together for 100 contact times the probe stays: *v3 is the
+ * magnet's velocity and *stuck 1. Momentum is passed on through the springs only, so a model
+ * without springs conserves it exactly. */
+int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3, double c3,
+                      double hold, struct felds_sec_state *s, double *v3, double *duration,
+                      int *stuck, struct felds_error *err);
+
+/* The SEC for dt seconds under its springs and dampers and the magnet's pull towards a
+ * probe off its face (`pull`, N along +z: the reaction of the pull on the probe). */
+int felds_sec_free(const struct felds_sec_model *model, double pull, struct felds_sec_state *s,
+                   double dt, struct felds_error *err);
+
 /* The load-cell measurement chain (§4.2.1): a cell of rated load `capacity` (kg) gives
  * sensitivity × excitation volts at that load; an amplifier scales this to its full-scale
  * range, and an ADC of `bits` bits digitises plus or minus that range. */
@@ -61,8 +84,8 @@ double felds_cell_record(const struct felds_config *cfg, const struct felds_cell
                          double f);
 
 /* A drop's timeline for the SEC (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g until release, then
- * microgravity; the probe arrives at impact_speed at t_impact and stays under the magnet's
- * pull holding_force. With sec.contact set the probe is a third mass on a contact that pushes
+ * microgravity; the probe arrives at impact_speed at t_impact (NaN: it never does) and stays
+ * under the magnet's pull holding_force. With sec.contact set the probe is a third mass on a contact that pushes
  * only in compression (eq. 3.5), so it can bounce; without, it sticks at once, momentum
  * conserved (the inelastic case of §3.1.1). */
 struct felds_sec_drop {
@@ -77,19 +100,21 @@ struct felds_sec_drop {
 
 /* The ZARM drop-tower timeline (thesis §3.1.3, Fig. 4.4): release into microgravity at 2 s
  * after the recording starts, the experiment's environment.duration of microgravity, then
- * 50 g0 of deceleration for 0.3 s; 1 g before release; impact at 4.3 s; samples at
- * load_cells.sample_rate (1000 Hz when unset). impact_speed and holding_force are left NaN
- * for the caller (felds_sec_impact_from_flight). */
+ * 50 g0 of deceleration for 0.3 s; 1 g before release; impact at 4.3 s (Fig. 4.4's, until
+ * felds_sec_impact_from_flight puts the flight's); samples at load_cells.sample_rate
+ * (1000 Hz when unset). impact_speed and holding_force are left NaN for the caller. */
 #define FELDS_ZARM_RELEASE_TIME 2.0
 #define FELDS_ZARM_IMPACT_TIME 4.3
 #define FELDS_ZARM_DECELERATION (50 * FELDS_G0)
 #define FELDS_ZARM_DECELERATION_TIME 0.3
 void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec_drop *drop);
 
-/* What the flight of a finished experiment brings to the SEC: its impact speed (0 when it
- * makes no contact) and the magnet's pull on the docked probe (the force at a 1 mm gap). */
-int felds_sec_impact_from_flight(const struct felds_config *cfg, double *impact_speed,
-                                 double *holding_force, struct felds_error *err);
+/* What the flight of a finished experiment, launched at the release, brings to the SEC:
+ * t_impact becomes the release plus the flight's first contact (NaN when the probe never
+ * arrives: no impact), and what drop leaves NaN of impact_speed and holding_force becomes the
+ * flight's (its speed at the contact; the magnet's pull on the probe at a 1 mm gap). */
+int felds_sec_impact_from_flight(const struct felds_config *cfg, struct felds_sec_drop *drop,
+                                 struct felds_error *err);
 
 struct felds_sec_result {
     double peak_cell_force; /* N on one cell, largest |F| after release */
