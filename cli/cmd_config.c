@@ -7,11 +7,13 @@
 #include <string.h>
 
 static const char help_text[] =
-    "usage: felds config show [FILE] [--set key=value ...]\n"
+    "usage: felds config show [FILE] [--set key=value ...] [--sources]\n"
     "       felds config check FILE [--set key=value ...] [--json]\n\n"
     "show   prints the experiment (FILE, or the built-in FELDs 2014 set-up) as YAML, with\n"
     "       defaults filled in and derived values resolved; the output is itself a valid\n"
-    "       experiment file.\n"
+    "       experiment file. --sources adds after each value where it came from: its line\n"
+    "       in the file with the comment there (the built-in file's cite the thesis or say\n"
+    "       \"assumed\" and what the value was chosen to match), or derived, default, --set.\n"
     "check  reads FILE and reports the first problem as FILE:LINE: key: message (exit 2),\n"
     "       or that it is valid (exit 0).\n\n"
     "options:\n"
@@ -25,13 +27,20 @@ static int run(int argc, char **argv);
 const struct cli_command cli_config_command = {"config", run, "show or check an experiment file",
                                                help_text};
 
-static int parse(int argc, char **argv, struct cli_common *co, const char **file)
+enum { OPT_SOURCES = OPT_FIRST_COMMAND_OPTION };
+
+/* The options; *sources (NULL for check, which has none) is set by --sources. */
+static int parse(int argc, char **argv, struct cli_common *co, const char **file, int *sources)
 {
-    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    static const struct option options[] = {
+        {"sources", no_argument, NULL, OPT_SOURCES}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_config_command, co, &c)) ==
            CLI_OPTION) {
+        if (!sources)
+            return cli_usage(&cli_config_command, "--sources goes with config show");
+        *sources = 1;
     }
     if (code != CLI_DONE)
         return code;
@@ -40,20 +49,41 @@ static int parse(int argc, char **argv, struct cli_common *co, const char **file
     return -1;
 }
 
+/* The whole text of the experiment file (loaded and checked already), or NULL. */
+static char *file_text(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    char *text = NULL;
+    long n = -1;
+    if (f && fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 && fseek(f, 0, SEEK_SET) == 0 &&
+        (text = malloc((size_t)n + 1)) && fread(text, 1, (size_t)n, f) == (size_t)n)
+        text[n] = '\0';
+    else
+        free(text), text = NULL;
+    if (f)
+        fclose(f);
+    return text;
+}
+
 static int show(int argc, char **argv)
 {
     struct cli_common co = {0};
     const char *file = NULL;
-    int code = parse(argc, argv, &co, &file);
+    int sources = 0, code = parse(argc, argv, &co, &file, &sources);
     if (code >= 0)
         return code;
     struct felds_config cfg;
     if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
-    char *yaml;
+    char *yaml, *text = sources && file ? file_text(file) : NULL;
+    const char *source = !sources ? NULL : file ? text : felds_config_builtin_yaml();
+    if (sources && !source)
+        return cli_usage(&cli_config_command, "%s: cannot read it again", file);
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_config_to_yaml(&cfg, &yaml, &err) != FELDS_OK)
+    int st = felds_config_to_yaml_sources(&cfg, source, &yaml, &err);
+    free(text);
+    if (st != FELDS_OK)
         return cli_report(&err);
     fputs(yaml, stdout);
     felds_config_yaml_free(yaml);
@@ -64,7 +94,7 @@ static int check(int argc, char **argv)
 {
     struct cli_common co = {0};
     const char *file = NULL;
-    int code = parse(argc, argv, &co, &file);
+    int code = parse(argc, argv, &co, &file, NULL);
     if (code >= 0)
         return code;
     if (!file)

@@ -832,6 +832,24 @@ static int check_ranges(struct checker *ck)
     return FELDS_OK;
 }
 
+/* Sets the derived value of key to v, marked as derived. */
+static void derive(struct felds_config *cfg, const char *key, double v)
+{
+    const struct field *f = find_field(fields, NFIELDS, key);
+    *dbl(cfg, f) = v;
+    cfg->derived[field_index(f)] = 1;
+}
+
+/* Unsets what an earlier finish derived, so that it follows the values as they are now. */
+static void forget_derived(struct felds_config *cfg)
+{
+    for (size_t i = 0; i < NFIELDS; i++)
+        if (cfg->derived[i]) {
+            unset(cfg, &fields[i]);
+            cfg->derived[i] = 0;
+        }
+}
+
 /* The pot core: its size (enclosing the coil), the material, and the defaults: pole on,
  * grey cast iron (the FELDs magnet's, thesis §6.1). */
 static int check_core(struct checker *ck)
@@ -862,27 +880,10 @@ static int check_core(struct checker *ck)
         (c->material == FELDS_CORE_TABLE &&
          (st = require(ck, "magnet.core.bh_table", "for magnet.core.material: table"))))
         return st;
-    if (isnan(c->density))
-        c->density = c->material == FELDS_CORE_GREY_CAST_IRON ? 7200 : 7874;
+    if (isnan(c->density)) /* the material's: it follows an override of the material */
+        derive(ck->cfg, "magnet.core.density",
+               c->material == FELDS_CORE_GREY_CAST_IRON ? 7200 : 7874);
     return FELDS_OK;
-}
-
-/* Sets the derived value of key to v, marked as derived. */
-static void derive(struct felds_config *cfg, const char *key, double v)
-{
-    const struct field *f = find_field(fields, NFIELDS, key);
-    *dbl(cfg, f) = v;
-    cfg->derived[field_index(f)] = 1;
-}
-
-/* Unsets what an earlier finish derived, so that it follows the values as they are now. */
-static void forget_derived(struct felds_config *cfg)
-{
-    for (size_t i = 0; i < NFIELDS; i++)
-        if (cfg->derived[i]) {
-            unset(cfg, &fields[i]);
-            cfg->derived[i] = 0;
-        }
 }
 
 static int check_coil(struct checker *ck)
@@ -1127,7 +1128,64 @@ static void write_collection(FILE *out, const struct felds_config *cfg, const st
     }
 }
 
+/* The comment on line `line` of text (the part after its '#', and the comment-only lines
+ * right below that continue it at the same column), or "" when it has none. */
+static void source_comment(const char *text, unsigned int line, char *out, size_t n)
+{
+    out[0] = '\0';
+    const char *p = text;
+    for (unsigned int l = 1; p && l < line; l++)
+        p = (p = strchr(p, '\n')) ? p + 1 : NULL;
+    if (!p)
+        return;
+    const char *end = strchr(p, '\n');
+    const char *hash = memchr(p, '#', end ? (size_t)(end - p) : strlen(p));
+    if (!hash)
+        return;
+    size_t column = (size_t)(hash - p), used = 0;
+    for (;;) {
+        const char *stop = end ? end : hash + strlen(hash);
+        const char *c = hash + 1;
+        while (c < stop && *c == ' ')
+            c++;
+        used += (size_t)snprintf(out + used, used < n ? n - used : 0, "%s%.*s", used ? " " : "",
+                                 (int)(stop - c), c);
+        if (!end || used >= n)
+            return;
+        p = end + 1, end = strchr(p, '\n'); /* a continuation: blanks up to '#' at the column */
+        size_t blanks = strspn(p, " ");
+        if (blanks != column || p[blanks] != '#')
+            return;
+        hash = p + blanks;
+    }
+}
+
+/* Where a value came from, for felds config show --sources. */
+static void write_source(FILE *out, const struct felds_config *cfg, size_t i,
+                         const char *source_text)
+{
+    const struct field *f = &fields[i];
+    unsigned int line = cfg->line[i];
+    char comment[512] = "";
+    if (line && source_text)
+        source_comment(source_text, line, comment, sizeof comment);
+    if (line)
+        fprintf(out, "  # line %u%s%s", line, comment[0] ? ": " : "", comment);
+    else if (cfg->derived[i])
+        fputs("  # derived", out);
+    else if ((f->flags & F_DEFAULT) && f->kind == K_QUANTITY && *dbl((void *)cfg, f) == f->def)
+        fputs("  # default", out);
+    else
+        fputs("  # a default, a drop or --set", out);
+}
+
 int felds_config_to_yaml(const struct felds_config *cfg, char **out_text, struct felds_error *err)
+{
+    return felds_config_to_yaml_sources(cfg, NULL, out_text, err);
+}
+
+int felds_config_to_yaml_sources(const struct felds_config *cfg, const char *source_text,
+                                 char **out_text, struct felds_error *err)
 {
     size_t len;
     *out_text = NULL;
@@ -1147,6 +1205,8 @@ int felds_config_to_yaml(const struct felds_config *cfg, char **out_text, struct
             depth += *p == '.';
         fprintf(out, "%*s%s: ", 2 * depth, "", leaf ? leaf + 1 : f->key);
         write_value(out, cfg, f);
+        if (source_text)
+            write_source(out, cfg, i, source_text);
         fputc('\n', out);
         prev = f->key;
     }

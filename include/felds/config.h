@@ -280,6 +280,13 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err);
 int felds_config_to_yaml(const struct felds_config *cfg, char **out, struct felds_error *err);
 void felds_config_yaml_free(char *yaml);
 
+/* The same YAML with a comment after each value saying where it came from: "line N" of the
+ * file (with the comment that line carries in source_text, the file's text or
+ * felds_config_builtin_yaml()), "derived", "default", or "a default, a drop or --set" for a
+ * value the file did not give. With source_text NULL: felds_config_to_yaml. */
+int felds_config_to_yaml_sources(const struct felds_config *cfg, const char *source_text,
+                                 char **out, struct felds_error *err);
+
 /* A path from the experiment (magnet.table.file) resolved against the experiment file's
  * directory, into out of size n. FELDS_ERR_INVALID if it does not fit. */
 int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n);

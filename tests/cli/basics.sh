@@ -36,6 +36,13 @@ json_true '.turns == 712 and .kept_from.turns == 1100 and (.current / .kept_from
 expect 0 '' -- "$felds" coil design --set magnet.model=coil --set magnet.coil.turns=2200 --json
 json_true '.turns == 2200'
 expect 2 'magnet.core.height: must be > magnet.coil.length' -- "$felds" coil design --set magnet.coil.turns=2200
+# where each value comes from: the built-in file's line and its comment, derived, a default
+expect 0 'mass: 218 g  # line [0-9]+: weighed \(§5.3.1\)' -- "$felds" config show --sources
+expect 0 'height: 40 mm  # line [0-9]+: assumed' -- "$felds" config show --sources
+expect 0 'length: 26.4 mm  # derived' -- "$felds" config show --sources
+expect 0 'distance: 30 cm  # a default, a drop or --set' -- "$felds" config show --sources --set gun.distance=30cm
+expect 0 'density: 7874 kg/m\^3  # derived' -- "$felds" config show --sources --set magnet.core.material=soft-iron
+expect 2 '--sources goes with config show' -- "$felds" config check "$src/data/felds2014.yaml" --sources
 expect 2 'felds: error: --r-outer: must be > r_inner' -- "$felds" coil design --r-outer 10mm
 expect 2 "felds: error: --voltage: unit 'kg'" -- "$felds" coil design --voltage 12kg
 expect 2 'felds: error: --fill' -- "$felds" coil design --fill 0.95
