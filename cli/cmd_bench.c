@@ -156,7 +156,9 @@ static int flight(int argc, char **argv)
     struct felds_flight f;
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_config_default(&cfg, &err) || felds_flight_from_config(&cfg, NULL, &f, &err))
+    /* the bare coil's force sampled into a table, as a table magnet's flight runs */
+    if (felds_config_default(&cfg, &err) || felds_config_set(&cfg, "magnet.model=coil", &err) ||
+        felds_config_finish(&cfg, &err) || felds_flight_from_config(&cfg, NULL, &f, &err))
         return cli_report(&err);
     double r = f.radius, t0 = now();
     struct felds_force_table t;

@@ -15,9 +15,10 @@ set_tests_properties(example_force_table PROPERTIES
 if(FELDS_FEM) # the built-in experiment's pot core needs it
   add_executable(example_capture_probability capture_probability.c)
   target_link_libraries(example_capture_probability PRIVATE libfelds)
-  # once afresh, then resumed from the complete checkpoint: the same answer both times
+  # once afresh, then resumed from the complete checkpoint: the same answer both times (the
+  # pot core's table stays in felds-cache/ from the first run on)
   add_test(NAME example_capture_probability
-           COMMAND sh -c "rm -rf capture.ckpt felds-cache && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
+           COMMAND sh -c "rm -f capture.ckpt && $<TARGET_FILE:example_capture_probability> > a.txt && $<TARGET_FILE:example_capture_probability> > b.txt && cmp a.txt b.txt && cat a.txt")
   set_tests_properties(example_capture_probability PROPERTIES
     PASS_REGULAR_EXPRESSION "drop2: docked.*2000 runs: p_docked [01]\\.[0-9]+" TIMEOUT 600)
   add_executable(example_fem_force_curve fem_force_curve.c)

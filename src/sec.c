@@ -181,7 +181,8 @@ struct contact {
 static double contact_force(const struct contact *c, const double y[])
 {
     double pen = y[1] - y[4], rate = y[3] - y[5];
-    return pen > 0 ? fmax(0.0, c->k3 * pen + c->c3 * rate) : 0.0;
+    /* from the touch itself (p = 0, closing) the dashpot pushes */
+    return pen > 0 || (pen == 0 && rate > 0) ? fmax(0.0, c->k3 * pen + c->c3 * rate) : 0.0;
 }
 
 /* y = (u1, u2, v1, v2, x3, v3). */
@@ -203,31 +204,66 @@ static int contact_rhs(double t, const double y[], double dy[], void *p)
     return GSL_SUCCESS;
 }
 
-/* Steps the system of c from state y over dt in steps of at most h; when `parted` is set, stops
- * early once the probe has come off the face (returns 1 then). */
-static int contact_run(const struct contact *c, double y[6], double dt, double h, int parted,
-                       double *elapsed, struct felds_error *err)
+/* One classical Runge-Kutta step of h: the contact is smooth within a step but for the
+ * moment the push lets go, which the short steps (1/200 of the contact) resolve. */
+static void rk4_step(const struct contact *c, double y[6], double h)
 {
-    gsl_odeiv2_system sys = {contact_rhs, NULL, 6, (void *)c};
-    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, h, 1e-13,
-                                                         1e-10);
-    if (!d)
-        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    gsl_odeiv2_driver_set_hmax(d, h);
-    double t = 0;
-    int off = 0, st = FELDS_OK;
-    long steps = (long)ceil(dt / h);
-    for (long i = 1; i <= steps && !off; i++) {
-        if (gsl_odeiv2_driver_apply(d, &t, fmin(dt, i * h), y) != GSL_SUCCESS) {
-            st = felds_error_set(err, FELDS_ERR_NUMERIC, "the impact's integration failed");
-            break;
-        }
-        off = parted && y[1] - y[4] <= 0 && y[5] >= y[3];
+    double k[4][6], tmp[6];
+    contact_rhs(0, y, k[0], (void *)c);
+    for (int s = 1; s < 4; s++) {
+        double a = s == 3 ? h : 0.5 * h;
+        for (int i = 0; i < 6; i++)
+            tmp[i] = y[i] + a * k[s - 1][i];
+        contact_rhs(0, tmp, k[s], (void *)c);
     }
-    gsl_odeiv2_driver_free(d);
-    *elapsed = t;
-    return st != FELDS_OK ? st : off;
+    for (int i = 0; i < 6; i++)
+        y[i] += h / 6 * (k[0][i] + 2 * k[1][i] + 2 * k[2][i] + k[3][i]);
 }
+
+/* The contact law's spring and dashpot before the clamp to pushing only: the push lets go
+ * where this falls through 0. */
+static double unclamped_push(const struct contact *c, const double y[6])
+{
+    return c->k3 * (y[1] - y[4]) + c->c3 * (y[3] - y[5]);
+}
+
+/* Steps the contact from its touch (state y) for at most dt in steps h, until the probe has
+ * come off the face: 1 if it did (*elapsed the time), 0 if it stayed on. A step in which the
+ * push lets go is cut there (by bisection), so that no step straddles the kink. */
+static int contact_run(const struct contact *c, double y[6], double dt, double h, double *elapsed)
+{
+    double t = 0;
+    while (t < dt) {
+        double next[6];
+        memcpy(next, y, sizeof next);
+        rk4_step(c, next, h);
+        if (unclamped_push(c, y) > 0 && unclamped_push(c, next) <= 0) {
+            double lo = 0, hi = h;
+            for (int k = 0; k < 40; k++) {
+                double mid = 0.5 * (lo + hi), trial[6];
+                memcpy(trial, y, sizeof trial);
+                rk4_step(c, trial, mid);
+                *(unclamped_push(c, trial) > 0 ? &lo : &hi) = mid;
+            }
+            memcpy(next, y, sizeof next);
+            rk4_step(c, next, hi);
+            t += hi;
+        } else {
+            t += h;
+        }
+        memcpy(y, next, sizeof next);
+        if (y[1] - y[4] <= 0 && y[5] >= y[3]) {
+            *elapsed = t;
+            return 1;
+        }
+    }
+    *elapsed = t;
+    return 0;
+}
+
+/* A probe still on the face after this many contact half periods stays there: a free bounce
+ * lasts one, and the pull cannot let it go later with speed to spare. */
+#define STUCK_PERIODS 3
 
 int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3, double c3,
                       double hold, struct felds_sec_state *s, double *v3, double *duration,
@@ -241,10 +277,7 @@ int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3,
     double mu = m3 * model->m[1] / (m3 + model->m[1]);
     double period = FELDS_PI * sqrt(mu / k3); /* the contact's half period, undamped */
     double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], s->u[1], *v3};
-    int st = contact_run(&c, y, 100 * period, period / 400, 1, duration, err);
-    if (st < 0)
-        return st;
-    *stuck = st == 0;
+    *stuck = !contact_run(&c, y, STUCK_PERIODS * period, period / 200, duration);
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
     *v3 = *stuck ? y[3] : y[5];
     return FELDS_OK;
@@ -253,14 +286,20 @@ int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3,
 int felds_sec_free(const struct felds_sec_model *model, double pull, struct felds_sec_state *s,
                    double dt, struct felds_error *err)
 {
-    if (!(dt > 0))
-        return FELDS_OK;
+    if (!(dt > 0) || (pull == 0 && s->u[0] == 0 && s->u[1] == 0 && s->v[0] == 0 && s->v[1] == 0))
+        return FELDS_OK; /* at rest it stays so */
     const struct contact c = {model, 1, 0, 0, pull, 0};
-    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0}, elapsed;
+    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0}, t = 0;
+    gsl_odeiv2_system sys = {contact_rhs, NULL, 6, (void *)&c};
     double w = sqrt(model->k[0][0] / model->m[0]) + sqrt(model->k[1][1] / model->m[1]);
-    int st = contact_run(&c, y, dt, fmin(dt, 0.05 / w), 0, &elapsed, err);
+    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd,
+                                                         fmin(dt, 0.1 / w), 1e-13, 1e-10);
+    if (!d)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    int ok = gsl_odeiv2_driver_apply(d, &t, dt, y) == GSL_SUCCESS;
+    gsl_odeiv2_driver_free(d);
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
-    return st < 0 ? st : FELDS_OK;
+    return ok ? FELDS_OK : felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's motion failed");
 }
 
 /* ---- the drop timeline ------------------------------------------------------------------- */

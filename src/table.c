@@ -234,7 +234,8 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
         z = t->z0;
     double tail = 1.0;
     if (t->far_tail && z > t->z1) {
-        tail = pow(t->z1 / z, 7);
+        double r = t->z1 / z, r2 = r * r;
+        tail = r2 * r2 * r2 * r;
         z = t->z1;
     }
     if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))

@@ -50,5 +50,5 @@ endif()
 if(NOT FELDS_PLOT AND NOT FELDS_FEM)
   add_test(NAME cli_minimal COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/minimal.sh
            $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
-  set_tests_properties(cli_minimal PROPERTIES LABELS cli TIMEOUT 300)
+  set_tests_properties(cli_minimal PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${test_cache}")
 endif()

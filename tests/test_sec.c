@@ -189,15 +189,15 @@ static void test_recoiling_impact(void **state)
     double theta = FELDS_PI - atan(2 * xi * sq / (1 - 2 * xi * xi)), decay = exp(-xi * theta / sq);
     double e = -decay * (cos(theta) - xi / sq * sin(theta)), wd = sqrt(k3 / mu) * sq;
     assert_true(e > exp(-FELDS_PI * xi / sq)); /* more than the linear law's, which also pulls */
-    assert_rel((v3 - s.v[1]) / (v_in - 0.01), -e, 1e-5);
-    /* to the parting, to the integration's step (1/400 of the contact) */
+    assert_rel((v3 - s.v[1]) / (v_in - 0.01), -e, 1e-7);
+    /* to the parting, to the integration's step (1/100 of the contact) */
     double x_star = decay * sin(theta) / wd, t_star = theta / wd;
-    assert_rel(duration, t_star + x_star / e, 3e-3);
+    assert_rel(duration, t_star + x_star / e, 0.01);
     /* the kinetic energy lost is the contact's: (1 - e^2) of the relative motion's */
     double lost = 0.5 * mu * (v_in - 0.01) * (v_in - 0.01) * (1 - e * e);
     double ke0 = 0.5 * m3 * v_in * v_in + 0.5 * 2.28 * 0.01 * 0.01;
     double ke1 = 0.5 * m3 * v3 * v3 + 0.5 * 2.28 * s.v[1] * s.v[1];
-    assert_rel(ke0 - ke1, lost, 1e-6);
+    assert_rel(ke0 - ke1, lost, 1e-7);
     /* a pull that a slow probe cannot break away from keeps it on the face */
     struct felds_sec_state rest = {{0, 0}, {0, 0}};
     v3 = -0.01;

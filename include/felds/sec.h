@@ -52,9 +52,9 @@ struct felds_sec_state {
  * towards the magnet) recoils off the model's magnet through the contact law of eq. 3.5 (a
  * spring k3 and dashpot c3 that push only in compression), the magnet's pull `hold` (N, >= 0)
  * drawing the two together, the SEC's springs and dampers behind. Integrated from the touch
- * to the parting: *v3 and *s become their states then, *duration the contact's time (s).
- * When the pull keeps them together for 100 contact times the probe stays: *v3 is the
- * magnet's velocity and *stuck 1. Momentum is passed on through the springs only, so a model
+ * to the parting (steps of 1/100 of the contact): *v3 and *s become their states then,
+ * *duration the contact's time (s). When the pull keeps them together for 3 contact times the
+ * probe stays: *v3 is the magnet's velocity and *stuck 1. Momentum is passed on through the springs only, so a model
  * without springs conserves it exactly. */
 int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3, double c3,
                       double hold, struct felds_sec_state *s, double *v3, double *duration,
