@@ -81,7 +81,7 @@ target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
-  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c)
+  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c)
 target_link_libraries(felds PRIVATE libfelds m)
 if(OpenMP_C_FOUND)
   target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)

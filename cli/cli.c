@@ -3,6 +3,7 @@
 
 #include <limits.h>
 #include <stdarg.h>
+#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,9 +54,19 @@ static int common_option(struct cli_common *co, int c, const char *arg,
     return 0;
 }
 
-static int bad_option(const struct cli_command *cmd, char **argv)
+static int bad_option(const struct cli_command *cmd, int argc, char **argv)
 {
     const char *bad = argv[optind - 1];
+    /* inside a cluster of short options ("-0.06,0.01,0.01") getopt has not moved on yet: the
+     * argument at fault is the one it is reading, not the one before */
+    if (optopt && optopt < 256 && optind < argc && argv[optind][0] == '-' &&
+        strchr(argv[optind] + 1, optopt))
+        bad = argv[optind];
+    if (bad[0] == '-' && (isdigit((unsigned char)bad[1]) || bad[1] == '.'))
+        return cli_usage(cmd,
+                         "'%s' is not an option; a value that starts with '-' goes with its "
+                         "option, as --at=%s",
+                         bad, bad);
     if (optopt && optopt < 256 && !strchr(bad, '='))
         return cli_usage(cmd, "option '%s' %s", bad,
                          strncmp(bad, "--", 2) == 0 || strlen(bad) == 2
@@ -174,7 +185,7 @@ int cli_next_option(int argc, char **argv, const struct option *options,
         if (*c == -1)
             return CLI_DONE;
         if (*c == '?')
-            return bad_option(cmd, argv);
+            return bad_option(cmd, argc, argv);
         if (!common_option(co, *c, optarg, cmd, &code))
             return CLI_OPTION;
         if (code >= 0)

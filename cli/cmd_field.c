@@ -3,6 +3,7 @@
  * probe, at given points. */
 #include "cli.h"
 #include "json.h"
+#include "points.h"
 #include "felds/fieldmap.h"
 #include "felds/reach.h"
 
@@ -16,26 +17,30 @@ static int run_force(int argc, char **argv);
 static int run_reach(int argc, char **argv);
 
 #define SOURCE_HELP                                                                                \
-    "source (default: the magnet coil of FILE or of the built-in experiment, pole face at\n"       \
-    "z = 0, winding at -length <= z <= 0):\n"                                                      \
+    "source (default: the magnet of FILE or of the built-in experiment, pole face at z = 0:\n"     \
+    "a coil exact, a pot core's field by the FEM and its force through the flight's table):\n"     \
     "  --loop RADIUS            a circular loop in the plane z = 0, centred at the origin\n"       \
     "  --coil R_IN,R_OUT,LENGTH a thick coil centred at the origin, axis z\n"                      \
     "  --turns N                the coil's turns (default 1)\n"                                    \
     "  --current I              current per turn (required with --loop or --coil)\n"               \
     "  --at X,Y,Z               a point (repeatable; components take units: 0,0,5cm)\n"            \
+    "  --points FILE.csv        many points: lines x,y,z (m), or a header naming x, y, z with\n"   \
+    "                           their units (x_mm,y_mm,z_mm); - reads stdin\n"                     \
+    "  --out FILE.csv           with --points: the results as CSV (x_m,y_m,z_m, then the\n"        \
+    "                           field's or force's columns, 17 digits), JSON {points, file}\n"     \
     "  --set key=value          override an experiment value; repeatable\n"                        \
     "  --json                   print one JSON object, SI units\n"
 
 static const char field_help[] =
-    "usage: felds field [FILE] [--loop R | --coil A,B,L --turns N] [--current I] --at X,Y,Z ...\n"
-    "                   [--json]\n\n"
-    "The magnetic field B (T) and H (A/m) at the given points, exact "
+    "usage: felds field [FILE] [--loop R | --coil A,B,L --turns N] [--current I]\n"
+    "                   (--at X,Y,Z ... | --points FILE.csv [--out FILE.csv]) [--json]\n\n"
+    "The magnetic field B (T) and H (A/m) at the given points, exact for loops and coils "
     "(docs/magnetics.md).\n\n" SOURCE_HELP
     "\nJSON: {\"points\":[{\"at\":[x,y,z],\"B\":[Bx,By,Bz],\"H\":[Hx,Hy,Hz]}, ...]}\n";
 
 static const char force_help[] =
-    "usage: felds force [FILE] [source] [probe] [--model multipole|dipole] --at X,Y,Z ... "
-    "[--json]\n\n"
+    "usage: felds force [FILE] [source] [probe] [--model multipole|dipole]\n"
+    "                   (--at X,Y,Z ... | --points FILE.csv [--out FILE.csv]) [--json]\n\n"
     "The force (N) on the probe centred at each point: an iron sphere's exact linear force\n"
     "from the multipole expansion of the field about its centre (default), the thesis's\n"
     "point-dipole model (--model dipole), or an active dipole's force and torque.\n"
@@ -96,7 +101,8 @@ enum {
     OPT_THRESHOLD,
     OPT_EXTENT,
     OPT_STEP,
-    OPT_MAP
+    OPT_MAP,
+    OPT_POINTS
 };
 
 struct magnet_args {
@@ -104,7 +110,7 @@ struct magnet_args {
     const struct cli_command *cmd;
     const char *file, *loop, *coil, *turns, *current;
     const char *sphere, *shell, *mu, *saturation, *dipole, *axis, *model;
-    const char *threshold, *extent, *step;
+    const char *threshold, *extent, *step, *points;
     int map;
     double (*at)[3];
     int nat;
@@ -149,15 +155,16 @@ static int parse(int argc, char **argv, struct magnet_args *a)
                                             {"extent", required_argument, NULL, OPT_EXTENT},
                                             {"step", required_argument, NULL, OPT_STEP},
                                             {"map", no_argument, NULL, OPT_MAP},
+                                            {"points", required_argument, NULL, OPT_POINTS},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, a->cmd, &a->co, &c)) == CLI_OPTION) {
         /* which options each command takes */
-        int allowed = c != OPT_MAP; /* reach: everything but --map */
+        int allowed = c != OPT_MAP && c != OPT_POINTS; /* reach: no --map, --points */
         if (a->cmd == &cli_force_command)
-            allowed = c <= OPT_MODEL;
+            allowed = c <= OPT_MODEL || c == OPT_POINTS;
         else if (a->cmd == &cli_field_command)
             allowed = (c < OPT_SPHERE || c > OPT_MODEL) && c != OPT_THRESHOLD;
         if (!allowed)
@@ -209,6 +216,9 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         case OPT_MAP:
             a->map = 1;
             break;
+        case OPT_POINTS:
+            a->points = optarg;
+            break;
         case OPT_AT: {
             double(*grown)[3] = realloc(a->at, sizeof *a->at * (size_t)(a->nat + 1));
             if (!grown)
@@ -227,6 +237,13 @@ static int parse(int argc, char **argv, struct magnet_args *a)
         return 2;
     if ((a->extent || a->step) && a->cmd == &cli_field_command && !a->map)
         return cli_usage(a->cmd, "--extent and --step go with --map");
+    if (a->points && a->map)
+        return cli_usage(a->cmd, "give --points or --map, not both");
+    if (a->points && (code = cli_read_points(a->points, &a->at, &a->nat)) != 0)
+        return code;
+    if (a->co.out_dir && !a->points && !a->map && a->cmd != &cli_reach_command)
+        return cli_usage(a->cmd, "--out goes with --points (a CSV file)%s",
+                         a->cmd == &cli_field_command ? " or --map (a folder)" : "");
     if (a->nat == 0 && a->cmd != &cli_reach_command && !a->map)
         return cli_usage(a->cmd, "give at least one point with --at X,Y,Z");
     if (a->loop && a->coil)
@@ -378,10 +395,44 @@ static int prepare(int argc, char **argv, struct magnet_args *a, struct felds_co
 static int field_map(struct magnet_args *a, const struct felds_config *cfg,
                      const struct felds_source *src);
 
+/* A summary of a CSV written for --points. */
+static void points_report(const struct magnet_args *a)
+{
+    if (a->co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "points", a->nat);
+        json_string(&j, "file", a->co.out_dir);
+        json_object_end(&j);
+    } else {
+        printf("%d points: wrote %s\n", a->nat, a->co.out_dir);
+    }
+}
+
+/* B and H at every point of --points into the CSV --out. */
+static int field_points_file(const struct magnet_args *a, const struct felds_source *src)
+{
+    double *values = malloc(sizeof *values * 6 * (size_t)a->nat);
+    if (!values)
+        return cli_usage(NULL, "out of memory");
+    for (int i = 0; i < a->nat; i++) {
+        double *v = values + 6 * (size_t)i;
+        felds_field(src, 1, a->at[i], v);
+        for (int k = 0; k < 3; k++)
+            v[3 + k] = v[k] / FELDS_MU0;
+    }
+    static const char *const cols[] = {"bx_T", "by_T", "bz_T", "hx_A_m", "hy_A_m", "hz_A_m"};
+    int code = cli_write_points(a->co.out_dir, cols, 6, (const double(*)[3])a->at, values, a->nat);
+    free(values);
+    if (code == 0)
+        points_report(a);
+    return code;
+}
+
 static int field_body(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_field_command};
-    a.co.out_dir = "felds-out";
     struct felds_config cfg;
     struct felds_source src;
     int code = prepare(argc, argv, &a, &cfg, &src);
@@ -394,13 +445,18 @@ static int field_body(int argc, char **argv)
         free(a.at);
         return code;
     }
+    if (a.points && a.co.out_dir) {
+        code = field_points_file(&a, &src);
+        free(a.at);
+        return code;
+    }
     struct json j;
     json_init(&j, stdout);
     if (a.co.json) {
         json_object_begin(&j, NULL);
         json_array_begin(&j, "points");
     } else {
-        printf("%12s %12s %12s %14s %14s %14s\n", "x (m)", "y (m)", "z (m)", "Bx (T)", "By (T)",
+        printf("%12s %12s %12s %24s %24s %24s\n", "x (m)", "y (m)", "z (m)", "Bx (T)", "By (T)",
                "Bz (T)");
     }
     for (int i = 0; i < a.nat; i++) {
@@ -415,7 +471,7 @@ static int field_body(int argc, char **argv)
             json_numbers(&j, "H", h, 3);
             json_object_end(&j);
         } else {
-            printf("%12.6g %12.6g %12.6g %14.7g %14.7g %14.7g\n", a.at[i][0], a.at[i][1],
+            printf("%12.6g %12.6g %12.6g %24.17g %24.17g %24.17g\n", a.at[i][0], a.at[i][1],
                    a.at[i][2], b[0], b[1], b[2]);
         }
     }
@@ -501,6 +557,28 @@ static void point_json(struct json *j, const double at[3], const double f[3],
     json_object_end(j);
 }
 
+/* The force (and a dipole's torque) at every point of --points into the CSV --out. */
+static int force_points_file(const struct magnet_args *a, double (*f)[3],
+                             double (*torque)[3])
+{
+    int nc = torque ? 6 : 3;
+    double *values = malloc(sizeof *values * (size_t)nc * (size_t)a->nat);
+    if (!values)
+        return cli_usage(NULL, "out of memory");
+    for (int i = 0; i < a->nat; i++)
+        for (int k = 0; k < 3; k++) {
+            values[(size_t)i * nc + k] = f[i][k];
+            if (torque)
+                values[(size_t)i * nc + 3 + k] = torque[i][k];
+        }
+    static const char *const cols[] = {"fx_N", "fy_N", "fz_N", "tx_N_m", "ty_N_m", "tz_N_m"};
+    int code = cli_write_points(a->co.out_dir, cols, nc, (const double(*)[3])a->at, values, a->nat);
+    free(values);
+    if (code == 0)
+        points_report(a);
+    return code;
+}
+
 static int force_body(int argc, char **argv)
 {
     struct magnet_args a = {.cmd = &cli_force_command};
@@ -533,8 +611,13 @@ static int force_body(int argc, char **argv)
         int st = dipole ? felds_dipole_force(&src, 1, moment, aligned, a.at[i], f[i], tq[i], &err)
                         : felds_sphere_force(&src, 1, &sphere, a.at[i], model, 0, &res[i], &err);
         if (st != FELDS_OK) {
-            char where[128];
-            snprintf(where, sizeof where, "--at %g,%g,%g", a.at[i][0], a.at[i][1], a.at[i][2]);
+            char where[FELDS_ERROR_KEY_MAX];
+            if (a.points)
+                snprintf(where, sizeof where, "%s: point %d (%g,%g,%g)", a.points, i + 1,
+                         a.at[i][0], a.at[i][1], a.at[i][2]);
+            else
+                snprintf(where, sizeof where, "--at %g,%g,%g", a.at[i][0], a.at[i][1],
+                         a.at[i][2]);
             felds_error_locate(&err, NULL, 0, where);
             code = cli_report(&err);
         } else if (!dipole) {
@@ -543,6 +626,11 @@ static int force_body(int argc, char **argv)
     }
     if (!f || !tq || !res)
         code = cli_usage(NULL, "out of memory");
+    if (code == 0 && a.points && a.co.out_dir) {
+        code = force_points_file(&a, f, dipole ? tq : NULL);
+        free(f), free(tq), free(res), free(a.at);
+        return code;
+    }
     if (code == 0) {
         struct json j;
         json_init(&j, stdout);
@@ -550,14 +638,14 @@ static int force_body(int argc, char **argv)
             json_object_begin(&j, NULL);
             json_array_begin(&j, "points");
         } else {
-            printf("%12s %12s %12s %14s %14s %14s %s\n", "x (m)", "y (m)", "z (m)", "Fx (N)",
+            printf("%12s %12s %12s %24s %24s %24s %s\n", "x (m)", "y (m)", "z (m)", "Fx (N)",
                    "Fy (N)", "Fz (N)", dipole ? "" : "saturated");
         }
         for (int i = 0; i < a.nat; i++) {
             if (a.co.json)
                 point_json(&j, a.at[i], f[i], &res[i], dipole ? tq[i] : NULL);
             else
-                printf("%12.6g %12.6g %12.6g %14.7g %14.7g %14.7g %s\n", a.at[i][0], a.at[i][1],
+                printf("%12.6g %12.6g %12.6g %24.17g %24.17g %24.17g %s\n", a.at[i][0], a.at[i][1],
                        a.at[i][2], f[i][0], f[i][1], f[i][2],
                        dipole ? "" : (res[i].saturated ? "yes" : "no"));
         }
@@ -828,9 +916,10 @@ static int field_map(struct magnet_args *a, const struct felds_config *cfg,
     if (st != FELDS_OK)
         return cli_report(&err);
     char csv[FELDS_PATH_MAX], png[FELDS_PATH_MAX];
-    int code = cli_make_out_dir(a->co.out_dir);
-    if (code == 0 && (felds_output_join(csv, sizeof csv, a->co.out_dir, "field_map.csv", &err) ||
-                      felds_output_join(png, sizeof png, a->co.out_dir, "field_map.png", &err) ||
+    const char *dir = a->co.out_dir ? a->co.out_dir : "felds-out";
+    int code = cli_make_out_dir(dir);
+    if (code == 0 && (felds_output_join(csv, sizeof csv, dir, "field_map.csv", &err) ||
+                      felds_output_join(png, sizeof png, dir, "field_map.png", &err) ||
                       field_map_files(&m, arrows, csv, png, &err)))
         code = cli_report(&err);
     if (code == 0 && a->co.json) {

@@ -220,15 +220,51 @@ static double radial_integral(double a, double b, double u)
     return u * (asinh(b / au) - asinh(a / au));
 }
 
+/* radial_integral(z + h) - radial_integral(z - h) far from the coil (|z| - h > 1.5 r_outer,
+ * where the closed form has lost 1e-12 already and the series gains 0.44 per term), where the
+ * two nearly cancel: with asinh x = sum c_n x^(2n+1) / (2n+1) (c_n = (-1)^n (2n)! /
+ * (4^n n!^2)), each integral is sum a_n (b^(2n+1) - a^(2n+1)) u^(-2n), and the difference of
+ * the powers, z^(-2n) [(1 + t)^(-2n) - (1 - t)^(-2n)] with t = h / z, is the sum of odd
+ * binomial terms -2 sum C(2n, k) t^k / (1 - t^2)^(2n): every term without cancellation. In
+ * the ratios to z, so that nothing overflows at any distance. */
+static double far_axial_difference(double a, double b, double h, double z)
+{
+    double t = h / z, alpha = a / z, beta = b / z, q = 1 - t * t;
+    /* d = beta^(2n+1) - alpha^(2n+1) by d_n = beta^2 d_(n-1) + alpha^(2n-1) (beta^2 -
+     * alpha^2): positive terms only, also for a thin winding (a close to b) */
+    double c = 1, sum = 0, qpow = 1, d = (b - a) / z, apow = alpha;
+    double gap2 = (b - a) / z * ((b + a) / z);
+    for (int n = 1; n < 200; n++) {
+        c *= -(2.0 * n - 1) / (2.0 * n);
+        d = beta * beta * d + apow * gap2;
+        apow *= alpha * alpha, qpow *= q * q;
+        /* the odd binomial sum: C(2n, k) t^k */
+        double odd = 0, binom = 2.0 * n, tk = t;
+        for (int k = 1; k <= 2 * n; k += 2) {
+            odd += binom * tk;
+            binom *= (2.0 * n - k) * (2.0 * n - k - 1) / ((k + 1.0) * (k + 2.0));
+            tk *= t * t;
+        }
+        double term = c / (2 * n + 1) * d * (-2 * odd / qpow);
+        sum += term;
+        if (fabs(term) <= 1e-17 * fabs(sum))
+            break;
+    }
+    return z * sum;
+}
+
 double felds_thick_coil_axial_field(double r_inner, double r_outer, double length, double turns,
                                     double current, double z)
 {
     if (!(r_inner >= 0) || !(r_outer > r_inner) || !(length > 0))
         return NAN;
     double j = turns * current / ((r_outer - r_inner) * length);
-    double h = 0.5 * length;
-    return 0.5 * FELDS_MU0 * j *
-           (radial_integral(r_inner, r_outer, z + h) - radial_integral(r_inner, r_outer, z - h));
+    double h = 0.5 * length, u = fabs(z); /* the field is even in z */
+    double difference = u - h > 1.5 * r_outer
+                            ? far_axial_difference(r_inner, r_outer, h, u)
+                            : radial_integral(r_inner, r_outer, z + h) -
+                                  radial_integral(r_inner, r_outer, z - h);
+    return 0.5 * FELDS_MU0 * j * difference;
 }
 
 /* ---- polylines ------------------------------------------------------------------------------- */

@@ -97,6 +97,30 @@ static void test_far_field_dipole(void **state)
                felds_thick_coil_axial_field(a, b, len, n, cur, 0.07), 1e-15);
 }
 
+/* Against the closed form evaluated with 50 digits (mpmath): near, where the closed form
+ * holds, and far, where its two end terms cancel and felds sums the far-field series
+ * instead: 3e-12 at 12 cm, 8e-10 at 10 m and 1e-3 at 1 km before it; now 1e-12 anywhere,
+ * either side of the switch to the series (1.5 outer radii past the winding's end, at
+ * 6.57 cm), and a million metres away the dipole's field, which the coil's then is to 1e-15. */
+static void test_precision_at_any_distance(void **state)
+{
+    (void)state;
+    static const struct {
+        double z, b;
+    } ref[] = {{0, 0.02442802604477189656215723},       {0.05, 0.003191906413501745364716625},
+               {0.0482, 0.003474241527194452012190104},  {0.0656, 0.001632310021176096317476899},
+               {0.0658, 0.001619488600232103923087408},
+               {0.1182, 0.0003226378454279455353861246}, {0.1882, 8.318530872948754764601078e-5},
+               {0.3, 2.086458788663408442817631e-5},   {1, 5.686328195763507822060472e-7},
+               {10, 5.691534084181214958227916e-10},   {100, 5.691586167595285888554405e-13},
+               {1000, 5.691586688431878431631567e-16}, {-10, 5.691534084181214958227916e-10}};
+    for (size_t i = 0; i < sizeof ref / sizeof ref[0]; i++)
+        assert_rel(felds_thick_coil_axial_field(a, b, len, n, cur, ref[i].z), ref[i].b, 1e-12);
+    double m = n * cur * FELDS_PI * (a * a + a * b + b * b) / 3.0, far = 1e6;
+    assert_rel(felds_thick_coil_axial_field(a, b, len, n, cur, far),
+               FELDS_MU0 * m / (2 * FELDS_PI * far * far * far), 1e-12);
+}
+
 static void test_invalid_geometry(void **state)
 {
     (void)state;
@@ -113,6 +137,7 @@ int main(void)
         cmocka_unit_test(test_against_integrated_loops), cmocka_unit_test(test_ampere_along_axis),
         cmocka_unit_test(test_thin_sheet_limit),         cmocka_unit_test(test_far_field_dipole),
         cmocka_unit_test(test_invalid_geometry),
+        cmocka_unit_test(test_precision_at_any_distance),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

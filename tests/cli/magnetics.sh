@@ -28,6 +28,37 @@ expect 2 'does not converge' -- "$felds" force "$coil" --at 27.5mm,0,20mm
 expect 0 '' -- "$felds" force "$coil" --dipole 0.8 --moment-axis 1,0,0 --at 0,0,0.1 --json
 json_true '(.points[0].torque | length) == 3 and .points[0].torque[1] < 0'
 expect 2 'model must be multipole or dipole' -- "$felds" force --model exact --at 0,0,0.1
+expect 2 "'-0.06,0.01,0.01' is not an option; a value that starts with '-' goes with its option" -- "$felds" field --at 0,0,1 --json -0.06,0.01,0.01
+# the text shows every digit: the same double as the JSON
+expect 0 '' -- "$felds" field "$coil" --at 0,0,5cm --json
+bz=$(jq '.points[0].B[2]' "$tmp/out")
+expect 0 '' -- "$felds" field "$coil" --at 0,0,5cm
+if [ "$(awk 'NR == 2 {print $6}' "$tmp/out")" = "$bz" ]; then ok; else ko "text digits: $(awk 'NR == 2' "$tmp/out") against $bz"; fi
+
+# --- points in bulk: --points FILE.csv or stdin, CSV out; the same numbers as --at ---
+printf 'z_mm,x_mm,y_mm\n50,0,0\n30,10,2\n' >"$tmp/pts.csv"
+expect 0 '' -- "$felds" field "$coil" --at 0,0,5cm --at 1cm,2mm,3cm --json
+cp "$tmp/out" "$tmp/at.json"
+expect 0 '' -- "$felds" field "$coil" --points "$tmp/pts.csv" --json
+if cmp -s "$tmp/out" "$tmp/at.json"; then ok; else ko "--points JSON differs from --at"; fi
+expect 0 '' -- "$felds" field "$coil" --points "$tmp/pts.csv" --out "$tmp/b.csv" --json
+json_true '.points == 2 and .file != null'
+if [ "$(head -1 "$tmp/b.csv")" = 'x_m,y_m,z_m,bx_T,by_T,bz_T,hx_A_m,hy_A_m,hz_A_m' ] &&
+   [ "$(awk -F, 'NR == 2 {print $6}' "$tmp/b.csv")" = "$(jq '.points[0].B[2]' "$tmp/at.json")" ]; then ok; else ko "points CSV"; fi
+printf '0 0 0.06\n0.02\t0\t0.06\n' | "$felds" force "$coil" --points - --out "$tmp/f.csv" --json >"$tmp/out" 2>"$tmp/err"
+json_true '.points == 2'
+if [ "$(head -1 "$tmp/f.csv")" = 'x_m,y_m,z_m,fx_N,fy_N,fz_N' ] && [ "$(grep -c . "$tmp/f.csv")" -eq 3 ]; then ok; else ko "force points CSV"; fi
+printf 'x_m,y_m,z_m\n0,0,0.05\n0,0,oops\n' >"$tmp/bad-pts.csv"
+expect 2 'bad-pts.csv:3: not a finite number: oops' -- "$felds" field "$coil" --points "$tmp/bad-pts.csv" --out "$tmp/bad-b.csv"
+if [ ! -e "$tmp/bad-b.csv" ]; then ok; else ko "a refused --points wrote its CSV"; fi
+printf 'x_m,z_m\n0,1\n' >"$tmp/bad-hdr.csv"
+expect 2 'bad-hdr.csv:1: the header needs columns x, y and z' -- "$felds" field "$coil" --points "$tmp/bad-hdr.csv"
+printf 'x_m,y_m,z_m\n0,0,20mm\n' >"$tmp/bad-pt.csv"
+expect 2 'bad-pt.csv:2: not a finite number: 20mm' -- "$felds" force "$coil" --points "$tmp/bad-pt.csv"
+printf 'x_m,y_m,z_m\n0.0275,0,0.02\n' >"$tmp/near.csv"
+expect 2 'near.csv: point 1' -- "$felds" force "$coil" --points "$tmp/near.csv"
+expect 2 '--out goes with --points' -- "$felds" field "$coil" --at 0,0,1 --out "$tmp/x.csv"
+expect 2 'no points in it' -- "$felds" field "$coil" --points /dev/null
 
 # --- reach, coil comparison, field maps ---
 expect 0 '' -- "$felds" reach "$coil" --out "$tmp/reach" --json --step 4mm
