@@ -9,3 +9,12 @@ for b in field flight fem; do
 done
 printf 'flight-rtol-1e-8 '
 "$felds" bench flight --rtol 1e-8 --json
+# 10^5 points of a loop's field through the whole CLI process: read, compute, write the CSV
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+awk 'BEGIN { srand(1); print "x_m,y_m,z_m";
+             for (i = 0; i < 100000; i++) printf "%.6f,%.6f,%.6f\n", rand() * 0.2 - 0.1, rand() * 0.2 - 0.1, rand() * 0.19 + 0.01 }' >"$tmp/points.csv"
+start=$(date +%s.%N)
+"$felds" field --loop 0.03 --current 1 --points "$tmp/points.csv" --out "$tmp/b.csv" >/dev/null
+end=$(date +%s.%N)
+awk -v a="$start" -v b="$end" 'BEGIN { printf "points {\"points\":100000,\"seconds\":%.3f}\n", b - a }'

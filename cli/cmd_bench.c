@@ -107,7 +107,9 @@ static int field(int argc, char **argv)
     struct felds_error err;
     double current;
     felds_error_clear(&err);
-    if (felds_config_default(&cfg, &err) || felds_source_from_config(&cfg, &src, &current, &err) ||
+    /* the bare coil of the built-in magnet */
+    if (felds_config_default(&cfg, &err) || felds_config_set(&cfg, "magnet.model=coil", &err) ||
+        felds_config_finish(&cfg, &err) || felds_source_from_config(&cfg, &src, &current, &err) ||
         felds_sphere_from_config(&cfg, &sphere, &err))
         return cli_report(&err);
     double loops = bench_loop(), coils = bench_coil(&src);
