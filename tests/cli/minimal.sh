@@ -11,5 +11,5 @@ json_true '.outcome == "docked" and (.launch_speed - 0.225610 | fabs) < 1e-6'
 expect 0 '' -- "$felds" montecarlo --set magnet.model=coil --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
 json_true '.runs == 20 and .p_docked == 1'
 expect 1 'built without the FEM' -- "$felds" fem force --gap 1mm
-expect 1 'built without figures' -- "$felds" fly --out "$tmp/fly"
+expect 1 'built without figures' -- "$felds" fly --set magnet.model=coil --out "$tmp/fly"
 cli_summary
