@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 #include "json.h"
+#include "points.h"
 #include "felds/constants.h"
 #include "felds/fem.h"
 #include "felds/output.h"
@@ -17,6 +18,7 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds fem field [FILE] [--at X,Y,Z ...] [--mesh M] [--out DIR] [--json]\n"
+    "       felds fem field [FILE] --points FILE.csv [--out FILE.csv] [--mesh M] [--json]\n"
     "       felds fem force [FILE] --gap G [--gap ...] [--mesh M] [--out DIR] [--json]\n\n"
     "The magnet of FILE (default the built-in experiment; magnet.model pot-core or coil) by\n"
     "the axisymmetric finite-element solver: second-order triangles, nonlinear iron by\n"
@@ -25,7 +27,9 @@ static const char help_text[] =
     "       JSON {points:[{at:[x,y,z], B:[Bx,By,Bz]}], nodes, newton_iterations,\n"
     "       iron_mass, copper_mass}. --out DIR draws fem_map.png (|B| and flux lines, as\n"
     "       Fig. 6.2) and fem_axis.png (B and mu0 H along the axis, as Fig. 6.1), with\n"
-    "       fem_map.csv and fem_axis.csv.\n"
+    "       fem_map.csv and fem_axis.csv. --points FILE.csv (- for stdin) takes many points\n"
+    "       as felds field does; with --out FILE.csv they go to a CSV x_m,y_m,z_m,bx_T,by_T,\n"
+    "       bz_T (17 digits) and --json prints {points, file, nodes, newton_iterations}.\n"
     "force  the axial force on the probe (a sphere on the axis) with its surface G from the\n"
     "       face, one solve per gap; Fz < 0 is attraction. JSON {points:[{gap, F:[0,0,Fz],\n"
     "       nodes, newton_iterations}], iron_mass, copper_mass}. --out DIR draws the\n"
@@ -36,7 +40,7 @@ static const char help_text[] =
 const struct cli_command cli_fem_command = {"fem", run, "iron-core magnet by FEM: field, forces",
                                             help_text};
 
-enum { OPT_AT = OPT_FIRST_COMMAND_OPTION, OPT_GAP, OPT_MESH, MAX_POINTS = 256 };
+enum { OPT_AT = OPT_FIRST_COMMAND_OPTION, OPT_GAP, OPT_MESH, OPT_POINTS, MAX_POINTS = 256 };
 
 struct request {
     struct cli_common co;
@@ -44,6 +48,9 @@ struct request {
     double element_size;
     int n;
     double v[MAX_POINTS][3]; /* field: x, y, z; force: the gap */
+    const char *points;      /* field: --points FILE, read into `many` (nmany of them) */
+    double (*many)[3];
+    int nmany;
 };
 
 static int parse_point(const char *text, double p[3])
@@ -64,6 +71,7 @@ static int parse(int argc, char **argv, int field, struct request *q)
     static const struct option options[] = {{"at", required_argument, NULL, OPT_AT},
                                             {"gap", required_argument, NULL, OPT_GAP},
                                             {"mesh", required_argument, NULL, OPT_MESH},
+                                            {"points", required_argument, NULL, OPT_POINTS},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
@@ -74,6 +82,12 @@ static int parse(int argc, char **argv, int field, struct request *q)
         if (c == OPT_MESH) {
             if ((code = cli_mesh_size(optarg, &q->element_size)) != 0)
                 return code;
+            continue;
+        }
+        if (c == OPT_POINTS && !field)
+            return cli_usage(&cli_fem_command, "option '--points' does not go with felds fem force");
+        if (c == OPT_POINTS) {
+            q->points = optarg;
             continue;
         }
         if ((c == OPT_AT) != field)
@@ -91,8 +105,12 @@ static int parse(int argc, char **argv, int field, struct request *q)
         return code;
     if (cli_experiment_argument(&cli_fem_command, argc, argv, &q->file))
         return 2;
-    if (q->n == 0 && !(field && q->co.out_dir))
-        return cli_usage(&cli_fem_command, field ? "give --at or --out" : "give --gap");
+    if (q->points && q->n > 0)
+        return cli_usage(&cli_fem_command, "give --at or --points, not both");
+    if (q->points && (code = cli_read_points(q->points, &q->many, &q->nmany)) != 0)
+        return code;
+    if (q->n == 0 && !q->points && !(field && q->co.out_dir))
+        return cli_usage(&cli_fem_command, field ? "give --at, --points or --out" : "give --gap");
     return -1;
 }
 
@@ -188,11 +206,13 @@ int cli_fem_figures(const struct felds_fem_solution *s, const char *dir, const c
     return st == FELDS_OK ? axis_figure(s, dir, format, err) : st;
 }
 
-static int field(int argc, char **argv)
+static struct request field_request;
+
+static int field_body(int argc, char **argv)
 {
-    static struct request q;
-    memset(&q, 0, sizeof q);
+    struct request *const rq = &field_request, q = *rq;
     int code = parse(argc, argv, 1, &q);
+    rq->many = q.many; /* for field() to free */
     if (code >= 0)
         return code;
     static struct felds_config cfg;
@@ -204,30 +224,54 @@ static int field(int argc, char **argv)
     felds_error_clear(&err);
     if (felds_fem_model_from_config(&cfg, NAN, q.element_size, &m, &err) != FELDS_OK)
         return cli_report(&err);
-    int st = felds_fem_solve(&m.problem, &s, &err);
-    double B[MAX_POINTS][3];
-    for (int i = 0; st == FELDS_OK && i < q.n; i++) {
-        const double *p = q.v[i];
+    int st = felds_fem_solve(&m.problem, &s, &err), n = q.points ? q.nmany : q.n;
+    const double(*at)[3] = q.points ? (const double(*)[3])q.many : (const double(*)[3])q.v;
+    double(*B)[3] = malloc(sizeof *B * (size_t)(n + 1));
+    if (st == FELDS_OK && !B)
+        st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    for (int i = 0; st == FELDS_OK && i < n; i++) {
+        const double *p = at[i];
         double rho = hypot(p[0], p[1]), b[2];
         st = felds_fem_field(&s, rho, p[2], b, NULL, NULL, &err);
         B[i][0] = rho > 0 ? b[0] * p[0] / rho : 0, B[i][1] = rho > 0 ? b[0] * p[1] / rho : 0;
         B[i][2] = b[1];
     }
-    if (st == FELDS_OK && q.co.out_dir)
+    if (st == FELDS_OK && q.co.out_dir && !q.points)
         st = cli_fem_figures(&s, q.co.out_dir, "png", &err);
     if (st != FELDS_OK) {
+        free(B);
         felds_fem_free(&s);
         felds_fem_model_free(&m);
         return cli_report(&err);
+    }
+    if (q.points && q.co.out_dir) {
+        static const char *const cols[] = {"bx_T", "by_T", "bz_T"};
+        code = cli_write_points(q.co.out_dir, cols, 3, at, &B[0][0], n);
+        if (code == 0 && q.co.json) {
+            struct json j;
+            json_init(&j, stdout);
+            json_object_begin(&j, NULL);
+            json_int(&j, "points", n);
+            json_string(&j, "file", q.co.out_dir);
+            json_int(&j, "nodes", s.n_nodes);
+            json_int(&j, "newton_iterations", s.newton_iterations);
+            json_object_end(&j);
+        } else if (code == 0) {
+            printf("%d points: wrote %s\n", n, q.co.out_dir);
+        }
+        free(B);
+        felds_fem_free(&s);
+        felds_fem_model_free(&m);
+        return code;
     }
     if (q.co.json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
         json_array_begin(&j, "points");
-        for (int i = 0; i < q.n; i++) {
+        for (int i = 0; i < n; i++) {
             json_object_begin(&j, NULL);
-            json_numbers(&j, "at", q.v[i], 3);
+            json_numbers(&j, "at", at[i], 3);
             json_numbers(&j, "B", B[i], 3);
             json_object_end(&j);
         }
@@ -237,15 +281,26 @@ static int field(int argc, char **argv)
         masses_json(&j, m.iron_mass, m.copper_mass);
         json_object_end(&j);
     } else {
-        for (int i = 0; i < q.n; i++)
-            printf("at (%g, %g, %g) m: B = (%.6g, %.6g, %.6g) T\n", q.v[i][0], q.v[i][1],
-                   q.v[i][2], B[i][0], B[i][1], B[i][2]);
+        for (int i = 0; i < n; i++)
+            printf("at (%g, %g, %g) m: B = (%.17g, %.17g, %.17g) T\n", at[i][0], at[i][1],
+                   at[i][2], B[i][0], B[i][1], B[i][2]);
         printf("%d nodes, %d Newton iterations; iron %.3f kg, copper %.3f kg\n", s.n_nodes,
                s.newton_iterations, m.iron_mass, m.copper_mass);
     }
+    free(B);
     felds_fem_free(&s);
     felds_fem_model_free(&m);
     return 0;
+}
+
+/* The magnet alone: its field at the points asked, its figures with --out. */
+static int field(int argc, char **argv)
+{
+    memset(&field_request, 0, sizeof field_request);
+    int code = field_body(argc, argv);
+    free(field_request.many);
+    field_request.many = NULL;
+    return code;
 }
 
 /* The force-gap curve, fem_force.csv and fem_force.png in dir. */

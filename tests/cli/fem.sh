@@ -5,6 +5,16 @@
 # --- fem ---
 expect 0 '' -- "$felds" fem field --set magnet.model=coil --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
 json_true '.nodes > 1000 and .newton_iterations == 1 and .iron_mass == 0 and (.points[0].B[2] - 0.0193324 | fabs) < 2e-4 * 0.0193324'
+# many points: the same field as --at, or a CSV
+expect 0 '' -- "$felds" fem field --at 0,0,50mm --at 10mm,0,20mm --mesh coarse --json
+cp "$tmp/out" "$tmp/fem-at.json"
+printf 'x_mm,y_mm,z_mm\n0,0,50\n10,0,20\n' >"$tmp/fem-pts.csv"
+expect 0 '' -- "$felds" fem field --points "$tmp/fem-pts.csv" --mesh coarse --json
+if cmp -s "$tmp/out" "$tmp/fem-at.json"; then ok; else ko "fem field --points differs from --at"; fi
+expect 0 '' -- "$felds" fem field --points - --mesh coarse --out "$tmp/fem-b.csv" --json <"$tmp/fem-pts.csv"
+json_true '.points == 2 and .nodes > 1000'
+if [ "$(head -1 "$tmp/fem-b.csv")" = 'x_m,y_m,z_m,bx_T,by_T,bz_T' ] && [ "$(grep -c . "$tmp/fem-b.csv")" -eq 3 ]; then ok; else ko "fem points CSV"; fi
+expect 2 "option '--points' does not go with felds fem force" -- "$felds" fem force --points "$tmp/fem-pts.csv" --gap 1mm
 expect 0 '' -- "$felds" fem force --set magnet.model=pot-core --gap 5mm --gap 2mm --mesh coarse --out "$tmp/fem" --json
 json_true '(.points | length) == 2 and .points[0].F[2] < 0 and .points[1].F[2] < .points[0].F[2] and .points[0].newton_iterations > 1 and (.iron_mass - 1.769 | fabs) < 0.01 and (.copper_mass - 0.4815 | fabs) < 0.001'
 if [ "$(head -1 "$tmp/fem/fem_force.csv")" = "gap_m,fz_N" ] && [ "$(wc -l <"$tmp/fem/fem_force.csv")" -eq 3 ] && [ -s "$tmp/fem/fem_force.png" ]; then ok; else ko "fem force --out"; fi
