@@ -170,92 +170,243 @@ double felds_cell_record(const struct felds_config *cfg, const struct felds_cell
 
 /* ---- an impact on the recoiling SEC -------------------------------------------------------- */
 
+/* Between its corners (the touch, the push letting go, the parting) the impact is a linear
+ * system with a constant load, y' = A y on y = (u1, u2, v1, v2, x3, v3, 1): the plate and
+ * the magnet on their springs, the probe's surface x3, and a 1 that carries the pull. Its
+ * flow over a step is the matrix exponential, exact to rounding: a contact costs some
+ * hundred 7 x 7 products instead of an integration. */
+enum { NS = 7 };
+typedef double sec_matrix[NS][NS];
+
 struct contact {
     const struct felds_sec_model *m;
     double m3, k3, c3, hold;
-    int with_probe;
 };
 
-/* The contact's push: compression p = u2 - x3 > 0 (the magnet's face at u2, the probe's
- * surface at x3), only pushing. */
-static double contact_force(const struct contact *c, const double y[])
+/* A for the probe off the face, or touching it (the contact's spring and dashpot, eq. 3.5,
+ * taken without the clamp to pushing only: the caller switches where the push lets go). */
+static void system_matrix(const struct contact *c, int touching, sec_matrix A)
 {
-    double pen = y[1] - y[4], rate = y[3] - y[5];
-    /* from the touch itself (p = 0, closing) the dashpot pushes */
-    return pen > 0 || (pen == 0 && rate > 0) ? fmax(0.0, c->k3 * pen + c->c3 * rate) : 0.0;
-}
-
-/* y = (u1, u2, v1, v2, x3, v3). */
-static int contact_rhs(double t, const double y[], double dy[], void *p)
-{
-    (void)t;
-    const struct contact *c = p;
     const struct felds_sec_model *m = c->m;
-    double f[2] = {0, 0};
+    memset(A, 0, sizeof(sec_matrix));
+    A[0][2] = A[1][3] = A[4][5] = 1;
     for (int i = 0; i < 2; i++)
-        for (int j = 0; j < 2; j++)
-            f[i] -= m->k[i][j] * y[j] + m->c[i][j] * y[2 + j];
-    double fc = c->with_probe ? contact_force(c, y) : 0.0;
-    f[1] += c->hold - fc; /* the pull draws the magnet towards the probe, +z */
-    dy[0] = y[2], dy[1] = y[3];
-    dy[2] = f[0] / m->m[0], dy[3] = f[1] / m->m[1];
-    dy[4] = y[5];
-    dy[5] = c->with_probe ? (fc - c->hold) / c->m3 : 0.0;
-    return GSL_SUCCESS;
+        for (int j = 0; j < 2; j++) {
+            A[2 + i][j] = -m->k[i][j] / m->m[i];
+            A[2 + i][2 + j] = -m->c[i][j] / m->m[i];
+        }
+    A[3][6] = c->hold / m->m[1]; /* the pull draws the magnet towards the probe, +z ... */
+    A[5][6] = -c->hold / c->m3;  /* ... and the probe towards the magnet */
+    if (!touching)
+        return;
+    /* the push k3 (u2 - x3) + c3 (v2 - v3): on the magnet -z, on the probe +z */
+    const double col[4] = {1, 4, 3, 5}, sign[4] = {1, -1, 1, -1};
+    for (int k = 0; k < 4; k++) {
+        double g = (k < 2 ? c->k3 : c->c3) * sign[k];
+        A[3][(int)col[k]] -= g / m->m[1];
+        A[5][(int)col[k]] += g / c->m3;
+    }
 }
 
-/* One classical Runge-Kutta step of h: the contact is smooth within a step but for the
- * moment the push lets go, which the short steps (1/200 of the contact) resolve. */
-static void rk4_step(const struct contact *c, double y[6], double h)
+static void multiply(sec_matrix a, sec_matrix b, sec_matrix out)
 {
-    double k[4][6], tmp[6];
-    contact_rhs(0, y, k[0], (void *)c);
-    for (int s = 1; s < 4; s++) {
-        double a = s == 3 ? h : 0.5 * h;
-        for (int i = 0; i < 6; i++)
-            tmp[i] = y[i] + a * k[s - 1][i];
-        contact_rhs(0, tmp, k[s], (void *)c);
+    sec_matrix r;
+    for (int i = 0; i < NS; i++)
+        for (int j = 0; j < NS; j++) {
+            double sum = 0;
+            for (int k = 0; k < NS; k++)
+                sum += a[i][k] * b[k][j];
+            r[i][j] = sum;
+        }
+    memcpy(out, r, sizeof r);
+}
+
+static void apply(sec_matrix a, double y[NS])
+{
+    double r[NS];
+    for (int i = 0; i < NS; i++) {
+        r[i] = 0;
+        for (int k = 0; k < NS; k++)
+            r[i] += a[i][k] * y[k];
     }
-    for (int i = 0; i < 6; i++)
-        y[i] += h / 6 * (k[0][i] + 2 * k[1][i] + 2 * k[2][i] + k[3][i]);
+    memcpy(y, r, sizeof r);
+}
+
+/* A frequency above every one of A's: the square root of its largest stiffness row plus its
+ * largest damping row (positions are columns 0, 1, 4; velocities 2, 3, 5). */
+static double top_rate(sec_matrix A)
+{
+    static const int pos[3] = {0, 1, 4}, vel[3] = {2, 3, 5};
+    double kk = 0, cc = 0;
+    for (int r = 0; r < 3; r++) {
+        double sk = 0, sc = 0;
+        for (int k = 0; k < 3; k++)
+            sk += fabs(A[vel[r]][pos[k]]), sc += fabs(A[vel[r]][vel[k]]);
+        kk = fmax(kk, sk), cc = fmax(cc, sc);
+    }
+    return sqrt(kk) + cc + 1;
+}
+
+/* E = e^(A t): the Taylor series at t / 2^s, where the rate times the step is at most 1/4,
+ * then squared s times. */
+static void exponential(sec_matrix A, double t, sec_matrix E)
+{
+    int s = 0;
+    for (double r = top_rate(A) * fabs(t); r > 0.25; r *= 0.5)
+        s++;
+    double tau = ldexp(t, -s);
+    sec_matrix term;
+    memset(E, 0, sizeof(sec_matrix));
+    for (int i = 0; i < NS; i++)
+        E[i][i] = 1;
+    memcpy(term, E, sizeof term);
+    for (int k = 1; k <= 20; k++) {
+        sec_matrix At;
+        for (int i = 0; i < NS; i++)
+            for (int j = 0; j < NS; j++)
+                At[i][j] = A[i][j] * tau / k;
+        multiply(term, At, term);
+        for (int i = 0; i < NS; i++)
+            for (int j = 0; j < NS; j++)
+                E[i][j] += term[i][j];
+    }
+    for (int i = 0; i < s; i++)
+        multiply(E, E, E);
 }
 
 /* The contact law's spring and dashpot before the clamp to pushing only: the push lets go
  * where this falls through 0. */
-static double unclamped_push(const struct contact *c, const double y[6])
+static double unclamped_push(const struct contact *c, const double y[NS])
 {
     return c->k3 * (y[1] - y[4]) + c->c3 * (y[3] - y[5]);
 }
 
-/* Steps the contact from its touch (state y) for at most dt in steps h, until the probe has
- * come off the face: 1 if it did (*elapsed the time), 0 if it stayed on. A step in which the
- * push lets go is cut there (by bisection), so that no step straddles the kink. */
-static int contact_run(const struct contact *c, double y[6], double dt, double h, double *elapsed)
+/* y <- e^(A t) y by the series applied to the vector, for t within one step (a fiftieth of
+ * the contact: the rate times t below 0.1, where 12 terms are exact to rounding). */
+static void flow(sec_matrix A, double t, double y[NS])
 {
+    double term[NS], sum[NS];
+    memcpy(term, y, sizeof term);
+    memcpy(sum, y, sizeof sum);
+    for (int k = 1; k <= 12; k++) {
+        apply(A, term);
+        for (int i = 0; i < NS; i++)
+            term[i] *= t / k, sum[i] += term[i];
+    }
+    memcpy(y, sum, sizeof sum);
+}
+
+/* What a corner is: the push letting go, or the surfaces parting (compression 0). */
+static double corner_value(const struct contact *c, int parting, const double y[NS])
+{
+    return parting ? y[1] - y[4] : unclamped_push(c, y);
+}
+
+/* y moves on to the corner within the step h from it, where corner_value falls from > 0
+ * to <= 0 (found by the Illinois variant of false position on the exact flow A, to 1e-15 of
+ * the step); the time taken. */
+static double to_corner(const struct contact *c, int parting, sec_matrix A, double y[NS],
+                        double h)
+{
+    double a = 0, b = h, at[NS];
+    double fa = corner_value(c, parting, y);
+    memcpy(at, y, sizeof at);
+    flow(A, h, at);
+    double fb = corner_value(c, parting, at);
+    int side = 0;
+    double last = -1;
+    for (int k = 0; k < 60 && b - a > 1e-15 * h; k++) {
+        double x = fa != fb ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        if (!(x > a && x < b))
+            x = 0.5 * (a + b);
+        if (fabs(x - last) <= 1e-15 * h)
+            break; /* converged: the estimates stand still */
+        last = x;
+        memcpy(at, y, sizeof at);
+        flow(A, x, at);
+        double fx = corner_value(c, parting, at);
+        if (fx > 0) {
+            a = x, fa = fx;
+            if (side == -1)
+                fb *= 0.5;
+            side = -1;
+        } else {
+            b = x, fb = fx;
+            if (side == 1)
+                fa *= 0.5;
+            side = 1;
+        }
+    }
+    flow(A, b, y);
+    return b;
+}
+
+/* The flow over one step h, touching and apart, for a pull of 0 and of 1 N: the flow is
+ * affine in the pull (it enters through the constant 1 alone), so any pull's is a blend of
+ * the two. Kept per thread for the last model, probe, contact and step, which a flight's
+ * contacts share: its many contacts then take no exponential. */
+struct step_flows {
+    double key[15];
+    sec_matrix flow[2][2]; /* [touching][pull of 0 or 1 N] */
+};
+static _Thread_local struct step_flows cached;
+
+static void step_flows(const struct contact *c, double h, sec_matrix touching,
+                       sec_matrix apart, sec_matrix step_touching, sec_matrix step_apart)
+{
+    const struct felds_sec_model *m = c->m;
+    double key[15] = {m->m[0],    m->m[1],    m->k[0][0], m->k[0][1], m->k[1][0],
+                      m->k[1][1], m->c[0][0], m->c[0][1], m->c[1][0], m->c[1][1],
+                      c->m3,      c->k3,      c->c3,      h,          1};
+    if (memcmp(key, cached.key, sizeof key) != 0) {
+        for (int pull = 0; pull < 2; pull++) {
+            struct contact unit = *c;
+            unit.hold = pull;
+            for (int t = 0; t < 2; t++) {
+                sec_matrix A;
+                system_matrix(&unit, t, A);
+                exponential(A, h, cached.flow[t][pull]);
+            }
+        }
+        memcpy(cached.key, key, sizeof key);
+    }
+    sec_matrix *out[2] = {(sec_matrix *)step_apart, (sec_matrix *)step_touching};
+    for (int t = 0; t < 2; t++) {
+        memcpy(*out[t], cached.flow[t][0], sizeof(sec_matrix));
+        for (int i = 0; i < NS; i++)
+            (*out[t])[i][NS - 1] += c->hold * (cached.flow[t][1][i][NS - 1] -
+                                               cached.flow[t][0][i][NS - 1]);
+    }
+    system_matrix(c, 1, touching);
+    system_matrix(c, 0, apart);
+}
+
+/* From the touch (state y) for at most dt in steps h, until the probe has come off the face:
+ * 1 if it did (*elapsed the time), 0 if it stayed on. */
+static int contact_run(const struct contact *c, double y[NS], double dt, double h,
+                       double *elapsed)
+{
+    sec_matrix touching, apart, step_touching, step_apart;
+    step_flows(c, h, touching, apart, step_touching, step_apart);
+    int pushing = unclamped_push(c, y) > 0;
     double t = 0;
     while (t < dt) {
-        double next[6];
+        double next[NS];
         memcpy(next, y, sizeof next);
-        rk4_step(c, next, h);
-        if (unclamped_push(c, y) > 0 && unclamped_push(c, next) <= 0) {
-            double lo = 0, hi = h;
-            for (int k = 0; k < 40; k++) {
-                double mid = 0.5 * (lo + hi), trial[6];
-                memcpy(trial, y, sizeof trial);
-                rk4_step(c, trial, mid);
-                *(unclamped_push(c, trial) > 0 ? &lo : &hi) = mid;
-            }
-            memcpy(next, y, sizeof next);
-            rk4_step(c, next, hi);
-            t += hi;
-        } else {
-            t += h;
+        apply(pushing ? step_touching : step_apart, next);
+        if (pushing && unclamped_push(c, next) <= 0) {
+            t += to_corner(c, 0, touching, y, h); /* no step straddles the kink */
+            pushing = 0;
+            continue;
         }
-        memcpy(y, next, sizeof next);
-        if (y[1] - y[4] <= 0 && y[5] >= y[3]) {
-            *elapsed = t;
+        if (!pushing && next[1] - next[4] <= 0 && next[5] >= next[3]) {
+            *elapsed = t + to_corner(c, 1, apart, y, h); /* the parting itself */
             return 1;
         }
+        memcpy(y, next, sizeof next);
+        t += h;
+        if (!pushing && y[1] - y[4] > 0 && unclamped_push(c, y) > 0)
+            pushing = 1; /* the pull closed them again before they parted */
     }
     *elapsed = t;
     return 0;
@@ -273,11 +424,12 @@ int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3,
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the impact needs a probe mass and contact stiffness > 0, and no "
                                "negative damping or pull");
-    const struct contact c = {model, m3, k3, c3, hold, 1};
+    const struct contact c = {model, m3, k3, c3, hold};
     double mu = m3 * model->m[1] / (m3 + model->m[1]);
     double period = FELDS_PI * sqrt(mu / k3); /* the contact's half period, undamped */
-    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], s->u[1], *v3};
-    *stuck = !contact_run(&c, y, STUCK_PERIODS * period, period / 200, duration);
+    double y[NS] = {s->u[0], s->u[1], s->v[0], s->v[1], s->u[1], *v3, 1};
+    /* the flows are exact: the step only sets how finely the corners are looked for */
+    *stuck = !contact_run(&c, y, STUCK_PERIODS * period, period / 50, duration);
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
     *v3 = *stuck ? y[3] : y[5];
     return FELDS_OK;
@@ -286,20 +438,18 @@ int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3,
 int felds_sec_free(const struct felds_sec_model *model, double pull, struct felds_sec_state *s,
                    double dt, struct felds_error *err)
 {
+    (void)err;
     if (!(dt > 0) || (pull == 0 && s->u[0] == 0 && s->u[1] == 0 && s->v[0] == 0 && s->v[1] == 0))
         return FELDS_OK; /* at rest it stays so */
-    const struct contact c = {model, 1, 0, 0, pull, 0};
-    double y[6] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0}, t = 0;
-    gsl_odeiv2_system sys = {contact_rhs, NULL, 6, (void *)&c};
-    double w = sqrt(model->k[0][0] / model->m[0]) + sqrt(model->k[1][1] / model->m[1]);
-    gsl_odeiv2_driver *d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd,
-                                                         fmin(dt, 0.1 / w), 1e-13, 1e-10);
-    if (!d)
-        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    int ok = gsl_odeiv2_driver_apply(d, &t, dt, y) == GSL_SUCCESS;
-    gsl_odeiv2_driver_free(d);
+    const struct contact c = {model, 1, 0, 0, pull};
+    sec_matrix A, E;
+    system_matrix(&c, 0, A);
+    A[5][6] = 0; /* no probe here: only the pull's reaction on the magnet */
+    exponential(A, dt, E);
+    double y[NS] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0, 1};
+    apply(E, y);
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
-    return ok ? FELDS_OK : felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's motion failed");
+    return FELDS_OK;
 }
 
 /* ---- the drop timeline ------------------------------------------------------------------- */

@@ -190,9 +190,9 @@ static void test_recoiling_impact(void **state)
     double e = -decay * (cos(theta) - xi / sq * sin(theta)), wd = sqrt(k3 / mu) * sq;
     assert_true(e > exp(-FELDS_PI * xi / sq)); /* more than the linear law's, which also pulls */
     assert_rel((v3 - s.v[1]) / (v_in - 0.01), -e, 1e-7);
-    /* to the parting, to the integration's step (1/100 of the contact) */
+    /* to the parting, which is found to 1e-15 of a step */
     double x_star = decay * sin(theta) / wd, t_star = theta / wd;
-    assert_rel(duration, t_star + x_star / e, 0.01);
+    assert_rel(duration, t_star + x_star / e, 1e-8);
     /* the kinetic energy lost is the contact's: (1 - e^2) of the relative motion's */
     double lost = 0.5 * mu * (v_in - 0.01) * (v_in - 0.01) * (1 - e * e);
     double ke0 = 0.5 * m3 * v_in * v_in + 0.5 * 2.28 * 0.01 * 0.01;

@@ -51,8 +51,8 @@ struct felds_sec_state {
 /* A probe of mass m3 that touches the magnet's face moving at *v3 (m/s along +z: negative
  * towards the magnet) recoils off the model's magnet through the contact law of eq. 3.5 (a
  * spring k3 and dashpot c3 that push only in compression), the magnet's pull `hold` (N, >= 0)
- * drawing the two together, the SEC's springs and dampers behind. Integrated from the touch
- * to the parting (steps of 1/100 of the contact): *v3 and *s become their states then,
+ * drawing the two together, the SEC's springs and dampers behind. Followed from the touch
+ * to the parting by the exact flow of its linear pieces: *v3 and *s become their states then,
  * *duration the contact's time (s). When the pull keeps them together for 3 contact times the
  * probe stays: *v3 is the magnet's velocity and *stuck 1. Momentum is passed on through the springs only, so a model
  * without springs conserves it exactly. */
