@@ -15,7 +15,7 @@ static const char help_text[] =
     "       in the file with the comment there (the built-in file's cite the thesis or say\n"
     "       \"assumed\" and what the value was chosen to match), or derived, default, --set.\n"
     "check  reads FILE and reports the first problem as FILE:LINE: key: message (exit 2),\n"
-    "       or that it is valid (exit 0).\n\n"
+    "       a file it names that cannot be read among them, or that it is valid (exit 0).\n\n"
     "options:\n"
     "  --set key.path=value  override one value, as in a file (\"34 cm\"); repeatable\n"
     "  --json                check: print {\"valid\":true,\"file\":...} on success\n"
@@ -102,6 +102,10 @@ static int check(int argc, char **argv)
     struct felds_config cfg;
     if ((code = cli_load_experiment(file, NULL, &co, &cfg)) != 0)
         return code;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_config_check_files(&cfg, &err) != FELDS_OK)
+        return cli_report(&err);
     if (co.json) {
         struct json j;
         json_init(&j, stdout);

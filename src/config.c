@@ -1225,6 +1225,28 @@ void felds_config_yaml_free(char *yaml)
     free(yaml);
 }
 
+int felds_config_check_files(const struct felds_config *cfg, struct felds_error *err)
+{
+    for (size_t i = 0; i < NFIELDS; i++) {
+        const struct field *f = &fields[i];
+        if (f->kind != K_PATH || is_unset(cfg, f))
+            continue;
+        char path[FELDS_CONFIG_PATH_MAX * 2 + 2];
+        FILE *fp = NULL;
+        if (felds_config_path(cfg, text_of((void *)cfg, f), path, sizeof path) == FELDS_OK)
+            fp = fopen(path, "r");
+        if (fp) {
+            fclose(fp);
+            continue;
+        }
+        unsigned int line = cfg->line[i];
+        felds_error_set(err, FELDS_ERR_NOFILE, "%s: cannot be read: %s", path, strerror(errno));
+        felds_error_locate(err, line ? cfg->source : "--set", line, f->key);
+        return FELDS_ERR_NOFILE;
+    }
+    return FELDS_OK;
+}
+
 int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n)
 {
     const char *slash = strrchr(cfg->source, '/');

@@ -242,6 +242,9 @@ static double extent(const struct felds_fem_problem *p)
     return e;
 }
 
+/* The largest model, in elements across, that the FEM takes. */
+#define FEM_MAX_SPAN 2000
+
 static double domain_radius(const struct felds_fem_problem *p)
 {
     return p->domain_radius > 0 ? p->domain_radius : 10 * extent(p);
@@ -938,6 +941,10 @@ static int newton(struct felds_fem_solution *s, struct system *sys, const struct
     double norm = assemble(s, bd, sys, Jc, res), first = norm;
     int st = FELDS_OK, linear = all_linear(p);
     s->newton_iterations = 0;
+    if (first == 0 && Jc != 0 && p->uniform_bz == 0)
+        st = felds_error_set(err, FELDS_ERR_NUMERIC,
+                             "the coil's current reached no element of the mesh (a model far "
+                             "larger than its coil?): no field to solve for");
     sys->L = cholmod_analyze(sys->K, &sys->c);
     while (st == FELDS_OK && norm > 1e-10 * first && first > 0) {
         if (s->newton_iterations == (linear ? 1 : 60)) {
@@ -1023,6 +1030,15 @@ static int check_problem(const struct felds_fem_problem *p, struct felds_error *
     if (p->domain_radius > 0 && p->domain_radius < 2 * extent(p))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the domain radius must be at least twice the model's extent");
+    /* beyond this the mesher runs out of precision or memory (and Gmsh aborts the process
+     * with an exception that no caller can catch): refuse it before meshing */
+    double span = fmax(extent(p), 0.1 * domain_radius(p)) / p->element_size;
+    if (!(span <= FEM_MAX_SPAN))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the model spans %.3g elements of %g m (the magnet and the probe "
+                               "with its gap, or a tenth of the domain; at most %d): a coarser "
+                               "mesh or a smaller model",
+                               span, p->element_size, FEM_MAX_SPAN);
     return FELDS_OK;
 }
 

@@ -291,6 +291,10 @@ int felds_config_to_yaml_sources(const struct felds_config *cfg, const char *sou
  * directory, into out of size n. FELDS_ERR_INVALID if it does not fit. */
 int felds_config_path(const struct felds_config *cfg, const char *path, char *out, unsigned long n);
 
+/* Checks that every file the experiment names (force table, B-H tables, friction table)
+ * can be read: FELDS_ERR_NOFILE naming the first that cannot, with its key and line. */
+int felds_config_check_files(const struct felds_config *cfg, struct felds_error *err);
+
 /* The drop called name, or NULL. The pointer points into cfg. */
 const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg, const char *name);
 

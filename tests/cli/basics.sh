@@ -43,6 +43,11 @@ expect 0 'length: 26.4 mm  # derived' -- "$felds" config show --sources
 expect 0 'distance: 30 cm  # a default, a drop or --set' -- "$felds" config show --sources --set gun.distance=30cm
 expect 0 'density: 7874 kg/m\^3  # derived' -- "$felds" config show --sources --set magnet.core.material=soft-iron
 expect 2 '--sources goes with config show' -- "$felds" config check "$src/data/felds2014.yaml" --sources
+# a file the experiment names must exist for config check to pass
+"$felds" config show --set magnet.core.material=table --set magnet.core.bh_table=nothere.csv >"$tmp/bh.yaml"
+line=$(grep -n 'bh_table:' "$tmp/bh.yaml" | cut -d: -f1)
+expect 2 "bh.yaml:$line: magnet.core.bh_table: .*nothere.csv: cannot be read" -- "$felds" config check "$tmp/bh.yaml"
+expect 2 '--set: tether.friction_table: /nope.csv: cannot be read' -- "$felds" config check "$src/data/felds2014.yaml" --set tether.friction_table=/nope.csv
 expect 2 'felds: error: --r-outer: must be > r_inner' -- "$felds" coil design --r-outer 10mm
 expect 2 "felds: error: --voltage: unit 'kg'" -- "$felds" coil design --voltage 12kg
 expect 2 'felds: error: --fill' -- "$felds" coil design --fill 0.95
