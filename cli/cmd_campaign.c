@@ -49,6 +49,7 @@ struct campaign {
     struct felds_config base;
     struct drop_row rows[FELDS_MAX_DROPS];
     int n;
+    int recorded, agreeing; /* drops with a recorded outcome, and of them those as recorded */
     char files[2 * FELDS_MAX_DROPS + 1][FELDS_PATH_MAX];
     int nfiles;
 };
@@ -62,6 +63,17 @@ static const char *add_file(struct campaign *c, const char *name, struct felds_e
     return slot;
 }
 
+/* Table 4.1's R: 1 for the torsion spring, 2 for the thread. */
+static int release_type(const struct felds_config *k)
+{
+    return k->gun.release == FELDS_RELEASE_THREAD ? 2 : 1;
+}
+
+static const char *recorded_outcome(int docked)
+{
+    return docked < 0 ? "-" : docked ? "docked" : "not docked";
+}
+
 /* ---- one drop's files -------------------------------------------------------------------- */
 
 /* The trajectory's gap, speed, tether friction and magnetic pull; the figure of the gap and
@@ -70,35 +82,28 @@ static int drop_files(struct campaign *c, const struct drop_row *row,
                       const struct felds_trajectory *tr, double radius, struct felds_error *err)
 {
     int n = tr->n;
-    double *cols = malloc(sizeof *cols * 7 * (size_t)(n + 1));
-    if (!cols)
+    double *rows = malloc(sizeof *rows * 8 * (size_t)(n + 1));
+    if (!rows)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    double *t = cols + 5 * (size_t)n, *gap_cm = t, *fric_mn = t + n;
+    /* the CSV's five columns, then the figure's time, gap (cm) and friction (mN) */
+    double *times = rows + 5 * (size_t)n, *gap_cm = times + n, *fric_mn = gap_cm + n;
     for (int i = 0; i < n; i++) {
         const double *src = tr->rows + (size_t)i * FELDS_TRAJECTORY_COLUMNS;
-        double *dst = cols + 5 * (size_t)i, friction = fabs(src[21]);
+        double *dst = rows + 5 * (size_t)i, friction = fabs(src[21]);
         dst[0] = src[0], dst[1] = src[3] - radius, dst[2] = src[6], dst[3] = friction;
         dst[4] = -src[12];
-    }
-    double *times = malloc(sizeof *times * (size_t)(n + 1));
-    int st = times ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    for (int i = 0; st == FELDS_OK && i < n; i++) {
-        const double *r = cols + 5 * (size_t)i;
-        times[i] = r[0];
-        gap_cm[i] = 1e2 * r[1], fric_mn[i] = 1e3 * r[3];
+        times[i] = src[0], gap_cm[i] = 1e2 * dst[1], fric_mn[i] = 1e3 * friction;
     }
     char name[FELDS_NAME_MAX + 32];
     snprintf(name, sizeof name, "campaign_%s.csv", row->drop->name);
     static const char *const names[] = {"t_s", "gap_m", "vz_m_s", "tether_friction_N",
                                         "magnetic_force_N"};
-    const char *csv = st == FELDS_OK ? add_file(c, name, err) : NULL;
-    if (st == FELDS_OK)
-        st = csv ? felds_csv_write(csv, names, 5, n, cols, err) : FELDS_ERR_INVALID;
+    const char *csv = add_file(c, name, err);
+    int st = csv ? felds_csv_write(csv, names, 5, n, rows, err) : FELDS_ERR_INVALID;
     char title[160];
     const struct felds_drop *d = row->drop;
     snprintf(title, sizeof title, "%s: %s (recorded: %s)", d->name,
-             felds_outcome_name(row->r.flight.outcome),
-             d->docked < 0 ? "-" : d->docked ? "docked" : "not docked");
+             felds_outcome_name(row->r.flight.outcome), recorded_outcome(d->docked));
     struct felds_plot_series series[2] = {{times, gap_cm, n, "gap to the face (cm)", 0},
                                           {times, fric_mn, n, "tether friction (mN)", 1}};
     struct felds_plot plot = {.title = title,
@@ -110,17 +115,11 @@ static int drop_files(struct campaign *c, const struct drop_row *row,
     const char *png = st == FELDS_OK ? add_file(c, name, err) : NULL;
     if (st == FELDS_OK)
         st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
-    free(times);
-    free(cols);
+    free(rows);
     return st;
 }
 
 /* ---- the table ---------------------------------------------------------------------------- */
-
-static const char *recorded_outcome(int docked)
-{
-    return docked < 0 ? "-" : docked ? "docked" : "not docked";
-}
 
 static int write_table(struct campaign *c, struct felds_error *err)
 {
@@ -141,7 +140,7 @@ static int write_table(struct campaign *c, struct felds_error *err)
         double v[] = {k->gun.compression,
                       k->gun.distance,
                       k->gun.misalignment,
-                      k->gun.release == FELDS_RELEASE_THREAD ? 2 : 1,
+                      release_type(k),
                       k->tether.jam.active == 1,
                       k->tether.friction,
                       k->tether.friction_time,
@@ -181,7 +180,6 @@ static void print_text(const struct campaign *c)
            "%6s\n",
            "drop", "mm", "cm", "deg", "", "", "mN / s", "model", "recorded", "model", "rec",
            "diff", "model", "rec", "diff", "m/s", "s", "mm");
-    int agreeing = 0, recorded = 0;
     for (int i = 0; i < c->n; i++) {
         const struct drop_row *row = &c->rows[i];
         const struct felds_config *k = &row->cfg;
@@ -195,7 +193,7 @@ static void print_text(const struct campaign *c)
                      k->tether.friction_time);
         printf("%-6s %4.0f %4.0f %4.1f %1d %3s %11s | %-8s %-10s |", d->name,
                1e3 * k->gun.compression, 1e2 * k->gun.distance,
-               k->gun.misalignment * 180 / FELDS_PI, k->gun.release == FELDS_RELEASE_THREAD ? 2 : 1,
+               k->gun.misalignment * 180 / FELDS_PI, release_type(k),
                k->tether.jam.active == 1 ? "yes" : "no", friction, felds_outcome_name(f->outcome),
                recorded_outcome(d->docked));
         cell(f->launch_speed, 1, "%.4f", 6);
@@ -207,16 +205,15 @@ static void print_text(const struct campaign *c)
         cell(row->r.bend - d->recorded_bend, 1e2, "%+.2f", 5);
         printf(" |");
         cell(f->impact_speed, 1, "%.3f", 6);
-        cell(isnan(f->t_contact) ? NAN : f->t_contact, 1, "%.2f", 5);
+        cell(f->t_contact, 1, "%.2f", 5);
         cell(row->r.contact_offset, 1e3, "%.1f", 6);
         if (f->outcome == FELDS_STALL)
             printf("  stalls at %.2f s, %.1f cm from the face", f->t_end,
                    1e2 * (f->position[2] - k->probe.radius));
         printf("\n");
-        recorded += row->r.agrees >= 0, agreeing += row->r.agrees == 1;
     }
-    printf("\n%d of %d drops with a recorded outcome come out as recorded\nwrote:\n", agreeing,
-           recorded);
+    printf("\n%d of %d drops with a recorded outcome come out as recorded\nwrote:\n",
+           c->agreeing, c->recorded);
     for (int i = 0; i < c->nfiles; i++)
         printf("  %s\n", c->files[i]);
 }
@@ -227,7 +224,6 @@ static void print_json(const struct campaign *c)
     json_init(&j, stdout);
     json_object_begin(&j, NULL);
     json_array_begin(&j, "drops");
-    int agreeing = 0, recorded = 0;
     for (int i = 0; i < c->n; i++) {
         const struct drop_row *row = &c->rows[i];
         const struct felds_config *k = &row->cfg;
@@ -239,7 +235,7 @@ static void print_json(const struct campaign *c)
         json_number(&j, "compression", k->gun.compression);
         json_number(&j, "distance", k->gun.distance);
         json_number(&j, "misalignment", k->gun.misalignment);
-        json_int(&j, "release", k->gun.release == FELDS_RELEASE_THREAD ? 2 : 1);
+        json_int(&j, "release", release_type(k));
         json_bool(&j, "jammed", k->tether.jam.active == 1);
         json_number(&j, "tether_friction", k->tether.friction);
         json_number(&j, "friction_time", k->tether.friction_time);
@@ -271,11 +267,10 @@ static void print_json(const struct campaign *c)
         else
             json_bool(&j, "agrees", row->r.agrees);
         json_object_end(&j);
-        recorded += row->r.agrees >= 0, agreeing += row->r.agrees == 1;
     }
     json_array_end(&j);
-    json_int(&j, "agreeing", agreeing);
-    json_int(&j, "recorded", recorded);
+    json_int(&j, "agreeing", c->agreeing);
+    json_int(&j, "recorded", c->recorded);
     json_array_begin(&j, "files");
     for (int i = 0; i < c->nfiles; i++)
         json_string(&j, NULL, c->files[i]);
@@ -314,6 +309,7 @@ static int fly_drops(struct campaign *c, struct felds_error *err)
         st = felds_drop_simulate(&row->cfg, row->drop, shared, 1e-3, &tr, &row->r, err);
         if (st == FELDS_OK)
             st = drop_files(c, row, &tr, row->cfg.probe.radius, err);
+        c->recorded += row->r.agrees >= 0, c->agreeing += row->r.agrees == 1;
         felds_trajectory_free(&tr);
         progress_update(&pg, (i + 1.0) / c->n);
     }
