@@ -9,6 +9,8 @@ for b in field flight fem; do
 done
 printf 'flight-rtol-1e-8 '
 "$felds" bench flight --rtol 1e-8 --json
+printf 'flight-lateral '
+"$felds" bench flight --lateral --json
 # 10^5 points of a loop's field through the whole CLI process: read, compute, write the CSV
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

@@ -13,13 +13,16 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds bench field [--json]\n"
-    "       felds bench flight [--rtol R] [--json]\n"
+    "       felds bench flight [--rtol R] [--lateral] [--json]\n"
     "       felds bench fem [--json]\n\n"
-    "flight on one core: drop 1 of the built-in experiment flown through the 101 x 101\n"
-    "       force table of its probe and coil (felds table make's default grid, made first),\n"
-    "       repeated, at tolerance R (default 1e-6, felds montecarlo's): trajectories per\n"
-    "       second and steps per trajectory. JSON keys: trajectories_per_s,\n"
+    "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
+    "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
+    "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
+    "       trajectories per second and steps per trajectory. JSON keys: trajectories_per_s,\n"
     "       steps_per_trajectory, rtol, impact_speed, table_s, outcome.\n"
+    "       --lateral: a Monte Carlo of 20 000 flights of the built-in drop 1 (its pot core's\n"
+    "       table from the cache) with the launch speed and lateral velocity ratio drawn, on\n"
+    "       every thread. JSON keys: runs, seconds, flights_per_s, million_s, p_docked.\n"
     "fem    on one core: the FELDs pot core (grey cast iron) with the probe at a 5 mm gap,\n"
     "       normal mesh: nodes, Newton iterations, the seconds for meshing and for the\n"
     "       solve (assembly, factorisations, Newton), and the force. JSON keys: nodes,\n"
@@ -139,21 +142,70 @@ static int field(int argc, char **argv)
     return 0;
 }
 
+/* The built-in drop 1 as a Monte Carlo with lateral draws (launch speed and lateral velocity
+ * ratio), through the pot core's table from the cache, on every thread: flights per second
+ * and what a million would take. */
+static int flight_lateral(const struct cli_common *co, double rtol)
+{
+    enum { RUNS = 20000 };
+    struct felds_config cfg;
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_study s = {.runs = RUNS, .seed = 1, .rtol = rtol};
+    if (felds_config_default(&cfg, &err) ||
+        felds_study_axis_parse("gun.speed=normal:0.2256:0.01", 1, &s.axes[s.naxes++], &err) ||
+        felds_study_axis_parse("gun.lateral_velocity_ratio=normal:0:0.02", 1,
+                               &s.axes[s.naxes++], &err))
+        return cli_report(&err);
+    struct felds_study_tally warm, t;
+    s.runs = 16; /* the table made (or read) first, outside the timing */
+    if (felds_study_run(&cfg, &s, 1, NULL, NULL, NULL, &warm, &err) != FELDS_OK)
+        return cli_report(&err);
+    s.runs = RUNS;
+    double t0 = now();
+    if (felds_study_run(&cfg, &s, 1, NULL, NULL, NULL, &t, &err) != FELDS_OK)
+        return cli_report(&err);
+    double secs = now() - t0;
+    if (co->json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "runs", RUNS);
+        json_number(&j, "seconds", secs);
+        json_number(&j, "flights_per_s", RUNS / secs);
+        json_number(&j, "million_s", 1e6 * secs / RUNS);
+        json_number(&j, "p_docked", t.p_docked);
+        json_object_end(&j);
+    } else {
+        printf("Monte Carlo of drop 1 with lateral draws: %.4g flights/s (a million in %.0f s), "
+               "p_docked %.4f\n",
+               RUNS / secs, 1e6 * secs / RUNS, t.p_docked);
+    }
+    return 0;
+}
+
 static int flight(int argc, char **argv)
 {
     struct cli_common co = {0};
-    enum { OPT_RTOL = OPT_FIRST_COMMAND_OPTION };
-    static const struct option options[] = {
-        {"rtol", required_argument, NULL, OPT_RTOL}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
-    int c, code;
+    enum { OPT_RTOL = OPT_FIRST_COMMAND_OPTION, OPT_LATERAL };
+    static const struct option options[] = {{"rtol", required_argument, NULL, OPT_RTOL},
+                                            {"lateral", no_argument, NULL, OPT_LATERAL},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    int c, code, lateral = 0;
     double rtol = 1e-6;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
-           CLI_OPTION)
-        if (cli_tolerance(optarg, &rtol))
+           CLI_OPTION) {
+        if (c == OPT_LATERAL)
+            lateral = 1;
+        else if (cli_tolerance(optarg, &rtol))
             return 2;
+    }
     if (code != CLI_DONE)
         return code;
+    if (lateral)
+        return flight_lateral(&co, rtol);
     struct felds_config cfg;
     struct felds_flight f;
     struct felds_error err;
