@@ -23,19 +23,22 @@ static int run_reach(int argc, char **argv);
     "  --coil R_IN,R_OUT,LENGTH a thick coil centred at the origin, axis z\n"                      \
     "  --turns N                the coil's turns (default 1)\n"                                    \
     "  --current I              current per turn (required with --loop or --coil)\n"               \
+    "  --set key=value          override an experiment value; repeatable\n"                        \
+    "  --json                   print one JSON object, SI units\n"
+
+/* The points of felds field and felds force. */
+#define POINTS_HELP                                                                                \
     "  --at X,Y,Z               a point (repeatable; components take units: 0,0,5cm)\n"            \
     "  --points FILE.csv        many points: lines x,y,z (m), or a header naming x, y, z with\n"   \
     "                           their units (x_mm,y_mm,z_mm); - reads stdin\n"                     \
     "  --out FILE.csv           with --points: the results as CSV (x_m,y_m,z_m, then the\n"        \
-    "                           field's or force's columns, 17 digits), JSON {points, file}\n"     \
-    "  --set key=value          override an experiment value; repeatable\n"                        \
-    "  --json                   print one JSON object, SI units\n"
+    "                           field's or force's columns, 17 digits), JSON {points, file}\n"
 
 static const char field_help[] =
     "usage: felds field [FILE] [--loop R | --coil A,B,L --turns N] [--current I]\n"
     "                   (--at X,Y,Z ... | --points FILE.csv [--out FILE.csv]) [--json]\n\n"
     "The magnetic field B (T) and H (A/m) at the given points, exact for loops and coils "
-    "(docs/magnetics.md).\n\n" SOURCE_HELP
+    "(docs/magnetics.md).\n\n" SOURCE_HELP POINTS_HELP
     "\nJSON: {\"points\":[{\"at\":[x,y,z],\"B\":[Bx,By,Bz],\"H\":[Hx,Hy,Hz]}, ...]}\n";
 
 static const char force_help[] =
@@ -45,7 +48,7 @@ static const char force_help[] =
     "from the multipole expansion of the field about its centre (default), the thesis's\n"
     "point-dipole model (--model dipole), or an active dipole's force and torque.\n"
     "A point where the sphere reaches a winding is refused (exit 2): the expansion does not\n"
-    "converge there.\n\n" SOURCE_HELP
+    "converge there.\n\n" SOURCE_HELP POINTS_HELP
     "\nprobe (default: the probe of FILE or of the built-in experiment):\n"
     "  --sphere RADIUS          a soft-iron sphere\n"
     "  --shell T                its shell thickness (default 0: solid)\n"
@@ -162,14 +165,19 @@ static int parse(int argc, char **argv, struct magnet_args *a)
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, a->cmd, &a->co, &c)) == CLI_OPTION) {
         /* which options each command takes */
-        int allowed = c != OPT_MAP && c != OPT_POINTS; /* reach: no --map, --points */
+        int allowed = c != OPT_MAP && c != OPT_POINTS && c != OPT_AT; /* reach: no points */
         if (a->cmd == &cli_force_command)
             allowed = c <= OPT_MODEL || c == OPT_POINTS;
         else if (a->cmd == &cli_field_command)
             allowed = (c < OPT_SPHERE || c > OPT_MODEL) && c != OPT_THRESHOLD;
-        if (!allowed)
-            return cli_usage(a->cmd, "option '%s' does not go with felds %s", argv[optind - 1],
+        if (!allowed) {
+            const char *name = "?";
+            for (const struct option *o = options; o->name; o++)
+                if (o->val == c)
+                    name = o->name;
+            return cli_usage(a->cmd, "option '--%s' does not go with felds %s", name,
                              a->cmd->name);
+        }
         switch (c) {
         case OPT_LOOP:
             a->loop = optarg;

@@ -70,6 +70,7 @@ expect 0 'stays below' -- "$felds" reach "$coil" --threshold 10N --out "$tmp/rea
 expect 0 '' -- "$felds" reach "$coil" --dipole 0.8 --out "$tmp/reach3" --json --step 5mm
 json_true '.axial_reach > 0.05'
 expect 2 'does not go with felds reach' -- "$felds" reach --map
+expect 2 "option '--at' does not go with felds reach" -- "$felds" reach --at 0,0,1
 # the pot core as flown: its 15 mN reach within 10 % of where drop 2's path bent (5.5 cm,
 # thesis §5.1.6), through the flight's force table; its field by the FEM, above the coil's
 expect 0 '' -- "$felds" reach --out "$tmp/reach4" --json
