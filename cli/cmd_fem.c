@@ -85,7 +85,8 @@ static int parse(int argc, char **argv, int field, struct request *q)
             continue;
         }
         if (c == OPT_POINTS && !field)
-            return cli_usage(&cli_fem_command, "option '--points' does not go with felds fem force");
+            return cli_usage(&cli_fem_command,
+                             "option '--points' does not go with felds fem force");
         if (c == OPT_POINTS) {
             q->points = optarg;
             continue;

@@ -227,16 +227,15 @@ static int simulate(int argc, char **argv)
     struct felds_plot_series s = {ts, fs, rec.n, "one load cell", 0};
     int arrives = !isnan(drop.t_impact);
     double marks[3] = {drop.t_release, arrives ? drop.t_impact : drop.t_end, drop.t_end};
-    struct felds_plot plot = {.title = arrives
-                                           ? "Load-cell force through the drop (release, impact, end)"
-                                           : "Load-cell force through the drop (release, end; no "
-                                             "impact)",
-                              .xlabel = "time (s)",
-                              .ylabel = "force on one cell (N)",
-                              .series = &s,
-                              .nseries = 1,
-                              .markers = marks,
-                              .nmarkers = arrives ? 3 : 2};
+    struct felds_plot plot = {
+        .title = arrives ? "Load-cell force through the drop (release, impact, end)"
+                         : "Load-cell force through the drop (release, end; no impact)",
+        .xlabel = "time (s)",
+        .ylabel = "force on one cell (N)",
+        .series = &s,
+        .nseries = 1,
+        .markers = marks,
+        .nmarkers = arrives ? 3 : 2};
     if (st == FELDS_OK && (code = cli_make_out_dir(co.out_dir)) != 0)
         return code;
     if (st == FELDS_OK && (felds_output_join(csv, sizeof csv, co.out_dir, "sec_drop.csv", &err) ||

@@ -412,7 +412,8 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
     out->gravity[2] = f->mass * f->gravity;
     if (deploying) {
         if (v[2] != 0)
-            out->tether[2] = -copysign(felds_flight_axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
+            out->tether[2] = -copysign(
+                felds_flight_axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
         /* Coulomb friction, eased in below LATERAL_SLIP: a probe flown along the axis, whose
          * lateral speed is rounding, is not kicked about by it (the integrator would crawl) */
         double lat = fmax(hypot(v[0], v[1]), LATERAL_SLIP);

@@ -266,8 +266,9 @@ int felds_config_set_number(struct felds_config *cfg, const char *key, double va
 /* Applies the drop called name (Table 4.1): each of its parameters that is given replaces the
  * experiment's (compression, distance, misalignment and release the gun's, a compression
  * unsetting gun.speed so that the launcher decides it; the frictions and friction_time the
- * tether's; jammed sets tether.jam.active). Apply it after loading the file and before felds_config_set, so that
- * an override beats the drop: file < drop < --set. FELDS_ERR_INVALID if there is no such drop. */
+ * tether's; jammed sets tether.jam.active). Apply it after loading the file and before
+ * felds_config_set, so that an override beats the drop: file < drop < --set.
+ * FELDS_ERR_INVALID if there is no such drop. */
 int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err);
 
 /* Fills the documented defaults of unset optional values, derives what follows from others

@@ -54,8 +54,8 @@ struct felds_sec_state {
  * drawing the two together, the SEC's springs and dampers behind. Followed from the touch
  * to the parting by the exact flow of its linear pieces: *v3 and *s become their states then,
  * *duration the contact's time (s). When the pull keeps them together for 3 contact times the
- * probe stays: *v3 is the magnet's velocity and *stuck 1. Momentum is passed on through the springs only, so a model
- * without springs conserves it exactly. */
+ * probe stays: *v3 is the magnet's velocity and *stuck 1. Momentum is passed on through the
+ * springs only, so a model without springs conserves it exactly. */
 int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3, double c3,
                       double hold, struct felds_sec_state *s, double *v3, double *duration,
                       int *stuck, struct felds_error *err);
@@ -85,9 +85,9 @@ double felds_cell_record(const struct felds_config *cfg, const struct felds_cell
 
 /* A drop's timeline for the SEC (§3.1.3, Fig. 3.5, Fig. 4.4): 1 g until release, then
  * microgravity; the probe arrives at impact_speed at t_impact (NaN: it never does) and stays
- * under the magnet's pull holding_force. With sec.contact set the probe is a third mass on a contact that pushes
- * only in compression (eq. 3.5), so it can bounce; without, it sticks at once, momentum
- * conserved (the inelastic case of §3.1.1). */
+ * under the magnet's pull holding_force. With sec.contact set the probe is a third mass on a
+ * contact that pushes only in compression (eq. 3.5), so it can bounce; without, it sticks at
+ * once, momentum conserved (the inelastic case of §3.1.1). */
 struct felds_sec_drop {
     double t_release, t_impact, t_end; /* s */
     double gravity;                    /* m/s^2 before release */
