@@ -55,7 +55,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -65,13 +65,27 @@ set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VE
 target_include_directories(libfelds PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::GSL m)
+target_link_libraries(libfelds PRIVATE ${CMAKE_DL_LIBS})
+
+# The heavy dependencies live in modules that libfelds loads when a call first needs them
+# (felds/module.h): felds-NAME.so in felds-modules/ beside the library.
+set(FELDS_MODULE_DIR ${CMAKE_BINARY_DIR}/felds-modules)
+function(felds_module name)
+  add_library(felds-${name} MODULE ${ARGN})
+  set_target_properties(felds-${name} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${FELDS_MODULE_DIR} INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
+  target_link_libraries(felds-${name} PRIVATE libfelds m)
+  install(TARGETS felds-${name} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/felds-modules)
+endfunction()
 if(FELDS_PLOT)
-  target_link_libraries(libfelds PRIVATE PkgConfig::PLPLOT)
+  felds_module(plot src/mod_plot.c)
+  target_link_libraries(felds-plot PRIVATE PkgConfig::PLPLOT)
   target_compile_definitions(libfelds PRIVATE FELDS_HAVE_PLOT)
 endif()
 if(FELDS_FEM)
-  target_link_libraries(libfelds PRIVATE ${GMSH_LIBRARY} ${CHOLMOD_LIBRARY})
-  target_include_directories(libfelds PRIVATE ${GMSH_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
+  felds_module(fem src/mod_fem.c src/internal.c)
+  target_link_libraries(felds-fem PRIVATE ${GMSH_LIBRARY} ${CHOLMOD_LIBRARY})
+  target_include_directories(felds-fem PRIVATE ${GMSH_INCLUDE_DIR} ${CHOLMOD_INCLUDE_DIR})
   target_compile_definitions(libfelds PRIVATE FELDS_HAVE_FEM)
 endif()
 if(OpenMP_C_FOUND)
@@ -87,10 +101,16 @@ if(OpenMP_C_FOUND)
   target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)
 endif()
 if(MPI_C_FOUND)
-  target_link_libraries(felds PRIVATE MPI::MPI_C)
+  felds_module(mpi cli/mod_mpi.c)
+  target_link_libraries(felds-mpi PRIVATE MPI::MPI_C)
   target_compile_definitions(felds PRIVATE FELDS_HAVE_MPI)
 endif()
 target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
+foreach(m plot fem mpi)
+  if(TARGET felds-${m})
+    add_dependencies(felds felds-${m}) # the CLI is whole only with them
+  endif()
+endforeach()
 set_target_properties(felds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
   INSTALL_RPATH "${CMAKE_INSTALL_FULL_LIBDIR}")
 

@@ -1,20 +1,27 @@
 /* felds CLI — `felds bench ...`: benchmarks that print figures. Speed is measured here,
  * never in tests. */
-#define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE /* wait4, for a child's resident set */
 #include "cli.h"
 #include "json.h"
 #include "felds/fem.h"
 
+#include <fcntl.h>
+#include <spawn.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
 
 static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds bench field [--json]\n"
     "       felds bench flight [--rtol R] [--lateral] [--json]\n"
-    "       felds bench fem [--json]\n\n"
+    "       felds bench fem [--json]\n"
+    "       felds bench startup [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
     "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
     "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
@@ -32,7 +39,11 @@ static const char help_text[] =
     "off the\n"
     "       winding within 10 cm), and the seconds for the 101 x 101 exact multipole force\n"
     "       table of the FELDs probe on the FELDs coil (felds table make's default grid).\n"
-    "       JSON keys: loop_evals_per_s, coil_evals_per_s, table_101x101_s, table_points.\n";
+    "       JSON keys: loop_evals_per_s, coil_evals_per_s, table_101x101_s, table_points.\n"
+    "startup the whole process of felds --version, felds config check (the built-in experiment\n"
+    "       as a file) and felds field (the bare coil at one point), 200 runs each: the mean\n"
+    "       wall-clock milliseconds from spawn to exit, and the largest resident set (MiB).\n"
+    "       JSON keys: per command (version, config_check, field) ms and max_rss_mib.\n";
 
 const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
                                               help_text};
@@ -302,9 +313,93 @@ static int fem(int argc, char **argv)
     return 0;
 }
 
+/* ---- start-up -------------------------------------------------------------------------- */
+
+extern char **environ;
+
+/* Runs argv (argv[0] this felds) n times, one after the other: the mean wall-clock seconds
+ * from spawn to exit and the largest resident set of any run (KiB); -1 when one fails. */
+static int time_process(char *const argv[], int n, double *seconds, long *max_rss_kib)
+{
+    posix_spawn_file_actions_t quiet;
+    posix_spawn_file_actions_init(&quiet);
+    posix_spawn_file_actions_addopen(&quiet, 1, "/dev/null", O_WRONLY, 0);
+    double t0 = now();
+    *max_rss_kib = 0;
+    int st = 0;
+    for (int i = 0; i < n && st == 0; i++) {
+        pid_t pid;
+        int status;
+        struct rusage ru;
+        if (posix_spawn(&pid, "/proc/self/exe", &quiet, NULL, argv, environ) != 0 ||
+            wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status))
+            st = -1;
+        else if (ru.ru_maxrss > *max_rss_kib)
+            *max_rss_kib = ru.ru_maxrss;
+    }
+    *seconds = (now() - t0) / n;
+    posix_spawn_file_actions_destroy(&quiet);
+    return st;
+}
+
+static int startup(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION)
+        ;
+    if (code != CLI_DONE)
+        return code;
+    char file[] = "/tmp/felds-bench-XXXXXX";
+    int fd = mkstemp(file);
+    FILE *f = fd >= 0 ? fdopen(fd, "w") : NULL;
+    if (!f || fputs(felds_config_builtin_yaml(), f) < 0 || fclose(f) != 0) {
+        fprintf(stderr, "felds: bench startup: cannot write the experiment to %s\n", file);
+        unlink(file);
+        return 1;
+    }
+    char *version[] = {"felds", "--version", NULL};
+    char *check[] = {"felds", "config", "check", file, NULL};
+    char *field[] = {"felds", "field", "--set", "magnet.model=coil", "--at", "0,0,5cm", NULL};
+    static const char *const names[3] = {"version", "config_check", "field"};
+    char *const *commands[3] = {version, check, field};
+    double ms[3];
+    long rss[3];
+    int st = 0;
+    for (int k = 0; k < 3 && st == 0; k++) {
+        st = time_process(commands[k], 200, &ms[k], &rss[k]);
+        ms[k] *= 1e3;
+    }
+    unlink(file);
+    if (st) {
+        fprintf(stderr, "felds: bench startup: a run of felds failed\n");
+        return 1;
+    }
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        for (int k = 0; k < 3; k++) {
+            json_object_begin(&j, names[k]);
+            json_number(&j, "ms", ms[k]);
+            json_number(&j, "max_rss_mib", rss[k] / 1024.0);
+            json_object_end(&j);
+        }
+        json_object_end(&j);
+    } else {
+        for (int k = 0; k < 3; k++)
+            printf("%-13s %.2f ms, %.1f MiB resident at most\n", names[k], ms[k],
+                   rss[k] / 1024.0);
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct cli_subcommand subs[] = {
-        {"field", field}, {"flight", flight}, {"fem", fem}};
-    return cli_dispatch(&cli_bench_command, subs, 3, argc, argv);
+        {"field", field}, {"flight", flight}, {"fem", fem}, {"startup", startup}};
+    return cli_dispatch(&cli_bench_command, subs, 4, argc, argv);
 }

@@ -4,6 +4,7 @@
 #include "cli.h"
 #include "json.h"
 #include "progress.h"
+#include "felds/module.h"
 #include "felds/plot.h"
 #include "felds/study.h"
 
@@ -13,9 +14,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#ifdef FELDS_HAVE_MPI
-#include <mpi.h>
-#endif
 
 static int run_sweep(int argc, char **argv);
 static int run_montecarlo(int argc, char **argv);
@@ -314,54 +312,40 @@ static int run_sweep(int argc, char **argv)
 
 struct processes {
     struct felds_study_processes p;
-    int started;
+    void (*end)(void); /* the MPI module's, once begun */
 };
 
-#ifdef FELDS_HAVE_MPI
-static void mpi_collect(double *rec, int n, int *failed, int *stop, void *user)
-{
-    static double all[FELDS_STUDY_MAX_BATCH * FELDS_STUDY_RECORD];
-    int flags[2] = {-*failed, *stop}, any[2];
-    (void)user;
-    MPI_Reduce(rec, all, n * FELDS_STUDY_RECORD, MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
-    MPI_Allreduce(flags, any, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    memcpy(rec, all, sizeof(double) * (size_t)(n * FELDS_STUDY_RECORD));
-    *failed = -any[0], *stop = any[1];
-}
-
-static void mpi_share(int *value, void *user)
-{
-    (void)user;
-    MPI_Bcast(value, 1, MPI_INT, 0, MPI_COMM_WORLD);
-}
-#endif
-
-/* MPI_Init only under mpirun, so that the ordinary binary starts without it. */
-static void processes_begin(struct processes *p)
+/* Under mpirun (and only there, so that the ordinary binary starts without libmpi) the MPI
+ * module joins the processes: 0, or 2 when it cannot be loaded. */
+static int processes_begin(struct processes *p)
 {
     memset(p, 0, sizeof *p);
     p->p.size = 1;
-#ifdef FELDS_HAVE_MPI
     const char *n = getenv("OMPI_COMM_WORLD_SIZE");
     if (!n)
         n = getenv("PMI_SIZE");
-    if (n && atoi(n) > 1) {
-        MPI_Init(NULL, NULL);
-        MPI_Comm_rank(MPI_COMM_WORLD, &p->p.rank);
-        MPI_Comm_size(MPI_COMM_WORLD, &p->p.size);
-        p->p.collect = mpi_collect, p->p.share = mpi_share;
-        p->started = 1;
-    }
+    if (!n || atoi(n) <= 1)
+        return 0;
+#ifdef FELDS_HAVE_MPI
+    struct felds_error err;
+    felds_error_clear(&err);
+    void (*begin)(struct felds_study_processes *) = (void (*)(struct felds_study_processes *))
+        felds_module_function("mpi", "felds_mpi_module_begin", &err);
+    p->end = (void (*)(void))felds_module_function("mpi", "felds_mpi_module_end", &err);
+    if (!begin || !p->end)
+        return cli_report(&err);
+    begin(&p->p);
+    return 0;
+#else
+    fprintf(stderr, "felds: this felds was built without MPI: run it without mpirun\n");
+    return 2;
 #endif
 }
 
 static int processes_end(struct processes *p, int code)
 {
-#ifdef FELDS_HAVE_MPI
-    if (p->started)
-        MPI_Finalize();
-#endif
-    (void)p;
+    if (p->end)
+        p->end();
     return code;
 }
 
@@ -456,6 +440,6 @@ static int montecarlo(int argc, char **argv, const struct processes *procs)
 static int run_montecarlo(int argc, char **argv)
 {
     struct processes procs;
-    processes_begin(&procs);
-    return processes_end(&procs, montecarlo(argc, argv, &procs));
+    int st = processes_begin(&procs);
+    return st ? st : processes_end(&procs, montecarlo(argc, argv, &procs));
 }

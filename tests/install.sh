@@ -20,6 +20,11 @@ cc -std=c11 -Wall -Wextra -Werror "$src/examples/coil_design.c" -I"$includedir" 
    -o "$tmp/example" || fail "the example does not build against the installed headers"
 LD_LIBRARY_PATH="$libdir" "$tmp/example" | grep -q "1100 turns" || fail "the example does not run"
 LD_LIBRARY_PATH="$libdir" "$tmp/prefix/bin/felds" --version | grep -q '^felds ' || fail "installed CLI"
+# a figure loads the figures module from the installed felds-modules/
+if LD_LIBRARY_PATH="$libdir" "$tmp/prefix/bin/felds" --version | grep -q 'figures yes'; then
+  LD_LIBRARY_PATH="$libdir" "$tmp/prefix/bin/felds" coil compare --out "$tmp/cmp" >/dev/null 2>&1
+  [ -s "$tmp/cmp/coil_compare_field.png" ] || fail "the installed CLI cannot draw a figure"
+fi
 [ -f "$tmp/prefix/include/felds/felds.h" ] || fail "headers not installed"
 echo "pkg-config flags: $flags"
 echo "install: 1 passed, 0 failed"

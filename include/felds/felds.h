@@ -23,6 +23,7 @@
 #include "felds/impact.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
+#include "felds/module.h"
 #include "felds/ode.h"
 #include "felds/output.h"
 #include "felds/plot.h"
