@@ -55,7 +55,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -120,6 +120,11 @@ install(TARGETS libfelds felds
 install(DIRECTORY include/felds DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${CMAKE_BINARY_DIR}/felds.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 install(FILES data/felds2014.yaml DESTINATION ${CMAKE_INSTALL_DATADIR}/felds/examples)
+
+# the yardstick for felds field --points (bench/run.sh)
+add_executable(loop_points bench/loop_points.c)
+target_link_libraries(loop_points PRIVATE libfelds)
+set_target_properties(loop_points PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 
 enable_testing()
 add_subdirectory(tests)

@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "points.h"
 #include "cli.h"
+#include "felds/format.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -72,7 +73,7 @@ static int is_number(const char *text, double *v)
 {
     char *end;
     errno = 0;
-    *v = strtod(text, &end);
+    *v = felds_parse_double(text, &end);
     return end != text && *end == '\0' && errno != ERANGE && isfinite(*v);
 }
 
@@ -99,11 +100,11 @@ int cli_read_points(const char *path, double (**at)[3], int *n)
             continue;
         }
         for (int k = 0; k < 3 && code == 0; k++) {
-            char where[48];
-            snprintf(where, sizeof where, "(column %d)", col[k] + 1);
-            if (col[k] >= nf)
+            if (col[k] >= nf) {
+                char where[48];
+                snprintf(where, sizeof where, "(column %d)", col[k] + 1);
                 code = bad_line(path, lineno, "a missing value", where);
-            else if (!is_number(fields[col[k]], &v[k]))
+            } else if (!is_number(fields[col[k]], &v[k]))
                 code = bad_line(path, lineno, "not a finite number:", fields[col[k]]);
             v[k] *= scale[k];
         }
@@ -145,11 +146,33 @@ int cli_write_points(const char *path, const char *const *cols, int ncols, const
     for (int c = 0; c < ncols; c++)
         fprintf(of.fp, ",%s", cols[c]);
     fputc('\n', of.fp);
-    for (int i = 0; i < n; i++) {
-        fprintf(of.fp, "%.17g,%.17g,%.17g", at[i][0], at[i][1], at[i][2]);
-        for (int c = 0; c < ncols; c++)
-            fprintf(of.fp, ",%.17g", values[(size_t)i * ncols + c]);
-        fputc('\n', of.fp);
+    /* each number the shortest text that reads back exactly; the rows of a block made on
+     * every thread, each in its own slot, then written in order */
+    enum { BLOCK = 4096 };
+    const size_t slot = (size_t)(3 + ncols) * FELDS_FORMAT_MAX + 1;
+    char *rows = malloc(BLOCK * slot);
+    int *length = malloc(BLOCK * sizeof *length);
+    if (!rows || !length) {
+        free(rows), free(length);
+        felds_outfile_abort(&of);
+        fprintf(stderr, "felds: error: out of memory for %s\n", path);
+        return 1;
     }
+    for (int first = 0; first < n; first += BLOCK) {
+        int count = n - first < BLOCK ? n - first : BLOCK;
+#pragma omp parallel for schedule(static)
+        for (int r = 0; r < count; r++) {
+            int i = first + r;
+            char *o = rows + (size_t)r * slot;
+            for (int c = 0; c < 3 + ncols; c++) {
+                o += felds_format_double(c < 3 ? at[i][c] : values[(size_t)i * ncols + c - 3], o);
+                *o++ = c < 2 + ncols ? ',' : '\n';
+            }
+            length[r] = (int)(o - (rows + (size_t)r * slot));
+        }
+        for (int r = 0; r < count; r++)
+            fwrite(rows + (size_t)r * slot, 1, (size_t)length[r], of.fp);
+    }
+    free(rows), free(length);
     return felds_outfile_commit(&of, &err) == FELDS_OK ? 0 : cli_report(&err);
 }

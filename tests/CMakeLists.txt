@@ -3,7 +3,7 @@ if(NOT CMOCKA_FOUND)
   return()
 endif()
 
-set(unit_tests units config coil field magnetics probe table launcher sec ode flight study)
+set(unit_tests units format config coil field magnetics probe table launcher sec ode flight study)
 if(FELDS_PLOT)
   list(APPEND unit_tests output) # its figures
 endif()

@@ -20,6 +20,7 @@
 #include "felds/field.h"
 #include "felds/fieldmap.h"
 #include "felds/flight.h"
+#include "felds/format.h"
 #include "felds/impact.h"
 #include "felds/launcher.h"
 #include "felds/magnet.h"
