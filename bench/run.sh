@@ -19,4 +19,10 @@ awk 'BEGIN { srand(1); print "x_m,y_m,z_m";
 start=$(date +%s.%N)
 "$felds" field --loop 0.03 --current 1 --points "$tmp/points.csv" --out "$tmp/b.csv" >/dev/null
 end=$(date +%s.%N)
-awk -v a="$start" -v b="$end" 'BEGIN { printf "points {\"points\":100000,\"seconds\":%.3f}\n", b - a }'
+# the yardstick: the same job as a C program on libfelds, written as Magpylib's users write it
+# in Python (loadtxt, getB, savetxt "%.18e"), B only
+yardstick=$(dirname "$felds")/bench/loop_points
+c_s=null
+[ -x "$yardstick" ] && c_s=$("$yardstick" "$tmp/points.csv" "$tmp/c.csv")
+awk -v a="$start" -v b="$end" -v c="$c_s" 'BEGIN {
+  printf "points {\"points\":100000,\"seconds\":%.3f,\"c_program_s\":%s}\n", b - a, c }'

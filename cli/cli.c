@@ -1,5 +1,6 @@
 /* felds CLI — shared option handling, experiment loading and error reporting. */
 #include "cli.h"
+#include "felds/cache.h"
 
 #include <limits.h>
 #include <stdarg.h>
@@ -41,10 +42,15 @@ static int common_option(struct cli_common *co, int c, const char *arg,
         co->out_dir = arg;
         return 1;
     case OPT_SET:
+    case OPT_EXACT:
         if (co->nsets >= CLI_MAX_SETS)
             *exit_code = cli_usage(cmd, "at most %d --set options", CLI_MAX_SETS);
         else
-            co->sets[co->nsets++] = arg;
+            co->sets[co->nsets++] = c == OPT_EXACT ? "magnet.flight_force=exact" : arg;
+        return 1;
+    case OPT_CACHE: /* the cache's folder for this run, or none */
+        if (felds_cache_set_dir(strcmp(arg, "off") == 0 ? "" : arg, NULL) != FELDS_OK)
+            *exit_code = cli_usage(cmd, "--cache: the folder's name is too long");
         return 1;
     case OPT_HELP:
         cli_print_help(cmd);

@@ -17,13 +17,26 @@ struct cli_common {
 };
 
 /* Long options every computing command takes; append to a command's option table. */
-enum { OPT_JSON = 1000, OPT_QUIET, OPT_OUT, OPT_SET, OPT_HELP, OPT_FIRST_COMMAND_OPTION };
+enum {
+    OPT_JSON = 1000,
+    OPT_QUIET,
+    OPT_OUT,
+    OPT_SET,
+    OPT_HELP,
+    OPT_CACHE,
+    OPT_EXACT,
+    OPT_FIRST_COMMAND_OPTION
+};
 #define CLI_COMMON_OPTIONS                                                                         \
     {"json", no_argument, NULL, OPT_JSON}, {"quiet", no_argument, NULL, OPT_QUIET},                \
         {"out", required_argument, NULL, OPT_OUT}, {"set", required_argument, NULL, OPT_SET},      \
+        {"cache", required_argument, NULL, OPT_CACHE},                                             \
     {                                                                                              \
         "help", no_argument, NULL, OPT_HELP                                                        \
     }
+
+/* The flight commands' --exact: --set magnet.flight_force=exact, where it stands. */
+#define CLI_EXACT_OPTION {"exact", no_argument, NULL, OPT_EXACT}
 
 struct cli_command {
     const char *name;

@@ -14,7 +14,7 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds campaign [FILE] [--set key=value ...] [--out DIR] [--format png|svg|pdf]\n"
-    "                      [--json] [--quiet]\n\n"
+    "                      [--exact] [--json] [--quiet]\n\n"
     "Flies every drop of FILE (default: the built-in FELDs 2014 campaign, Table 4.1) and\n"
     "sets each against what its recordings showed: drop, parameters (compression S,\n"
     "distance D, misalignment psi, release R, whether the tether jammed, its friction and\n"
@@ -30,7 +30,9 @@ static const char help_text[] =
     "campaign_NAME.png (the gap and the tether's friction against time: Fig. 5.26, 5.29).\n"
     "JSON: {drops:[{drop, parameters:{...}, simulated:{outcome, launch_speed, bend,\n"
     "t_contact, impact_speed, contact_offset, t_end}, recorded:{docked, launch_speed, bend},\n"
-    "difference:{launch_speed, bend}, agrees}], agreeing, recorded, files}.\n";
+    "difference:{launch_speed, bend}, agrees}], agreeing, recorded, files}.\n"
+    "  --exact  off the axis, a coil's force from the multipole series at every step, not the\n"
+    "           error-controlled table (magnet.flight_force: exact)\n";
 
 const struct cli_command cli_campaign_command = {
     "campaign", run, "every drop flown against its recordings (Table 4.1)", help_text};
@@ -321,7 +323,8 @@ static int fly_drops(struct campaign *c, struct felds_error *err)
 static int run(int argc, char **argv)
 {
     static const struct option options[] = {
-        {"format", required_argument, NULL, OPT_FORMAT}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+        {"format", required_argument, NULL, OPT_FORMAT}, CLI_EXACT_OPTION, CLI_COMMON_OPTIONS,
+        {0, 0, 0, 0}};
     static struct campaign c; /* large: keep it off the stack */
     memset(&c, 0, sizeof c);
     c.co.out_dir = "felds-out";

@@ -12,11 +12,13 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds fly [FILE] [--drop NAME] [--set key=value ...] [--trajectory FILE.csv]\n"
-    "                 [--out DIR] [--format png|svg|pdf] [--rtol R] [--json]\n\n"
+    "                 [--out DIR] [--format png|svg|pdf] [--rtol R] [--exact] [--json]\n\n"
     "The probe's flight (thesis §2.2, §5.1): launched gun.distance from the pole face at\n"
     "gun.speed, or at the launcher's speed for gun.compression (docs/launcher.md), tilted by\n"
-    "gun.misalignment, with gun.lateral_velocity_ratio sideways; under the exact magnetic\n"
-    "force, quadratic air drag, gravity along +z and the tether's friction while it pays out.\n"
+    "gun.misalignment, with gun.lateral_velocity_ratio sideways; under the magnetic force,\n"
+    "quadratic air drag, gravity along +z and the tether's friction while it pays out. A\n"
+    "coil's force is exact on the axis; off it, it comes from an (r, z) table made with error\n"
+    "control (1e-4 of the force or 1 uN: magnet.flight_table.*) and kept in the cache.\n"
     "--drop takes a drop of Table 4.1 (its parameters, over the file's; --set over both) and\n"
     "says when the outcome differs from the drop's recorded one (felds campaign: all drops).\n"
     "Outcome: docked, escaped, miss, stall, taut or timeout (docs/flight.md).\n\n"
@@ -24,8 +26,11 @@ static const char help_text[] =
     "  --out DIR              also flight_z.png (height and speed against time) and\n"
     "                         flight_path.png (the x-z path with the magnet's face)\n"
     "  --rtol R               integrator tolerance (default 1e-9)\n"
+    "  --exact                off the axis, a coil's force from the multipole series at\n"
+    "                         every step, not the table (magnet.flight_force: exact)\n"
     "JSON: {outcome, recorded_docked (with --drop, when recorded), t_end, t_contact,\n"
-    "impact_speed, contact_point, launch_speed, max_lateral, energy_error, bounces}.\n";
+    "impact_speed, contact_point, launch_speed, max_lateral, energy_error, bounces, and\n"
+    "force_table: {nodes: [NR, NZ], error_ratio} when a coil's table was made}.\n";
 
 const struct cli_command cli_fly_command = {"fly", run, "the probe's flight to docking", help_text};
 
@@ -78,6 +83,7 @@ static int run(int argc, char **argv)
                                             {"trajectory", required_argument, NULL, OPT_TRAJECTORY},
                                             {"format", required_argument, NULL, OPT_FORMAT},
                                             {"rtol", required_argument, NULL, OPT_RTOL},
+                                            CLI_EXACT_OPTION,
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
@@ -112,6 +118,10 @@ static int run(int argc, char **argv)
     felds_error_clear(&err);
     if (felds_flight_from_config(&cfg, NULL, &f, &err) != FELDS_OK)
         return cli_report(&err);
+    /* a table made with error control (a coil off the axis): its size and the error reached */
+    const int checked = f.table && !isnan(f.table->error_ratio);
+    const double table_nodes[2] = {checked ? f.table->nx : 0, checked ? f.table->nz : 0};
+    const double table_error = checked ? f.table->error_ratio : NAN;
     struct felds_trajectory s;
     felds_trajectory_init(&s, &f, 1e-3);
     struct felds_flight_result r;
@@ -154,6 +164,12 @@ static int run(int argc, char **argv)
         json_number(&j, "max_lateral", r.max_lateral);
         json_number(&j, "energy_error", r.energy_error);
         json_int(&j, "bounces", r.bounces);
+        if (checked) {
+            json_object_begin(&j, "force_table");
+            json_numbers(&j, "nodes", table_nodes, 2);
+            json_number(&j, "error_ratio", table_error);
+            json_object_end(&j);
+        }
         json_object_end(&j);
         return 0;
     }
@@ -164,5 +180,9 @@ static int run(int argc, char **argv)
                r.t_contact, r.impact_speed, 1e3 * hypot(r.contact_point[0], r.contact_point[1]),
                r.bounces);
     printf("largest distance from the axis %.2f mm\n", 1e3 * r.max_lateral);
+    if (checked)
+        printf("the coil's force off the axis from a %.0f x %.0f table, its error %.2g of the "
+               "tolerance\n",
+               table_nodes[0], table_nodes[1], table_error);
     return 0;
 }

@@ -122,11 +122,11 @@ struct args {
 
 static int parse(int argc, char **argv, struct args *a)
 {
-    static struct option options[OPT_LAST - OPT_WIRE + 6];
+    static const struct option common[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    static struct option options[OPT_LAST - OPT_WIRE + sizeof common / sizeof common[0]];
     int n = OPT_LAST - OPT_WIRE;
     for (int i = 0; i < n; i++)
         options[i] = (struct option){option_units[i].name, required_argument, NULL, OPT_WIRE + i};
-    const struct option common[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     memcpy(options + n, common, sizeof common);
     int c, code;
     cli_options_begin();

@@ -20,7 +20,8 @@ static int run_montecarlo(int argc, char **argv);
 
 static const char sweep_help[] =
     "usage: felds sweep [FILE] --vary key=START:STOP:COUNT ... [--out RESULTS.csv]\n"
-    "                   [--paths FIGURE.png|svg|pdf] [--threads N] [--rtol R] [--json]\n\n"
+    "                   [--paths FIGURE.png|svg|pdf] [--threads N] [--rtol R] [--exact]\n"
+    "                   [--json]\n\n"
     "One flight (felds fly) for every combination of the varied experiment values (SI\n"
     "numbers; COUNT points from START to STOP), e.g. --vary gun.distance=0.1:0.7:7\n"
     "--vary probe.mass=0.1:0.5:3 for the design study of §2.2.1 (Fig. 2.4). Writes a CSV row\n"
@@ -29,12 +30,14 @@ static const char sweep_help[] =
     "  --paths FIGURE  every flight's path (distance from the axis against height above the\n"
     "                  face) with the face's edge, as in Fig. 2.4 (at most 200 flights)\n"
     "  --threads N     OpenMP threads (default: all cores); the CSV does not change\n"
-    "  --rtol R        integrator tolerance (default 1e-8)\n";
+    "  --rtol R        integrator tolerance (default 1e-8)\n"
+    "  --exact         off the axis, a coil's force from the multipole series at every\n"
+    "                  step, not the error-controlled table (magnet.flight_force: exact)\n";
 
 static const char montecarlo_help[] =
     "usage: felds montecarlo [FILE] --runs N [--seed S] --dist key=normal:MEAN:SD|uniform:LO:HI\n"
-    "                        ... [--threads N] [--checkpoint FILE] [--rtol R] [--out RUNS.csv]\n"
-    "                        [--json]\n\n"
+    "                        ... [--threads N] [--checkpoint FILE] [--rtol R] [--exact]\n"
+    "                        [--out RUNS.csv] [--json]\n\n"
     "The capture probability: N flights with the experiment values drawn from the given\n"
     "distributions (SI numbers). Run i draws its numbers from a generator seeded by (S, i)\n"
     "alone, so results do not depend on how the runs are split. The 95 % interval is\n"
@@ -42,6 +45,8 @@ static const char montecarlo_help[] =
     "one CSV row per run.\n"
     "  --threads N         OpenMP threads (default: all cores); the result does not change\n"
     "  --rtol R            integrator tolerance (default 1e-6: impact speeds to ~1e-6)\n"
+    "  --exact             off the axis, a coil's force from the multipole series at\n"
+    "                      every step, not the error-controlled table\n"
     "  --checkpoint FILE   record the finished runs about every quarter second; run the\n"
     "                      same command again to resume after an interruption (Ctrl-C\n"
     "                      stops cleanly, exit 130) or a kill\n"
@@ -96,6 +101,7 @@ static int parse(int argc, char **argv, struct batch *b, int dist)
                                             {"checkpoint", required_argument, NULL, OPT_CHECKPOINT},
                                             {"paths", required_argument, NULL, OPT_PATHS},
                                             {"rtol", required_argument, NULL, OPT_RTOL},
+                                            CLI_EXACT_OPTION,
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code, runs = 0;

@@ -33,7 +33,9 @@ static void print_usage(FILE *out)
           out);
     for (int i = 0; i < NCOMMANDS; i++)
         fprintf(out, "  %-10s %s\n", commands[i]->name, commands[i]->summary);
-    fputs("\nExit status: 0 success, 1 runtime failure, 2 bad input or usage.\n"
+    fputs("\nEvery command takes --cache DIR: the folder of the cache of costly results (default\n"
+          "$XDG_CACHE_HOME/felds, else ~/.cache/felds), or --cache off for none.\n"
+          "Exit status: 0 success, 1 runtime failure, 2 bad input or usage.\n"
           "Documentation: docs/ (cli.md lists every command and option).\n",
           out);
 }

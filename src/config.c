@@ -42,6 +42,7 @@ static const char *const probe_models[] = {NULL, "sphere", "dipole", NULL};
 static const char *const core_materials[] = {NULL,    "linear", "soft-iron", "grey-cast-iron",
                                              "table", NULL};
 static const char *const releases[] = {NULL, "spring", "thread", NULL};
+static const char *const flight_forces[] = {NULL, "table", "exact", NULL};
 
 #define CF(member) offsetof(struct felds_config, member)
 #define Q(key, member, unit, show, flags, def)                                                     \
@@ -84,6 +85,10 @@ static const struct field fields[] = {
     {"magnet.core.bh_table", K_PATH, "", "", CF(magnet.core.bh_table), 0, 0, NULL},
     {"magnet.table.file", K_PATH, "", "", CF(magnet.table.file), 0, 0, NULL},
     Q("magnet.table.scale", magnet.table.scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
+    E("magnet.flight_force", magnet.flight_force, flight_forces),
+    Q("magnet.flight_table.rtol", magnet.flight_table.rtol, "", "", F_POSITIVE | F_DEFAULT, 1e-4),
+    Q("magnet.flight_table.atol", magnet.flight_table.atol, "N", "uN", F_POSITIVE | F_DEFAULT,
+      1e-6),
     E("probe.model", probe.model, probe_models),
     Q("probe.radius", probe.radius, "m", "mm", F_POSITIVE, 0),
     Q("probe.shell", probe.shell, "m", "mm", F_NONNEG | F_DEFAULT, 0.0),
@@ -215,6 +220,8 @@ static int is_unset(const void *base, const struct field *f)
         return isnan(*dbl((void *)base, f));
     if (f->kind == K_BOOL)
         return *integer((void *)base, f) < 0;
+    if (f->kind == K_ENUM) /* value 0 names nothing */
+        return *integer((void *)base, f) == 0;
     return *integer((void *)base, f) == FELDS_UNSET_COUNT;
 }
 

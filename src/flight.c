@@ -56,6 +56,9 @@ static int launch_speed(const struct felds_config *cfg, double *speed, struct fe
 
 enum { KEY_MAX = 1024 };
 
+/* m: below this gap the force is taken at it (the series converges there, a table starts) */
+#define FACE_CLEARANCE 1e-4
+
 /* A context holds one of each thing: made once, under the lock, by the first flight that asks,
  * and lent to every later one that asks with the same key (a text of what it depends on). */
 enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN, SLOTS };
@@ -240,10 +243,6 @@ static int build_standin(void *standin, const void *how, struct felds_error *err
 
 static void setup_standin(struct felds_flight_shared *shared, struct felds_flight *f)
 {
-    if (!f->has_magnet || f->table || f->magnet.kind != FELDS_SOURCE_COIL ||
-        (f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
-         f->position[1] == 0))
-        return; /* on the axis the series of the axial field serves */
     const struct felds_source *m = &f->magnet;
     double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
     double h = 0.5 * m->length, top = f->position[2] + f->radius - m->centre[2];
@@ -257,6 +256,81 @@ static void setup_standin(struct felds_flight_shared *shared, struct felds_fligh
     struct felds_surrogate *const *sur = borrow(shared, f, SLOT_STANDIN, key, build_standin, &how,
                                                 &st, NULL);
     f->magnet.surrogate = sur ? *sur : NULL; /* none to be had: the field is computed exactly */
+}
+
+/* ---- the coil's force table off the axis -------------------------------------------------- */
+
+/* Off the axis a coil's force on a sphere comes from a table in (r, z) with error control
+ * (felds_force_table_make_adaptive) over a region every flight of the experiment stays in:
+ * out to and up to the larger of the tether's length and the launch height, rounded up to a
+ * power of two centimetres so that flights launched from nearby share it; mapped fine within
+ * some coil radius of the axis and a quarter of the probe's radius of the face. Made once per
+ * process, and kept in the on-disk cache. */
+struct coil_table_how {
+    const struct felds_source *coil;
+    const struct felds_sphere *sphere;
+    double extent, rtol, atol;
+    char key[KEY_MAX];
+};
+
+static int make_coil_table(void *table, const void *how, struct felds_error *err)
+{
+    const struct coil_table_how *h = how;
+    char path[FELDS_PATH_MAX];
+    int cached = felds_cache_path("table", h->key, path, sizeof path, NULL) == FELDS_OK;
+    if (cached && felds_force_table_load(table, h->key, path, NULL) == FELDS_OK)
+        return FELDS_OK;
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-8, 0, NULL, NULL};
+    struct felds_table_accuracy acc = {h->rtol, h->atol, 0, 0, 0, 0};
+    const double R = h->sphere->radius;
+    int st = felds_force_table_make_adaptive(table, h->coil, 1, h->sphere, h->extent,
+                                             R + FACE_CLEARANCE, h->extent,
+                                             0.6 * h->coil->r_outer, 0.25 * R, &o, &acc, err);
+    if (st == FELDS_OK && cached)
+        felds_force_table_save(table, h->key, path, NULL);
+    return st;
+}
+
+static int setup_coil_table(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                            struct felds_flight *f, struct felds_error *err)
+{
+    const struct felds_source *m = &f->magnet;
+    const struct felds_sphere *p = &f->probe.sphere;
+    double need = fmax(fmax(f->tether_length, f->position[2] + f->radius), 0.1);
+    struct coil_table_how how = {m, p, 0.01 * exp2(ceil(log2(need / 0.01))),
+                                 cfg->magnet.flight_table.rtol, cfg->magnet.flight_table.atol,
+                                 ""};
+    snprintf(how.key, sizeof how.key,
+             "felds %s | coil-table %a %a %a %a %a %a | %a %a %a %a | %a %a %a", felds_version(),
+             m->r_inner, m->r_outer, m->length, m->turns, m->current, m->centre[2], p->radius,
+             p->shell, p->mu_r, p->saturation, how.extent, how.rtol, how.atol);
+    int st;
+    const struct felds_force_table *t =
+        borrow(shared, f, SLOT_TABLE, how.key, make_coil_table, &how, &st, err);
+    f->table = t;
+    f->table_scale = 1.0;
+    return st;
+}
+
+/* A coil's force off the axis: its table, or with magnet.flight_force: exact (and for a dipole
+ * probe) the series on the stand-in. On the axis the axial field's series serves. */
+static int setup_off_axis(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                          struct felds_flight *f, struct felds_error *err)
+{
+    int exact = cfg->magnet.flight_force == FELDS_FLIGHT_FORCE_EXACT;
+    if (exact && f->table)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "magnet.flight_force: exact is for a coil: this magnet's forces "
+                               "come from a table");
+    if (!f->has_magnet || f->table || f->magnet.kind != FELDS_SOURCE_COIL ||
+        (f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
+         f->position[1] == 0))
+        return FELDS_OK;
+    if (exact || f->probe.dipole) {
+        setup_standin(shared, f);
+        return FELDS_OK;
+    }
+    return setup_coil_table(cfg, shared, f, err);
 }
 
 /* ---- the flight -------------------------------------------------------------------------------- */
@@ -354,7 +428,7 @@ int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight
     if (st == FELDS_OK && cfg->tether.friction_table[0])
         st = setup_friction(cfg, shared, f, err);
     if (st == FELDS_OK)
-        setup_standin(shared, f);
+        st = setup_off_axis(cfg, shared, f, err);
     if (st != FELDS_OK)
         felds_flight_free(f);
     return st;
@@ -390,7 +464,7 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
     /* trial stages may peek past the contact plane: take the force there from just above it
      * (0.1 mm for the series, which converges there), so that a step which would jump the
      * whole well sees it and is refused */
-    double q[3] = {p[0], p[1], fmax(p[2], f->radius + 1e-4)};
+    double q[3] = {p[0], p[1], fmax(p[2], f->radius + FACE_CLEARANCE)};
     if (f->table) {
         felds_force_table_eval(f->table, q, out->magnetic);
         for (int k = 0; k < 3; k++)

@@ -59,7 +59,7 @@ static int force_magnitudes(const struct felds_source *src, int n,
 {
     if (!probe->dipole) {
         struct felds_force_table t;
-        const struct felds_grid g = {0, (nr - 1) * step, nr, z0, z0 + (nz - 1) * step, nz};
+        const struct felds_grid g = {0, (nr - 1) * step, nr, z0, z0 + (nz - 1) * step, nz, 0, 0};
         const struct felds_table_options o = {probe->model, 1e-8, 0, NULL, NULL};
         int st = felds_force_table_make(&t, src, n, &probe->sphere, &g, &o, err);
         if (st != FELDS_OK)

@@ -29,6 +29,7 @@ int felds_force_table_alloc(struct felds_force_table *t, int nx, int nz, struct 
     t->nx = nx;
     t->nz = nz;
     t->scale = 1.0;
+    t->error_ratio = NAN;
     return FELDS_OK;
 }
 
@@ -46,12 +47,52 @@ static double grid(double a, double b, int n, int i)
     return n > 1 ? a + (b - a) * i / (n - 1) : a;
 }
 
+/* A mapped table's coordinates (felds/table.h): u = asinh(x / a) across, v = log(1 + d / a)
+ * for the distance d from the first row; x and d themselves when a = 0. */
+static double to_u(double x, double a)
+{
+    return a > 0 ? asinh(x / a) : x;
+}
+
+static double to_v(double d, double a)
+{
+    return a > 0 ? log1p(d / a) : d;
+}
+
+/* Node i of n across x0..x1, and along z0..z1. */
+static double node_x(double x0, double x1, int n, double a, int i)
+{
+    if (!(a > 0))
+        return grid(x0, x1, n, i);
+    return i == n - 1 ? x1 : a * sinh(grid(to_u(x0, a), to_u(x1, a), n, i));
+}
+
+static double node_z(double z0, double z1, int n, double a, int i)
+{
+    if (!(a > 0))
+        return grid(z0, z1, n, i);
+    return i == n - 1 ? z1 : z0 + a * expm1(grid(0, to_v(z1 - z0, a), n, i));
+}
+
+/* Where x and z fall on the table's grid, in node spacings from its first node. */
+static double grid_x(const struct felds_force_table *t, double x)
+{
+    double a = t->x_map, u0 = to_u(t->x0, a);
+    return (to_u(x, a) - u0) / (to_u(t->x1, a) - u0) * (t->nx - 1);
+}
+
+static double grid_z(const struct felds_force_table *t, double z)
+{
+    double a = t->z_map;
+    return to_v(z - t->z0, a) / to_v(t->z1 - t->z0, a) * (t->nz - 1);
+}
+
 /* ---- making --------------------------------------------------------------------------------- */
 
 struct felds_grid felds_grid_step(double x0, double x1, double z0, double z1, double step)
 {
     int nx = (int)floor((x1 - x0) / step + 1e-9) + 1, nz = (int)floor((z1 - z0) / step + 1e-9) + 1;
-    return (struct felds_grid){x0, x0 + (nx - 1) * step, nx, z0, z0 + (nz - 1) * step, nz};
+    return (struct felds_grid){x0, x0 + (nx - 1) * step, nx, z0, z0 + (nz - 1) * step, nz, 0, 0};
 }
 
 struct felds_grid felds_grid_default(double r, double step)
@@ -79,15 +120,20 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
         return felds_error_set(err, FELDS_ERR_NOMEM, "no memory for the table");
     }
     t->x0 = x0, t->x1 = x1, t->z0 = z0, t->z1 = z1;
+    t->x_map = g->x_map > 0 ? g->x_map : 0, t->z_map = g->z_map > 0 ? g->z_map : 0;
     double origin[3], axis[3];
     int symmetric = felds_sources_coaxial(src, n, origin, axis) && fabs(axis[2]) == 1.0 &&
                     origin[0] == 0.0 && origin[1] == 0.0;
-    t->axisymmetric = symmetric && x0 >= 0.0;
+    /* a table across the axis of a symmetric source is one too: a probe off the axis in any
+     * direction reads it at its distance from the axis */
+    int mirror = symmetric && fabs(x0 + x1) <= 1e-12 * (x1 - x0);
+    t->axisymmetric = symmetric && (x0 >= 0.0 || mirror);
 
     /* refuse the grid before any work if the sphere reaches a winding anywhere on it */
     for (int iz = 0; iz < nz; iz++)
         for (int ix = 0; ix < nx; ix++) {
-            double p[3] = {grid(x0, x1, nx, ix), 0.0, grid(z0, z1, nz, iz)};
+            double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0,
+                           node_z(z0, z1, nz, g->z_map, iz)};
             double d = felds_source_distance(src, n, p);
             if (!(d > s->radius)) {
                 felds_force_table_free(t);
@@ -121,7 +167,6 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
     }
 
     /* with a symmetric source, x < 0 mirrors x > 0 when the grid is symmetric about 0 */
-    int mirror = symmetric && fabs(x0 + x1) <= 1e-12 * (x1 - x0);
     int first_failure = -1, done = 0;
     struct felds_error first_err = {0};
     long total = (long)nx * nz;
@@ -134,7 +179,7 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
         int ix = (int)(k % nx), iz = (int)(k / nx);
         if (mirror && 2 * ix < nx - 1)
             continue; /* filled from its mirror image below */
-        double p[3] = {grid(x0, x1, nx, ix), 0.0, grid(z0, z1, nz, iz)};
+        double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0, node_z(z0, z1, nz, g->z_map, iz)};
         struct felds_force_result r;
         struct felds_error e = {0};
         int pst = felds_sphere_force(src, n, s, p, model, tol, &r, &e);
@@ -179,6 +224,156 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
                 t->truncation[to] = t->truncation[from];
             }
         }
+    return FELDS_OK;
+}
+
+/* ---- making with error control ----------------------------------------------------------- */
+
+/* The force of sphere s at the m points (x, 0, z) of p, on every thread: fx, fz. The first
+ * failure in point order is the one reported, whatever the thread count. */
+static int sample(const struct felds_source *src, int n, const struct felds_sphere *s,
+                  const double (*p)[2], long m, const struct felds_table_options *o, double *fx,
+                  double *fz, struct felds_error *err)
+{
+    long first_failure = -1;
+    struct felds_error first_err = {0};
+#ifdef _OPENMP
+    int team = o->threads > 0 ? o->threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 4) num_threads(team)
+#endif
+    for (long k = 0; k < m; k++) {
+        double q[3] = {p[k][0], 0.0, p[k][1]};
+        struct felds_force_result r;
+        struct felds_error e = {0};
+        int st = felds_sphere_force(src, n, s, q, o->model, o->tolerance, &r, &e);
+        fx[k] = r.force[0], fz[k] = r.force[2];
+        if (st != FELDS_OK) {
+#ifdef _OPENMP
+#pragma omp critical
+#endif
+            if (first_failure < 0 || k < first_failure) {
+                first_failure = k, first_err = e;
+                snprintf(first_err.key, sizeof first_err.key, "point x=%g m, z=%g m", q[0], q[2]);
+            }
+        }
+    }
+    if (first_failure < 0)
+        return FELDS_OK;
+    if (err)
+        *err = first_err;
+    return first_err.status ? first_err.status : FELDS_ERR_RANGE;
+}
+
+/* The points halfway between neighbouring nodes of t: along x ((nx - 1) nz of them), then
+ * along z (nx (nz - 1)), in the mapped coordinates. */
+static void check_points(const struct felds_force_table *t, double (*p)[2])
+{
+    const int nx = t->nx, nz = t->nz;
+    const double u0 = to_u(t->x0, t->x_map), u1 = to_u(t->x1, t->x_map),
+                 v1 = to_v(t->z1 - t->z0, t->z_map);
+    long k = 0;
+    for (int iz = 0; iz < nz; iz++)
+        for (int ix = 0; ix + 1 < nx; ix++, k++) {
+            p[k][0] = t->x_map * sinh(grid(u0, u1, 2 * nx - 1, 2 * ix + 1));
+            p[k][1] = node_z(t->z0, t->z1, nz, t->z_map, iz);
+        }
+    for (int iz = 0; iz + 1 < nz; iz++)
+        for (int ix = 0; ix < nx; ix++, k++) {
+            p[k][0] = node_x(t->x0, t->x1, nx, t->x_map, ix);
+            p[k][1] = t->z0 + t->z_map * expm1(grid(0, v1, 2 * nz - 1, 2 * iz + 1));
+        }
+}
+
+/* The table's error at the check points against the exact forces there: the largest ratio
+ * to the tolerance among the first mx (along x) and among the rest (along z). */
+static void check_errors(const struct felds_force_table *t, const double (*p)[2], long mx,
+                         long m, const double *fx, const double *fz,
+                         struct felds_table_accuracy *acc, double ratio[2])
+{
+    ratio[0] = ratio[1] = 0;
+    for (long k = 0; k < m; k++) {
+        double f[3], q[3] = {p[k][0], 0.0, p[k][1]};
+        felds_force_table_eval(t, q, f);
+        double e = hypot(f[0] - fx[k], f[2] - fz[k]);
+        double tol = fmax(acc->rtol * hypot(fx[k], fz[k]), acc->atol);
+        double *r = &ratio[k >= mx];
+        *r = fmax(*r, e / tol);
+        acc->max_error = fmax(acc->max_error, e);
+    }
+}
+
+int felds_force_table_make_adaptive(struct felds_force_table *t, const struct felds_source *src,
+                                    int n, const struct felds_sphere *s, double x1, double z0,
+                                    double z1, double x_map, double z_map,
+                                    const struct felds_table_options *o,
+                                    struct felds_table_accuracy *acc, struct felds_error *err)
+{
+    memset(t, 0, sizeof *t);
+    double origin[3], axis[3];
+    if (!felds_sources_coaxial(src, n, origin, axis) || fabs(axis[2]) != 1.0 || origin[0] != 0 ||
+        origin[1] != 0)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "an adaptive table needs sources on the z axis");
+    if (!(x1 > 0) || !(z1 > z0) || !(x_map > 0) || !(z_map > 0) || !(acc->rtol >= 0) ||
+        !(acc->atol >= 0) || !(acc->rtol > 0 || acc->atol > 0))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "an adaptive table needs x1 > 0, z1 > z0, maps > 0 and a "
+                               "tolerance > 0");
+    const long limit = acc->max_points > 0 ? acc->max_points : 4000000;
+    acc->evaluations = 0;
+    /* one stand-in of the source's field over the whole region serves every level */
+    struct felds_source fast = src[0];
+    struct felds_surrogate *sur = NULL;
+    if (n == 1 && (src[0].kind == FELDS_SOURCE_LOOP || src[0].kind == FELDS_SOURCE_COIL) &&
+        !src[0].surrogate) {
+        double sign = src[0].axis[2] > 0 ? 1.0 : -1.0, zc = src[0].centre[2];
+        double za = sign * (z0 - s->radius - zc), zb = sign * (z1 + s->radius - zc);
+        if (felds_surrogate_build(&src[0], x1 + s->radius, fmin(za, zb), fmax(za, zb),
+                                  fmax(1e-13, fmin(1e-11, 1e-2 * o->tolerance)), &sur,
+                                  NULL) == FELDS_OK)
+            fast.surrogate = sur, src = &fast;
+    }
+    int nx = 17, nz = 17, st;
+    for (;;) {
+        const struct felds_grid g = {0, x1, nx, z0, z1, nz, x_map, z_map};
+        if ((st = felds_force_table_make(t, src, n, s, &g, o, err)) != FELDS_OK)
+            break;
+        long mx = (long)(nx - 1) * nz, m = mx + (long)nx * (nz - 1);
+        double(*p)[2] = malloc((size_t)m * sizeof *p), *fx = malloc((size_t)m * sizeof *fx),
+                  *fz = malloc((size_t)m * sizeof *fz);
+        if (!p || !fx || !fz)
+            st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory to check the table");
+        double ratio[2];
+        if (st == FELDS_OK) {
+            check_points(t, p);
+            st = sample(src, n, s, (const double(*)[2])p, m, o, fx, fz, err);
+        }
+        if (st == FELDS_OK) {
+            acc->max_error = 0;
+            check_errors(t, (const double(*)[2])p, mx, m, fx, fz, acc, ratio);
+            acc->evaluations += (long)nx * nz + m;
+            acc->error_ratio = t->error_ratio = fmax(ratio[0], ratio[1]);
+        }
+        free(p), free(fx), free(fz);
+        if (st != FELDS_OK || (ratio[0] <= 1 && ratio[1] <= 1))
+            break;
+        int grow_x = ratio[0] > 1 ? 2 * nx - 1 : nx, grow_z = ratio[1] > 1 ? 2 * nz - 1 : nz;
+        if ((double)grow_x * grow_z > (double)limit) {
+            st = felds_error_set(err, FELDS_ERR_NUMERIC,
+                                 "the force table would need more than %ld nodes for its "
+                                 "tolerance (at %d x %d its error is %.3g times it)",
+                                 limit, nx, nz, acc->error_ratio);
+            break;
+        }
+        felds_force_table_free(t);
+        nx = grow_x, nz = grow_z;
+    }
+    felds_surrogate_free(sur);
+    if (st != FELDS_OK) {
+        felds_force_table_free(t);
+        return st;
+    }
+    t->far_tail = 1;
     return FELDS_OK;
 }
 
@@ -240,24 +435,30 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
     }
     if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
         return;
-    double gx = (x - t->x0) / (t->x1 - t->x0) * (t->nx - 1);
-    double gz = (z - t->z0) / (t->z1 - t->z0) * (t->nz - 1);
+    double gx = grid_x(t, x), gz = grid_z(t, z);
     int ix = (int)gx, iz = (int)gz;
     if (ix > t->nx - 2)
         ix = t->nx - 2;
     if (iz > t->nz - 2)
         iz = t->nz - 2;
-    double wx[4], wz[4];
+    double wx[4], wz[4], wx_odd[4];
     int jx[4], jz[4];
     hermite_weights(gx - ix, wx);
     hermite_weights(gz - iz, wz);
+    memcpy(wx_odd, wx, sizeof wx);
+    if (t->x_map > 0 && t->axisymmetric && ix == 0) {
+        /* the axis mirrors the table: F_z(-x) = F_z(x), F_x(-x) = -F_x(x) */
+        wx[2] += wx[0], wx_odd[2] -= wx_odd[0];
+        wx[0] = wx_odd[0] = 0;
+    }
     fold_edges(ix, t->nx, wx, jx);
+    fold_edges(ix, t->nx, wx_odd, jx);
     fold_edges(iz, t->nz, wz, jz);
-    double fx = tail * t->scale * bicubic(t->fx, t->nx, jx, jz, wx, wz);
+    double fx = tail * t->scale * bicubic(t->fx, t->nx, jx, jz, wx_odd, wz);
     f[2] = tail * t->scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
-    if (t->axisymmetric) {
-        f[0] = rho > 0 ? fx * p[0] / rho : 0.0;
-        f[1] = rho > 0 ? fx * p[1] / rho : 0.0;
+    if (t->axisymmetric) { /* (no -0 where the point is on a coordinate plane) */
+        f[0] = p[0] != 0 ? fx * p[0] / rho : 0.0;
+        f[1] = p[1] != 0 ? fx * p[1] / rho : 0.0;
     } else {
         f[0] = fx;
     }
@@ -275,8 +476,9 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
     for (int iz = 0; st == FELDS_OK && iz < t->nz; iz++)
         for (int ix = 0; st == FELDS_OK && ix < t->nx; ix++) {
             size_t k = (size_t)iz * t->nx + ix;
-            double row[5] = {grid(t->x0, t->x1, t->nx, ix), grid(t->z0, t->z1, t->nz, iz), t->fx[k],
-                             t->fz[k], t->truncation ? t->truncation[k] : 0};
+            double row[5] = {node_x(t->x0, t->x1, t->nx, t->x_map, ix),
+                             node_z(t->z0, t->z1, t->nz, t->z_map, iz), t->fx[k], t->fz[k],
+                             t->truncation ? t->truncation[k] : 0};
             st = felds_csv_row(&csv, row);
         }
     if (st != FELDS_OK) {
@@ -288,14 +490,14 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
 
 /* ---- the cache's binary form ------------------------------------------------------------ */
 
-static const char table_magic[8] = "FELDSTB2";
+static const char table_magic[8] = "FELDSTB3";
 
 struct table_header {
     char magic[8];
     double one; /* 1.0: the byte order and the format of doubles */
     unsigned long long key_length;
     int nx, nz, axisymmetric, far_tail, has_truncation;
-    double x0, x1, z0, z1, scale;
+    double x0, x1, z0, z1, scale, x_map, z_map, error_ratio;
 };
 
 int felds_force_table_save(const struct felds_force_table *t, const char *key, const char *path,
@@ -312,7 +514,10 @@ int felds_force_table_save(const struct felds_force_table *t, const char *key, c
                              .x1 = t->x1,
                              .z0 = t->z0,
                              .z1 = t->z1,
-                             .scale = t->scale};
+                             .scale = t->scale,
+                             .x_map = t->x_map,
+                             .z_map = t->z_map,
+                             .error_ratio = t->error_ratio};
     memcpy(h.magic, table_magic, sizeof h.magic);
     struct felds_outfile of;
     int st = felds_outfile_open(&of, path, err);
@@ -370,6 +575,7 @@ int felds_force_table_load(struct felds_force_table *t, const char *key, const c
     }
     t->nx = h.nx, t->nz = h.nz, t->axisymmetric = h.axisymmetric, t->far_tail = h.far_tail;
     t->x0 = h.x0, t->x1 = h.x1, t->z0 = h.z0, t->z1 = h.z1, t->scale = h.scale;
+    t->x_map = h.x_map, t->z_map = h.z_map, t->error_ratio = h.error_ratio;
     return FELDS_OK;
 }
 

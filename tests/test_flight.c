@@ -337,7 +337,7 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
     struct felds_force_table t;
     struct felds_error err;
     felds_error_clear(&err);
-    const struct felds_grid grid = {x0, x1, nx, z0, z1, nz};
+    const struct felds_grid grid = {x0, x1, nx, z0, z1, nz, 0, 0};
     const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-10, 0, NULL, NULL};
     assert_int_equal(felds_force_table_make(&t, &direct->magnet, 1, &direct->probe.sphere, &grid, &o,
                                             &err),

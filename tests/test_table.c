@@ -6,6 +6,7 @@
 
 #include "felds/table.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,7 +39,7 @@ static void make(struct felds_force_table *t, double x0, double x1, int nx, doub
 {
     struct felds_error err;
     felds_error_clear(&err);
-    const struct felds_grid g = {x0, x1, nx, z0, z1, nz};
+    const struct felds_grid g = {x0, x1, nx, z0, z1, nz, 0, 0};
     const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-12, threads, NULL, NULL};
     int st = felds_force_table_make(t, &coil, 1, &sphere, &g, &o, &err);
     if (st != FELDS_OK)
@@ -51,7 +52,14 @@ static void test_samples_and_threads(void **state)
     struct felds_force_table a, b;
     make(&a, -0.02, 0.02, 9, 0.04, 0.08, 5, 1);
     make(&b, -0.02, 0.02, 9, 0.04, 0.08, 5, 2);
-    assert_false(a.axisymmetric); /* x < 0 present: a plane table */
+    /* across the axis of a coaxial coil: read at the distance from the axis, in any direction */
+    assert_true(a.axisymmetric);
+    double px[3] = {0.011, 0, 0.055}, py[3] = {0, 0.011, 0.055}, fxp[3], fyp[3];
+    felds_force_table_eval(&a, px, fxp);
+    felds_force_table_eval(&a, py, fyp);
+    assert_true(fxp[0] < 0 && fxp[1] == 0 && fyp[0] == 0);
+    assert_rel(fyp[1], fxp[0], 1e-12);
+    assert_rel(fyp[2], fxp[2], 1e-12);
     for (int iz = 0; iz < 5; iz++)
         for (int ix = 0; ix < 9; ix++) {
             size_t k = (size_t)iz * 9 + ix;
@@ -211,6 +219,64 @@ static void test_matrices(void **state)
     assert_int_equal(felds_force_table_read_matrices(&t, paths, 1e-3, 1.0, NULL), FELDS_ERR_SYNTAX);
 }
 
+/* The table made with error control meets its tolerance at points it never looked at (a
+ * pseudo-random scatter against the exact force), is the same for one thread and two, and
+ * says so when the tolerance needs more nodes than it may have. */
+static void test_adaptive(void **state)
+{
+    (void)state;
+    const double R = sphere.radius, z0 = R + 1e-3, top = 0.32;
+    struct felds_force_table a, b;
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-9, 1, NULL, NULL};
+    struct felds_table_accuracy acc = {1e-3, 1e-5, 0, 0, 0, 0};
+    if (felds_force_table_make_adaptive(&a, &coil, 1, &sphere, top, z0, top, 0.021, 0.25 * R, &o,
+                                        &acc, &err) != FELDS_OK)
+        fail_msg("adaptive: %s", err.message);
+    assert_true(a.axisymmetric && a.far_tail && acc.error_ratio <= 1 && a.nx > 17);
+    assert_true(acc.error_ratio == a.error_ratio && acc.evaluations > (long)a.nx * a.nz);
+    o.threads = 2;
+    assert_int_equal(felds_force_table_make_adaptive(&b, &coil, 1, &sphere, top, z0, top, 0.021,
+                                                     0.25 * R, &o, &acc, &err),
+                     FELDS_OK);
+    assert_int_equal(a.nx, b.nx);
+    assert_int_equal(a.nz, b.nz);
+    assert_memory_equal(a.fz, b.fz, sizeof *a.fz * (size_t)a.nx * a.nz);
+    unsigned state_ = 12345;
+    double worst = 0;
+    for (int k = 0; k < 200; k++) {
+        state_ = state_ * 1664525u + 1013904223u;
+        double u = (state_ >> 8) / 16777216.0;
+        state_ = state_ * 1664525u + 1013904223u;
+        double v = (state_ >> 8) / 16777216.0;
+        /* spread like the nodes: dense near the axis and the face */
+        double p[3] = {0.021 * sinh(u * asinh(top / 0.021)) * 0.7071, 0,
+                       z0 + 0.25 * R * expm1(v * log1p((top - z0) / (0.25 * R)))};
+        p[1] = p[0];
+        double f[3];
+        struct felds_force_result r;
+        felds_force_table_eval(&a, p, f);
+        assert_int_equal(felds_sphere_force(&coil, 1, &sphere, p, FELDS_FORCE_MULTIPOLE, 1e-9, &r,
+                                            NULL),
+                         FELDS_OK);
+        double e = sqrt(pow(f[0] - r.force[0], 2) + pow(f[1] - r.force[1], 2) +
+                        pow(f[2] - r.force[2], 2));
+        double norm = sqrt(pow(r.force[0], 2) + pow(r.force[1], 2) + pow(r.force[2], 2));
+        worst = fmax(worst, e / fmax(1e-3 * norm, 1e-5));
+    }
+    /* between the checked points (cell centres) the error may be a little larger */
+    if (!(worst < 2))
+        fail_msg("the table misses its tolerance by %g at an unchecked point", worst);
+    felds_force_table_free(&b);
+    acc.max_points = (long)a.nx * a.nz - 1;
+    assert_int_equal(felds_force_table_make_adaptive(&b, &coil, 1, &sphere, top, z0, top, 0.021,
+                                                     0.25 * R, &o, &acc, &err),
+                     FELDS_ERR_NUMERIC);
+    assert_non_null(strstr(err.message, "would need more than"));
+    felds_force_table_free(&a);
+}
+
 static void test_bad_inputs(void **state)
 {
     (void)state;
@@ -230,7 +296,7 @@ static void test_bad_inputs(void **state)
     assert_int_equal(felds_force_table_read_csv(&t, path, &err), FELDS_ERR_SYNTAX);
     assert_int_equal(felds_force_table_read_csv(&t, "/nonexistent.csv", &err), FELDS_ERR_NOFILE);
     /* a grid where the sphere would reach the winding names the point */
-    const struct felds_grid g = {0.0, 0.03, 4, 0.01, 0.05, 5};
+    const struct felds_grid g = {0.0, 0.03, 4, 0.01, 0.05, 5, 0, 0};
     const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 0, 1, NULL, NULL};
     int st = felds_force_table_make(&t, &coil, 1, &sphere, &g, &o, &err);
     assert_int_equal(st, FELDS_ERR_RANGE);
@@ -244,6 +310,7 @@ int main(void)
         cmocka_unit_test(test_interpolation),
         cmocka_unit_test(test_csv_round_trip_and_units),
         cmocka_unit_test(test_matrices),
+        cmocka_unit_test(test_adaptive),
         cmocka_unit_test(test_bad_inputs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -39,6 +39,12 @@ enum felds_magnet_model {
 
 enum felds_probe_model { FELDS_PROBE_UNSET = 0, FELDS_PROBE_SPHERE, FELDS_PROBE_DIPOLE };
 
+/* How a flight takes a coil's force on a sphere off the axis (on it the axial series is exact
+ * and fast): from an error-controlled (r, z) table made at set-up and cached (unset or
+ * table), or from the multipole series at every step (exact). */
+enum felds_flight_force { FELDS_FLIGHT_FORCE_UNSET = 0, FELDS_FLIGHT_FORCE_TABLE,
+                          FELDS_FLIGHT_FORCE_EXACT };
+
 /* The GUN's release (Table 4.1, R): what lets the tether go when the constantan wire burns. */
 enum felds_release {
     FELDS_RELEASE_UNSET = 0,
@@ -94,6 +100,10 @@ struct felds_magnet {
         char file[FELDS_CONFIG_PATH_MAX]; /* magnet.model: table; relative to the experiment */
         double scale;                     /* multiplies the table's forces */
     } table;
+    enum felds_flight_force flight_force;
+    struct {
+        double rtol, atol; /* the table's tolerance: max(rtol |F|, atol); 1e-4, 1e-6 N */
+    } flight_table;
 };
 
 struct felds_probe {

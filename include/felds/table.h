@@ -24,8 +24,17 @@ struct felds_force_table {
     double *fx, *fz;       /* N, row-major: value (ix, iz) at [iz * nx + ix] */
     double *truncation;    /* per point, the multipole series' truncation estimate, or NULL */
     double scale;          /* multiplies every force on evaluation (1 by default) */
-    int axisymmetric;      /* 1: x is the radius and F_x the radial force */
+    int axisymmetric; /* 1: x is the distance from the axis (a table across the axis is read at
+                         x >= 0) and F_x the radial force */
     int far_tail;          /* 1: above the last row the force falls off as z^-7 (below) */
+    /* m; 0 for an even grid in x and z. When > 0 the nodes are even in asinh(x / x_map) and
+     * in log(1 + (z - z0) / z_map): fine near the axis and the face where the force changes
+     * over millimetres, coarse far off where it changes over its distance. A mapped
+     * axisymmetric table starts at x = 0 and mirrors itself there (F_x odd, F_z even). */
+    double x_map, z_map;
+    /* a checked table's largest interpolation error between its nodes over its tolerance
+     * (<= 1: met; felds_force_table_make_adaptive), NaN when unchecked */
+    double error_ratio;
 };
 
 /* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
@@ -42,6 +51,7 @@ struct felds_grid {
     int nx;
     double z0, z1;
     int nz;
+    double x_map, z_map; /* 0: even spacing; > 0: mapped as a table's (above) */
 };
 
 /* The grid x0..x1 by z0..z1 at spacing step (nx, nz from it; x1, z1 moved down onto the last
@@ -69,6 +79,29 @@ struct felds_table_options {
 int felds_force_table_make(struct felds_force_table *t, const struct felds_source *src, int n,
                            const struct felds_sphere *s, const struct felds_grid *g,
                            const struct felds_table_options *o, struct felds_error *err);
+
+/* What felds_force_table_make_adaptive aims at, and what it reached. */
+struct felds_table_accuracy {
+    double rtol, atol; /* the tolerance at a point: max(rtol |F|, atol), F the exact force */
+    long max_points;   /* the table may not grow past this many nodes (0: 4 000 000) */
+    double error_ratio; /* out: the largest |F_table - F| / tolerance at the check points */
+    double max_error;   /* out: N, the largest |F_table - F| there */
+    long evaluations;   /* out: exact forces computed, nodes and checks */
+};
+
+/* An axisymmetric table of sphere s in the field of sources coaxial with z (through the
+ * origin) over 0 <= x <= x1, z0 <= z <= z1, mapped (x_map, z_map > 0), made with error
+ * control: from 17 x 17 nodes the table is checked against the exact force halfway between
+ * neighbouring nodes along x and along z, and the direction that misses the tolerance is
+ * refined (2n - 1 nodes, so the old nodes stay) until every check point meets it. far_tail
+ * is set (above z1 the z^-7 fall-off). FELDS_ERR_NUMERIC when the tolerance would need more
+ * than acc->max_points nodes; as felds_force_table_make otherwise. Deterministic for any
+ * thread count. t is the caller's to free. */
+int felds_force_table_make_adaptive(struct felds_force_table *t, const struct felds_source *src,
+                                    int n, const struct felds_sphere *s, double x1, double z0,
+                                    double z1, double x_map, double z_map,
+                                    const struct felds_table_options *o,
+                                    struct felds_table_accuracy *acc, struct felds_error *err);
 
 /* The interpolated force at p (scaled; 0 outside the table). With far_tail, a point above
  * the last row (and within the table's x range) gets the force at (x, z1) times (z1 / z)^7:

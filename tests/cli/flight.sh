@@ -25,6 +25,31 @@ expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 2 --rtol 1e-6
 json_true '.flights == 2'
 expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.4:2 --threads 1 --rtol 1e-6 --out "$tmp/sw1.csv" --json
 if cmp -s "$tmp/sw1.csv" "$tmp/sw2.csv"; then ok; else ko "a sweep on two threads differs from one"; fi
+# --- a coil off the axis: its force from a table made with error control, kept in the cache ---
+lat="--set magnet.model=coil --set gun.lateral_velocity_ratio=0.02 --set gun.offset_x=3mm"
+# two processes making the same table at once into an empty cache (--cache) both succeed
+# alike, and the cache keeps one whole table and no temporary file
+"$felds" fly $lat --cache "$tmp/c2" --json >"$tmp/p1.json" 2>&1 &
+p1=$!
+"$felds" fly $lat --cache "$tmp/c2" --json >"$tmp/p2.json" 2>&1 &
+p2=$!
+wait $p1; r1=$?
+wait $p2; r2=$?
+if [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && cmp -s "$tmp/p1.json" "$tmp/p2.json"; then ok; else ko "two processes making one table: $r1 $r2"; fi
+tables=$(find "$tmp/c2" -name 'table-*.bin' | wc -l)
+left=$(find "$tmp/c2" -name '*.tmp*' | wc -l)
+if [ "$tables" -eq 1 ] && [ "$left" -eq 0 ]; then ok; else ko "the cache after two processes: $tables tables, $left temporary files"; fi
+expect 0 '' -- "$felds" fly $lat --cache "$tmp/c2" --json
+if cmp -s "$tmp/out" "$tmp/p1.json"; then ok; else ko "the table from the cache flies differently"; fi
+json_true '.outcome == "docked" and .force_table.error_ratio <= 1 and .force_table.nodes[0] > 17'
+# against the multipole series at every step: the same flight to the table's tolerance
+expect 0 '' -- "$felds" fly $lat --exact --cache off --json
+exact=$(jq .impact_speed "$tmp/out")
+json_true '.force_table == null'
+if jq -e --argjson e "$exact" '((.impact_speed - $e) / $e | fabs) < 1e-5' "$tmp/p1.json" >/dev/null; then ok; else ko "table and exact flights differ: $(jq -c .impact_speed "$tmp/p1.json") against $exact"; fi
+expect 2 'magnet.flight_force: exact is for a coil' -- "$felds" fly --exact --set gun.lateral_velocity_ratio=0.02
+expect 2 'flight_force' -- "$felds" fly --set magnet.flight_force=approximate
+
 # tether friction against time: a rising table stalls the probe, a bad one is refused
 printf 't_s,friction_mN\n0,0\n1,200\n' >"$tmp/friction.csv"
 expect 0 '' -- "$felds" fly --set "tether.friction_table=$tmp/friction.csv" --json
