@@ -455,7 +455,7 @@ double felds_flight_axial_friction(const struct felds_flight *f, double t)
     return t < f->friction_time ? f->axial_friction : 0.0;
 }
 
-#define LATERAL_SLIP 1e-6 /* m/s */
+#define LATERAL_SLIP 1e-4 /* m/s */
 
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err)
@@ -490,7 +490,7 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
                 felds_flight_axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
         /* Coulomb friction, eased in below LATERAL_SLIP: a probe flown along the axis, whose
          * lateral speed is rounding, is not kicked about by it (the integrator would crawl) */
-        double lat = fmax(hypot(v[0], v[1]), LATERAL_SLIP);
+        double lat = fmax(sqrt(v[0] * v[0] + v[1] * v[1]), LATERAL_SLIP);
         out->tether[0] = -f->lateral_friction * v[0] / lat;
         out->tether[1] = -f->lateral_friction * v[1] / lat;
     }
@@ -516,15 +516,19 @@ struct flight_run {
     double max_lateral;
     felds_flight_step_fn on_step;
     void *user;
+    double leg_first, leg_last; /* within the leg between two of the friction's changes */
 };
 
-/* y = (x, y, z, vx, vy, vz, w), w the work done by all forces (for the energy check). */
+/* y = (x, y, z, vx, vy, vz, w), w the work done by all forces (for the energy check). The
+ * friction is the leg's own even at its ends, where it changes: a stage at the break itself
+ * must not see the next leg's (the step that ends there would be refused again and again). */
 static int rhs(double t, const double *y, double *dy, void *p)
 {
     struct flight_run *r = p;
     const struct felds_flight *f = r->f;
     struct felds_flight_forces fo;
-    if (felds_flight_force(f, t, y, y + 3, &fo, r->err) != FELDS_OK) {
+    double inside = fmin(fmax(t, r->leg_first), r->leg_last);
+    if (felds_flight_force(f, inside, y, y + 3, &fo, r->err) != FELDS_OK) {
         r->failed = 1;
         return 1;
     }
@@ -654,7 +658,7 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->t_contact = out->impact_speed = NAN;
     for (int k = 0; k < 3; k++)
         out->contact_point[k] = NAN;
-    struct flight_run run = {f, err, 0, 0, on_step, user};
+    struct flight_run run = {f, err, 0, 0, on_step, user, 0, 0};
     double y[7] = {f->position[0],
                    f->position[1],
                    f->position[2],
@@ -673,8 +677,11 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         felds_ode_event before[3] = {ev_contact, ev_turn, ev_taut};
         felds_ode_event after[4] = {ev_contact, ev_taut, ev_escape, ev_apex};
         int dir_before[3] = {-1, 1, 1}, dir_after[4] = {-1, 1, 1, -1};
-        /* a bounce's top matters only where friction can hold the probe there */
-        int friction = f->axial_friction > 0 || f->friction_in_time || f->jam.active;
+        double until = next_break(f, t);
+        run.leg_first = nextafter(t, INFINITY), run.leg_last = nextafter(until, -INFINITY);
+        /* a bounce's top matters only where friction can hold the probe there: not in a leg
+         * without it (at a top without friction the pull, towards the face, brings it back) */
+        int friction = f->friction_in_time || felds_flight_axial_friction(f, run.leg_first) > 0;
         struct felds_ode_options o = {.rtol = rtol > 0 ? rtol : 1e-9,
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
@@ -682,7 +689,6 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                       .nevents = contacted ? 3 + friction : stretched ? 2 : 3,
                                       .on_step = step};
         struct felds_ode_result r;
-        double until = next_break(f, t);
         int st = felds_ode_solve(rhs, 7, t, y, until, &o, &run, &r, err);
         out->steps += r.steps;
         t = r.t;

@@ -281,50 +281,77 @@ static double unclamped_push(const struct contact *c, const double y[NS])
     return c->k3 * (y[1] - y[4]) + c->c3 * (y[3] - y[5]);
 }
 
-/* y <- e^(A t) y by the series applied to the vector, for t within one step (a fiftieth of
- * the contact: the rate times t below 0.1, where 12 terms are exact to rounding). */
-static void flow(sec_matrix A, double t, double y[NS])
+/* The series of e^(A x) y in x: T[k] = A^k y / k!. Within one step (a tenth of the contact:
+ * the rate times x below 0.4) TERMS terms are exact to rounding. */
+enum { TERMS = 16 };
+
+static void taylor(sec_matrix A, const double y[NS], double T[TERMS][NS])
 {
-    double term[NS], sum[NS];
-    memcpy(term, y, sizeof term);
-    memcpy(sum, y, sizeof sum);
-    for (int k = 1; k <= 12; k++) {
-        apply(A, term);
+    memcpy(T[0], y, sizeof T[0]);
+    for (int k = 1; k < TERMS; k++) {
+        memcpy(T[k], T[k - 1], sizeof T[k]);
+        apply(A, T[k]);
         for (int i = 0; i < NS; i++)
-            term[i] *= t / k, sum[i] += term[i];
+            T[k][i] /= k;
     }
-    memcpy(y, sum, sizeof sum);
 }
 
-/* What a corner is: the push letting go, or the surfaces parting (compression 0). */
+static void taylor_at(double T[TERMS][NS], double x, double y[NS])
+{
+    for (int i = 0; i < NS; i++) {
+        double sum = T[TERMS - 1][i];
+        for (int k = TERMS - 2; k >= 0; k--)
+            sum = sum * x + T[k][i];
+        y[i] = sum;
+    }
+}
+
+/* y <- e^(A t) y, for t within one step. */
+static void flow(sec_matrix A, double t, double y[NS])
+{
+    double T[TERMS][NS];
+    taylor(A, y, T);
+    taylor_at(T, t, y);
+}
+
+/* What a corner is: the push letting go, or the surfaces parting (compression 0); linear in
+ * the state. */
 static double corner_value(const struct contact *c, int parting, const double y[NS])
 {
     return parting ? y[1] - y[4] : unclamped_push(c, y);
 }
 
+static double polynomial(const double *a, int n, double x)
+{
+    double sum = a[n - 1];
+    for (int k = n - 2; k >= 0; k--)
+        sum = sum * x + a[k];
+    return sum;
+}
+
 /* y moves on to the corner within the step h from it, where corner_value falls from > 0
- * to <= 0 (found by the Illinois variant of false position on the exact flow A, to 1e-15 of
- * the step); the time taken. */
+ * to <= 0: a root of the series of corner_value along the flow (the value is linear in the
+ * state, so its series is the states' series' values), found by the Illinois variant of
+ * false position to 1e-15 of the step; the time taken. */
 static double to_corner(const struct contact *c, int parting, sec_matrix A, double y[NS],
                         double h)
 {
-    double a = 0, b = h, at[NS];
-    double fa = corner_value(c, parting, y);
-    memcpy(at, y, sizeof at);
-    flow(A, h, at);
-    double fb = corner_value(c, parting, at);
+    double T[TERMS][NS], v[TERMS];
+    taylor(A, y, T);
+    for (int k = 0; k < TERMS; k++)
+        v[k] = corner_value(c, parting, T[k]);
+    double a = 0, b = h;
+    double fa = v[0], fb = polynomial(v, TERMS, h);
     int side = 0;
     double last = -1;
-    for (int k = 0; k < 60 && b - a > 1e-15 * h; k++) {
+    for (int k = 0; k < 100 && b - a > 1e-15 * h; k++) {
         double x = fa != fb ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
         if (!(x > a && x < b))
             x = 0.5 * (a + b);
         if (fabs(x - last) <= 1e-15 * h)
             break; /* converged: the estimates stand still */
         last = x;
-        memcpy(at, y, sizeof at);
-        flow(A, x, at);
-        double fx = corner_value(c, parting, at);
+        double fx = polynomial(v, TERMS, x);
         if (fx > 0) {
             a = x, fa = fx;
             if (side == -1)
@@ -337,7 +364,7 @@ static double to_corner(const struct contact *c, int parting, sec_matrix A, doub
             side = 1;
         }
     }
-    flow(A, b, y);
+    taylor_at(T, b, y);
     return b;
 }
 
@@ -429,10 +456,46 @@ int felds_sec_contact(const struct felds_sec_model *model, double m3, double k3,
     double period = FELDS_PI * sqrt(mu / k3); /* the contact's half period, undamped */
     double y[NS] = {s->u[0], s->u[1], s->v[0], s->v[1], s->u[1], *v3, 1};
     /* the flows are exact: the step only sets how finely the corners are looked for */
-    *stuck = !contact_run(&c, y, STUCK_PERIODS * period, period / 50, duration);
+    *stuck = !contact_run(&c, y, STUCK_PERIODS * period, period / 10, duration);
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
     *v3 = *stuck ? y[3] : y[5];
     return FELDS_OK;
+}
+
+/* The free SEC's flow (no probe: only the pull's reaction on the magnet) over the powers of
+ * two of a base step, for a pull of 0 and of 1 N (affine in the pull, as the step flows),
+ * kept per thread for the last model: a free interval of any length is then the base step's
+ * remainder by the series and one product with a vector per bit of its count of steps. */
+#define FREE_BASE 0x1p-16 /* s: the fastest free mode times it stays below 0.1 */
+#define FREE_POWERS 31    /* up to 2^14 s */
+struct free_flows {
+    double key[10];
+    sec_matrix A[2], power[2][FREE_POWERS]; /* [pull of 0 or 1 N] */
+};
+static _Thread_local struct free_flows free_cached;
+
+static void free_matrix(const struct felds_sec_model *m, double pull, sec_matrix A)
+{
+    const struct contact c = {m, 1, 0, 0, pull};
+    system_matrix(&c, 0, A);
+    A[5][6] = 0;
+}
+
+static const struct free_flows *free_flows(const struct felds_sec_model *m)
+{
+    double key[10] = {m->m[0],    m->m[1],    m->k[0][0], m->k[0][1], m->k[1][0],
+                      m->k[1][1], m->c[0][0], m->c[0][1], m->c[1][0], m->c[1][1]};
+    struct free_flows *f = &free_cached;
+    if (memcmp(key, f->key, sizeof key) != 0) {
+        for (int pull = 0; pull < 2; pull++) {
+            free_matrix(m, pull, f->A[pull]);
+            exponential(f->A[pull], FREE_BASE, f->power[pull][0]);
+            for (int k = 1; k < FREE_POWERS; k++)
+                multiply(f->power[pull][k - 1], f->power[pull][k - 1], f->power[pull][k]);
+        }
+        memcpy(f->key, key, sizeof key);
+    }
+    return f;
 }
 
 int felds_sec_free(const struct felds_sec_model *model, double pull, struct felds_sec_state *s,
@@ -441,13 +504,24 @@ int felds_sec_free(const struct felds_sec_model *model, double pull, struct feld
     (void)err;
     if (!(dt > 0) || (pull == 0 && s->u[0] == 0 && s->u[1] == 0 && s->v[0] == 0 && s->v[1] == 0))
         return FELDS_OK; /* at rest it stays so */
-    const struct contact c = {model, 1, 0, 0, pull};
-    sec_matrix A, E;
-    system_matrix(&c, 0, A);
-    A[5][6] = 0; /* no probe here: only the pull's reaction on the magnet */
-    exponential(A, dt, E);
+    const struct free_flows *f = free_flows(model);
+    double steps = floor(dt / FREE_BASE);
+    if (!(steps < ldexp(1.0, FREE_POWERS)))
+        return felds_error_set(err, FELDS_ERR_RANGE, "the SEC's free motion over %g s", dt);
     double y[NS] = {s->u[0], s->u[1], s->v[0], s->v[1], 0, 0, 1};
-    apply(E, y);
+    sec_matrix A;
+    free_matrix(model, pull, A);
+    flow(A, dt - steps * FREE_BASE, y); /* the remainder, below one base step */
+    unsigned long n = (unsigned long)steps;
+    for (int k = 0; n; k++, n >>= 1) {
+        if (!(n & 1))
+            continue;
+        const sec_matrix *p0 = &f->power[0][k], *p1 = &f->power[1][k];
+        double pulled = pull * y[NS - 1];
+        apply(*(sec_matrix *)p0, y);
+        for (int i = 0; i < NS; i++)
+            y[i] += pulled * ((*p1)[i][NS - 1] - (*p0)[i][NS - 1]);
+    }
     s->u[0] = y[0], s->u[1] = y[1], s->v[0] = y[2], s->v[1] = y[3];
     return FELDS_OK;
 }

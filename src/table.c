@@ -421,7 +421,7 @@ static double bicubic(const double *v, int nx, const int ix[4], const int iz[4],
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3])
 {
     f[0] = f[1] = f[2] = 0.0;
-    double rho = hypot(p[0], p[1]);
+    double rho = sqrt(p[0] * p[0] + p[1] * p[1]); /* not hypot: no overflow here, and faster */
     double x = t->axisymmetric ? rho : p[0], z = p[2];
     /* between the first row and the face (where a table cannot start: the sphere would touch
      * the winding) the first row holds; everywhere else outside, the force is 0 */
