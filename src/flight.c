@@ -687,7 +687,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                       .events = contacted ? after : before,
                                       .direction = contacted ? dir_after : dir_before,
                                       .nevents = contacted ? 3 + friction : stretched ? 2 : 3,
-                                      .on_step = step};
+                                      .on_step = step,
+                                      .controlled = 6}; /* the work only checks the energy */
         struct felds_ode_result r;
         int st = felds_ode_solve(rhs, 7, t, y, until, &o, &run, &r, err);
         out->steps += r.steps;

@@ -32,7 +32,7 @@ struct stages {
 
 /* One trial step from (t, y) of size h: y1, and the error estimate's norm. */
 static int trial(felds_ode_rhs f, int n, double t, const double *y, double h, struct stages *s,
-                 double *y1, double rtol, double atol, double *norm, void *user)
+                 double *y1, double rtol, double atol, int controlled, double *norm, void *user)
 {
     double w[FELDS_ODE_MAX_DIM] = {0};
     const double(*k)[FELDS_ODE_MAX_DIM] = (const double(*)[FELDS_ODE_MAX_DIM])s->k;
@@ -55,13 +55,13 @@ static int trial(felds_ode_rhs f, int n, double t, const double *y, double h, st
     if (f(t + h, y1, s->k[6], user))
         return 1;
     double sum = 0;
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < controlled; i++) {
         double e = h * (e1 * k[0][i] + e3 * k[2][i] + e4 * k[3][i] + e5 * k[4][i] + e6 * k[5][i] +
                         e7 * k[6][i]);
         double sc = atol + rtol * fmax(fabs(y[i]), fabs(y1[i]));
         sum += (e / sc) * (e / sc);
     }
-    *norm = sqrt(sum / n);
+    *norm = sqrt(sum / controlled);
     return 0;
 }
 
@@ -127,7 +127,7 @@ static double event_after_step(felds_ode_rhs f, int n, double t, const double *y
 {
     double y1[FELDS_ODE_MAX_DIM], norm;
     struct stages k = *s; /* keeps k[0], the derivative at t */
-    if (trial(f, n, t, y, te - t, &k, y1, 1.0, 1.0, &norm, user))
+    if (trial(f, n, t, y, te - t, &k, y1, 1.0, 1.0, n, &norm, user))
         return NAN;
     make_dense(n, t, te - t, y, y1, &k, d);
     return g(te, y1, user);
@@ -180,6 +180,8 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
         o.atol = 1e-12;
     if (o.max_steps <= 0)
         o.max_steps = 10000000;
+    if (o.controlled <= 0 || o.controlled > n)
+        o.controlled = n;
     double dir = t_end >= t0 ? 1.0 : -1.0, t = t0, span = fabs(t_end - t0);
     if (span == 0)
         return FELDS_OK;
@@ -203,7 +205,7 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
         if (h > fabs(t_end - t))
             h = fabs(t_end - t);
         double norm;
-        if (trial(f, n, t, y, dir * h, &s, y1, o.rtol, o.atol, &norm, user))
+        if (trial(f, n, t, y, dir * h, &s, y1, o.rtol, o.atol, o.controlled, &norm, user))
             return felds_error_set(err, FELDS_ERR_NUMERIC, "the right-hand side failed");
         res->evaluations += 6;
         /* a non-finite error (a step so long that the state overflows) shrinks the step as

@@ -47,6 +47,9 @@ struct felds_ode_options {
     const int *direction;
     int nevents;
     felds_ode_step_fn on_step; /* may be NULL */
+    /* the first this many components set the step (the rest, e.g. a diagnostic integral,
+     * ride along without a say); 0: all */
+    int controlled;
 };
 
 struct felds_ode_result {
