@@ -225,7 +225,7 @@ static int field_body(int argc, char **argv)
     felds_error_clear(&err);
     if (felds_fem_model_from_config(&cfg, NAN, q.element_size, &m, &err) != FELDS_OK)
         return cli_report(&err);
-    int st = felds_fem_solve(&m.problem, &s, &err), n = q.points ? q.nmany : q.n;
+    int st = felds_fem_solve_cached(&m.problem, &s, &err), n = q.points ? q.nmany : q.n;
     const double(*at)[3] = q.points ? (const double(*)[3])q.many : (const double(*)[3])q.v;
     double(*B)[3] = malloc(sizeof *B * (size_t)(n + 1));
     if (st == FELDS_OK && !B)

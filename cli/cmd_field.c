@@ -283,7 +283,7 @@ static int pot_core_field(const struct felds_config *cfg, struct felds_source *s
     struct felds_fem_model m;
     int st = felds_fem_model_from_config(cfg, NAN, 1e-3, &m, &err);
     if (st == FELDS_OK)
-        st = felds_fem_solve(&m.problem, &pot_core_fem, &err);
+        st = felds_fem_solve_cached(&m.problem, &pot_core_fem, &err);
     felds_fem_model_free(&m);
     if (st != FELDS_OK)
         return cli_report(&err);

@@ -2,6 +2,8 @@
  * and forces on a solution, the models and tables; the meshing and solving, which need Gmsh
  * and CHOLMOD, are in the FEM module (mod_fem.c), loaded on the first solve. */
 #include "felds/fem.h"
+#include "felds/cache.h"
+#include "felds/felds.h"
 #include "felds/constants.h"
 #include "felds/magnet.h"
 #include "felds/output.h"
@@ -15,6 +17,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -292,6 +295,156 @@ int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution
 #endif
 }
 
+/* ---- solutions in the on-disk cache ------------------------------------------------------- */
+
+/* The text of everything a solution depends on: felds' version, the problem's numbers and
+ * its curves (by a hash of their points). */
+static unsigned long long curve_hash(const struct felds_bh *m)
+{
+    unsigned long long h = FELDS_FNV1A_START;
+    if (!m)
+        return h;
+    h = felds_fnv1a(h, &m->mu_r, sizeof m->mu_r);
+    h = felds_fnv1a(h, &m->n, sizeof m->n);
+    if (m->n > 0) {
+        h = felds_fnv1a(h, m->b, sizeof *m->b * (size_t)m->n);
+        h = felds_fnv1a(h, m->h, sizeof *m->h * (size_t)m->n);
+    }
+    return h;
+}
+
+static void solution_key(const struct felds_fem_problem *p, char *key, size_t n)
+{
+    snprintf(key, n,
+             "felds %s | fem %a %a %a %a | %d %d %a %a %016llx | %d %a %a %a %016llx | %a %a %a",
+             felds_version(), p->coil_r_inner, p->coil_r_outer, p->coil_length, p->ampere_turns,
+             p->has_core, p->core_pole, p->core_radius, p->core_height,
+             p->has_core ? curve_hash(p->core) : 0ULL, p->has_sphere, p->sphere_radius,
+             p->sphere_shell, p->sphere_z, p->has_sphere ? curve_hash(p->sphere) : 0ULL,
+             p->uniform_bz, p->element_size, p->domain_radius);
+}
+
+static const char solution_magic[8] = "FELDSFS1";
+
+struct solution_header {
+    char magic[8];
+    double one; /* 1.0: the byte order and the format of doubles */
+    unsigned long long key_length;
+    int n_nodes, n_elements, newton_iterations, grid_n, cell_entries;
+    double residual, force_band, grid_r1, grid_z0, grid_z1;
+};
+
+static int write_block(FILE *f, const void *v, size_t size, size_t n)
+{
+    return fwrite(v, size, n, f) == n;
+}
+
+static int solution_save(const struct felds_fem_solution *s, const char *key, const char *path)
+{
+    const size_t cells = (size_t)s->grid_n * s->grid_n + 1;
+    struct solution_header h = {.one = 1.0,
+                                .key_length = strlen(key),
+                                .n_nodes = s->n_nodes,
+                                .n_elements = s->n_elements,
+                                .newton_iterations = s->newton_iterations,
+                                .grid_n = s->grid_n,
+                                .cell_entries = s->cell_start[cells - 1],
+                                .residual = s->residual,
+                                .force_band = s->force_band,
+                                .grid_r1 = s->grid_r1,
+                                .grid_z0 = s->grid_z0,
+                                .grid_z1 = s->grid_z1};
+    memcpy(h.magic, solution_magic, sizeof h.magic);
+    struct felds_outfile of;
+    if (felds_outfile_open(&of, path, NULL) != FELDS_OK)
+        return FELDS_ERR_IO;
+    const size_t nn = (size_t)s->n_nodes, ne = (size_t)s->n_elements;
+    int ok = write_block(of.fp, &h, sizeof h, 1) && write_block(of.fp, key, 1, h.key_length) &&
+             write_block(of.fp, s->r, sizeof *s->r, nn) &&
+             write_block(of.fp, s->z, sizeof *s->z, nn) &&
+             write_block(of.fp, s->a, sizeof *s->a, nn) &&
+             write_block(of.fp, s->element, sizeof *s->element, 6 * ne) &&
+             write_block(of.fp, s->region, sizeof *s->region, ne) &&
+             write_block(of.fp, s->cell_start, sizeof *s->cell_start, cells) &&
+             write_block(of.fp, s->cell_elements, sizeof *s->cell_elements,
+                         (size_t)h.cell_entries);
+    if (!ok) {
+        felds_outfile_abort(&of);
+        return FELDS_ERR_IO;
+    }
+    return felds_outfile_commit(&of, NULL);
+}
+
+static void *read_block(FILE *f, size_t size, size_t n)
+{
+    void *v = malloc(size * (n ? n : 1));
+    if (v && fread(v, size, n, f) != n) {
+        free(v);
+        return NULL;
+    }
+    return v;
+}
+
+/* A whole entry of this key, with indices that stay inside their arrays, or nothing. */
+static int solution_load(struct felds_fem_solution *s, const struct felds_fem_problem *p,
+                         const char *key, const char *path)
+{
+    memset(s, 0, sizeof *s);
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return FELDS_ERR_NOFILE;
+    struct solution_header h;
+    size_t len = strlen(key);
+    char *stored = NULL;
+    int ok = fread(&h, sizeof h, 1, f) == 1 &&
+             memcmp(h.magic, solution_magic, sizeof h.magic) == 0 && h.one == 1.0 &&
+             h.key_length == len && h.n_nodes > 0 && h.n_elements > 0 && h.grid_n > 0 &&
+             h.grid_n < 100000 && h.cell_entries >= 0 && (stored = read_block(f, 1, len)) &&
+             memcmp(stored, key, len) == 0;
+    free(stored);
+    const size_t nn = ok ? (size_t)h.n_nodes : 0, ne = ok ? (size_t)h.n_elements : 0;
+    const size_t cells = ok ? (size_t)h.grid_n * h.grid_n + 1 : 0;
+    ok = ok && (s->r = read_block(f, sizeof *s->r, nn)) && (s->z = read_block(f, sizeof *s->z, nn)) &&
+         (s->a = read_block(f, sizeof *s->a, nn)) &&
+         (s->element = read_block(f, sizeof *s->element, 6 * ne)) &&
+         (s->region = read_block(f, sizeof *s->region, ne)) &&
+         (s->cell_start = read_block(f, sizeof *s->cell_start, cells)) &&
+         (s->cell_elements = read_block(f, sizeof *s->cell_elements, (size_t)h.cell_entries)) &&
+         fgetc(f) == EOF;
+    fclose(f);
+    for (size_t k = 0; ok && k < 6 * ne; k++)
+        ok = s->element[k] >= 0 && (size_t)s->element[k] < nn;
+    for (size_t c = 0; ok && c < cells; c++)
+        ok = s->cell_start[c] >= 0 && s->cell_start[c] <= h.cell_entries &&
+             (c == 0 || s->cell_start[c] >= s->cell_start[c - 1]);
+    for (int k = 0; ok && k < h.cell_entries; k++)
+        ok = s->cell_elements[k] >= 0 && (size_t)s->cell_elements[k] < ne;
+    if (!ok) {
+        felds_fem_free(s);
+        return FELDS_ERR_INVALID;
+    }
+    s->problem = *p;
+    s->n_nodes = h.n_nodes, s->n_elements = h.n_elements;
+    s->newton_iterations = h.newton_iterations, s->residual = h.residual;
+    s->force_band = h.force_band, s->grid_n = h.grid_n;
+    s->grid_r1 = h.grid_r1, s->grid_z0 = h.grid_z0, s->grid_z1 = h.grid_z1;
+    return FELDS_OK;
+}
+
+int felds_fem_solve_cached(const struct felds_fem_problem *p, struct felds_fem_solution *s,
+                           struct felds_error *err)
+{
+    char key[1024], path[FELDS_PATH_MAX];
+    solution_key(p, key, sizeof key);
+    int cached = felds_cache_path("fem", key, path, sizeof path, NULL) == FELDS_OK;
+    if (cached && solution_load(s, p, key, path) == FELDS_OK)
+        return FELDS_OK;
+    int st = felds_fem_solve(p, s, err);
+    if (st == FELDS_OK && cached)
+        solution_save(s, key, path); /* a convenience: a failure to keep it costs nothing */
+    return st;
+}
+
 /* ---- the field on the figures' grids ------------------------------------------------------- */
 
 int felds_fem_field_map(const struct felds_fem_solution *s, struct felds_field_map *map,
@@ -476,7 +629,7 @@ static int fem_axial_force(const struct felds_config *cfg, double gap, double el
     struct felds_fem_model m;
     struct felds_fem_solution s;
     int st = felds_fem_model_from_config(cfg, gap, element_size, &m, err);
-    if (st == FELDS_OK && (st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+    if (st == FELDS_OK && (st = felds_fem_solve_cached(&m.problem, &s, err)) == FELDS_OK) {
         *fz = felds_fem_force(&s);
         felds_fem_free(&s);
     }
@@ -522,7 +675,7 @@ int felds_fem_force_table(const struct felds_config *cfg, double element_size,
         return st;
     /* the magnet alone, out to where the probe's surface reaches */
     m.problem.domain_radius = 10 * fmax(z1 + R, fmax(fabs(x0), fabs(x1)) + R);
-    st = felds_fem_solve(&m.problem, &s, err);
+    st = felds_fem_solve_cached(&m.problem, &s, err);
     felds_fem_model_free(&m);
     if (st != FELDS_OK)
         return st;
@@ -563,7 +716,7 @@ int felds_fem_axial_force(const struct felds_config *cfg, double gap, double ele
     int st = felds_fem_model_from_config(cfg, gap, element_size, &m, err);
     if (st != FELDS_OK)
         return st;
-    if ((st = felds_fem_solve(&m.problem, &s, err)) == FELDS_OK) {
+    if ((st = felds_fem_solve_cached(&m.problem, &s, err)) == FELDS_OK) {
         *out = (struct felds_fem_axial_force){felds_fem_force(&s), s.n_nodes, s.newton_iterations,
                                               m.iron_mass, m.copper_mass};
         felds_fem_free(&s);

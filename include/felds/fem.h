@@ -109,6 +109,12 @@ enum { FELDS_FEM_AIR, FELDS_FEM_COIL, FELDS_FEM_CORE, FELDS_FEM_PROBE };
 int felds_fem_solve(const struct felds_fem_problem *p, struct felds_fem_solution *s,
                     struct felds_error *err);
 
+/* felds_fem_solve through the on-disk cache (felds/cache.h): a problem solved before by this
+ * felds, with the same numbers and curves, is read back (its mesh_s and solve_s then 0),
+ * and what is solved is kept. As felds_fem_solve when the cache is off. */
+int felds_fem_solve_cached(const struct felds_fem_problem *p, struct felds_fem_solution *s,
+                           struct felds_error *err);
+
 /* At (r, z): B (T; [0] radial, [1] axial), H (A/m, from the material there; may be NULL) and
  * the flux function r A_phi (T m^2: the flux through the circle of radius r is 2 pi r A_phi;
  * may be NULL). FELDS_ERR_RANGE outside the mesh. */

@@ -5,6 +5,17 @@
 # --- fem ---
 expect 0 '' -- "$felds" fem field --set magnet.model=coil --at 0,0,0 --at 10mm,0,20mm --mesh coarse --json
 json_true '.nodes > 1000 and .newton_iterations == 1 and .iron_mass == 0 and (.points[0].B[2] - 0.0193324 | fabs) < 2e-4 * 0.0193324'
+# a solution kept in the cache reads back the same field; a damaged entry is solved again
+fc="--cache $tmp/fc"
+expect 0 '' -- "$felds" fem field --at 0,0,50mm --at 10mm,0,20mm --mesh coarse $fc --json
+cp "$tmp/out" "$tmp/fem-first.json"
+expect 0 '' -- "$felds" fem field --at 0,0,50mm --at 10mm,0,20mm --mesh coarse $fc --json
+if cmp -s "$tmp/out" "$tmp/fem-first.json"; then ok; else ko "a cached FEM solution gives another field"; fi
+entry=$(find "$tmp/fc" -name 'fem-*.bin' | head -1)
+if [ -n "$entry" ]; then ok; else ko "no FEM solution in the cache"; fi
+head -c 5000 "$entry" >"$tmp/cut" && mv "$tmp/cut" "$entry"
+expect 0 '' -- "$felds" fem field --at 0,0,50mm --at 10mm,0,20mm --mesh coarse $fc --json
+if cmp -s "$tmp/out" "$tmp/fem-first.json" && [ "$(wc -c <"$entry")" -gt 5000 ]; then ok; else ko "a damaged cache entry was not solved again"; fi
 # many points: the same field as --at, or a CSV
 expect 0 '' -- "$felds" fem field --at 0,0,50mm --at 10mm,0,20mm --mesh coarse --json
 cp "$tmp/out" "$tmp/fem-at.json"
