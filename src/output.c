@@ -16,16 +16,60 @@ static int io_error(struct felds_error *err, const char *path, const char *what)
     return FELDS_ERR_IO;
 }
 
+static int invalid(struct felds_error *err, const char *path, const char *msg)
+{
+    felds_error_set(err, FELDS_ERR_INVALID, "%s", msg);
+    felds_error_locate(err, path, 0, NULL);
+    return FELDS_ERR_INVALID;
+}
+
+/* The file that writing to path means: path itself, or the end of its chain of symbolic
+ * links (made relative to each link's folder), which need not exist yet. */
+static int resolve_links(const char *path, char *out, size_t n)
+{
+    if (snprintf(out, n, "%s", path) >= (int)n)
+        return -1;
+    for (int hops = 0; hops < 40; hops++) {
+        struct stat sb;
+        if (lstat(out, &sb) != 0 || !S_ISLNK(sb.st_mode))
+            return 0;
+        char target[FELDS_PATH_MAX];
+        ssize_t len = readlink(out, target, sizeof target - 1);
+        if (len < 0)
+            return -1;
+        target[len] = '\0';
+        if (target[0] == '/') {
+            if (snprintf(out, n, "%s", target) >= (int)n)
+                return -1;
+        } else {
+            char *slash = strrchr(out, '/');
+            size_t dir = slash ? (size_t)(slash - out) + 1 : 0;
+            if (dir + strlen(target) >= n)
+                return -1;
+            memmove(out + dir, target, strlen(target) + 1);
+        }
+    }
+    return -1; /* a loop */
+}
+
 int felds_outfile_open(struct felds_outfile *of, const char *path, struct felds_error *err)
 {
     of->fp = NULL;
     of->temp[0] = '\0';
-    if (snprintf(of->path, sizeof of->path, "%s", path) >= (int)sizeof of->path ||
-        snprintf(of->temp, sizeof of->temp, "%s.tmp.XXXXXX", path) >= (int)sizeof of->temp) {
+    of->special = 0;
+    if (resolve_links(path, of->path, sizeof of->path) != 0)
+        return invalid(err, path, "the path is too long, or its symbolic links go round");
+    struct stat sb;
+    if (stat(of->path, &sb) == 0 && S_ISDIR(sb.st_mode))
+        return invalid(err, path, "is a directory");
+    of->special = stat(of->path, &sb) == 0 && !S_ISREG(sb.st_mode);
+    const char *tmpdir = getenv("TMPDIR");
+    int n = of->special ? snprintf(of->temp, sizeof of->temp, "%s/felds.tmp.XXXXXX",
+                                   tmpdir && tmpdir[0] ? tmpdir : "/tmp")
+                        : snprintf(of->temp, sizeof of->temp, "%s.tmp.XXXXXX", of->path);
+    if (n >= (int)sizeof of->temp) {
         of->temp[0] = '\0';
-        felds_error_set(err, FELDS_ERR_INVALID, "path is too long");
-        felds_error_locate(err, path, 0, NULL);
-        return FELDS_ERR_INVALID;
+        return invalid(err, path, "path is too long");
     }
     int fd = mkstemp(of->temp);
     if (fd < 0) {
@@ -43,15 +87,36 @@ int felds_outfile_open(struct felds_outfile *of, const char *path, struct felds_
     return FELDS_OK;
 }
 
+/* The temporary file's bytes into the special destination, which is opened, not replaced. */
+static int copy_to_special(const char *from, const char *to)
+{
+    FILE *in = fopen(from, "rb"), *out = in ? fopen(to, "wb") : NULL;
+    int failed = !in || !out;
+    char buf[65536];
+    size_t got;
+    while (!failed && (got = fread(buf, 1, sizeof buf, in)) > 0)
+        failed = fwrite(buf, 1, got, out) != got;
+    failed |= in && ferror(in);
+    if (in)
+        fclose(in);
+    if (out)
+        failed |= fclose(out) != 0;
+    return failed ? -1 : 0;
+}
+
 int felds_outfile_commit(struct felds_outfile *of, struct felds_error *err)
 {
     int failed = 0;
     if (of->fp) {
-        failed = fflush(of->fp) != 0 || ferror(of->fp) || fsync(fileno(of->fp)) != 0;
+        failed = fflush(of->fp) != 0 || ferror(of->fp) ||
+                 (!of->special && fsync(fileno(of->fp)) != 0);
         failed |= fclose(of->fp) != 0;
         of->fp = NULL;
     }
-    if (!failed && rename(of->temp, of->path) == 0) {
+    if (!failed && (of->special ? copy_to_special(of->temp, of->path) == 0
+                                : rename(of->temp, of->path) == 0)) {
+        if (of->special)
+            unlink(of->temp);
         of->temp[0] = '\0';
         return FELDS_OK;
     }

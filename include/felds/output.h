@@ -2,6 +2,10 @@
  *
  * Every file felds writes goes to a temporary name beside its destination and is renamed
  * into place once complete, so that a crash or an interruption never leaves a partial file.
+ * A destination that is a symbolic link is written through it: the link stays and its
+ * target (made if the link dangles) gets the new file. A destination that exists but is not
+ * a regular file (/dev/null, a terminal, a pipe) is never replaced: the content is gathered
+ * in a temporary file in $TMPDIR (else /tmp) and copied into it on commit.
  * struct felds_outfile and struct felds_csv are caller-owned; after open, exactly one of
  * commit or abort must be called, which closes everything they hold.
  */
@@ -23,9 +27,12 @@ struct felds_outfile {
     char temp[FELDS_PATH_MAX]; /* where the content is written until commit */
     FILE *fp;                  /* open on temp after felds_outfile_open; may be closed early
                                   (set to NULL) by a writer that reopens temp by name */
+    int special;               /* 1: path is a device, pipe or socket, written on commit */
 };
 
-/* Creates the temporary file beside path and opens it for writing in of->fp. */
+/* Creates the temporary file beside path (through its links) and opens it for writing in
+ * of->fp. FELDS_ERR_INVALID for a directory or a path too long; FELDS_ERR_IO when the file
+ * cannot be made. */
 int felds_outfile_open(struct felds_outfile *of, const char *path, struct felds_error *err);
 
 /* Flushes and closes the file (if still open) and renames it to its destination. On failure

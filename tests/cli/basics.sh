@@ -94,4 +94,25 @@ expect 2 'none.yaml: cannot open' -- "$felds" config check "$tmp/none.yaml"
 expect 2 'needs a FILE' -- "$felds" config check
 expect 2 'cannot (open|read)' -- "$felds" config check "$tmp"
 
+
+# outputs through symbolic links and to special files: the link stays, its target (made if
+# the link dangles) gets the file; a device or pipe is written, never replaced
+printf 'x_m,y_m,z_m\n0,0,0.05\n' >"$tmp/one.csv"
+coil="--set magnet.model=coil"
+ln -s "$tmp/real.csv" "$tmp/link.csv"
+expect 0 '' -- "$felds" field $coil --points "$tmp/one.csv" --out "$tmp/link.csv"
+if [ -L "$tmp/link.csv" ] && [ "$(head -1 "$tmp/real.csv" | cut -d, -f1)" = x_m ]; then ok; else ko "a CSV through a dangling symbolic link"; fi
+expect 0 '' -- "$felds" field $coil --points "$tmp/one.csv" --out "$tmp/link.csv"
+if [ -L "$tmp/link.csv" ] && [ -f "$tmp/real.csv" ] && [ ! -L "$tmp/real.csv" ]; then ok; else ko "a CSV through a symbolic link, again"; fi
+expect 0 '' -- "$felds" field $coil --points "$tmp/one.csv" --out /dev/null
+if [ -c /dev/null ]; then ok; else ko "/dev/null was replaced"; fi
+expect 0 'bx_T' -- "$felds" field $coil --points "$tmp/one.csv" --out /dev/stdout
+ln -s /dev/null "$tmp/null.png"
+expect 0 '' -- "$felds" sweep --vary gun.speed=0.2:0.3:2 --paths "$tmp/null.png" --out "$tmp/sw-null.csv"
+if [ -L "$tmp/null.png" ] && [ -c /dev/null ]; then ok; else ko "a figure through a link to /dev/null"; fi
+mkdir -p "$tmp/adir"
+expect 2 'is a directory' -- "$felds" field $coil --points "$tmp/one.csv" --out "$tmp/adir"
+ln -s "$tmp/loop-b" "$tmp/loop-a" && ln -s "$tmp/loop-a" "$tmp/loop-b"
+expect 2 'symbolic links go round' -- "$felds" field $coil --points "$tmp/one.csv" --out "$tmp/loop-a"
+if [ -z "$(find "$tmp" -name '*.tmp.*')" ]; then ok; else ko "temporary files left behind"; fi
 cli_summary
