@@ -9,6 +9,7 @@
 #include "felds/output.h"
 #include "internal.h"
 
+#include <fcntl.h>
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
@@ -17,6 +18,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -206,15 +208,27 @@ static int run_signature(const struct study *st, unsigned long long *sig, struct
 }
 
 /* The checkpoint: a header line with the signature, then one line per finished run in run
- * order (hexadecimal floats: exact on reading back). */
-static const char checkpoint_header[] = "felds-montecarlo-checkpoint 2 %llx\n";
+ * order: its index, the record (hexadecimal floats: exact on reading back) and a checksum of
+ * the line, so that a deleted, repeated or edited line is found. Only a last line without its
+ * newline (cut by a kill) is dropped; any other damage is refused. */
+static const char checkpoint_header[] = "felds-montecarlo-checkpoint 3 %llx\n";
 
-static int checkpoint_line(const char *line, double *rec)
+static unsigned line_check(const char *text, size_t n)
 {
-    int outcome, used = 0;
-    if (sscanf(line, "%d %la %la %la %la %la%n", &outcome, &rec[R_CONTACT], &rec[R_IMPACT],
-               &rec[R_LAUNCH], &rec[R_LATERAL], &rec[R_END], &used) != 6 ||
-        outcome < 0 || outcome > FELDS_TIMEOUT || line[used] != '\n')
+    return (unsigned)(felds_fnv1a(FELDS_FNV1A_START, text, n) & 0xffffffffu);
+}
+
+/* Line `line` as run `index`'s record: 1, or 0 when it is not that. */
+static int checkpoint_line(const char *line, long index, double *rec)
+{
+    long i;
+    int outcome, body = 0, used = 0;
+    unsigned check;
+    if (sscanf(line, "%ld %d %la %la %la %la %la%n %x%n", &i, &outcome, &rec[R_CONTACT],
+               &rec[R_IMPACT], &rec[R_LAUNCH], &rec[R_LATERAL], &rec[R_END], &body, &check,
+               &used) != 8 ||
+        i != index || outcome < 0 || outcome > FELDS_TIMEOUT || line[used] != '\n' ||
+        line_check(line, (size_t)body) != check)
         return 0;
     rec[R_OUTCOME] = outcome;
     return 1;
@@ -227,8 +241,8 @@ static int checkpoint_fail(struct felds_error *err, const char *path, int status
     return status;
 }
 
-/* Tallies the runs an existing checkpoint holds (dropping a last line cut by a kill) into
- * *done. */
+/* Tallies the runs the checkpoint f holds into *done, and cuts off a last line cut by a
+ * kill; f is left at its end. */
 static int checkpoint_resume(struct study *st, const char *path, FILE *f, unsigned long long sig,
                              long *done, struct felds_error *err)
 {
@@ -237,26 +251,33 @@ static int checkpoint_resume(struct study *st, const char *path, FILE *f, unsign
     if (!fgets(line, sizeof line, f) || sscanf(line, checkpoint_header, &found) != 1 ||
         found != sig)
         return checkpoint_fail(err, path, FELDS_ERR_INVALID,
-                               "the checkpoint of other runs (or damaged); remove it to start "
-                               "afresh");
+                               "the checkpoint of other runs or of another felds (or damaged); "
+                               "remove it to start afresh");
     long good = ftell(f);
     double rec[FELDS_STUDY_RECORD];
-    while (*done < st->total && fgets(line, sizeof line, f) && checkpoint_line(line, rec)) {
-        tally_add(st, (*done)++, rec);
-        good = ftell(f);
+    int damaged = 0;
+    while (fgets(line, sizeof line, f)) {
+        if (*done < st->total && checkpoint_line(line, *done, rec)) {
+            tally_add(st, (*done)++, rec);
+            good = ftell(f);
+            continue;
+        }
+        /* not the next run's record: only a last line cut short may be so */
+        damaged = strchr(line, '\n') != NULL || fgets(line, sizeof line, f) != NULL;
+        break;
     }
-    if (fgets(line, sizeof line, f)) { /* only the very last line can be cut short */
+    if (damaged) {
         char what[96];
         snprintf(what, sizeof what, "damaged after run %ld; remove it to start afresh", *done);
         return checkpoint_fail(err, path, FELDS_ERR_INVALID, what);
     }
-    if (truncate(path, good) != 0)
+    if (fflush(f) != 0 || ftruncate(fileno(f), good) != 0 || fseek(f, good, SEEK_SET) != 0)
         return checkpoint_fail(err, path, FELDS_ERR_IO, "cannot be written");
     return FELDS_OK;
 }
 
-/* Opens the checkpoint for appending, after tallying the runs it holds into *done (0 for a
- * new one). */
+/* Opens the checkpoint, locked for this run alone, after tallying the runs it holds into
+ * *done (0 for a new one); *journal is left open at its end for appending. */
 static int checkpoint_open(struct study *st, const char *path, FILE **journal, long *done,
                            struct felds_error *err)
 {
@@ -264,28 +285,44 @@ static int checkpoint_open(struct study *st, const char *path, FILE **journal, l
     int status = run_signature(st, &sig, err);
     if (status != FELDS_OK)
         return status;
-    FILE *f = fopen(path, "r");
-    if (f) {
-        status = checkpoint_resume(st, path, f, sig, done, err);
-        fclose(f);
-    } else {
-        struct felds_outfile of;
-        status = felds_outfile_open(&of, path, err);
-        if (status == FELDS_OK) {
-            fprintf(of.fp, checkpoint_header, sig);
-            status = felds_outfile_commit(&of, err);
-        }
+    int fd = open(path, O_RDWR | O_CREAT, 0644);
+    if (fd < 0)
+        return checkpoint_fail(err, path, FELDS_ERR_IO, "cannot be opened");
+    struct flock whole = {.l_type = F_WRLCK, .l_whence = SEEK_SET, .l_start = 0, .l_len = 0};
+    if (fcntl(fd, F_SETLK, &whole) != 0) {
+        close(fd);
+        return checkpoint_fail(err, path, FELDS_ERR_INVALID,
+                               "in use by another run (each run needs its own checkpoint)");
     }
-    if (status == FELDS_OK && !(*journal = fopen(path, "a")))
-        status = checkpoint_fail(err, path, FELDS_ERR_IO, "cannot be written");
-    return status;
+    FILE *f = fdopen(fd, "r+");
+    if (!f) {
+        close(fd);
+        return checkpoint_fail(err, path, FELDS_ERR_IO, "cannot be opened");
+    }
+    struct stat sb;
+    if (fstat(fd, &sb) == 0 && sb.st_size == 0) { /* a new one */
+        if (fprintf(f, checkpoint_header, sig) < 0 || fflush(f) != 0 || fsync(fd) != 0)
+            status = checkpoint_fail(err, path, FELDS_ERR_IO, "cannot be written");
+    } else {
+        status = checkpoint_resume(st, path, f, sig, done, err);
+    }
+    if (status != FELDS_OK) {
+        fclose(f);
+        return status;
+    }
+    *journal = f; /* closing it lets the lock go */
+    return FELDS_OK;
 }
 
-static int checkpoint_append(FILE *fp, const double *rec, int n)
+static int checkpoint_append(FILE *fp, long first, const double *rec, int n)
 {
-    for (int i = 0; i < n; i++, rec += FELDS_STUDY_RECORD)
-        fprintf(fp, "%d %a %a %a %a %a\n", (int)rec[R_OUTCOME], rec[R_CONTACT], rec[R_IMPACT],
-                rec[R_LAUNCH], rec[R_LATERAL], rec[R_END]);
+    for (int i = 0; i < n; i++, rec += FELDS_STUDY_RECORD) {
+        char line[256];
+        int len = snprintf(line, sizeof line, "%ld %d %a %a %a %a %a", first + i,
+                           (int)rec[R_OUTCOME], rec[R_CONTACT], rec[R_IMPACT], rec[R_LAUNCH],
+                           rec[R_LATERAL], rec[R_END]);
+        fprintf(fp, "%s %08x\n", line, line_check(line, (size_t)len));
+    }
     return fflush(fp) == 0 && !ferror(fp);
 }
 
@@ -405,7 +442,7 @@ static int fly_all(struct study *st, struct felds_flight_shared *shared,
         for (long i = done; lead && i < end; i++)
             tally_add(st, i, rec + (size_t)(i - done) * FELDS_STUDY_RECORD);
         if (journal)
-            written = checkpoint_append(journal, rec, (int)(end - done));
+            written = checkpoint_append(journal, done, rec, (int)(end - done));
         done = end;
         if (st->hooks && st->hooks->progress)
             st->hooks->progress((double)done / st->total, st->hooks->user);

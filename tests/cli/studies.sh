@@ -62,6 +62,28 @@ expect 0 '' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-cut"
 if cmp -s "$tmp/out" "$tmp/mc-one.json"; then ok; else ko "a cut checkpoint resumed differs"; fi
 { head -n 50 "$tmp/ck"; echo '0 0x1p+0 oops'; tail -n 5 "$tmp/ck"; } >"$tmp/ck-bad"
 expect 2 'damaged after run 49' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-bad"
+# each record carries its run's index and a checksum: a deleted or repeated line, or an
+# edited digit anywhere (the last whole line too), is refused
+sed '31d' "$tmp/ck" >"$tmp/ck-gap"
+expect 2 'damaged after run 29' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-gap"
+sed '31p' "$tmp/ck" >"$tmp/ck-twice"
+expect 2 'damaged after run 30' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-twice"
+awk 'NR == 41 { sub(/ 0x1\.[0-9a-f]/, " 0x1.f") } { print }' "$tmp/ck" >"$tmp/ck-edit"
+if ! cmp -s "$tmp/ck" "$tmp/ck-edit"; then ok; else ko "the edit changed nothing"; fi
+expect 2 'damaged after run 39' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-edit"
+awk -v n="$(wc -l <"$tmp/ck")" 'NR == n { sub(/ 0x1\.[0-9a-f]/, " 0x1.f") } { print }' "$tmp/ck" >"$tmp/ck-last"
+expect 2 'damaged after run' -- "$felds" montecarlo $mc --checkpoint "$tmp/ck-last"
+# one checkpoint, one run: a second run on it at the same time is refused
+(
+  "$felds" montecarlo $mc --runs 20000 --threads 1 --checkpoint "$tmp/ck-shared" >/dev/null 2>&1 &
+  pid=$!
+  for _ in $(seq 3000); do [ -s "$tmp/ck-shared" ] && break; sleep 0.01; done
+  "$felds" montecarlo $mc --runs 20000 --threads 1 --checkpoint "$tmp/ck-shared" >"$tmp/out" 2>"$tmp/err"
+  echo $? >"$tmp/second-rc"
+  kill "$pid" 2>/dev/null
+  wait "$pid"
+)
+if [ "$(cat "$tmp/second-rc")" -eq 2 ] && grep -q 'in use by another run' "$tmp/err"; then ok; else ko "a shared checkpoint: $(cat "$tmp/second-rc") $(head -1 "$tmp/err")"; fi
 # under mpirun the runs are shared among processes and the answer does not change
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 if ! "$felds" --version | grep -q 'MPI yes'; then
