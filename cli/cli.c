@@ -1,13 +1,18 @@
 /* felds CLI — shared option handling, experiment loading and error reporting. */
+#define _DEFAULT_SOURCE /* flock */
 #include "cli.h"
 #include "felds/cache.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 void cli_print_help(const struct cli_command *cmd)
 {
@@ -160,7 +165,17 @@ int cli_make_out_dir(const char *dir)
 {
     struct felds_error err;
     felds_error_clear(&err);
-    return felds_output_mkdir(dir, &err) == FELDS_OK ? 0 : cli_report(&err);
+    if (felds_output_mkdir(dir, &err) != FELDS_OK)
+        return cli_report(&err);
+    /* the run takes the folder whole: a second felds writing into it at the same time would
+     * interleave their files (the lock goes with the process) */
+    int fd = open(dir, O_RDONLY | O_DIRECTORY);
+    if (fd >= 0 && flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
+        close(fd);
+        fprintf(stderr, "felds: error: %s: in use by another felds run\n", dir);
+        return 2;
+    }
+    return 0; /* a folder that cannot be locked (a file system without locks) is still used */
 }
 
 int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *subs, int n,

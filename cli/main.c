@@ -1,6 +1,9 @@
 /* felds — the command-line tool: a thin layer of sub-commands over libfelds. */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "felds/output.h"
 
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,6 +56,25 @@ static void set_cache_dir(void)
     felds_cache_set_dir(dir, NULL); /* too long a name: no cache */
 }
 
+/* Ctrl-C, a hang-up or a kill request: the outputs being written are removed (no *.tmp.*
+ * is left behind), then the signal ends the process as it would have. */
+static void on_fatal_signal(int sig)
+{
+    felds_output_remove_temporaries();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+static void clean_up_on_signals(void)
+{
+    const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    struct sigaction sa = {0};
+    sa.sa_handler = on_fatal_signal;
+    sigemptyset(&sa.sa_mask);
+    for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; i++)
+        sigaction(sigs[i], &sa, NULL);
+}
+
 static const struct cli_command *find_command(const char *name)
 {
     for (int i = 0; i < NCOMMANDS; i++)
@@ -98,5 +120,6 @@ int main(int argc, char **argv)
     if (!cmd)
         return cli_usage(NULL, "unknown command '%s' (see 'felds --help')", name);
     set_cache_dir();
+    clean_up_on_signals();
     return cmd->run(argc - 1, argv + 1);
 }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <threads.h>
 #include <unistd.h>
 
 static int io_error(struct felds_error *err, const char *path, const char *what)
@@ -14,6 +15,40 @@ static int io_error(struct felds_error *err, const char *path, const char *what)
     felds_error_set(err, FELDS_ERR_IO, "cannot %s: %s", what, strerror(errno));
     felds_error_locate(err, path, 0, NULL);
     return FELDS_ERR_IO;
+}
+
+/* The temporary files now open, for felds_output_remove_temporaries: slots written under
+ * the lock and read by a signal handler without it (a pointer store is whole; a slot is set
+ * once its path is complete and cleared before the file is renamed or removed). */
+enum { TEMPORARIES = 64 };
+static const char *volatile temporaries[TEMPORARIES];
+static once_flag registry_once = ONCE_FLAG_INIT;
+static mtx_t registry_lock;
+
+static void registry_init(void)
+{
+    mtx_init(&registry_lock, mtx_plain);
+}
+
+static void register_temporary(const char *temp, int add)
+{
+    call_once(&registry_once, registry_init);
+    mtx_lock(&registry_lock);
+    for (int i = 0; i < TEMPORARIES; i++)
+        if (add ? temporaries[i] == NULL : temporaries[i] == temp) {
+            temporaries[i] = add ? temp : NULL;
+            break;
+        }
+    mtx_unlock(&registry_lock);
+}
+
+void felds_output_remove_temporaries(void)
+{
+    for (int i = 0; i < TEMPORARIES; i++) {
+        const char *t = temporaries[i];
+        if (t)
+            unlink(t);
+    }
 }
 
 static int invalid(struct felds_error *err, const char *path, const char *msg)
@@ -76,10 +111,12 @@ int felds_outfile_open(struct felds_outfile *of, const char *path, struct felds_
         of->temp[0] = '\0';
         return io_error(err, path, "create");
     }
+    register_temporary(of->temp, 1);
     fchmod(fd, 0644);
     of->fp = fdopen(fd, "w");
     if (!of->fp) {
         close(fd);
+        register_temporary(of->temp, 0);
         unlink(of->temp);
         of->temp[0] = '\0';
         return io_error(err, path, "open");
@@ -113,6 +150,7 @@ int felds_outfile_commit(struct felds_outfile *of, struct felds_error *err)
         failed |= fclose(of->fp) != 0;
         of->fp = NULL;
     }
+    register_temporary(of->temp, 0);
     if (!failed && (of->special ? copy_to_special(of->temp, of->path) == 0
                                 : rename(of->temp, of->path) == 0)) {
         if (of->special)
@@ -132,7 +170,7 @@ void felds_outfile_abort(struct felds_outfile *of)
         fclose(of->fp);
     of->fp = NULL;
     if (of->temp[0])
-        unlink(of->temp);
+        register_temporary(of->temp, 0), unlink(of->temp);
     of->temp[0] = '\0';
 }
 

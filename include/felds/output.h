@@ -42,6 +42,10 @@ int felds_outfile_commit(struct felds_outfile *of, struct felds_error *err);
 /* Closes and removes the temporary file; the destination is untouched. */
 void felds_outfile_abort(struct felds_outfile *of);
 
+/* Removes every temporary file felds has open for writing (the outputs then fail to commit).
+ * Async-signal-safe: for a handler of SIGINT or SIGTERM, before the process ends. */
+void felds_output_remove_temporaries(void);
+
 /* Creates directory path (one level; an existing directory is fine). */
 int felds_output_mkdir(const char *path, struct felds_error *err);
 

@@ -115,4 +115,18 @@ expect 2 'is a directory' -- "$felds" field $coil --points "$tmp/one.csv" --out 
 ln -s "$tmp/loop-b" "$tmp/loop-a" && ln -s "$tmp/loop-a" "$tmp/loop-b"
 expect 2 'symbolic links go round' -- "$felds" field $coil --points "$tmp/one.csv" --out "$tmp/loop-a"
 if [ -z "$(find "$tmp" -name '*.tmp.*')" ]; then ok; else ko "temporary files left behind"; fi
+# a run takes its output folder whole: one that another run holds is refused
+mkdir -p "$tmp/held"
+flock -n "$tmp/held" sleep 1.5 &
+holder=$!
+sleep 0.3
+expect 2 'in use by another felds run' -- "$felds" campaign --out "$tmp/held"
+wait "$holder"
+expect 0 '' -- "$felds" campaign --out "$tmp/held" --json
+# a kill request (SIGTERM) or a hang-up removes what was being written: no *.tmp.* is left
+"$felds" montecarlo --runs 200000 --dist gun.speed=uniform:0.1:0.3 --set magnet.model=coil --threads 1 --quiet --out "$tmp/runs.csv" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 3000); do ls "$tmp"/runs.csv.tmp.* >/dev/null 2>&1 && break; sleep 0.01; done
+kill -TERM "$pid"; wait "$pid"; got=$?
+if [ "$got" -eq 143 ] && ! ls "$tmp"/runs.csv* >/dev/null 2>&1; then ok; else ko "SIGTERM: exit $got, left $(ls "$tmp" | grep runs.csv)"; fi
 cli_summary
