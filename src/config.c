@@ -790,6 +790,37 @@ static int require(struct checker *ck, const char *key, const char *why)
     return FELDS_ERR_MISSING;
 }
 
+/* What felds' solvers take, by unit: beyond it a value is a slip of the keyboard (a 1e308 m
+ * radius, a 1e-300 g mass, 1e300 m/s) that would overflow, underflow or stall a solver far
+ * from the key; it is refused here, with the key. min applies to values other than 0. */
+static const struct {
+    const char *unit;
+    double max, min;
+} plausible[] = {{"m", 1e4, 1e-9},       {"kg", 1e6, 1e-9},      {"m/s", 1e4, 0},
+                 {"m/s^2", 1e4, 0},      {"s", 1e10, 1e-12},      {"A", 1e6, 0},
+                 {"V", 1e6, 0},          {"N", 1e6, 0},          {"N/m", 1e12, 0},
+                 {"N s/m", 1e9, 0},      {"Hz", 1e10, 0},        {"kg/m^3", 1e5, 1e-6},
+                 {"rad", 1e3, 0},        {"T", 100, 0},          {"Ohm m", 1e3, 1e-12},
+                 {"A m^2", 1e6, 0}};
+
+static const char *implausible(const struct field *f, double v, char *msg, size_t n)
+{
+    for (size_t i = 0; i < sizeof plausible / sizeof plausible[0]; i++) {
+        if (strcmp(f->unit, plausible[i].unit) != 0)
+            continue;
+        if (fabs(v) > plausible[i].max)
+            snprintf(msg, n, "%g %s is beyond what felds takes (at most %g %s)", v, f->unit,
+                     plausible[i].max, f->unit);
+        else if (v != 0 && fabs(v) < plausible[i].min)
+            snprintf(msg, n, "%g %s is below what felds takes (at least %g %s, or 0)", v,
+                     f->unit, plausible[i].min, f->unit);
+        else
+            return NULL;
+        return msg;
+    }
+    return NULL;
+}
+
 static int check_flags(void *base, const struct field *f, const char *key, unsigned int line,
                        struct checker *ck)
 {
@@ -797,10 +828,13 @@ static int check_flags(void *base, const struct field *f, const char *key, unsig
         return FELDS_OK;
     double v = f->kind == K_QUANTITY ? *dbl(base, f) : (double)*integer(base, f);
     const char *msg = NULL;
+    char text[160];
     if ((f->flags & F_POSITIVE) && !(v > 0))
         msg = "must be > 0";
     else if ((f->flags & F_NONNEG) && !(v >= 0))
         msg = "must be >= 0";
+    else if (f->kind == K_QUANTITY)
+        msg = implausible(f, v, text, sizeof text);
     if (!msg)
         return FELDS_OK;
     felds_error_set(ck->err, FELDS_ERR_RANGE, "%s", msg);

@@ -129,4 +129,9 @@ pid=$!
 for _ in $(seq 3000); do ls "$tmp"/runs.csv.tmp.* >/dev/null 2>&1 && break; sleep 0.01; done
 kill -TERM "$pid"; wait "$pid"; got=$?
 if [ "$got" -eq 143 ] && ! ls "$tmp"/runs.csv* >/dev/null 2>&1; then ok; else ko "SIGTERM: exit $got, left $(ls "$tmp" | grep runs.csv)"; fi
+# values no solver can take are refused by config check with their key
+expect 2 'probe.radius: 1e\+308 m is beyond what felds takes' -- "$felds" config check "$src/data/felds2014.yaml" --set probe.radius=1e308
+expect 2 'probe.mass: 1e-303 kg is below what felds takes' -- "$felds" config check "$src/data/felds2014.yaml" --set "probe.mass=1e-300 g"
+expect 2 'gun.speed: 1e\+300 m/s is beyond' -- "$felds" fly --set gun.speed=1e300
+expect 0 '' -- "$felds" config check "$src/data/felds2014.yaml" --set gun.offset_x=0
 cli_summary

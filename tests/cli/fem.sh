@@ -46,9 +46,12 @@ expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0
 # what the mesher cannot do is refused before it starts (it aborted the process, rc 134, or
 # gave a field of 0 with rc 0)
 expect 2 'the model spans 5e\+07 elements of 0.002 m' -- "$felds" fem force --gap 1e5 --mesh coarse
-expect 2 'the model spans .* elements' -- "$felds" fem force --set magnet.core.radius=100km --gap 1mm --mesh coarse
+# (a 100 km core is refused sooner still, by the experiment's ranges, with its key)
+expect 2 'magnet.core.radius: 100000 m is beyond what felds takes' -- "$felds" fem force --set magnet.core.radius=100km --gap 1mm --mesh coarse
+expect 2 'the model spans .* elements' -- "$felds" fem force --set magnet.core.radius=9km --gap 1mm --mesh coarse
 expect 2 'the model spans 2.5e\+03 elements' -- "$felds" fem force --set magnet.core.radius=5m --gap 1mm --mesh coarse
-expect 2 'the model spans' -- "$felds" fly --set probe.radius=100km
+expect 2 'probe.radius: 100000 m is beyond' -- "$felds" fly --set probe.radius=100km
+expect 2 'the model spans' -- "$felds" fly --set probe.radius=5km
 expect 2 'at least 0.05 mm from the face' -- "$felds" fem force --gap 0.01mm
 expect 2 'at takes X,Y,Z' -- "$felds" fem field --at 1,2
 expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field --gap 1mm
