@@ -105,7 +105,11 @@ int cli_load_experiment(const char *path, const char *drop, const struct cli_com
         st = felds_config_set(cfg, co->sets[i], &err);
     if (st == FELDS_OK)
         st = felds_config_finish(cfg, &err);
-    return st == FELDS_OK ? 0 : cli_report(&err);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    for (int i = 0; i < cfg->n_warnings; i++)
+        fprintf(stderr, "felds: warning: %s\n", cfg->warnings[i]);
+    return 0;
 }
 
 int cli_quantity(const char *name, const char *text, const char *unit, double *v)

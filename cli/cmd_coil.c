@@ -121,6 +121,9 @@ static int parse(int argc, char **argv, struct coil_args *a)
 /* Applies the options given on the command line over spec. */
 static int apply_options(const struct coil_args *a, struct felds_coil_spec *spec)
 {
+    if (a->text[OPT_LENGTH - OPT_VOLTAGE] && a->text[OPT_TURNS - OPT_VOLTAGE])
+        return cli_usage(&cli_coil_command, "give --turns or --length, not both (each sets the "
+                                             "other)");
     for (size_t i = 0; i < sizeof quantity_options / sizeof quantity_options[0]; i++) {
         const char *text = a->text[i];
         if (!text)
@@ -134,7 +137,7 @@ static int apply_options(const struct coil_args *a, struct felds_coil_spec *spec
         if (cli_quantity(quantity_options[i].name, text, quantity_options[i].unit, dst))
             return 2;
     }
-    if (a->text[OPT_LENGTH - OPT_VOLTAGE] && !a->text[OPT_TURNS - OPT_VOLTAGE])
+    if (a->text[OPT_LENGTH - OPT_VOLTAGE])
         spec->turns = 0; /* the length decides the turns */
     if (a->text[OPT_VOLTAGE - OPT_VOLTAGE] && !a->text[OPT_CURRENT - OPT_VOLTAGE])
         spec->current = NAN; /* a voltage given here drives the coil */

@@ -712,6 +712,17 @@ static int resolve(struct felds_config *cfg, const char *key, const char *source
     return set_fail(err, source, key, FELDS_ERR_UNKNOWN_KEY, "unknown key%s", "");
 }
 
+/* A value set after the file (--set, a drop, a study's draw): from no line of it, given all
+ * the same, and no longer derived. line is the key's slot in cfg's or an entry's lines. */
+static void mark_overridden(struct felds_config *cfg, unsigned int *line)
+{
+    *line = 0;
+    if (line >= cfg->line && line < cfg->line + FELDS_CONFIG_MAX_FIELDS) {
+        cfg->derived[line - cfg->line] = 0;
+        cfg->overridden[line - cfg->line] = 1;
+    }
+}
+
 int felds_config_set(struct felds_config *cfg, const char *assignment, struct felds_error *err)
 {
     char key[FELDS_ERROR_KEY_MAX];
@@ -733,7 +744,7 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
     if (st == FELDS_OK && (st = assign(base, f, value, err)) != FELDS_OK)
         felds_error_locate(err, "--set", 0, key);
     if (st == FELDS_OK && line)
-        *line = 0, cfg->derived[line - cfg->line] = 0;
+        mark_overridden(cfg, line);
     return st;
 }
 
@@ -758,7 +769,7 @@ int felds_config_set_number(struct felds_config *cfg, const char *key, double va
         return set_fail(err, "", key, FELDS_ERR_TYPE, "is not a number%s", "");
     }
     if (line)
-        *line = 0, cfg->derived[line - cfg->line] = 0;
+        mark_overridden(cfg, line);
     return FELDS_OK;
 }
 
@@ -803,22 +814,41 @@ static const struct {
                  {"rad", 1e3, 0},        {"T", 100, 0},          {"Ohm m", 1e3, 1e-12},
                  {"A m^2", 1e6, 0}};
 
+enum { PLAUSIBLE = sizeof plausible / sizeof plausible[0] };
+
+/* The plausible[] row of a unit (PLAUSIBLE for none), remembered by the unit's address: a
+ * study checks every key of every run's experiment, and the comparisons would show. */
+static size_t plausible_row(const char *unit)
+{
+    enum { MEMO = 48 };
+    static _Thread_local const char *memo_unit[MEMO];
+    static _Thread_local size_t memo_row[MEMO];
+    static _Thread_local int memo_n;
+    for (int k = 0; k < memo_n; k++)
+        if (memo_unit[k] == unit)
+            return memo_row[k];
+    size_t row = 0;
+    while (row < PLAUSIBLE && strcmp(unit, plausible[row].unit) != 0)
+        row++;
+    if (memo_n < MEMO)
+        memo_unit[memo_n] = unit, memo_row[memo_n++] = row;
+    return row;
+}
+
 static const char *implausible(const struct field *f, double v, char *msg, size_t n)
 {
-    for (size_t i = 0; i < sizeof plausible / sizeof plausible[0]; i++) {
-        if (strcmp(f->unit, plausible[i].unit) != 0)
-            continue;
-        if (fabs(v) > plausible[i].max)
-            snprintf(msg, n, "%g %s is beyond what felds takes (at most %g %s)", v, f->unit,
-                     plausible[i].max, f->unit);
-        else if (v != 0 && fabs(v) < plausible[i].min)
-            snprintf(msg, n, "%g %s is below what felds takes (at least %g %s, or 0)", v,
-                     f->unit, plausible[i].min, f->unit);
-        else
-            return NULL;
-        return msg;
-    }
-    return NULL;
+    size_t i = plausible_row(f->unit);
+    if (i == PLAUSIBLE)
+        return NULL;
+    if (fabs(v) > plausible[i].max)
+        snprintf(msg, n, "%g %s is beyond what felds takes (at most %g %s)", v, f->unit,
+                 plausible[i].max, f->unit);
+    else if (v != 0 && fabs(v) < plausible[i].min)
+        snprintf(msg, n, "%g %s is below what felds takes (at least %g %s, or 0)", v, f->unit,
+                 plausible[i].min, f->unit);
+    else
+        return NULL;
+    return msg;
 }
 
 static int check_flags(void *base, const struct field *f, const char *key, unsigned int line,
@@ -1024,6 +1054,52 @@ static int check_release(struct checker *ck)
                : require(ck, "tether.jam.spring.time", "for a jam with gun.release: spring");
 }
 
+/* ---- keys given but not used --------------------------------------------------------------- */
+
+/* Given by the user: in their file (not the built-in one) or by an override. */
+static int given(const struct felds_config *cfg, int i)
+{
+    return (cfg->line[i] > 0 && cfg->source[0]) || cfg->overridden[i];
+}
+
+static void warn_unused(struct felds_config *cfg, const char *key, const char *why)
+{
+    int i = field_index(find_field(fields, NFIELDS, key));
+    if (!given(cfg, i) || cfg->n_warnings >= FELDS_CONFIG_MAX_WARNINGS)
+        return;
+    unsigned int line = cfg->line[i];
+    char *w = cfg->warnings[cfg->n_warnings++];
+    if (line)
+        snprintf(w, FELDS_ERROR_MESSAGE_MAX, "%s:%u: %s: not used: %s", cfg->source, line, key,
+                 why);
+    else
+        snprintf(w, FELDS_ERROR_MESSAGE_MAX, "--set: %s: not used: %s", key, why);
+}
+
+/* The keys a finished experiment was given but does not use: a slip a user would want to
+ * hear of (the value they meant to change changes nothing). */
+static void notice_unused(struct felds_config *cfg)
+{
+    cfg->n_warnings = 0;
+    static const char *const coil_keys[] = {
+        "magnet.coil.r_inner",   "magnet.coil.r_outer",       "magnet.coil.length",
+        "magnet.coil.turns",     "magnet.coil.wire_diameter", "magnet.supply.voltage",
+        "magnet.supply.current", "magnet.core.radius",        "magnet.core.height"};
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE)
+        for (size_t k = 0; k < sizeof coil_keys / sizeof coil_keys[0]; k++)
+            warn_unused(cfg, coil_keys[k], "magnet.model: table takes its forces from the table");
+    if (cfg->magnet.model == FELDS_MAGNET_POT_CORE && cfg->magnet.core.material != FELDS_CORE_LINEAR)
+        warn_unused(cfg, "magnet.core.mu_r",
+                    "only magnet.core.material: linear takes it (the others have their curves)");
+    if (cfg->probe.model == FELDS_PROBE_SPHERE)
+        warn_unused(cfg, "probe.moment", "an iron sphere has no moment of its own (probe.model: "
+                                         "dipole)");
+    if (cfg->probe.model == FELDS_PROBE_DIPOLE) {
+        warn_unused(cfg, "probe.shell", "a dipole probe has no iron shell");
+        warn_unused(cfg, "probe.mu_r", "a dipole probe has no iron");
+    }
+}
+
 int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
 {
     struct checker ck = {cfg, err};
@@ -1054,6 +1130,7 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
         derive(cfg, "sec.load_cells.stiffness", cells->capacity * FELDS_G0 / cells->deflection);
     if (cfg->load_cells.adc_bits > 32)
         return bad(&ck, "load_cells.adc_bits", FELDS_ERR_RANGE, "must be <= %g", 32);
+    notice_unused(cfg);
     return FELDS_OK;
 }
 

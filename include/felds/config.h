@@ -26,6 +26,7 @@ FELDS_BEGIN_DECLS
 #define FELDS_MAX_DROPS 16
 #define FELDS_MAX_CAMERAS 8
 #define FELDS_CONFIG_MAX_FIELDS 96 /* scalar keys outside the named collections */
+#define FELDS_CONFIG_MAX_WARNINGS 8
 #define FELDS_ENTRY_MAX_FIELDS 16  /* keys of one drop or camera */
 #define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
 #define FELDS_UNSET_COUNT (-2147483647 - 1) /* INT_MIN: a count not given */
@@ -249,6 +250,12 @@ struct felds_config {
      * turns, the load cells' stiffness from their rating): the next finish derives it again,
      * so that an override of what it depends on is followed. A value given is never derived. */
     unsigned char derived[FELDS_CONFIG_MAX_FIELDS];
+    unsigned char overridden[FELDS_CONFIG_MAX_FIELDS]; /* 1: set by --set or a drop */
+    /* What felds_config_finish let pass but a user would want to know: keys given that this
+     * experiment does not use (probe.moment for a sphere, the coil under a table magnet, a
+     * pot core's mu_r with a curve of its own), each "SOURCE:LINE: key: why". */
+    int n_warnings;
+    char warnings[FELDS_CONFIG_MAX_WARNINGS][FELDS_ERROR_MESSAGE_MAX];
 };
 
 /* Empties cfg: every value unset. */

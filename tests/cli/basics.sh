@@ -134,4 +134,13 @@ expect 2 'probe.radius: 1e\+308 m is beyond what felds takes' -- "$felds" config
 expect 2 'probe.mass: 1e-303 kg is below what felds takes' -- "$felds" config check "$src/data/felds2014.yaml" --set "probe.mass=1e-300 g"
 expect 2 'gun.speed: 1e\+300 m/s is beyond' -- "$felds" fly --set gun.speed=1e300
 expect 0 '' -- "$felds" config check "$src/data/felds2014.yaml" --set gun.offset_x=0
+# keys given but not used are a warning on stderr, with their file and line, and the run
+# goes on; the built-in experiment's own keys are never the user's slip
+sed 's/^  mass: 218 g/  mass: 218 g\n  moment: 0.5 A m^2/' "$src/data/felds2014.yaml" >"$tmp/moment.yaml"
+line=$(grep -n '^  moment:' "$tmp/moment.yaml" | cut -d: -f1)
+expect 0 "warning: $tmp/moment.yaml:$line: probe.moment: not used: an iron sphere has no moment" -- "$felds" config check "$tmp/moment.yaml"
+expect 0 'warning: --set: magnet.core.mu_r: not used' -- "$felds" config check "$src/data/felds2014.yaml" --set magnet.core.mu_r=500
+expect 0 '' -- "$felds" config show --set probe.model=dipole --set probe.moment=0.5
+if ! grep -q 'warning' "$tmp/err"; then ok; else ko "the built-in experiment's keys were warned of: $(head -1 "$tmp/err")"; fi
+expect 2 'give --turns or --length, not both' -- "$felds" coil design --turns 1000 --length 2cm
 cli_summary
