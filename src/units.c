@@ -134,19 +134,28 @@ static int symbol_char(const char *s)
 int felds_unit_parse(const char *text, struct felds_unit *u, struct felds_error *err)
 {
     const char *p = text;
-    int sign = 1;
+    int sign = 1, depth = 0, dangling = 0; /* dangling: a '/' or '*' with no unit after yet */
     memset(u, 0, sizeof *u);
     u->scale = 1.0;
     while (*p) {
+        if (*p == '(' || *p == ')') {
+            depth += *p == '(' ? 1 : -1;
+            if (depth < 0)
+                return felds_error_set(err, FELDS_ERR_UNIT, "unbalanced ')' in unit '%s'", text);
+            p++;
+            continue;
+        }
         if (is_separator(p)) {
+            dangling |= *p == '*';
             p += separator_length(p);
             continue;
         }
         if (*p == '/') {
-            sign = -1;
+            sign = -1, dangling = 1;
             p++;
             continue;
         }
+        dangling = 0;
         const char *start = p;
         while (symbol_char(p))
             p++;
@@ -164,6 +173,10 @@ int felds_unit_parse(const char *text, struct felds_unit *u, struct felds_error 
         for (int d = 0; d < FELDS_DIM_COUNT; d++)
             u->dim[d] = (signed char)(u->dim[d] + exp * dim[d]);
     }
+    if (depth != 0)
+        return felds_error_set(err, FELDS_ERR_UNIT, "unbalanced '(' in unit '%s'", text);
+    if (dangling)
+        return felds_error_set(err, FELDS_ERR_UNIT, "unit '%s' ends in an operator", text);
     return FELDS_OK;
 }
 

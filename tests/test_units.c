@@ -92,6 +92,12 @@ static void test_bad_numbers_and_units(void **state)
     assert_int_equal(q_status("1e999 m", "m", &err), FELDS_ERR_RANGE);
     assert_int_equal(q_status("1e307 km", "m", &err), FELDS_ERR_RANGE);
     assert_int_equal(q_status("2 m^x", "m", &err), FELDS_ERR_UNIT);
+    /* trailing junk: a stray parenthesis, an operator with nothing after it */
+    assert_int_equal(q_status("25mm)", "m", &err), FELDS_ERR_UNIT);
+    assert_int_equal(q_status("25 (mm", "m", &err), FELDS_ERR_UNIT);
+    assert_int_equal(q_status("25 mm/", "m", &err), FELDS_ERR_UNIT);
+    assert_int_equal(q_status("25 mm*", "m", &err), FELDS_ERR_UNIT);
+    assert_rel(q("1 N/(m s)", "kg/s^2/s"), 1.0, 1e-15); /* N/(m s) = kg s^-3: balanced is fine */
 }
 
 static void test_unit_parse(void **state)
