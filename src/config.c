@@ -791,6 +791,20 @@ static int bad(struct checker *ck, const char *key, int status, const char *fmt,
     return status;
 }
 
+/* key checked against `other` ("must be > OTHER (a)"): when the file gave key and an override
+ * gave other, the message says so, since the override is what broke it. */
+static int bad_against(struct checker *ck, const char *key, const char *other, const char *fmt,
+                       double a)
+{
+    int st = bad(ck, key, FELDS_ERR_RANGE, fmt, a);
+    const struct field *f = find_field(fields, NFIELDS, other);
+    if (f && ck->err && ck->err->line > 0 && ck->cfg->overridden[field_index(f)]) {
+        size_t n = strlen(ck->err->message);
+        snprintf(ck->err->message + n, sizeof ck->err->message - n, "; --set gave %s", other);
+    }
+    return st;
+}
+
 static int require(struct checker *ck, const char *key, const char *why)
 {
     const struct field *f = find_field(fields, NFIELDS, key);
@@ -932,11 +946,11 @@ static int check_core(struct checker *ck)
         (st = require(ck, "magnet.core.height", "for magnet.model: pot-core")))
         return st;
     if (!(c->radius > g->r_outer))
-        return bad(ck, "magnet.core.radius", FELDS_ERR_RANGE,
-                   "must be > magnet.coil.r_outer (%g m)", g->r_outer);
+        return bad_against(ck, "magnet.core.radius", "magnet.coil.r_outer",
+                           "must be > magnet.coil.r_outer (%g m)", g->r_outer);
     if (!(c->height > g->length))
-        return bad(ck, "magnet.core.height", FELDS_ERR_RANGE,
-                   "must be > magnet.coil.length (%g m)", g->length);
+        return bad_against(ck, "magnet.core.height", "magnet.coil.length",
+                           "must be > magnet.coil.length (%g m)", g->length);
     if (c->pole < 0)
         c->pole = 1;
     if (c->material == FELDS_CORE_UNSET)
@@ -967,8 +981,8 @@ static int check_coil(struct checker *ck)
         (st = require(ck, "magnet.coil.turns", "")))
         return st;
     if (!(g->r_outer > g->r_inner))
-        return bad(ck, "magnet.coil.r_outer", FELDS_ERR_RANGE,
-                   "must be > magnet.coil.r_inner (%g m)", g->r_inner);
+        return bad_against(ck, "magnet.coil.r_outer", "magnet.coil.r_inner",
+                           "must be > magnet.coil.r_inner (%g m)", g->r_inner);
     if (isnan(g->length) &&
         (st = require(ck, "magnet.coil.wire_diameter", "(or magnet.coil.length)")))
         return st;
@@ -1001,8 +1015,8 @@ static int check_probe(struct checker *ck)
         (st = require(ck, "probe.mass", "")))
         return st;
     if (p->shell >= p->radius)
-        return bad(ck, "probe.shell", FELDS_ERR_RANGE,
-                   "must be < probe.radius (%g m); 0 means a solid sphere", p->radius);
+        return bad_against(ck, "probe.shell", "probe.radius",
+                           "must be < probe.radius (%g m); 0 means a solid sphere", p->radius);
     if (p->mu_r < 1.0)
         return bad(ck, "probe.mu_r", FELDS_ERR_RANGE, "must be >= 1 for soft iron (got %g)",
                    p->mu_r);

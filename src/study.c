@@ -339,6 +339,27 @@ static int next_batch(int size, double took)
     return want < MIN_BATCH ? MIN_BATCH : want > MAX_BATCH ? MAX_BATCH : (int)want;
 }
 
+/* An experiment the run's values made impossible is the options' doing, not a --set's: the
+ * error names --vary or --dist, the run and its values. */
+static void blame_run(const struct study *st, long i, const double *v, struct felds_error *err)
+{
+    if (!err)
+        return;
+    snprintf(err->source, sizeof err->source, "%s", st->monte_carlo ? "--dist" : "--vary");
+    err->line = 0;
+    if (err->status == FELDS_ERR_UNKNOWN_KEY || err->status == FELDS_ERR_TYPE)
+        return; /* the option's key itself, whatever the run */
+    char message[FELDS_ERROR_MESSAGE_MAX];
+    int used = snprintf(message, sizeof message, "run %ld (", i);
+    for (int k = 0; k < st->s->naxes && used < (int)sizeof message; k++)
+        used += snprintf(message + used, sizeof message - (size_t)used, "%s%s = %g",
+                         k ? ", " : "", st->s->axes[k].key, v[k]);
+    if (used < (int)sizeof message)
+        snprintf(message + used, sizeof message - (size_t)used, "): %.*s",
+                 (int)(sizeof message - (size_t)used), err->message);
+    memcpy(err->message, message, sizeof message);
+}
+
 /* One run of the study, borrowing what `shared` holds; its path into path unless NULL. */
 static int fly_run(const struct study *st, struct felds_flight_shared *shared, long i,
                    struct felds_trajectory *path, struct felds_flight_result *r,
@@ -349,6 +370,8 @@ static int fly_run(const struct study *st, struct felds_flight_shared *shared, l
     struct felds_flight f;
     values_of(st, i, v);
     int status = felds_study_configure(st->base, st->s, v, &cfg, err);
+    if (status != FELDS_OK)
+        blame_run(st, i, v, err);
     if (status == FELDS_OK)
         status = felds_flight_from_config(&cfg, shared, &f, err);
     if (status != FELDS_OK)
@@ -508,8 +531,10 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
         struct felds_config cfg;
         struct felds_flight first;
         values_of(&st, done, v);
-        if (felds_study_configure(base, s, v, &cfg, err) != FELDS_OK ||
-            felds_flight_from_config(&cfg, shared, &first, err) != FELDS_OK) {
+        int configured = felds_study_configure(base, s, v, &cfg, err) == FELDS_OK;
+        if (!configured)
+            blame_run(&st, done, v, err);
+        if (!configured || felds_flight_from_config(&cfg, shared, &first, err) != FELDS_OK) {
             failed = (int)done;
             if (procs->rank != 0) /* every process met it: process 0 alone reports it */
                 felds_error_clear(err);
