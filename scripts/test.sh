@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds felds with warnings as errors and runs the whole test suite, then again under
 # AddressSanitizer and UndefinedBehaviorSanitizer, then builds it without its optional parts
-# (FEM, figures, MPI) and runs what remains. Exits non-zero on any failure.
+# (FEM, figures, MPI) and runs what remains; between, felds demo runs under valgrind.
+# Exits non-zero on any failure.
 # Run scripts/setup.sh first (the README's second command does).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,6 +11,17 @@ jobs=$(nproc)
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFELDS_WERROR=ON >/dev/null
 cmake --build build
 ctest --test-dir build --output-on-failure -j "$jobs"
+
+# felds demo under valgrind memcheck: no error and no definite leak of felds's own
+# (tests/valgrind.supp holds the loader's and fontconfig's); the FEM's solutions come from
+# the cache, which a first plain run fills
+demo_out=$(mktemp -d)
+XDG_CACHE_HOME="$PWD/build/test-cache" build/felds demo --out "$demo_out" >/dev/null
+XDG_CACHE_HOME="$PWD/build/test-cache" valgrind -q --error-exitcode=99 --leak-check=full \
+  --errors-for-leak-kinds=definite --show-leak-kinds=definite \
+  --suppressions="$PWD/tests/valgrind.supp" build/felds demo --out "$demo_out" >/dev/null
+rm -rf "$demo_out"
+echo "felds demo under valgrind: no error, no definite leak"
 
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFELDS_WERROR=ON \
       -DFELDS_SANITIZE=ON -DFELDS_MPI=OFF >/dev/null
