@@ -3,6 +3,7 @@ project(felds VERSION 0.1.0 DESCRIPTION "Electromagnetic soft docking in microgr
 
 option(FELDS_WERROR "Treat warnings as errors" OFF)
 option(FELDS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FELDS_FUZZ "Build the fuzz targets with libFuzzer (clang; scripts/fuzz.sh)" OFF)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -43,6 +44,10 @@ if(FELDS_WERROR)
 endif()
 if(FELDS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(FELDS_FUZZ) # the library instrumented for the fuzzer's coverage and checked by the sanitizers
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -128,4 +133,5 @@ set_target_properties(loop_points PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BI
 
 enable_testing()
 add_subdirectory(tests)
+add_subdirectory(fuzz)
 add_subdirectory(examples)

@@ -142,7 +142,7 @@ int felds_bh_read_csv(struct felds_bh *m, const char *path, struct felds_error *
     memcpy(b + origin, t.y, (size_t)t.n * sizeof *b);
     st = h[0] < 0 || b[0] < 0 ? felds_error_set(err, FELDS_ERR_INVALID, "H and B must be >= 0")
                               : felds_bh_table(m, h, b, n, err);
-    if (st != FELDS_OK && !err->key[0])
+    if (st != FELDS_OK && err && !err->key[0]) /* err may be NULL */
         felds_error_locate(err, path, 0, NULL);
     free(h);
     felds_series_free(&t);

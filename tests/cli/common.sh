@@ -12,14 +12,30 @@ failed=0
 ok() { passed=$((passed + 1)); }
 ko() { failed=$((failed + 1)); echo "FAIL: $*"; }
 
+# The path after --out in a command line, or "".
+out_of() {
+  while [ $# -gt 0 ]; do
+    case $1 in --out) echo "${2:-}"; return ;; --out=*) echo "${1#--out=}"; return ;; esac
+    shift
+  done
+}
+
 # expect CODE PATTERN -- command...: exit code CODE, and PATTERN (grep -E) in stdout+stderr.
+# A refused command (exit 2) must also leave its --out untouched: what did not exist before
+# does not exist after (the error catalogue's promise, docs/errors.md).
 expect() {
   local code=$1 pattern=$2
   shift 3
+  local out existed=1
+  out=$(out_of "$@")
+  [ -n "$out" ] && [ ! -e "$out" ] && existed=0
   "$@" >"$tmp/out" 2>"$tmp/err"
   local got=$?
   if [ "$got" -ne "$code" ]; then
     ko "$* -> exit $got, expected $code"; sed 's/^/    /' "$tmp/err" | head -5; return
+  fi
+  if [ "$code" -eq 2 ] && [ "$existed" -eq 0 ] && [ -e "$out" ]; then
+    ko "$* -> refused, but wrote $out"; return
   fi
   if [ -n "$pattern" ] && ! cat "$tmp/out" "$tmp/err" | grep -q -E -- "$pattern"; then
     ko "$* -> output lacks /$pattern/"; sed 's/^/    /' "$tmp/out" "$tmp/err" | head -5; return

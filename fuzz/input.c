@@ -1,0 +1,20 @@
+/* felds fuzzing — the input as a file, for the readers that take a path. */
+#define _POSIX_C_SOURCE 200809L
+#include "fuzz.h"
+
+#include <stdio.h>
+#include <unistd.h>
+
+const char *fuzz_input_file(const uint8_t *data, size_t size, const char *suffix)
+{
+    static char path[128];
+    /* in memory where there is a tmpfs: the readers open the file several times an input */
+    const char *dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    snprintf(path, sizeof path, "%s/felds-fuzz-%ld%s", dir, (long)getpid(), suffix);
+    FILE *f = fopen(path, "wb");
+    if (!f)
+        return NULL;
+    int ok = fwrite(data, 1, size, f) == size;
+    ok &= fclose(f) == 0;
+    return ok ? path : NULL;
+}
