@@ -3,13 +3,22 @@
 #include "fuzz.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <unistd.h>
+
+static char path[128];
+
+static void remove_input(void)
+{
+    unlink(path);
+}
 
 const char *fuzz_input_file(const uint8_t *data, size_t size, const char *suffix)
 {
-    static char path[128];
     /* in memory where there is a tmpfs: the readers open the file several times an input */
     const char *dir = access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp";
+    if (!path[0])
+        atexit(remove_input);
     snprintf(path, sizeof path, "%s/felds-fuzz-%ld%s", dir, (long)getpid(), suffix);
     FILE *f = fopen(path, "wb");
     if (!f)
