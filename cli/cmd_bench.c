@@ -104,15 +104,22 @@ static double bench_coil(const struct felds_source *src)
     return sink == sink ? N / t : 0;
 }
 
-static int field(int argc, char **argv)
+/* A benchmark that takes only the options every command takes: CLI_DONE, or the exit code. */
+static int common_options_only(int argc, char **argv, struct cli_common *co)
 {
-    struct cli_common co = {0};
     static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
-    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
-           CLI_OPTION) {
-    }
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, co, &c)) ==
+           CLI_OPTION)
+        ;
+    return code;
+}
+
+static int field(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    int code = common_options_only(argc, argv, &co);
     if (code != CLI_DONE)
         return code;
     struct felds_config cfg;
@@ -271,12 +278,7 @@ static int flight(int argc, char **argv)
 static int fem(int argc, char **argv)
 {
     struct cli_common co = {0};
-    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
-    int c, code;
-    cli_options_begin();
-    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
-           CLI_OPTION)
-        ;
+    int code = common_options_only(argc, argv, &co);
     if (code != CLI_DONE)
         return code;
     static struct felds_config cfg;
@@ -345,12 +347,7 @@ static int time_process(char *const argv[], int n, double *seconds, long *max_rs
 static int startup(int argc, char **argv)
 {
     struct cli_common co = {0};
-    static const struct option options[] = {CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
-    int c, code;
-    cli_options_begin();
-    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
-           CLI_OPTION)
-        ;
+    int code = common_options_only(argc, argv, &co);
     if (code != CLI_DONE)
         return code;
     char file[] = "/tmp/felds-bench-XXXXXX";
