@@ -1,15 +1,18 @@
 /* felds CLI — `felds demo`: the main job on an experiment, stage by stage. Each capability of
  * felds adds its stage here, until the demo simulates a whole drop and writes its report. */
+#define _DEFAULT_SOURCE /* mkdtemp */
 #include "cli.h"
 #include "felds/reach.h"
 #include "json.h"
 #include "progress.h"
 #include "felds/fem.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static int run(int argc, char **argv);
 
@@ -481,6 +484,58 @@ static void report(const struct demo *d)
         printf("  %s\n", d->files[i]);
 }
 
+/* ---- the folder, whole or not at all ------------------------------------------------------- */
+
+/* The demo is made in a folder beside DIR, and its files are moved into DIR only once every
+ * stage has run: a failure leaves DIR as it was, never half new and half stale. */
+static int stage_folder(const char *dir, char *staging, size_t n)
+{
+    size_t len = strlen(dir);
+    while (len > 1 && dir[len - 1] == '/')
+        len--;
+    if (snprintf(staging, n, "%.*s.tmp.XXXXXX", (int)len, dir) >= (int)n || !mkdtemp(staging)) {
+        fprintf(stderr, "felds: error: %s: cannot make a folder beside it\n", dir);
+        return 1;
+    }
+    return 0;
+}
+
+/* Moves (or, with to NULL, removes) every file of folder `from`, then the folder itself. */
+static int empty_folder(const char *from, const char *to)
+{
+    DIR *d = opendir(from);
+    struct dirent *e;
+    int failed = !d;
+    while (d && (e = readdir(d))) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        char a[FELDS_PATH_MAX], b[FELDS_PATH_MAX];
+        snprintf(a, sizeof a, "%s/%s", from, e->d_name);
+        if (to) {
+            snprintf(b, sizeof b, "%s/%s", to, e->d_name);
+            failed |= rename(a, b) != 0;
+        } else {
+            unlink(a);
+        }
+    }
+    if (d)
+        closedir(d);
+    failed |= rmdir(from) != 0;
+    return failed;
+}
+
+/* The files' names as they are once moved from the staging folder into dir. */
+static void rename_files(struct demo *d, const char *staging, const char *dir)
+{
+    size_t n = strlen(staging);
+    for (int i = 0; i < d->nfiles; i++)
+        if (strncmp(d->files[i], staging, n) == 0) {
+            char moved[FELDS_PATH_MAX];
+            snprintf(moved, sizeof moved, "%s%s", dir, d->files[i] + n);
+            memcpy(d->files[i], moved, sizeof moved);
+        }
+}
+
 static int run(int argc, char **argv)
 {
     static struct demo d; /* large: keep it off the stack */
@@ -499,6 +554,11 @@ static int run(int argc, char **argv)
         return cli_report(&err);
     if ((code = cli_make_out_dir(d.co.out_dir)) != 0)
         return code;
+    char staging[FELDS_PATH_MAX];
+    const char *dir = d.co.out_dir;
+    if (stage_folder(dir, staging, sizeof staging))
+        return 1;
+    d.co.out_dir = staging;
     struct progress pg;
     progress_start(&pg, "demo", d.co.quiet || d.co.json);
     int st = stage_coil_design(&d, &err);
@@ -513,8 +573,15 @@ static int run(int argc, char **argv)
     if (st == FELDS_OK && d.has_pot)
         st = stage_pot_core(&d, &pg, &err);
     progress_finish(&pg);
-    if (st != FELDS_OK)
+    if (st != FELDS_OK) {
+        empty_folder(staging, NULL);
         return cli_report(&err);
+    }
+    if (empty_folder(staging, dir)) {
+        fprintf(stderr, "felds: error: %s: cannot move the demo's files into it\n", dir);
+        return 1;
+    }
+    rename_files(&d, staging, dir);
     report(&d);
     return 0;
 }
