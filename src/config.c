@@ -792,15 +792,20 @@ static int bad(struct checker *ck, const char *key, int status, const char *fmt,
 }
 
 /* key checked against `other` ("must be > OTHER (a)"): when the file gave key and an override
- * gave other, the message says so, since the override is what broke it. */
+ * gave other, the override broke it, and the error is the override's, naming the file's key
+ * and line. */
 static int bad_against(struct checker *ck, const char *key, const char *other, const char *fmt,
                        double a)
 {
     int st = bad(ck, key, FELDS_ERR_RANGE, fmt, a);
     const struct field *f = find_field(fields, NFIELDS, other);
-    if (f && ck->err && ck->err->line > 0 && ck->cfg->overridden[field_index(f)]) {
-        size_t n = strlen(ck->err->message);
-        snprintf(ck->err->message + n, sizeof ck->err->message - n, "; --set gave %s", other);
+    struct felds_error *e = ck->err;
+    if (f && e && e->line > 0 && ck->cfg->overridden[field_index(f)]) {
+        char message[FELDS_ERROR_MESSAGE_MAX];
+        snprintf(message, sizeof message, "makes %.60s (%.120s:%d) fail: %.150s", key, e->source,
+                 e->line, e->message);
+        memcpy(e->message, message, sizeof message);
+        felds_error_locate(e, "--set", 0, other);
     }
     return st;
 }

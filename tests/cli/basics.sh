@@ -143,6 +143,6 @@ expect 0 'warning: --set: magnet.core.mu_r: not used' -- "$felds" config check "
 expect 0 '' -- "$felds" config show --set probe.model=dipole --set probe.moment=0.5
 if ! grep -q 'warning' "$tmp/err"; then ok; else ko "the built-in experiment's keys were warned of: $(head -1 "$tmp/err")"; fi
 expect 2 'give --turns or --length, not both' -- "$felds" coil design --turns 1000 --length 2cm
-# a check between two keys that an override broke says so
-expect 2 'felds2014.yaml:[0-9]+: magnet.coil.r_outer: must be > magnet.coil.r_inner \(0.04 m\); --set gave magnet.coil.r_inner' -- "$felds" config check "$src/data/felds2014.yaml" --set magnet.coil.r_inner=40mm
+# a check between two keys that an override broke is the override's error, not the file's
+expect 2 '^felds: error: --set: magnet.coil.r_inner: makes magnet.coil.r_outer \(.*felds2014.yaml:[0-9]+\) fail: must be > magnet.coil.r_inner \(0.04 m\)' -- "$felds" config check "$src/data/felds2014.yaml" --set magnet.coil.r_inner=40mm
 cli_summary
