@@ -430,8 +430,13 @@ int felds_axial_reach(const struct felds_source *src, int n, const struct felds_
 int felds_sphere_from_config(const struct felds_config *cfg, struct felds_sphere *out,
                              struct felds_error *err)
 {
-    if (cfg->probe.model != FELDS_PROBE_SPHERE)
-        return felds_error_set(err, FELDS_ERR_INVALID, "the probe is not an iron sphere");
+    if (cfg->probe.model != FELDS_PROBE_SPHERE) {
+        felds_error_set(err, FELDS_ERR_INVALID,
+                        "must be sphere: the FEM and the force tables take an iron sphere (a "
+                        "dipole probe flies with a coil)");
+        felds_error_locate(err, NULL, 0, "probe.model");
+        return FELDS_ERR_INVALID;
+    }
     out->radius = cfg->probe.radius;
     out->shell = cfg->probe.shell;
     out->mu_r = cfg->probe.mu_r;

@@ -102,4 +102,6 @@ else
   echo "skip: no tmpfs can be mounted here for the full-disk test"
 fi
 
+# a dipole probe with the pot core: the key that does not fit is named
+expect 2 'probe.model: must be sphere: the FEM and the force tables take an iron sphere' -- "$felds" fly --set probe.model=dipole --set probe.moment=0.5
 cli_summary
