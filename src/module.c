@@ -70,7 +70,9 @@ felds_module_fn felds_module_function(const char *name, const char *symbol, stru
     if (h && !(p = dlsym(h, symbol)))
         felds_error_set(err, FELDS_ERR_UNSUPPORTED, "felds's module '%s' has no %s", name, symbol);
     mtx_unlock(&lock);
+    /* dlsym's object pointer as a function pointer: POSIX gives them one representation */
+    _Static_assert(sizeof(felds_module_fn) == sizeof(void *), "function pointers differ");
     felds_module_fn f = NULL;
-    memcpy(&f, &p, sizeof f < sizeof p ? sizeof f : sizeof p); /* POSIX: same representation */
-    return p ? f : NULL;
+    memcpy(&f, &p, sizeof f);
+    return f;
 }
