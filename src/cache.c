@@ -5,6 +5,7 @@
 #include "internal.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static char cache_dir[FELDS_PATH_MAX];
@@ -49,4 +50,42 @@ int felds_cache_path(const char *kind, const char *key, char *out, size_t n,
     char name[64];
     snprintf(name, sizeof name, "%s-%016llx.bin", kind, h);
     return felds_output_join(out, n, cache_dir, name, err);
+}
+
+/* ---- entries ---------------------------------------------------------------------------- */
+
+struct entry_tag {
+    char tag[8];
+    double one;
+    unsigned long long key_length;
+};
+
+int felds_cache_entry_write_key(FILE *f, const char tag[8], const char *key)
+{
+    struct entry_tag t = {.one = 1.0, .key_length = strlen(key)};
+    memcpy(t.tag, tag, sizeof t.tag);
+    return fwrite(&t, sizeof t, 1, f) == 1 && fwrite(key, 1, t.key_length, f) == t.key_length;
+}
+
+int felds_cache_entry_has_key(FILE *f, const char tag[8], const char *key)
+{
+    struct entry_tag t;
+    size_t len = strlen(key);
+    if (fread(&t, sizeof t, 1, f) != 1 || memcmp(t.tag, tag, sizeof t.tag) != 0 || t.one != 1.0 ||
+        t.key_length != len)
+        return 0;
+    char *stored = felds_cache_entry_read(f, 1, len);
+    int same = stored && memcmp(stored, key, len) == 0;
+    free(stored);
+    return same;
+}
+
+void *felds_cache_entry_read(FILE *f, size_t size, size_t n)
+{
+    void *v = malloc(size * (n ? n : 1));
+    if (v && fread(v, size, n, f) != n) {
+        free(v);
+        return NULL;
+    }
+    return v;
 }

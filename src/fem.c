@@ -324,12 +324,9 @@ static void solution_key(const struct felds_fem_problem *p, char *key, size_t n)
              p->uniform_bz, p->element_size, p->domain_radius);
 }
 
-static const char solution_magic[8] = "FELDSFS1";
+static const char solution_tag[8] = "FELDSFS2";
 
 struct solution_header {
-    char magic[8];
-    double one; /* 1.0: the byte order and the format of doubles */
-    unsigned long long key_length;
     int n_nodes, n_elements, newton_iterations, grid_n, cell_entries;
     double residual, force_band, grid_r1, grid_z0, grid_z1;
 };
@@ -342,9 +339,7 @@ static int write_block(FILE *f, const void *v, size_t size, size_t n)
 static int solution_save(const struct felds_fem_solution *s, const char *key, const char *path)
 {
     const size_t cells = (size_t)s->grid_n * s->grid_n + 1;
-    struct solution_header h = {.one = 1.0,
-                                .key_length = strlen(key),
-                                .n_nodes = s->n_nodes,
+    struct solution_header h = {.n_nodes = s->n_nodes,
                                 .n_elements = s->n_elements,
                                 .newton_iterations = s->newton_iterations,
                                 .grid_n = s->grid_n,
@@ -354,12 +349,12 @@ static int solution_save(const struct felds_fem_solution *s, const char *key, co
                                 .grid_r1 = s->grid_r1,
                                 .grid_z0 = s->grid_z0,
                                 .grid_z1 = s->grid_z1};
-    memcpy(h.magic, solution_magic, sizeof h.magic);
     struct felds_outfile of;
     if (felds_outfile_open(&of, path, NULL) != FELDS_OK)
         return FELDS_ERR_IO;
     const size_t nn = (size_t)s->n_nodes, ne = (size_t)s->n_elements;
-    int ok = write_block(of.fp, &h, sizeof h, 1) && write_block(of.fp, key, 1, h.key_length) &&
+    int ok = felds_cache_entry_write_key(of.fp, solution_tag, key) &&
+             write_block(of.fp, &h, sizeof h, 1) &&
              write_block(of.fp, s->r, sizeof *s->r, nn) &&
              write_block(of.fp, s->z, sizeof *s->z, nn) &&
              write_block(of.fp, s->a, sizeof *s->a, nn) &&
@@ -375,16 +370,6 @@ static int solution_save(const struct felds_fem_solution *s, const char *key, co
     return felds_outfile_commit(&of, NULL);
 }
 
-static void *read_block(FILE *f, size_t size, size_t n)
-{
-    void *v = malloc(size * (n ? n : 1));
-    if (v && fread(v, size, n, f) != n) {
-        free(v);
-        return NULL;
-    }
-    return v;
-}
-
 /* A whole entry of this key, with indices that stay inside their arrays, or nothing. */
 static int solution_load(struct felds_fem_solution *s, const struct felds_fem_problem *p,
                          const char *key, const char *path)
@@ -394,22 +379,19 @@ static int solution_load(struct felds_fem_solution *s, const struct felds_fem_pr
     if (!f)
         return FELDS_ERR_NOFILE;
     struct solution_header h;
-    size_t len = strlen(key);
-    char *stored = NULL;
-    int ok = fread(&h, sizeof h, 1, f) == 1 &&
-             memcmp(h.magic, solution_magic, sizeof h.magic) == 0 && h.one == 1.0 &&
-             h.key_length == len && h.n_nodes > 0 && h.n_elements > 0 && h.grid_n > 0 &&
-             h.grid_n < 100000 && h.cell_entries >= 0 && (stored = read_block(f, 1, len)) &&
-             memcmp(stored, key, len) == 0;
-    free(stored);
+    int ok = felds_cache_entry_has_key(f, solution_tag, key) && fread(&h, sizeof h, 1, f) == 1 &&
+             h.n_nodes > 0 && h.n_elements > 0 && h.grid_n > 0 && h.grid_n < 100000 &&
+             h.cell_entries >= 0;
     const size_t nn = ok ? (size_t)h.n_nodes : 0, ne = ok ? (size_t)h.n_elements : 0;
     const size_t cells = ok ? (size_t)h.grid_n * h.grid_n + 1 : 0;
-    ok = ok && (s->r = read_block(f, sizeof *s->r, nn)) && (s->z = read_block(f, sizeof *s->z, nn)) &&
-         (s->a = read_block(f, sizeof *s->a, nn)) &&
-         (s->element = read_block(f, sizeof *s->element, 6 * ne)) &&
-         (s->region = read_block(f, sizeof *s->region, ne)) &&
-         (s->cell_start = read_block(f, sizeof *s->cell_start, cells)) &&
-         (s->cell_elements = read_block(f, sizeof *s->cell_elements, (size_t)h.cell_entries)) &&
+    ok = ok && (s->r = felds_cache_entry_read(f, sizeof *s->r, nn)) &&
+         (s->z = felds_cache_entry_read(f, sizeof *s->z, nn)) &&
+         (s->a = felds_cache_entry_read(f, sizeof *s->a, nn)) &&
+         (s->element = felds_cache_entry_read(f, sizeof *s->element, 6 * ne)) &&
+         (s->region = felds_cache_entry_read(f, sizeof *s->region, ne)) &&
+         (s->cell_start = felds_cache_entry_read(f, sizeof *s->cell_start, cells)) &&
+         (s->cell_elements =
+              felds_cache_entry_read(f, sizeof *s->cell_elements, (size_t)h.cell_entries)) &&
          fgetc(f) == EOF;
     fclose(f);
     for (size_t k = 0; ok && k < 6 * ne; k++)

@@ -281,7 +281,7 @@ static int make_coil_table(void *table, const void *how, struct felds_error *err
     if (cached && felds_force_table_load(table, h->key, path, NULL) == FELDS_OK)
         return FELDS_OK;
     const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-8, 0, NULL, NULL};
-    struct felds_table_accuracy acc = {h->rtol, h->atol, 0, 0, 0, 0};
+    struct felds_table_accuracy acc = {h->rtol, h->atol, 0, 0, 0};
     const double R = h->sphere->radius;
     int st = felds_force_table_make_adaptive(table, h->coil, 1, h->sphere, h->extent,
                                              R + FACE_CLEARANCE, h->extent,

@@ -12,9 +12,20 @@ unsigned long long felds_fnv1a(unsigned long long h, const void *data, size_t n)
 /* Seconds on the monotonic clock, for timings and batch sizes. */
 double felds_seconds_now(void);
 
-/* ---- text input (textin.c) ---- */
+/* ---- entries of the on-disk cache (cache.c) ---- */
 
 #include <stdio.h>
+
+/* An entry begins with its kind's 8-character tag, 1.0 (the byte order and the format of
+ * doubles), the key's length and the key; the kind's own header and arrays follow. 1 when
+ * written; 1 when f's entry is of this tag and key (f then at what follows). */
+int felds_cache_entry_write_key(FILE *f, const char tag[8], const char *key);
+int felds_cache_entry_has_key(FILE *f, const char tag[8], const char *key);
+
+/* n elements of size bytes read from f into a malloc'd array (the caller's), or NULL. */
+void *felds_cache_entry_read(FILE *f, size_t size, size_t n);
+
+/* ---- text input (textin.c) ---- */
 
 struct felds_error;
 

@@ -352,7 +352,7 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
             acc->max_error = 0;
             check_errors(t, (const double(*)[2])p, mx, m, fx, fz, acc, ratio);
             acc->evaluations += (long)nx * nz + m;
-            acc->error_ratio = t->error_ratio = fmax(ratio[0], ratio[1]);
+            t->error_ratio = fmax(ratio[0], ratio[1]);
         }
         free(p), free(fx), free(fz);
         if (st != FELDS_OK || (ratio[0] <= 1 && ratio[1] <= 1))
@@ -362,7 +362,7 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
             st = felds_error_set(err, FELDS_ERR_NUMERIC,
                                  "the force table would need more than %ld nodes for its "
                                  "tolerance (at %d x %d its error is %.3g times it)",
-                                 limit, nx, nz, acc->error_ratio);
+                                 limit, nx, nz, t->error_ratio);
             break;
         }
         felds_force_table_free(t);
@@ -490,12 +490,9 @@ int felds_force_table_write_csv(const struct felds_force_table *t, const char *p
 
 /* ---- the cache's binary form ------------------------------------------------------------ */
 
-static const char table_magic[8] = "FELDSTB3";
+static const char table_tag[8] = "FELDSTB4";
 
 struct table_header {
-    char magic[8];
-    double one; /* 1.0: the byte order and the format of doubles */
-    unsigned long long key_length;
     int nx, nz, axisymmetric, far_tail, has_truncation;
     double x0, x1, z0, z1, scale, x_map, z_map, error_ratio;
 };
@@ -503,9 +500,7 @@ struct table_header {
 int felds_force_table_save(const struct felds_force_table *t, const char *key, const char *path,
                            struct felds_error *err)
 {
-    struct table_header h = {.one = 1.0,
-                             .key_length = strlen(key),
-                             .nx = t->nx,
+    struct table_header h = {.nx = t->nx,
                              .nz = t->nz,
                              .axisymmetric = t->axisymmetric,
                              .far_tail = t->far_tail,
@@ -518,15 +513,13 @@ int felds_force_table_save(const struct felds_force_table *t, const char *key, c
                              .x_map = t->x_map,
                              .z_map = t->z_map,
                              .error_ratio = t->error_ratio};
-    memcpy(h.magic, table_magic, sizeof h.magic);
     struct felds_outfile of;
     int st = felds_outfile_open(&of, path, err);
     if (st != FELDS_OK)
         return st;
     size_t n = (size_t)t->nx * (size_t)t->nz;
-    int ok = fwrite(&h, sizeof h, 1, of.fp) == 1 && fwrite(key, 1, h.key_length, of.fp) ==
-                                                        h.key_length &&
-             fwrite(t->fx, sizeof *t->fx, n, of.fp) == n &&
+    int ok = felds_cache_entry_write_key(of.fp, table_tag, key) &&
+             fwrite(&h, sizeof h, 1, of.fp) == 1 && fwrite(t->fx, sizeof *t->fx, n, of.fp) == n &&
              fwrite(t->fz, sizeof *t->fz, n, of.fp) == n &&
              (!t->truncation || fwrite(t->truncation, sizeof *t->truncation, n, of.fp) == n);
     if (!ok) {
@@ -538,22 +531,14 @@ int felds_force_table_save(const struct felds_force_table *t, const char *key, c
 
 static int read_values(FILE *f, double **v, size_t n)
 {
-    *v = malloc(n * sizeof **v);
-    return *v && fread(*v, sizeof **v, n, f) == n;
+    return (*v = felds_cache_entry_read(f, sizeof **v, n)) != NULL;
 }
 
 /* The header and key of an entry in f, checked against key. */
 static int table_header_matches(FILE *f, const char *key, struct table_header *h)
 {
-    size_t len = strlen(key);
-    if (fread(h, sizeof *h, 1, f) != 1 || memcmp(h->magic, table_magic, sizeof h->magic) != 0 ||
-        h->one != 1.0 || h->key_length != len || h->nx < 2 || h->nz < 2 ||
-        (double)h->nx * h->nz > 1e8)
-        return 0;
-    char *stored = malloc(len + 1);
-    int same = stored && fread(stored, 1, len, f) == len && memcmp(stored, key, len) == 0;
-    free(stored);
-    return same;
+    return felds_cache_entry_has_key(f, table_tag, key) && fread(h, sizeof *h, 1, f) == 1 &&
+           h->nx >= 2 && h->nz >= 2 && (double)h->nx * h->nz <= 1e8;
 }
 
 int felds_force_table_load(struct felds_force_table *t, const char *key, const char *path,

@@ -33,9 +33,9 @@ enum felds_outcome {
 /* "docked", "escaped", ... (static storage). */
 const char *felds_outcome_name(enum felds_outcome o);
 
-/* What many flights of one experiment share: the force table read from its file or made by
- * the FEM for a pot core, the tether's friction series, and the coil's stand-in for flights
- * off the axis. The first flight that needs one makes it here; the others with the same
+/* What many flights of one experiment share: the force table read from its file, made by
+ * the FEM for a pot core or made with error control for a coil flown off the axis, the
+ * tether's friction series, and the coil's stand-in for exact flights off the axis. The first flight that needs one makes it here; the others with the same
  * inputs (compared by value) borrow it. Thread-safe: flights may be set up from several
  * threads at once, and the context makes one thing at a time (the FEM, through Gmsh, can only
  * run one at a time anyway). Created by felds_flight_shared_create and owned by the caller,
@@ -84,9 +84,11 @@ double felds_flight_face_radius(const struct felds_config *cfg);
  * at gun.speed, or at the launcher's speed for gun.compression (felds_launch_speed), tilted by
  * gun.misalignment in the x-z plane, with the lateral velocity ratio along y. A pot-core
  * magnet's forces come from a force table the FEM makes here (felds_fem_force_table: 51 x 51
- * points at 2 mm, coarse mesh; some seconds); a coil flown off the axis gets a Chebyshev
- * stand-in of its field over the flight's region (10^-12 of the field; ~0.2 s). What it reads
- * or makes comes from shared (NULL: the flight keeps its own). Release with
+ * points at 2 mm, coarse mesh; some seconds); a coil flown off the axis gets an (r, z) table
+ * made with error control (felds_force_table_make_adaptive, magnet.flight_table.*; a few
+ * seconds), or with magnet.flight_force: exact a Chebyshev stand-in of its field over the
+ * flight's region (10^-12 of the field; ~0.2 s). Tables go through the on-disk cache. What
+ * it reads or makes comes from shared (NULL: the flight keeps its own). Release with
  * felds_flight_free. */
 int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
                              struct felds_flight *f, struct felds_error *err);

@@ -80,12 +80,12 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
                            const struct felds_sphere *s, const struct felds_grid *g,
                            const struct felds_table_options *o, struct felds_error *err);
 
-/* What felds_force_table_make_adaptive aims at, and what it reached. */
+/* What felds_force_table_make_adaptive aims at, and what it reached (the error over the
+ * tolerance is the table's error_ratio). */
 struct felds_table_accuracy {
     double rtol, atol; /* the tolerance at a point: max(rtol |F|, atol), F the exact force */
     long max_points;   /* the table may not grow past this many nodes (0: 4 000 000) */
-    double error_ratio; /* out: the largest |F_table - F| / tolerance at the check points */
-    double max_error;   /* out: N, the largest |F_table - F| there */
+    double max_error;   /* out: N, the largest |F_table - F| at the check points */
     long evaluations;   /* out: exact forces computed, nodes and checks */
 };
 
