@@ -83,11 +83,36 @@ load_cells:                    # the measurement chain (§4.2.1)
   adc_bits: 16
   sample_rate: 1000 Hz         # 4950 Hz in drop 1
 
+# §4.2.2: the upper pair, Photron Fastcams triggered by the capsule at the release, looks at
+# the docking at 90 degrees to each other; the lower pair, GoPros started by hand before the
+# drop, sees the whole flight through wide-angle lenses, rotated about 20 degrees from the
+# first. Where they stood, their lenses and noise are assumed (the thesis gives none): chosen
+# so that each pair sees what §5.1.1 says it saw. The GoPros' start times are what the LED
+# flash lets the analysis find.
 cameras:
-  photron_1: {fps: 1000, width: 512, height: 512}
-  photron_2: {fps: 1000, width: 512, height: 512}
-  gopro_1: {fps: 100, width: 1280, height: 960}
-  gopro_2: {fps: 100, width: 1280, height: 960}
+  photron_1: {fps: 1000, width: 512, height: 512, x: 40 cm, y: 0 cm, z: 6 cm,
+              look_x: 0 cm, look_y: 0 cm, look_z: 6 cm, focal_length: 1000, cx: 258.3,
+              cy: 252.9, k1: -0.02, exposure: 0.5 ms, start: 2 s, read_noise: 1.5, gain: 4}
+  photron_2: {fps: 1000, width: 512, height: 512, x: 0 cm, y: 40 cm, z: 6 cm,
+              look_x: 0 cm, look_y: 0 cm, look_z: 6 cm, focal_length: 1004, cx: 253.6,
+              cy: 257.2, k1: -0.03, exposure: 0.5 ms, start: 2 s, read_noise: 1.5, gain: 4}
+  gopro_1: {fps: 100, width: 1280, height: 960, x: 42.29 cm, y: 15.39 cm, z: 20 cm,
+            look_x: 0 cm, look_y: 0 cm, look_z: 20 cm, focal_length: 560, cx: 646.1, cy: 483.7,
+            k1: -0.28, k2: 0.09, k3: -0.012, p1: 0.0004, p2: -0.0003, exposure: 4 ms,
+            start: 1.6237 s, read_noise: 2.5, gain: 2}
+  gopro_2: {fps: 100, width: 1280, height: 960, x: -15.39 cm, y: 42.29 cm, z: 20 cm,
+            look_x: 0 cm, look_y: 0 cm, look_z: 20 cm, focal_length: 563, cx: 637.4, cy: 478.2,
+            k1: -0.27, k2: 0.085, k3: -0.011, p1: -0.0002, p2: 0.0005, exposure: 4 ms,
+            start: 1.3871 s, read_noise: 2.5, gain: 2}
+
+# The LED that synchronises the GoPros with the Photrons (§4.2.2); assumed: where all four
+# cameras see it, 50 ms after the release.
+flash:
+  time: 2.05 s
+  duration: 15 ms
+  x: 6 cm
+  y: 6 cm
+  z: 12 cm
 
 # Table 4.1 (compression, distance, misalignment, release, docked), with what the analysis of
 # each drop's video found: the tether's axial friction and the time it was measured over

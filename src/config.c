@@ -142,6 +142,11 @@ static const struct field fields[] = {
     Q("load_cells.amplifier_range", load_cells.amplifier_range, "V", "V", F_POSITIVE, 0),
     I("load_cells.adc_bits", load_cells.adc_bits, F_POSITIVE, 0),
     Q("load_cells.sample_rate", load_cells.sample_rate, "Hz", "Hz", F_POSITIVE, 0),
+    Q("flash.time", flash.time, "s", "s", 0, 0),
+    Q("flash.duration", flash.duration, "s", "ms", F_POSITIVE, 0),
+    Q("flash.x", flash.position[0], "m", "cm", 0, 0),
+    Q("flash.y", flash.position[1], "m", "cm", 0, 0),
+    Q("flash.z", flash.position[2], "m", "cm", 0, 0),
 };
 #undef Q
 #undef I
@@ -168,11 +173,33 @@ static const struct field drop_fields[] = {
      NULL},
     {"recorded_bend", K_QUANTITY, "m", "cm", DF(recorded_bend), F_POSITIVE, 0, NULL},
 };
+#define KQ(key, member, unit, show, flags) {key, K_QUANTITY, unit, show, KF(member), flags, 0, NULL}
 static const struct field camera_fields[] = {
-    {"fps", K_QUANTITY, "Hz", "", KF(fps), F_POSITIVE, 0, NULL},
+    KQ("fps", fps, "Hz", "", F_POSITIVE),
     {"width", K_INT, "", "", KF(width), F_POSITIVE, 0, NULL},
     {"height", K_INT, "", "", KF(height), F_POSITIVE, 0, NULL},
+    KQ("x", position[0], "m", "cm", 0),
+    KQ("y", position[1], "m", "cm", 0),
+    KQ("z", position[2], "m", "cm", 0),
+    KQ("look_x", look_at[0], "m", "cm", 0),
+    KQ("look_y", look_at[1], "m", "cm", 0),
+    KQ("look_z", look_at[2], "m", "cm", 0),
+    KQ("roll", roll, "rad", "deg", 0),
+    KQ("focal_length", focal_length, "", "", F_POSITIVE),
+    KQ("aspect", aspect, "", "", F_POSITIVE),
+    KQ("cx", cx, "", "", 0),
+    KQ("cy", cy, "", "", 0),
+    KQ("k1", k1, "", "", 0),
+    KQ("k2", k2, "", "", 0),
+    KQ("k3", k3, "", "", 0),
+    KQ("p1", p1, "", "", 0),
+    KQ("p2", p2, "", "", 0),
+    KQ("exposure", exposure, "s", "ms", F_POSITIVE),
+    KQ("start", start, "s", "s", 0),
+    KQ("read_noise", read_noise, "", "", F_NONNEG),
+    KQ("gain", gain, "", "", F_POSITIVE),
 };
+#undef KQ
 #undef DF
 #undef KF
 
@@ -194,6 +221,7 @@ static const struct collection collections[] = {
 };
 #define NCOLLECTIONS (sizeof collections / sizeof collections[0])
 _Static_assert(sizeof drop_fields / sizeof drop_fields[0] <= FELDS_ENTRY_MAX_FIELDS, "entry");
+_Static_assert(sizeof camera_fields / sizeof camera_fields[0] <= FELDS_ENTRY_MAX_FIELDS, "entry");
 
 /* ---- access to a field's storage --------------------------------------------------------- */
 

@@ -27,7 +27,7 @@ FELDS_BEGIN_DECLS
 #define FELDS_MAX_CAMERAS 8
 #define FELDS_CONFIG_MAX_FIELDS 96 /* scalar keys outside the named collections */
 #define FELDS_CONFIG_MAX_WARNINGS 8
-#define FELDS_ENTRY_MAX_FIELDS 16  /* keys of one drop or camera */
+#define FELDS_ENTRY_MAX_FIELDS 32  /* keys of one drop or camera */
 #define FELDS_CONFIG_PATH_MAX 256  /* file names inside an experiment */
 #define FELDS_UNSET_COUNT (-2147483647 - 1) /* INT_MIN: a count not given */
 
@@ -200,11 +200,34 @@ struct felds_load_cells {
     double sample_rate; /* Hz */
 };
 
+/* One camera of the rig (docs/sensors.md): a pinhole with Brown-Conrady distortion, placed at
+ * position and turned to look at look_at, the image's up towards the magnet (-z) and rolled
+ * by roll about the line of sight. Unset values are NaN: felds_camera_from_config gives
+ * their defaults. */
 struct felds_camera {
     char name[FELDS_NAME_MAX];
     double fps;
-    int width, height; /* pixels */
+    int width, height;       /* pixels */
+    double position[3];      /* m */
+    double look_at[3];       /* m */
+    double roll;             /* rad */
+    double focal_length;     /* px, along u */
+    double aspect;           /* fy / fx */
+    double cx, cy;           /* px, the principal point (default: the image's centre) */
+    double k1, k2, k3;       /* radial distortion */
+    double p1, p2;           /* tangential distortion */
+    double exposure;         /* s, the shutter's open time (default half the frame period) */
+    double start;            /* s: frame 0's mid-exposure on the recording's clock */
+    double read_noise;       /* DN rms */
+    double gain;             /* electrons per DN (the shot noise) */
     unsigned int line[FELDS_ENTRY_MAX_FIELDS];
+};
+
+/* An LED flash that every camera sees (thesis §4.2.2): a bright spot at position, on for
+ * duration from time on the recording's clock, that also lights the whole scene a little. */
+struct felds_flash {
+    double time, duration; /* s */
+    double position[3];    /* m */
 };
 
 /* One drop of a campaign: its parameters (Table 4.1 and what the analysis of its recordings
@@ -237,6 +260,7 @@ struct felds_config {
     struct felds_tether tether;
     struct felds_sec sec;
     struct felds_load_cells load_cells;
+    struct felds_flash flash;
     int n_cameras;
     struct felds_camera cameras[FELDS_MAX_CAMERAS];
     int n_drops;

@@ -1,0 +1,489 @@
+/* felds — frames of a drop as a camera records them. */
+#include "felds/render.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define WALL_RADIUS 0.6       /* m, the capsule's wall around the axis, behind everything */
+#define TETHER_HALF_WIDTH 5e-4 /* m */
+#define TETHER_DN 25.0
+#define FLASH_SPOT_DN 230.0   /* the LED's peak over the scene */
+#define FLASH_GLOW_DN 20.0    /* how much the LED lifts the whole image */
+#define FLASH_RADIUS 4e-3     /* m, the LED's glowing size */
+#define SAMPLES 16            /* per edge pixel: a 4 x 4 grid, each at its own instant */
+
+/* The light, towards it: from the side and a little from the launcher. */
+static const double light[3] = {0.7682212795973759, 0.3841106397986879, 0.5121475197315839};
+
+/* ---- the probe's path --------------------------------------------------------------------- */
+
+void felds_scene_probe(const struct felds_scene *scene, double t, double centre[3])
+{
+    const struct felds_trajectory *tr = scene->path;
+    const int C = FELDS_TRAJECTORY_COLUMNS;
+    double tf = t - scene->launch_time;
+    if (tr->n == 0)
+        return;
+    const double *first = tr->rows, *last = tr->rows + (size_t)(tr->n - 1) * C;
+    if (tf <= first[0] || tr->n == 1) {
+        memcpy(centre, first + 1, 3 * sizeof(double));
+        return;
+    }
+    if (tf >= last[0]) {
+        memcpy(centre, last + 1, 3 * sizeof(double));
+        return;
+    }
+    /* The rows are dt apart: the interval is found at once. */
+    long i = (long)((tf - first[0]) / tr->dt);
+    if (i > tr->n - 2)
+        i = tr->n - 2;
+    while (i > 0 && tr->rows[(size_t)i * C] > tf)
+        i--;
+    while (i < tr->n - 2 && tr->rows[(size_t)(i + 1) * C] <= tf)
+        i++;
+    const double *a = tr->rows + (size_t)i * C, *b = a + C;
+    double h = b[0] - a[0], s = (tf - a[0]) / h, s2 = s * s, s3 = s2 * s;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+           h11 = s3 - s2;
+    for (int k = 0; k < 3; k++)
+        centre[k] = h00 * a[1 + k] + h10 * h * a[4 + k] + h01 * b[1 + k] + h11 * h * b[4 + k];
+}
+
+void felds_scene_from_config(const struct felds_config *cfg, const struct felds_flight *flight,
+                             const struct felds_trajectory *path, double launch_time,
+                             unsigned long long seed, struct felds_scene *out)
+{
+    memset(out, 0, sizeof *out);
+    out->path = path;
+    out->launch_time = launch_time;
+    out->probe_radius = cfg->probe.radius;
+    out->face_radius = felds_flight_face_radius(cfg);
+    double length = cfg->magnet.model == FELDS_MAGNET_POT_CORE ? cfg->magnet.core.height
+                                                               : cfg->magnet.coil.length;
+    out->magnet_length = isnan(length) ? 0.03 : length;
+    out->tether = 1;
+    memcpy(out->anchor, flight->anchor, sizeof out->anchor);
+    out->has_flash = !isnan(cfg->flash.time) && !isnan(cfg->flash.duration);
+    if (out->has_flash) {
+        out->flash = cfg->flash;
+        for (int k = 0; k < 3; k++)
+            if (isnan(out->flash.position[k]))
+                out->has_flash = 0;
+    }
+    out->seed = seed;
+}
+
+/* ---- hashing, for the texture and the noise ------------------------------------------------ */
+
+static uint64_t mix64(uint64_t z)
+{
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static double lattice(int64_t i, int64_t j, uint64_t seed)
+{
+    uint64_t h = mix64(seed ^ mix64((uint64_t)i * 0x9e3779b97f4a7c15ULL + (uint64_t)j));
+    return (double)(h >> 11) * 0x1p-53;
+}
+
+/* Smooth value noise in [0, 1) at (x, y), features about 1 apart. */
+static double value_noise(double x, double y, uint64_t seed)
+{
+    double fx = floor(x), fy = floor(y), sx = x - fx, sy = y - fy;
+    int64_t i = (int64_t)fx, j = (int64_t)fy;
+    sx = sx * sx * (3 - 2 * sx), sy = sy * sy * (3 - 2 * sy);
+    double a = lattice(i, j, seed), b = lattice(i + 1, j, seed);
+    double c = lattice(i, j + 1, seed), d = lattice(i + 1, j + 1, seed);
+    return (a + (b - a) * sx) * (1 - sy) + (c + (d - c) * sx) * sy;
+}
+
+/* The wall: mottled panels with dark seams, in DN. (s, z): m around and along the wall. */
+static double wall(double s, double z, uint64_t seed)
+{
+    double n = 0.5 * value_noise(s / 0.04, z / 0.04, seed) +
+               0.3 * value_noise(s / 0.012, z / 0.012, seed + 1) +
+               0.2 * value_noise(s / 0.004, z / 0.004, seed + 2);
+    double ps = fabs(s / 0.2 - floor(s / 0.2 + 0.5)) * 0.2,
+           pz = fabs(z / 0.2 - floor(z / 0.2 + 0.5)) * 0.2;
+    double seam = fmin(ps, pz) < 0.002 ? 0.45 : 1.0;
+    return (70 + 90 * n) * seam;
+}
+
+/* ---- the still scene ----------------------------------------------------------------------- */
+
+struct felds_render_view {
+    struct felds_camera_spec cam;
+    int w, h;
+    float *corner; /* (w + 1) (h + 1) unit rays of the pixels' corners */
+    float *still;  /* w h DN of the wall and the magnet */
+};
+
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* The ray through (u + du, v + dv) of pixel (u, v), du, dv in [-0.5, 0.5], from its corners. */
+static void pixel_ray(const struct felds_render_view *vw, int u, int v, double du, double dv,
+                      double d[3])
+{
+    const float *c00 = vw->corner + 3 * ((size_t)v * (vw->w + 1) + u), *c10 = c00 + 3;
+    const float *c01 = c00 + 3 * (vw->w + 1), *c11 = c01 + 3;
+    double a = du + 0.5, b = dv + 0.5;
+    for (int k = 0; k < 3; k++)
+        d[k] = (1 - b) * ((1 - a) * c00[k] + a * c10[k]) + b * ((1 - a) * c01[k] + a * c11[k]);
+}
+
+/* The distance along d (not unit) from o to the magnet (its face or its side), or INFINITY;
+ * the surface's normal in n. */
+static double hit_magnet(const struct felds_scene *sc, const double o[3], const double d[3],
+                         double n[3])
+{
+    double best = INFINITY, a = sc->face_radius;
+    if (o[2] > 0 && d[2] < 0) {
+        double t = -o[2] / d[2], x = o[0] + t * d[0], y = o[1] + t * d[1];
+        if (x * x + y * y <= a * a)
+            best = t, n[0] = 0, n[1] = 0, n[2] = 1;
+    }
+    double A = d[0] * d[0] + d[1] * d[1], B = o[0] * d[0] + o[1] * d[1],
+           C = o[0] * o[0] + o[1] * o[1] - a * a, disc = B * B - A * C;
+    if (A > 0 && disc >= 0) {
+        double t = (-B - sqrt(disc)) / A, z = o[2] + t * d[2];
+        if (t > 0 && t < best && z <= 0 && z >= -sc->magnet_length) {
+            best = t;
+            n[0] = (o[0] + t * d[0]) / a, n[1] = (o[1] + t * d[1]) / a, n[2] = 0;
+        }
+    }
+    return best;
+}
+
+static double still_sample(const struct felds_render_view *vw, const struct felds_scene *sc,
+                           const double d[3])
+{
+    const double *o = vw->cam.position;
+    double n[3] = {0, 0, 1};
+    if (isfinite(hit_magnet(sc, o, d, n))) {
+        double diffuse = fmax(0, dot3(n, light));
+        return 35 + 80 * diffuse;
+    }
+    /* The wall: o + t d at WALL_RADIUS from the axis (the cameras stand inside it). */
+    double A = d[0] * d[0] + d[1] * d[1], B = o[0] * d[0] + o[1] * d[1],
+           C = o[0] * o[0] + o[1] * o[1] - WALL_RADIUS * WALL_RADIUS;
+    if (!(A > 1e-12))
+        return 60;
+    double t = (-B + sqrt(fmax(0, B * B - A * C))) / A;
+    double x = o[0] + t * d[0], y = o[1] + t * d[1], z = o[2] + t * d[2];
+    return wall(WALL_RADIUS * atan2(y, x), z, sc->seed);
+}
+
+static void make_corners(struct felds_render_view *vw)
+{
+#pragma omp parallel for schedule(static)
+    for (int v = 0; v <= vw->h; v++)
+        for (int u = 0; u <= vw->w; u++) {
+            double d[3];
+            felds_camera_ray(&vw->cam, u - 0.5, v - 0.5, d);
+            float *c = vw->corner + 3 * ((size_t)v * (vw->w + 1) + u);
+            c[0] = (float)d[0], c[1] = (float)d[1], c[2] = (float)d[2];
+        }
+}
+
+static void make_still(struct felds_render_view *vw, const struct felds_scene *sc)
+{
+#pragma omp parallel for schedule(static)
+    for (int v = 0; v < vw->h; v++)
+        for (int u = 0; u < vw->w; u++) {
+            double sum = 0;
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) {
+                    double d[3];
+                    pixel_ray(vw, u, v, (i - 1) / 3.0, (j - 1) / 3.0, d);
+                    sum += still_sample(vw, sc, d);
+                }
+            vw->still[(size_t)v * vw->w + u] = (float)(sum / 9);
+        }
+}
+
+int felds_render_view_create(const struct felds_camera_spec *cam, const struct felds_scene *scene,
+                             struct felds_render_view **out, struct felds_error *err)
+{
+    *out = NULL;
+    struct felds_render_view *vw = calloc(1, sizeof *vw);
+    if (!vw)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a camera's view");
+    vw->cam = *cam;
+    vw->w = cam->width, vw->h = cam->height;
+    vw->corner = malloc(3 * sizeof(float) * (size_t)(vw->w + 1) * (vw->h + 1));
+    vw->still = malloc(sizeof(float) * (size_t)vw->w * vw->h);
+    if (!vw->corner || !vw->still) {
+        felds_render_view_free(vw);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a camera's view");
+    }
+    make_corners(vw);
+    make_still(vw, scene);
+    *out = vw;
+    return FELDS_OK;
+}
+
+void felds_render_view_free(struct felds_render_view *view)
+{
+    if (!view)
+        return;
+    free(view->corner);
+    free(view->still);
+    free(view);
+}
+
+/* ---- one frame ------------------------------------------------------------------------------ */
+
+/* What moves in a frame, worked out once for all its pixels. */
+struct frame_state {
+    double t, exposure;
+    double centre[SAMPLES][3];  /* the probe at each sample's instant */
+    int sphere;                 /* 1: the probe may be in view */
+    int su0, su1, sv0, sv1;     /* its pixel box */
+    double seg[2][2], r_px;     /* the path of its image over the exposure, its radius */
+    int tether, tu0, tu1, tv0, tv1;
+    double tether_a[3], tether_b[3];
+    double flash_on;            /* the LED's share of the exposure */
+    double flash_uv[2], flash_sigma;
+};
+
+static void clip_box(const struct felds_render_view *vw, double u0, double u1, double v0,
+                     double v1, int *a0, int *a1, int *b0, int *b1)
+{
+    *a0 = (int)fmax(0, floor(u0)), *a1 = (int)fmin(vw->w - 1, ceil(u1));
+    *b0 = (int)fmax(0, floor(v0)), *b1 = (int)fmin(vw->h - 1, ceil(v1));
+}
+
+static void plan_sphere(const struct felds_render_view *vw, const struct felds_scene *sc,
+                        struct frame_state *fs)
+{
+    const struct felds_camera_spec *cam = &vw->cam;
+    double R = sc->probe_radius, u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+    double rmax = 0;
+    for (int k = 0; k < SAMPLES; k++) {
+        double uv[2], depth = felds_camera_project(cam, fs->centre[k], uv);
+        if (!(depth > 1.05 * R))
+            return; /* a probe at or behind the lens is not drawn */
+        double r = cam->fx * R / sqrt(depth * depth - R * R);
+        rmax = fmax(rmax, r);
+        u0 = fmin(u0, uv[0]), u1 = fmax(u1, uv[0]), v0 = fmin(v0, uv[1]), v1 = fmax(v1, uv[1]);
+        if (k == 0 || k == SAMPLES - 1)
+            memcpy(fs->seg[k ? 1 : 0], uv, sizeof uv);
+    }
+    /* Barrel distortion shrinks the image, pincushion stretches it: the box allows for both. */
+    double m = 1.3 * rmax + 3;
+    clip_box(vw, u0 - m, u1 + m, v0 - m, v1 + m, &fs->su0, &fs->su1, &fs->sv0, &fs->sv1);
+    fs->r_px = rmax;
+    fs->sphere = fs->su0 <= fs->su1 && fs->sv0 <= fs->sv1;
+}
+
+static void plan_tether(const struct felds_render_view *vw, const struct felds_scene *sc,
+                        struct frame_state *fs)
+{
+    const double *c = fs->centre[SAMPLES / 2], *an = sc->anchor;
+    double d[3] = {an[0] - c[0], an[1] - c[1], an[2] - c[2]}, len = sqrt(dot3(d, d));
+    if (!sc->tether || !(len > sc->probe_radius))
+        return;
+    double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
+    for (int k = 0; k < 3; k++) {
+        fs->tether_a[k] = c[k] + sc->probe_radius * d[k] / len;
+        fs->tether_b[k] = an[k];
+    }
+    for (int i = 0; i <= 16; i++) { /* the lens bends the line: its box from points along it */
+        double p[3], uv[2];
+        for (int k = 0; k < 3; k++)
+            p[k] = fs->tether_a[k] + (fs->tether_b[k] - fs->tether_a[k]) * i / 16.0;
+        if (!(felds_camera_project(&vw->cam, p, uv) > 0))
+            return;
+        u0 = fmin(u0, uv[0]), u1 = fmax(u1, uv[0]), v0 = fmin(v0, uv[1]), v1 = fmax(v1, uv[1]);
+    }
+    clip_box(vw, u0 - 3, u1 + 3, v0 - 3, v1 + 3, &fs->tu0, &fs->tu1, &fs->tv0, &fs->tv1);
+    fs->tether = fs->tu0 <= fs->tu1 && fs->tv0 <= fs->tv1;
+}
+
+static void plan_flash(const struct felds_render_view *vw, const struct felds_scene *sc,
+                       struct frame_state *fs)
+{
+    if (!sc->has_flash)
+        return;
+    double open = fs->t - 0.5 * fs->exposure, close = fs->t + 0.5 * fs->exposure;
+    double on = fmin(close, sc->flash.time + sc->flash.duration) - fmax(open, sc->flash.time);
+    double depth = felds_camera_project(&vw->cam, sc->flash.position, fs->flash_uv);
+    if (!(on > 0) || !(depth > 0))
+        return;
+    fs->flash_on = on / fs->exposure;
+    fs->flash_sigma = fmax(0.8, vw->cam.fx * FLASH_RADIUS / depth);
+}
+
+static void plan_frame(const struct felds_render_view *vw, const struct felds_scene *sc, long frame,
+                       struct frame_state *fs)
+{
+    memset(fs, 0, sizeof *fs);
+    fs->t = vw->cam.start + frame / vw->cam.fps;
+    fs->exposure = vw->cam.exposure;
+    for (int k = 0; k < SAMPLES; k++)
+        felds_scene_probe(sc, fs->t + fs->exposure * ((k + 0.5) / SAMPLES - 0.5), fs->centre[k]);
+    plan_sphere(vw, sc, fs);
+    plan_tether(vw, sc, fs);
+    plan_flash(vw, sc, fs);
+}
+
+/* The distance from ray (o, d unit) to segment [a, b], and the ray's length to there. */
+static double ray_segment(const double o[3], const double d[3], const double a[3],
+                          const double b[3], double *along)
+{
+    double e[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {a[0] - o[0], a[1] - o[1],
+                                                                     a[2] - o[2]};
+    double ee = dot3(e, e), de = dot3(d, e), dw = dot3(d, w), ew = dot3(e, w);
+    double den = ee - de * de, s = den > 1e-18 ? (de * dw - ew) / den : 0;
+    s = fmin(1, fmax(0, s));
+    double p[3] = {a[0] + s * e[0], a[1] + s * e[1], a[2] + s * e[2]};
+    double t = dot3(d, p) - dot3(d, o), q[3];
+    for (int k = 0; k < 3; k++)
+        q[k] = o[k] + t * d[k] - p[k];
+    *along = t;
+    return sqrt(dot3(q, q));
+}
+
+static void draw_tether(const struct felds_render_view *vw, const struct frame_state *fs, int v,
+                        float *row)
+{
+    if (!fs->tether || v < fs->tv0 || v > fs->tv1)
+        return;
+    const double *o = vw->cam.position;
+    double pixel_angle = 1.0 / vw->cam.fx;
+    for (int u = fs->tu0; u <= fs->tu1; u++) {
+        double d[3], along;
+        pixel_ray(vw, u, v, 0, 0, d);
+        double n = sqrt(dot3(d, d));
+        d[0] /= n, d[1] /= n, d[2] /= n;
+        double dist = ray_segment(o, d, fs->tether_a, fs->tether_b, &along);
+        if (!(along > 0))
+            continue;
+        double fp = pixel_angle * along, hw = TETHER_HALF_WIDTH;
+        double cover = (fmin(hw, dist + 0.5 * fp) - fmax(-hw, dist - 0.5 * fp)) / fp;
+        if (cover > 0)
+            row[u] = (float)(row[u] * (1 - cover) + TETHER_DN * cover);
+    }
+}
+
+/* The probe's shade where ray (o, d) meets it at sample k, or -1 where it misses. */
+static double probe_sample(const struct felds_scene *sc, const struct frame_state *fs, int k,
+                           const double o[3], const double d[3])
+{
+    const double *c = fs->centre[k];
+    double R = sc->probe_radius, oc[3] = {o[0] - c[0], o[1] - c[1], o[2] - c[2]};
+    double a = dot3(d, d), b = dot3(d, oc), cc = dot3(oc, oc) - R * R, disc = b * b - a * cc;
+    if (disc < 0)
+        return -1;
+    double t = (-b - sqrt(disc)) / a;
+    if (!(t > 0))
+        return -1;
+    double n[3], view[3], len = sqrt(a), half[3];
+    for (int i = 0; i < 3; i++) {
+        n[i] = (o[i] + t * d[i] - c[i]) / R;
+        view[i] = -d[i] / len;
+        half[i] = view[i] + light[i];
+    }
+    double hl = sqrt(dot3(half, half)), diffuse = fmax(0, dot3(n, light));
+    double spec = hl > 0 ? pow(fmax(0, dot3(n, half) / hl), 40) : 0;
+    return 25 + 170 * diffuse + 55 * spec;
+}
+
+static double dist_to_segment(double u, double v, const double a[2], const double b[2])
+{
+    double ex = b[0] - a[0], ey = b[1] - a[1], l2 = ex * ex + ey * ey;
+    double s = l2 > 0 ? fmin(1, fmax(0, ((u - a[0]) * ex + (v - a[1]) * ey) / l2)) : 0;
+    return hypot(u - a[0] - s * ex, v - a[1] - s * ey);
+}
+
+static void draw_probe(const struct felds_render_view *vw, const struct felds_scene *sc,
+                       const struct frame_state *fs, int v, float *row)
+{
+    if (!fs->sphere || v < fs->sv0 || v > fs->sv1)
+        return;
+    const double *o = vw->cam.position;
+    double outer = 1.3 * fs->r_px + 3, inner = 0.7 * fs->r_px - 3;
+    for (int u = fs->su0; u <= fs->su1; u++) {
+        double dist = dist_to_segment(u, v, fs->seg[0], fs->seg[1]);
+        if (dist > outer)
+            continue;
+        /* Inside the image at every instant: four samples shade it; at the edge, sixteen. */
+        int step = dist < inner ? 2 : 1, n = 0;
+        double sum = 0;
+        for (int i = 0; i < 4; i += step)
+            for (int j = 0; j < 4; j += step) {
+                double d[3];
+                int k = 4 * i + j, instant = (7 * k) % SAMPLES;
+                pixel_ray(vw, u, v, (i + 0.5 * step) / 4 - 0.5, (j + 0.5 * step) / 4 - 0.5, d);
+                double s = probe_sample(sc, fs, instant, o, d);
+                sum += s >= 0 ? s : row[u];
+                n++;
+            }
+        row[u] = (float)(sum / n);
+    }
+}
+
+static void draw_flash(const struct frame_state *fs, int v, float *row, int w)
+{
+    if (!(fs->flash_on > 0))
+        return;
+    double glow = FLASH_GLOW_DN * fs->flash_on, dv = v - fs->flash_uv[1];
+    double s2 = 2 * fs->flash_sigma * fs->flash_sigma, reach = 4 * fs->flash_sigma;
+    for (int u = 0; u < w; u++)
+        row[u] += (float)glow;
+    if (fabs(dv) > reach)
+        return;
+    int u0 = (int)fmax(0, floor(fs->flash_uv[0] - reach)),
+        u1 = (int)fmin(w - 1, ceil(fs->flash_uv[0] + reach));
+    for (int u = u0; u <= u1; u++) {
+        double du = u - fs->flash_uv[0];
+        row[u] += (float)(FLASH_SPOT_DN * fs->flash_on * exp(-(du * du + dv * dv) / s2));
+    }
+}
+
+/* Shot and read noise, then 8 bits. The normal deviate is Irwin-Hall's sum of four uniforms
+ * (cut at 3.5 sigma), from the pixel's own hash. */
+static void expose(const struct felds_camera_spec *cam, uint64_t key, const float *row,
+                   unsigned char *out, int w)
+{
+    double read2 = cam->read_noise * cam->read_noise, inv_gain = 1 / cam->gain;
+    for (int u = 0; u < w; u++) {
+        uint64_t h = mix64(key + (uint64_t)u);
+        double g = ((double)(h & 0xffff) + (double)((h >> 16) & 0xffff) +
+                    (double)((h >> 32) & 0xffff) + (double)(h >> 48)) *
+                       (1.0 / 65536) -
+                   2.0;
+        double s = fmax(0, row[u]);
+        double x = s + sqrt(s * inv_gain + read2) * 1.7320508075688772 * g;
+        out[u] = (unsigned char)(x <= 0 ? 0 : x >= 255 ? 255 : (int)(x + 0.5));
+    }
+}
+
+int felds_render_frame(const struct felds_render_view *view, const struct felds_scene *scene,
+                       int camera_index, long frame, unsigned char *pixels,
+                       struct felds_error *err)
+{
+    float *row = malloc(sizeof(float) * (size_t)view->w);
+    if (!row)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a frame");
+    struct frame_state fs;
+    plan_frame(view, scene, frame, &fs);
+    uint64_t base = mix64(scene->seed ^ mix64(((uint64_t)camera_index << 40) ^ (uint64_t)frame));
+    for (int v = 0; v < view->h; v++) {
+        memcpy(row, view->still + (size_t)v * view->w, sizeof(float) * (size_t)view->w);
+        draw_tether(view, &fs, v, row);
+        draw_probe(view, scene, &fs, v, row);
+        draw_flash(&fs, v, row, view->w);
+        expose(&view->cam, base + (uint64_t)v * (uint64_t)view->w, row,
+               pixels + (size_t)v * view->w, view->w);
+    }
+    free(row);
+    return FELDS_OK;
+}
