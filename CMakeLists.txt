@@ -21,8 +21,13 @@ pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
 # need them return FELDS_ERR_UNSUPPORTED.
 option(FELDS_PLOT "Figures (PNG, SVG, PDF) through PLplot's cairo driver" ON)
 option(FELDS_FEM "The FEM for iron-core magnets through Gmsh and CHOLMOD" ON)
+option(FELDS_MEDIA "Images and videos through libpng and FFmpeg's libraries" ON)
 if(FELDS_PLOT)
   pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+endif()
+if(FELDS_MEDIA)
+  pkg_check_modules(MEDIA REQUIRED IMPORTED_TARGET libpng libavformat libavcodec libswscale
+    libavutil)
 endif()
 if(FELDS_FEM)
   # The FEM's mesher (Gmsh's C API) and sparse Cholesky (SuiteSparse CHOLMOD): Debian's
@@ -60,7 +65,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -87,6 +92,11 @@ if(FELDS_PLOT)
   target_link_libraries(felds-plot PRIVATE PkgConfig::PLPLOT)
   target_compile_definitions(libfelds PRIVATE FELDS_HAVE_PLOT)
 endif()
+if(FELDS_MEDIA)
+  felds_module(media src/mod_media.c)
+  target_link_libraries(felds-media PRIVATE PkgConfig::MEDIA)
+  target_compile_definitions(libfelds PRIVATE FELDS_HAVE_MEDIA)
+endif()
 if(FELDS_FEM)
   felds_module(fem src/mod_fem.c src/internal.c)
   target_link_libraries(felds-fem PRIVATE ${GMSH_LIBRARY} ${CHOLMOD_LIBRARY})
@@ -111,7 +121,7 @@ if(MPI_C_FOUND)
   target_compile_definitions(felds PRIVATE FELDS_HAVE_MPI)
 endif()
 target_compile_definitions(felds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
-foreach(m plot fem mpi)
+foreach(m plot fem mpi media)
   if(TARGET felds-${m})
     add_dependencies(felds felds-${m}) # the CLI is whole only with them
   endif()

@@ -31,6 +31,6 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print
   ctest --test-dir build-sanitize --output-on-failure -j "$jobs"
 
 cmake -S . -B build-minimal -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFELDS_WERROR=ON \
-      -DFELDS_FEM=OFF -DFELDS_PLOT=OFF -DFELDS_MPI=OFF >/dev/null
+      -DFELDS_FEM=OFF -DFELDS_PLOT=OFF -DFELDS_MPI=OFF -DFELDS_MEDIA=OFF >/dev/null
 cmake --build build-minimal
 ctest --test-dir build-minimal --output-on-failure -j "$jobs"

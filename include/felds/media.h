@@ -1,0 +1,63 @@
+/* felds — images and videos: 8-bit grey frames to and from PNG files (libpng) and video files
+ * (FFmpeg's libraries). The work is done by the media module (felds/module.h), loaded on first
+ * use, so that nothing else loads FFmpeg; without it the calls return FELDS_ERR_UNSUPPORTED.
+ *
+ * Frames are row-major, width x height bytes, the top row first. Files are written to a
+ * temporary name and renamed when complete (felds/output.h).
+ */
+#ifndef FELDS_MEDIA_H
+#define FELDS_MEDIA_H
+
+#include "felds/export.h"
+
+#include "felds/status.h"
+
+FELDS_BEGIN_DECLS
+
+/* Writes a grey PNG. */
+int felds_png_write(const char *path, const unsigned char *pixels, int width, int height,
+                    struct felds_error *err);
+
+/* Reads a PNG of any colour type and depth as 8-bit grey (colour by the luma of Rec. 601,
+ * alpha dropped, 16 bits rounded) into *pixels (malloc'd, the caller's to free). */
+int felds_png_read(const char *path, unsigned char **pixels, int *width, int *height,
+                   struct felds_error *err);
+
+enum felds_video_codec {
+    FELDS_VIDEO_FFV1, /* lossless FFV1 in Matroska (.mkv) */
+    FELDS_VIDEO_H264  /* H.264 (libx264, near-lossless quality) in MP4 (.mp4) */
+};
+
+/* 1 when the codec's encoder is there (libx264 is a separate part of FFmpeg). */
+int felds_video_can_encode(enum felds_video_codec codec);
+
+/* A video being written: frames at a constant rate fps. Owned by the caller: exactly one
+ * felds_video_writer_close, which commits the file (commit 1) or removes it (commit 0). */
+struct felds_video_writer;
+int felds_video_writer_open(const char *path, enum felds_video_codec codec, int width, int height,
+                            double fps, struct felds_video_writer **out, struct felds_error *err);
+int felds_video_writer_frame(struct felds_video_writer *w, const unsigned char *pixels,
+                             struct felds_error *err);
+int felds_video_writer_close(struct felds_video_writer *w, int commit, struct felds_error *err);
+
+/* A video being read, frame by frame, as 8-bit grey (the luma plane). Owned by the caller:
+ * felds_video_reader_close. */
+struct felds_video_info {
+    int width, height;
+    double fps;     /* the stream's average frame rate (0 when the container does not say) */
+    long frames;    /* the stream's frame count when the container knows it, else -1 */
+    char codec[32]; /* the decoder's name */
+};
+struct felds_video_reader;
+int felds_video_reader_open(const char *path, struct felds_video_reader **out,
+                            struct felds_video_info *info, struct felds_error *err);
+
+/* The next frame into pixels (width x height bytes) and its time (s, from the stream's first
+ * frame, by the container's time stamps). 1: a frame; 0: the end; < 0: an error. */
+int felds_video_reader_frame(struct felds_video_reader *r, unsigned char *pixels, double *t,
+                             struct felds_error *err);
+void felds_video_reader_close(struct felds_video_reader *r);
+
+FELDS_END_DECLS
+
+#endif

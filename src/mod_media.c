@@ -1,0 +1,438 @@
+/* felds — the media module: PNG through libpng, video through FFmpeg's libraries (loaded on
+ * demand by media.c, felds/module.h). */
+#include "felds/media.h"
+#include "felds/output.h"
+
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+#include <libswscale/swscale.h>
+#include <math.h>
+#include <png.h>
+#include <stdlib.h>
+#include <string.h>
+
+FELDS_BEGIN_DECLS
+int felds_media_module_png_write(const char *path, const unsigned char *pixels, int width,
+                                 int height, struct felds_error *err);
+int felds_media_module_png_read(const char *path, unsigned char **pixels, int *width,
+                                int *height, struct felds_error *err);
+int felds_media_module_can_encode(enum felds_video_codec codec);
+int felds_media_module_writer_open(const char *path, enum felds_video_codec codec, int width,
+                                   int height, double fps, struct felds_video_writer **out,
+                                   struct felds_error *err);
+int felds_media_module_writer_frame(struct felds_video_writer *w, const unsigned char *pixels,
+                                    struct felds_error *err);
+int felds_media_module_writer_close(struct felds_video_writer *w, int commit,
+                                    struct felds_error *err);
+int felds_media_module_reader_open(const char *path, struct felds_video_reader **out,
+                                   struct felds_video_info *info, struct felds_error *err);
+int felds_media_module_reader_frame(struct felds_video_reader *r, unsigned char *pixels,
+                                    double *t, struct felds_error *err);
+void felds_media_module_reader_close(struct felds_video_reader *r);
+FELDS_END_DECLS
+
+static int fail(struct felds_error *err, int status, const char *path, const char *what)
+{
+    felds_error_set(err, status, "%s", what);
+    felds_error_locate(err, path, 0, NULL);
+    return status;
+}
+
+/* ---- PNG ------------------------------------------------------------------------------------ */
+
+static void png_error_to_jump(png_structp png, png_const_charp message)
+{
+    (void)message;
+    png_longjmp(png, 1);
+}
+
+static void png_warning_ignored(png_structp png, png_const_charp message)
+{
+    (void)png, (void)message;
+}
+
+int felds_media_module_png_write(const char *path, const unsigned char *pixels, int width,
+                                 int height, struct felds_error *err)
+{
+    struct felds_outfile of;
+    int st = felds_outfile_open(&of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    png_structp png =
+        png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, png_error_to_jump, png_warning_ignored);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    if (!info || setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, &info);
+        felds_outfile_abort(&of);
+        return fail(err, FELDS_ERR_IO, path, "cannot write the PNG");
+    }
+    png_init_io(png, of.fp);
+    /* Noise does not compress: the fastest level loses almost nothing. */
+    png_set_compression_level(png, 1);
+    png_set_filter(png, 0, PNG_FILTER_SUB);
+    png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8, PNG_COLOR_TYPE_GRAY,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int v = 0; v < height; v++)
+        png_write_row(png, pixels + (size_t)v * width);
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    return felds_outfile_commit(&of, err);
+}
+
+int felds_media_module_png_read(const char *path, unsigned char **pixels, int *width,
+                                int *height, struct felds_error *err)
+{
+    *pixels = NULL;
+    png_image image;
+    memset(&image, 0, sizeof image);
+    image.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&image, path))
+        return fail(err, FELDS_ERR_IO, path, image.message[0] ? image.message : "not a PNG");
+    image.format = PNG_FORMAT_GRAY;
+    size_t n = PNG_IMAGE_SIZE(image);
+    unsigned char *buf = malloc(n ? n : 1);
+    if (!buf) {
+        png_image_free(&image);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a PNG");
+    }
+    if (!png_image_finish_read(&image, NULL, buf, 0, NULL)) {
+        free(buf);
+        return fail(err, FELDS_ERR_IO, path, image.message[0] ? image.message : "bad PNG");
+    }
+    *pixels = buf;
+    *width = (int)image.width, *height = (int)image.height;
+    return FELDS_OK;
+}
+
+/* ---- video out ------------------------------------------------------------------------------ */
+
+struct felds_video_writer {
+    struct felds_outfile file;
+    AVFormatContext *format;
+    AVCodecContext *codec;
+    AVStream *stream;
+    AVFrame *frame;
+    AVPacket *packet;
+    long n;
+    int header_written;
+};
+
+static const AVCodec *encoder_for(enum felds_video_codec codec)
+{
+    return codec == FELDS_VIDEO_FFV1 ? avcodec_find_encoder(AV_CODEC_ID_FFV1)
+                                     : avcodec_find_encoder_by_name("libx264");
+}
+
+int felds_media_module_can_encode(enum felds_video_codec codec)
+{
+    return encoder_for(codec) != NULL;
+}
+
+static void writer_free(struct felds_video_writer *w)
+{
+    av_frame_free(&w->frame);
+    av_packet_free(&w->packet);
+    avcodec_free_context(&w->codec);
+    if (w->format) {
+        if (w->format->pb)
+            avio_closep(&w->format->pb);
+        avformat_free_context(w->format);
+    }
+    free(w);
+}
+
+static int av_fail(struct felds_error *err, const char *path, const char *what, int averr)
+{
+    char text[AV_ERROR_MAX_STRING_SIZE] = "";
+    av_strerror(averr, text, sizeof text);
+    felds_error_set(err, FELDS_ERR_IO, "%s: %s", what, text);
+    felds_error_locate(err, path, 0, NULL);
+    return FELDS_ERR_IO;
+}
+
+static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
+                         enum felds_video_codec codec, int width, int height, double fps)
+{
+    AVCodecContext *c = w->codec;
+    c->width = width, c->height = height;
+    c->time_base = av_d2q(1 / fps, 1 << 20);
+    c->framerate = av_d2q(fps, 1 << 20);
+    c->gop_size = codec == FELDS_VIDEO_FFV1 ? 1 : 50;
+    c->thread_count = 0;
+    AVDictionary *opts = NULL;
+    if (codec == FELDS_VIDEO_FFV1) {
+        c->pix_fmt = AV_PIX_FMT_GRAY8;
+        av_dict_set(&opts, "level", "3", 0);
+        av_dict_set(&opts, "slices", "4", 0);
+        av_dict_set(&opts, "slicecrc", "1", 0);
+    } else {
+        c->pix_fmt = AV_PIX_FMT_YUV420P;
+        av_dict_set(&opts, "preset", "veryfast", 0);
+        av_dict_set(&opts, "crf", "12", 0);
+    }
+    if (w->format->oformat->flags & AVFMT_GLOBALHEADER)
+        c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    int r = avcodec_open2(c, enc, &opts);
+    av_dict_free(&opts);
+    return r;
+}
+
+int felds_media_module_writer_open(const char *path, enum felds_video_codec codec, int width,
+                                   int height, double fps, struct felds_video_writer **out,
+                                   struct felds_error *err)
+{
+    *out = NULL;
+    const AVCodec *enc = encoder_for(codec);
+    if (!enc)
+        return fail(err, FELDS_ERR_UNSUPPORTED, path,
+                    codec == FELDS_VIDEO_FFV1 ? "FFmpeg has no FFV1 encoder"
+                                              : "FFmpeg has no H.264 encoder (libx264)");
+    if (codec == FELDS_VIDEO_H264 && (width % 2 || height % 2))
+        return fail(err, FELDS_ERR_INVALID, path, "H.264 needs an even width and height");
+    struct felds_video_writer *w = calloc(1, sizeof *w);
+    if (!w)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a video");
+    int st = felds_outfile_open(&w->file, path, err);
+    if (st != FELDS_OK) {
+        free(w);
+        return st;
+    }
+    fclose(w->file.fp); /* FFmpeg writes the temporary file by its name */
+    w->file.fp = NULL;
+    const char *container = codec == FELDS_VIDEO_FFV1 ? "matroska" : "mp4";
+    int r = avformat_alloc_output_context2(&w->format, NULL, container, w->file.temp);
+    if (r >= 0 && !(w->codec = avcodec_alloc_context3(enc)))
+        r = AVERROR(ENOMEM);
+    if (r >= 0 && !(w->stream = avformat_new_stream(w->format, NULL)))
+        r = AVERROR(ENOMEM);
+    if (r >= 0)
+        r = setup_encoder(w, enc, codec, width, height, fps);
+    if (r >= 0)
+        r = avcodec_parameters_from_context(w->stream->codecpar, w->codec);
+    if (r >= 0) {
+        w->stream->time_base = w->codec->time_base;
+        w->stream->avg_frame_rate = w->codec->framerate;
+        r = avio_open(&w->format->pb, w->file.temp, AVIO_FLAG_WRITE);
+    }
+    if (r >= 0)
+        r = avformat_write_header(w->format, NULL);
+    if (r >= 0) {
+        w->header_written = 1;
+        w->frame = av_frame_alloc();
+        w->packet = av_packet_alloc();
+        if (!w->frame || !w->packet)
+            r = AVERROR(ENOMEM);
+    }
+    if (r >= 0) {
+        w->frame->format = w->codec->pix_fmt;
+        w->frame->width = width, w->frame->height = height;
+        r = av_frame_get_buffer(w->frame, 0);
+    }
+    if (r < 0) {
+        felds_outfile_abort(&w->file);
+        writer_free(w);
+        return av_fail(err, path, "cannot start the video", r);
+    }
+    *out = w;
+    return FELDS_OK;
+}
+
+/* Hands the encoder a frame (NULL: the end) and writes every packet it gives back. */
+static int encode(struct felds_video_writer *w, AVFrame *frame)
+{
+    int r = avcodec_send_frame(w->codec, frame);
+    while (r >= 0) {
+        r = avcodec_receive_packet(w->codec, w->packet);
+        if (r == AVERROR(EAGAIN) || r == AVERROR_EOF)
+            return 0;
+        if (r < 0)
+            break;
+        av_packet_rescale_ts(w->packet, w->codec->time_base, w->stream->time_base);
+        w->packet->stream_index = w->stream->index;
+        r = av_interleaved_write_frame(w->format, w->packet);
+    }
+    return r;
+}
+
+int felds_media_module_writer_frame(struct felds_video_writer *w, const unsigned char *pixels,
+                                    struct felds_error *err)
+{
+    AVFrame *f = w->frame;
+    int r = av_frame_make_writable(f);
+    if (r >= 0) {
+        for (int v = 0; v < f->height; v++)
+            memcpy(f->data[0] + (size_t)v * f->linesize[0], pixels + (size_t)v * f->width,
+                   (size_t)f->width);
+        if (f->format == AV_PIX_FMT_YUV420P) /* grey: no colour */
+            for (int p = 1; p <= 2; p++)
+                for (int v = 0; v < f->height / 2; v++)
+                    memset(f->data[p] + (size_t)v * f->linesize[p], 128, (size_t)f->width / 2);
+        f->pts = w->n++;
+        r = encode(w, f);
+    }
+    return r < 0 ? av_fail(err, w->file.path, "cannot encode a frame", r) : FELDS_OK;
+}
+
+int felds_media_module_writer_close(struct felds_video_writer *w, int commit,
+                                    struct felds_error *err)
+{
+    int r = 0, st = FELDS_OK;
+    if (commit) {
+        r = encode(w, NULL);
+        if (r >= 0)
+            r = av_write_trailer(w->format);
+        if (r < 0)
+            st = av_fail(err, w->file.path, "cannot finish the video", r);
+    }
+    if (w->format->pb)
+        avio_closep(&w->format->pb);
+    if (commit && st == FELDS_OK)
+        st = felds_outfile_commit(&w->file, err);
+    else
+        felds_outfile_abort(&w->file);
+    writer_free(w);
+    return st;
+}
+
+/* ---- video in ------------------------------------------------------------------------------- */
+
+struct felds_video_reader {
+    char path[FELDS_PATH_MAX];
+    AVFormatContext *format;
+    AVCodecContext *codec;
+    AVFrame *frame;
+    AVPacket *packet;
+    struct SwsContext *sws;
+    int stream, flushing;
+    int width, height; /* of every frame handed out */
+    int64_t first_pts;
+    double time_base;
+};
+
+void felds_media_module_reader_close(struct felds_video_reader *r)
+{
+    if (!r)
+        return;
+    sws_freeContext(r->sws);
+    av_frame_free(&r->frame);
+    av_packet_free(&r->packet);
+    avcodec_free_context(&r->codec);
+    avformat_close_input(&r->format);
+    free(r);
+}
+
+int felds_media_module_reader_open(const char *path, struct felds_video_reader **out,
+                                   struct felds_video_info *info, struct felds_error *err)
+{
+    *out = NULL;
+    struct felds_video_reader *r = calloc(1, sizeof *r);
+    if (!r)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a video");
+    snprintf(r->path, sizeof r->path, "%s", path);
+    av_log_set_level(AV_LOG_ERROR);
+    const AVCodec *dec = NULL;
+    int e = avformat_open_input(&r->format, path, NULL, NULL);
+    if (e >= 0)
+        e = avformat_find_stream_info(r->format, NULL);
+    if (e >= 0)
+        e = r->stream = av_find_best_stream(r->format, AVMEDIA_TYPE_VIDEO, -1, -1, &dec, 0);
+    if (e >= 0 && !(r->codec = avcodec_alloc_context3(dec)))
+        e = AVERROR(ENOMEM);
+    if (e >= 0)
+        e = avcodec_parameters_to_context(r->codec, r->format->streams[r->stream]->codecpar);
+    if (e >= 0)
+        e = avcodec_open2(r->codec, dec, NULL);
+    if (e >= 0 && (!(r->frame = av_frame_alloc()) || !(r->packet = av_packet_alloc())))
+        e = AVERROR(ENOMEM);
+    if (e < 0) {
+        felds_media_module_reader_close(r);
+        return av_fail(err, path, "cannot read the video", e);
+    }
+    AVStream *s = r->format->streams[r->stream];
+    r->time_base = av_q2d(s->time_base);
+    r->first_pts = AV_NOPTS_VALUE;
+    memset(info, 0, sizeof *info);
+    info->width = r->width = r->codec->width;
+    info->height = r->height = r->codec->height;
+    info->fps = s->avg_frame_rate.den ? av_q2d(s->avg_frame_rate) : 0;
+    info->frames = s->nb_frames > 0 ? (long)s->nb_frames : -1;
+    snprintf(info->codec, sizeof info->codec, "%s", dec->name);
+    *out = r;
+    return FELDS_OK;
+}
+
+/* The decoder's next frame in r->frame: 1, or 0 at the end, or an AVERROR. */
+static int decode_next(struct felds_video_reader *r)
+{
+    for (;;) {
+        int e = avcodec_receive_frame(r->codec, r->frame);
+        if (e >= 0)
+            return 1;
+        if (e == AVERROR_EOF)
+            return 0;
+        if (e != AVERROR(EAGAIN))
+            return e;
+        if (r->flushing)
+            return 0;
+        e = av_read_frame(r->format, r->packet);
+        if (e == AVERROR_EOF) {
+            r->flushing = 1;
+            avcodec_send_packet(r->codec, NULL);
+            continue;
+        }
+        if (e < 0)
+            return e;
+        if (r->packet->stream_index == r->stream)
+            e = avcodec_send_packet(r->codec, r->packet);
+        av_packet_unref(r->packet);
+        if (e < 0 && e != AVERROR(EAGAIN))
+            return e;
+    }
+}
+
+/* 8-bit luma planes are the grey image as they are; anything else goes through swscale. */
+static int to_grey(struct felds_video_reader *r, unsigned char *pixels)
+{
+    AVFrame *f = r->frame;
+    const AVPixFmtDescriptor *d = av_pix_fmt_desc_get(f->format);
+    int luma = d && !(d->flags & (AV_PIX_FMT_FLAG_RGB | AV_PIX_FMT_FLAG_PAL)) &&
+               (d->flags & AV_PIX_FMT_FLAG_PLANAR || d->nb_components == 1) &&
+               d->comp[0].depth == 8 && d->comp[0].step == 1;
+    if (luma) {
+        for (int v = 0; v < f->height; v++)
+            memcpy(pixels + (size_t)v * f->width, f->data[0] + (size_t)v * f->linesize[0],
+                   (size_t)f->width);
+        return 0;
+    }
+    r->sws = sws_getCachedContext(r->sws, f->width, f->height, f->format, f->width, f->height,
+                                  AV_PIX_FMT_GRAY8, SWS_POINT, NULL, NULL, NULL);
+    if (!r->sws)
+        return AVERROR(EINVAL);
+    uint8_t *dst[4] = {pixels};
+    int stride[4] = {f->width};
+    sws_scale(r->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dst, stride);
+    return 0;
+}
+
+int felds_media_module_reader_frame(struct felds_video_reader *r, unsigned char *pixels,
+                                    double *t, struct felds_error *err)
+{
+    int e = decode_next(r);
+    if (e == 1) {
+        int64_t pts = r->frame->best_effort_timestamp;
+        if (r->first_pts == AV_NOPTS_VALUE)
+            r->first_pts = pts;
+        *t = pts == AV_NOPTS_VALUE ? NAN : (double)(pts - r->first_pts) * r->time_base;
+        e = r->frame->width == r->width && r->frame->height == r->height ? to_grey(r, pixels)
+                                                                         : AVERROR_INVALIDDATA;
+        av_frame_unref(r->frame);
+        if (e >= 0)
+            return 1;
+    }
+    if (e == 0)
+        return 0;
+    return av_fail(err, r->path, "cannot decode a frame", e);
+}
