@@ -82,6 +82,7 @@ load_cells:                    # the measurement chain (§4.2.1)
   amplifier_range: 10 V
   adc_bits: 16
   sample_rate: 1000 Hz         # 4950 Hz in drop 1
+  noise: 1 mV                  # assumed: rms at the ADC, about three of its steps
 
 # §4.2.2: the upper pair, Photron Fastcams triggered by the capsule at the release, looks at
 # the docking at 90 degrees to each other; the lower pair, GoPros started by hand before the
@@ -92,18 +93,18 @@ load_cells:                    # the measurement chain (§4.2.1)
 cameras:
   photron_1: {fps: 1000, width: 512, height: 512, x: 40 cm, y: 0 cm, z: 6 cm,
               look_x: 0 cm, look_y: 0 cm, look_z: 6 cm, focal_length: 1000, cx: 258.3,
-              cy: 252.9, k1: -0.02, exposure: 0.5 ms, start: 2 s, read_noise: 1.5, gain: 4}
+              cy: 252.9, k1: -0.02, exposure: 0.5 ms, start: 2 s, read_noise: 1.2, gain: 30}
   photron_2: {fps: 1000, width: 512, height: 512, x: 0 cm, y: 40 cm, z: 6 cm,
               look_x: 0 cm, look_y: 0 cm, look_z: 6 cm, focal_length: 1004, cx: 253.6,
-              cy: 257.2, k1: -0.03, exposure: 0.5 ms, start: 2 s, read_noise: 1.5, gain: 4}
+              cy: 257.2, k1: -0.03, exposure: 0.5 ms, start: 2 s, read_noise: 1.2, gain: 30}
   gopro_1: {fps: 100, width: 1280, height: 960, x: 42.29 cm, y: 15.39 cm, z: 20 cm,
             look_x: 0 cm, look_y: 0 cm, look_z: 20 cm, focal_length: 560, cx: 646.1, cy: 483.7,
-            k1: -0.28, k2: 0.09, k3: -0.012, p1: 0.0004, p2: -0.0003, exposure: 4 ms,
-            start: 1.6237 s, read_noise: 2.5, gain: 2}
+            k1: -0.18, k2: 0.03, p1: 0.0004, p2: -0.0003, exposure: 4 ms,
+            start: 1.6237 s, read_noise: 2, gain: 10}
   gopro_2: {fps: 100, width: 1280, height: 960, x: -15.39 cm, y: 42.29 cm, z: 20 cm,
             look_x: 0 cm, look_y: 0 cm, look_z: 20 cm, focal_length: 563, cx: 637.4, cy: 478.2,
-            k1: -0.27, k2: 0.085, k3: -0.011, p1: -0.0002, p2: 0.0005, exposure: 4 ms,
-            start: 1.3871 s, read_noise: 2.5, gain: 2}
+            k1: -0.17, k2: 0.028, p1: -0.0002, p2: 0.0005, exposure: 4 ms,
+            start: 1.3871 s, read_noise: 2, gain: 10}
 
 # The LED that synchronises the GoPros with the Photrons (§4.2.2); assumed: where all four
 # cameras see it, 50 ms after the release.

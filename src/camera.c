@@ -169,6 +169,11 @@ int felds_camera_sphere(const struct felds_camera_spec *cam, const double centre
     out->area_u = cu / (6 * area);
     out->area_v = cv / (6 * area);
     out->radius = sqrt(fabs(area) / FELDS_PI);
+    out->r_min = INFINITY, out->r_max = 0;
+    for (int k = 0; k < N; k++) {
+        double r = hypot(uv[k][0] - out->area_u, uv[k][1] - out->area_v);
+        out->r_min = fmin(out->r_min, r), out->r_max = fmax(out->r_max, r);
+    }
     return 0;
 }
 
@@ -290,8 +295,8 @@ int felds_camera_write_yaml(const struct felds_camera_spec *cam, const char *pat
     fprintf(f, "# felds camera: pinhole with Brown-Conrady distortion (docs/sensors.md).\n"
                "# X_c = R X + t; (x, y) = X_c/Z_c distorted; u = fx x_d + cx, v = fy y_d + cy;\n"
                "# the centre of the top-left pixel is (0, 0). P = K [R | t] without distortion.\n");
-    fprintf(f, "name: %s\nwidth: %d\nheight: %d\nfps: %.17g\nexposure_s: %.17g\nstart_s: %.17g\n",
-            cam->name, cam->width, cam->height, cam->fps, cam->exposure, cam->start);
+    fprintf(f, "name: %s\nwidth: %d\nheight: %d\nfps: %.17g\nexposure_s: %.17g\n",
+            cam->name, cam->width, cam->height, cam->fps, cam->exposure);
     yaml_matrix(f, "K", &K[0][0], 3, 3);
     fprintf(f, "distortion: {k1: %.17g, k2: %.17g, p1: %.17g, p2: %.17g, k3: %.17g}\n", cam->k1,
             cam->k2, cam->p1, cam->p2, cam->k3);

@@ -142,6 +142,7 @@ static const struct field fields[] = {
     Q("load_cells.amplifier_range", load_cells.amplifier_range, "V", "V", F_POSITIVE, 0),
     I("load_cells.adc_bits", load_cells.adc_bits, F_POSITIVE, 0),
     Q("load_cells.sample_rate", load_cells.sample_rate, "Hz", "Hz", F_POSITIVE, 0),
+    Q("load_cells.noise", load_cells.noise, "V", "mV", F_NONNEG | F_DEFAULT, 1e-3),
     Q("flash.time", flash.time, "s", "s", 0, 0),
     Q("flash.duration", flash.duration, "s", "ms", F_POSITIVE, 0),
     Q("flash.x", flash.position[0], "m", "cm", 0, 0),

@@ -192,6 +192,7 @@ int felds_media_module_writer_open(const char *path, enum felds_video_codec code
                                               : "FFmpeg has no H.264 encoder (libx264)");
     if (codec == FELDS_VIDEO_H264 && (width % 2 || height % 2))
         return fail(err, FELDS_ERR_INVALID, path, "H.264 needs an even width and height");
+    av_log_set_level(AV_LOG_ERROR);
     struct felds_video_writer *w = calloc(1, sizeof *w);
     if (!w)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a video");

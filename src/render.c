@@ -84,31 +84,68 @@ static uint64_t mix64(uint64_t z)
     return z ^ (z >> 31);
 }
 
-static double lattice(int64_t i, int64_t j, uint64_t seed)
+/* The wall's texture: value noise on a lattice of random values, found through a shuffled
+ * index table as in Perlin's noise (it repeats every 256 cells, a metre at the finest). */
+struct texture {
+    unsigned char perm[512];
+    float value[256];
+};
+
+static void texture_init(struct texture *tx, uint64_t seed)
 {
-    uint64_t h = mix64(seed ^ mix64((uint64_t)i * 0x9e3779b97f4a7c15ULL + (uint64_t)j));
-    return (double)(h >> 11) * 0x1p-53;
+    for (int i = 0; i < 256; i++) {
+        tx->perm[i] = (unsigned char)i;
+        tx->value[i] = (float)((double)(mix64(seed + (uint64_t)i) >> 11) * 0x1p-53);
+    }
+    for (int i = 255; i > 0; i--) { /* Fisher-Yates */
+        int j = (int)(mix64(seed ^ (0x9e3779b97f4a7c15ULL * (uint64_t)(i + 1000))) % (uint64_t)(i + 1));
+        unsigned char t = tx->perm[i];
+        tx->perm[i] = tx->perm[j], tx->perm[j] = t;
+    }
+    memcpy(tx->perm + 256, tx->perm, 256);
 }
 
-/* Smooth value noise in [0, 1) at (x, y), features about 1 apart. */
-static double value_noise(double x, double y, uint64_t seed)
+static double lattice(const struct texture *tx, int64_t i, int64_t j, int64_t k)
 {
-    double fx = floor(x), fy = floor(y), sx = x - fx, sy = y - fy;
-    int64_t i = (int64_t)fx, j = (int64_t)fy;
-    sx = sx * sx * (3 - 2 * sx), sy = sy * sy * (3 - 2 * sy);
-    double a = lattice(i, j, seed), b = lattice(i + 1, j, seed);
-    double c = lattice(i, j + 1, seed), d = lattice(i + 1, j + 1, seed);
-    return (a + (b - a) * sx) * (1 - sy) + (c + (d - c) * sx) * sy;
+    return tx->value[tx->perm[tx->perm[tx->perm[i & 255] + (j & 255)] + (k & 255)]];
 }
 
-/* The wall: mottled panels with dark seams, in DN. (s, z): m around and along the wall. */
-static double wall(double s, double z, uint64_t seed)
+static double smooth(double s)
 {
-    double n = 0.5 * value_noise(s / 0.04, z / 0.04, seed) +
-               0.3 * value_noise(s / 0.012, z / 0.012, seed + 1) +
-               0.2 * value_noise(s / 0.004, z / 0.004, seed + 2);
-    double ps = fabs(s / 0.2 - floor(s / 0.2 + 0.5)) * 0.2,
-           pz = fabs(z / 0.2 - floor(z / 0.2 + 0.5)) * 0.2;
+    return s * s * (3 - 2 * s);
+}
+
+/* Smooth value noise in [0, 1) at p, features about 1 apart: the lattice's values blended
+ * along each axis in turn. */
+static double value_noise(const struct texture *tx, const double p[3])
+{
+    double fx = floor(p[0]), fy = floor(p[1]), fz = floor(p[2]);
+    int64_t i = (int64_t)fx, j = (int64_t)fy, k = (int64_t)fz;
+    double sx = smooth(p[0] - fx), sy = smooth(p[1] - fy), sz = smooth(p[2] - fz);
+    double c[2][2];
+    for (int b = 0; b < 2; b++)
+        for (int a = 0; a < 2; a++) {
+            double lo = lattice(tx, i, j + a, k + b), hi = lattice(tx, i + 1, j + a, k + b);
+            c[b][a] = lo + (hi - lo) * sx;
+        }
+    double near = c[0][0] + (c[0][1] - c[0][0]) * sy, far = c[1][0] + (c[1][1] - c[1][0]) * sy;
+    return near + (far - near) * sz;
+}
+
+/* The wall at point p: mottled panels with dark seams, in DN. */
+static double wall(const struct texture *tx, const double p[3])
+{
+    static const double scale[3] = {0.04, 0.012, 0.004}, weight[3] = {0.5, 0.3, 0.2};
+    double n = 0;
+    for (int o = 0; o < 3; o++) {
+        /* each octave shifted, so that their lattices do not line up */
+        double q[3] = {p[0] / scale[o] + 37.1 * o, p[1] / scale[o] + 11.7 * o, p[2] / scale[o]};
+        n += weight[o] * value_noise(tx, q);
+    }
+    /* 19 panels around, 0.2 m high: the seams are where the panels meet. */
+    double around = atan2(p[1], p[0]) / (2 * 3.14159265358979323846) * 19;
+    double ps = fabs(around - floor(around + 0.5)) * (2 * 3.14159265358979323846 * WALL_RADIUS / 19);
+    double pz = fabs(p[2] / 0.2 - floor(p[2] / 0.2 + 0.5)) * 0.2;
     double seam = fmin(ps, pz) < 0.002 ? 0.45 : 1.0;
     return (70 + 90 * n) * seam;
 }
@@ -162,7 +199,7 @@ static double hit_magnet(const struct felds_scene *sc, const double o[3], const 
 }
 
 static double still_sample(const struct felds_render_view *vw, const struct felds_scene *sc,
-                           const double d[3])
+                           const struct texture *tx, const double d[3])
 {
     const double *o = vw->cam.position;
     double n[3] = {0, 0, 1};
@@ -176,8 +213,8 @@ static double still_sample(const struct felds_render_view *vw, const struct feld
     if (!(A > 1e-12))
         return 60;
     double t = (-B + sqrt(fmax(0, B * B - A * C))) / A;
-    double x = o[0] + t * d[0], y = o[1] + t * d[1], z = o[2] + t * d[2];
-    return wall(WALL_RADIUS * atan2(y, x), z, sc->seed);
+    double p[3] = {o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]};
+    return wall(tx, p);
 }
 
 static void make_corners(struct felds_render_view *vw)
@@ -194,17 +231,19 @@ static void make_corners(struct felds_render_view *vw)
 
 static void make_still(struct felds_render_view *vw, const struct felds_scene *sc)
 {
+    struct texture tx;
+    texture_init(&tx, sc->seed);
 #pragma omp parallel for schedule(static)
     for (int v = 0; v < vw->h; v++)
         for (int u = 0; u < vw->w; u++) {
             double sum = 0;
-            for (int i = 0; i < 3; i++)
-                for (int j = 0; j < 3; j++) {
+            for (int i = 0; i < 2; i++)
+                for (int j = 0; j < 2; j++) {
                     double d[3];
-                    pixel_ray(vw, u, v, (i - 1) / 3.0, (j - 1) / 3.0, d);
-                    sum += still_sample(vw, sc, d);
+                    pixel_ray(vw, u, v, i ? 0.25 : -0.25, j ? 0.25 : -0.25, d);
+                    sum += still_sample(vw, sc, &tx, d);
                 }
-            vw->still[(size_t)v * vw->w + u] = (float)(sum / 9);
+            vw->still[(size_t)v * vw->w + u] = (float)(sum / 4);
         }
 }
 
@@ -246,7 +285,9 @@ struct frame_state {
     double centre[SAMPLES][3];  /* the probe at each sample's instant */
     int sphere;                 /* 1: the probe may be in view */
     int su0, su1, sv0, sv1;     /* its pixel box */
-    double seg[2][2], r_px;     /* the path of its image over the exposure, its radius */
+    double seg[2][2];           /* the path of its image's centroid over the exposure ... */
+    double r_in, r_out;         /* ... and the radii within which every pixel is inside it
+                                   at every instant, beyond which none is */
     int tether, tu0, tu1, tv0, tv1;
     double tether_a[3], tether_b[3];
     double flash_on;            /* the LED's share of the exposure */
@@ -265,21 +306,25 @@ static void plan_sphere(const struct felds_render_view *vw, const struct felds_s
 {
     const struct felds_camera_spec *cam = &vw->cam;
     double R = sc->probe_radius, u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
-    double rmax = 0;
-    for (int k = 0; k < SAMPLES; k++) {
-        double uv[2], depth = felds_camera_project(cam, fs->centre[k], uv);
-        if (!(depth > 1.05 * R))
-            return; /* a probe at or behind the lens is not drawn */
-        double r = cam->fx * R / sqrt(depth * depth - R * R);
-        rmax = fmax(rmax, r);
-        u0 = fmin(u0, uv[0]), u1 = fmax(u1, uv[0]), v0 = fmin(v0, uv[1]), v1 = fmax(v1, uv[1]);
-        if (k == 0 || k == SAMPLES - 1)
-            memcpy(fs->seg[k ? 1 : 0], uv, sizeof uv);
+    fs->r_in = INFINITY, fs->r_out = 0;
+    /* The exposure is short: the image moves along a line from its first instant's to its
+     * last's, and changes its size and shape on the way by less than the margins. */
+    for (int end = 0; end < 2; end++) {
+        struct felds_sphere_image im;
+        const double *c = fs->centre[end ? SAMPLES - 1 : 0];
+        double to_lens[3] = {c[0] - cam->position[0], c[1] - cam->position[1],
+                             c[2] - cam->position[2]};
+        if (!(sqrt(dot3(to_lens, to_lens)) > 1.05 * R) ||
+            felds_camera_sphere(cam, c, R, &im) != 0)
+            return; /* a probe at the lens or beside it is not drawn */
+        fs->seg[end][0] = im.area_u, fs->seg[end][1] = im.area_v;
+        fs->r_in = fmin(fs->r_in, im.r_min), fs->r_out = fmax(fs->r_out, im.r_max);
+        u0 = fmin(u0, im.area_u), u1 = fmax(u1, im.area_u);
+        v0 = fmin(v0, im.area_v), v1 = fmax(v1, im.area_v);
     }
-    /* Barrel distortion shrinks the image, pincushion stretches it: the box allows for both. */
-    double m = 1.3 * rmax + 3;
-    clip_box(vw, u0 - m, u1 + m, v0 - m, v1 + m, &fs->su0, &fs->su1, &fs->sv0, &fs->sv1);
-    fs->r_px = rmax;
+    fs->r_in -= 1.5, fs->r_out += 1.5;
+    clip_box(vw, u0 - fs->r_out, u1 + fs->r_out, v0 - fs->r_out, v1 + fs->r_out, &fs->su0,
+             &fs->su1, &fs->sv0, &fs->sv1);
     fs->sphere = fs->su0 <= fs->su1 && fs->sv0 <= fs->sv1;
 }
 
@@ -392,7 +437,8 @@ static double probe_sample(const struct felds_scene *sc, const struct frame_stat
         half[i] = view[i] + light[i];
     }
     double hl = sqrt(dot3(half, half)), diffuse = fmax(0, dot3(n, light));
-    double spec = hl > 0 ? pow(fmax(0, dot3(n, half) / hl), 40) : 0;
+    double h = hl > 0 ? fmax(0, dot3(n, half) / hl) : 0, h2 = h * h, h4 = h2 * h2, h8 = h4 * h4;
+    double spec = h8 * h8 * h8 * h8 * h8; /* the highlight: h^40 */
     return 25 + 170 * diffuse + 55 * spec;
 }
 
@@ -403,19 +449,25 @@ static double dist_to_segment(double u, double v, const double a[2], const doubl
     return hypot(u - a[0] - s * ex, v - a[1] - s * ey);
 }
 
+static double seg_length(const struct frame_state *fs)
+{
+    return hypot(fs->seg[1][0] - fs->seg[0][0], fs->seg[1][1] - fs->seg[0][1]);
+}
+
 static void draw_probe(const struct felds_render_view *vw, const struct felds_scene *sc,
                        const struct frame_state *fs, int v, float *row)
 {
     if (!fs->sphere || v < fs->sv0 || v > fs->sv1)
         return;
     const double *o = vw->cam.position;
-    double outer = 1.3 * fs->r_px + 3, inner = 0.7 * fs->r_px - 3;
     for (int u = fs->su0; u <= fs->su1; u++) {
         double dist = dist_to_segment(u, v, fs->seg[0], fs->seg[1]);
-        if (dist > outer)
+        if (dist > fs->r_out)
             continue;
-        /* Inside the image at every instant: four samples shade it; at the edge, sixteen. */
-        int step = dist < inner ? 2 : 1, n = 0;
+        /* Inside the image at every instant: four samples shade it; at the edge, sixteen. The
+         * segment's ends are the image's at the first and last instants: a pixel within r_in
+         * of the segment is inside at every instant only when the segment is short. */
+        int step = dist < fs->r_in - seg_length(fs) ? 2 : 1, n = 0;
         double sum = 0;
         for (int i = 0; i < 4; i += step)
             for (int j = 0; j < 4; j += step) {
@@ -450,10 +502,8 @@ static void draw_flash(const struct frame_state *fs, int v, float *row, int w)
 
 /* Shot and read noise, then 8 bits. The normal deviate is Irwin-Hall's sum of four uniforms
  * (cut at 3.5 sigma), from the pixel's own hash. */
-static void expose(const struct felds_camera_spec *cam, uint64_t key, const float *row,
-                   unsigned char *out, int w)
+static void expose(const float *sigma, uint64_t key, const float *row, unsigned char *out, int w)
 {
-    double read2 = cam->read_noise * cam->read_noise, inv_gain = 1 / cam->gain;
     for (int u = 0; u < w; u++) {
         uint64_t h = mix64(key + (uint64_t)u);
         double g = ((double)(h & 0xffff) + (double)((h >> 16) & 0xffff) +
@@ -461,7 +511,7 @@ static void expose(const struct felds_camera_spec *cam, uint64_t key, const floa
                        (1.0 / 65536) -
                    2.0;
         double s = fmax(0, row[u]);
-        double x = s + sqrt(s * inv_gain + read2) * 1.7320508075688772 * g;
+        double x = s + sigma[s < 255 ? (int)s : 255] * g;
         out[u] = (unsigned char)(x <= 0 ? 0 : x >= 255 ? 255 : (int)(x + 0.5));
     }
 }
@@ -476,13 +526,19 @@ int felds_render_frame(const struct felds_render_view *view, const struct felds_
     struct frame_state fs;
     plan_frame(view, scene, frame, &fs);
     uint64_t base = mix64(scene->seed ^ mix64(((uint64_t)camera_index << 40) ^ (uint64_t)frame));
+    /* The noise's rms by the signal's whole DN (shot noise varies little within one), times
+     * sqrt(3) for the Irwin-Hall deviate's variance of 1/3. */
+    float sigma[256];
+    for (int k = 0; k < 256; k++)
+        sigma[k] = (float)(1.7320508075688772 *
+                           sqrt((k + 0.5) / view->cam.gain + view->cam.read_noise * view->cam.read_noise));
     for (int v = 0; v < view->h; v++) {
         memcpy(row, view->still + (size_t)v * view->w, sizeof(float) * (size_t)view->w);
         draw_tether(view, &fs, v, row);
         draw_probe(view, scene, &fs, v, row);
         draw_flash(&fs, v, row, view->w);
-        expose(&view->cam, base + (uint64_t)v * (uint64_t)view->w, row,
-               pixels + (size_t)v * view->w, view->w);
+        expose(sigma, base + (uint64_t)v * (uint64_t)view->w, row, pixels + (size_t)v * view->w,
+               view->w);
     }
     free(row);
     return FELDS_OK;

@@ -98,6 +98,9 @@ int felds_built_with(const char *part)
 #ifdef FELDS_HAVE_PLOT
         {"plot", 1},
 #endif
+#ifdef FELDS_HAVE_MEDIA
+        {"media", 1},
+#endif
 #ifdef _OPENMP
         {"openmp", 1},
 #endif

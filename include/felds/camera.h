@@ -68,12 +68,14 @@ void felds_camera_matrix(const struct felds_camera_spec *cam, double P[3][4]);
 
 /* How a sphere of radius r (m) at centre looks: the pixel of its centre (u, v), and its
  * silhouette (the circle where the lines of sight touch it, projected through the lens) as
- * the radius of a disc of the same area and the area's centroid. Returns 0, or -1 when the
+ * the radius of a disc of the same area, the area's centroid, and how far the silhouette
+ * strays from that disc. Returns 0, or -1 when the
  * camera is inside the sphere or the sphere is not wholly in front of it. */
 struct felds_sphere_image {
-    double u, v;          /* px, the centre's projection */
-    double radius;        /* px, sqrt(area / pi) */
+    double u, v;           /* px, the centre's projection */
+    double radius;         /* px, sqrt(area / pi) */
     double area_u, area_v; /* px, the silhouette's centroid */
+    double r_min, r_max;   /* px, the silhouette's nearest and farthest from its centroid */
 };
 int felds_camera_sphere(const struct felds_camera_spec *cam, const double centre[3], double r,
                         struct felds_sphere_image *out);

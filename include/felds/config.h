@@ -198,6 +198,7 @@ struct felds_load_cells {
     double amplifier_range; /* V, full-scale output of the amplifier */
     int adc_bits;
     double sample_rate; /* Hz */
+    double noise;       /* V rms at the ADC's input */
 };
 
 /* One camera of the rig (docs/sensors.md): a pinhole with Brown-Conrady distortion, placed at

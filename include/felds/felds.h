@@ -10,6 +10,7 @@
 #include "felds/export.h"
 
 #include "felds/cache.h"
+#include "felds/camera.h"
 #include "felds/campaign.h"
 #include "felds/coil.h"
 #include "felds/config.h"
@@ -23,7 +24,9 @@
 #include "felds/format.h"
 #include "felds/impact.h"
 #include "felds/launcher.h"
+#include "felds/loadcell.h"
 #include "felds/magnet.h"
+#include "felds/media.h"
 #include "felds/module.h"
 #include "felds/ode.h"
 #include "felds/output.h"
@@ -31,12 +34,14 @@
 #include "felds/probe.h"
 #include "felds/quadrature.h"
 #include "felds/reach.h"
+#include "felds/render.h"
 #include "felds/sec.h"
 #include "felds/series.h"
 #include "felds/table.h"
 #include "felds/status.h"
 #include "felds/study.h"
 #include "felds/surrogate.h"
+#include "felds/synth.h"
 #include "felds/units.h"
 
 FELDS_BEGIN_DECLS
@@ -45,7 +50,7 @@ FELDS_BEGIN_DECLS
 const char *felds_version(void);
 
 /* 1 when this libfelds was built with the optional part named ("fem": Gmsh and CHOLMOD;
- * "plot": PLplot; "openmp"), else 0. */
+ * "plot": PLplot; "media": libpng and FFmpeg; "openmp"), else 0. */
 int felds_built_with(const char *part);
 
 FELDS_END_DECLS

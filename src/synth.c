@@ -1,0 +1,502 @@
+/* felds — a simulated drop's recordings: cameras, load cells, trajectory. */
+#include "felds/synth.h"
+#include "felds/camera.h"
+#include "felds/loadcell.h"
+#include "felds/media.h"
+#include "felds/render.h"
+#include "felds/sec.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <threads.h>
+
+#include "internal.h"
+
+#define TRAJECTORY_DT 2e-4 /* s between the flight's samples; the renderer interpolates */
+#define AFTER_FLIGHT 0.2   /* s recorded after the flight ends */
+#define BATCH 16           /* frames rendered at once, then written in order */
+
+void felds_synth_options_default(struct felds_synth_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->video = FELDS_SYNTH_MKV;
+    opt->duration = NAN;
+    opt->last_frame = -1;
+    opt->seed = 1;
+}
+
+static int join(char *buf, const char *dir, const char *name, struct felds_error *err)
+{
+    return felds_output_join(buf, FELDS_PATH_MAX, dir, name, err);
+}
+
+/* ---- the flight ----------------------------------------------------------------------------- */
+
+static int write_trajectory(const char *dir, const struct felds_trajectory *tr, double t0,
+                            struct felds_error *err)
+{
+    static const char *const cols[] = {"t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s"};
+    char path[FELDS_PATH_MAX];
+    struct felds_csv csv;
+    int st = join(path, dir, "trajectory.csv", err);
+    if (st == FELDS_OK)
+        st = felds_csv_open(&csv, path, cols, 7, err);
+    for (int i = 0; st == FELDS_OK && i < tr->n; i++) {
+        double row[7];
+        memcpy(row, tr->rows + (size_t)i * FELDS_TRAJECTORY_COLUMNS, sizeof row);
+        row[0] += t0;
+        st = felds_csv_row(&csv, row);
+        if (st != FELDS_OK) {
+            felds_csv_abort(&csv);
+            return felds_fail_file(err, path, st, "cannot write");
+        }
+    }
+    return st == FELDS_OK ? felds_csv_commit(&csv, err) : st;
+}
+
+/* ---- the load cells ------------------------------------------------------------------------- */
+
+struct cell_samples {
+    double *t, *f;
+    long n, cap;
+};
+
+static void keep_sample(double t, double force, void *user)
+{
+    struct cell_samples *s = user;
+    if (s->n < s->cap)
+        s->t[s->n] = t, s->f[s->n] = force, s->n++;
+}
+
+/* A standard normal deviate from a hash (Box-Muller), for the cells' noise. */
+static double normal_from(uint64_t h)
+{
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
+    h ^= h >> 31;
+    double u1 = ((double)(h >> 11) + 0.5) * 0x1p-53;
+    double u2 = (double)(h & 0x7ff) / 2048.0;
+    return sqrt(-2 * log(u1)) * cos(2 * 3.14159265358979323846 * u2);
+}
+
+static int write_cell_truth(const char *dir, const struct felds_sec_drop *sd,
+                            const struct felds_sec_result *res, const struct felds_cell_chain *ch,
+                            const struct felds_config *cfg, int cells, struct felds_error *err)
+{
+    char path[FELDS_PATH_MAX];
+    int st = join(path, dir, "loadcells_truth.json", err);
+    struct felds_outfile of;
+    if (st == FELDS_OK)
+        st = felds_outfile_open(&of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_sec_model m;
+    double freq[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF];
+    int modes = felds_sec_model_from_config(cfg, !isnan(sd->t_impact), &m, err) == FELDS_OK &&
+                felds_sec_modes(&m, freq, xi, err) == FELDS_OK;
+    FILE *f = of.fp;
+    fprintf(f, "{\"cells\":%d,\"sample_rate_hz\":%.17g,\"t_release_s\":%.17g,", cells,
+            sd->sample_rate, sd->t_release);
+    if (isnan(sd->t_impact))
+        fputs("\"t_impact_s\":null,\"impact_speed_m_s\":null,", f);
+    else
+        fprintf(f, "\"t_impact_s\":%.17g,\"impact_speed_m_s\":%.17g,", sd->t_impact,
+                sd->impact_speed);
+    fprintf(f, "\"t_deceleration_s\":%.17g,\"preload_n\":%.17g,\"peak_cell_force_n\":%.17g,"
+               "\"damping_time_s\":%.17g,\"volts_per_newton\":%.17g,\"lsb_v\":%.17g,"
+               "\"noise_v\":%.17g",
+            sd->t_end, res->preload, res->peak_cell_force, res->damping_time,
+            cfg->load_cells.amplifier_range / ch->full_scale, ch->lsb, cfg->load_cells.noise);
+    if (modes) {
+        fputs(",\"frequencies_hz\":[", f);
+        for (int i = 0; i < m.n; i++)
+            fprintf(f, "%s%.17g", i ? "," : "", freq[i]);
+        fputs("],\"damping_ratios\":[", f);
+        for (int i = 0; i < m.n; i++)
+            fprintf(f, "%s%.17g", i ? "," : "", xi[i]);
+        fputc(']', f);
+    }
+    fputs("}\n", f);
+    return felds_outfile_commit(&of, err);
+}
+
+/* The cells' forces through the drop (felds_sec_simulate), each with its own noise through
+ * the measurement chain, as the capsule's LabVIEW wrote them; the noiseless force beside. */
+static int record_cells(const struct felds_config *cfg, const struct felds_drop *drop,
+                        const char *dir, const struct felds_synth_options *opt,
+                        struct felds_synth_result *out, struct felds_error *err)
+{
+    struct felds_sec_drop sd;
+    felds_sec_drop_from_config(cfg, &sd);
+    if (drop && !isnan(drop->load_cell_rate))
+        sd.sample_rate = drop->load_cell_rate;
+    int st = felds_sec_impact_from_flight(cfg, &sd, err);
+    if (st != FELDS_OK)
+        return st;
+    out->t_impact = sd.t_impact;
+    double count = (sd.t_end + sd.deceleration_time) * sd.sample_rate + 2;
+    if (!(count <= 1e8))
+        return felds_error_set(err, FELDS_ERR_RANGE, "%.3g Hz gives %.3g load-cell samples (at "
+                               "most 1e8)", sd.sample_rate, count);
+    struct cell_samples s = {malloc(sizeof(double) * (size_t)count),
+                             malloc(sizeof(double) * (size_t)count), 0, (long)count};
+    int cells = cfg->sec.load_cells.count > 0 ? cfg->sec.load_cells.count : 3;
+    if (cells > FELDS_LOADCELL_MAX_CHANNELS)
+        cells = FELDS_LOADCELL_MAX_CHANNELS;
+    struct felds_loadcell_recording rec = {.channels = cells};
+    struct felds_cell_chain chain;
+    struct felds_sec_result res;
+    st = s.t && s.f ? felds_cell_chain_from_config(cfg, &chain, err)
+                    : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the load cells");
+    if (st == FELDS_OK)
+        st = felds_sec_simulate(cfg, &sd, keep_sample, &s, &res, err);
+    if (st == FELDS_OK) {
+        rec.n = s.n;
+        rec.t = s.t;
+        rec.v = malloc(sizeof(double) * (size_t)s.n * cells);
+        if (!rec.v)
+            st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the load cells");
+    }
+    double noise_n = cfg->load_cells.noise * chain.full_scale / cfg->load_cells.amplifier_range;
+    for (long i = 0; st == FELDS_OK && i < s.n; i++)
+        for (int k = 0; k < cells; k++) {
+            uint64_t key = opt->seed * 0x9e3779b97f4a7c15ULL + (uint64_t)i * 16 + (uint64_t)k;
+            rec.v[(size_t)i * cells + k] =
+                felds_cell_record(cfg, &chain, s.f[i] + noise_n * normal_from(key));
+        }
+    for (int k = 0; k < cells; k++) {
+        snprintf(rec.name[k], sizeof rec.name[k], "Cell %d", k + 1);
+        snprintf(rec.unit[k], sizeof rec.unit[k], "V");
+    }
+    char path[FELDS_PATH_MAX];
+    if (st == FELDS_OK && (st = join(path, dir, "loadcells.txt", err)) == FELDS_OK)
+        st = felds_loadcell_write_lvm(path, &rec, opt->decimal_comma, "2014/11/18 10:00:00", err);
+    static const char *const cols[] = {"t_s", "cell_force_N"};
+    double *rows = st == FELDS_OK ? malloc(sizeof(double) * 2 * (size_t)s.n) : NULL;
+    if (st == FELDS_OK && !rows)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the load cells");
+    for (long i = 0; rows && i < s.n; i++)
+        rows[2 * i] = s.t[i], rows[2 * i + 1] = s.f[i];
+    if (st == FELDS_OK && (st = join(path, dir, "loadcells_truth.csv", err)) == FELDS_OK)
+        st = felds_csv_write(path, cols, 2, (int)s.n, rows, err);
+    if (st == FELDS_OK)
+        st = write_cell_truth(dir, &sd, &res, &chain, cfg, cells, err);
+    out->loadcell_samples = s.n;
+    free(rows);
+    free(rec.v);
+    free(s.t);
+    free(s.f);
+    return st;
+}
+
+/* ---- the cameras ----------------------------------------------------------------------------- */
+
+/* One camera's clip: its frames' numbers on its own count, and where they go. */
+struct clip {
+    const struct felds_camera_spec *cam;
+    int index;
+    long first, n;
+    char dir[FELDS_PATH_MAX];
+    struct felds_video_writer *video;
+    struct felds_csv truth;
+};
+
+static void clip_frames(const struct felds_camera_spec *cam, double t0, double t1,
+                        const struct felds_synth_options *opt, long *first, long *n)
+{
+    long a = (long)ceil((t0 - cam->start) * cam->fps - 1e-9);
+    long b = (long)floor((t1 - cam->start) * cam->fps + 1e-9) + 1; /* one past the last */
+    if (a < 0)
+        a = 0;
+    long lo = a + opt->first_frame, hi = opt->last_frame >= 0 ? a + opt->last_frame : b;
+    if (hi > b)
+        hi = b;
+    *first = lo;
+    *n = hi > lo ? hi - lo : 0;
+}
+
+static int truth_row(struct clip *c, const struct felds_scene *scene, long i, long *visible)
+{
+    long k = c->first + i;
+    double t = c->cam->start + k / c->cam->fps, centre[3];
+    felds_scene_probe(scene, t, centre);
+    struct felds_sphere_image im;
+    if (felds_camera_sphere(c->cam, centre, scene->probe_radius, &im) != 0)
+        return FELDS_OK;
+    if (!(im.u >= -0.5 && im.u <= c->cam->width - 0.5 && im.v >= -0.5 &&
+          im.v <= c->cam->height - 0.5))
+        return FELDS_OK;
+    (*visible)++;
+    double row[8] = {(double)i, t, im.u, im.v, im.radius, centre[0], centre[1], centre[2]};
+    return felds_csv_row(&c->truth, row);
+}
+
+static int open_clip(struct clip *c, const char *cameras_dir, const struct felds_synth_options *opt,
+                     struct felds_synth_camera *res, struct felds_error *err)
+{
+    static const char *const cols[] = {"frame", "t_s", "u_px", "v_px", "radius_px",
+                                       "x_m", "y_m", "z_m"};
+    char path[FELDS_PATH_MAX];
+    int st = join(c->dir, cameras_dir, c->cam->name, err);
+    if (st == FELDS_OK)
+        st = felds_output_mkdir(c->dir, err);
+    if (st == FELDS_OK && (st = join(path, c->dir, "camera.yaml", err)) == FELDS_OK)
+        st = felds_camera_write_yaml(c->cam, path, err);
+    if (st != FELDS_OK)
+        return st;
+    static const char *const media[] = {"video.mkv", "video.mp4", "frames"};
+    st = join(res->media, c->dir, media[opt->video], err);
+    if (st == FELDS_OK && opt->video == FELDS_SYNTH_PNG)
+        st = felds_output_mkdir(res->media, err);
+    else if (st == FELDS_OK)
+        st = felds_video_writer_open(res->media,
+                                     opt->video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFV1
+                                                                   : FELDS_VIDEO_H264,
+                                     c->cam->width, c->cam->height, c->cam->fps, &c->video, err);
+    if (st == FELDS_OK && (st = join(path, c->dir, "truth.csv", err)) == FELDS_OK) {
+        st = felds_csv_open(&c->truth, path, cols, 8, err);
+        if (st != FELDS_OK) {
+            felds_video_writer_close(c->video, 0, NULL);
+            c->video = NULL;
+        }
+    }
+    return st;
+}
+
+static int write_frame(struct clip *c, long i, const unsigned char *pixels,
+                       struct felds_error *err)
+{
+    if (c->video)
+        return felds_video_writer_frame(c->video, pixels, err);
+    char name[32], path[FELDS_PATH_MAX];
+    snprintf(name, sizeof name, "frames/%06ld.png", i);
+    int st = join(path, c->dir, name, err);
+    return st == FELDS_OK ? felds_png_write(path, pixels, c->cam->width, c->cam->height, err) : st;
+}
+
+/* The video's encoder runs on a thread of its own, a batch behind the renderer: while it
+ * encodes one batch the other threads render the next. */
+struct encoder {
+    struct clip *clip;
+    size_t size; /* bytes per frame */
+    unsigned char *buf[2];
+    int count[2];  /* > 0: full, waiting to be encoded */
+    int quit, status;
+    struct felds_error err;
+    mtx_t lock;
+    cnd_t changed;
+};
+
+static int encode_batches(void *arg)
+{
+    struct encoder *e = arg;
+    for (int slot = 0;; slot ^= 1) {
+        mtx_lock(&e->lock);
+        while (e->count[slot] == 0 && !e->quit)
+            cnd_wait(&e->changed, &e->lock);
+        int m = e->count[slot];
+        mtx_unlock(&e->lock);
+        if (m == 0)
+            return 0;
+        for (int j = 0; j < m && e->status == FELDS_OK; j++)
+            e->status = felds_video_writer_frame(e->clip->video, e->buf[slot] + e->size * j,
+                                                 &e->err);
+        mtx_lock(&e->lock);
+        e->count[slot] = 0;
+        cnd_broadcast(&e->changed);
+        mtx_unlock(&e->lock);
+    }
+}
+
+/* Renders frames [b, b + m) of the clip into buf on every thread (and writes PNG files). */
+static int render_batch(struct clip *c, const struct felds_render_view *view,
+                        const struct felds_scene *scene, long b, int m, unsigned char *buf,
+                        size_t size, struct felds_error *err)
+{
+    int failed = 0;
+    struct felds_error first_err;
+    felds_error_clear(&first_err);
+#pragma omp parallel for schedule(dynamic)
+    for (int j = 0; j < m; j++) {
+        struct felds_error e;
+        felds_error_clear(&e);
+        int s = felds_render_frame(view, scene, c->index, c->first + b + j, buf + size * j, &e);
+        if (s == FELDS_OK && !c->video)
+            s = write_frame(c, b + j, buf + size * j, &e);
+        if (s != FELDS_OK) {
+#pragma omp critical(felds_synth_error)
+            if (!failed++)
+                first_err = e;
+        }
+    }
+    if (!failed)
+        return FELDS_OK;
+    *err = first_err;
+    return first_err.status;
+}
+
+static int film(struct clip *c, const struct felds_render_view *view,
+                const struct felds_scene *scene, const struct felds_synth_options *opt,
+                long *done, long total, struct felds_synth_camera *res, struct felds_error *err)
+{
+    struct encoder e = {.clip = c, .size = (size_t)c->cam->width * c->cam->height};
+    e.buf[0] = malloc(e.size * BATCH * 2);
+    e.buf[1] = e.buf[0] ? e.buf[0] + e.size * BATCH : NULL;
+    if (!e.buf[0])
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the frames");
+    felds_error_clear(&e.err);
+    thrd_t thread;
+    int threaded = c->video && mtx_init(&e.lock, mtx_plain) == thrd_success;
+    if (threaded && cnd_init(&e.changed) != thrd_success) {
+        mtx_destroy(&e.lock);
+        threaded = 0;
+    }
+    if (threaded && thrd_create(&thread, encode_batches, &e) != thrd_success) {
+        cnd_destroy(&e.changed);
+        mtx_destroy(&e.lock);
+        threaded = 0;
+    }
+    int st = FELDS_OK, slot = 0;
+    for (long b = 0; st == FELDS_OK && b < c->n; b += BATCH, slot ^= 1) {
+        int m = (int)(c->n - b < BATCH ? c->n - b : BATCH);
+        if (threaded) { /* wait until the encoder is done with this slot */
+            mtx_lock(&e.lock);
+            while (e.count[slot] != 0)
+                cnd_wait(&e.changed, &e.lock);
+            st = e.status;
+            mtx_unlock(&e.lock);
+            if (st != FELDS_OK)
+                break;
+        }
+        st = render_batch(c, view, scene, b, m, e.buf[slot], e.size, err);
+        for (int j = 0; st == FELDS_OK && j < m; j++)
+            st = truth_row(c, scene, b + j, &res->probe_frames);
+        if (st == FELDS_OK && threaded) {
+            mtx_lock(&e.lock);
+            e.count[slot] = m;
+            cnd_broadcast(&e.changed);
+            mtx_unlock(&e.lock);
+        }
+        for (int j = 0; st == FELDS_OK && !threaded && c->video && j < m; j++)
+            st = felds_video_writer_frame(c->video, e.buf[slot] + e.size * j, err);
+        *done += m;
+        if (opt->progress)
+            opt->progress(total > 0 ? (double)*done / total : 1, opt->user);
+    }
+    if (threaded) {
+        mtx_lock(&e.lock);
+        e.quit = 1;
+        cnd_broadcast(&e.changed);
+        mtx_unlock(&e.lock);
+        thrd_join(thread, NULL);
+        cnd_destroy(&e.changed);
+        mtx_destroy(&e.lock);
+        if (st == FELDS_OK && e.status != FELDS_OK) {
+            *err = e.err;
+            st = e.status;
+        }
+    }
+    free(e.buf[0]);
+    return st;
+}
+
+static int close_clip(struct clip *c, int commit, struct felds_error *err)
+{
+    int st = felds_video_writer_close(c->video, commit, err);
+    c->video = NULL;
+    if (commit && st == FELDS_OK)
+        return felds_csv_commit(&c->truth, err);
+    felds_csv_abort(&c->truth);
+    return st;
+}
+
+static int record_cameras(const struct felds_config *cfg, const struct felds_scene *scene,
+                          const char *dir, double t0, double t1,
+                          const struct felds_synth_options *opt, struct felds_synth_result *out,
+                          struct felds_error *err)
+{
+    char cameras_dir[FELDS_PATH_MAX];
+    int st = join(cameras_dir, dir, "cameras", err);
+    if (st == FELDS_OK && cfg->n_cameras > 0)
+        st = felds_output_mkdir(cameras_dir, err);
+    struct felds_camera_spec cams[FELDS_MAX_CAMERAS];
+    struct clip clips[FELDS_MAX_CAMERAS];
+    long total = 0, done = 0;
+    for (int i = 0; st == FELDS_OK && i < cfg->n_cameras; i++) {
+        st = felds_camera_from_config(cfg, i, &cams[i], err);
+        clips[i] = (struct clip){.cam = &cams[i], .index = i};
+        clip_frames(&cams[i], t0, t1, opt, &clips[i].first, &clips[i].n);
+        total += clips[i].n;
+    }
+    for (int i = 0; st == FELDS_OK && i < cfg->n_cameras; i++) {
+        struct felds_synth_camera *res = &out->camera[i];
+        struct clip *c = &clips[i];
+        memcpy(res->name, cams[i].name, sizeof res->name);
+        res->first = c->first, res->frames = c->n;
+        res->t_first = cams[i].start + c->first / cams[i].fps;
+        struct felds_render_view *view = NULL;
+        st = open_clip(c, cameras_dir, opt, res, err);
+        if (st != FELDS_OK)
+            break;
+        st = felds_render_view_create(&cams[i], scene, &view, err);
+        if (st == FELDS_OK)
+            st = film(c, view, scene, opt, &done, total, res, err);
+        felds_render_view_free(view);
+        int closed = close_clip(c, st == FELDS_OK, err);
+        if (st == FELDS_OK)
+            st = closed;
+        out->n_cameras = i + 1;
+    }
+    return st;
+}
+
+/* ---- the drop -------------------------------------------------------------------------------- */
+
+int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *drop,
+                     const char *out_dir, const struct felds_synth_options *opt,
+                     struct felds_synth_result *out, struct felds_error *err)
+{
+    struct felds_synth_options defaults;
+    if (!opt) {
+        felds_synth_options_default(&defaults);
+        opt = &defaults;
+    }
+    memset(out, 0, sizeof *out);
+    out->t_release = FELDS_ZARM_RELEASE_TIME;
+    out->t_impact = NAN;
+    out->flash_time = isnan(cfg->flash.time) ? NAN : cfg->flash.time;
+    if (!isnan(opt->duration) && !(opt->duration > 0))
+        return felds_error_set(err, FELDS_ERR_RANGE, "the duration must be > 0");
+    if (opt->first_frame < 0 || (opt->last_frame >= 0 && opt->last_frame <= opt->first_frame))
+        return felds_error_set(err, FELDS_ERR_RANGE, "frames A:B need 0 <= A < B");
+    int st = felds_output_mkdir(out_dir, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_flight flight;
+    st = felds_flight_from_config(cfg, NULL, &flight, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_trajectory tr;
+    felds_trajectory_init(&tr, NULL, TRAJECTORY_DT);
+    st = felds_fly(&flight, 1e-9, felds_trajectory_step, &tr, &out->flight, err);
+    if (st == FELDS_OK && (tr.truncated || tr.n < 1))
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the trajectory");
+    struct felds_scene scene;
+    felds_scene_from_config(cfg, &flight, &tr, out->t_release, opt->seed, &scene);
+    felds_flight_free(&flight);
+    double t0 = out->t_release, t1 = t0 + (isnan(opt->duration)
+                                               ? fmin(out->flight.t_end + AFTER_FLIGHT,
+                                                      cfg->environment.duration)
+                                               : opt->duration);
+    if (st == FELDS_OK)
+        st = write_trajectory(out_dir, &tr, out->t_release, err);
+    if (st == FELDS_OK)
+        st = record_cells(cfg, drop, out_dir, opt, out, err);
+    if (st == FELDS_OK)
+        st = record_cameras(cfg, &scene, out_dir, t0, t1, opt, out, err);
+    felds_trajectory_free(&tr);
+    return st;
+}
