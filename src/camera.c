@@ -238,6 +238,21 @@ int felds_camera_from_config(const struct felds_config *cfg, int index,
     }
     if (isnan(c->focal_length))
         return missing(err, cfg, c, "focal_length");
+    const char *bad = c->width > FELDS_CAMERA_MAX_SIZE    ? "width"
+                      : c->height > FELDS_CAMERA_MAX_SIZE ? "height"
+                      : c->exposure > 1 / c->fps          ? "exposure"
+                                                          : NULL;
+    if (bad) {
+        char full[FELDS_ERROR_KEY_MAX];
+        snprintf(full, sizeof full, "cameras.%s.%s", c->name, bad);
+        if (bad[0] == 'e')
+            felds_error_set(err, FELDS_ERR_RANGE, "the exposure cannot outlast the frame (%g s)",
+                            1 / c->fps);
+        else
+            felds_error_set(err, FELDS_ERR_RANGE, "must be <= %d pixels", FELDS_CAMERA_MAX_SIZE);
+        felds_error_locate(err, cfg->source, 0, full);
+        return FELDS_ERR_RANGE;
+    }
     memset(out, 0, sizeof *out);
     snprintf(out->name, sizeof out->name, "%s", c->name);
     out->width = c->width, out->height = c->height, out->fps = c->fps;

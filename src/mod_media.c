@@ -358,7 +358,8 @@ int felds_media_module_reader_open(const char *path, struct felds_video_reader *
     memset(info, 0, sizeof *info);
     info->width = r->width = r->codec->width;
     info->height = r->height = r->codec->height;
-    info->fps = s->avg_frame_rate.den ? av_q2d(s->avg_frame_rate) : 0;
+    AVRational rate = av_guess_frame_rate(r->format, s, NULL);
+    info->fps = rate.num > 0 && rate.den > 0 ? av_q2d(rate) : 0;
     info->frames = s->nb_frames > 0 ? (long)s->nb_frames : -1;
     snprintf(info->codec, sizeof info->codec, "%s", dec->name);
     *out = r;

@@ -123,6 +123,26 @@ static int write_cell_truth(const char *dir, const struct felds_sec_drop *sd,
     return felds_outfile_commit(&of, err);
 }
 
+/* The drop's timeline for the load cells at the drop's rate, and how many samples it takes
+ * (checked before it becomes a size: a rate of 1e9 Hz must not overflow it). */
+static int cell_timeline(const struct felds_config *cfg, const struct felds_drop *drop,
+                         struct felds_sec_drop *sd, double *count, struct felds_error *err)
+{
+    felds_sec_drop_from_config(cfg, sd);
+    char key[FELDS_ERROR_KEY_MAX] = "load_cells.sample_rate";
+    if (drop && !isnan(drop->load_cell_rate)) {
+        sd->sample_rate = drop->load_cell_rate;
+        snprintf(key, sizeof key, "drops.%s.load_cell_rate", drop->name);
+    }
+    *count = (sd->t_end + sd->deceleration_time) * sd->sample_rate + 2;
+    if (*count <= 1e8)
+        return FELDS_OK;
+    felds_error_set(err, FELDS_ERR_RANGE, "%.3g Hz gives %.3g load-cell samples (at most 1e8)",
+                    sd->sample_rate, *count);
+    felds_error_locate(err, cfg->source, 0, key);
+    return FELDS_ERR_RANGE;
+}
+
 /* The cells' forces through the drop (felds_sec_simulate), each with its own noise through
  * the measurement chain, as the capsule's LabVIEW wrote them; the noiseless force beside. */
 static int record_cells(const struct felds_config *cfg, const struct felds_drop *drop,
@@ -130,17 +150,13 @@ static int record_cells(const struct felds_config *cfg, const struct felds_drop 
                         struct felds_synth_result *out, struct felds_error *err)
 {
     struct felds_sec_drop sd;
-    felds_sec_drop_from_config(cfg, &sd);
-    if (drop && !isnan(drop->load_cell_rate))
-        sd.sample_rate = drop->load_cell_rate;
-    int st = felds_sec_impact_from_flight(cfg, &sd, err);
+    double count;
+    int st = cell_timeline(cfg, drop, &sd, &count, err);
+    if (st == FELDS_OK)
+        st = felds_sec_impact_from_flight(cfg, &sd, err);
     if (st != FELDS_OK)
         return st;
     out->t_impact = sd.t_impact;
-    double count = (sd.t_end + sd.deceleration_time) * sd.sample_rate + 2;
-    if (!(count <= 1e8))
-        return felds_error_set(err, FELDS_ERR_RANGE, "%.3g Hz gives %.3g load-cell samples (at "
-                               "most 1e8)", sd.sample_rate, count);
     struct cell_samples s = {malloc(sizeof(double) * (size_t)count),
                              malloc(sizeof(double) * (size_t)count), 0, (long)count};
     int cells = cfg->sec.load_cells.count > 0 ? cfg->sec.load_cells.count : 3;
@@ -327,7 +343,7 @@ static int render_batch(struct clip *c, const struct felds_render_view *view,
         if (s == FELDS_OK && !c->video)
             s = write_frame(c, b + j, buf + size * j, &e);
         if (s != FELDS_OK) {
-#pragma omp critical(felds_synth_error)
+#pragma omp critical
             if (!failed++)
                 first_err = e;
         }
@@ -455,6 +471,45 @@ static int record_cameras(const struct felds_config *cfg, const struct felds_sce
 
 /* ---- the drop -------------------------------------------------------------------------------- */
 
+/* Everything that can be wrong with the input, found before anything is written. */
+static int check_inputs(const struct felds_config *cfg, const struct felds_drop *drop,
+                        const struct felds_synth_options *opt, struct felds_error *err)
+{
+    if (!isnan(opt->duration) && !(opt->duration > 0))
+        return felds_error_set(err, FELDS_ERR_RANGE, "the duration must be > 0");
+    if (opt->first_frame < 0 || (opt->last_frame >= 0 && opt->last_frame <= opt->first_frame))
+        return felds_error_set(err, FELDS_ERR_RANGE, "frames A:B need 0 <= A < B");
+    struct felds_camera_spec cam;
+    for (int i = 0; i < cfg->n_cameras; i++) {
+        int st = felds_camera_from_config(cfg, i, &cam, err);
+        if (st != FELDS_OK)
+            return st;
+        /* the longest clip there can be: the whole microgravity */
+        if (!(cam.fps * cfg->environment.duration <= FELDS_SYNTH_MAX_FRAMES)) {
+            char key[FELDS_ERROR_KEY_MAX];
+            snprintf(key, sizeof key, "cameras.%s.fps", cam.name);
+            felds_error_set(err, FELDS_ERR_RANGE, "%g Hz over the drop is more than %g frames",
+                            cam.fps, (double)FELDS_SYNTH_MAX_FRAMES);
+            felds_error_locate(err, cfg->source, 0, key);
+            return FELDS_ERR_RANGE;
+        }
+    }
+    struct felds_cell_chain chain;
+    struct felds_sec_drop sd;
+    double count;
+    int st = felds_cell_chain_from_config(cfg, &chain, err);
+    if (st == FELDS_OK)
+        st = cell_timeline(cfg, drop, &sd, &count, err);
+    if (st != FELDS_OK)
+        return st;
+    if (cfg->n_cameras > 0 && opt->video != FELDS_SYNTH_PNG &&
+        !felds_video_can_encode(opt->video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFV1 : FELDS_VIDEO_H264))
+        return felds_error_set(err, FELDS_ERR_UNSUPPORTED, "this felds cannot encode %s videos "
+                               "(FFmpeg's libraries%s)", opt->video == FELDS_SYNTH_MKV ? "FFV1" : "H.264",
+                               opt->video == FELDS_SYNTH_MKV ? "" : " with libx264");
+    return FELDS_OK;
+}
+
 int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *drop,
                      const char *out_dir, const struct felds_synth_options *opt,
                      struct felds_synth_result *out, struct felds_error *err)
@@ -468,17 +523,13 @@ int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *dr
     out->t_release = FELDS_ZARM_RELEASE_TIME;
     out->t_impact = NAN;
     out->flash_time = isnan(cfg->flash.time) ? NAN : cfg->flash.time;
-    if (!isnan(opt->duration) && !(opt->duration > 0))
-        return felds_error_set(err, FELDS_ERR_RANGE, "the duration must be > 0");
-    if (opt->first_frame < 0 || (opt->last_frame >= 0 && opt->last_frame <= opt->first_frame))
-        return felds_error_set(err, FELDS_ERR_RANGE, "frames A:B need 0 <= A < B");
-    int st = felds_output_mkdir(out_dir, err);
-    if (st != FELDS_OK)
-        return st;
+    int st = check_inputs(cfg, drop, opt, err);
     struct felds_flight flight;
-    st = felds_flight_from_config(cfg, NULL, &flight, err);
+    if (st == FELDS_OK)
+        st = felds_flight_from_config(cfg, NULL, &flight, err);
     if (st != FELDS_OK)
         return st;
+    st = felds_output_mkdir(out_dir, err);
     struct felds_trajectory tr;
     felds_trajectory_init(&tr, NULL, TRAJECTORY_DT);
     st = felds_fly(&flight, 1e-9, felds_trajectory_step, &tr, &out->flight, err);

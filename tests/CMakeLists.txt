@@ -3,12 +3,16 @@ if(NOT CMOCKA_FOUND)
   return()
 endif()
 
-set(unit_tests units format config coil field magnetics probe table launcher sec ode flight study)
+set(unit_tests units format config coil field magnetics probe table launcher sec ode flight study
+  camera loadcell)
 if(FELDS_PLOT)
   list(APPEND unit_tests output) # its figures
 endif()
 if(FELDS_FEM)
   list(APPEND unit_tests fem)
+endif()
+if(FELDS_MEDIA)
+  list(APPEND unit_tests media)
 endif()
 foreach(name ${unit_tests})
   add_executable(test_${name} test_${name}.c)
@@ -32,7 +36,11 @@ if(FELDS_PLOT AND FELDS_FEM)
   set_tests_properties(cache PROPERTIES ENVIRONMENT "${test_cache}" FIXTURES_SETUP cache
                        TIMEOUT 600)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
-  foreach(part basics magnetics launcher_sec flight studies fem demo)
+  set(cli_parts basics magnetics launcher_sec flight studies fem demo)
+  if(FELDS_MEDIA)
+    list(APPEND cli_parts sensors)
+  endif()
+  foreach(part ${cli_parts})
     add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
              $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
     set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 600 ENVIRONMENT "${test_cache}"

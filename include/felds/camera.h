@@ -18,6 +18,8 @@
 
 FELDS_BEGIN_DECLS
 
+#define FELDS_CAMERA_MAX_SIZE 16384 /* pixels across, at most */
+
 struct felds_camera_spec {
     char name[FELDS_NAME_MAX];
     int width, height;      /* pixels */
@@ -36,7 +38,9 @@ struct felds_camera_spec {
 /* The camera cfg->cameras[index] of an experiment. Defaults: the principal point at the
  * image's centre ((width - 1) / 2, (height - 1) / 2), aspect 1, no distortion, no roll, the
  * exposure half the frame period, start 0, read noise 1 DN, gain 4 e-/DN. FELDS_ERR_MISSING
- * naming the key when the position, look_at or focal length is unset; FELDS_ERR_INVALID when
+ * naming the key when the position, look_at or focal length is unset; FELDS_ERR_RANGE for an
+ * image wider or taller than FELDS_CAMERA_MAX_SIZE or an exposure longer than the frame
+ * period; FELDS_ERR_INVALID when
  * the camera looks at its own position or its lens folds the image (the distorted radius
  * must grow with the radius out to the image's corners). */
 int felds_camera_from_config(const struct felds_config *cfg, int index,

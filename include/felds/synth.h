@@ -21,6 +21,8 @@
 
 FELDS_BEGIN_DECLS
 
+#define FELDS_SYNTH_MAX_FRAMES 1000000L /* per camera: fps x environment.duration, at most */
+
 enum felds_synth_video { FELDS_SYNTH_MKV, FELDS_SYNTH_MP4, FELDS_SYNTH_PNG };
 
 struct felds_synth_options {

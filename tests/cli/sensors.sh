@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# CLI tests: felds synth drop, the recordings of a simulated drop.
+. "$(dirname "$0")/common.sh"
+
+d="$tmp/drop1"
+expect 0 '' -- "$felds" synth drop --drop drop1 --frames 0:3 --video png --out "$d" --json
+json_true '(.cameras | length) == 4 and all(.cameras[]; .frames == 3) and .t_release_s == 2
+           and .t_impact_s > 2 and .outcome == "docked" and .loadcell_samples > 1000
+           and (.cameras[2].probe_frames == 3) and (.flash_s - 2.05 | fabs) < 1e-12'
+for c in photron_1 photron_2 gopro_1 gopro_2; do
+  n=$(ls "$d/cameras/$c/frames" | wc -l)
+  if [ "$n" -eq 3 ]; then ok; else ko "$c: $n frames, expected 3"; fi
+  if grep -q '^P:' "$d/cameras/$c/camera.yaml"; then ok; else ko "$c: camera.yaml without P"; fi
+  if [ "$(head -1 "$d/cameras/$c/truth.csv")" = 'frame,t_s,u_px,v_px,radius_px,x_m,y_m,z_m' ]; then
+    ok; else ko "$c: truth.csv header"; fi
+done
+if [ "$(head -1 "$d/loadcells.txt" | tr -d '\t')" = 'LabVIEW Measurement' ]; then ok; else ko "LabVIEW header"; fi
+if [ "$(head -1 "$d/trajectory.csv")" = 't_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s' ]; then ok; else ko "trajectory header"; fi
+if jq -e '.cells == 3 and (.frequencies_hz | length) == 2 and .t_impact_s > 2' \
+     "$d/loadcells_truth.json" >/dev/null; then ok; else ko "loadcells_truth.json"; fi
+
+# the same frames for one thread and for two
+OMP_NUM_THREADS=1 "$felds" synth drop --drop drop1 --frames 1:3 --video png --out "$tmp/one" --quiet >/dev/null
+OMP_NUM_THREADS=2 "$felds" synth drop --drop drop1 --frames 1:3 --video png --out "$tmp/two" --quiet >/dev/null
+if diff -r "$tmp/one/cameras" "$tmp/two/cameras" >/dev/null; then ok; else ko "frames differ with the thread count"; fi
+if cmp -s "$tmp/one/cameras/gopro_1/frames/000000.png" "$d/cameras/gopro_1/frames/000001.png"; then
+  ok; else ko "a frame differs when the clip starts elsewhere"; fi
+
+# a lossless video and the Italian LabVIEW's decimal comma
+expect 0 'video.mkv' -- "$felds" synth drop --duration 0.01 --decimal-comma --out "$tmp/mkv"
+if grep -q "$(printf 'Decimal_Separator\t,')" "$tmp/mkv/loadcells.txt"; then ok; else ko "decimal comma"; fi
+
+# refused before anything is written
+expect 2 'A:B' -- "$felds" synth drop --frames 5 --out "$tmp/bad"
+expect 2 '0 <= A < B' -- "$felds" synth drop --frames 3:2 --out "$tmp/bad"
+expect 2 'mkv, mp4 or png' -- "$felds" synth drop --video avi --out "$tmp/bad"
+expect 2 'exclude each other' -- "$felds" synth drop --frames 0:2 --duration 1s --out "$tmp/bad"
+expect 2 'cameras.photron_1.width: must be <= 16384' -- "$felds" synth drop --set cameras.photron_1.width=20000 --out "$tmp/bad"
+expect 2 'cameras.photron_1.exposure: the exposure cannot outlast' -- "$felds" synth drop --set cameras.photron_1.exposure=2ms --out "$tmp/bad"
+expect 2 'cameras.cam9.x: a camera needs' -- "$felds" synth drop --set cameras.cam9.fps=10 --out "$tmp/bad"
+expect 2 'cameras.gopro_1: the lens distortion' -- "$felds" synth drop --set cameras.gopro_1.k1=-0.5 --out "$tmp/bad"
+expect 2 'drops.drop1.load_cell_rate: 1e\+09 Hz' -- "$felds" synth drop --drop drop1 --set drops.drop1.load_cell_rate=1e9 --out "$tmp/bad"
+expect 2 "unit 'kg'" -- "$felds" synth drop --set cameras.gopro_1.exposure=2kg --out "$tmp/bad"
+expect 2 'synth' -- "$felds" synth film
+
+cli_summary
