@@ -13,7 +13,8 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds synth drop [FILE] [--drop NAME] [--out DIR] [--frames A:B | --duration T]\n"
-    "                        [--video mkv|mp4|png] [--seed N] [--decimal-comma] [--json]\n\n"
+    "                        [--video mkv|mp4|png] [--seed N] [--decimal-comma] [--json]\n"
+    "       felds synth campaign [FILE] [--out DIR] [same options]\n\n"
     "The drop as its sensors record it (docs/sensors.md). The flight (felds fly, with the\n"
     "drop's values) is launched at the release, 2 s into the recording; every camera of the\n"
     "experiment (cameras.NAME.*) films it: the probe as a shaded sphere with its motion blur,\n"
@@ -30,8 +31,13 @@ static const char help_text[] =
     "The cameras record from the release to 0.2 s after the flight ends (--duration T: for T\n"
     "from the release); --frames A:B keeps frames A to B-1 of each camera's clip. The noise\n"
     "follows --seed (default 1); the frames are the same for any number of threads.\n"
+    "Beside each clip, calibration.csv (x_m, y_m, z_m, u_px, v_px): a target at known\n"
+    "points seen with 0.3 px of noise.\n"
     "JSON: {t_release_s, t_impact_s, outcome, impact_speed_m_s, flash_s, loadcell_samples,\n"
-    "cameras:[{name, frames, first_frame, t_first_s, probe_frames, media}]}.\n";
+    "cameras:[{name, frames, first_frame, t_first_s, probe_frames, media}]}.\n\n"
+    "campaign: every drop of FILE, each into DIR/NAME as above (--set applies to every drop,\n"
+    "over its own values), and DIR/campaign.yaml: the experiment with each drop's\n"
+    "recordings naming its folder. JSON: {drops:[{drop, outcome, t_impact_s, cameras}]}.\n";
 
 const struct cli_command cli_synth_command = {
     "synth", run, "recordings of a simulated drop: cameras and load cells", help_text};
@@ -110,6 +116,41 @@ static void print_text(const struct felds_synth_result *r, const char *dir)
     }
 }
 
+/* The options synth's sub-commands share (and drop's --drop when drop_name is given):
+ * 0, or the exit code to return. */
+static int parse_options(int argc, char **argv, const struct option *options,
+                         struct cli_common *co, struct felds_synth_options *opt,
+                         const char **drop_name)
+{
+    felds_synth_options_default(opt);
+    int c, code, seed;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_synth_command, co, &c)) ==
+           CLI_OPTION) {
+        int bad = 0;
+        if (c == OPT_DROP)
+            *drop_name = optarg;
+        else if (c == OPT_FRAMES)
+            bad = parse_frames(optarg, opt);
+        else if (c == OPT_DURATION)
+            bad = cli_quantity("duration", optarg, "s", &opt->duration) ||
+                  (!(opt->duration > 0) && cli_usage(&cli_synth_command, "--duration must be > 0"));
+        else if (c == OPT_VIDEO)
+            bad = parse_video(optarg, opt);
+        else if (c == OPT_SEED)
+            bad = cli_count("seed", optarg, &seed), opt->seed = (unsigned long long)seed;
+        else
+            opt->decimal_comma = 1;
+        if (bad)
+            return 2;
+    }
+    if (code != CLI_DONE)
+        return code;
+    if (opt->last_frame >= 0 && !isnan(opt->duration))
+        return cli_usage(&cli_synth_command, "--frames and --duration exclude each other");
+    return 0;
+}
+
 static int drop_command(int argc, char **argv)
 {
     static const struct option options[] = {{"drop", required_argument, NULL, OPT_DROP},
@@ -122,33 +163,10 @@ static int drop_command(int argc, char **argv)
                                             {0, 0, 0, 0}};
     struct cli_common co = {.out_dir = "felds-out"};
     struct felds_synth_options opt;
-    felds_synth_options_default(&opt);
     const char *drop_name = NULL;
-    int c, code, seed;
-    cli_options_begin();
-    while ((code = cli_next_option(argc, argv, options, &cli_synth_command, &co, &c)) ==
-           CLI_OPTION) {
-        int bad = 0;
-        if (c == OPT_DROP)
-            drop_name = optarg;
-        else if (c == OPT_FRAMES)
-            bad = parse_frames(optarg, &opt);
-        else if (c == OPT_DURATION)
-            bad = cli_quantity("duration", optarg, "s", &opt.duration) ||
-                  (!(opt.duration > 0) && cli_usage(&cli_synth_command, "--duration must be > 0"));
-        else if (c == OPT_VIDEO)
-            bad = parse_video(optarg, &opt);
-        else if (c == OPT_SEED)
-            bad = cli_count("seed", optarg, &seed), opt.seed = (unsigned long long)seed;
-        else
-            opt.decimal_comma = 1;
-        if (bad)
-            return 2;
-    }
-    if (code != CLI_DONE)
+    int code = parse_options(argc, argv, options, &co, &opt, &drop_name);
+    if (code != 0)
         return code;
-    if (opt.last_frame >= 0 && !isnan(opt.duration))
-        return cli_usage(&cli_synth_command, "--frames and --duration exclude each other");
     const char *file;
     if (cli_experiment_argument(&cli_synth_command, argc, argv, &file))
         return 2;
@@ -173,8 +191,70 @@ static int drop_command(int argc, char **argv)
     return 0;
 }
 
+static int campaign_command(int argc, char **argv)
+{
+    static const struct option options[] = {{"frames", required_argument, NULL, OPT_FRAMES},
+                                            {"duration", required_argument, NULL, OPT_DURATION},
+                                            {"video", required_argument, NULL, OPT_VIDEO},
+                                            {"seed", required_argument, NULL, OPT_SEED},
+                                            {"decimal-comma", no_argument, NULL, OPT_COMMA},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {.out_dir = "felds-out"};
+    struct felds_synth_options opt;
+    int code = parse_options(argc, argv, options, &co, &opt, NULL);
+    if (code != 0)
+        return code;
+    const char *file;
+    if (cli_experiment_argument(&cli_synth_command, argc, argv, &file))
+        return 2;
+    static struct felds_config base;
+    struct felds_error err;
+    felds_error_clear(&err);
+    if ((file ? felds_config_load_file(&base, file, &err) : felds_config_default(&base, &err)) !=
+        FELDS_OK)
+        return cli_report(&err);
+    struct progress pg;
+    progress_start(&pg, "synth", co.quiet || co.json);
+    opt.progress = show_progress, opt.user = &pg;
+    static struct felds_synth_result res[FELDS_MAX_DROPS];
+    int st = felds_synth_campaign(&base, co.sets, co.nsets, co.out_dir, &opt, res, &err);
+    progress_finish(&pg);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    struct json j;
+    if (co.json) {
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_array_begin(&j, "drops");
+    }
+    for (int i = 0; i < base.n_drops; i++) {
+        if (co.json) {
+            json_object_begin(&j, NULL);
+            json_string(&j, "drop", base.drops[i].name);
+            json_string(&j, "outcome", felds_outcome_name(res[i].flight.outcome));
+            json_number(&j, "t_impact_s", res[i].t_impact);
+            json_int(&j, "cameras", res[i].n_cameras);
+            json_object_end(&j);
+        } else {
+            printf("%-8s %s", base.drops[i].name, felds_outcome_name(res[i].flight.outcome));
+            if (!isnan(res[i].t_impact))
+                printf(", impact at %.4f s", res[i].t_impact);
+            printf(": %s/%s\n", co.out_dir, base.drops[i].name);
+        }
+    }
+    if (co.json) {
+        json_array_end(&j);
+        json_object_end(&j);
+    } else {
+        printf("campaign file: %s/campaign.yaml\n", co.out_dir);
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"drop", drop_command}};
-    return cli_dispatch(&cli_synth_command, subs, 1, argc, argv);
+    static const struct cli_subcommand subs[] = {{"drop", drop_command},
+                                                 {"campaign", campaign_command}};
+    return cli_dispatch(&cli_synth_command, subs, 2, argc, argv);
 }

@@ -111,8 +111,8 @@ int main(int argc, char **argv)
     if (strcmp(name, "--version") == 0) {
         printf("felds %s\n", felds_version());
         printf("parallel: OpenMP %s, MPI %s\n", HAVE_OPENMP, HAVE_MPI);
-        printf("parts: FEM %s, figures %s\n", felds_built_with("fem") ? "yes" : "no",
-               felds_built_with("plot") ? "yes" : "no");
+        printf("parts: FEM %s, figures %s, media %s\n", felds_built_with("fem") ? "yes" : "no",
+               felds_built_with("plot") ? "yes" : "no", felds_built_with("media") ? "yes" : "no");
         return 0;
     }
     if (strcmp(name, "help") == 0)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds felds with warnings as errors and runs the whole test suite, then again under
 # AddressSanitizer and UndefinedBehaviorSanitizer, then builds it without its optional parts
-# (FEM, figures, MPI) and runs what remains; between, felds demo runs under valgrind.
+# (FEM, figures, MPI, media) and runs what remains; between, felds demo runs under valgrind.
 # Exits non-zero on any failure.
 # Run scripts/setup.sh first (the README's second command does).
 set -euo pipefail

@@ -173,6 +173,7 @@ static const struct field drop_fields[] = {
     {"recorded_launch_speed", K_QUANTITY, "m/s", "m/s", DF(recorded_launch_speed), F_POSITIVE, 0,
      NULL},
     {"recorded_bend", K_QUANTITY, "m", "cm", DF(recorded_bend), F_POSITIVE, 0, NULL},
+    {"recordings", K_PATH, "", "", DF(recordings), 0, 0, NULL},
 };
 #define KQ(key, member, unit, show, flags) {key, K_QUANTITY, unit, show, KF(member), flags, 0, NULL}
 static const struct field camera_fields[] = {

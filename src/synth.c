@@ -1,6 +1,7 @@
 /* felds — a simulated drop's recordings: cameras, load cells, trajectory. */
 #include "felds/synth.h"
 #include "felds/camera.h"
+#include "felds/felds.h"
 #include "felds/loadcell.h"
 #include "felds/media.h"
 #include "felds/render.h"
@@ -213,6 +214,7 @@ static int record_cells(const struct felds_config *cfg, const struct felds_drop 
 /* One camera's clip: its frames' numbers on its own count, and where they go. */
 struct clip {
     const struct felds_camera_spec *cam;
+    const double *look_at; /* m, what it looks at */
     int index;
     long first, n;
     char dir[FELDS_PATH_MAX];
@@ -250,6 +252,40 @@ static int truth_row(struct clip *c, const struct felds_scene *scene, long i, lo
     return felds_csv_row(&c->truth, row);
 }
 
+/* What a calibration would measure: a target at known points of a 5 x 5 x 5 grid around
+ * what the camera looks at (half a metre for a camera 2 m off), seen with 0.3 px of noise;
+ * the points in front of the magnet's face that the image holds, 5 % in from its edges. */
+static int write_calibration(const struct felds_camera_spec *cam, const double look_at[3],
+                             const char *dir, unsigned long long seed, struct felds_error *err)
+{
+    static const char *const cols[] = {"x_m", "y_m", "z_m", "u_px", "v_px"};
+    double reach = 0.25 * sqrt(pow(look_at[0] - cam->position[0], 2) +
+                               pow(look_at[1] - cam->position[1], 2) +
+                               pow(look_at[2] - cam->position[2], 2));
+    char path[FELDS_PATH_MAX];
+    struct felds_csv csv;
+    int st = join(path, dir, "calibration.csv", err);
+    if (st == FELDS_OK)
+        st = felds_csv_open(&csv, path, cols, 5, err);
+    uint64_t key = seed * 0xa0761d6478bd642fULL + 0x5f;
+    for (int i = 0; st == FELDS_OK && i < 125; i++) {
+        double X[3] = {look_at[0] + reach * (i % 5 - 2) / 2, look_at[1] + reach * (i / 5 % 5 - 2) / 2,
+                       look_at[2] + reach * (i / 25 - 2) / 2},
+               uv[2];
+        if (X[2] < 0 || !(felds_camera_project(cam, X, uv) > 0) || uv[0] < 0.05 * cam->width ||
+            uv[0] > 0.95 * cam->width || uv[1] < 0.05 * cam->height || uv[1] > 0.95 * cam->height)
+            continue;
+        double row[5] = {X[0], X[1], X[2], uv[0] + 0.3 * normal_from(key + 2 * (uint64_t)i),
+                         uv[1] + 0.3 * normal_from(key + 2 * (uint64_t)i + 1)};
+        st = felds_csv_row(&csv, row);
+        if (st != FELDS_OK) {
+            felds_csv_abort(&csv);
+            return felds_fail_file(err, path, st, "cannot write");
+        }
+    }
+    return st == FELDS_OK ? felds_csv_commit(&csv, err) : st;
+}
+
 static int open_clip(struct clip *c, const char *cameras_dir, const struct felds_synth_options *opt,
                      struct felds_synth_camera *res, struct felds_error *err)
 {
@@ -261,6 +297,8 @@ static int open_clip(struct clip *c, const char *cameras_dir, const struct felds
         st = felds_output_mkdir(c->dir, err);
     if (st == FELDS_OK && (st = join(path, c->dir, "camera.yaml", err)) == FELDS_OK)
         st = felds_camera_write_yaml(c->cam, path, err);
+    if (st == FELDS_OK)
+        st = write_calibration(c->cam, c->look_at, c->dir, opt->seed, err);
     if (st != FELDS_OK)
         return st;
     static const char *const media[] = {"video.mkv", "video.mp4", "frames"};
@@ -443,7 +481,7 @@ static int record_cameras(const struct felds_config *cfg, const struct felds_sce
     long total = 0, done = 0;
     for (int i = 0; st == FELDS_OK && i < cfg->n_cameras; i++) {
         st = felds_camera_from_config(cfg, i, &cams[i], err);
-        clips[i] = (struct clip){.cam = &cams[i], .index = i};
+        clips[i] = (struct clip){.cam = &cams[i], .look_at = cfg->cameras[i].look_at, .index = i};
         clip_frames(&cams[i], t0, t1, opt, &clips[i].first, &clips[i].n);
         total += clips[i].n;
     }
@@ -502,6 +540,9 @@ static int check_inputs(const struct felds_config *cfg, const struct felds_drop 
         st = cell_timeline(cfg, drop, &sd, &count, err);
     if (st != FELDS_OK)
         return st;
+    if (cfg->n_cameras > 0 && !felds_built_with("media"))
+        return felds_error_set(err, FELDS_ERR_UNSUPPORTED, "felds was built without images and "
+                               "videos (libpng, FFmpeg: -DFELDS_MEDIA=ON)");
     if (cfg->n_cameras > 0 && opt->video != FELDS_SYNTH_PNG &&
         !felds_video_can_encode(opt->video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFV1 : FELDS_VIDEO_H264))
         return felds_error_set(err, FELDS_ERR_UNSUPPORTED, "this felds cannot encode %s videos "
@@ -549,5 +590,80 @@ int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *dr
     if (st == FELDS_OK)
         st = record_cameras(cfg, &scene, out_dir, t0, t1, opt, out, err);
     felds_trajectory_free(&tr);
+    return st;
+}
+
+/* ---- a campaign ------------------------------------------------------------------------------ */
+
+/* base with drop `name` (or none) and the assignments applied, finished, into cfg. */
+static int drop_experiment(const struct felds_config *base, const char *name,
+                           const char *const *sets, int nsets, struct felds_config *cfg,
+                           struct felds_error *err)
+{
+    memcpy(cfg, base, sizeof *cfg);
+    int st = name ? felds_config_apply_drop(cfg, name, err) : FELDS_OK;
+    for (int i = 0; st == FELDS_OK && i < nsets; i++)
+        st = felds_config_set(cfg, sets[i], err);
+    return st == FELDS_OK ? felds_config_finish(cfg, err) : st;
+}
+
+static int write_campaign_file(const struct felds_config *base, const char *const *sets,
+                               int nsets, const char *out_dir, struct felds_config *cfg,
+                               struct felds_error *err)
+{
+    int st = drop_experiment(base, NULL, sets, nsets, cfg, err);
+    for (int i = 0; st == FELDS_OK && i < cfg->n_drops; i++)
+        snprintf(cfg->drops[i].recordings, sizeof cfg->drops[i].recordings, "%s",
+                 cfg->drops[i].name);
+    char *yaml = NULL, path[FELDS_PATH_MAX];
+    if (st == FELDS_OK)
+        st = felds_config_to_yaml(cfg, &yaml, err);
+    struct felds_outfile of;
+    if (st == FELDS_OK && (st = join(path, out_dir, "campaign.yaml", err)) == FELDS_OK &&
+        (st = felds_outfile_open(&of, path, err)) == FELDS_OK) {
+        fputs("# felds synth campaign: the experiment of these recordings, one folder per drop\n", of.fp);
+        fputs(yaml, of.fp);
+        st = felds_outfile_commit(&of, err);
+    }
+    felds_config_yaml_free(yaml);
+    return st;
+}
+
+int felds_synth_campaign(const struct felds_config *base, const char *const *sets, int nsets,
+                         const char *out_dir, const struct felds_synth_options *opt,
+                         struct felds_synth_result *results, struct felds_error *err)
+{
+    if (base->n_drops == 0)
+        return felds_error_set(err, FELDS_ERR_INVALID, "the experiment has no drops");
+    struct felds_synth_options defaults;
+    if (!opt) {
+        felds_synth_options_default(&defaults);
+        opt = &defaults;
+    }
+    struct felds_config *cfg = malloc(sizeof *cfg);
+    struct felds_synth_result *one = malloc(sizeof *one);
+    int st = cfg && one ? FELDS_OK
+                        : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a campaign");
+    for (int i = 0; st == FELDS_OK && i < base->n_drops; i++) {
+        st = drop_experiment(base, base->drops[i].name, sets, nsets, cfg, err);
+        if (st == FELDS_OK)
+            st = check_inputs(cfg, felds_config_find_drop(cfg, base->drops[i].name), opt, err);
+    }
+    if (st == FELDS_OK)
+        st = felds_output_mkdir(out_dir, err);
+    for (int i = 0; st == FELDS_OK && i < base->n_drops; i++) {
+        const char *name = base->drops[i].name;
+        char dir[FELDS_PATH_MAX];
+        st = drop_experiment(base, name, sets, nsets, cfg, err);
+        if (st == FELDS_OK)
+            st = join(dir, out_dir, name, err);
+        if (st == FELDS_OK)
+            st = felds_synth_drop(cfg, felds_config_find_drop(cfg, name), dir, opt,
+                                  results ? &results[i] : one, err);
+    }
+    if (st == FELDS_OK)
+        st = write_campaign_file(base, sets, nsets, out_dir, cfg, err);
+    free(cfg);
+    free(one);
     return st;
 }

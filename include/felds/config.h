@@ -249,6 +249,8 @@ struct felds_drop {
     int docked;                   /* 1 docked, 0 not, -1 unknown */
     double recorded_launch_speed; /* m/s */
     double recorded_bend;         /* m, the gap where the path bent towards the axis */
+    char recordings[FELDS_CONFIG_PATH_MAX]; /* the folder of its recordings (felds synth
+                                               drop's layout, docs/sensors.md); "" none */
     unsigned int line[FELDS_ENTRY_MAX_FIELDS];
 };
 

@@ -8,6 +8,8 @@
  *   cameras/NAME/video.mkv | video.mp4 | frames/NNNNNN.png, camera.yaml, truth.csv
  *   loadcells.txt (LabVIEW's measurement format), loadcells_truth.csv, loadcells_truth.json,
  *   trajectory.csv
+ * and beside the clips each camera's calibration.csv (x_m, y_m, z_m, u_px, v_px: a target at
+ * known points, seen with 0.3 px of noise).
  */
 #ifndef FELDS_SYNTH_H
 #define FELDS_SYNTH_H
@@ -64,6 +66,16 @@ struct felds_synth_result {
 int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *drop,
                      const char *out_dir, const struct felds_synth_options *opt,
                      struct felds_synth_result *out, struct felds_error *err);
+
+/* Records every drop of an experiment as felds_synth_drop would, each into out_dir/NAME, and
+ * writes out_dir/campaign.yaml: the experiment with each drop's `recordings` naming its
+ * folder (relative, so the folder can move). base is as loaded, not finished: each drop is
+ * applied to a copy, then the nsets assignments (felds_config_set: file < drop < sets), then
+ * it is finished. results: base->n_drops entries (the caller's), or NULL. Every drop's
+ * experiment is checked before anything is written. */
+int felds_synth_campaign(const struct felds_config *base, const char *const *sets, int nsets,
+                         const char *out_dir, const struct felds_synth_options *opt,
+                         struct felds_synth_result *results, struct felds_error *err);
 
 FELDS_END_DECLS
 

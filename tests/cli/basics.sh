@@ -5,7 +5,7 @@
 # --- usage, help, version ---
 expect 0 '^felds [0-9]+\.[0-9]+\.[0-9]+$' -- "$felds" --version
 expect 0 '^parallel: OpenMP (yes|no), MPI (yes|no)$' -- "$felds" --version
-expect 0 '^parts: FEM yes, figures yes$' -- "$felds" --version
+expect 0 '^parts: FEM yes, figures yes, media yes$' -- "$felds" --version
 expect 2 'usage: felds' -- "$felds"
 expect 2 "unknown command 'bogus'" -- "$felds" bogus
 expect 0 'demo' -- "$felds" --help

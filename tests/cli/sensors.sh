@@ -30,6 +30,15 @@ if cmp -s "$tmp/one/cameras/gopro_1/frames/000000.png" "$d/cameras/gopro_1/frame
 expect 0 'video.mkv' -- "$felds" synth drop --duration 0.01 --decimal-comma --out "$tmp/mkv"
 if grep -q "$(printf 'Decimal_Separator\t,')" "$tmp/mkv/loadcells.txt"; then ok; else ko "decimal comma"; fi
 
+# a campaign: one folder per drop and the experiment that points at them
+expect 0 '' -- "$felds" synth campaign --frames 0:1 --video png --out "$tmp/camp" --json
+json_true '(.drops | length) == 5 and .drops[0].outcome == "docked" and .drops[3].outcome == "stall"
+           and all(.drops[]; .cameras == 4)'
+expect 0 '5 drops, 4 cameras' -- "$felds" config check "$tmp/camp/campaign.yaml"
+if grep -q 'recordings: "drop4"' "$tmp/camp/campaign.yaml" && [ -s "$tmp/camp/drop4/loadcells.txt" ]; then
+  ok; else ko "the campaign file does not point at drop4's recordings"; fi
+expect 2 'drops.drop2.compression' -- "$felds" synth campaign --set drops.drop2.compression=-1mm --out "$tmp/bad"
+
 # refused before anything is written
 expect 2 'A:B' -- "$felds" synth drop --frames 5 --out "$tmp/bad"
 expect 2 '0 <= A < B' -- "$felds" synth drop --frames 3:2 --out "$tmp/bad"
