@@ -1,11 +1,13 @@
 /* felds CLI — `felds bench ...`: benchmarks that print figures. Speed is measured here,
  * never in tests. */
-#define _DEFAULT_SOURCE /* wait4, for a child's resident set */
+#define _DEFAULT_SOURCE /* wait4, for a child's resident set; nftw */
+#define _XOPEN_SOURCE 700
 #include "cli.h"
 #include "json.h"
 #include "felds/fem.h"
 
 #include <fcntl.h>
+#include <ftw.h>
 #include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +16,9 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 static int run(int argc, char **argv);
 
@@ -21,7 +26,8 @@ static const char help_text[] =
     "usage: felds bench field [--json]\n"
     "       felds bench flight [--rtol R] [--lateral] [--json]\n"
     "       felds bench fem [--json]\n"
-    "       felds bench startup [--json]\n\n"
+    "       felds bench startup [--json]\n"
+    "       felds bench synth [--video mkv|mp4|png] [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
     "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
     "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
@@ -43,7 +49,12 @@ static const char help_text[] =
     "startup the whole process of felds --version, felds config check (the built-in experiment\n"
     "       as a file) and felds field (the bare coil at one point), 200 runs each: the mean\n"
     "       wall-clock milliseconds from spawn to exit, and the largest resident set (MiB).\n"
-    "       JSON keys: per command (version, config_check, field) ms and max_rss_mib.\n";
+    "       JSON keys: per command (version, config_check, field) ms and max_rss_mib.\n"
+    "synth  on every thread: drop 1 of the built-in experiment recorded whole (felds synth\n"
+    "       drop: its four cameras from the release to 0.2 s after the docking, the load\n"
+    "       cells), into a scratch folder under $TMPDIR that is removed after: the seconds,\n"
+    "       frames, megapixels per second and megabytes written. JSON keys: video, seconds,\n"
+    "       frames, megapixels_per_s, megabytes, threads.\n";
 
 const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
                                               help_text};
@@ -394,9 +405,104 @@ static int startup(int argc, char **argv)
     return 0;
 }
 
+static int threads(void)
+{
+#ifdef _OPENMP
+    return omp_get_max_threads();
+#else
+    return 1;
+#endif
+}
+
+/* The bytes under a folder, and the folder removed, for bench synth's scratch. */
+static long long tree_bytes;
+static int count_file(const char *path, const struct stat *sb, int type, struct FTW *ftw)
+{
+    (void)path, (void)ftw;
+    if (type == FTW_F)
+        tree_bytes += sb->st_size;
+    return 0;
+}
+static int remove_entry(const char *path, const struct stat *sb, int type, struct FTW *ftw)
+{
+    (void)sb, (void)type, (void)ftw;
+    return remove(path);
+}
+
+static int synth(int argc, char **argv)
+{
+    enum { OPT_VIDEO = OPT_FIRST_COMMAND_OPTION };
+    static const struct option options[] = {{"video", required_argument, NULL, OPT_VIDEO},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {0};
+    struct felds_synth_options opt;
+    felds_synth_options_default(&opt);
+    static const char *const videos[] = {"mkv", "mp4", "png"};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION) {
+        int k = 0;
+        while (k < 3 && strcmp(optarg, videos[k]) != 0)
+            k++;
+        if (k == 3)
+            return cli_usage(&cli_bench_command, "--video: mkv, mp4 or png (got '%s')", optarg);
+        opt.video = (enum felds_synth_video)k;
+    }
+    if (code != CLI_DONE)
+        return code;
+    static struct felds_config cfg;
+    if ((code = cli_load_experiment(NULL, "drop1", &co, &cfg)) != 0)
+        return code;
+    const char *tmpdir = getenv("TMPDIR");
+    char dir[FELDS_PATH_MAX];
+    snprintf(dir, sizeof dir, "%s/felds-bench-synth-XXXXXX", tmpdir && *tmpdir ? tmpdir : "/tmp");
+    if (!mkdtemp(dir)) {
+        fprintf(stderr, "felds: bench synth: cannot make a folder in %s\n", dir);
+        return 1;
+    }
+    static struct felds_synth_result res;
+    struct felds_error err;
+    felds_error_clear(&err);
+    double t0 = now();
+    int st = felds_synth_drop(&cfg, felds_config_find_drop(&cfg, "drop1"), dir, &opt, &res, &err);
+    double seconds = now() - t0;
+    tree_bytes = 0;
+    nftw(dir, count_file, 16, FTW_PHYS);
+    nftw(dir, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    long frames = 0;
+    double pixels = 0;
+    for (int i = 0; i < res.n_cameras; i++) {
+        frames += res.camera[i].frames;
+        pixels += (double)res.camera[i].frames * cfg.cameras[i].width * cfg.cameras[i].height;
+    }
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_string(&j, "video", videos[opt.video]);
+        json_number(&j, "seconds", seconds);
+        json_int(&j, "frames", frames);
+        json_number(&j, "megapixels_per_s", pixels / seconds / 1e6);
+        json_number(&j, "megabytes", tree_bytes / 1e6);
+        json_int(&j, "threads", threads());
+        json_object_end(&j);
+    } else {
+        printf("drop 1 recorded whole (%s): %ld frames of %d cameras, %.1f s, %.0f Mpx/s, "
+               "%.0f MB, %d threads\n",
+               videos[opt.video], frames, res.n_cameras, seconds, pixels / seconds / 1e6,
+               tree_bytes / 1e6, threads());
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {
-        {"field", field}, {"flight", flight}, {"fem", fem}, {"startup", startup}};
-    return cli_dispatch(&cli_bench_command, subs, 4, argc, argv);
+    static const struct cli_subcommand subs[] = {{"field", field},     {"flight", flight},
+                                                 {"fem", fem},         {"startup", startup},
+                                                 {"synth", synth}};
+    return cli_dispatch(&cli_bench_command, subs, 5, argc, argv);
 }

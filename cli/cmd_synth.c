@@ -76,6 +76,13 @@ static void show_progress(double fraction, void *user)
     progress_update(user, fraction);
 }
 
+/* The output folder, once the input is known good, is the run's alone. */
+static int take_folder(const char *dir, void *user)
+{
+    (void)user;
+    return cli_make_out_dir(dir);
+}
+
 static void print_json(const struct felds_synth_result *r)
 {
     struct json j;
@@ -175,7 +182,7 @@ static int drop_command(int argc, char **argv)
         return code;
     struct progress pg;
     progress_start(&pg, "synth", co.quiet || co.json);
-    opt.progress = show_progress, opt.user = &pg;
+    opt.progress = show_progress, opt.ready = take_folder, opt.user = &pg;
     static struct felds_synth_result res;
     struct felds_error err;
     felds_error_clear(&err);
@@ -216,7 +223,7 @@ static int campaign_command(int argc, char **argv)
         return cli_report(&err);
     struct progress pg;
     progress_start(&pg, "synth", co.quiet || co.json);
-    opt.progress = show_progress, opt.user = &pg;
+    opt.progress = show_progress, opt.ready = take_folder, opt.user = &pg;
     static struct felds_synth_result res[FELDS_MAX_DROPS];
     int st = felds_synth_campaign(&base, co.sets, co.nsets, co.out_dir, &opt, res, &err);
     progress_finish(&pg);

@@ -571,9 +571,12 @@ int felds_synth_drop(const struct felds_config *cfg, const struct felds_drop *dr
     if (st != FELDS_OK)
         return st;
     st = felds_output_mkdir(out_dir, err);
+    if (st == FELDS_OK && opt->ready && opt->ready(out_dir, opt->user) != 0)
+        st = felds_error_set(err, FELDS_ERR_INVALID, "the output folder was not taken");
     struct felds_trajectory tr;
     felds_trajectory_init(&tr, NULL, TRAJECTORY_DT);
-    st = felds_fly(&flight, 1e-9, felds_trajectory_step, &tr, &out->flight, err);
+    if (st == FELDS_OK)
+        st = felds_fly(&flight, 1e-9, felds_trajectory_step, &tr, &out->flight, err);
     if (st == FELDS_OK && (tr.truncated || tr.n < 1))
         st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the trajectory");
     struct felds_scene scene;
@@ -651,6 +654,10 @@ int felds_synth_campaign(const struct felds_config *base, const char *const *set
     }
     if (st == FELDS_OK)
         st = felds_output_mkdir(out_dir, err);
+    if (st == FELDS_OK && opt->ready && opt->ready(out_dir, opt->user) != 0)
+        st = felds_error_set(err, FELDS_ERR_INVALID, "the output folder was not taken");
+    struct felds_synth_options each = *opt; /* the drops' folders are the campaign's */
+    each.ready = NULL;
     for (int i = 0; st == FELDS_OK && i < base->n_drops; i++) {
         const char *name = base->drops[i].name;
         char dir[FELDS_PATH_MAX];
@@ -658,7 +665,7 @@ int felds_synth_campaign(const struct felds_config *base, const char *const *set
         if (st == FELDS_OK)
             st = join(dir, out_dir, name, err);
         if (st == FELDS_OK)
-            st = felds_synth_drop(cfg, felds_config_find_drop(cfg, name), dir, opt,
+            st = felds_synth_drop(cfg, felds_config_find_drop(cfg, name), dir, &each,
                                   results ? &results[i] : one, err);
     }
     if (st == FELDS_OK)

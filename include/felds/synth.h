@@ -36,7 +36,10 @@ struct felds_synth_options {
     unsigned long long seed; /* of the noise */
     int decimal_comma;      /* 1: the load-cell file as an Italian-locale LabVIEW writes it */
     void (*progress)(double fraction, void *user); /* after each batch of frames; may be NULL */
-    void *user;
+    /* Called once the input is checked, before anything is written, with the output folder
+     * (made): e.g. to lock it. Nonzero stops the run with FELDS_ERR_INVALID. May be NULL. */
+    int (*ready)(const char *out_dir, void *user);
+    void *user; /* for progress and ready */
 };
 
 /* The options' defaults: MKV, the whole flight, every frame, seed 1, decimal point. */

@@ -51,5 +51,10 @@ expect 2 'cameras.gopro_1: the lens distortion' -- "$felds" synth drop --set cam
 expect 2 'drops.drop1.load_cell_rate: 1e\+09 Hz' -- "$felds" synth drop --drop drop1 --set drops.drop1.load_cell_rate=1e9 --out "$tmp/bad"
 expect 2 "unit 'kg'" -- "$felds" synth drop --set cameras.gopro_1.exposure=2kg --out "$tmp/bad"
 expect 2 'synth' -- "$felds" synth film
+mkdir "$tmp/locked"
+flock "$tmp/locked" sleep 4 &
+sleep 0.5
+expect 2 'in use by another felds run' -- "$felds" synth drop --frames 0:1 --out "$tmp/locked"
+wait
 
 cli_summary
