@@ -1,5 +1,6 @@
 /* felds — load-cell recordings in LabVIEW's measurement format and delimited text. */
 #include "felds/loadcell.h"
+#include "felds/constants.h"
 #include "felds/format.h"
 #include "felds/output.h"
 
@@ -407,4 +408,443 @@ int felds_loadcell_read(const char *path, const struct felds_loadcell_read_optio
     if (st != FELDS_OK)
         felds_loadcell_recording_free(rec);
     return st;
+}
+
+/* ---- units ---------------------------------------------------------------------------------- */
+
+int felds_loadcell_to_newtons(struct felds_loadcell_recording *rec, double newtons_per_volt,
+                              struct felds_error *err)
+{
+    static const struct {
+        const char *unit;
+        double per_volt, scale; /* newtons = value (per_volt ? newtons_per_volt : 1) scale */
+    } units[] = {{"", 1, 1},   {"V", 1, 1},        {"mV", 1, 1e-3},        {"N", 0, 1},
+                 {"mN", 0, 1e-3}, {"kg", 0, FELDS_G0}, {"g", 0, 1e-3 * FELDS_G0}};
+    for (int k = 0; k < rec->channels; k++) {
+        size_t u = 0;
+        while (u < sizeof units / sizeof units[0] && strcmp(units[u].unit, rec->unit[k]) != 0)
+            u++;
+        if (u == sizeof units / sizeof units[0]) {
+            felds_error_set(err, FELDS_ERR_UNIT, "channel %d ('%s'): unit '%s' is not V, mV, N, "
+                            "mN, kg or g", k + 1, rec->name[k], rec->unit[k]);
+            return FELDS_ERR_UNIT;
+        }
+        double f = (units[u].per_volt ? newtons_per_volt : 1) * units[u].scale;
+        for (long i = 0; i < rec->n; i++)
+            rec->v[(size_t)i * rec->channels + k] *= f;
+        snprintf(rec->unit[k], sizeof rec->unit[k], "N");
+    }
+    return FELDS_OK;
+}
+
+/* ---- analysis ------------------------------------------------------------------------------- */
+
+void felds_loadcell_options_default(struct felds_loadcell_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->window[0] = opt->window[1] = NAN;
+    opt->zero_pad = 4;
+    opt->f_min = 2;
+    opt->f_max = NAN;
+    opt->probe_mass = opt->cell_stiffness = NAN;
+}
+
+/* What the analysis of one recording works on. */
+struct signal {
+    const double *t;
+    long n;
+    double rate;
+    const double *x; /* read every stride doubles */
+    long stride;
+};
+
+static double at(const struct signal *s, long i)
+{
+    return s->x[i * s->stride];
+}
+
+static long index_at(const struct signal *s, double t)
+{
+    long i = (long)ceil((t - s->t[0]) * s->rate - 1e-9);
+    return i < 0 ? 0 : i > s->n ? s->n : i;
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The noise's rms from the first differences of the first samples (before anything
+ * happens, in a drop): the median of their magnitude, scaled for a normal noise. */
+static double noise_rms(const struct signal *s)
+{
+    long m = s->n - 1 < (long)(0.5 * s->rate) ? s->n - 1 : (long)(0.5 * s->rate);
+    if (m < 4)
+        return 0;
+    double *d = malloc(sizeof(double) * (size_t)m);
+    if (!d)
+        return 0;
+    for (long i = 0; i < m; i++)
+        d[i] = fabs(at(s, i + 1) - at(s, i));
+    qsort(d, (size_t)m, sizeof *d, compare_doubles);
+    double median = d[m / 2];
+    free(d);
+    return 1.4826 * median / sqrt(2.0);
+}
+
+static int uniform_rate(const struct felds_loadcell_recording *rec, double *rate,
+                        struct felds_error *err)
+{
+    if (rec->n < 2 || !(rec->t[rec->n - 1] - rec->t[0] >= 0.5))
+        return felds_error_set(err, FELDS_ERR_INVALID, "a recording to analyse needs 0.5 s");
+    double dt = (rec->t[rec->n - 1] - rec->t[0]) / (rec->n - 1);
+    for (long i = 1; i < rec->n; i++)
+        if (fabs(rec->t[i] - rec->t[i - 1] - dt) > 0.01 * dt)
+            return felds_error_set(err, FELDS_ERR_INVALID, "sample %ld: the samples are not "
+                                   "evenly spaced (%.6g s against %.6g s)", i + 1,
+                                   rec->t[i] - rec->t[i - 1], dt);
+    *rate = 1 / dt;
+    return FELDS_OK;
+}
+
+/* The mean of the first half second (the 1 g preload, in a drop). */
+static double baseline(const struct signal *s)
+{
+    long m = s->n / 4 < (long)(0.5 * s->rate) ? s->n / 4 : (long)(0.5 * s->rate);
+    double sum = 0;
+    for (long i = 0; i < m; i++)
+        sum += at(s, i);
+    return m > 0 ? sum / m : 0;
+}
+
+/* The release: the preload P falls away as P cos(w (t - t0)) starts, so that near its onset
+ * sqrt(P - F) grows linearly with t - t0; t0 is where the line through the samples between
+ * 6 noise and P/5 below the preload meets zero. */
+static void find_release(const struct signal *s, double preload, double noise,
+                         struct felds_loadcell_event *ev)
+{
+    memset(ev, 0, sizeof *ev);
+    double sgn = preload > 0 ? 1 : -1, p = fabs(preload);
+    if (!(p > 20 * noise))
+        return;
+    long half = (long)(0.5 * s->rate) < s->n / 4 ? (long)(0.5 * s->rate) : s->n / 4;
+    while (half < s->n && sgn * (preload - at(s, half)) <= 0.5 * p)
+        half++;
+    if (half == s->n)
+        return;
+    double st = 0, sy = 0, stt = 0, sty = 0, syy = 0;
+    int m = 0;
+    double t_ref = s->t[half];
+    for (long j = half; j >= 0; j--) {
+        double d = sgn * (preload - at(s, j));
+        if (d < 6 * noise)
+            break;
+        if (d > 0.2 * p)
+            continue;
+        double tt = s->t[j] - t_ref, y = sqrt(d);
+        st += tt, sy += y, stt += tt * tt, sty += tt * y, syy += y * y;
+        m++;
+    }
+    ev->found = 1;
+    double sxx = stt - st * st / (m ? m : 1);
+    if (m < 2 || !(sxx > 0)) { /* one sample on the way down: it, less half a step */
+        long j = half;
+        while (j > 0 && sgn * (preload - at(s, j - 1)) >= 6 * noise)
+            j--;
+        ev->t = s->t[j] - 0.5 / s->rate, ev->sigma = 0.5 / s->rate;
+        return;
+    }
+    double a = (sty - st * sy / m) / sxx, b = (sy - a * st) / m;
+    double sse = fmax(0, syy - b * sy - a * sty), var = m > 2 ? sse / (m - 2) : 0;
+    double t0 = -b / a, mean_t = st / m;
+    /* the intercept's variance where the line meets zero, and the rounding to samples */
+    double var_t0 = var / (a * a) * (1.0 / m + (t0 - mean_t) * (t0 - mean_t) / sxx);
+    ev->t = t_ref + t0;
+    ev->sigma = sqrt(var_t0 + 1 / (12 * s->rate * s->rate));
+}
+
+/* The deceleration: the cells held at the largest force of the recording for 10 ms or more;
+ * its time is where the force passed half of that on the way. */
+static void find_deceleration(const struct signal *s, long from, struct felds_loadcell_event *ev)
+{
+    memset(ev, 0, sizeof *ev);
+    double top = 0;
+    for (long i = from; i < s->n; i++)
+        top = fmax(top, fabs(at(s, i)));
+    long hold = (long)ceil(0.01 * s->rate);
+    for (long i = from; i < s->n && top > 0; i++) {
+        if (fabs(at(s, i)) < 0.95 * top)
+            continue;
+        long j = i;
+        while (j < s->n && j - i < hold && fabs(at(s, j)) >= 0.9 * top)
+            j++;
+        if (j - i < hold && j < s->n)
+            continue; /* a spike, not the end stops */
+        long k = i;
+        while (k > from && fabs(at(s, k - 1)) >= 0.5 * top)
+            k--;
+        double a = fabs(at(s, k > from ? k - 1 : k)), b = fabs(at(s, k));
+        double frac = b > a ? (0.5 * top - a) / (b - a) : 1;
+        ev->found = 1;
+        ev->t = k > from ? s->t[k - 1] + frac / s->rate : s->t[k];
+        ev->sigma = 1 / s->rate;
+        return;
+    }
+}
+
+/* The impact: the cells' acceleration (the second difference) jumps when the probe's
+ * momentum reaches the magnet, to 10 times its rms over the 50 ms before and 10 times the
+ * noise's; what follows must stay livelier than what came before (not a lone spike). */
+static void find_impact(const struct signal *s, long from, long to, double noise,
+                        struct felds_loadcell_event *ev)
+{
+    memset(ev, 0, sizeof *ev);
+    long w = (long)(0.05 * s->rate);
+    w = w < 8 ? 8 : w;
+    if (from < w + 1)
+        from = w + 1;
+    double sum = 0, floor_dd = 10 * sqrt(6.0) * noise;
+    for (long i = from - w; i < from; i++) {
+        double dd = at(s, i + 1) - 2 * at(s, i) + at(s, i - 1);
+        sum += dd * dd;
+    }
+    for (long i = from; i + 1 < to; i++) {
+        double dd = at(s, i + 1) - 2 * at(s, i) + at(s, i - 1), rms = sqrt(fmax(sum, 0) / w);
+        if (fabs(dd) > 10 * rms && fabs(dd) > floor_dd) {
+            double after = 0;
+            long m = 0;
+            for (long j = i; j + 1 < to && j < i + w / 5 + 2; j++, m++) {
+                double e = at(s, j + 1) - 2 * at(s, j) + at(s, j - 1);
+                after += e * e;
+            }
+            if (m > 0 && sqrt(after / m) > 3 * rms) {
+                ev->found = 1;
+                ev->t = s->t[i];
+                ev->sigma = 1 / s->rate;
+                return;
+            }
+        }
+        double old = at(s, i - w + 1) - 2 * at(s, i - w) + at(s, i - w - 1);
+        sum += dd * dd - old * old;
+    }
+}
+
+/* x less its mean over one period of frequency f about each sample: the oscillation stays,
+ * slow drifts (the magnet's growing pull on a probe on its way) go. */
+static double *without_drift(const struct signal *s, long a, long n, double f)
+{
+    double *y = malloc(sizeof(double) * (size_t)n), *cum = malloc(sizeof(double) * (size_t)(n + 1));
+    if (!y || !cum) {
+        free(y), free(cum);
+        return NULL;
+    }
+    cum[0] = 0;
+    for (long i = 0; i < n; i++)
+        cum[i + 1] = cum[i] + at(s, a + i);
+    long half = (long)(0.5 * s->rate / f);
+    for (long i = 0; i < n; i++) {
+        long lo = i - half < 0 ? 0 : i - half, hi = i + half + 1 > n ? n : i + half + 1;
+        y[i] = at(s, a + i) - (cum[hi] - cum[lo]) / (hi - lo);
+    }
+    free(cum);
+    return y;
+}
+
+/* The decay of [from, to): the envelope of the oscillation at its strongest frequency, from
+ * two periods in (where the transform's edge shows) until it first falls to 5 noise or to
+ * 1 % of where it started, fitted with an exponential. */
+static void fit_damping(const struct signal *s, double from, double to, double noise,
+                        struct felds_loadcell_damping *d)
+{
+    memset(d, 0, sizeof *d);
+    long a = index_at(s, from), b = index_at(s, to), n = b - a;
+    if (isnan(from) || n < (long)(0.2 * s->rate) || n < 16)
+        return;
+    struct felds_spectrum sp;
+    struct felds_spectrum_options so = {felds_window_hann, 0, 0, 4};
+    if (felds_spectrum_compute(s->x + a * s->stride, n, s->stride, s->rate, &so, &sp, NULL) !=
+        FELDS_OK)
+        return;
+    struct felds_peak top;
+    int peaks = felds_spectrum_peaks(&sp, 1, 0.5 * s->rate, 3, &top, 1);
+    felds_spectrum_free(&sp);
+    double *y = peaks == 1 ? without_drift(s, a, n, top.frequency) : NULL;
+    double *env = y ? malloc(sizeof(double) * (size_t)n) : NULL;
+    if (!env || felds_envelope(y, n, 1, env, NULL) != FELDS_OK) {
+        free(y), free(env);
+        return;
+    }
+    long start = (long)(2 * s->rate / top.frequency), end = start;
+    double floor = start < n ? fmax(5 * noise, 0.01 * env[start]) : INFINITY;
+    while (end < n && env[end] > floor)
+        end++;
+    struct felds_decay fit;
+    if (end - start >= 8 &&
+        felds_decay_fit(s->t + a + start, env + start, end - start, 0, &fit, NULL) == FELDS_OK &&
+        fit.rate > 0) {
+        double w = 2 * FELDS_PI * top.frequency;
+        *d = (struct felds_loadcell_damping){1, s->t[a + start], s->t[a + end - 1], top.frequency,
+                                             fit.rate, fit.rate_error,
+                                             fit.rate / sqrt(fit.rate * fit.rate + w * w),
+                                             log(20) / fit.rate, log(100) / fit.rate};
+    }
+    free(y), free(env);
+}
+
+/* Where the decays are fitted: after the release until the impact (at most 3 s), after
+ * the impact until the deceleration (the same). */
+static void damping_intervals(const struct signal *s, const struct felds_loadcell_analysis *r,
+                              double release[2], double impact[2])
+{
+    double end = s->t[s->n - 1], stop = r->deceleration.found ? r->deceleration.t - 0.01 : end;
+    release[0] = release[1] = impact[0] = impact[1] = NAN;
+    if (r->release.found) {
+        release[0] = r->release.t + 0.02;
+        release[1] = fmin(r->impact.found ? r->impact.t - 0.005 : stop, release[0] + 3);
+    }
+    if (r->impact.found) {
+        impact[0] = r->impact.t + 0.01;
+        impact[1] = fmin(stop, impact[0] + 3);
+    }
+}
+
+static void spectrum_of_window(const struct signal *s, const struct felds_loadcell_options *opt,
+                               struct felds_loadcell_analysis *r)
+{
+    double from = opt->window[0], to = opt->window[1];
+    if (isnan(from) || isnan(to)) {
+        from = r->release.found ? r->release.t : s->t[0];
+        to = r->impact.found ? r->impact.t : fmin(s->t[s->n - 1], from + 1.5);
+    }
+    long a = index_at(s, from), b = index_at(s, to);
+    r->spectrum.from = from, r->spectrum.to = to;
+    struct felds_spectrum_options so = {opt->window_type ? opt->window_type
+                                                         : felds_window_rectangular,
+                                        opt->segment, 0.5, opt->zero_pad};
+    struct felds_spectrum sp;
+    if (b - a < 8 || felds_spectrum_compute(s->x + a * s->stride, b - a, s->stride, s->rate, &so,
+                                            &sp, NULL) != FELDS_OK)
+        return;
+    r->spectrum.resolution = sp.resolution;
+    double f_max = isnan(opt->f_max) ? 0.5 * s->rate : opt->f_max;
+    r->spectrum.npeaks = felds_spectrum_peaks(&sp, opt->f_min, f_max, 6, r->spectrum.peaks,
+                                              FELDS_LOADCELL_MAX_PEAKS);
+    r->sum_spectrum = sp;
+}
+
+/* The two strongest components after the impact, and the secondary one's phase in each
+ * channel against the first's. */
+static void find_beats(const struct felds_loadcell_recording *rec, const struct signal *sum,
+                       const double interval[2], struct felds_loadcell_analysis *r)
+{
+    long a = index_at(sum, interval[0]), b = index_at(sum, interval[1]);
+    struct felds_spectrum sp;
+    struct felds_spectrum_options so = {felds_window_hann, 0, 0, 4};
+    if (isnan(interval[0]) || b - a < 16 ||
+        felds_spectrum_compute(sum->x + a, b - a, 1, sum->rate, &so, &sp, NULL) != FELDS_OK)
+        return;
+    /* the strongest component, then the most prominent other one within an octave of it */
+    struct felds_peak p[2], near[FELDS_LOADCELL_MAX_PEAKS];
+    int n = felds_spectrum_peaks(&sp, 1, 0.5 * sum->rate, 6, p, 1);
+    int m = n ? felds_spectrum_peaks(&sp, 0.5 * p[0].frequency, 2 * p[0].frequency, 6, near,
+                                     FELDS_LOADCELL_MAX_PEAKS)
+              : 0;
+    for (int i = 0; i < m && n < 2; i++)
+        if (fabs(near[i].frequency - p[0].frequency) > 2 * sp.resolution)
+            p[n++] = near[i];
+    felds_spectrum_free(&sp);
+    if (n < 2)
+        return;
+    r->beats.found = 1;
+    r->beats.primary = p[0].frequency, r->beats.secondary = p[1].frequency;
+    r->beats.period = 1 / fabs(p[0].frequency - p[1].frequency);
+    int in = 1, out = 0;
+    double phase0 = 0;
+    for (int k = 0; k < rec->channels; k++) {
+        double amp, ph;
+        felds_tone(rec->v + (size_t)a * rec->channels + k, b - a, rec->channels, sum->rate,
+                   p[1].frequency, felds_window_hann, &amp, &ph);
+        if (k == 0)
+            phase0 = ph;
+        double rel = remainder(ph - phase0, 2 * FELDS_PI);
+        r->channel[k].secondary_amplitude = amp;
+        r->channel[k].secondary_phase = rel;
+        in &= fabs(rel) < FELDS_PI / 4;
+        out |= fabs(rel) > 3 * FELDS_PI / 4;
+    }
+    r->beats.in_phase = in ? 1 : out ? 0 : -1;
+}
+
+static void energy_of_preload(const struct felds_loadcell_options *opt,
+                              struct felds_loadcell_analysis *r)
+{
+    if (!r->release.found || isnan(opt->cell_stiffness) || isnan(opt->probe_mass))
+        return;
+    double preload = 0;
+    for (int k = 0; k < r->channels; k++)
+        preload += fabs(r->channel[k].preload) / r->channels;
+    r->energy.found = 1;
+    r->energy.deflection = preload / opt->cell_stiffness;
+    r->energy.energy = 0.5 * r->channels * opt->cell_stiffness * r->energy.deflection *
+                       r->energy.deflection;
+    r->energy.impact_speed = sqrt(2 * r->energy.energy / opt->probe_mass);
+}
+
+int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
+                           const struct felds_loadcell_options *opt,
+                           struct felds_loadcell_analysis *out, struct felds_error *err)
+{
+    struct felds_loadcell_options defaults;
+    if (!opt) {
+        felds_loadcell_options_default(&defaults);
+        opt = &defaults;
+    }
+    memset(out, 0, sizeof *out);
+    double rate = 0;
+    int st = uniform_rate(rec, &rate, err);
+    if (st != FELDS_OK)
+        return st;
+    double *total = malloc(sizeof(double) * (size_t)rec->n);
+    if (!total)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the analysis");
+    for (long i = 0; i < rec->n; i++) {
+        total[i] = 0;
+        for (int k = 0; k < rec->channels; k++)
+            total[i] += rec->v[(size_t)i * rec->channels + k];
+    }
+    struct signal sum = {rec->t, rec->n, rate, total, 1};
+    out->rate = rate;
+    out->channels = rec->channels;
+    out->noise = noise_rms(&sum);
+    double preload = baseline(&sum);
+    find_release(&sum, preload, out->noise, &out->release);
+    long after = out->release.found ? index_at(&sum, out->release.t) : 0;
+    find_deceleration(&sum, after, &out->deceleration);
+    long stop = out->deceleration.found ? index_at(&sum, out->deceleration.t - 0.01) : rec->n;
+    if (out->release.found)
+        find_impact(&sum, index_at(&sum, out->release.t + 0.1), stop, out->noise, &out->impact);
+    spectrum_of_window(&sum, opt, out);
+    double release[2], impact[2];
+    damping_intervals(&sum, out, release, impact);
+    fit_damping(&sum, release[0], release[1], out->noise, &out->after_release);
+    fit_damping(&sum, impact[0], impact[1], out->noise, &out->after_impact);
+    for (int k = 0; k < rec->channels; k++) {
+        struct signal ch = {rec->t, rec->n, rate, rec->v + k, rec->channels};
+        double noise = noise_rms(&ch);
+        out->channel[k].preload = out->release.found ? baseline(&ch) : 0;
+        fit_damping(&ch, release[0], release[1], noise, &out->channel[k].after_release);
+        fit_damping(&ch, impact[0], impact[1], noise, &out->channel[k].after_impact);
+    }
+    find_beats(rec, &sum, impact, out);
+    energy_of_preload(opt, out);
+    out->sum = total;
+    return FELDS_OK;
+}
+
+void felds_loadcell_analysis_free(struct felds_loadcell_analysis *a)
+{
+    free(a->sum);
+    a->sum = NULL;
+    felds_spectrum_free(&a->sum_spectrum);
 }

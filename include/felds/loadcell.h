@@ -13,6 +13,7 @@
 
 #include "felds/export.h"
 
+#include "felds/dsp.h"
 #include "felds/status.h"
 
 FELDS_BEGIN_DECLS
@@ -50,6 +51,98 @@ struct felds_loadcell_read_options {
  * rec's arrays are malloc'd and the caller's (felds_loadcell_recording_free). */
 int felds_loadcell_read(const char *path, const struct felds_loadcell_read_options *opt,
                         struct felds_loadcell_recording *rec, struct felds_error *err);
+
+/* Converts every channel to newtons by its unit: "V" times newtons_per_volt (the chain's:
+ * capacity g0 / amplifier_range), "mV" the same per mV, "kg" and "g" times g0, "N" and "mN"
+ * as they are; a channel without a unit is taken to be in volts. FELDS_ERR_UNIT naming the
+ * channel for any other unit. */
+int felds_loadcell_to_newtons(struct felds_loadcell_recording *rec, double newtons_per_volt,
+                              struct felds_error *err);
+
+/* ---- analysis (thesis §4.3.1, §5.3) ---- */
+
+/* An event's time (s, on the recording's clock) and its standard uncertainty; found 0: the
+ * recording does not show it (never invented). */
+struct felds_loadcell_event {
+    int found;
+    double t, sigma;
+};
+
+/* A decay fitted to the envelope of an interval. */
+struct felds_loadcell_damping {
+    int found;
+    double from, to;      /* s, the interval fitted */
+    double frequency;     /* Hz, the interval's strongest component */
+    double rate;          /* 1/s, of the envelope's exp(-rate t) */
+    double rate_error;    /* 1/s */
+    double ratio;         /* rate / sqrt(rate^2 + (2 pi frequency)^2) */
+    double time_5pct, time_1pct; /* s: ln 20 / rate, ln 100 / rate */
+};
+
+#define FELDS_LOADCELL_MAX_PEAKS 8
+
+struct felds_loadcell_channel {
+    double preload;  /* N, before the release (0 without one) */
+    struct felds_loadcell_damping after_release, after_impact;
+    double secondary_amplitude; /* N, of the secondary component after the impact */
+    double secondary_phase;     /* rad, relative to the first channel's, in (-pi, pi] */
+};
+
+struct felds_loadcell_options {
+    double window[2]; /* s, the spectrum's interval; NaN: from the release to the impact */
+    const struct felds_window_type *window_type; /* NULL: rectangular, as Fig. 4.5 */
+    int zero_pad;     /* >= 1 (default 4) */
+    long segment;     /* samples per Welch segment; 0: the whole window */
+    double f_min, f_max; /* Hz, where peaks are looked for (default 2 Hz to half the rate) */
+    double probe_mass;     /* kg, for the energy of eq. 5.4; NaN: not worked out */
+    double cell_stiffness; /* N/m of one cell, for eq. 5.3; NaN: not worked out */
+};
+
+/* The defaults above. */
+void felds_loadcell_options_default(struct felds_loadcell_options *opt);
+
+struct felds_loadcell_analysis {
+    double rate;  /* Hz */
+    double noise; /* N rms of the sum of the channels, from the first differences */
+    struct felds_loadcell_event release, impact, deceleration;
+    struct {
+        double from, to, resolution; /* s, s, Hz */
+        int npeaks;
+        struct felds_peak peaks[FELDS_LOADCELL_MAX_PEAKS]; /* most prominent first */
+    } spectrum; /* of the sum of the channels */
+    struct felds_loadcell_damping after_release, after_impact; /* of the sum */
+    struct {
+        int found;
+        double primary, secondary; /* Hz: the two strongest components after the impact */
+        double period;             /* s, of their beat */
+        int in_phase;              /* 1: the secondary component in phase in every channel,
+                                      0: out of phase in some (rocking), -1: neither */
+    } beats;
+    struct {
+        int found;
+        double deflection;   /* m, the static deflection of one cell under its preload */
+        double energy;       /* J, 1/2 k dx^2 for all the cells (eq. 5.3) */
+        double impact_speed; /* m/s, the probe's speed that carries that energy (eq. 5.4) */
+    } energy;
+    int channels;
+    struct felds_loadcell_channel channel[FELDS_LOADCELL_MAX_CHANNELS];
+    /* For figures, owned by the analysis (felds_loadcell_analysis_free): the channels' sum
+     * (N, one per sample of the recording) and its spectrum over spectrum.from to .to. */
+    double *sum;
+    struct felds_spectrum sum_spectrum;
+};
+
+/* Analyses a recording in newtons (felds_loadcell_to_newtons), sampled at a constant rate:
+ * the release (the preload's step), the impact (the jump in the cells' acceleration), the
+ * deceleration (the cells held at their largest force), the spectrum of the sum, the decays
+ * after the release and after the impact per channel and for the sum, the beat and the
+ * secondary component's phase between the channels, and the energy of eq. 5.3-5.4.
+ * FELDS_ERR_INVALID for a recording that is not uniformly sampled (steps within 1 %) or too
+ * short (0.5 s). docs/loadcell.md gives the methods. */
+int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
+                           const struct felds_loadcell_options *opt,
+                           struct felds_loadcell_analysis *out, struct felds_error *err);
+void felds_loadcell_analysis_free(struct felds_loadcell_analysis *a);
 
 FELDS_END_DECLS
 
