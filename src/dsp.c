@@ -162,32 +162,52 @@ static int by_prominence(const void *a, const void *b)
     return (pa < pb) - (pa > pb);
 }
 
+/* The finest bin near coarse bin k (within half a coarse step) where the amplitude peaks. */
+static long fine_top(const struct felds_spectrum *s, long k, long step)
+{
+    long best = k;
+    for (long j = k - step / 2; j <= k + step / 2; j++)
+        if (j >= 1 && j < s->bins - 1 && s->amplitude[j] > s->amplitude[best])
+            best = j;
+    return best;
+}
+
 int felds_spectrum_peaks(const struct felds_spectrum *s, double f_min, double f_max,
                          double min_prominence, struct felds_peak *peaks, int max)
 {
-    long lo = (long)ceil(f_min / s->df), hi = (long)floor(f_max / s->df);
+    /* Peaks and their prominence are found every resolution (on the bins of the unpadded
+     * transform), where a window's side lobes do not stand out as peaks of their own; each is
+     * then placed on the padded bins. */
+    long step = (long)floor(s->resolution / s->df + 0.5);
+    step = step < 1 ? 1 : step;
+    long lo = (long)ceil(f_min / s->df / step), hi = (long)floor(f_max / s->df / step);
+    long coarse_n = (s->bins - 1) / step + 1;
     lo = lo < 1 ? 1 : lo;
-    hi = hi > s->bins - 2 ? s->bins - 2 : hi;
+    hi = hi > coarse_n - 2 ? coarse_n - 2 : hi;
     if (hi < lo || max < 1)
         return 0;
-    double *db = malloc(sizeof(double) * (size_t)s->bins);
-    if (!db)
-        return 0;
-    for (long k = 0; k < s->bins; k++)
-        db[k] = decibels(s->amplitude[k]);
-    int found = 0, cap = max;
-    struct felds_peak *all = malloc(sizeof *all * (size_t)cap);
-    for (long k = lo; all && k <= hi; k++) {
-        if (!(db[k] > db[k - 1] && db[k] >= db[k + 1]))
+    double *db = malloc(sizeof(double) * (size_t)coarse_n);
+    int found = 0, cap = 16;
+    struct felds_peak *all = db ? malloc(sizeof *all * (size_t)cap) : NULL;
+    for (long c = 0; db && c < coarse_n; c++) {
+        double top = 0; /* the largest fine amplitude this coarse bin stands for */
+        for (long j = c * step - step / 2; j <= c * step + step / 2; j++)
+            if (j >= 0 && j < s->bins)
+                top = fmax(top, s->amplitude[j]);
+        db[c] = decibels(top);
+    }
+    for (long c = lo; all && c <= hi; c++) {
+        if (!(db[c] > db[c - 1] && db[c] >= db[c + 1]))
             continue;
-        double prominence = db[k] - fmax(base_level(db, k, lo, -1), base_level(db, k, hi, +1));
+        double prominence = db[c] - fmax(base_level(db, c, lo - 1, -1), base_level(db, c, hi + 1, +1));
         if (prominence < min_prominence)
             continue;
+        long k = fine_top(s, c * step, step);
         /* a parabola through the log amplitudes of the three bins */
         double a = log(fmax(s->amplitude[k - 1], 1e-300)), b = log(fmax(s->amplitude[k], 1e-300)),
-               c = log(fmax(s->amplitude[k + 1], 1e-300));
-        double den = a - 2 * b + c, d = den < 0 ? 0.5 * (a - c) / den : 0;
-        struct felds_peak p = {(k + d) * s->df, exp(b - 0.25 * (a - c) * d), prominence};
+               cc = log(fmax(s->amplitude[k + 1], 1e-300));
+        double den = a - 2 * b + cc, d = den < 0 ? 0.5 * (a - cc) / den : 0;
+        struct felds_peak p = {(k + d) * s->df, exp(b - 0.25 * (a - cc) * d), prominence};
         if (found == cap) {
             struct felds_peak *grown = realloc(all, sizeof *all * (size_t)(cap *= 2));
             if (!grown)
@@ -209,8 +229,23 @@ int felds_spectrum_peaks(const struct felds_spectrum *s, double f_min, double f_
 
 /* ---- envelope, decay, tone ------------------------------------------------------------------ */
 
-int felds_envelope(const double *x, long n, long stride, double *envelope,
-                   struct felds_error *err)
+/* How much of frequency f a band [lo, hi] passes: 1 inside, a half cosine over its edges. */
+static double band_gain(double f, double lo, double hi)
+{
+    if (isinf(hi) && lo <= 0)
+        return 1;
+    double edge = 0.1 * (hi - lo);
+    if (f < lo - edge || f > hi + edge)
+        return 0;
+    if (f < lo)
+        return 0.5 + 0.5 * cos(FELDS_PI * (lo - f) / edge);
+    if (f > hi)
+        return 0.5 + 0.5 * cos(FELDS_PI * (f - hi) / edge);
+    return 1;
+}
+
+int felds_envelope(const double *x, long n, long stride, double rate, double f_lo, double f_hi,
+                   double *envelope, struct felds_error *err)
 {
     if (n < 2)
         return felds_error_set(err, FELDS_ERR_INVALID, "an envelope needs two samples");
@@ -228,9 +263,10 @@ int felds_envelope(const double *x, long n, long stride, double *envelope,
     for (long i = 0; i < n; i++)
         z[i] = x[i * stride] - mean;
     fftw_execute(forward);
-    /* the analytic signal: positive frequencies doubled, negative ones gone */
+    /* the analytic signal: positive frequencies doubled, negative ones gone; then the band */
     for (long k = 1; k < n; k++)
-        z[k] *= 2 * k < n ? 2 : 2 * k == n ? 1 : 0;
+        z[k] *= (2 * k < n ? 2 : 2 * k == n ? 1 : 0) * band_gain(k * rate / n, f_lo, f_hi);
+    z[0] *= band_gain(0, f_lo, f_hi);
     fftw_execute(backward);
     for (long i = 0; i < n; i++)
         envelope[i] = cabs(z[i]) / n;

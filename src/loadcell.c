@@ -518,29 +518,22 @@ static double baseline(const struct signal *s)
     return m > 0 ? sum / m : 0;
 }
 
-/* The release: the preload P falls away as P cos(w (t - t0)) starts, so that near its onset
- * sqrt(P - F) grows linearly with t - t0; t0 is where the line through the samples between
- * 6 noise and P/5 below the preload meets zero. */
-static void find_release(const struct signal *s, double preload, double noise,
-                         struct felds_loadcell_event *ev)
+/* The onset of a departure from level in direction dir (+1 up, -1 down) that passes
+ * level + dir depth at sample cross. A step in the load (the 1 g preload let go, the
+ * deceleration) starts the cells' force as 1 - cos(w (t - t0)): near its onset
+ * sqrt(|F - level|) grows linearly with t - t0, and t0 is where the line through the samples
+ * between `floor` and depth / 5 past the level meets zero. */
+static void onset(const struct signal *s, long cross, double level, double dir, double depth,
+                  double floor, struct felds_loadcell_event *ev)
 {
-    memset(ev, 0, sizeof *ev);
-    double sgn = preload > 0 ? 1 : -1, p = fabs(preload);
-    if (!(p > 20 * noise))
-        return;
-    long half = (long)(0.5 * s->rate) < s->n / 4 ? (long)(0.5 * s->rate) : s->n / 4;
-    while (half < s->n && sgn * (preload - at(s, half)) <= 0.5 * p)
-        half++;
-    if (half == s->n)
-        return;
-    double st = 0, sy = 0, stt = 0, sty = 0, syy = 0;
+    double st = 0, sy = 0, stt = 0, sty = 0, syy = 0, t_ref = s->t[cross];
     int m = 0;
-    double t_ref = s->t[half];
-    for (long j = half; j >= 0; j--) {
-        double d = sgn * (preload - at(s, j));
-        if (d < 6 * noise)
+    long j = cross;
+    for (; j >= 0; j--) {
+        double d = dir * (at(s, j) - level);
+        if (d < floor)
             break;
-        if (d > 0.2 * p)
+        if (d > 0.2 * depth)
             continue;
         double tt = s->t[j] - t_ref, y = sqrt(d);
         st += tt, sy += y, stt += tt * tt, sty += tt * y, syy += y * y;
@@ -548,11 +541,8 @@ static void find_release(const struct signal *s, double preload, double noise,
     }
     ev->found = 1;
     double sxx = stt - st * st / (m ? m : 1);
-    if (m < 2 || !(sxx > 0)) { /* one sample on the way down: it, less half a step */
-        long j = half;
-        while (j > 0 && sgn * (preload - at(s, j - 1)) >= 6 * noise)
-            j--;
-        ev->t = s->t[j] - 0.5 / s->rate, ev->sigma = 0.5 / s->rate;
+    if (m < 2 || !(sxx > 0)) { /* one sample on the way: it, less half a step */
+        ev->t = s->t[j + 1] - 0.5 / s->rate, ev->sigma = 0.5 / s->rate;
         return;
     }
     double a = (sty - st * sy / m) / sxx, b = (sy - a * st) / m;
@@ -564,31 +554,51 @@ static void find_release(const struct signal *s, double preload, double noise,
     ev->sigma = sqrt(var_t0 + 1 / (12 * s->rate * s->rate));
 }
 
+/* The release: the preload falls away; its onset from the sample where half is gone. */
+static void find_release(const struct signal *s, double preload, double noise,
+                         struct felds_loadcell_event *ev)
+{
+    memset(ev, 0, sizeof *ev);
+    double p = fabs(preload), dir = preload > 0 ? -1 : 1;
+    if (!(p > 20 * noise))
+        return;
+    long half = (long)(0.5 * s->rate) < s->n / 4 ? (long)(0.5 * s->rate) : s->n / 4;
+    while (half < s->n && dir * (at(s, half) - preload) <= 0.5 * p)
+        half++;
+    if (half < s->n)
+        onset(s, half, preload, dir, p, 6 * noise, ev);
+}
+
 /* The deceleration: the cells held at the largest force of the recording for 10 ms or more;
- * its time is where the force passed half of that on the way. */
-static void find_deceleration(const struct signal *s, long from, struct felds_loadcell_event *ev)
+ * its onset from the sample where the force passed half of that, against the level of the
+ * 20 ms before. */
+static void find_deceleration(const struct signal *s, long from, double noise,
+                              struct felds_loadcell_event *ev)
 {
     memset(ev, 0, sizeof *ev);
     double top = 0;
     for (long i = from; i < s->n; i++)
-        top = fmax(top, fabs(at(s, i)));
-    long hold = (long)ceil(0.01 * s->rate);
-    for (long i = from; i < s->n && top > 0; i++) {
-        if (fabs(at(s, i)) < 0.95 * top)
+        top = fabs(at(s, i)) > fabs(top) ? at(s, i) : top;
+    long hold = (long)ceil(0.01 * s->rate), before = (long)ceil(0.02 * s->rate);
+    double dir = top > 0 ? 1 : -1;
+    for (long i = from; i < s->n && top != 0; i++) {
+        if (dir * at(s, i) < 0.95 * fabs(top))
             continue;
         long j = i;
-        while (j < s->n && j - i < hold && fabs(at(s, j)) >= 0.9 * top)
+        while (j < s->n && j - i < hold && dir * at(s, j) >= 0.9 * fabs(top))
             j++;
         if (j - i < hold && j < s->n)
             continue; /* a spike, not the end stops */
         long k = i;
-        while (k > from && fabs(at(s, k - 1)) >= 0.5 * top)
+        while (k > from && dir * at(s, k - 1) >= 0.5 * fabs(top))
             k--;
-        double a = fabs(at(s, k > from ? k - 1 : k)), b = fabs(at(s, k));
-        double frac = b > a ? (0.5 * top - a) / (b - a) : 1;
-        ev->found = 1;
-        ev->t = k > from ? s->t[k - 1] + frac / s->rate : s->t[k];
-        ev->sigma = 1 / s->rate;
+        long a = k - before < from ? from : k - before, b = k - before / 2 > a ? k - before / 2 : k;
+        double level = 0, spread = 0;
+        for (long q = a; q < b; q++)
+            level += at(s, q) / (b - a);
+        for (long q = a; q < b; q++)
+            spread += (at(s, q) - level) * (at(s, q) - level) / (b - a);
+        onset(s, k, level, dir, fabs(top - level), fmax(6 * noise, 3 * sqrt(spread)), ev);
         return;
     }
 }
@@ -630,30 +640,10 @@ static void find_impact(const struct signal *s, long from, long to, double noise
     }
 }
 
-/* x less its mean over one period of frequency f about each sample: the oscillation stays,
- * slow drifts (the magnet's growing pull on a probe on its way) go. */
-static double *without_drift(const struct signal *s, long a, long n, double f)
-{
-    double *y = malloc(sizeof(double) * (size_t)n), *cum = malloc(sizeof(double) * (size_t)(n + 1));
-    if (!y || !cum) {
-        free(y), free(cum);
-        return NULL;
-    }
-    cum[0] = 0;
-    for (long i = 0; i < n; i++)
-        cum[i + 1] = cum[i] + at(s, a + i);
-    long half = (long)(0.5 * s->rate / f);
-    for (long i = 0; i < n; i++) {
-        long lo = i - half < 0 ? 0 : i - half, hi = i + half + 1 > n ? n : i + half + 1;
-        y[i] = at(s, a + i) - (cum[hi] - cum[lo]) / (hi - lo);
-    }
-    free(cum);
-    return y;
-}
-
-/* The decay of [from, to): the envelope of the oscillation at its strongest frequency, from
- * two periods in (where the transform's edge shows) until it first falls to 5 noise or to
- * 1 % of where it started, fitted with an exponential. */
+/* The decay of [from, to): the envelope of the interval's strongest component (through a
+ * band about it, half as wide as the way to the nearest other component, at most 30 % of its
+ * frequency), from two periods in (where the transform's edge shows) until it first falls to
+ * 5 noise or to 1 % of where it started, fitted with an exponential. */
 static void fit_damping(const struct signal *s, double from, double to, double noise,
                         struct felds_loadcell_damping *d)
 {
@@ -666,16 +656,21 @@ static void fit_damping(const struct signal *s, double from, double to, double n
     if (felds_spectrum_compute(s->x + a * s->stride, n, s->stride, s->rate, &so, &sp, NULL) !=
         FELDS_OK)
         return;
-    struct felds_peak top;
-    int peaks = felds_spectrum_peaks(&sp, 1, 0.5 * s->rate, 3, &top, 1);
+    struct felds_peak p[FELDS_LOADCELL_MAX_PEAKS];
+    int peaks = felds_spectrum_peaks(&sp, 1, 0.5 * s->rate, 6, p, FELDS_LOADCELL_MAX_PEAKS);
     felds_spectrum_free(&sp);
-    double *y = peaks == 1 ? without_drift(s, a, n, top.frequency) : NULL;
-    double *env = y ? malloc(sizeof(double) * (size_t)n) : NULL;
-    if (!env || felds_envelope(y, n, 1, env, NULL) != FELDS_OK) {
-        free(y), free(env);
+    if (peaks < 1)
+        return;
+    double f = p[0].frequency, half = 0.3 * f;
+    for (int i = 1; i < peaks; i++)
+        half = fmin(half, 0.5 * fabs(p[i].frequency - f));
+    double *env = malloc(sizeof(double) * (size_t)n);
+    if (!env || felds_envelope(s->x + a * s->stride, n, s->stride, s->rate, f - half, f + half,
+                               env, NULL) != FELDS_OK) {
+        free(env);
         return;
     }
-    long start = (long)(2 * s->rate / top.frequency), end = start;
+    long start = (long)(2 * s->rate / f), end = start;
     double floor = start < n ? fmax(5 * noise, 0.01 * env[start]) : INFINITY;
     while (end < n && env[end] > floor)
         end++;
@@ -683,13 +678,13 @@ static void fit_damping(const struct signal *s, double from, double to, double n
     if (end - start >= 8 &&
         felds_decay_fit(s->t + a + start, env + start, end - start, 0, &fit, NULL) == FELDS_OK &&
         fit.rate > 0) {
-        double w = 2 * FELDS_PI * top.frequency;
-        *d = (struct felds_loadcell_damping){1, s->t[a + start], s->t[a + end - 1], top.frequency,
-                                             fit.rate, fit.rate_error,
+        double w = 2 * FELDS_PI * f;
+        *d = (struct felds_loadcell_damping){1, s->t[a + start], s->t[a + end - 1], f, fit.rate,
+                                             fit.rate_error,
                                              fit.rate / sqrt(fit.rate * fit.rate + w * w),
                                              log(20) / fit.rate, log(100) / fit.rate};
     }
-    free(y), free(env);
+    free(env);
 }
 
 /* Where the decays are fitted: after the release until the impact (at most 3 s), after
@@ -820,7 +815,7 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
     double preload = baseline(&sum);
     find_release(&sum, preload, out->noise, &out->release);
     long after = out->release.found ? index_at(&sum, out->release.t) : 0;
-    find_deceleration(&sum, after, &out->deceleration);
+    find_deceleration(&sum, after, out->noise, &out->deceleration);
     long stop = out->deceleration.found ? index_at(&sum, out->deceleration.t - 0.01) : rec->n;
     if (out->release.found)
         find_impact(&sum, index_at(&sum, out->release.t + 0.1), stop, out->noise, &out->impact);

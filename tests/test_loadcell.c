@@ -3,6 +3,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "felds_test.h"
 
+#include "felds/constants.h"
 #include "felds/loadcell.h"
 
 #include <stdio.h>
@@ -132,12 +133,121 @@ static void test_malformed(void **state)
     refused("words.txt", "time force\nnone here\n", FELDS_ERR_INVALID, 0, NULL);
 }
 
+/* A drop of known content: a 8.8 N preload per cell released at 2.00013 s into a 24.85 Hz
+ * decay (damping ratio 0.05); at 4.30117 s an impact starts a 30 Hz decay (0.02) and a
+ * weaker 24 Hz one, the latter out of phase in the third cell (the SEC rocking); from 6.74 s
+ * the cells sit at their rated 29.4 N; 3 mN of noise. */
+static void test_analysis_of_a_known_drop(void **state)
+{
+    (void)state;
+    enum { C = 3 };
+    const double rate = 4950, tr = 2.00013, ti = 4.30117, td = 6.74, P = 8.8;
+    const double w1 = 2 * FELDS_PI * 24.85, z1 = 0.05, w2 = 2 * FELDS_PI * 30, z2 = 0.02,
+                 w3 = 2 * FELDS_PI * 24.0;
+    long n = (long)(7.0 * rate);
+    struct felds_loadcell_recording rec = {.channels = C, .n = n};
+    rec.t = malloc(sizeof(double) * n);
+    rec.v = malloc(sizeof(double) * n * C);
+    unsigned seed = 7;
+    for (long i = 0; i < n; i++) {
+        double t = rec.t[i] = i / rate;
+        for (int k = 0; k < C; k++) {
+            double f = P;
+            if (t >= tr) {
+                double u = t - tr, s1 = z1 * w1 / sqrt(1 - z1 * z1);
+                f = P * exp(-s1 * u) * cos(w1 * u);
+            }
+            if (t >= ti) {
+                double u = t - ti, s2 = z2 * w2 / sqrt(1 - z2 * z2);
+                f += 3 * exp(-s2 * u) * sin(w2 * u) + (k == 2 ? -1 : 1) * exp(-2 * u) * sin(w3 * u);
+            }
+            if (t >= td)
+                f = 29.4;
+            for (int q = 0; q < 12; q++) {
+                seed = seed * 1664525u + 1013904223u;
+                f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
+            }
+            rec.v[i * C + k] = f;
+            strcpy(rec.unit[k], "N");
+        }
+    }
+    struct felds_loadcell_options opt;
+    felds_loadcell_options_default(&opt);
+    opt.cell_stiffness = 73550, opt.probe_mass = 0.218;
+    struct felds_loadcell_analysis a;
+    assert_int_equal(felds_loadcell_analyse(&rec, &opt, &a, NULL), FELDS_OK);
+    assert_rel(a.rate, rate, 1e-9);
+    assert_true(a.release.found && a.impact.found && a.deceleration.found);
+    assert_abs(a.release.t, tr, 2 / rate);
+    assert_abs(a.impact.t, ti, 2 / rate);
+    assert_abs(a.deceleration.t, td, 2 / rate);
+    assert_true(a.release.sigma < 2 / rate);
+    /* the window from release to impact: its resolution and the 24.85 Hz peak */
+    assert_rel(a.spectrum.resolution, 1 / (ti - tr), 0.01);
+    assert_true(a.spectrum.npeaks >= 1);
+    assert_abs(a.spectrum.peaks[0].frequency, 24.85, 0.1 * a.spectrum.resolution);
+    assert_true(a.after_release.found && a.after_impact.found);
+    assert_rel(a.after_release.ratio, z1, 0.03);
+    assert_abs(a.after_release.frequency, 24.85, 0.05);
+    assert_rel(a.after_impact.ratio, z2, 0.05);
+    assert_rel(a.after_release.time_5pct, log(20) / (z1 * w1 / sqrt(1 - z1 * z1)), 0.03);
+    for (int k = 0; k < C; k++) {
+        assert_rel(a.channel[k].preload, P, 1e-3);
+        assert_rel(a.channel[k].after_release.ratio, z1, 0.05);
+    }
+    /* the 30 Hz primary and the 24 Hz secondary, out of phase in the third cell */
+    assert_true(a.beats.found);
+    assert_abs(a.beats.primary, 30, 0.2);
+    assert_abs(a.beats.secondary, 24, 0.3);
+    assert_int_equal(a.beats.in_phase, 0);
+    assert_abs(fabs(a.channel[2].secondary_phase), FELDS_PI, 0.2);
+    assert_abs(a.channel[1].secondary_phase, 0, 0.2);
+    /* eq. 5.3-5.4 with three cells: U = 3/2 k (P/k)^2, v = sqrt(2 U / m) */
+    double U = 1.5 * P * P / 73550;
+    assert_true(a.energy.found);
+    assert_rel(a.energy.energy, U, 1e-3);
+    assert_rel(a.energy.impact_speed, sqrt(2 * U / 0.218), 1e-3);
+    felds_loadcell_analysis_free(&a);
+    /* without the preload there is no release, and no impact looked for: none invented */
+    for (long i = 0; i < (long)(2.2 * rate); i++)
+        for (int k = 0; k < C; k++)
+            rec.v[i * C + k] = 0.003 * sin(i * 0.37 + k);
+    assert_int_equal(felds_loadcell_analyse(&rec, &opt, &a, NULL), FELDS_OK);
+    assert_false(a.release.found);
+    assert_false(a.impact.found);
+    assert_false(a.energy.found);
+    felds_loadcell_analysis_free(&a);
+    /* uneven sampling is refused */
+    rec.t[100] += 0.5 / rate;
+    struct felds_error err;
+    assert_int_equal(felds_loadcell_analyse(&rec, &opt, &a, &err), FELDS_ERR_INVALID);
+    free(rec.t), free(rec.v);
+}
+
+/* Volts through the chain, kilograms through g0, and a unit that is none of them refused. */
+static void test_to_newtons(void **state)
+{
+    (void)state;
+    double t[2] = {0, 1}, v[6] = {1, 2, 3, 4, 5, 6};
+    struct felds_loadcell_recording rec = {.channels = 3, .n = 2, .t = t, .v = v};
+    strcpy(rec.unit[0], "V"), strcpy(rec.unit[1], "kg"), strcpy(rec.unit[2], "mN");
+    assert_int_equal(felds_loadcell_to_newtons(&rec, 2.94, NULL), FELDS_OK);
+    assert_abs(v[0], 2.94, 1e-12);
+    assert_abs(v[1], 2 * FELDS_G0, 1e-12);
+    assert_abs(v[5], 6e-3, 1e-15);
+    strcpy(rec.unit[1], "lbf");
+    struct felds_error err;
+    assert_int_equal(felds_loadcell_to_newtons(&rec, 1, &err), FELDS_ERR_UNIT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lvm_round_trip),
         cmocka_unit_test(test_other_rigs),
         cmocka_unit_test(test_malformed),
+        cmocka_unit_test(test_analysis_of_a_known_drop),
+        cmocka_unit_test(test_to_newtons),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }

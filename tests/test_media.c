@@ -8,6 +8,7 @@
 #include "felds/config.h"
 #include "felds/loadcell.h"
 #include "felds/media.h"
+#include "felds/sec.h"
 #include "felds/synth.h"
 
 #include <stdio.h>
@@ -218,6 +219,43 @@ static void test_loadcells_read_back(void **state)
     felds_loadcell_recording_free(&truth);
 }
 
+/* The analysis finds the synthetic drop's events where the simulation put them (within two
+ * samples), and the SEC's first mode, its frequency and damping, after the release. */
+static void test_loadcells_analysed(void **state)
+{
+    (void)state;
+    char path[192];
+    snprintf(path, sizeof path, "%s/loadcells.txt", drop_dir);
+    struct felds_loadcell_recording rec;
+    struct felds_cell_chain chain;
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, NULL), FELDS_OK);
+    assert_int_equal(felds_cell_chain_from_config(&cfg, &chain, NULL), FELDS_OK);
+    assert_int_equal(
+        felds_loadcell_to_newtons(&rec, chain.full_scale / cfg.load_cells.amplifier_range, NULL),
+        FELDS_OK);
+    struct felds_loadcell_analysis a;
+    assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+    double step = 1 / a.rate;
+    assert_true(a.release.found && a.impact.found && a.deceleration.found);
+    assert_abs(a.release.t, res.t_release, 2 * step);
+    assert_abs(a.impact.t, res.t_impact, 2 * step);
+    assert_abs(a.deceleration.t, FELDS_ZARM_RELEASE_TIME + cfg.environment.duration, 2 * step);
+    /* before the impact the SEC rings alone in its first mode; after it, with the probe on
+     * the magnet or bouncing off it, between that and the docked first mode */
+    struct felds_sec_model alone, docked;
+    double f[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF], fd[FELDS_SEC_MAX_DOF], xid[FELDS_SEC_MAX_DOF];
+    assert_int_equal(felds_sec_model_from_config(&cfg, 0, &alone, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_modes(&alone, f, xi, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_model_from_config(&cfg, 1, &docked, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_modes(&docked, fd, xid, NULL), FELDS_OK);
+    assert_true(a.after_release.found && a.after_impact.found);
+    assert_abs(a.after_release.frequency, f[0], 0.1);
+    assert_rel(a.after_release.ratio, xi[0], 0.05);
+    assert_true(a.after_impact.frequency > fd[0] - 0.1 && a.after_impact.frequency < f[0] + 0.1);
+    felds_loadcell_analysis_free(&a);
+    felds_loadcell_recording_free(&rec);
+}
+
 int main(void)
 {
     const struct CMUnitTest codecs[] = {
@@ -228,6 +266,7 @@ int main(void)
     const struct CMUnitTest drop[] = {
         cmocka_unit_test(test_flash_in_every_camera),
         cmocka_unit_test(test_loadcells_read_back),
+        cmocka_unit_test(test_loadcells_analysed),
     };
     return cmocka_run_group_tests_name("codecs", codecs, make_dir, remove_dir) |
            cmocka_run_group_tests_name("synthetic drop", drop, synthesise, remove_dir);

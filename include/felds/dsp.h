@@ -58,13 +58,17 @@ struct felds_peak {
 };
 
 /* The peaks of s in [f_min, f_max] with at least min_prominence dB, most prominent first: up
- * to max into peaks; returns how many. */
+ * to max into peaks; returns how many. Peaks and prominences are found on bins one
+ * resolution apart (where a window's side lobes do not stand out), then placed on the
+ * padded bins. */
 int felds_spectrum_peaks(const struct felds_spectrum *s, double f_min, double f_max,
                          double min_prominence, struct felds_peak *peaks, int max);
 
-/* The envelope of x: |x + i H[x]|, the magnitude of its analytic signal (x's mean removed). */
-int felds_envelope(const double *x, long n, long stride, double *envelope,
-                   struct felds_error *err);
+/* The envelope of x: |x + i H[x]|, the magnitude of its analytic signal (x's mean removed),
+ * of what x holds between f_lo and f_hi (Hz; the band's edges fall off over a tenth of its
+ * width), or of all of it with f_lo = 0 and f_hi = INFINITY; rate in Hz. */
+int felds_envelope(const double *x, long n, long stride, double rate, double f_lo, double f_hi,
+                   double *envelope, struct felds_error *err);
 
 /* y = A exp(-rate t) fitted by least squares to ln y where y > floor. */
 struct felds_decay {
