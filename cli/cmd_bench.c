@@ -8,6 +8,7 @@
 
 #include <fcntl.h>
 #include <ftw.h>
+#include <math.h>
 #include <spawn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,7 +28,8 @@ static const char help_text[] =
     "       felds bench flight [--rtol R] [--lateral] [--json]\n"
     "       felds bench fem [--json]\n"
     "       felds bench startup [--json]\n"
-    "       felds bench synth [--video mkv|mp4|png] [--json]\n\n"
+    "       felds bench synth [--video mkv|mp4|png] [--json]\n"
+    "       felds bench loadcell [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
     "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
     "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
@@ -54,7 +56,10 @@ static const char help_text[] =
     "       drop: its four cameras from the release to 0.2 s after the docking, the load\n"
     "       cells), into a scratch folder under $TMPDIR that is removed after: the seconds,\n"
     "       frames, megapixels per second and megabytes written. JSON keys: video, seconds,\n"
-    "       frames, megapixels_per_s, megabytes, threads.\n";
+    "       frames, megapixels_per_s, megabytes, threads.\n"
+    "loadcell on one core: felds loadcell analyse's analysis of 10^7 samples of three cells\n"
+    "       (half an hour at 4950 S/s, made in memory: a drop, then quiet, then the\n"
+    "       deceleration). JSON keys: samples, channels, seconds, samples_per_s, events_found.\n";
 
 const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
                                               help_text};
@@ -499,10 +504,76 @@ static int synth(int argc, char **argv)
     return 0;
 }
 
+/* Half an hour of three load cells at 4950 S/s: a drop (release at 2 s into a 24.85 Hz decay,
+ * an impact at 4.3 s, the deceleration at 2000 s) and noise. */
+static void long_recording(struct felds_loadcell_recording *rec)
+{
+    const double rate = 4950, w1 = 2 * FELDS_PI * 24.85, w2 = 2 * FELDS_PI * 30;
+    unsigned seed = 11;
+    for (long i = 0; i < rec->n; i++) {
+        double t = rec->t[i] = i / rate;
+        for (int k = 0; k < rec->channels; k++) {
+            double f = t < 2 ? 8.8 : 8.8 * exp(-8 * (t - 2)) * cos(w1 * (t - 2));
+            if (t >= 4.3)
+                f += 3 * exp(-4 * (t - 4.3)) * sin(w2 * (t - 4.3));
+            if (t >= 2000)
+                f = 29.4;
+            seed = seed * 1664525u + 1013904223u;
+            rec->v[i * rec->channels + k] = f + 0.01 * ((seed >> 8) / 16777216.0 - 0.5);
+        }
+    }
+}
+
+static int loadcell(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    int code = common_options_only(argc, argv, &co);
+    if (code != CLI_DONE)
+        return code;
+    struct felds_loadcell_recording rec = {.channels = 3, .n = 10000000};
+    rec.t = malloc(sizeof(double) * (size_t)rec.n);
+    rec.v = malloc(sizeof(double) * (size_t)rec.n * rec.channels);
+    if (!rec.t || !rec.v) {
+        felds_loadcell_recording_free(&rec);
+        fprintf(stderr, "felds: bench loadcell: out of memory\n");
+        return 1;
+    }
+    for (int k = 0; k < rec.channels; k++)
+        strcpy(rec.unit[k], "N");
+    long_recording(&rec);
+    struct felds_loadcell_analysis a;
+    struct felds_error err;
+    felds_error_clear(&err);
+    double t0 = now();
+    int st = felds_loadcell_analyse(&rec, NULL, &a, &err);
+    double seconds = now() - t0;
+    felds_loadcell_recording_free(&rec);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    int all = a.release.found && a.impact.found && a.deceleration.found;
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "samples", 10000000);
+        json_int(&j, "channels", 3);
+        json_number(&j, "seconds", seconds);
+        json_number(&j, "samples_per_s", 1e7 / seconds);
+        json_bool(&j, "events_found", all);
+        json_object_end(&j);
+    } else {
+        printf("10^7 samples of 3 cells (half an hour at 4950 S/s) analysed in %.3f s on one core "
+               "(%.3g samples/s); events %s\n",
+               seconds, 1e7 / seconds, all ? "found" : "NOT all found");
+    }
+    felds_loadcell_analysis_free(&a);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct cli_subcommand subs[] = {{"field", field},     {"flight", flight},
                                                  {"fem", fem},         {"startup", startup},
-                                                 {"synth", synth}};
-    return cli_dispatch(&cli_bench_command, subs, 5, argc, argv);
+                                                 {"synth", synth},     {"loadcell", loadcell}};
+    return cli_dispatch(&cli_bench_command, subs, 6, argc, argv);
 }

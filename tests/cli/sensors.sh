@@ -19,6 +19,28 @@ if [ "$(head -1 "$d/trajectory.csv")" = 't_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s' ]
 if jq -e '.cells == 3 and (.frequencies_hz | length) == 2 and .t_impact_s > 2' \
      "$d/loadcells_truth.json" >/dev/null; then ok; else ko "loadcells_truth.json"; fi
 
+# the load cells analysed: the events where the simulation put them (within two samples)
+expect 0 '' -- "$felds" loadcell analyse "$d/loadcells.txt" --out "$tmp/lc" --json
+t_rel=$(jq .t_release_s "$d/loadcells_truth.json"); t_imp=$(jq .t_impact_s "$d/loadcells_truth.json")
+json_true "(.events.release.t - $t_rel | fabs) < 2 / .sample_rate and (.events.impact.t - $t_imp | fabs) < 2 / .sample_rate
+           and (.events.deceleration.t - 6.74 | fabs) < 2 / .sample_rate and .sample_rate == 4950
+           and (.spectrum.peaks_hz[0] - 24.85 | fabs) < 0.1 and (.cells | length) == 3
+           and .damping.ratio > 0.05 and .damping.ratio < 0.06 and .energy.impact_speed_m_s > 0.1"
+for f in loadcell_sum.csv loadcell_spectrum.csv loadcell_series.png loadcell_spectrum.png; do
+  if [ -s "$tmp/lc/$f" ]; then ok; else ko "loadcell analyse did not write $f"; fi
+done
+expect 0 'release +1\.9999' -- "$felds" loadcell analyse "$d/loadcells.txt" --taper hann --zero-pad 8
+printf 't_s;F [N]\n0,0;1,5\n0,001;1,5\n0,001;2\n' >"$tmp/back.csv"
+expect 2 'back.csv:4: column 1: the time does not increase' -- "$felds" loadcell analyse "$tmp/back.csv"
+printf 't_s,F_N\n0,1\n0.1,1\n' >"$tmp/short.csv"
+expect 2 'short.csv: a recording to analyse needs 0.5 s' -- "$felds" loadcell analyse "$tmp/short.csv"
+awk 'BEGIN { print "t_s,F [lbf]"; for (i = 0; i < 1000; i++) printf "%.3f,1\n", i / 1000 }' >"$tmp/lbf.csv"
+expect 2 "unit 'lbf'" -- "$felds" loadcell analyse "$tmp/lbf.csv"
+expect 2 'taper: rectangular, hann or flattop' -- "$felds" loadcell analyse "$d/loadcells.txt" --taper kaiser
+expect 2 'window: T1 must be after T0' -- "$felds" loadcell analyse "$d/loadcells.txt" --window 3:2
+expect 2 'needs one RECORDING' -- "$felds" loadcell analyse
+expect 2 'cannot open' -- "$felds" loadcell analyse "$tmp/none.txt"
+
 # the same frames for one thread and for two
 OMP_NUM_THREADS=1 "$felds" synth drop --drop drop1 --frames 1:3 --video png --out "$tmp/one" --quiet >/dev/null
 OMP_NUM_THREADS=2 "$felds" synth drop --drop drop1 --frames 1:3 --video png --out "$tmp/two" --quiet >/dev/null
