@@ -34,7 +34,8 @@ static const char help_text[] =
     "  5.3-5.4, with sec.load_cells.stiffness and probe.mass).\n"
     "--out DIR writes loadcell_sum.csv (t_s, force_N), loadcell_spectrum.csv (f_Hz,\n"
     "amplitude_N) and their figures (loadcell_series.png with the events, loadcell_spectrum.png\n"
-    "with the peaks). JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
+    "with the peaks), and loadcell_envelope.png (the decay after the release and its fit).\n"
+    "JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
     "sigma} or null}, spectrum:{from_s, to_s, resolution_hz, peaks_hz, peak_amplitudes,\n"
     "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, after_impact},\n"
     "beats, energy, cells:[...]}. docs/loadcell.md.\n";
@@ -75,6 +76,7 @@ static void json_event(struct json *j, const char *key, const struct felds_loadc
 static void json_damping(struct json *j, const struct felds_loadcell_damping *d)
 {
     json_number(j, "ratio", d->found ? d->ratio : NAN);
+    json_number(j, "amplitude_n", d->found ? d->amplitude : NAN);
     json_number(j, "rate", d->found ? d->rate : NAN);
     json_number(j, "rate_error", d->found ? d->rate_error : NAN);
     json_number(j, "time_5pct", d->found ? d->time_5pct : NAN);
@@ -195,6 +197,43 @@ static void print_text(const struct felds_loadcell_analysis *a)
                a->energy.deflection, a->energy.energy, a->energy.impact_speed);
 }
 
+/* The cells' sum over a fitted decay with the fitted envelope about it (like Fig. 5.31). */
+static int envelope_figure(const struct felds_loadcell_recording *rec,
+                           const struct felds_loadcell_analysis *a,
+                           const struct felds_loadcell_damping *d, const char *dir,
+                           struct felds_error *err)
+{
+    long i0 = 0, i1 = rec->n;
+    while (i0 < rec->n && rec->t[i0] < d->from)
+        i0++;
+    while (i1 > i0 && rec->t[i1 - 1] > d->to)
+        i1--;
+    long n = i1 - i0;
+    double *up = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1)),
+           *down = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+    if (!up || !down) {
+        free(up), free(down);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a figure");
+    }
+    for (long i = 0; i < n; i++) {
+        up[i] = d->amplitude * exp(-d->rate * (rec->t[i0 + i] - d->from));
+        down[i] = -up[i];
+    }
+    char title[128], path[FELDS_PATH_MAX];
+    snprintf(title, sizeof title, "Decay after the release: %.2f Hz, damping ratio %.4f",
+             d->frequency, d->ratio);
+    struct felds_plot_series s[3] = {{rec->t + i0, a->sum + i0, (int)n, "the cells' sum", 0},
+                                     {rec->t + i0, up, (int)n, "+ the fitted envelope", 1},
+                                     {rec->t + i0, down, (int)n, "- the fitted envelope", 1}};
+    struct felds_plot p = {.title = title, .xlabel = "time (s)", .ylabel = "force (N)",
+                           .series = s, .nseries = 3};
+    int st = felds_output_join(path, sizeof path, dir, "loadcell_envelope.png", err);
+    if (st == FELDS_OK && n >= 2)
+        st = felds_plot_write(&p, path, err);
+    free(up), free(down);
+    return st;
+}
+
 static int write_files(const struct felds_loadcell_recording *rec,
                        const struct felds_loadcell_analysis *a, const char *dir,
                        struct felds_error *err)
@@ -244,6 +283,8 @@ static int write_files(const struct felds_loadcell_recording *rec,
         (st = felds_output_join(path, sizeof path, dir, "loadcell_spectrum.png", err)) == FELDS_OK)
         st = felds_plot_write(&spectrum, path, err);
     free(rows), free(f);
+    if (st == FELDS_OK && a->after_release.found)
+        st = envelope_figure(rec, a, &a->after_release, dir, err);
     return st;
 }
 

@@ -44,6 +44,12 @@ const struct cli_command cli_synth_command = {
 
 enum { OPT_DROP = OPT_FIRST_COMMAND_OPTION, OPT_FRAMES, OPT_DURATION, OPT_VIDEO, OPT_SEED,
        OPT_COMMA };
+/* The options both sub-commands take. */
+#define SYNTH_OPTIONS                                                                              \
+    {"frames", required_argument, NULL, OPT_FRAMES},                                              \
+        {"duration", required_argument, NULL, OPT_DURATION},                                      \
+        {"video", required_argument, NULL, OPT_VIDEO}, {"seed", required_argument, NULL, OPT_SEED}, \
+        {"decimal-comma", no_argument, NULL, OPT_COMMA}
 
 static int parse_frames(const char *text, struct felds_synth_options *opt)
 {
@@ -161,13 +167,7 @@ static int parse_options(int argc, char **argv, const struct option *options,
 static int drop_command(int argc, char **argv)
 {
     static const struct option options[] = {{"drop", required_argument, NULL, OPT_DROP},
-                                            {"frames", required_argument, NULL, OPT_FRAMES},
-                                            {"duration", required_argument, NULL, OPT_DURATION},
-                                            {"video", required_argument, NULL, OPT_VIDEO},
-                                            {"seed", required_argument, NULL, OPT_SEED},
-                                            {"decimal-comma", no_argument, NULL, OPT_COMMA},
-                                            CLI_COMMON_OPTIONS,
-                                            {0, 0, 0, 0}};
+                                            SYNTH_OPTIONS, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     struct cli_common co = {.out_dir = "felds-out"};
     struct felds_synth_options opt;
     const char *drop_name = NULL;
@@ -200,13 +200,7 @@ static int drop_command(int argc, char **argv)
 
 static int campaign_command(int argc, char **argv)
 {
-    static const struct option options[] = {{"frames", required_argument, NULL, OPT_FRAMES},
-                                            {"duration", required_argument, NULL, OPT_DURATION},
-                                            {"video", required_argument, NULL, OPT_VIDEO},
-                                            {"seed", required_argument, NULL, OPT_SEED},
-                                            {"decimal-comma", no_argument, NULL, OPT_COMMA},
-                                            CLI_COMMON_OPTIONS,
-                                            {0, 0, 0, 0}};
+    static const struct option options[] = {SYNTH_OPTIONS, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
     struct cli_common co = {.out_dir = "felds-out"};
     struct felds_synth_options opt;
     int code = parse_options(argc, argv, options, &co, &opt, NULL);

@@ -679,7 +679,9 @@ static void fit_damping(const struct signal *s, double from, double to, double n
         felds_decay_fit(s->t + a + start, env + start, end - start, 0, &fit, NULL) == FELDS_OK &&
         fit.rate > 0) {
         double w = 2 * FELDS_PI * f;
-        *d = (struct felds_loadcell_damping){1, s->t[a + start], s->t[a + end - 1], f, fit.rate,
+        double t0 = s->t[a + start];
+        *d = (struct felds_loadcell_damping){1, t0, s->t[a + end - 1], f,
+                                             fit.amplitude * exp(-fit.rate * t0), fit.rate,
                                              fit.rate_error,
                                              fit.rate / sqrt(fit.rate * fit.rate + w * w),
                                              log(20) / fit.rate, log(100) / fit.rate};

@@ -73,7 +73,8 @@ struct felds_loadcell_damping {
     int found;
     double from, to;      /* s, the interval fitted */
     double frequency;     /* Hz, the interval's strongest component */
-    double rate;          /* 1/s, of the envelope's exp(-rate t) */
+    double amplitude;     /* of the envelope at `from` */
+    double rate;          /* 1/s, of the envelope's amplitude exp(-rate (t - from)) */
     double rate_error;    /* 1/s */
     double ratio;         /* rate / sqrt(rate^2 + (2 pi frequency)^2) */
     double time_5pct, time_1pct; /* s: ln 20 / rate, ln 100 / rate */

@@ -26,7 +26,7 @@ json_true "(.events.release.t - $t_rel | fabs) < 2 / .sample_rate and (.events.i
            and (.events.deceleration.t - 6.74 | fabs) < 2 / .sample_rate and .sample_rate == 4950
            and (.spectrum.peaks_hz[0] - 24.85 | fabs) < 0.1 and (.cells | length) == 3
            and .damping.ratio > 0.05 and .damping.ratio < 0.06 and .energy.impact_speed_m_s > 0.1"
-for f in loadcell_sum.csv loadcell_spectrum.csv loadcell_series.png loadcell_spectrum.png; do
+for f in loadcell_sum.csv loadcell_spectrum.csv loadcell_series.png loadcell_spectrum.png loadcell_envelope.png; do
   if [ -s "$tmp/lc/$f" ]; then ok; else ko "loadcell analyse did not write $f"; fi
 done
 expect 0 'release +1\.9999' -- "$felds" loadcell analyse "$d/loadcells.txt" --taper hann --zero-pad 8
