@@ -26,4 +26,30 @@
             fail_msg("%s = %.17g, expected %.17g +- %.3g", #actual, a_, e_, t_);                   \
     } while (0)
 
+/* A scratch folder for a test group: the cmocka group setup and teardown for a test that
+ * defines FELDS_TEST_SCRATCH (a name for the folder) before including this; the folder's
+ * path is in felds_test_dir. mkdtemp needs _POSIX_C_SOURCE 200809L. */
+#ifdef FELDS_TEST_SCRATCH
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+static char felds_test_dir[64];
+
+static int felds_test_make_dir(void **state)
+{
+    (void)state;
+    snprintf(felds_test_dir, sizeof felds_test_dir, "/tmp/felds-test-%s-XXXXXX",
+             FELDS_TEST_SCRATCH);
+    return mkdtemp(felds_test_dir) ? 0 : -1;
+}
+
+static int felds_test_remove_dir(void **state)
+{
+    (void)state;
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", felds_test_dir);
+    return system(cmd);
+}
+#endif
+
 #endif

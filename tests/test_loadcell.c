@@ -1,6 +1,7 @@
 /* Load-cell recordings: LabVIEW files written and read back (decimal point and comma), the
  * text of other rigs, and malformed files refused with the line and column. */
 #define _POSIX_C_SOURCE 200809L
+#define FELDS_TEST_SCRATCH "loadcell"
 #include "felds_test.h"
 
 #include "felds/constants.h"
@@ -11,27 +12,11 @@
 #include <string.h>
 #include <unistd.h>
 
-static char dir[64];
-
-static int make_dir(void **state)
-{
-    (void)state;
-    strcpy(dir, "/tmp/felds-test-loadcell-XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
-}
-
-static int remove_dir(void **state)
-{
-    (void)state;
-    char cmd[128];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd);
-}
 
 static const char *file_with(const char *name, const char *text)
 {
     static char path[128];
-    snprintf(path, sizeof path, "%s/%s", dir, name);
+    snprintf(path, sizeof path, "%s/%s", felds_test_dir, name);
     FILE *f = fopen(path, "w");
     assert_non_null(f);
     fputs(text, f);
@@ -54,7 +39,7 @@ static void round_trip(int decimal_comma)
         strcpy(rec.unit[k], "V");
     }
     char path[128];
-    snprintf(path, sizeof path, "%s/cells%d.lvm", dir, decimal_comma);
+    snprintf(path, sizeof path, "%s/cells%d.lvm", felds_test_dir, decimal_comma);
     assert_int_equal(felds_loadcell_write_lvm(path, &rec, decimal_comma, "2014/11/18 10:00:00",
                                               NULL),
                      FELDS_OK);
@@ -249,5 +234,5 @@ int main(void)
         cmocka_unit_test(test_analysis_of_a_known_drop),
         cmocka_unit_test(test_to_newtons),
     };
-    return cmocka_run_group_tests(tests, make_dir, remove_dir);
+    return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);
 }

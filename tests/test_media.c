@@ -2,6 +2,7 @@
  * decode to what was encoded, the flash in the frame it lit in every camera, the load-cell
  * file that reads back to the simulated forces. */
 #define _POSIX_C_SOURCE 200809L
+#define FELDS_TEST_SCRATCH "media"
 #include "felds_test.h"
 
 #include "felds/camera.h"
@@ -15,22 +16,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static char dir[64];
-
-static int make_dir(void **state)
-{
-    (void)state;
-    strcpy(dir, "/tmp/felds-test-media-XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
-}
-
-static int remove_dir(void **state)
-{
-    (void)state;
-    char cmd[128];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd);
-}
 
 enum { W = 96, H = 64, FRAMES = 12 };
 
@@ -51,7 +36,7 @@ static void test_png_round_trip(void **state)
     unsigned char px[W * H], *back;
     picture(px, 3);
     char path[128];
-    snprintf(path, sizeof path, "%s/frame.png", dir);
+    snprintf(path, sizeof path, "%s/frame.png", felds_test_dir);
     assert_int_equal(felds_png_write(path, px, W, H, NULL), FELDS_OK);
     int w, h;
     assert_int_equal(felds_png_read(path, &back, &w, &h, NULL), FELDS_OK);
@@ -66,7 +51,7 @@ static void video_round_trip(enum felds_video_codec codec, const char *name, dou
                              int *max_err, double *mean_err)
 {
     char path[128];
-    snprintf(path, sizeof path, "%s/%s", dir, name);
+    snprintf(path, sizeof path, "%s/%s", felds_test_dir, name);
     struct felds_video_writer *w;
     unsigned char px[W * H], back[W * H];
     assert_int_equal(felds_video_writer_open(path, codec, W, H, fps, &w, NULL), FELDS_OK);
@@ -129,12 +114,12 @@ static char drop_dir[128];
 static int synthesise(void **state)
 {
     (void)state;
-    if (make_dir(state) != 0 || felds_config_default(&cfg, NULL) != FELDS_OK ||
+    if (felds_test_make_dir(state) != 0 || felds_config_default(&cfg, NULL) != FELDS_OK ||
         felds_config_apply_drop(&cfg, "drop2", NULL) != FELDS_OK ||
         felds_config_set(&cfg, "magnet.model=coil", NULL) != FELDS_OK || /* no FEM to wait for */
         felds_config_finish(&cfg, NULL) != FELDS_OK)
         return -1;
-    snprintf(drop_dir, sizeof drop_dir, "%s/drop2", dir);
+    snprintf(drop_dir, sizeof drop_dir, "%s/drop2", felds_test_dir);
     struct felds_synth_options opt;
     felds_synth_options_default(&opt);
     opt.duration = 0.1; /* the flash, 50 ms after the release, in every camera */
@@ -268,6 +253,7 @@ int main(void)
         cmocka_unit_test(test_loadcells_read_back),
         cmocka_unit_test(test_loadcells_analysed),
     };
-    return cmocka_run_group_tests_name("codecs", codecs, make_dir, remove_dir) |
-           cmocka_run_group_tests_name("synthetic drop", drop, synthesise, remove_dir);
+    return cmocka_run_group_tests_name("codecs", codecs, felds_test_make_dir,
+                                       felds_test_remove_dir) |
+           cmocka_run_group_tests_name("synthetic drop", drop, synthesise, felds_test_remove_dir);
 }
