@@ -30,8 +30,11 @@ static const char help_text[] =
     "magnet on the dampers): natural frequencies and damping ratios, ascending, of the SEC\n"
     "alone or with the docked probe added to the magnet; and the force in the load cells per\n"
     "unit force on the magnet from 0 to 300 Hz (like Fig. 3.6): sec_frf.csv (f_Hz,\n"
-    "magnitude, phase_rad) and sec_frf.png in DIR (default felds-out).\n"
-    "JSON: {\"frequencies_hz\":[...],\"damping_ratios\":[...],\"files\":[...]}. docs/sec.md.\n";
+    "magnitude, phase_rad) and sec_frf.png in DIR (default felds-out). With the cells' and\n"
+    "dampers' radii (sec.load_cells.radius, sec.dampers.radius) also the rocking of the plate\n"
+    "and the magnet as rigid bodies about a horizontal axis (§5.3), each mode twice.\n"
+    "JSON: {\"frequencies_hz\":[...],\"damping_ratios\":[...],\"rocking_frequencies_hz\":[...]\n"
+    "(null without the radii),\"rocking_damping_ratios\":[...],\"files\":[...]}. docs/sec.md.\n";
 
 const struct cli_command cli_sec_command = {"sec", run, "modes and response of the SEC target",
                                             help_text};
@@ -105,12 +108,25 @@ static int modes(int argc, char **argv)
         felds_csv_write(csv, cols, 3, FRF_POINTS, &rows[0][0], &err) ||
         felds_plot_write(&plot, fig, &err))
         return cli_report(&err);
+    /* the rocking, when the experiment says where the cells and dampers stand */
+    struct felds_sec_model rock;
+    double rfreq[FELDS_SEC_MAX_DOF], rxi[FELDS_SEC_MAX_DOF];
+    struct felds_error rerr;
+    int rocking = felds_sec_rocking_from_config(&cfg, with_probe, &rock, &rerr) == FELDS_OK &&
+                  felds_sec_modes(&rock, rfreq, rxi, &rerr) == FELDS_OK;
     if (co.json) {
         struct json j;
         json_init(&j, stdout);
         json_object_begin(&j, NULL);
         json_numbers(&j, "frequencies_hz", freq, m.n);
         json_numbers(&j, "damping_ratios", xi, m.n);
+        if (rocking) {
+            json_numbers(&j, "rocking_frequencies_hz", rfreq, rock.n);
+            json_numbers(&j, "rocking_damping_ratios", rxi, rock.n);
+        } else {
+            json_null(&j, "rocking_frequencies_hz");
+            json_null(&j, "rocking_damping_ratios");
+        }
         json_array_begin(&j, "files");
         json_string(&j, NULL, csv);
         json_string(&j, NULL, fig);
@@ -120,6 +136,9 @@ static int modes(int argc, char **argv)
     }
     for (int i = 0; i < m.n; i++)
         printf("mode %d: %8.3f Hz, damping ratio %.4f\n", i + 1, freq[i], xi[i]);
+    for (int i = 0; rocking && i < rock.n; i++)
+        printf("rocking %d: %6.3f Hz, damping ratio %.4f (twice: about any horizontal axis)\n",
+               i + 1, rfreq[i], rxi[i]);
     printf("wrote:\n  %s\n  %s\n", csv, fig);
     return 0;
 }

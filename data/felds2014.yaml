@@ -68,10 +68,13 @@ sec:
     count: 3
     capacity: 3 kg
     deflection: 0.4 mm         # full scale (§3.2): about 73.6 kN/m each (§5.3: ~75000 N/m)
+    radius: 60 mm              # assumed, not in the thesis: where the cells stand
   dampers:
     count: 3
     stiffness: 25 kN/m         # assumed, not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
     damping_ratio: 0.05        # natural rubber (§3.1)
+    radius: 44 mm              # assumed, not in the thesis: puts the magnet's rocking at the
+                               # 30 Hz of Fig. 4.5 (§5.3 attributes it to rocking)
   contact:                     # probe on magnet (eq. 3.5); §3.3 measured it but gives no values:
     stiffness: 5.6e7 N/m       # assumed: a 0.2 ms contact, as the Brinell estimates of Table 2.3
     damping: 1500 N s/m        # assumed: restitution 0.5 on a fixed face (linear contact law)

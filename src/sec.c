@@ -47,6 +47,47 @@ int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
     return FELDS_OK;
 }
 
+/* The magnet's length, for its default inertia: the pot core's height, else the coil's. */
+static double magnet_length(const struct felds_config *cfg)
+{
+    return cfg->magnet.model == FELDS_MAGNET_POT_CORE && !isnan(cfg->magnet.core.height)
+               ? cfg->magnet.core.height
+               : cfg->magnet.coil.length;
+}
+
+int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe,
+                                  struct felds_sec_model *out, struct felds_error *err)
+{
+    int st = felds_sec_model_from_config(cfg, with_probe, out, err);
+    if (st != FELDS_OK)
+        return st;
+    const struct felds_sec *s = &cfg->sec;
+    if (isnan(s->load_cells.radius))
+        return need(err, "sec.load_cells.radius");
+    if (isnan(s->dampers.radius))
+        return need(err, "sec.dampers.radius");
+    double rc = s->load_cells.radius, rd = s->dampers.radius, a = felds_flight_face_radius(cfg);
+    double length = magnet_length(cfg);
+    double i1 = isnan(s->structure_inertia) ? s->structure_mass * rc * rc / 4 : s->structure_inertia;
+    double i2 = isnan(s->magnet_inertia)
+                    ? s->magnet_mass * (3 * a * a + (isnan(length) ? 0 : length * length)) / 12
+                    : s->magnet_inertia;
+    if (with_probe) { /* on the face, its centre a radius beyond it */
+        double d = 0.5 * (isnan(length) ? 0 : length) + cfg->probe.radius;
+        i2 += cfg->probe.mass * d * d;
+    }
+    /* one damper's dashpot as in the axial model, on the magnet's moving mass */
+    double c1 = 2.0 * s->dampers.damping_ratio * sqrt(out->m[1] * s->dampers.stiffness);
+    double kc = 0.5 * s->load_cells.count * s->load_cells.stiffness * rc * rc;
+    double kd = 0.5 * s->dampers.count * s->dampers.stiffness * rd * rd;
+    double cd = 0.5 * s->dampers.count * c1 * rd * rd;
+    out->m[0] = i1, out->m[1] = i2;
+    out->k[0][0] = kc + kd, out->k[0][1] = out->k[1][0] = -kd, out->k[1][1] = kd;
+    out->c[0][0] = cd, out->c[0][1] = out->c[1][0] = -cd, out->c[1][1] = cd;
+    out->cell_stiffness = kc;
+    return FELDS_OK;
+}
+
 struct mode {
     double f, xi;
 };

@@ -98,6 +98,50 @@ static void test_model_from_experiment(void **state)
 
 /* §4.2.1: 10 V x 2 mV/V = 20 mV at 3 kg, amplified to 10 V (gain 500); a 16-bit ADC over
  * +-10 V steps by 20/65536 V = 0.305 mV ("0.31 mV"), which is 3 kg x 0.305 mV / 10 V. */
+/* The rocking: n springs k at radius r tilt-stiffen by n k r^2 / 2; with the dampers made
+ * rigid the plate and magnet rock as one body of their summed inertia on the cells,
+ * w^2 = (3/2) k_c r_c^2 / (I1 + I2); the default inertias are a disc and a cylinder. */
+static void test_rocking(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    assert_int_equal(felds_config_finish(&cfg, &err), FELDS_OK);
+    struct felds_sec_model m;
+    assert_int_equal(felds_sec_rocking_from_config(&cfg, 0, &m, &err), FELDS_OK);
+    double rc = cfg.sec.load_cells.radius, rd = cfg.sec.dampers.radius;
+    double kc = 1.5 * cfg.sec.load_cells.stiffness * rc * rc, kd = 1.5 * cfg.sec.dampers.stiffness * rd * rd;
+    assert_rel(m.k[0][0], kc + kd, 1e-12);
+    assert_rel(m.k[1][1], kd, 1e-12);
+    assert_rel(m.m[0], cfg.sec.structure_mass * rc * rc / 4, 1e-12);
+    double a = cfg.magnet.core.radius, L = cfg.magnet.core.height;
+    assert_rel(m.m[1], cfg.sec.magnet_mass * (3 * a * a + L * L) / 12, 1e-12);
+    /* the modes are those of the 2 x 2 problem's closed form (without damping) */
+    cfg.sec.dampers.damping_ratio = 0;
+    assert_int_equal(felds_sec_rocking_from_config(&cfg, 0, &m, &err), FELDS_OK);
+    double f[2], xi[2], w[2];
+    assert_int_equal(felds_sec_modes(&m, f, xi, &err), FELDS_OK);
+    closed_form(&m, w);
+    assert_rel(2 * FELDS_PI * f[0], w[0], 1e-10);
+    assert_rel(2 * FELDS_PI * f[1], w[1], 1e-10);
+    /* rigid dampers: one body on the cells */
+    cfg.sec.dampers.stiffness = 1e13;
+    cfg.sec.structure_inertia = 4e-4, cfg.sec.magnet_inertia = 1.5e-3;
+    assert_int_equal(felds_sec_rocking_from_config(&cfg, 0, &m, &err), FELDS_OK);
+    assert_int_equal(felds_sec_modes(&m, f, xi, &err), FELDS_OK);
+    assert_rel(2 * FELDS_PI * f[0], sqrt(kc / (4e-4 + 1.5e-3)), 1e-5);
+    /* the docked probe adds m d^2 to the magnet */
+    struct felds_sec_model docked;
+    assert_int_equal(felds_sec_rocking_from_config(&cfg, 1, &docked, &err), FELDS_OK);
+    double d = 0.5 * L + cfg.probe.radius;
+    assert_rel(docked.m[1], 1.5e-3 + cfg.probe.mass * d * d, 1e-12);
+    /* without the radii there is no rocking model, and the key says why */
+    cfg.sec.dampers.radius = NAN;
+    assert_int_equal(felds_sec_rocking_from_config(&cfg, 0, &m, &err), FELDS_ERR_MISSING);
+    assert_string_equal(err.key, "sec.dampers.radius");
+}
+
 static void test_measurement_chain(void **state)
 {
     (void)state;
@@ -216,7 +260,7 @@ int main(void)
         cmocka_unit_test(test_undamped_modes),        cmocka_unit_test(test_proportional_damping),
         cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
         cmocka_unit_test(test_measurement_chain),     cmocka_unit_test(test_drop_simulation),
-        cmocka_unit_test(test_recoiling_impact),
+        cmocka_unit_test(test_recoiling_impact),      cmocka_unit_test(test_rocking),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -170,12 +170,14 @@ struct felds_sec_cells {
     double capacity;   /* kg, rated load as a mass */
     double deflection; /* m at the rated load */
     double stiffness;  /* N/m per cell; default capacity g0 / deflection */
+    double radius;     /* m, of the circle they stand on, evenly spaced (the rocking) */
 };
 
 struct felds_sec_dampers {
     int count;
     double stiffness;     /* N/m per damper */
     double damping_ratio; /* xi of c = 2 xi sqrt(m k), m the magnet's moving mass (eq. 3.1) */
+    double radius;        /* m, of their circle, evenly spaced (the rocking) */
 };
 
 struct felds_sec_contact {
@@ -186,6 +188,8 @@ struct felds_sec_contact {
 struct felds_sec {
     double structure_mass; /* kg, plate between dampers and load cells (m1) */
     double magnet_mass;    /* kg, electromagnet and its support (m2) */
+    double structure_inertia; /* kg m^2 about a diameter; default a disc to the cells */
+    double magnet_inertia;    /* kg m^2 about a diameter; default the magnet's cylinder */
     struct felds_sec_cells load_cells;
     struct felds_sec_dampers dampers;
     struct felds_sec_contact contact;

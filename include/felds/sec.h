@@ -30,6 +30,18 @@ struct felds_sec_model {
 int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
                                 struct felds_sec_model *out, struct felds_error *err);
 
+/* The SEC's rocking about a horizontal axis (the same about every one: three or more cells
+ * and dampers evenly spaced on their circles): the plate (dof 0, on the cells) and the magnet
+ * (dof 1, on the dampers) as rigid bodies tilting by small angles, m their moments of inertia
+ * (kg m^2) and k, c the tilt stiffness and damping (N m/rad, N m s/rad) of n springs of k_i
+ * at radius r: n k_i r^2 / 2. The docked probe adds m_probe d^2 to the magnet, d from the
+ * magnet's middle to the probe's centre. Default inertias: the plate a thin disc to the
+ * cells' radius (m r^2 / 4), the magnet a solid cylinder of the face's radius a and its
+ * length L (m (3 a^2 + L^2) / 12). FELDS_ERR_MISSING naming the key when a radius is unset
+ * (the axial model needs none). Modes and response through felds_sec_modes. */
+int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe,
+                                  struct felds_sec_model *out, struct felds_error *err);
+
 /* Natural frequencies (Hz, ascending) and damping ratios of the model's modes, from the
  * eigenvalues lambda of the first-order system: f = |lambda| / 2 pi, xi = -Re(lambda)/|lambda|.
  * freq and xi hold model->n values. */
