@@ -326,7 +326,7 @@ static int read_rows(struct text *tx, const char *path, long first, char sep, in
     int has_time = !(opt->rate > 0), ncols = -1;
     long cap = 0;
     for (long i = first; i < tx->nlines; i++) {
-        if (blank(tx->line[i]))
+        if (blank(tx->line[i]) || tx->line[i][0] == '#')
             continue;
         char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
         int n = split(tx->line[i], sep, field, FELDS_LOADCELL_MAX_CHANNELS + 2);
