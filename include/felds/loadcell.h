@@ -1,5 +1,5 @@
 /* felds — load-cell recordings: the capsule's LabVIEW measurement files and the delimited text
- * files of similar rigs, written and read (docs/sensors.md).
+ * files of similar rigs, written, read and analysed (docs/sensors.md, docs/loadcell.md).
  *
  * A recording is n samples of one to FELDS_LOADCELL_MAX_CHANNELS channels at times t. Written
  * as LabVIEW's measurement format (.lvm: a file header, a segment header, then tab-separated
@@ -45,7 +45,8 @@ struct felds_loadcell_read_options {
     double rate;       /* Hz: no time column, sample k at k / rate; 0: the first column is time */
 };
 
-/* Reads a recording (LabVIEW measurement file or delimited text). Errors name the file,
+/* Reads a recording (LabVIEW measurement file or delimited text; opt NULL: the decimal
+ * separator detected, the first column the time). Errors name the file,
  * line and column: FELDS_ERR_SYNTAX for a non-numeric cell or a ragged row,
  * FELDS_ERR_INVALID for time that does not increase or a file without samples. On success
  * rec's arrays are malloc'd and the caller's (felds_loadcell_recording_free). */
