@@ -304,7 +304,6 @@ static int analyse(int argc, char **argv)
     felds_loadcell_options_default(&opt);
     struct felds_loadcell_read_options ro = {-1, 0};
     const char *experiment = NULL;
-    double segment = NAN;
     int c, code, bad = 0;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_loadcell_command, &co, &c)) ==
@@ -325,8 +324,9 @@ static int analyse(int argc, char **argv)
             bad = cli_count("zero-pad", optarg, &opt.zero_pad) ||
                   (opt.zero_pad > 64 && cli_usage(&cli_loadcell_command, "--zero-pad: at most 64"));
         else
-            bad = cli_quantity("segment", optarg, "s", &segment) ||
-                  (!(segment > 0) && cli_usage(&cli_loadcell_command, "--segment must be > 0"));
+            bad = cli_quantity("segment", optarg, "s", &opt.segment) ||
+                  (!(opt.segment > 0) &&
+                   cli_usage(&cli_loadcell_command, "--segment must be > 0"));
         if (bad)
             return 2;
     }
@@ -349,8 +349,6 @@ static int analyse(int argc, char **argv)
         st = felds_loadcell_read(file, &ro, &rec, &err);
     if (st != FELDS_OK)
         return cli_report(&err);
-    double rate = rec.n > 1 ? (rec.n - 1) / (rec.t[rec.n - 1] - rec.t[0]) : 0;
-    opt.segment = isnan(segment) ? 0 : (long)(segment * rate);
     struct felds_loadcell_analysis a;
     int analysed = 0;
     st = felds_loadcell_to_newtons(&rec, chain.full_scale / cfg.load_cells.amplifier_range, &err);

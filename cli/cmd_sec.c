@@ -204,31 +204,21 @@ static int simulate(int argc, char **argv)
     if ((code = cli_load_experiment(file, drop_name, &co, &cfg)) != 0)
         return code;
     struct felds_sec_drop drop;
-    felds_sec_drop_from_config(&cfg, &drop);
+    struct felds_error err;
+    felds_error_clear(&err);
     const struct felds_drop *d = drop_name ? felds_config_find_drop(&cfg, drop_name) : NULL;
-    if (d && !isnan(d->load_cell_rate))
-        drop.sample_rate = d->load_cell_rate;
+    if (felds_sec_drop_for(&cfg, d, &drop, &err) != FELDS_OK)
+        return cli_report(&err);
     if ((speed_text && cli_quantity("impact-speed", speed_text, "m/s", &drop.impact_speed)) ||
         (hold_text && cli_quantity("holding-force", hold_text, "N", &drop.holding_force)))
         return 2;
-    struct felds_error err;
-    felds_error_clear(&err);
     if ((isnan(drop.impact_speed) || isnan(drop.holding_force)) &&
         felds_sec_impact_from_flight(&cfg, &drop, &err) != FELDS_OK)
         return cli_report(&err);
     static struct recording rec;
     rec.cfg = &cfg;
     rec.n = 0;
-    /* counted in double before it becomes a size: a rate of 1e9 Hz must not overflow it */
-    double samples = (drop.t_end + drop.deceleration_time) * drop.sample_rate + 2;
-    if (!(samples <= 1e8)) {
-        char key[FELDS_ERROR_KEY_MAX] = "load_cells.sample_rate";
-        if (d && !isnan(d->load_cell_rate))
-            snprintf(key, sizeof key, "drops.%s.load_cell_rate", d->name);
-        return cli_usage(&cli_sec_command, "%s: %.3g Hz gives %.3g samples over the drop (at most "
-                         "1e8)", key, drop.sample_rate, samples);
-    }
-    rec.cap = (int)samples;
+    rec.cap = (int)((drop.t_end + drop.deceleration_time) * drop.sample_rate) + 2;
     static double(*rows)[5], *ts, *fs;
     free(rows), free(ts), free(fs);
     rows = malloc(sizeof *rows * (size_t)rec.cap);

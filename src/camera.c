@@ -7,21 +7,11 @@
 #include <stdio.h>
 #include <string.h>
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
+#include "internal.h"
 
 static int normalise3(double a[3])
 {
-    double n = sqrt(dot3(a, a));
+    double n = sqrt(felds_dot3(a, a));
     if (!(n > 0))
         return -1;
     a[0] /= n, a[1] /= n, a[2] /= n;
@@ -40,11 +30,11 @@ int felds_camera_look_at(struct felds_camera_spec *cam, const double position[3]
     if (fabs(forward[2]) > 0.999)
         hint[0] = -1, hint[2] = 0;
     double down[3], right[3];
-    double along = dot3(hint, forward);
+    double along = felds_dot3(hint, forward);
     for (int i = 0; i < 3; i++)
         down[i] = hint[i] - along * forward[i];
     normalise3(down);
-    cross3(down, forward, right);
+    felds_cross3(down, forward, right);
     double c = cos(roll), s = sin(roll);
     for (int i = 0; i < 3; i++) {
         cam->R[0][i] = c * right[i] + s * down[i];
@@ -53,7 +43,7 @@ int felds_camera_look_at(struct felds_camera_spec *cam, const double position[3]
     }
     for (int i = 0; i < 3; i++) {
         cam->position[i] = position[i];
-        cam->t[i] = -dot3(cam->R[i], position);
+        cam->t[i] = -felds_dot3(cam->R[i], position);
     }
     return FELDS_OK;
 }
@@ -99,7 +89,7 @@ double felds_camera_project(const struct felds_camera_spec *cam, const double X[
 {
     double c[3];
     for (int i = 0; i < 3; i++)
-        c[i] = dot3(cam->R[i], X) + cam->t[i];
+        c[i] = felds_dot3(cam->R[i], X) + cam->t[i];
     if (!(c[2] > 0))
         return c[2];
     double xd, yd;
@@ -137,14 +127,14 @@ int felds_camera_sphere(const struct felds_camera_spec *cam, const double centre
     enum { N = 720 }; /* the polygon's area is then short of the curve's by 1e-5 */
     double w[3] = {centre[0] - cam->position[0], centre[1] - cam->position[1],
                    centre[2] - cam->position[2]};
-    double d = sqrt(dot3(w, w));
+    double d = sqrt(felds_dot3(w, w));
     if (!(d > r))
         return -1;
     normalise3(w);
     double e1[3], e2[3], helper[3] = {fabs(w[0]) < 0.9 ? 1 : 0, fabs(w[0]) < 0.9 ? 0 : 1, 0};
-    cross3(w, helper, e1);
+    felds_cross3(w, helper, e1);
     normalise3(e1);
-    cross3(w, e1, e2);
+    felds_cross3(w, e1, e2);
     double sin_a = r / d, cos_a = sqrt(1 - sin_a * sin_a), reach = sqrt(d * d - r * r);
     double uv[N][2];
     for (int k = 0; k < N; k++) {

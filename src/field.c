@@ -9,6 +9,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "internal.h"
+
 /* ---- the loop ---------------------------------------------------------------------------- */
 
 /* With D+ = (a + rho)^2 + z^2, D- = (a - rho)^2 + z^2, q = sqrt(D-/D+), k^2 = 4 a rho / D+:
@@ -269,18 +271,6 @@ double felds_thick_coil_axial_field(double r_inner, double r_outer, double lengt
 
 /* ---- polylines ------------------------------------------------------------------------------- */
 
-static double dot(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross(const double a[3], const double b[3], double c[3])
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
 /* t / sqrt(d^2 + t^2) at the segment's two ends, differenced without cancellation: when
  * both ends lie on one side of the foot of the perpendicular the difference is rewritten
  * as d^2 (t2 - t1)(t2 + t1) / (s1 s2 (t2 s1 + t1 s2)). */
@@ -303,18 +293,18 @@ void felds_polyline_field(const double (*v)[3], int n, double current, const dou
         double l[3], a[3], perp[3], dir[3];
         for (int k = 0; k < 3; k++)
             l[k] = v[i + 1][k] - v[i][k], a[k] = p[k] - v[i][k];
-        double len = sqrt(dot(l, l));
+        double len = sqrt(felds_dot3(l, l));
         if (!(len > 0))
             continue;
         for (int k = 0; k < 3; k++)
             l[k] /= len;
-        double along = dot(a, l);
+        double along = felds_dot3(a, l);
         for (int k = 0; k < 3; k++)
             perp[k] = a[k] - along * l[k];
-        double d = sqrt(dot(perp, perp));
+        double d = sqrt(felds_dot3(perp, perp));
         if (!(d > 1e-15 * len))
             continue; /* on the segment's line: no field from it */
-        cross(l, perp, dir);
+        felds_cross3(l, perp, dir);
         double f =
             FELDS_MU0 * current / (4.0 * FELDS_PI * d * d) * end_difference(d, -along, len - along);
         for (int k = 0; k < 3; k++)
@@ -370,8 +360,8 @@ void felds_source_map(struct felds_source *s, felds_field_map_fn map, const void
 
 int felds_source_place(struct felds_source *s, const double centre[3], const double axis[3])
 {
-    double n = sqrt(dot(axis, axis));
-    if (!(n > 0) || !isfinite(n) || !isfinite(dot(centre, centre)))
+    double n = sqrt(felds_dot3(axis, axis));
+    if (!(n > 0) || !isfinite(n) || !isfinite(felds_dot3(centre, centre)))
         return FELDS_ERR_INVALID;
     for (int k = 0; k < 3; k++)
         s->centre[k] = centre[k], s->axis[k] = axis[k] / n;
@@ -412,10 +402,10 @@ int felds_source_check(const struct felds_source *s, struct felds_error *err)
 static double local(const struct felds_source *s, const double p[3], double *z, double e[3])
 {
     double d[3] = {p[0] - s->centre[0], p[1] - s->centre[1], p[2] - s->centre[2]};
-    *z = dot(d, s->axis);
+    *z = felds_dot3(d, s->axis);
     for (int k = 0; k < 3; k++)
         e[k] = d[k] - *z * s->axis[k];
-    double rho = sqrt(dot(e, e));
+    double rho = sqrt(felds_dot3(e, e));
     for (int k = 0; k < 3; k++)
         e[k] = rho > 0 ? e[k] / rho : 0.0;
     return rho;
@@ -459,12 +449,12 @@ static double segment_distance(const double a[3], const double b[3], const doubl
     double ab[3], ap[3];
     for (int k = 0; k < 3; k++)
         ab[k] = b[k] - a[k], ap[k] = p[k] - a[k];
-    double l2 = dot(ab, ab), t = l2 > 0 ? dot(ap, ab) / l2 : 0.0;
+    double l2 = felds_dot3(ab, ab), t = l2 > 0 ? felds_dot3(ap, ab) / l2 : 0.0;
     t = fmin(1.0, fmax(0.0, t));
     double d[3];
     for (int k = 0; k < 3; k++)
         d[k] = ap[k] - t * ab[k];
-    return sqrt(dot(d, d));
+    return sqrt(felds_dot3(d, d));
 }
 
 double felds_source_distance(const struct felds_source *src, int n, const double p[3])
@@ -504,13 +494,13 @@ int felds_sources_coaxial(const struct felds_source *src, int n, double origin[3
         if (src[i].kind == FELDS_SOURCE_POLYLINE)
             return 0;
         double c[3], d[3];
-        cross(src[i].axis, src[0].axis, c);
+        felds_cross3(src[i].axis, src[0].axis, c);
         for (int k = 0; k < 3; k++)
             d[k] = src[i].centre[k] - src[0].centre[k];
         double e[3];
-        cross(d, src[0].axis, e);
-        double scale = 1.0 + sqrt(dot(d, d));
-        if (sqrt(dot(c, c)) > 1e-12 || sqrt(dot(e, e)) > 1e-12 * scale)
+        felds_cross3(d, src[0].axis, e);
+        double scale = 1.0 + sqrt(felds_dot3(d, d));
+        if (sqrt(felds_dot3(c, c)) > 1e-12 || sqrt(felds_dot3(e, e)) > 1e-12 * scale)
             return 0;
     }
     memcpy(origin, src[0].centre, sizeof(double) * 3);
@@ -577,7 +567,7 @@ int felds_axial_taylor(const struct felds_source *src, int n, const double p[3],
             return FELDS_ERR_INVALID;
         const struct felds_source *s = &src[i];
         /* a source facing the other way: B_axis(s) = -B_local(z - s) */
-        double sign = dot(s->axis, axis) > 0 ? 1.0 : -1.0, flip = sign;
+        double sign = felds_dot3(s->axis, axis) > 0 ? 1.0 : -1.0, flip = sign;
         double local_t[TAYLOR_MAX + 1] = {0};
         if (s->kind == FELDS_SOURCE_LOOP) {
             inverse_cube_taylor(s->radius, z, order, local_t);

@@ -16,17 +16,14 @@
 #include <string.h>
 #include <threads.h>
 
+#include "internal.h"
+
 static const char *const outcome_names[] = {"docked", "escaped", "miss",
                                             "stall",  "taut",    "timeout"};
 
 const char *felds_outcome_name(enum felds_outcome o)
 {
     return (int)o >= 0 && o <= FELDS_TIMEOUT ? outcome_names[o] : "unknown";
-}
-
-static double dot(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
 /* The launch speed: gun.speed, else the spring's for gun.compression. */
@@ -244,7 +241,7 @@ static int build_standin(void *standin, const void *how, struct felds_error *err
 static void setup_standin(struct felds_flight_shared *shared, struct felds_flight *f)
 {
     const struct felds_source *m = &f->magnet;
-    double reach = sqrt(dot(f->velocity, f->velocity)) * f->duration + f->radius;
+    double reach = sqrt(felds_dot3(f->velocity, f->velocity)) * f->duration + f->radius;
     double h = 0.5 * m->length, top = f->position[2] + f->radius - m->centre[2];
     const struct standin_how how = {m, fmin(reach, 0.5 * f->tether_length) + 2.0 * f->radius, h,
                                     fmax(top, h + 2.0 * f->radius)};
@@ -474,13 +471,13 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
         if (st != FELDS_OK)
             return st;
     }
-    double speed = sqrt(dot(v, v)), drag = 0.5 * f->air_density * f->drag_coefficient * FELDS_PI *
+    double speed = sqrt(felds_dot3(v, v)), drag = 0.5 * f->air_density * f->drag_coefficient * FELDS_PI *
                                            f->radius * f->radius * speed;
     double d[3] = {p[0] - f->anchor[0], p[1] - f->anchor[1], p[2] - f->anchor[2]};
     /* the tether pays out while the probe moves away from its anchor (at the anchor itself,
      * whichever way it moves) and until it has run out */
-    double reach = sqrt(dot(d, d));
-    int deploying = (dot(d, v) > 0 || reach < 1e-9) && reach < f->tether_length;
+    double reach = sqrt(felds_dot3(d, d));
+    int deploying = (felds_dot3(d, v) > 0 || reach < 1e-9) && reach < f->tether_length;
     for (int k = 0; k < 3; k++)
         out->drag[k] = -drag * v[k];
     out->gravity[2] = f->mass * f->gravity;
@@ -496,7 +493,7 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
     }
     if (reach > f->tether_length && f->tether_stiffness > 0) {
         /* a stretched elastic tether pulls towards its anchor; a rope never pushes */
-        double rate = dot(d, v) / reach;
+        double rate = felds_dot3(d, v) / reach;
         double tension = fmax(0.0, f->tether_stiffness * (reach - f->tether_length) +
                                        f->tether_damping * rate);
         for (int k = 0; k < 3; k++)
@@ -535,7 +532,7 @@ static int rhs(double t, const double *y, double *dy, void *p)
     const double *force = fo.total;
     for (int k = 0; k < 3; k++)
         dy[k] = y[3 + k], dy[3 + k] = force[k] / f->mass;
-    dy[6] = dot(force, y + 3);
+    dy[6] = felds_dot3(force, y + 3);
     return 0;
 }
 
@@ -579,7 +576,7 @@ static double ev_taut(double t, const double *y, void *p)
     (void)t;
     const struct felds_flight *f = ((struct flight_run *)p)->f;
     double d[3] = {y[0] - f->anchor[0], y[1] - f->anchor[1], y[2] - f->anchor[2]};
-    return sqrt(dot(d, d)) - f->tether_length;
+    return sqrt(felds_dot3(d, d)) - f->tether_length;
 }
 
 static double ev_escape(double t, const double *y, void *p)
@@ -666,8 +663,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                    f->velocity[1],
                    f->velocity[2],
                    0.0};
-    double ke0 = 0.5 * f->mass * dot(f->velocity, f->velocity), t = 0;
-    out->launch_speed = sqrt(dot(f->velocity, f->velocity));
+    double ke0 = 0.5 * f->mass * felds_dot3(f->velocity, f->velocity), t = 0;
+    out->launch_speed = sqrt(felds_dot3(f->velocity, f->velocity));
     run.max_lateral = hypot(y[0], y[1]);
     int contacted = 0, stretched = 0;
     struct magnet_motion magnet = {{{0, 0}, {0, 0}}, 0, 0, 0};

@@ -9,6 +9,19 @@
 #define FELDS_FNV1A_START 1469598103934665603ULL
 unsigned long long felds_fnv1a(unsigned long long h, const void *data, size_t n);
 
+/* Vectors of three. */
+static inline double felds_dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static inline void felds_cross3(const double a[3], const double b[3], double out[3])
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 /* Seconds on the monotonic clock, for timings and batch sizes. */
 double felds_seconds_now(void);
 

@@ -718,7 +718,7 @@ static void spectrum_of_window(const struct signal *s, const struct felds_loadce
     r->spectrum.from = from, r->spectrum.to = to;
     struct felds_spectrum_options so = {opt->window_type ? opt->window_type
                                                          : felds_window_rectangular,
-                                        opt->segment, 0.5, opt->zero_pad};
+                                        (long)(opt->segment * s->rate), 0.5, opt->zero_pad};
     struct felds_spectrum sp;
     if (b - a < 8 || felds_spectrum_compute(s->x + a * s->stride, b - a, s->stride, s->rate, &so,
                                             &sp, NULL) != FELDS_OK)

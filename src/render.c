@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "internal.h"
+
 #define WALL_RADIUS 0.6       /* m, the capsule's wall around the axis, behind everything */
 #define TETHER_HALF_WIDTH 5e-4 /* m */
 #define TETHER_DN 25.0
@@ -159,11 +161,6 @@ struct felds_render_view {
     float *still;  /* w h DN of the wall and the magnet */
 };
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
 /* The ray through (u + du, v + dv) of pixel (u, v), du, dv in [-0.5, 0.5], from its corners. */
 static void pixel_ray(const struct felds_render_view *vw, int u, int v, double du, double dv,
                       double d[3])
@@ -204,7 +201,7 @@ static double still_sample(const struct felds_render_view *vw, const struct feld
     const double *o = vw->cam.position;
     double n[3] = {0, 0, 1};
     if (isfinite(hit_magnet(sc, o, d, n))) {
-        double diffuse = fmax(0, dot3(n, light));
+        double diffuse = fmax(0, felds_dot3(n, light));
         return 35 + 80 * diffuse;
     }
     /* The wall: o + t d at WALL_RADIUS from the axis (the cameras stand inside it). */
@@ -314,7 +311,7 @@ static void plan_sphere(const struct felds_render_view *vw, const struct felds_s
         const double *c = fs->centre[end ? SAMPLES - 1 : 0];
         double to_lens[3] = {c[0] - cam->position[0], c[1] - cam->position[1],
                              c[2] - cam->position[2]};
-        if (!(sqrt(dot3(to_lens, to_lens)) > 1.05 * R) ||
+        if (!(sqrt(felds_dot3(to_lens, to_lens)) > 1.05 * R) ||
             felds_camera_sphere(cam, c, R, &im) != 0)
             return; /* a probe at the lens or beside it is not drawn */
         fs->seg[end][0] = im.area_u, fs->seg[end][1] = im.area_v;
@@ -332,7 +329,7 @@ static void plan_tether(const struct felds_render_view *vw, const struct felds_s
                         struct frame_state *fs)
 {
     const double *c = fs->centre[SAMPLES / 2], *an = sc->anchor;
-    double d[3] = {an[0] - c[0], an[1] - c[1], an[2] - c[2]}, len = sqrt(dot3(d, d));
+    double d[3] = {an[0] - c[0], an[1] - c[1], an[2] - c[2]}, len = sqrt(felds_dot3(d, d));
     if (!sc->tether || !(len > sc->probe_radius))
         return;
     double u0 = INFINITY, u1 = -INFINITY, v0 = INFINITY, v1 = -INFINITY;
@@ -385,15 +382,15 @@ static double ray_segment(const double o[3], const double d[3], const double a[3
 {
     double e[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {a[0] - o[0], a[1] - o[1],
                                                                      a[2] - o[2]};
-    double ee = dot3(e, e), de = dot3(d, e), dw = dot3(d, w), ew = dot3(e, w);
+    double ee = felds_dot3(e, e), de = felds_dot3(d, e), dw = felds_dot3(d, w), ew = felds_dot3(e, w);
     double den = ee - de * de, s = den > 1e-18 ? (de * dw - ew) / den : 0;
     s = fmin(1, fmax(0, s));
     double p[3] = {a[0] + s * e[0], a[1] + s * e[1], a[2] + s * e[2]};
-    double t = dot3(d, p) - dot3(d, o), q[3];
+    double t = felds_dot3(d, p) - felds_dot3(d, o), q[3];
     for (int k = 0; k < 3; k++)
         q[k] = o[k] + t * d[k] - p[k];
     *along = t;
-    return sqrt(dot3(q, q));
+    return sqrt(felds_dot3(q, q));
 }
 
 static void draw_tether(const struct felds_render_view *vw, const struct frame_state *fs, int v,
@@ -406,7 +403,7 @@ static void draw_tether(const struct felds_render_view *vw, const struct frame_s
     for (int u = fs->tu0; u <= fs->tu1; u++) {
         double d[3], along;
         pixel_ray(vw, u, v, 0, 0, d);
-        double n = sqrt(dot3(d, d));
+        double n = sqrt(felds_dot3(d, d));
         d[0] /= n, d[1] /= n, d[2] /= n;
         double dist = ray_segment(o, d, fs->tether_a, fs->tether_b, &along);
         if (!(along > 0))
@@ -424,7 +421,7 @@ static double probe_sample(const struct felds_scene *sc, const struct frame_stat
 {
     const double *c = fs->centre[k];
     double R = sc->probe_radius, oc[3] = {o[0] - c[0], o[1] - c[1], o[2] - c[2]};
-    double a = dot3(d, d), b = dot3(d, oc), cc = dot3(oc, oc) - R * R, disc = b * b - a * cc;
+    double a = felds_dot3(d, d), b = felds_dot3(d, oc), cc = felds_dot3(oc, oc) - R * R, disc = b * b - a * cc;
     if (disc < 0)
         return -1;
     double t = (-b - sqrt(disc)) / a;
@@ -436,8 +433,8 @@ static double probe_sample(const struct felds_scene *sc, const struct frame_stat
         view[i] = -d[i] / len;
         half[i] = view[i] + light[i];
     }
-    double hl = sqrt(dot3(half, half)), diffuse = fmax(0, dot3(n, light));
-    double h = hl > 0 ? fmax(0, dot3(n, half) / hl) : 0, h2 = h * h, h4 = h2 * h2, h8 = h4 * h4;
+    double hl = sqrt(felds_dot3(half, half)), diffuse = fmax(0, felds_dot3(n, light));
+    double h = hl > 0 ? fmax(0, felds_dot3(n, half) / hl) : 0, h2 = h * h, h4 = h2 * h2, h8 = h4 * h4;
     double spec = h8 * h8 * h8 * h8 * h8; /* the highlight: h^40 */
     return 25 + 170 * diffuse + 55 * spec;
 }

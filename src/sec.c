@@ -8,6 +8,7 @@
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_odeiv2.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -726,6 +727,24 @@ void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec
                                     isnan(rate) ? 1000 : rate,
                                     FELDS_ZARM_DECELERATION,
                                     FELDS_ZARM_DECELERATION_TIME};
+}
+
+int felds_sec_drop_for(const struct felds_config *cfg, const struct felds_drop *drop,
+                       struct felds_sec_drop *out, struct felds_error *err)
+{
+    felds_sec_drop_from_config(cfg, out);
+    char key[FELDS_ERROR_KEY_MAX] = "load_cells.sample_rate";
+    if (drop && !isnan(drop->load_cell_rate)) {
+        out->sample_rate = drop->load_cell_rate;
+        snprintf(key, sizeof key, "drops.%s.load_cell_rate", drop->name);
+    }
+    double samples = (out->t_end + out->deceleration_time) * out->sample_rate + 2;
+    if (samples <= FELDS_SEC_MAX_SAMPLES)
+        return FELDS_OK;
+    felds_error_set(err, FELDS_ERR_RANGE, "%.3g Hz gives %.3g samples over the drop (at most %g)",
+                    out->sample_rate, samples, FELDS_SEC_MAX_SAMPLES);
+    felds_error_locate(err, cfg->source, 0, key);
+    return FELDS_ERR_RANGE;
 }
 
 int felds_sec_impact_from_flight(const struct felds_config *cfg, struct felds_sec_drop *drop,

@@ -124,26 +124,6 @@ static int write_cell_truth(const char *dir, const struct felds_sec_drop *sd,
     return felds_outfile_commit(&of, err);
 }
 
-/* The drop's timeline for the load cells at the drop's rate, and how many samples it takes
- * (checked before it becomes a size: a rate of 1e9 Hz must not overflow it). */
-static int cell_timeline(const struct felds_config *cfg, const struct felds_drop *drop,
-                         struct felds_sec_drop *sd, double *count, struct felds_error *err)
-{
-    felds_sec_drop_from_config(cfg, sd);
-    char key[FELDS_ERROR_KEY_MAX] = "load_cells.sample_rate";
-    if (drop && !isnan(drop->load_cell_rate)) {
-        sd->sample_rate = drop->load_cell_rate;
-        snprintf(key, sizeof key, "drops.%s.load_cell_rate", drop->name);
-    }
-    *count = (sd->t_end + sd->deceleration_time) * sd->sample_rate + 2;
-    if (*count <= 1e8)
-        return FELDS_OK;
-    felds_error_set(err, FELDS_ERR_RANGE, "%.3g Hz gives %.3g load-cell samples (at most 1e8)",
-                    sd->sample_rate, *count);
-    felds_error_locate(err, cfg->source, 0, key);
-    return FELDS_ERR_RANGE;
-}
-
 /* The cells' forces through the drop (felds_sec_simulate), each with its own noise through
  * the measurement chain, as the capsule's LabVIEW wrote them; the noiseless force beside. */
 static int record_cells(const struct felds_config *cfg, const struct felds_drop *drop,
@@ -151,15 +131,15 @@ static int record_cells(const struct felds_config *cfg, const struct felds_drop 
                         struct felds_synth_result *out, struct felds_error *err)
 {
     struct felds_sec_drop sd;
-    double count;
-    int st = cell_timeline(cfg, drop, &sd, &count, err);
+    int st = felds_sec_drop_for(cfg, drop, &sd, err);
     if (st == FELDS_OK)
         st = felds_sec_impact_from_flight(cfg, &sd, err);
     if (st != FELDS_OK)
         return st;
     out->t_impact = sd.t_impact;
+    long count = (long)((sd.t_end + sd.deceleration_time) * sd.sample_rate) + 2;
     struct cell_samples s = {malloc(sizeof(double) * (size_t)count),
-                             malloc(sizeof(double) * (size_t)count), 0, (long)count};
+                             malloc(sizeof(double) * (size_t)count), 0, count};
     int cells = cfg->sec.load_cells.count > 0 ? cfg->sec.load_cells.count : 3;
     if (cells > FELDS_LOADCELL_MAX_CHANNELS)
         cells = FELDS_LOADCELL_MAX_CHANNELS;
@@ -534,10 +514,9 @@ static int check_inputs(const struct felds_config *cfg, const struct felds_drop 
     }
     struct felds_cell_chain chain;
     struct felds_sec_drop sd;
-    double count;
     int st = felds_cell_chain_from_config(cfg, &chain, err);
     if (st == FELDS_OK)
-        st = cell_timeline(cfg, drop, &sd, &count, err);
+        st = felds_sec_drop_for(cfg, drop, &sd, err);
     if (st != FELDS_OK)
         return st;
     if (cfg->n_cameras > 0 && !felds_built_with("media"))

@@ -94,7 +94,7 @@ struct felds_loadcell_options {
     double window[2]; /* s, the spectrum's interval; NaN: from the release to the impact */
     const struct felds_window_type *window_type; /* NULL: rectangular, as Fig. 4.5 */
     int zero_pad;     /* >= 1 (default 4) */
-    long segment;     /* samples per Welch segment; 0: the whole window */
+    double segment;   /* s per Welch segment; 0: the whole window */
     double f_min, f_max; /* Hz, where peaks are looked for (default 2 Hz to half the rate) */
     double probe_mass;     /* kg, for the energy of eq. 5.4; NaN: not worked out */
     double cell_stiffness; /* N/m of one cell, for eq. 5.3; NaN: not worked out */

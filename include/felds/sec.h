@@ -121,6 +121,13 @@ struct felds_sec_drop {
 #define FELDS_ZARM_DECELERATION_TIME 0.3
 void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec_drop *drop);
 
+/* The same for one drop of the campaign (drop may be NULL): sampled at its load_cell_rate
+ * when it has one. FELDS_ERR_RANGE naming the rate's key when the drop would take more than
+ * FELDS_SEC_MAX_SAMPLES samples (checked before it becomes a size). */
+#define FELDS_SEC_MAX_SAMPLES 1e8
+int felds_sec_drop_for(const struct felds_config *cfg, const struct felds_drop *drop,
+                       struct felds_sec_drop *out, struct felds_error *err);
+
 /* What the flight of a finished experiment, launched at the release, brings to the SEC:
  * t_impact becomes the release plus the flight's first contact (NaN when the probe never
  * arrives: no impact), and what drop leaves NaN of impact_speed and holding_force becomes the
