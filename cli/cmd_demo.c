@@ -288,11 +288,12 @@ struct cell_track {
     double *t, *f;
 };
 
-static void cell_sample(double t, double f, void *user)
+static void cell_sample(double t, const double *f, int cells, void *user)
 {
+    (void)cells;
     struct cell_track *c = user;
     if (c->n < c->cap)
-        c->t[c->n] = t, c->f[c->n] = f, c->n++;
+        c->t[c->n] = t, c->f[c->n] = f[0], c->n++;
 }
 
 static int stage_sec(struct demo *d, struct felds_error *err)

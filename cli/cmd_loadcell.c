@@ -38,7 +38,9 @@ static const char help_text[] =
     "JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
     "sigma} or null}, spectrum:{from_s, to_s, resolution_hz, peaks_hz, peak_amplitudes,\n"
     "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, after_impact},\n"
-    "beats, energy, cells:[...]}. docs/loadcell.md.\n";
+    "beats, energy, cells:[{preload_n, damping, secondary_amplitude_n, secondary_phase_rad,\n"
+    "peaks_hz, peak_amplitudes, prominences_db (the cell's own spectrum over the same window:\n"
+    "a rocking that the sum cancels shows here)}]}. docs/loadcell.md.\n";
 
 const struct cli_command cli_loadcell_command = {
     "loadcell", run, "load-cell recordings: events, spectra, damping, energy", help_text};
@@ -59,6 +61,17 @@ static int parse_window(const char *text, double w[2])
     if (!(w[1] > w[0]))
         return cli_usage(&cli_loadcell_command, "--window: T1 must be after T0");
     return 0;
+}
+
+/* peaks_hz, peak_amplitudes, prominences_db: most prominent first */
+static void json_peaks(struct json *j, const struct felds_peak *p, int n)
+{
+    double f[FELDS_LOADCELL_MAX_PEAKS], amp[FELDS_LOADCELL_MAX_PEAKS], prom[FELDS_LOADCELL_MAX_PEAKS];
+    for (int i = 0; i < n; i++)
+        f[i] = p[i].frequency, amp[i] = p[i].amplitude, prom[i] = p[i].prominence;
+    json_numbers(j, "peaks_hz", f, n);
+    json_numbers(j, "peak_amplitudes", amp, n);
+    json_numbers(j, "prominences_db", prom, n);
 }
 
 static void json_event(struct json *j, const char *key, const struct felds_loadcell_event *e)
@@ -113,15 +126,7 @@ static void print_json(const struct felds_loadcell_analysis *a)
     json_number(&j, "from_s", a->spectrum.from);
     json_number(&j, "to_s", a->spectrum.to);
     json_number(&j, "resolution_hz", a->spectrum.resolution);
-    double f[FELDS_LOADCELL_MAX_PEAKS], amp[FELDS_LOADCELL_MAX_PEAKS], prom[FELDS_LOADCELL_MAX_PEAKS];
-    for (int i = 0; i < a->spectrum.npeaks; i++) {
-        f[i] = a->spectrum.peaks[i].frequency;
-        amp[i] = a->spectrum.peaks[i].amplitude;
-        prom[i] = a->spectrum.peaks[i].prominence;
-    }
-    json_numbers(&j, "peaks_hz", f, a->spectrum.npeaks);
-    json_numbers(&j, "peak_amplitudes", amp, a->spectrum.npeaks);
-    json_numbers(&j, "prominences_db", prom, a->spectrum.npeaks);
+    json_peaks(&j, a->spectrum.peaks, a->spectrum.npeaks);
     json_object_end(&j);
     json_dampings(&j, &a->after_release, &a->after_impact);
     if (a->beats.found) {
@@ -154,6 +159,7 @@ static void print_json(const struct felds_loadcell_analysis *a)
         json_dampings(&j, &c->after_release, &c->after_impact);
         json_number(&j, "secondary_amplitude_n", a->beats.found ? c->secondary_amplitude : NAN);
         json_number(&j, "secondary_phase_rad", a->beats.found ? c->secondary_phase : NAN);
+        json_peaks(&j, c->peaks, c->npeaks);
         json_object_end(&j);
     }
     json_array_end(&j);
@@ -168,6 +174,13 @@ static void print_event(const char *name, const struct felds_loadcell_event *e)
         printf("%-13s not in the recording\n", name);
 }
 
+static void print_peaks(const struct felds_peak *p, int n)
+{
+    for (int i = 0; i < n && i < 4; i++)
+        printf(" %.2f Hz (%.0f dB)", p[i].frequency, p[i].prominence);
+    printf("\n");
+}
+
 static void print_text(const struct felds_loadcell_analysis *a)
 {
     printf("%d cells at %.6g Hz, noise %.3g N rms on their sum\n", a->channels, a->rate, a->noise);
@@ -176,10 +189,11 @@ static void print_text(const struct felds_loadcell_analysis *a)
     print_event("deceleration", &a->deceleration);
     printf("spectrum %.3f-%.3f s (resolution %.3g Hz):", a->spectrum.from, a->spectrum.to,
            a->spectrum.resolution);
-    for (int i = 0; i < a->spectrum.npeaks && i < 4; i++)
-        printf(" %.2f Hz (%.0f dB)", a->spectrum.peaks[i].frequency,
-               a->spectrum.peaks[i].prominence);
-    printf("\n");
+    print_peaks(a->spectrum.peaks, a->spectrum.npeaks);
+    for (int k = 0; k < a->channels; k++) {
+        printf("  cell %d:", k + 1);
+        print_peaks(a->channel[k].peaks, a->channel[k].npeaks);
+    }
     const struct felds_loadcell_damping *d[2] = {&a->after_release, &a->after_impact};
     const char *names[2] = {"after release", "after impact"};
     for (int i = 0; i < 2; i++)

@@ -64,6 +64,9 @@ tether:                        # as for drop 1; each drop below sets its own (th
 sec:
   structure_mass: 410 g        # m1 of Fig. 3.1
   magnet_mass: 2280 g          # m2: electromagnet and support
+  magnet_offset: {x: 3 mm, y: 0 mm} # assumed: the "imperfection in the assembly" that §5.3
+                               # blames for the rocking after release; 3 mm show it at 30 Hz
+                               # in cells 2 and 3 from the release to the impact (Fig. 4.5)
   load_cells:
     count: 3
     capacity: 3 kg
@@ -72,7 +75,8 @@ sec:
   dampers:
     count: 3
     stiffness: 25 kN/m         # assumed, not in the thesis: puts the first mode at its ~25 Hz (Fig. 3.6)
-    damping_ratio: 0.05        # natural rubber (§3.1)
+    damping_ratio: 0.011       # fitted: the release oscillation dies within the ~1.6 s that
+                               # every drop shows (§5.3); natural rubber's 0.05 (§3.1) gave 0.35 s
     radius: 44 mm              # assumed, not in the thesis: puts the magnet's rocking at the
                                # 30 Hz of Fig. 4.5 (§5.3 attributes it to rocking)
   contact:                     # probe on magnet (eq. 3.5); §3.3 measured it but gives no values:

@@ -130,6 +130,8 @@ static const struct field fields[] = {
     Q("sec.magnet_mass", sec.magnet_mass, "kg", "g", F_POSITIVE, 0),
     Q("sec.structure_inertia", sec.structure_inertia, "kg m^2", "kg m^2", F_POSITIVE, 0),
     Q("sec.magnet_inertia", sec.magnet_inertia, "kg m^2", "kg m^2", F_POSITIVE, 0),
+    Q("sec.magnet_offset.x", sec.magnet_offset[0], "m", "mm", F_DEFAULT, 0),
+    Q("sec.magnet_offset.y", sec.magnet_offset[1], "m", "mm", F_DEFAULT, 0),
     I("sec.load_cells.count", sec.load_cells.count, F_POSITIVE, 0),
     Q("sec.load_cells.capacity", sec.load_cells.capacity, "kg", "kg", F_POSITIVE, 0),
     Q("sec.load_cells.deflection", sec.load_cells.deflection, "m", "mm", F_POSITIVE, 0),

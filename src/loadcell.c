@@ -604,39 +604,45 @@ static void find_deceleration(const struct signal *s, long from, double noise,
 }
 
 /* The impact: the cells' acceleration (the second difference) jumps when the probe's
- * momentum reaches the magnet, to 10 times its rms over the 50 ms before and 10 times the
- * noise's; what follows must stay livelier than what came before (not a lone spike). */
+ * momentum reaches the magnet, to 10 times its rms over 50 ms that end a little before (so
+ * that the rise itself does not raise the bar) and 10 times the noise's; what follows must
+ * stay livelier than what came before (not a lone spike). */
+static double second_difference(const struct signal *s, long i)
+{
+    return at(s, i + 1) - 2 * at(s, i) + at(s, i - 1);
+}
+
 static void find_impact(const struct signal *s, long from, long to, double noise,
                         struct felds_loadcell_event *ev)
 {
     memset(ev, 0, sizeof *ev);
     long w = (long)(0.05 * s->rate);
     w = w < 8 ? 8 : w;
-    if (from < w + 1)
-        from = w + 1;
+    long lag = w / 5 + 2; /* the reference is [i - lag - w, i - lag) */
+    if (from < w + lag + 1)
+        from = w + lag + 1;
     double sum = 0, floor_dd = 10 * sqrt(6.0) * noise;
-    for (long i = from - w; i < from; i++) {
-        double dd = at(s, i + 1) - 2 * at(s, i) + at(s, i - 1);
-        sum += dd * dd;
-    }
+    for (long i = from - lag - w; i < from - lag; i++)
+        sum += second_difference(s, i) * second_difference(s, i);
     for (long i = from; i + 1 < to; i++) {
-        double dd = at(s, i + 1) - 2 * at(s, i) + at(s, i - 1), rms = sqrt(fmax(sum, 0) / w);
+        double dd = second_difference(s, i), rms = sqrt(fmax(sum, 0) / w);
         if (fabs(dd) > 10 * rms && fabs(dd) > floor_dd) {
             double after = 0;
             long m = 0;
-            for (long j = i; j + 1 < to && j < i + w / 5 + 2; j++, m++) {
-                double e = at(s, j + 1) - 2 * at(s, j) + at(s, j - 1);
-                after += e * e;
-            }
+            for (long j = i; j + 1 < to && j < i + lag; j++, m++)
+                after += second_difference(s, j) * second_difference(s, j);
             if (m > 0 && sqrt(after / m) > 3 * rms) {
+                /* back to where the rise began: the threshold is met a few samples in */
+                while (i > from && fabs(second_difference(s, i - 1)) > 3 * rms)
+                    i--;
                 ev->found = 1;
                 ev->t = s->t[i];
                 ev->sigma = 1 / s->rate;
                 return;
             }
         }
-        double old = at(s, i - w + 1) - 2 * at(s, i - w) + at(s, i - w - 1);
-        sum += dd * dd - old * old;
+        double in = second_difference(s, i - lag), out = second_difference(s, i - lag - w);
+        sum += in * in - out * out;
     }
 }
 
@@ -706,6 +712,30 @@ static void damping_intervals(const struct signal *s, const struct felds_loadcel
     }
 }
 
+/* The peaks of s's spectrum over the options' window (or from the release to the impact),
+ * the spectrum itself kept in *keep when given. Returns how many; *resolution in Hz. */
+static int window_peaks(const struct signal *s, const struct felds_loadcell_options *opt,
+                        const struct felds_loadcell_analysis *r, struct felds_peak *peaks,
+                        double *resolution, struct felds_spectrum *keep)
+{
+    long a = index_at(s, r->spectrum.from), b = index_at(s, r->spectrum.to);
+    struct felds_spectrum_options so = {opt->window_type ? opt->window_type
+                                                         : felds_window_rectangular,
+                                        (long)(opt->segment * s->rate), 0.5, opt->zero_pad};
+    struct felds_spectrum sp;
+    if (b - a < 8 || felds_spectrum_compute(s->x + a * s->stride, b - a, s->stride, s->rate, &so,
+                                            &sp, NULL) != FELDS_OK)
+        return 0;
+    *resolution = sp.resolution;
+    double f_max = isnan(opt->f_max) ? 0.5 * s->rate : opt->f_max;
+    int n = felds_spectrum_peaks(&sp, opt->f_min, f_max, 6, peaks, FELDS_LOADCELL_MAX_PEAKS);
+    if (keep)
+        *keep = sp;
+    else
+        felds_spectrum_free(&sp);
+    return n;
+}
+
 static void spectrum_of_window(const struct signal *s, const struct felds_loadcell_options *opt,
                                struct felds_loadcell_analysis *r)
 {
@@ -714,20 +744,9 @@ static void spectrum_of_window(const struct signal *s, const struct felds_loadce
         from = r->release.found ? r->release.t : s->t[0];
         to = r->impact.found ? r->impact.t : fmin(s->t[s->n - 1], from + 1.5);
     }
-    long a = index_at(s, from), b = index_at(s, to);
     r->spectrum.from = from, r->spectrum.to = to;
-    struct felds_spectrum_options so = {opt->window_type ? opt->window_type
-                                                         : felds_window_rectangular,
-                                        (long)(opt->segment * s->rate), 0.5, opt->zero_pad};
-    struct felds_spectrum sp;
-    if (b - a < 8 || felds_spectrum_compute(s->x + a * s->stride, b - a, s->stride, s->rate, &so,
-                                            &sp, NULL) != FELDS_OK)
-        return;
-    r->spectrum.resolution = sp.resolution;
-    double f_max = isnan(opt->f_max) ? 0.5 * s->rate : opt->f_max;
-    r->spectrum.npeaks = felds_spectrum_peaks(&sp, opt->f_min, f_max, 6, r->spectrum.peaks,
-                                              FELDS_LOADCELL_MAX_PEAKS);
-    r->sum_spectrum = sp;
+    r->spectrum.npeaks =
+        window_peaks(s, opt, r, r->spectrum.peaks, &r->spectrum.resolution, &r->sum_spectrum);
 }
 
 /* The two strongest components after the impact, and the secondary one's phase in each
@@ -815,12 +834,14 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
     out->channels = rec->channels;
     out->noise = noise_rms(&sum);
     double preload = baseline(&sum);
-    find_release(&sum, preload, out->noise, &out->release);
+    /* a recording without noise (a simulation's) still needs a bar for its events */
+    double bar = fmax(out->noise, 1e-6 * fabs(preload));
+    find_release(&sum, preload, bar, &out->release);
     long after = out->release.found ? index_at(&sum, out->release.t) : 0;
-    find_deceleration(&sum, after, out->noise, &out->deceleration);
+    find_deceleration(&sum, after, bar, &out->deceleration);
     long stop = out->deceleration.found ? index_at(&sum, out->deceleration.t - 0.01) : rec->n;
     if (out->release.found)
-        find_impact(&sum, index_at(&sum, out->release.t + 0.1), stop, out->noise, &out->impact);
+        find_impact(&sum, index_at(&sum, out->release.t + 0.1), stop, bar, &out->impact);
     spectrum_of_window(&sum, opt, out);
     double release[2], impact[2];
     damping_intervals(&sum, out, release, impact);
@@ -832,6 +853,9 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
         out->channel[k].preload = out->release.found ? baseline(&ch) : 0;
         fit_damping(&ch, release[0], release[1], noise, &out->channel[k].after_release);
         fit_damping(&ch, impact[0], impact[1], noise, &out->channel[k].after_impact);
+        double resolution;
+        out->channel[k].npeaks =
+            window_peaks(&ch, opt, out, out->channel[k].peaks, &resolution, NULL);
     }
     find_beats(rec, &sum, impact, out);
     energy_of_preload(opt, out);

@@ -4,7 +4,9 @@
 #include "felds/flight.h"
 
 #include <complex.h>
+#include <gsl/gsl_complex_math.h>
 #include <gsl/gsl_eigen.h>
+#include <gsl/gsl_linalg.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_odeiv2.h>
 #include <math.h>
@@ -17,6 +19,13 @@ static int need(struct felds_error *err, const char *key)
     felds_error_set(err, FELDS_ERR_MISSING, "required for the SEC");
     felds_error_locate(err, NULL, 0, key);
     return FELDS_ERR_MISSING;
+}
+
+/* One damper's dashpot from its damping ratio on the magnet's mass (eq. 3.1): a property
+ * of the rubber, the same whether the probe is docked or not. */
+static double damper_dashpot(const struct felds_sec *s)
+{
+    return 2.0 * s->dampers.damping_ratio * sqrt(s->magnet_mass * s->dampers.stiffness);
 }
 
 int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
@@ -40,8 +49,7 @@ int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
     out->m[1] = s->magnet_mass + (with_probe ? cfg->probe.mass : 0.0);
     double kc = s->load_cells.count * s->load_cells.stiffness;
     double kd = s->dampers.count * s->dampers.stiffness;
-    double cd =
-        s->dampers.count * 2.0 * s->dampers.damping_ratio * sqrt(out->m[1] * s->dampers.stiffness);
+    double cd = s->dampers.count * damper_dashpot(s);
     out->k[0][0] = kc + kd, out->k[0][1] = out->k[1][0] = -kd, out->k[1][1] = kd;
     out->c[0][0] = cd, out->c[0][1] = out->c[1][0] = -cd, out->c[1][1] = cd;
     out->cell_stiffness = kc;
@@ -56,6 +64,25 @@ static double magnet_length(const struct felds_config *cfg)
                : cfg->magnet.coil.length;
 }
 
+/* The docked probe's centre above the magnet's middle: half the magnet and a probe radius. */
+static double probe_height(const struct felds_config *cfg)
+{
+    double length = magnet_length(cfg);
+    return 0.5 * (isnan(length) ? 0 : length) + cfg->probe.radius;
+}
+
+/* The plate's and the magnet's moments of inertia about a diameter through their centres. */
+static void inertias(const struct felds_config *cfg, double *plate, double *magnet)
+{
+    const struct felds_sec *s = &cfg->sec;
+    double rc = s->load_cells.radius, a = felds_flight_face_radius(cfg), length = magnet_length(cfg);
+    *plate = isnan(s->structure_inertia) ? s->structure_mass * rc * rc / 4 : s->structure_inertia;
+    *magnet = isnan(s->magnet_inertia)
+                  ? s->magnet_mass * (3 * a * a + (isnan(length) ? 0 : length * length)) / 12
+                  : s->magnet_inertia;
+}
+
+
 int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe,
                                   struct felds_sec_model *out, struct felds_error *err)
 {
@@ -67,21 +94,15 @@ int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe
         return need(err, "sec.load_cells.radius");
     if (isnan(s->dampers.radius))
         return need(err, "sec.dampers.radius");
-    double rc = s->load_cells.radius, rd = s->dampers.radius, a = felds_flight_face_radius(cfg);
-    double length = magnet_length(cfg);
-    double i1 = isnan(s->structure_inertia) ? s->structure_mass * rc * rc / 4 : s->structure_inertia;
-    double i2 = isnan(s->magnet_inertia)
-                    ? s->magnet_mass * (3 * a * a + (isnan(length) ? 0 : length * length)) / 12
-                    : s->magnet_inertia;
+    double rc = s->load_cells.radius, rd = s->dampers.radius, i1, i2;
+    inertias(cfg, &i1, &i2);
     if (with_probe) { /* on the face, its centre a radius beyond it */
-        double d = 0.5 * (isnan(length) ? 0 : length) + cfg->probe.radius;
+        double d = probe_height(cfg);
         i2 += cfg->probe.mass * d * d;
     }
-    /* one damper's dashpot as in the axial model, on the magnet's moving mass */
-    double c1 = 2.0 * s->dampers.damping_ratio * sqrt(out->m[1] * s->dampers.stiffness);
     double kc = 0.5 * s->load_cells.count * s->load_cells.stiffness * rc * rc;
     double kd = 0.5 * s->dampers.count * s->dampers.stiffness * rd * rd;
-    double cd = 0.5 * s->dampers.count * c1 * rd * rd;
+    double cd = 0.5 * s->dampers.count * damper_dashpot(s) * rd * rd;
     out->m[0] = i1, out->m[1] = i2;
     out->k[0][0] = kc + kd, out->k[0][1] = out->k[1][0] = -kd, out->k[1][1] = kd;
     out->c[0][0] = cd, out->c[0][1] = out->c[1][0] = -cd, out->c[1][1] = cd;
@@ -90,13 +111,186 @@ int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe
 }
 
 struct mode {
-    double f, xi;
+    double f, xi, tilt;
 };
 
 static int by_frequency(const void *a, const void *b)
 {
     double fa = ((const struct mode *)a)->f, fb = ((const struct mode *)b)->f;
     return (fa > fb) - (fa < fb);
+}
+
+/* ---- the two rigid bodies ---------------------------------------------------------------- */
+
+typedef double body_matrix[FELDS_SEC_BODY_DOF][FELDS_SEC_BODY_DOF];
+
+/* Body b (0 the plate, 1 the magnet) gains a mass m with its centre at p and a moment of
+ * inertia j about any horizontal axis through that centre: the kinetic energy of
+ * m (u' + s'.p)^2 / 2 + j |s'|^2 / 2. */
+static void add_mass(struct felds_sec_body *out, int b, double m, const double p[2], double j)
+{
+    const double w[3] = {1, p[0], p[1]};
+    for (int i = 0; i < 3; i++) {
+        for (int k = 0; k < 3; k++)
+            out->M[3 * b + i][3 * b + k] += m * w[i] * w[k] + (i == k && i > 0 ? j : 0);
+        out->load[3 * b + i] += m * w[i];
+    }
+}
+
+/* A spring (or dashpot) k along z at p between body b0 (-1: the fixed platform) and b1:
+ * its stretch is (u1 + s1.p) - (u0 + s0.p). */
+static void add_spring(body_matrix K, int b0, int b1, double k, const double p[2])
+{
+    const double w[3] = {1, p[0], p[1]};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double kk = k * w[i] * w[j];
+            K[3 * b1 + i][3 * b1 + j] += kk;
+            if (b0 < 0)
+                continue;
+            K[3 * b0 + i][3 * b0 + j] += kk;
+            K[3 * b0 + i][3 * b1 + j] -= kk;
+            K[3 * b1 + i][3 * b0 + j] -= kk;
+        }
+}
+
+static int body_range(const struct felds_config *cfg, struct felds_error *err, const char *key,
+                      const char *what)
+{
+    felds_error_set(err, FELDS_ERR_RANGE, "%s", what);
+    felds_error_locate(err, cfg->source, 0, key);
+    return FELDS_ERR_RANGE;
+}
+
+int felds_sec_body_from_config(const struct felds_config *cfg, int with_probe,
+                               const double probe_at[2], struct felds_sec_body *out,
+                               struct felds_error *err)
+{
+    struct felds_sec_model axial;
+    int st = felds_sec_model_from_config(cfg, 0, &axial, err);
+    if (st != FELDS_OK)
+        return st;
+    const struct felds_sec *s = &cfg->sec;
+    int n = s->load_cells.count, nd = s->dampers.count;
+    if (n > FELDS_SEC_MAX_CELLS)
+        return body_range(cfg, err, "sec.load_cells.count", "at most 64 load cells");
+    memset(out, 0, sizeof *out);
+    out->tilting =
+        !isnan(s->load_cells.radius) && !isnan(s->dampers.radius) && n >= 3 && nd >= 3;
+    double rc = out->tilting ? s->load_cells.radius : 0, rd = out->tilting ? s->dampers.radius : 0;
+    const double *offset = s->magnet_offset;
+    if (out->tilting && !(hypot(offset[0], offset[1]) < rd))
+        return body_range(cfg, err, "sec.magnet_offset.x",
+                          "the magnet's centre of mass must lie inside the dampers' circle");
+    double i1, i2;
+    inertias(cfg, &i1, &i2);
+    static const double axis[2] = {0, 0};
+    add_mass(out, 0, s->structure_mass, axis, out->tilting ? i1 : 0);
+    add_mass(out, 1, s->magnet_mass, offset, out->tilting ? i2 : 0);
+    if (with_probe) {
+        double h = probe_height(cfg);
+        add_mass(out, 1, cfg->probe.mass, probe_at, cfg->probe.mass * h * h);
+    }
+    out->cells = n;
+    out->cell_stiffness = s->load_cells.stiffness;
+    double cd = damper_dashpot(s);
+    for (int k = 0; k < n; k++) {
+        double a = 2 * FELDS_PI * k / n;
+        out->cell_at[k][0] = rc * cos(a), out->cell_at[k][1] = rc * sin(a);
+        add_spring(out->K, -1, 0, s->load_cells.stiffness, out->cell_at[k]);
+    }
+    for (int k = 0; k < nd; k++) {
+        double a = 2 * FELDS_PI * (k + 0.5) / nd, q[2] = {rd * cos(a), rd * sin(a)};
+        add_spring(out->K, 0, 1, s->dampers.stiffness, q);
+        add_spring(out->C, 0, 1, cd, q);
+    }
+    return FELDS_OK;
+}
+
+/* M^-1, or without tilt the heave's 1/m alone (the slopes held by whatever holds them). */
+static int body_inverse(const struct felds_sec_body *b, body_matrix inv)
+{
+    memset(inv, 0, sizeof(body_matrix));
+    if (!b->tilting) {
+        inv[0][0] = 1 / b->M[0][0], inv[3][3] = 1 / b->M[3][3];
+        return FELDS_OK;
+    }
+    int n = FELDS_SEC_BODY_DOF, sign, st = FELDS_ERR_NOMEM;
+    gsl_matrix *m = gsl_matrix_alloc((size_t)n, (size_t)n), *r = gsl_matrix_alloc((size_t)n, (size_t)n);
+    gsl_permutation *p = gsl_permutation_alloc((size_t)n);
+    if (m && r && p) {
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                gsl_matrix_set(m, (size_t)i, (size_t)j, b->M[i][j]);
+        st = gsl_linalg_LU_decomp(m, p, &sign) || gsl_linalg_LU_invert(m, p, r) ? FELDS_ERR_NUMERIC
+                                                                                 : FELDS_OK;
+        for (int i = 0; st == FELDS_OK && i < n; i++)
+            for (int j = 0; j < n; j++)
+                inv[i][j] = gsl_matrix_get(r, (size_t)i, (size_t)j);
+    }
+    gsl_matrix_free(m);
+    gsl_matrix_free(r);
+    gsl_permutation_free(p);
+    return st;
+}
+
+int felds_sec_body_modes(const struct felds_sec_body *body, double freq[FELDS_SEC_BODY_DOF],
+                         double xi[FELDS_SEC_BODY_DOF], double tilt[FELDS_SEC_BODY_DOF],
+                         struct felds_error *err)
+{
+    enum { N = FELDS_SEC_BODY_DOF, N2 = 2 * FELDS_SEC_BODY_DOF };
+    if (!body->tilting)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the SEC tilts only with the cells' and dampers' radii "
+                               "(sec.load_cells.radius, sec.dampers.radius) and three or more "
+                               "of each");
+    body_matrix inv;
+    if (body_inverse(body, inv) != FELDS_OK)
+        return felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's mass matrix is singular");
+    gsl_matrix *a = gsl_matrix_calloc(N2, N2);
+    gsl_vector_complex *eval = gsl_vector_complex_alloc(N2);
+    gsl_matrix_complex *evec = gsl_matrix_complex_alloc(N2, N2);
+    gsl_eigen_nonsymmv_workspace *w = gsl_eigen_nonsymmv_alloc(N2);
+    int st = a && eval && evec && w ? FELDS_OK : FELDS_ERR_NOMEM;
+    for (int i = 0; st == FELDS_OK && i < N; i++) { /* q'' = -M^-1 (K q + C q') */
+        gsl_matrix_set(a, (size_t)i, (size_t)(N + i), 1.0);
+        for (int j = 0; j < N; j++) {
+            double kk = 0, cc = 0;
+            for (int l = 0; l < N; l++)
+                kk += inv[i][l] * body->K[l][j], cc += inv[i][l] * body->C[l][j];
+            gsl_matrix_set(a, (size_t)(N + i), (size_t)j, -kk);
+            gsl_matrix_set(a, (size_t)(N + i), (size_t)(N + j), -cc);
+        }
+    }
+    if (st == FELDS_OK && gsl_eigen_nonsymmv(a, eval, evec, w) != 0)
+        st = felds_error_set(err, FELDS_ERR_NUMERIC, "the eigenvalue solver failed");
+    struct mode modes[N2];
+    int count = 0;
+    for (int i = 0; st == FELDS_OK && i < N2; i++) {
+        gsl_complex l = gsl_vector_complex_get(eval, (size_t)i);
+        if (!(GSL_IMAG(l) > 0) || count == N)
+            continue; /* each oscillating mode once */
+        double mag = gsl_complex_abs(l), all = 0, tilted = 0;
+        for (int k = 0; k < N; k++) { /* kinetic energy by the diagonal masses */
+            double e = body->M[k][k] * gsl_complex_abs2(gsl_matrix_complex_get(evec, (size_t)k, (size_t)i));
+            all += e;
+            tilted += k % 3 ? e : 0;
+        }
+        modes[count++] = (struct mode){mag / (2.0 * FELDS_PI), -GSL_REAL(l) / mag, tilted / all};
+    }
+    if (st == FELDS_OK && count != N)
+        st = felds_error_set(err, FELDS_ERR_NUMERIC,
+                             "a mode is overdamped: the SEC has no %d oscillating modes", N);
+    if (st == FELDS_OK) {
+        qsort(modes, (size_t)count, sizeof modes[0], by_frequency);
+        for (int i = 0; i < N; i++)
+            freq[i] = modes[i].f, xi[i] = modes[i].xi, tilt[i] = modes[i].tilt;
+    }
+    gsl_matrix_free(a);
+    gsl_vector_complex_free(eval);
+    gsl_matrix_complex_free(evec);
+    gsl_eigen_nonsymmv_free(w);
+    return st;
 }
 
 int felds_sec_modes(const struct felds_sec_model *model, double *freq, double *xi,
@@ -130,7 +324,7 @@ int felds_sec_modes(const struct felds_sec_model *model, double *freq, double *x
         if (im < 0)
             continue; /* each oscillating mode once */
         double mag = hypot(re, im);
-        modes[count++] = (struct mode){mag / (2.0 * FELDS_PI), mag > 0 ? -re / mag : 1.0};
+        modes[count++] = (struct mode){mag / (2.0 * FELDS_PI), mag > 0 ? -re / mag : 1.0, 0};
     }
     if (st == FELDS_OK && count != n)
         st = felds_error_set(err, FELDS_ERR_NUMERIC,
@@ -570,68 +764,159 @@ int felds_sec_free(const struct felds_sec_model *model, double pull, struct feld
 
 /* ---- the drop timeline ------------------------------------------------------------------- */
 
+/* The drop on the body model: y = (q, u3, q', v3), q the bodies' six coordinates (see
+ * felds_sec_body), u3 and v3 the probe's along +z (down, towards the GUN) from where the
+ * springs rest. The probe comes from below and meets the face at `at`: the contact is
+ * compressed by p = (u1 + s1.at) - u3 > 0 and pushes the probe down, the magnet up; the
+ * magnet's pull draws them together. */
+enum { NQ = FELDS_SEC_BODY_DOF, SIM_U3 = NQ, SIM_V = NQ + 1, SIM_V3 = 2 * NQ + 1, SIM_N };
+
 struct sim {
-    struct felds_sec_model m; /* plate, magnet (2 dof) */
-    double m3, k3, c3;        /* the probe and its contact; k3 = 0: stuck to the magnet */
+    struct felds_sec_body alone, docked; /* docked: the probe stuck at `at` */
+    body_matrix inv_alone, inv_docked;
+    double at[2];      /* m, where the probe meets the face */
+    double m3, k3, c3; /* the probe and its contact; k3 = 0: stuck to the magnet */
     double g, hold;
     int probe; /* 0 before impact, 1 after */
 };
 
-/* y = (u1, u2, u3, v1, v2, v3): plate, magnet, probe, displacements along +z (down, towards
- * the GUN) from the unloaded springs. The probe comes from below: the contact is compressed
- * by p = u2 - u3 > 0 and pushes the probe down, the magnet up; the magnet's pull draws them
- * together. */
+/* The magnet's face at the probe: its displacement (or velocity) from q (or q'). */
+static double face_at(const double q[NQ], const double at[2])
+{
+    return q[3] + q[4] * at[0] + q[5] * at[1];
+}
+
 static int sim_rhs(double t, const double y[], double dy[], void *p)
 {
     (void)t;
     const struct sim *s = p;
-    const struct felds_sec_model *m = &s->m;
-    double f[3] = {0, 0, s->m3 * s->g};
-    for (int i = 0; i < 2; i++) {
-        for (int j = 0; j < 2; j++)
-            f[i] -= m->k[i][j] * y[j] + m->c[i][j] * y[3 + j];
-        f[i] += m->m[i] * s->g;
+    int stuck = s->probe && s->k3 == 0, touching = s->probe && s->k3 > 0;
+    const struct felds_sec_body *b = stuck ? &s->docked : &s->alone;
+    const double(*inv)[NQ] = stuck ? s->inv_docked : s->inv_alone;
+    double f[NQ];
+    for (int i = 0; i < NQ; i++) {
+        f[i] = s->g * b->load[i];
+        for (int j = 0; j < NQ; j++)
+            f[i] -= b->K[i][j] * y[j] + b->C[i][j] * y[SIM_V + j];
     }
-    double m2 = m->m[1];
-    if (s->probe && s->k3 > 0) {
-        double pen = y[1] - y[2], rate = y[4] - y[5];
-        double fc = pen > 0 ? fmax(0.0, s->k3 * pen + s->c3 * rate) : 0.0;
-        f[1] += s->hold - fc;
-        f[2] += fc - s->hold;
-        dy[5] = f[2] / s->m3;
-    } else if (s->probe) { /* stuck: the probe rides on the magnet */
-        m2 += s->m3;
-        f[1] += f[2];
+    if (touching) {
+        double pen = face_at(y, s->at) - y[SIM_U3], rate = face_at(y + SIM_V, s->at) - y[SIM_V3];
+        double push = s->hold - (pen > 0 ? fmax(0.0, s->k3 * pen + s->c3 * rate) : 0.0);
+        f[3] += push, f[4] += push * s->at[0], f[5] += push * s->at[1];
+        dy[SIM_U3] = y[SIM_V3];
+        dy[SIM_V3] = s->g - push / s->m3;
     }
-    dy[0] = y[3], dy[1] = y[4];
-    dy[3] = f[0] / m->m[0];
-    dy[4] = f[1] / m2;
-    if (!(s->probe && s->k3 > 0)) {
-        dy[2] = y[4];
-        dy[5] = dy[4];
-    } else {
-        dy[2] = y[5];
+    for (int i = 0; i < NQ; i++) {
+        dy[i] = y[SIM_V + i];
+        dy[SIM_V + i] = 0;
+        for (int j = 0; j < NQ; j++)
+            dy[SIM_V + i] += inv[i][j] * f[j];
+    }
+    if (!touching) { /* the probe rides on the face (or is not there yet) */
+        dy[SIM_U3] = face_at(y + SIM_V, s->at);
+        dy[SIM_V3] = face_at(dy + SIM_V, s->at);
     }
     return GSL_SUCCESS;
 }
 
-/* The static deflection in 1 g: K u = m g for the two-mass model. */
-static void preload(const struct felds_sec_model *m, double g, double u[2])
+/* The static deflection in 1 g: K q = g load (without tilt, the heave's 2 x 2 alone). */
+static int preload(const struct felds_sec_body *b, double g, double q[NQ])
 {
-    double det = m->k[0][0] * m->k[1][1] - m->k[0][1] * m->k[1][0];
-    double f0 = m->m[0] * g, f1 = m->m[1] * g;
-    u[0] = (m->k[1][1] * f0 - m->k[0][1] * f1) / det;
-    u[1] = (m->k[0][0] * f1 - m->k[1][0] * f0) / det;
+    memset(q, 0, sizeof(double) * NQ);
+    if (!b->tilting) {
+        double det = b->K[0][0] * b->K[3][3] - b->K[0][3] * b->K[3][0];
+        double f0 = b->load[0] * g, f1 = b->load[3] * g;
+        q[0] = (b->K[3][3] * f0 - b->K[0][3] * f1) / det;
+        q[3] = (b->K[0][0] * f1 - b->K[3][0] * f0) / det;
+        return FELDS_OK;
+    }
+    gsl_matrix *k = gsl_matrix_alloc(NQ, NQ);
+    gsl_vector *rhs = gsl_vector_alloc(NQ), *x = gsl_vector_alloc(NQ);
+    gsl_permutation *p = gsl_permutation_alloc(NQ);
+    int sign, st = k && rhs && x && p ? FELDS_OK : FELDS_ERR_NOMEM;
+    for (int i = 0; st == FELDS_OK && i < NQ; i++) {
+        gsl_vector_set(rhs, (size_t)i, g * b->load[i]);
+        for (int j = 0; j < NQ; j++)
+            gsl_matrix_set(k, (size_t)i, (size_t)j, b->K[i][j]);
+    }
+    if (st == FELDS_OK && (gsl_linalg_LU_decomp(k, p, &sign) || gsl_linalg_LU_solve(k, p, rhs, x)))
+        st = FELDS_ERR_NUMERIC;
+    for (int i = 0; st == FELDS_OK && i < NQ; i++)
+        q[i] = gsl_vector_get(x, (size_t)i);
+    gsl_matrix_free(k);
+    gsl_vector_free(rhs);
+    gsl_vector_free(x);
+    gsl_permutation_free(p);
+    return st;
+}
+
+/* The probe meets the face and sticks at once: generalised momentum shared,
+ * M_docked q'+ = M_alone q'- + m3 v3 (0, 0, 0, 1, at). */
+static void stick(const struct sim *s, double y[SIM_N])
+{
+    double p[NQ], w[NQ] = {0, 0, 0, 1, s->at[0], s->at[1]};
+    for (int i = 0; i < NQ; i++) {
+        p[i] = s->m3 * y[SIM_V3] * w[i];
+        for (int j = 0; j < NQ; j++)
+            p[i] += s->alone.M[i][j] * y[SIM_V + j];
+    }
+    for (int i = 0; i < NQ; i++) {
+        y[SIM_V + i] = 0;
+        for (int j = 0; j < NQ; j++)
+            y[SIM_V + i] += s->inv_docked[i][j] * p[j];
+    }
+    y[SIM_V3] = face_at(y + SIM_V, s->at);
+}
+
+static int sim_setup(const struct felds_config *cfg, const struct felds_sec_drop *drop,
+                     struct sim *s, struct felds_error *err)
+{
+    memset(s, 0, sizeof *s);
+    s->at[0] = drop->impact_at[0], s->at[1] = drop->impact_at[1];
+    int st = felds_sec_body_from_config(cfg, 0, s->at, &s->alone, err);
+    if (st == FELDS_OK)
+        st = felds_sec_body_from_config(cfg, 1, s->at, &s->docked, err);
+    if (st == FELDS_OK &&
+        (body_inverse(&s->alone, s->inv_alone) || body_inverse(&s->docked, s->inv_docked)))
+        st = felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's mass matrix is singular");
+    s->m3 = cfg->probe.mass;
+    s->k3 = isnan(cfg->sec.contact.stiffness) ? 0.0 : cfg->sec.contact.stiffness;
+    s->c3 = isnan(cfg->sec.contact.damping) ? 0.0 : cfg->sec.contact.damping;
+    s->hold = drop->holding_force;
+    s->g = drop->gravity;
+    return st;
+}
+
+/* Cell k's force (N, positive in tension), held at the rated load by the end stops. */
+static void cell_forces(const struct sim *s, const double y[SIM_N], double full, double *force)
+{
+    const struct felds_sec_body *b = &s->alone;
+    for (int k = 0; k < b->cells; k++) {
+        double f = b->cell_stiffness * (y[0] + y[1] * b->cell_at[k][0] + y[2] * b->cell_at[k][1]);
+        force[k] = fmax(-full, fmin(full, f));
+    }
+}
+
+/* The events fall between samples: integrate up to each, then change the model. */
+static void sim_event(struct sim *s, const struct felds_sec_drop *drop, int e, double y[SIM_N])
+{
+    if (e == 0) {
+        s->g = 0.0;
+    } else if (e == 2) {
+        s->g = drop->deceleration; /* braking upwards: inertia pulls down, along +z */
+    } else {
+        s->probe = 1;
+        y[SIM_U3] = face_at(y, s->at);
+        y[SIM_V3] = -drop->impact_speed; /* moving up into the magnet */
+        if (s->k3 == 0)
+            stick(s, y);
+    }
 }
 
 int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
                        felds_sec_sample_fn sample, void *user, struct felds_sec_result *out,
                        struct felds_error *err)
 {
-    struct sim s = {0};
-    int st = felds_sec_model_from_config(cfg, 0, &s.m, err);
-    if (st != FELDS_OK)
-        return st;
     int arrives = !isnan(drop->t_impact);
     if (!(drop->t_release >= 0) ||
         (arrives && (!(drop->t_impact >= drop->t_release) || !(drop->t_end > drop->t_impact) ||
@@ -640,19 +925,19 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the timeline needs 0 <= release <= impact < end, a sample rate, "
                                "and no negative speed or force");
-    s.m3 = cfg->probe.mass;
-    s.k3 = isnan(cfg->sec.contact.stiffness) ? 0.0 : cfg->sec.contact.stiffness;
-    s.c3 = isnan(cfg->sec.contact.damping) ? 0.0 : cfg->sec.contact.damping;
-    s.hold = drop->holding_force;
-    s.g = drop->gravity;
-    double y[6] = {0};
-    preload(&s.m, s.g, y);
-    y[2] = y[1];
-    double k1 = cfg->sec.load_cells.stiffness, full = cfg->sec.load_cells.capacity * FELDS_G0;
+    struct sim s;
+    int st = sim_setup(cfg, drop, &s, err);
+    double y[SIM_N] = {0};
+    if (st == FELDS_OK && preload(&s.alone, s.g, y) != FELDS_OK)
+        st = felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's stiffness matrix is singular");
+    if (st != FELDS_OK)
+        return st;
+    y[SIM_U3] = face_at(y, s.at);
+    double full = cfg->sec.load_cells.capacity * FELDS_G0, force[FELDS_SEC_MAX_CELLS];
     memset(out, 0, sizeof *out);
-    out->preload = k1 * y[0];
+    out->preload = s.alone.cell_stiffness * y[0];
 
-    gsl_odeiv2_system sys = {sim_rhs, NULL, 6, &s};
+    gsl_odeiv2_system sys = {sim_rhs, NULL, SIM_N, &s};
     double hmax = 1.0 / (50.0 * 150.0); /* well inside the second mode's period */
     if (s.k3 > 0)
         hmax = fmin(hmax, 0.02 * FELDS_PI * sqrt(s.m3 / s.k3)); /* 1/50 of a contact */
@@ -662,53 +947,41 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     gsl_odeiv2_driver_set_hmax(d, hmax);
     double t = 0, dt = 1.0 / drop->sample_rate, swing = 0, last_big = drop->t_release;
-    int released = 0, impacted = 0, decelerating = 0;
+    int done[3] = {0, 0, 0}; /* released, impacted, decelerating */
+    double events[3] = {drop->t_release, drop->t_impact, drop->t_end};
     double stop = drop->t_end + (drop->deceleration > 0 ? drop->deceleration_time : 0.0);
     long n = (long)floor(stop * drop->sample_rate + 1e-9);
     for (long i = 0; i <= n && st == FELDS_OK; i++) {
         double next = i * dt;
-        /* the events fall between samples: integrate up to each, then change the model */
-        double events[3] = {drop->t_release, drop->t_impact, drop->t_end};
         for (int e = 0; e < 3 && st == FELDS_OK; e++) {
-            int *done = e == 0 ? &released : e == 1 ? &impacted : &decelerating;
-            if (*done || !(events[e] <= next) || (e == 2 && !(drop->deceleration > 0)))
+            if (done[e] || !(events[e] <= next) || (e == 2 && !(drop->deceleration > 0)))
                 continue; /* (an impact at NaN never comes) */
             if (gsl_odeiv2_driver_apply(d, &t, events[e], y) != GSL_SUCCESS)
                 st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
-            *done = 1;
-            if (e == 0) {
-                s.g = 0.0;
-            } else if (e == 2) {
-                s.g = drop->deceleration; /* braking upwards: inertia pulls down, along +z */
-            } else {
-                s.probe = 1;
-                y[2] = y[1];
-                y[5] = -drop->impact_speed; /* moving up into the magnet */
-                if (s.k3 == 0) {            /* stuck at once: momentum shared */
-                    double mm = s.m.m[1];
-                    y[4] = (mm * y[4] + s.m3 * y[5]) / (mm + s.m3);
-                    y[5] = y[4];
-                }
-            }
+            done[e] = 1;
+            sim_event(&s, drop, e, y);
             gsl_odeiv2_driver_reset(d);
         }
         if (st == FELDS_OK && next > t && gsl_odeiv2_driver_apply(d, &t, next, y) != GSL_SUCCESS)
             st = felds_error_set(err, FELDS_ERR_NUMERIC, "the integration failed");
-        double force = fmax(-full, fmin(full, k1 * y[0])); /* the end stops */
+        cell_forces(&s, y, full, force);
         if (sample)
-            sample(next, force, user);
+            sample(next, force, s.alone.cells, user);
         out->samples++;
-        if (released && next >= drop->t_release && !decelerating) {
-            out->peak_cell_force = fmax(out->peak_cell_force, fabs(force));
-            out->peak_deflection = fmax(out->peak_deflection, fabs(force) / full);
+        double largest = 0;
+        for (int k = 0; k < s.alone.cells; k++)
+            largest = fmax(largest, fabs(force[k]));
+        if (done[0] && next >= drop->t_release && !done[2]) {
+            out->peak_cell_force = fmax(out->peak_cell_force, largest);
+            out->peak_deflection = fmax(out->peak_deflection, largest / full);
         }
-        if (released && !impacted && !decelerating) { /* the free decay after release */
-            swing = fmax(swing, fabs(force));
-            if (fabs(force) > 0.05 * swing)
+        if (done[0] && !done[1] && !done[2]) { /* the free decay after release */
+            swing = fmax(swing, largest);
+            if (largest > 0.05 * swing)
                 last_big = next;
         }
-        if (impacted && s.k3 > 0 && !decelerating) /* in the deceleration nothing holds it */
-            out->bounce_gap = fmax(out->bounce_gap, y[2] - y[1]);
+        if (done[1] && s.k3 > 0 && !done[2]) /* in the deceleration nothing holds it */
+            out->bounce_gap = fmax(out->bounce_gap, y[SIM_U3] - face_at(y, s.at));
     }
     gsl_odeiv2_driver_free(d);
     out->damping_time = last_big - drop->t_release;
@@ -726,7 +999,8 @@ void felds_sec_drop_from_config(const struct felds_config *cfg, struct felds_sec
                                     NAN,
                                     isnan(rate) ? 1000 : rate,
                                     FELDS_ZARM_DECELERATION,
-                                    FELDS_ZARM_DECELERATION_TIME};
+                                    FELDS_ZARM_DECELERATION_TIME,
+                                    {0, 0}};
 }
 
 int felds_sec_drop_for(const struct felds_config *cfg, const struct felds_drop *drop,
@@ -764,6 +1038,8 @@ int felds_sec_impact_from_flight(const struct felds_config *cfg, struct felds_se
     if (st != FELDS_OK)
         return st;
     drop->t_impact = drop->t_release + r.t_contact; /* NaN without a contact */
+    if (!isnan(r.t_contact))
+        drop->impact_at[0] = r.contact_point[0], drop->impact_at[1] = r.contact_point[1];
     if (isnan(drop->impact_speed))
         drop->impact_speed = isnan(r.impact_speed) ? 0.0 : r.impact_speed;
     if (isnan(drop->holding_force))

@@ -61,15 +61,20 @@ static int write_trajectory(const char *dir, const struct felds_trajectory *tr, 
 /* ---- the load cells ------------------------------------------------------------------------- */
 
 struct cell_samples {
-    double *t, *f;
+    double *t, *f; /* f: `cells` forces a sample */
     long n, cap;
+    int cells;
 };
 
-static void keep_sample(double t, double force, void *user)
+static void keep_sample(double t, const double *force, int cells, void *user)
 {
     struct cell_samples *s = user;
-    if (s->n < s->cap)
-        s->t[s->n] = t, s->f[s->n] = force, s->n++;
+    if (s->n >= s->cap)
+        return;
+    s->t[s->n] = t;
+    for (int k = 0; k < s->cells; k++)
+        s->f[s->n * s->cells + k] = k < cells ? force[k] : NAN;
+    s->n++;
 }
 
 /* A standard normal deviate from a hash (Box-Muller), for the cells' noise. */
@@ -138,11 +143,11 @@ static int record_cells(const struct felds_config *cfg, const struct felds_drop 
         return st;
     out->t_impact = sd.t_impact;
     long count = (long)((sd.t_end + sd.deceleration_time) * sd.sample_rate) + 2;
-    struct cell_samples s = {malloc(sizeof(double) * (size_t)count),
-                             malloc(sizeof(double) * (size_t)count), 0, count};
     int cells = cfg->sec.load_cells.count > 0 ? cfg->sec.load_cells.count : 3;
     if (cells > FELDS_LOADCELL_MAX_CHANNELS)
         cells = FELDS_LOADCELL_MAX_CHANNELS;
+    struct cell_samples s = {malloc(sizeof(double) * (size_t)count),
+                             malloc(sizeof(double) * (size_t)count * cells), 0, count, cells};
     struct felds_loadcell_recording rec = {.channels = cells};
     struct felds_cell_chain chain;
     struct felds_sec_result res;
@@ -161,24 +166,34 @@ static int record_cells(const struct felds_config *cfg, const struct felds_drop 
     for (long i = 0; st == FELDS_OK && i < s.n; i++)
         for (int k = 0; k < cells; k++) {
             uint64_t key = opt->seed * 0x9e3779b97f4a7c15ULL + (uint64_t)i * 16 + (uint64_t)k;
-            rec.v[(size_t)i * cells + k] =
-                felds_cell_record(cfg, &chain, s.f[i] + noise_n * normal_from(key));
+            size_t at = (size_t)i * cells + k;
+            rec.v[at] = felds_cell_record(cfg, &chain, s.f[at] + noise_n * normal_from(key));
         }
+    /* the truth: cell 1's force as cell_force_N (as before there was more than one), the
+     * others' as cell_K_force_N */
+    char names[FELDS_LOADCELL_MAX_CHANNELS + 1][24];
+    const char *cols[FELDS_LOADCELL_MAX_CHANNELS + 1] = {"t_s"};
     for (int k = 0; k < cells; k++) {
         snprintf(rec.name[k], sizeof rec.name[k], "Cell %d", k + 1);
         snprintf(rec.unit[k], sizeof rec.unit[k], "V");
+        if (k == 0)
+            snprintf(names[k + 1], sizeof names[k + 1], "cell_force_N");
+        else
+            snprintf(names[k + 1], sizeof names[k + 1], "cell_%d_force_N", k + 1);
+        cols[k + 1] = names[k + 1];
     }
     char path[FELDS_PATH_MAX];
     if (st == FELDS_OK && (st = join(path, dir, "loadcells.txt", err)) == FELDS_OK)
         st = felds_loadcell_write_lvm(path, &rec, opt->decimal_comma, "2014/11/18 10:00:00", err);
-    static const char *const cols[] = {"t_s", "cell_force_N"};
-    double *rows = st == FELDS_OK ? malloc(sizeof(double) * 2 * (size_t)s.n) : NULL;
+    double *rows = st == FELDS_OK ? malloc(sizeof(double) * (cells + 1) * (size_t)s.n) : NULL;
     if (st == FELDS_OK && !rows)
         st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for the load cells");
-    for (long i = 0; rows && i < s.n; i++)
-        rows[2 * i] = s.t[i], rows[2 * i + 1] = s.f[i];
+    for (long i = 0; rows && i < s.n; i++) {
+        rows[(cells + 1) * i] = s.t[i];
+        memcpy(rows + (cells + 1) * i + 1, s.f + i * cells, sizeof(double) * cells);
+    }
     if (st == FELDS_OK && (st = join(path, dir, "loadcells_truth.csv", err)) == FELDS_OK)
-        st = felds_csv_write(path, cols, 2, (int)s.n, rows, err);
+        st = felds_csv_write(path, cols, cells + 1, (int)s.n, rows, err);
     if (st == FELDS_OK)
         st = write_cell_truth(dir, &sd, &res, &chain, cfg, cells, err);
     out->loadcell_samples = s.n;

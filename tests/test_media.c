@@ -186,13 +186,15 @@ static void test_loadcells_read_back(void **state)
     double per_newton = cfg.load_cells.amplifier_range / (cfg.sec.load_cells.capacity * 9.80665);
     double sum2 = 0;
     long n = 0;
+    assert_int_equal(truth.channels, rec.channels); /* each cell's force */
     for (long i = 0; i < rec.n; i++) {
         assert_rel(rec.t[i], truth.t[i], 1e-9);
-        double f = truth.v[i];
-        if (fabs(f * per_newton) >= 0.99 * cfg.load_cells.amplifier_range)
-            continue; /* clipped */
-        for (int k = 0; k < rec.channels; k++, n++) {
+        for (int k = 0; k < rec.channels; k++) {
+            double f = truth.v[i * truth.channels + k];
+            if (fabs(f * per_newton) >= 0.99 * cfg.load_cells.amplifier_range)
+                continue; /* clipped */
             double e = rec.v[i * rec.channels + k] - f * per_newton;
+            n++;
             sum2 += e * e;
         }
     }
@@ -225,18 +227,24 @@ static void test_loadcells_analysed(void **state)
     assert_abs(a.release.t, res.t_release, 2 * step);
     assert_abs(a.impact.t, res.t_impact, 2 * step);
     assert_abs(a.deceleration.t, FELDS_ZARM_RELEASE_TIME + cfg.environment.duration, 2 * step);
-    /* before the impact the SEC rings alone in its first mode; after it, with the probe on
-     * the magnet or bouncing off it, between that and the docked first mode */
-    struct felds_sec_model alone, docked;
-    double f[FELDS_SEC_MAX_DOF], xi[FELDS_SEC_MAX_DOF], fd[FELDS_SEC_MAX_DOF], xid[FELDS_SEC_MAX_DOF];
-    assert_int_equal(felds_sec_model_from_config(&cfg, 0, &alone, NULL), FELDS_OK);
-    assert_int_equal(felds_sec_modes(&alone, f, xi, NULL), FELDS_OK);
-    assert_int_equal(felds_sec_model_from_config(&cfg, 1, &docked, NULL), FELDS_OK);
-    assert_int_equal(felds_sec_modes(&docked, fd, xid, NULL), FELDS_OK);
+    /* before the impact the SEC rings alone in its first heave mode (of the two bodies: the
+     * magnet off the axis couples heave and rocking); after it, with the probe on the magnet
+     * or bouncing off it, between that and the docked first mode */
+    static const double on_axis[2] = {0, 0};
+    struct felds_sec_body alone, docked;
+    double f[FELDS_SEC_BODY_DOF], xi[FELDS_SEC_BODY_DOF], tilt[FELDS_SEC_BODY_DOF];
+    double fd[FELDS_SEC_BODY_DOF], xid[FELDS_SEC_BODY_DOF], tiltd[FELDS_SEC_BODY_DOF];
+    assert_int_equal(felds_sec_body_from_config(&cfg, 0, on_axis, &alone, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_body_modes(&alone, f, xi, tilt, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_body_from_config(&cfg, 1, on_axis, &docked, NULL), FELDS_OK);
+    assert_int_equal(felds_sec_body_modes(&docked, fd, xid, tiltd, NULL), FELDS_OK);
+    assert_true(tilt[0] < 0.5 && tiltd[0] < 0.5); /* the lowest modes heave */
     assert_true(a.after_release.found && a.after_impact.found);
     assert_abs(a.after_release.frequency, f[0], 0.1);
     assert_rel(a.after_release.ratio, xi[0], 0.05);
     assert_true(a.after_impact.frequency > fd[0] - 0.1 && a.after_impact.frequency < f[0] + 0.1);
+    /* the rocking that the sum cancels is in the cells: out of phase after the impact */
+    assert_true(a.beats.found && a.beats.in_phase == 0);
     felds_loadcell_analysis_free(&a);
     felds_loadcell_recording_free(&rec);
 }

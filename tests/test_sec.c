@@ -86,7 +86,8 @@ static void test_model_from_experiment(void **state)
     assert_rel(docked.m[1], 2.28 + 0.218, 1e-15);
     /* 3 cells of 3 kg at 0.4 mm: 3 g0 3 / 0.0004 */
     assert_rel(alone.cell_stiffness, 3 * 3 * FELDS_G0 / 0.0004, 1e-14);
-    assert_rel(alone.c[1][1], 3 * 2 * 0.05 * sqrt(2.28 * 25000), 1e-14);
+    assert_rel(alone.c[1][1], 3 * 2 * cfg.sec.dampers.damping_ratio * sqrt(2.28 * 25000), 1e-14);
+    assert_rel(docked.c[1][1], alone.c[1][1], 1e-15); /* the rubber is the same when docked */
     double fa[2], fd[2], xi[2];
     felds_sec_modes(&alone, fa, xi, NULL);
     felds_sec_modes(&docked, fd, xi, NULL);
@@ -142,6 +143,132 @@ static void test_rocking(void **state)
     assert_string_equal(err.key, "sec.dampers.radius");
 }
 
+/* The two rigid bodies: with the magnet on the axis they decouple into the axial model's
+ * heave and the rocking model's tilt, each rocking mode twice; off the axis the first heave
+ * mode tilts too and the rocking about the other axis stays as it was. */
+static void test_body_modes(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    assert_int_equal(felds_config_finish(&cfg, &err), FELDS_OK);
+    static const double on_axis[2] = {0, 0};
+    for (int docked = 0; docked < 2; docked++) {
+        cfg.sec.magnet_offset[0] = cfg.sec.magnet_offset[1] = 0;
+        struct felds_sec_body b;
+        struct felds_sec_model axial, rock;
+        double f[6], xi[6], tilt[6], fa[2], xa[2], fr[2], xr[2];
+        assert_int_equal(felds_sec_body_from_config(&cfg, docked, on_axis, &b, &err), FELDS_OK);
+        assert_true(b.tilting && b.cells == 3);
+        assert_int_equal(felds_sec_body_modes(&b, f, xi, tilt, &err), FELDS_OK);
+        assert_int_equal(felds_sec_model_from_config(&cfg, docked, &axial, &err), FELDS_OK);
+        assert_int_equal(felds_sec_rocking_from_config(&cfg, docked, &rock, &err), FELDS_OK);
+        assert_int_equal(felds_sec_modes(&axial, fa, xa, &err), FELDS_OK);
+        assert_int_equal(felds_sec_modes(&rock, fr, xr, &err), FELDS_OK);
+        /* ascending: heave 1, rocking 1 twice, heave 2, rocking 2 twice (the built-in SEC) */
+        const double want[6] = {fa[0], fr[0], fr[0], fa[1], fr[1], fr[1]};
+        const double want_xi[6] = {xa[0], xr[0], xr[0], xa[1], xr[1], xr[1]};
+        const int tilts[6] = {0, 1, 1, 0, 1, 1};
+        for (int i = 0; i < 6; i++) {
+            assert_rel(f[i], want[i], 1e-9);
+            assert_rel(xi[i], want_xi[i], 1e-8);
+            assert_abs(tilt[i], tilts[i], 1e-9);
+        }
+        /* 3 mm off along x: the rocking about x (y untouched) keeps its frequency */
+        cfg.sec.magnet_offset[0] = 3e-3;
+        double g[6], gx[6], gt[6];
+        assert_int_equal(felds_sec_body_from_config(&cfg, docked, on_axis, &b, &err), FELDS_OK);
+        assert_int_equal(felds_sec_body_modes(&b, g, gx, gt, &err), FELDS_OK);
+        assert_true(g[0] < f[0] && gt[0] > 0.01 && gt[0] < 0.5); /* heave, tilting a little */
+        int kept = 0;
+        for (int i = 0; i < 6; i++)
+            kept += fabs(g[i] - fr[0]) < 1e-9 * fr[0];
+        assert_int_equal(kept, 1);
+    }
+    /* a magnet whose centre of mass is beyond the dampers is refused by its key */
+    struct felds_sec_body b;
+    cfg.sec.magnet_offset[0] = 0.05;
+    assert_int_equal(felds_sec_body_from_config(&cfg, 0, on_axis, &b, &err), FELDS_ERR_RANGE);
+    assert_string_equal(err.key, "sec.magnet_offset.x");
+    /* without the radii the bodies only heave, and have no tilting modes to give */
+    cfg.sec.magnet_offset[0] = 0;
+    cfg.sec.load_cells.radius = NAN;
+    double f[6], xi[6], tilt[6];
+    assert_int_equal(felds_sec_body_from_config(&cfg, 0, on_axis, &b, &err), FELDS_OK);
+    assert_false(b.tilting);
+    assert_int_equal(felds_sec_body_modes(&b, f, xi, tilt, &err), FELDS_ERR_INVALID);
+}
+
+/* The cells' forces sample by sample, and what they add up to: the impulse sum F dt, and
+ * the moment impulse sum F x dt, sum F y dt; the first sample kept. */
+struct cell_sums {
+    double dt, impulse, moment[2], first[FELDS_SEC_MAX_CELLS], worst_pattern;
+    double (*at)[2];
+    int n;
+};
+
+static void sum_cells(double t, const double *f, int cells, void *user)
+{
+    (void)t;
+    struct cell_sums *c = user;
+    double mean = 0;
+    for (int k = 0; k < cells; k++) {
+        if (c->n == 0)
+            c->first[k] = f[k];
+        c->impulse += f[k] * c->dt;
+        c->moment[0] += f[k] * c->at[k][0] * c->dt;
+        c->moment[1] += f[k] * c->at[k][1] * c->dt;
+        mean += f[k] / cells;
+    }
+    /* an impact on the x axis tilts about y only: cell k rocks as cos of its angle, so cells
+     * 2 and 3 (at 120 and 240 degrees) each do minus half of cell 1 */
+    double r1 = f[0] - mean;
+    c->worst_pattern = fmax(c->worst_pattern, fabs(f[1] - mean + 0.5 * r1));
+    c->worst_pattern = fmax(c->worst_pattern, fabs(f[2] - mean + 0.5 * r1));
+    c->n++;
+}
+
+/* In 1 g the cells carry the weight and its moment about the axis (the magnet's off it);
+ * after an impact off the axis on a SEC at rest in microgravity, once the motion has died
+ * away, the cells have passed on the probe's momentum and its moment about the axis, and
+ * the cells' pattern is the tilt's about the one axis. */
+static void test_rocking_drop(void **state)
+{
+    (void)state;
+    struct felds_config cfg;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
+    assert_int_equal(felds_config_finish(&cfg, &err), FELDS_OK);
+    struct felds_sec_body b;
+    static const double on_axis[2] = {0, 0};
+    assert_int_equal(felds_sec_body_from_config(&cfg, 0, on_axis, &b, &err), FELDS_OK);
+    struct felds_sec_result r;
+    /* statics: sum F = (m1 + m2) g, sum F x = m2 g d */
+    struct felds_sec_drop still = {0.5, NAN, 1.0, FELDS_G0, NAN, NAN, 1000, 0, 0, {0, 0}};
+    struct cell_sums c = {.dt = 1e-3, .at = b.cell_at};
+    assert_int_equal(felds_sec_simulate(&cfg, &still, sum_cells, &c, &r, &err), FELDS_OK);
+    double total = 0, moment = 0;
+    for (int k = 0; k < 3; k++)
+        total += c.first[k], moment += c.first[k] * b.cell_at[k][0];
+    double m1 = cfg.sec.structure_mass, m2 = cfg.sec.magnet_mass, d = cfg.sec.magnet_offset[0];
+    assert_true(d > 0);
+    assert_rel(total, (m1 + m2) * FELDS_G0, 1e-9);
+    assert_rel(moment, m2 * FELDS_G0 * d, 1e-6);
+    assert_true(c.first[0] > c.first[1]); /* cell 1 stands on the side of the offset */
+    /* an impact 8 mm off the axis, the probe sticking at once, the magnet on the axis */
+    cfg.sec.magnet_offset[0] = 0;
+    cfg.sec.contact.stiffness = cfg.sec.contact.damping = NAN;
+    struct felds_sec_drop hit = {0.0, 0.0, 6.0, 0.0, 0.4, 0.0, 20000, 0, 0, {8e-3, 0}};
+    struct cell_sums h = {.dt = 1.0 / 20000, .at = b.cell_at};
+    assert_int_equal(felds_sec_simulate(&cfg, &hit, sum_cells, &h, &r, &err), FELDS_OK);
+    double p = cfg.probe.mass * 0.4; /* moving up: compression, negative tension */
+    assert_rel(-h.impulse, p, 2e-3);
+    assert_rel(-h.moment[0], p * 8e-3, 2e-3);
+    assert_abs(h.moment[1], 0, 1e-9 * p * 8e-3);
+    assert_true(h.worst_pattern < 1e-9 * r.peak_cell_force);
+}
+
 static void test_measurement_chain(void **state)
 {
     (void)state;
@@ -166,11 +293,11 @@ struct impulse {
     double sum, dt;
 };
 
-static void accumulate(double t, double f, void *user)
+static void accumulate(double t, const double *f, int cells, void *user)
 {
-    (void)t;
+    (void)t, (void)cells;
     struct impulse *i = user;
-    i->sum += f * i->dt;
+    i->sum += f[0] * i->dt;
 }
 
 /* The 1 g preload carries the weight; after an impact on a SEC at rest in microgravity the
@@ -182,11 +309,11 @@ static void test_drop_simulation(void **state)
     struct felds_error err;
     assert_int_equal(felds_config_default(&cfg, &err), FELDS_OK);
     struct felds_sec_result r;
-    struct felds_sec_drop drop = {1.0, 1.5, 2.0, FELDS_G0, 0.4, 0.0, 1000, 0, 0};
+    struct felds_sec_drop drop = {1.0, 1.5, 2.0, FELDS_G0, 0.4, 0.0, 1000, 0, 0, {0, 0}};
     assert_int_equal(felds_sec_simulate(&cfg, &drop, NULL, NULL, &r, &err), FELDS_OK);
     assert_rel(3 * r.preload, (0.41 + 2.28) * FELDS_G0, 1e-12);
     assert_true(r.damping_time > 0.1 && r.damping_time < 0.5);
-    struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000, 0, 0};
+    struct felds_sec_drop hit = {0.0, 0.0, 4.0, 0.0, 0.4, 0.0, 20000, 0, 0, {0, 0}};
     struct impulse imp = {0, 1.0 / 20000};
     cfg.sec.contact.stiffness = cfg.sec.contact.damping = NAN; /* the probe sticks at once */
     assert_int_equal(felds_sec_simulate(&cfg, &hit, accumulate, &imp, &r, &err), FELDS_OK);
@@ -197,11 +324,13 @@ static void test_drop_simulation(void **state)
     assert_int_equal(felds_sec_simulate(&cfg, &hit, NULL, NULL, &r, &err), FELDS_OK);
     assert_true(r.bounce_gap > 0.1);
     /* the deceleration drives the cells onto their end stops: the reading holds at full scale */
-    struct felds_sec_drop brake = {0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1000, 50 * FELDS_G0, 0.3};
+    struct felds_sec_drop brake = {0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 1000, 50 * FELDS_G0, 0.3, {0, 0}};
     assert_int_equal(felds_sec_simulate(&cfg, &brake, NULL, NULL, &r, &err), FELDS_OK);
     assert_int_equal(r.samples, 801);
-    /* a probe that never arrives: the cells ring from the release only */
-    struct felds_sec_drop none = {0.5, NAN, 1.5, FELDS_G0, NAN, NAN, 1000, 0, 0};
+    /* a probe that never arrives: the cells ring from the release only (the magnet on the
+     * axis: no rocking adds to the heave) */
+    cfg.sec.magnet_offset[0] = 0;
+    struct felds_sec_drop none = {0.5, NAN, 1.5, FELDS_G0, NAN, NAN, 1000, 0, 0, {0, 0}};
     assert_int_equal(felds_sec_simulate(&cfg, &none, NULL, NULL, &r, &err), FELDS_OK);
     assert_true(r.bounce_gap == 0 && r.peak_cell_force <= r.preload * (1 + 1e-12));
     hit.t_end = -1;
@@ -261,6 +390,7 @@ int main(void)
         cmocka_unit_test(test_statics_and_resonance), cmocka_unit_test(test_model_from_experiment),
         cmocka_unit_test(test_measurement_chain),     cmocka_unit_test(test_drop_simulation),
         cmocka_unit_test(test_recoiling_impact),      cmocka_unit_test(test_rocking),
+        cmocka_unit_test(test_body_modes),            cmocka_unit_test(test_rocking_drop),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -190,6 +190,7 @@ struct felds_sec {
     double magnet_mass;    /* kg, electromagnet and its support (m2) */
     double structure_inertia; /* kg m^2 about a diameter; default a disc to the cells */
     double magnet_inertia;    /* kg m^2 about a diameter; default the magnet's cylinder */
+    double magnet_offset[2];  /* m, the magnet's centre of mass from the axis (x, y); 0 */
     struct felds_sec_cells load_cells;
     struct felds_sec_dampers dampers;
     struct felds_sec_contact contact;

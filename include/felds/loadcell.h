@@ -88,6 +88,8 @@ struct felds_loadcell_channel {
     struct felds_loadcell_damping after_release, after_impact;
     double secondary_amplitude; /* N, of the secondary component after the impact */
     double secondary_phase;     /* rad, relative to the first channel's, in (-pi, pi] */
+    int npeaks;                 /* of this cell's spectrum over the sum's window: a rocking */
+    struct felds_peak peaks[FELDS_LOADCELL_MAX_PEAKS]; /* that the sum cancels shows here */
 };
 
 struct felds_loadcell_options {

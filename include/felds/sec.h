@@ -25,7 +25,8 @@ struct felds_sec_model {
 };
 
 /* The 2-mass model of a finished experiment; with_probe adds probe.mass to the magnet.
- * Damper damping c = 2 xi sqrt(m k) per damper with m the magnet's moving mass (eq. 3.1).
+ * Damper damping c = 2 xi sqrt(m k) per damper with m the magnet's mass (eq. 3.1), the
+ * probe's not included: the rubber's dashpot does not change when the probe docks.
  * FELDS_ERR_MISSING naming the key when a needed sec value is unset. */
 int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
                                 struct felds_sec_model *out, struct felds_error *err);
@@ -41,6 +42,41 @@ int felds_sec_model_from_config(const struct felds_config *cfg, int with_probe,
  * (the axial model needs none). Modes and response through felds_sec_modes. */
 int felds_sec_rocking_from_config(const struct felds_config *cfg, int with_probe,
                                   struct felds_sec_model *out, struct felds_error *err);
+
+/* The SEC as two rigid bodies (§5.3, Fig. 5.33): the plate on the cells and the magnet with
+ * its support on the dampers, each moving along the axis and tilting by small slopes about x
+ * and y. q = (u0, sx0, sy0, u1, sx1, sy1): a point p = (x, y) of body b moves by u_b + s_b.p
+ * along +z. Cell k stands at the cells' radius at (k-1) 360/n degrees from +x, damper k at
+ * the dampers' radius half a step further on; the magnet's centre of mass is
+ * sec.magnet_offset from the axis, the plate's on it. The docked probe is a point mass on the
+ * face at `probe_at` (x, y), its centre a probe radius beyond the face. With both radii set
+ * and three or more cells and dampers the bodies can tilt (`tilting`); otherwise the slopes
+ * are held at 0 and only the heave of felds_sec_model_from_config is left. Plain data. */
+#define FELDS_SEC_BODY_DOF 6
+#define FELDS_SEC_MAX_CELLS 64
+struct felds_sec_body {
+    double M[FELDS_SEC_BODY_DOF][FELDS_SEC_BODY_DOF]; /* kg, kg m, kg m^2 */
+    double K[FELDS_SEC_BODY_DOF][FELDS_SEC_BODY_DOF]; /* N/m, N, N m */
+    double C[FELDS_SEC_BODY_DOF][FELDS_SEC_BODY_DOF]; /* the same per second */
+    double load[FELDS_SEC_BODY_DOF]; /* generalised force per m/s^2 of gravity along +z */
+    double cell_at[FELDS_SEC_MAX_CELLS][2]; /* m */
+    double cell_stiffness;                  /* N/m, one cell */
+    int cells, tilting;
+};
+
+/* with_probe 0: the SEC alone (probe_at ignored). FELDS_ERR_MISSING as the axial model;
+ * FELDS_ERR_RANGE naming the key for more than FELDS_SEC_MAX_CELLS cells, or a magnet's
+ * centre of mass outside the dampers' circle. */
+int felds_sec_body_from_config(const struct felds_config *cfg, int with_probe,
+                               const double probe_at[2], struct felds_sec_body *out,
+                               struct felds_error *err);
+
+/* The body model's six modes, by frequency (Hz, ascending), with damping ratios and, per
+ * mode, the share of its motion's kinetic energy that is tilt (0: pure heave, 1: pure
+ * rocking). Without tilt, FELDS_ERR_MISSING naming the radius that is unset. */
+int felds_sec_body_modes(const struct felds_sec_body *body, double freq[FELDS_SEC_BODY_DOF],
+                         double xi[FELDS_SEC_BODY_DOF], double tilt[FELDS_SEC_BODY_DOF],
+                         struct felds_error *err);
 
 /* Natural frequencies (Hz, ascending) and damping ratios of the model's modes, from the
  * eigenvalues lambda of the first-order system: f = |lambda| / 2 pi, xi = -Re(lambda)/|lambda|.
@@ -108,6 +144,7 @@ struct felds_sec_drop {
     double sample_rate;                /* Hz of the samples handed to `sample` */
     double deceleration;               /* m/s^2 from t_end on (50 g0 at ZARM), 0 for none */
     double deceleration_time;          /* s of it; the cells sit on their end stops meanwhile */
+    double impact_at[2];               /* m, where the probe meets the face, from the axis */
 };
 
 /* The ZARM drop-tower timeline (thesis §3.1.3, Fig. 4.4): release into microgravity at 2 s
@@ -136,18 +173,22 @@ int felds_sec_impact_from_flight(const struct felds_config *cfg, struct felds_se
                                  struct felds_error *err);
 
 struct felds_sec_result {
-    double peak_cell_force; /* N on one cell, largest |F| after release */
-    double peak_deflection; /* of full scale, largest after release (1 = 100 %) */
+    double peak_cell_force; /* N on one cell, the largest |F| of any after release */
+    double peak_deflection; /* of full scale, the largest after release (1 = 100 %) */
     double preload;         /* N on one cell in 1 g */
     double damping_time;    /* s after release until |F| stays below 5 % of its swing */
     double bounce_gap;      /* m, the largest gap the probe opened after impact (0: none) */
     int samples;
 };
 
-/* Called for every sample: time, force on one cell (N, positive in tension; held at the
- * rated load by the end stops while it would exceed it). */
-typedef void (*felds_sec_sample_fn)(double t, double cell_force, void *user);
+/* Called for every sample: time, the force on each of the `cells` cells (N, positive in
+ * tension; held at the rated load by the end stops while it would exceed it), cell k at
+ * felds_sec_body's cell_at[k]. The array is the simulation's: read it, do not keep it. */
+typedef void (*felds_sec_sample_fn)(double t, const double *cell_force, int cells, void *user);
 
+/* The drop on the body model (felds_sec_body): heave, and with the radii the rocking that a
+ * magnet off the axis (sec.magnet_offset) starts at the release and an impact off the axis
+ * (drop->impact_at) starts at the impact. sample may be NULL. */
 int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_drop *drop,
                        felds_sec_sample_fn sample, void *user, struct felds_sec_result *out,
                        struct felds_error *err);

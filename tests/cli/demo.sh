@@ -17,7 +17,7 @@ expect 2 '' -- "$felds" demo --quiet --set magnet.core.height=5km --out "$tmp/de
 if [ "$(cd "$tmp/demo" && md5sum * | md5sum)" = "$before" ] && [ -z "$(find "$tmp" -maxdepth 1 -name 'demo.tmp.*')" ]; then ok; else ko "a failed demo changed the last one's folder"; fi
 expect 0 '' -- "$felds" demo --json --out "$tmp/demo2" --format svg
 json_true '(.pot_core.force_at_1mm - -21.6 | fabs) < 0.2 and (.pot_core.iron_mass - 1.769 | fabs) < 0.01 and .pot_core.force_at_5mm > .pot_core.force_at_1mm and (.files | map(select(endswith(".svg"))) | length) == 6'
-json_true '.coil.turns == 1100 and (.files | length) == 13 and (.coil.centre_field > 0.02) and .flight.outcome == "docked" and .flight.impact_speed > 0.9 and (.sec.first_mode_hz - 23.75 | fabs) < 0.05 and (.probe.reach_15mN - 0.0317 | fabs) < 5e-4 and .probe.dipole_model_ratio_at_1mm < 0.7'
+json_true '.coil.turns == 1100 and (.files | length) == 13 and (.coil.centre_field > 0.02) and .flight.outcome == "docked" and .flight.impact_speed > 0.9 and (.sec.first_mode_hz - 23.70 | fabs) < 0.05 and (.probe.reach_15mN - 0.0317 | fabs) < 5e-4 and .probe.dipole_model_ratio_at_1mm < 0.7'
 expect 2 'format must be png, svg or pdf' -- "$felds" demo --format gif
 expect 1 'cannot create directory' -- "$felds" demo --out /proc/felds-demo
 expect 2 'probe.mass: must be > 0' -- "$felds" demo --set probe.mass=0 --out "$tmp/demo3"

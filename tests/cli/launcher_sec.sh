@@ -38,7 +38,7 @@ expect 2 'needs --hb' -- "$felds" impact brinell --radius 25mm
 # --- SEC ---
 expect 0 '' -- "$felds" sec modes --out "$tmp/sec" --json
 json_true '(.frequencies_hz | length) == 2 and .frequencies_hz[0] < .frequencies_hz[1]
-           and (.frequencies_hz[0] - 24.85 | fabs) < 0.05 and .damping_ratios[0] > 0.05'
+           and (.frequencies_hz[0] - 24.79 | fabs) < 0.05 and .damping_ratios[0] > 0.01'
 cp "$tmp/out" "$tmp/alone.json"
 expect 0 '' -- "$felds" sec modes --with-probe --out "$tmp/sec" --json
 f0=$(jq '.frequencies_hz[0]' "$tmp/alone.json"); f1=$(jq '.frequencies_hz[0]' "$tmp/out")
@@ -47,7 +47,22 @@ if [ "$(head -1 "$tmp/sec/sec_frf.csv")" = 'f_Hz,magnitude,phase_rad' ]; then ok
 expect 0 '' -- "$felds" sec simulate --drop drop2 --out "$tmp/sec" --json
 json_true '(.preload - 8.793 | fabs) < 1e-3 and .impact_speed > 0.8 and .impact_speed < 1.1
            and (.resolution_g - 0.0916 | fabs) < 1e-3 and (.files | length) == 2'
-if [ "$(head -1 "$tmp/sec/sec_drop.csv")" = 't_s,cell_force_N,deflection_percent,recorded_V,recorded_g' ]; then ok; else ko "drop CSV header"; fi
+if [ "$(head -1 "$tmp/sec/sec_drop.csv")" = 't_s,cell_force_N,deflection_percent,recorded_V,recorded_g,cell_2_force_N,cell_3_force_N' ]; then ok; else ko "drop CSV header"; fi
+# the magnet 3 mm off along x rocks the SEC about y: cell 1 against cells 2 and 3, each half
+# as much, at the rocking mode about y (not the one about x: nothing moves it)
+expect 0 '' -- "$felds" sec modes --out "$tmp/sec" --json
+json_true '(.body_frequencies_hz | length) == 6 and (.rocking_frequencies_hz | length) == 4
+           and .body_tilt_shares[0] < 0.5 and .body_tilt_shares[1] > 0.5'
+f_y=$(jq '.body_frequencies_hz[2]' "$tmp/out")
+expect 0 '' -- "$felds" sec simulate --out "$tmp/sec" --json
+json_true "(.rocking_release_hz - $f_y | fabs) < 0.7 and (.cells | length) == 3
+           and (.cells[1].rocking_phase_release_deg | fabs) > 170
+           and (.cells[2].rocking_phase_release_deg | fabs) > 170
+           and (.cells[1].rocking_amplitude_release / .cells[0].rocking_amplitude_release - 0.5 | fabs) < 0.05"
+# on the axis nothing rocks: no frequency, no phase
+expect 0 '' -- "$felds" sec simulate --set sec.magnet_offset.x=0 --out "$tmp/sec" --json
+json_true '.rocking_release_hz == null and .cells[1].rocking_phase_release_deg == null'
+expect 2 'sec.magnet_offset.x' -- "$felds" sec simulate --set sec.magnet_offset.x=5cm --out "$tmp/sec"
 expect 0 'bounced' -- "$felds" sec simulate --set sec.contact.stiffness=1e6 --set sec.contact.damping=1 --out "$tmp/sec"
 expect 2 "no drop 'drop9'" -- "$felds" sec simulate --drop drop9 --out "$tmp/sec"
 expect 2 'sec.dampers.count: must be > 0' -- "$felds" sec modes --set sec.dampers.count=0 --out "$tmp/sec"

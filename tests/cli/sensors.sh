@@ -21,11 +21,19 @@ if jq -e '.cells == 3 and (.frequencies_hz | length) == 2 and .t_impact_s > 2' \
 
 # the load cells analysed: the events where the simulation put them (within two samples)
 expect 0 '' -- "$felds" loadcell analyse "$d/loadcells.txt" --out "$tmp/lc" --json
+cp "$tmp/out" "$tmp/analysis.json"
 t_rel=$(jq .t_release_s "$d/loadcells_truth.json"); t_imp=$(jq .t_impact_s "$d/loadcells_truth.json")
+# against the SEC's modes as two bodies (the magnet off the axis): the first heaves, and the
+# rocking near 30 Hz, which the sum cancels, shows in the cells that it moves
+expect 0 '' -- "$felds" sec modes --out "$tmp/modes" --json
+f0=$(jq '.body_frequencies_hz[0]' "$tmp/out"); xi0=$(jq '.body_damping_ratios[0]' "$tmp/out")
+f_rock=$(jq '.rocking_frequencies_hz | max_by(if . < 40 then . else 0 end)' "$tmp/out")
+cp "$tmp/analysis.json" "$tmp/out"
 json_true "(.events.release.t - $t_rel | fabs) < 2 / .sample_rate and (.events.impact.t - $t_imp | fabs) < 2 / .sample_rate
            and (.events.deceleration.t - 6.74 | fabs) < 2 / .sample_rate and .sample_rate == 4950
-           and (.spectrum.peaks_hz[0] - 24.85 | fabs) < 0.1 and (.cells | length) == 3
-           and .damping.ratio > 0.05 and .damping.ratio < 0.06 and .energy.impact_speed_m_s > 0.1"
+           and (.spectrum.peaks_hz[0] - $f0 | fabs) < 0.1 and (.cells | length) == 3
+           and (.damping.ratio / $xi0 - 1 | fabs) < 0.05 and .energy.impact_speed_m_s > 0.1
+           and (.cells[1].peaks_hz | any(. - $f_rock | fabs < 0.7)) and .beats.in_phase == false"
 for f in loadcell_sum.csv loadcell_spectrum.csv loadcell_series.png loadcell_spectrum.png loadcell_envelope.png; do
   if [ -s "$tmp/lc/$f" ]; then ok; else ko "loadcell analyse did not write $f"; fi
 done
