@@ -771,14 +771,44 @@ int felds_sec_free(const struct felds_sec_model *model, double pull, struct feld
  * magnet's pull draws them together. */
 enum { NQ = FELDS_SEC_BODY_DOF, SIM_U3 = NQ, SIM_V = NQ + 1, SIM_V3 = 2 * NQ + 1, SIM_N };
 
+/* A body model's accelerations as a sparse affine map, q'' = g G + push H - sum a (q, q'):
+ * M^-1 applied once at set-up, and the zeros of the symmetric arrangement skipped. */
+struct flow {
+    int n;
+    unsigned char row[2 * NQ * NQ], col[2 * NQ * NQ]; /* col: y's index of q or q' */
+    double a[2 * NQ * NQ];
+    double gravity[NQ], push[NQ];
+};
+
 struct sim {
     struct felds_sec_body alone, docked; /* docked: the probe stuck at `at` */
     body_matrix inv_alone, inv_docked;
+    struct flow flow_alone, flow_docked;
     double at[2];      /* m, where the probe meets the face */
     double m3, k3, c3; /* the probe and its contact; k3 = 0: stuck to the magnet */
     double g, hold;
     int probe; /* 0 before impact, 1 after */
 };
+
+static void flow_of(const struct felds_sec_body *b, body_matrix inv, const double at[2],
+                    struct flow *f)
+{
+    const double w[NQ] = {0, 0, 0, 1, at[0], at[1]}; /* where a push on the face goes */
+    f->n = 0;
+    for (int i = 0; i < NQ; i++) {
+        f->gravity[i] = f->push[i] = 0;
+        for (int j = 0; j < NQ; j++)
+            f->gravity[i] += inv[i][j] * b->load[j], f->push[i] += inv[i][j] * w[j];
+        for (int j = 0; j < 2 * NQ; j++) {
+            double a = 0;
+            for (int l = 0; l < NQ; l++)
+                a += inv[i][l] * (j < NQ ? b->K[l][j] : b->C[l][j - NQ]);
+            if (a != 0)
+                f->row[f->n] = (unsigned char)i, f->col[f->n] = (unsigned char)(j < NQ ? j : j + 1),
+                f->a[f->n++] = a;
+        }
+    }
+}
 
 /* The magnet's face at the probe: its displacement (or velocity) from q (or q'). */
 static double face_at(const double q[NQ], const double at[2])
@@ -791,27 +821,20 @@ static int sim_rhs(double t, const double y[], double dy[], void *p)
     (void)t;
     const struct sim *s = p;
     int stuck = s->probe && s->k3 == 0, touching = s->probe && s->k3 > 0;
-    const struct felds_sec_body *b = stuck ? &s->docked : &s->alone;
-    const double(*inv)[NQ] = stuck ? s->inv_docked : s->inv_alone;
-    double f[NQ];
-    for (int i = 0; i < NQ; i++) {
-        f[i] = s->g * b->load[i];
-        for (int j = 0; j < NQ; j++)
-            f[i] -= b->K[i][j] * y[j] + b->C[i][j] * y[SIM_V + j];
-    }
+    const struct flow *f = stuck ? &s->flow_docked : &s->flow_alone;
+    double push = 0;
     if (touching) {
         double pen = face_at(y, s->at) - y[SIM_U3], rate = face_at(y + SIM_V, s->at) - y[SIM_V3];
-        double push = s->hold - (pen > 0 ? fmax(0.0, s->k3 * pen + s->c3 * rate) : 0.0);
-        f[3] += push, f[4] += push * s->at[0], f[5] += push * s->at[1];
+        push = s->hold - (pen > 0 ? fmax(0.0, s->k3 * pen + s->c3 * rate) : 0.0);
         dy[SIM_U3] = y[SIM_V3];
         dy[SIM_V3] = s->g - push / s->m3;
     }
     for (int i = 0; i < NQ; i++) {
         dy[i] = y[SIM_V + i];
-        dy[SIM_V + i] = 0;
-        for (int j = 0; j < NQ; j++)
-            dy[SIM_V + i] += inv[i][j] * f[j];
+        dy[SIM_V + i] = s->g * f->gravity[i] + push * f->push[i];
     }
+    for (int k = 0; k < f->n; k++)
+        dy[SIM_V + f->row[k]] -= f->a[k] * y[f->col[k]];
     if (!touching) { /* the probe rides on the face (or is not there yet) */
         dy[SIM_U3] = face_at(y + SIM_V, s->at);
         dy[SIM_V3] = face_at(dy + SIM_V, s->at);
@@ -879,6 +902,10 @@ static int sim_setup(const struct felds_config *cfg, const struct felds_sec_drop
     if (st == FELDS_OK &&
         (body_inverse(&s->alone, s->inv_alone) || body_inverse(&s->docked, s->inv_docked)))
         st = felds_error_set(err, FELDS_ERR_NUMERIC, "the SEC's mass matrix is singular");
+    if (st == FELDS_OK) {
+        flow_of(&s->alone, s->inv_alone, s->at, &s->flow_alone);
+        flow_of(&s->docked, s->inv_docked, s->at, &s->flow_docked);
+    }
     s->m3 = cfg->probe.mass;
     s->k3 = isnan(cfg->sec.contact.stiffness) ? 0.0 : cfg->sec.contact.stiffness;
     s->c3 = isnan(cfg->sec.contact.damping) ? 0.0 : cfg->sec.contact.damping;
@@ -938,9 +965,10 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
     out->preload = s.alone.cell_stiffness * y[0];
 
     gsl_odeiv2_system sys = {sim_rhs, NULL, SIM_N, &s};
-    double hmax = 1.0 / (50.0 * 150.0); /* well inside the second mode's period */
-    if (s.k3 > 0)
-        hmax = fmin(hmax, 0.02 * FELDS_PI * sqrt(s.m3 / s.k3)); /* 1/50 of a contact */
+    /* steps well inside the second mode's period; while the probe comes and goes, 1/50 of a
+     * contact, so that none is stepped over: until it has stayed on the face for 50 ms */
+    double hmax_free = 1.0 / (50.0 * 150.0), hmax = hmax_free, on_face = 0;
+    double hmax_contact = s.k3 > 0 ? fmin(hmax, 0.02 * FELDS_PI * sqrt(s.m3 / s.k3)) : hmax;
     gsl_odeiv2_driver *d =
         gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, 1e-6, 1e-12, 1e-10);
     if (!d)
@@ -982,6 +1010,16 @@ int felds_sec_simulate(const struct felds_config *cfg, const struct felds_sec_dr
         }
         if (done[1] && s.k3 > 0 && !done[2]) /* in the deceleration nothing holds it */
             out->bounce_gap = fmax(out->bounce_gap, y[SIM_U3] - face_at(y, s.at));
+        if (done[1] && s.k3 > 0) {
+            on_face = face_at(y, s.at) > y[SIM_U3] ? on_face + dt : 0;
+            double want = on_face >= 0.05 ? hmax_free : hmax_contact;
+            if (want > hmax) {
+                gsl_odeiv2_driver_set_hmax(d, hmax = want);
+            } else if (want < hmax) { /* the step first: the driver refuses one above hmax */
+                gsl_odeiv2_driver_reset_hstart(d, hmax = want);
+                gsl_odeiv2_driver_set_hmax(d, hmax);
+            }
+        }
     }
     gsl_odeiv2_driver_free(d);
     out->damping_time = last_big - drop->t_release;

@@ -1,9 +1,18 @@
 /* felds — status codes and error records. */
 #include "felds/felds.h"
 
+#include <gsl/gsl_errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+
+/* GSL's default error handler aborts the process. libfelds checks the status of every GSL
+ * call and reports it as its own, so it turns the handler off when it loads; a program that
+ * wants a handler of its own sets it afterwards. */
+__attribute__((constructor)) static void gsl_returns_its_errors(void)
+{
+    gsl_set_error_handler_off();
+}
 
 const char *felds_status_text(int status)
 {

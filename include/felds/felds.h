@@ -2,7 +2,8 @@
  *
  * Conventions (docs/design.md): SI units inside; functions return FELDS_OK (0) or a negative
  * status and fill a struct felds_error; the magnet's pole face is the plane z = 0, its axis
- * the z axis, the magnet body at z < 0 and the probe flying towards -z.
+ * the z axis, the magnet body at z < 0 and the probe flying towards -z. GSL's errors come
+ * back as statuses: loading libfelds turns GSL's aborting error handler off.
  */
 #ifndef FELDS_FELDS_H
 #define FELDS_FELDS_H
