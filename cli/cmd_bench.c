@@ -29,7 +29,8 @@ static const char help_text[] =
     "       felds bench fem [--json]\n"
     "       felds bench startup [--json]\n"
     "       felds bench synth [--video mkv|mp4|png] [--json]\n"
-    "       felds bench loadcell [--json]\n\n"
+    "       felds bench loadcell [--json]\n"
+    "       felds bench track [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
     "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
     "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
@@ -59,7 +60,11 @@ static const char help_text[] =
     "       frames, megapixels_per_s, megabytes, threads.\n"
     "loadcell on one core: felds loadcell analyse's analysis of 10^7 samples of three cells\n"
     "       (half an hour at 4950 S/s, made in memory: a drop, then quiet, then the\n"
-    "       deceleration). JSON keys: samples, channels, seconds, samples_per_s, events_found.\n";
+    "       deceleration). JSON keys: samples, channels, seconds, samples_per_s, events_found.\n"
+    "track on one core: felds track detect's search on 200 frames of the built-in Photron 1\n"
+    "       (512 x 512, rendered into memory first, the probe rising through the view), radii\n"
+    "       20-80 px: the whole frame each time, then the tracker. JSON keys: frames, width,\n"
+    "       height, fps_full_frame, fps_tracking, found_full_frame, found_tracking.\n";
 
 const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
                                               help_text};
@@ -570,10 +575,95 @@ static int loadcell(int argc, char **argv)
     return 0;
 }
 
+/* Frames of the built-in Photron 1 (512 x 512) with the probe rising through its view at
+ * 0.3 m/s, rendered into memory first; then the whole-frame search and the tracker on them,
+ * one core, reading and decoding left out. */
+enum { TRACK_FRAMES = 200, TRACK_ROWS = 41 };
+
+static int track(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    int code = common_options_only(argc, argv, &co);
+    if (code != CLI_DONE)
+        return code;
+    static struct felds_config cfg;
+    if ((code = cli_load_experiment(NULL, NULL, &co, &cfg)) != 0)
+        return code;
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_camera_spec cam;
+    if (felds_camera_from_config(&cfg, 0, &cam, &err) != FELDS_OK)
+        return cli_report(&err);
+    static double rows[TRACK_ROWS][FELDS_TRAJECTORY_COLUMNS];
+    for (int i = 0; i < TRACK_ROWS; i++) {
+        double t = 0.005 * i;
+        rows[i][0] = t, rows[i][1] = 0.003, rows[i][3] = 0.12 - 0.3 * t, rows[i][6] = -0.3;
+    }
+    struct felds_trajectory path = {.dt = 0.005, .n = TRACK_ROWS, .cap = TRACK_ROWS,
+                                    .rows = &rows[0][0]};
+    struct felds_scene scene = {.path = &path, .probe_radius = cfg.probe.radius,
+                                .face_radius = felds_flight_face_radius(&cfg),
+                                .magnet_length = 0.03, .seed = 1};
+    cam.start = 0;
+    size_t size = (size_t)cam.width * cam.height;
+    unsigned char *frames = malloc(size * TRACK_FRAMES);
+    struct felds_render_view *view = NULL;
+    int st = frames ? felds_render_view_create(&cam, &scene, &view, &err)
+                    : felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++)
+        st = felds_render_frame(view, &scene, 0, k, frames + size * k, &err);
+    felds_render_view_free(view);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = 20, opt.r_max = 80;
+    struct felds_circle c;
+    int found_whole = 0, found_tracked = 0;
+    double t0 = now();
+    for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++) {
+        int got = felds_detect_circle(frames + size * k, cam.width, cam.height, &opt, &c, &err);
+        st = got < 0 ? got : FELDS_OK;
+        found_whole += got > 0;
+    }
+    double whole = now() - t0;
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    t0 = now();
+    for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++) {
+        int got = felds_tracker_frame(&tr, frames + size * k, cam.width, cam.height, k / cam.fps,
+                                      &c, &err);
+        st = got < 0 ? got : FELDS_OK;
+        found_tracked += got > 0;
+    }
+    double tracked = now() - t0;
+    free(frames);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "frames", TRACK_FRAMES);
+        json_int(&j, "width", cam.width);
+        json_int(&j, "height", cam.height);
+        json_number(&j, "fps_full_frame", TRACK_FRAMES / whole);
+        json_number(&j, "fps_tracking", TRACK_FRAMES / tracked);
+        json_int(&j, "found_full_frame", found_whole);
+        json_int(&j, "found_tracking", found_tracked);
+        json_object_end(&j);
+    } else {
+        printf("%d frames of %d x %d, radii 20-80 px, one core: the whole frame searched at %.0f "
+               "frames/s (probe in %d), tracked at %.0f frames/s (in %d)\n",
+               TRACK_FRAMES, cam.width, cam.height, TRACK_FRAMES / whole, found_whole,
+               TRACK_FRAMES / tracked, found_tracked);
+    }
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct cli_subcommand subs[] = {{"field", field},     {"flight", flight},
                                                  {"fem", fem},         {"startup", startup},
-                                                 {"synth", synth},     {"loadcell", loadcell}};
-    return cli_dispatch(&cli_bench_command, subs, 6, argc, argv);
+                                                 {"synth", synth},     {"loadcell", loadcell},
+                                                 {"track", track}};
+    return cli_dispatch(&cli_bench_command, subs, 7, argc, argv);
 }

@@ -43,6 +43,7 @@
 #include "felds/study.h"
 #include "felds/surrogate.h"
 #include "felds/synth.h"
+#include "felds/track.h"
 #include "felds/units.h"
 
 FELDS_BEGIN_DECLS

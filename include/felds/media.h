@@ -14,6 +14,8 @@
 
 FELDS_BEGIN_DECLS
 
+#define FELDS_MEDIA_MAX_SIZE 16384 /* pixels across an image read, at most */
+
 /* Writes a grey PNG. */
 int felds_png_write(const char *path, const unsigned char *pixels, int width, int height,
                     struct felds_error *err);
@@ -57,6 +59,27 @@ int felds_video_reader_open(const char *path, struct felds_video_reader **out,
 int felds_video_reader_frame(struct felds_video_reader *r, unsigned char *pixels, double *t,
                              struct felds_error *err);
 void felds_video_reader_close(struct felds_video_reader *r);
+
+/* Reads a binary PGM (P5) or PPM (P6, as its Rec. 601 luma) of 8 bits into *pixels
+ * (malloc'd, the caller's to free); no module needed. FELDS_ERR_SYNTAX naming the file for
+ * anything else. */
+int felds_pnm_read(const char *path, unsigned char **pixels, int *width, int *height,
+                   struct felds_error *err);
+
+/* A camera's frames, one by one, from a video file or from a folder of images (PNG, PGM or
+ * PPM, in the order of their names, all of one size). fps > 0 times frame k at t0 + k / fps;
+ * fps = 0 takes a video's own time stamps (plus t0) and is refused for a folder, which has
+ * none. Owned by the caller: felds_frames_close. */
+struct felds_frames;
+int felds_frames_open(const char *path, double fps, double t0, struct felds_frames **out,
+                      struct felds_video_info *info, struct felds_error *err);
+
+/* The next frame: 1 with *pixels (width x height bytes, the source's: valid until the next
+ * call) and its time, 0 at the end, < 0 an error (an image of another size, a damaged
+ * file). */
+int felds_frames_next(struct felds_frames *f, const unsigned char **pixels, double *t,
+                      struct felds_error *err);
+void felds_frames_close(struct felds_frames *f);
 
 FELDS_END_DECLS
 

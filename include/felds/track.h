@@ -1,0 +1,83 @@
+/* felds — finding the probe in a camera's frames (thesis §4.3.2, §5.1.1; docs/tracking.md):
+ * a circle Hough transform that votes along the gradient, then the circle refined to
+ * sub-pixel edge points by a robust least-squares fit, and a tracker that looks where the
+ * previous frames say the probe will be.
+ *
+ * Pixels: 8-bit grey, row-major, width x height, the top row first; the centre of the
+ * top-left pixel is (u, v) = (0, 0), u to the right and v down (OpenCV's convention).
+ */
+#ifndef FELDS_TRACK_H
+#define FELDS_TRACK_H
+
+#include "felds/export.h"
+
+#include "felds/status.h"
+
+FELDS_BEGIN_DECLS
+
+struct felds_detect_options {
+    double r_min, r_max; /* px, the radii looked for; 0: 8 px to a quarter of the image */
+    int roi[4];          /* x0, y0, x1, y1 (pixels, x1 and y1 excluded); all 0: the frame */
+    double min_score;    /* 0-1: the share of the circle's edge that must be found (0.6) */
+    double edge;         /* grey levels per px of edge contrast that vote; 0: from the frame */
+};
+
+void felds_detect_options_default(struct felds_detect_options *opt);
+
+/* A detection: the circle (px) with its score (the share of its perimeter where an edge was
+ * found on it), the rms distance of those edge points from it and how many there were. */
+struct felds_circle {
+    double u, v, radius;
+    double score, rms;
+    int edges;
+};
+
+/* The most convincing circle in the image's region of interest: 1 with *out set, 0 when none
+ * reaches min_score (the probe absent, hidden, smeared or mostly out of the image), or a
+ * negative status (FELDS_ERR_INVALID for options that make no sense, FELDS_ERR_NOMEM). The
+ * work memory is allocated and freed by the call. */
+int felds_detect_circle(const unsigned char *pixels, int width, int height,
+                        const struct felds_detect_options *opt, struct felds_circle *out,
+                        struct felds_error *err);
+
+/* A tracker: after two detections it predicts the next centre at constant velocity and
+ * searches only a window around it for radii near the last one's; when that finds nothing
+ * it searches the whole frame again. Plain data: zero it (or felds_tracker_init) to start. */
+struct felds_tracker {
+    struct felds_detect_options opt; /* the whole-frame search */
+    int have;                        /* 0, 1 or 2 previous detections */
+    double t[2], u[2], v[2], r[2];   /* the last two, newest first */
+    long searched, tracked;          /* frames searched whole, found in the window */
+};
+
+void felds_tracker_init(struct felds_tracker *tr, const struct felds_detect_options *opt);
+
+/* The frame at time t (s). Returns as felds_detect_circle. */
+int felds_tracker_frame(struct felds_tracker *tr, const unsigned char *pixels, int width,
+                        int height, double t, struct felds_circle *out, struct felds_error *err);
+
+/* The LED flash that synchronises the cameras (§4.2.2, §5.1.1), from each frame's mean grey
+ * level: the frames that stand out from the clip's median by 6 times its frame-to-frame
+ * spread (and at least one grey level). Part of the first lit frame's exposure is lit when
+ * the flash begins within it: with the exposure known (s, > 0) the onset is placed there,
+ * from the first frame's share of the full lift; a first frame lit whole puts it in the dark
+ * gap before. Without the exposure the onset is the first lit frame's time. */
+struct felds_flash_found {
+    int found;
+    long frame;       /* the first lit frame */
+    long frames;      /* how many in a row */
+    double t;         /* s, that frame's time */
+    double onset;     /* s, when the flash began */
+    double sigma;     /* s, the onset's uncertainty */
+    double lift;      /* grey levels the flash adds to a frame lit whole */
+};
+
+int felds_flash_find(const double *level, const double *t, long n, double exposure,
+                     struct felds_flash_found *out, struct felds_error *err);
+
+/* The mean grey level of a frame. */
+double felds_frame_mean(const unsigned char *pixels, int width, int height);
+
+FELDS_END_DECLS
+
+#endif

@@ -1,0 +1,603 @@
+/* felds — the probe in a frame: gradient Hough votes, sub-pixel edges along rays, a robust
+ * circle fit; and a tracker (docs/tracking.md). */
+#include "felds/track.h"
+#include "felds/constants.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+void felds_detect_options_default(struct felds_detect_options *opt)
+{
+    memset(opt, 0, sizeof *opt);
+    opt->min_score = 0.6;
+}
+
+/* |(x, y)| where neither can overflow: hypot's care costs more than the rest of a fit */
+static inline double length(double x, double y)
+{
+    return sqrt(x * x + y * y);
+}
+
+/* The region searched, and the image it lies in. */
+struct region {
+    const unsigned char *px;
+    int width, height;   /* the image */
+    int x0, y0, w, h;    /* the region */
+    double r_min, r_max; /* px */
+};
+
+static int region_of(const struct felds_detect_options *opt, int width, int height,
+                     struct region *g, struct felds_error *err)
+{
+    if (width < 8 || height < 8)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a frame of %d x %d pixels is too small",
+                               width, height);
+    int x0 = opt->roi[0], y0 = opt->roi[1], x1 = opt->roi[2], y1 = opt->roi[3];
+    if (x0 == 0 && y0 == 0 && x1 == 0 && y1 == 0)
+        x1 = width, y1 = height;
+    x0 = x0 < 0 ? 0 : x0, y0 = y0 < 0 ? 0 : y0;
+    x1 = x1 > width ? width : x1, y1 = y1 > height ? height : y1;
+    double r_min = opt->r_min > 0 ? opt->r_min : 8;
+    double r_max = opt->r_max > 0 ? opt->r_max : 0.25 * (width < height ? width : height);
+    if (!(r_min >= 2) || !(r_max > r_min) || !(r_max <= 0.5 * (width > height ? width : height)))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the radii must satisfy 2 <= min < max <= half the frame, not "
+                               "%g to %g px", r_min, r_max);
+    if (!(opt->min_score > 0 && opt->min_score <= 1) || !(opt->edge >= 0))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the score must lie in (0, 1] and the edge contrast be >= 0");
+    *g = (struct region){NULL, width, height, x0, y0, x1 - x0, y1 - y0, r_min, r_max};
+    return FELDS_OK;
+}
+
+/* Sobel over the region: gx, gy as 8 times the gradient in grey levels per pixel (0 on the
+ * frame's border). */
+static void gradient(const struct region *g, short *gx, short *gy)
+{
+    for (int y = 0; y < g->h; y++) {
+        int iy = g->y0 + y;
+        short *ox = gx + (size_t)y * g->w, *oy = gy + (size_t)y * g->w;
+        memset(ox, 0, sizeof *ox * g->w), memset(oy, 0, sizeof *oy * g->w);
+        if (iy == 0 || iy + 1 >= g->height)
+            continue;
+        const unsigned char *up = g->px + (size_t)(iy - 1) * g->width;
+        const unsigned char *mid = up + g->width, *down = mid + g->width;
+        int xa = g->x0 == 0 ? 1 : 0, xb = g->x0 + g->w >= g->width ? g->w - 1 : g->w;
+        for (int x = xa; x < xb; x++) {
+            int ix = g->x0 + x;
+            int a = up[ix - 1], b = up[ix], c = up[ix + 1];
+            int d = mid[ix - 1], f = mid[ix + 1];
+            int p = down[ix - 1], q = down[ix], r = down[ix + 1];
+            int sx = (c + 2 * f + r) - (a + 2 * d + p), sy = (p + 2 * q + r) - (a + 2 * b + c);
+            ox[x] = (short)sx, oy[x] = (short)sy;
+        }
+    }
+}
+
+/* The bar an edge must pass (grey levels per px): a third of the region's 99th percentile of
+ * the gradient, at least three times its median (the texture and the noise), from every
+ * third pixel's cheap magnitude (|gx| + |gy|) / 8 into four histograms (so that pixels of
+ * the same magnitude do not wait on each other's counts). */
+#define HIST_BINS 512
+static double edge_bar(const short *gx, const short *gy, size_t size)
+{
+    static _Thread_local long four[4][HIST_BINS];
+    memset(four, 0, sizeof four);
+    for (size_t i = 0; i < size; i += 3) {
+        int m = (abs(gx[i]) + abs(gy[i])) >> 3;
+        four[i & 3][m < HIST_BINS ? m : HIST_BINS - 1]++;
+    }
+    long hist[HIST_BINS], n = 0, seen = 0, median = -1, p99 = -1;
+    for (int b = 0; b < HIST_BINS; b++)
+        n += hist[b] = four[0][b] + four[1][b] + four[2][b] + four[3][b];
+    for (int b = 0; b < HIST_BINS && p99 < 0; b++) {
+        seen += hist[b];
+        if (median < 0 && 2 * seen >= n)
+            median = b;
+        if (100 * seen >= 99 * n)
+            p99 = b;
+    }
+    return fmax(fmax(p99 / 3.0, 3.0 * median), 2.0);
+}
+
+/* The accumulator's cells are ACC_CELL pixels wide: the refinement, not the vote, places
+ * the circle, and a coarser accumulator stays in the cache. */
+#define ACC_CELL 2
+
+/* An edge pixel of the region, with its gradient's direction. */
+struct edgel {
+    float x, y, dx, dy; /* region pixels; unit vector */
+};
+
+static inline int magnitude2(const short *gx, const short *gy, size_t i)
+{
+    return gx[i] * gx[i] + gy[i] * gy[i];
+}
+
+/* The edge pixels: their gradient passes the bar and is the largest of their neighbours
+ * across the edge (so that an edge votes once, not with every pixel its blur spreads
+ * over). Returns how many, at most cap. */
+static long edgels(const struct region *g, const short *gx, const short *gy, double bar,
+                   struct edgel *out, long cap)
+{
+    long n = 0;
+    double bar8 = 8 * bar;
+    int bar2 = bar8 * bar8 > 2e9 ? 2000000000 : (int)(bar8 * bar8);
+    for (int y = 1; y + 1 < g->h; y++)
+        for (int x = 1; x + 1 < g->w; x++) {
+            size_t i = (size_t)y * g->w + x;
+            int m2 = magnitude2(gx, gy, i);
+            if (m2 < bar2)
+                continue;
+            int ax = abs(gx[i]), ay = abs(gy[i]);
+            long step; /* to the neighbour across the edge, the gradient in 45 degree steps */
+            if (2 * ax < ay)
+                step = g->w;
+            else if (2 * ay < ax)
+                step = 1;
+            else
+                step = (gx[i] < 0) == (gy[i] < 0) ? g->w + 1 : g->w - 1;
+            if (m2 < magnitude2(gx, gy, i + step) || m2 <= magnitude2(gx, gy, i - step))
+                continue;
+            if (n == cap)
+                return n;
+            float inv = 1.0f / sqrtf((float)m2);
+            out[n++] = (struct edgel){(float)x, (float)y, gx[i] * inv, gy[i] * inv};
+        }
+    return n;
+}
+
+/* How many steps of d from c stay within [0, size): c + j d for j < the returned count. */
+static int steps_inside(double c, double d, int size, int steps)
+{
+    double j = d > 0 ? (size - 0.01 - c) / d : d < 0 ? (c - 0.01) / -d : INFINITY; /* (a margin for the fixed point's drift) */
+    if (c < 0 || c >= size)
+        return 0;
+    return j + 1 < steps ? (int)j + 1 : steps;
+}
+
+/* Each edge pixel votes for centres along its gradient, both ways (the probe may be lighter
+ * or darker than what is behind it), at every radius looked for: in 16.16 fixed point,
+ * within the accumulator worked out before the walk. */
+static void vote(const struct region *g, const struct edgel *e, long n, unsigned *acc, int aw,
+                 int ah)
+{
+    int steps = (int)((g->r_max - g->r_min) / ACC_CELL) + 1; /* a cell a step */
+    for (long k = 0; k < n; k++) {
+        double dx = e[k].dx, dy = e[k].dy;
+        for (int s = -1; s <= 1; s += 2) { /* cell j holds centres in [j - 1/2, j + 1/2) */
+            double cx = (e[k].x + 0.5 * ACC_CELL + s * g->r_min * dx) / ACC_CELL;
+            double cy = (e[k].y + 0.5 * ACC_CELL + s * g->r_min * dy) / ACC_CELL;
+            int m = steps_inside(cx, s * dx, aw, steps);
+            m = steps_inside(cy, s * dy, ah, m);
+            int32_t fx = (int32_t)(cx * 65536), fy = (int32_t)(cy * 65536);
+            int32_t sx = (int32_t)(s * dx * 65536), sy = (int32_t)(s * dy * 65536);
+            for (int j = 0; j < m; j++, fx += sx, fy += sy)
+                acc[(size_t)(fy >> 16) * aw + (size_t)(fx >> 16)]++;
+        }
+    }
+}
+
+/* The accumulator's strongest 3 x 3 sum away from the centres already tried. */
+static int best_centre(const struct region *g, const unsigned *acc, int aw, int ah,
+                       const double (*tried)[2], int ntried, double *u, double *v)
+{
+    long best = 0;
+    int bx = -1, by = -1;
+    double keep_off = g->r_min * g->r_min;
+    for (int y = 1; y + 1 < ah; y++)
+        for (int x = 1; x + 1 < aw; x++) {
+            const unsigned *a = acc + (size_t)y * aw + x;
+            if (a[0] == 0)
+                continue;
+            long sum = (long)a[-aw - 1] + a[-aw] + a[-aw + 1] + a[-1] + a[0] + a[1] +
+                       a[aw - 1] + a[aw] + a[aw + 1];
+            if (sum <= best)
+                continue;
+            int near = 0;
+            for (int k = 0; k < ntried && !near; k++) {
+                double du = g->x0 + ACC_CELL * x - tried[k][0];
+                double dv = g->y0 + ACC_CELL * y - tried[k][1];
+                near = du * du + dv * dv < keep_off;
+            }
+            if (!near)
+                best = sum, bx = x, by = y;
+        }
+    if (bx < 0 || best < 8)
+        return 0;
+    *u = g->x0 + ACC_CELL * bx, *v = g->y0 + ACC_CELL * by;
+    return 1;
+}
+
+/* The radius about (u, v) that most edge pixels pointing at it agree on. */
+static double best_radius(const struct region *g, const struct edgel *e, long n, double u,
+                          double v)
+{
+    int nb = (int)(g->r_max + 2);
+    double *hist = calloc((size_t)nb + 2, sizeof *hist);
+    if (!hist)
+        return NAN;
+    for (long k = 0; k < n; k++) {
+        double du = g->x0 + e[k].x - u, dv = g->y0 + e[k].y - v, d = length(du, dv);
+        if (d < g->r_min || d > g->r_max || fabs(du * e[k].dx + dv * e[k].dy) < 0.92 * d)
+            continue; /* not on a circle about (u, v) */
+        int b = (int)d;
+        double f = d - b;
+        hist[b] += 1 - f, hist[b + 1] += f;
+    }
+    int best = -1;
+    double top = 0;
+    for (int b = 1; b + 1 < nb; b++) {
+        double s = hist[b - 1] + hist[b] + hist[b + 1];
+        if (s > top)
+            top = s, best = b;
+    }
+    free(hist);
+    return best < 0 ? NAN : best;
+}
+
+/* The image between pixel centres (bilinear); NaN outside the frame. */
+static double sample(const struct region *g, double u, double v)
+{
+    if (!(u >= 0 && v >= 0 && u <= g->width - 1 && v <= g->height - 1))
+        return NAN;
+    int x = (int)u, y = (int)v;
+    x = x >= g->width - 1 ? g->width - 2 : x, y = y >= g->height - 1 ? g->height - 2 : y;
+    double fx = u - x, fy = v - y;
+    const unsigned char *p = g->px + (size_t)y * g->width + x;
+    return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[g->width] + fx * p[g->width + 1]);
+}
+
+#define RAY_STEP 0.5 /* px between a ray's samples */
+
+/* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
+ * smoothed profile's derivative peaks (a parabola through the three samples about the
+ * largest), if it passes the bar. Returns the radius there, or NaN. */
+static double ray_edge(const struct region *g, double u, double v, double a, double r,
+                       double reach, double bar)
+{
+    enum { MAX_SAMPLES = 256 };
+    int k = (int)ceil(reach / RAY_STEP);
+    if (2 * k + 5 > MAX_SAMPLES)
+        k = (MAX_SAMPLES - 5) / 2;
+    double c = cos(a), s = sin(a), prof[MAX_SAMPLES], smooth[MAX_SAMPLES];
+    int n = 2 * k + 5;
+    for (int i = 0; i < n; i++) {
+        double rho = r + (i - k - 2) * RAY_STEP;
+        prof[i] = sample(g, u + rho * c, v + rho * s);
+        if (isnan(prof[i]))
+            return NAN; /* the ray leaves the frame */
+    }
+    for (int i = 1; i + 1 < n; i++)
+        smooth[i] = 0.25 * (prof[i - 1] + 2 * prof[i] + prof[i + 1]);
+    int best = -1;
+    double top = 0, d[MAX_SAMPLES];
+    for (int i = 2; i + 2 < n; i++) {
+        d[i] = (smooth[i + 1] - smooth[i - 1]) / (2 * RAY_STEP);
+        if (fabs(d[i]) > top)
+            top = fabs(d[i]), best = i;
+    }
+    if (best < 3 || best > n - 4 || top < bar)
+        return NAN; /* none, or at the window's end: not this edge */
+    double y0 = fabs(d[best - 1]), y1 = top, y2 = fabs(d[best + 1]);
+    double den = y0 - 2 * y1 + y2, off = den < 0 ? 0.5 * (y0 - y2) / den : 0;
+    double rho = r + (best - k - 2 + off) * RAY_STEP;
+    /* a circle's edge crosses its ray square on: the change along the edge must be small
+     * beside the change across it (a line that the ray meets aslant is not the probe) */
+    double eu = u + rho * c, ev = v + rho * s;
+    double along = 0.5 * (sample(g, eu - s, ev + c) - sample(g, eu + s, ev - c));
+    if (!(fabs(along) <= 0.45 * top))
+        return NAN;
+    return rho;
+}
+
+/* A circle through points (x, y) by Kasa's algebraic fit: x^2 + y^2 + D x + E y + F = 0. */
+static int kasa(const double *x, const double *y, const unsigned char *use, int n, double c[3])
+{
+    double s[3][3] = {{0}}, b[3] = {0};
+    int m = 0;
+    for (int i = 0; i < n; i++) {
+        if (!use[i])
+            continue;
+        double row[3] = {x[i], y[i], 1}, z = -(x[i] * x[i] + y[i] * y[i]);
+        for (int p = 0; p < 3; p++) {
+            b[p] += row[p] * z;
+            for (int q = 0; q < 3; q++)
+                s[p][q] += row[p] * row[q];
+        }
+        m++;
+    }
+    if (m < 5)
+        return -1;
+    /* Cramer's rule on the 3 x 3 normal equations */
+    double det = s[0][0] * (s[1][1] * s[2][2] - s[1][2] * s[2][1]) -
+                 s[0][1] * (s[1][0] * s[2][2] - s[1][2] * s[2][0]) +
+                 s[0][2] * (s[1][0] * s[2][1] - s[1][1] * s[2][0]);
+    if (!(fabs(det) > 0))
+        return -1;
+    double sol[3];
+    for (int k = 0; k < 3; k++) {
+        double t[3][3];
+        memcpy(t, s, sizeof t);
+        for (int p = 0; p < 3; p++)
+            t[p][k] = b[p];
+        sol[k] = (t[0][0] * (t[1][1] * t[2][2] - t[1][2] * t[2][1]) -
+                  t[0][1] * (t[1][0] * t[2][2] - t[1][2] * t[2][0]) +
+                  t[0][2] * (t[1][0] * t[2][1] - t[1][1] * t[2][0])) /
+                 det;
+    }
+    c[0] = -sol[0] / 2, c[1] = -sol[1] / 2;
+    double r2 = c[0] * c[0] + c[1] * c[1] - sol[2];
+    if (!(r2 > 0))
+        return -1;
+    c[2] = sqrt(r2);
+    return 0;
+}
+
+/* Gauss-Newton on the geometric distances |p - c| - R of the points in use. */
+static void geometric(const double *x, const double *y, const unsigned char *use, int n,
+                      double c[3])
+{
+    for (int it = 0; it < 8; it++) {
+        double a[3][3] = {{0}}, g[3] = {0};
+        for (int i = 0; i < n; i++) {
+            if (!use[i])
+                continue;
+            double dx = x[i] - c[0], dy = y[i] - c[1], d = length(dx, dy);
+            if (!(d > 0))
+                continue;
+            double j[3] = {-dx / d, -dy / d, -1}, e = d - c[2];
+            for (int p = 0; p < 3; p++) {
+                g[p] += j[p] * e;
+                for (int q = 0; q < 3; q++)
+                    a[p][q] += j[p] * j[q];
+            }
+        }
+        /* solve a step = -g by Cholesky on the 3 x 3 */
+        double l00 = sqrt(a[0][0]);
+        if (!(l00 > 0))
+            return;
+        double l10 = a[1][0] / l00, l20 = a[2][0] / l00;
+        double l11 = sqrt(a[1][1] - l10 * l10);
+        if (!(l11 > 0))
+            return;
+        double l21 = (a[2][1] - l20 * l10) / l11;
+        double l22 = sqrt(a[2][2] - l20 * l20 - l21 * l21);
+        if (!(l22 > 0))
+            return;
+        double z0 = -g[0] / l00, z1 = (-g[1] - l10 * z0) / l11, z2 = (-g[2] - l20 * z0 - l21 * z1) / l22;
+        double s2 = z2 / l22, s1 = (z1 - l21 * s2) / l11, s0 = (z0 - l10 * s1 - l20 * s2) / l00;
+        c[0] += s0, c[1] += s1, c[2] += s2;
+        if (fabs(s0) + fabs(s1) + fabs(s2) < 1e-9)
+            return;
+    }
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The circle refined from a first guess c: edge points on rays about it, fitted, outliers
+ * (the tether, the magnet, a seam behind) dropped by their distance from the fit, twice
+ * over from the refined centre. Returns 0 with out filled, -1 when too little was found. */
+#define MAX_RAYS 1440
+static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
+{
+    static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], e[MAX_RAYS], sorted[MAX_RAYS];
+    static _Thread_local unsigned char use[MAX_RAYS];
+    int n = 0, kept = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        n = (int)(2 * FELDS_PI * c[2] / 1.5);
+        n = n < 32 ? 32 : n > MAX_RAYS ? MAX_RAYS : n;
+        /* the first pass from the vote's centre, the second from the fit's, known closely */
+        double reach = pass == 0 ? fmax(3.0, 0.15 * c[2]) + 2.0 : fmax(2.5, 0.05 * c[2]);
+        int found = 0;
+        for (int i = 0; i < n; i++) {
+            double a = 2 * FELDS_PI * (i + 0.5) / n;
+            double rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar);
+            use[i] = !isnan(rho);
+            if (use[i])
+                x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a), found++;
+        }
+        if (found < 8 || kasa(x, y, use, n, c) != 0)
+            return -1;
+        for (int round = 0; round < 3; round++) {
+            geometric(x, y, use, n, c);
+            int m = 0;
+            for (int i = 0; i < n; i++)
+                if (use[i])
+                    e[i] = fabs(length(x[i] - c[0], y[i] - c[1]) - c[2]), sorted[m++] = e[i];
+            if (m < 8)
+                return -1;
+            qsort(sorted, (size_t)m, sizeof *sorted, compare_doubles);
+            double cut = fmax(3 * 1.4826 * sorted[m / 2], 0.25);
+            for (int i = 0; i < n; i++)
+                use[i] = use[i] && e[i] <= cut;
+        }
+        geometric(x, y, use, n, c);
+    }
+    double sum2 = 0;
+    for (int i = 0; i < n; i++)
+        if (use[i]) {
+            double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
+            sum2 += r * r, kept++;
+        }
+    if (kept < 8)
+        return -1;
+    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / n, sqrt(sum2 / kept), kept};
+    return 0;
+}
+
+int felds_detect_circle(const unsigned char *pixels, int width, int height,
+                        const struct felds_detect_options *opt, struct felds_circle *out,
+                        struct felds_error *err)
+{
+    struct region g = {NULL, 0, 0, 0, 0, 0, 0, 0, 0};
+    int st = region_of(opt, width, height, &g, err);
+    if (st != FELDS_OK)
+        return st;
+    g.px = pixels;
+    if (g.w < 3 || g.h < 3)
+        return 0;
+    size_t n = (size_t)g.w * g.h;
+    int aw = (g.w + ACC_CELL - 1) / ACC_CELL, ah = (g.h + ACC_CELL - 1) / ACC_CELL;
+    long cap = (long)(n / 4 + 64);
+    short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
+    unsigned *acc = calloc((size_t)aw * ah, sizeof *acc);
+    struct edgel *e = malloc(sizeof *e * (size_t)cap);
+    if (!gx || !gy || !acc || !e) {
+        free(gx), free(gy), free(acc), free(e);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a %d x %d frame", g.w,
+                               g.h);
+    }
+    gradient(&g, gx, gy);
+    double bar = opt->edge > 0 ? opt->edge : edge_bar(gx, gy, n);
+    long ne = edgels(&g, gx, gy, bar, e, cap);
+    vote(&g, e, ne, acc, aw, ah);
+    double tried[3][2];
+    int found = 0;
+    for (int k = 0; k < 3 && !found; k++) {
+        double c[3];
+        if (!best_centre(&g, acc, aw, ah, (const double(*)[2])tried, k, &c[0], &c[1]))
+            break;
+        tried[k][0] = c[0], tried[k][1] = c[1];
+        c[2] = best_radius(&g, e, ne, c[0], c[1]);
+        struct felds_circle got;
+        if (isnan(c[2]) || refine(&g, bar, c, &got) != 0)
+            continue;
+        found = got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
+                got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
+                got.u <= width - 0.5 && got.v <= height - 0.5;
+        if (found)
+            *out = got;
+    }
+    free(gx), free(gy), free(acc), free(e);
+    return found;
+}
+
+void felds_tracker_init(struct felds_tracker *tr, const struct felds_detect_options *opt)
+{
+    memset(tr, 0, sizeof *tr);
+    tr->opt = *opt;
+}
+
+/* Where the last detections put the probe at t, and how far it may stray from there. */
+static void predict(const struct felds_tracker *tr, double t, double *u, double *v,
+                    double *margin)
+{
+    *u = tr->u[0], *v = tr->v[0];
+    *margin = 0.3 * tr->r[0] + 4;
+    if (tr->have < 2 || !(tr->t[0] > tr->t[1]))
+        return;
+    double f = (t - tr->t[0]) / (tr->t[0] - tr->t[1]);
+    double du = tr->u[0] - tr->u[1], dv = tr->v[0] - tr->v[1];
+    *u += f * du, *v += f * dv;
+    *margin += 0.5 * fabs(f) * hypot(du, dv);
+}
+
+int felds_tracker_frame(struct felds_tracker *tr, const unsigned char *pixels, int width,
+                        int height, double t, struct felds_circle *out, struct felds_error *err)
+{
+    int got = 0;
+    if (tr->have > 0) {
+        double u, v, margin;
+        predict(tr, t, &u, &v, &margin);
+        struct felds_detect_options w = tr->opt;
+        double reach = 1.15 * tr->r[0] + margin;
+        w.r_min = fmax(2, 0.85 * tr->r[0]), w.r_max = fmax(w.r_min + 2, 1.15 * tr->r[0]);
+        w.roi[0] = (int)floor(u - reach), w.roi[1] = (int)floor(v - reach);
+        w.roi[2] = (int)ceil(u + reach) + 1, w.roi[3] = (int)ceil(v + reach) + 1;
+        if (w.roi[2] > w.roi[0] && w.roi[3] > w.roi[1] && w.roi[2] > 0 && w.roi[3] > 0 &&
+            w.roi[0] < width && w.roi[1] < height) {
+            if (w.r_max > 0.5 * (width > height ? width : height))
+                w.r_max = 0.5 * (width > height ? width : height);
+            got = felds_detect_circle(pixels, width, height, &w, out, err);
+            if (got < 0)
+                return got;
+            tr->tracked += got;
+        }
+    }
+    if (!got) {
+        got = felds_detect_circle(pixels, width, height, &tr->opt, out, err);
+        if (got < 0)
+            return got;
+        tr->searched++;
+    }
+    if (!got) {
+        tr->have = 0; /* lost: the next frame searches afresh */
+        return 0;
+    }
+    tr->t[1] = tr->t[0], tr->u[1] = tr->u[0], tr->v[1] = tr->v[0], tr->r[1] = tr->r[0];
+    tr->t[0] = t, tr->u[0] = out->u, tr->v[0] = out->v, tr->r[0] = out->radius;
+    tr->have = tr->have < 2 ? tr->have + 1 : 2;
+    return 1;
+}
+
+/* ---- the flash ------------------------------------------------------------------------------ */
+
+double felds_frame_mean(const unsigned char *pixels, int width, int height)
+{
+    size_t n = (size_t)width * height;
+    unsigned long long sum = 0;
+    for (size_t i = 0; i < n; i++)
+        sum += pixels[i];
+    return n ? (double)sum / n : NAN;
+}
+
+static double median_of(double *x, long n)
+{
+    qsort(x, (size_t)n, sizeof *x, compare_doubles);
+    return n % 2 ? x[n / 2] : 0.5 * (x[n / 2 - 1] + x[n / 2]);
+}
+
+int felds_flash_find(const double *level, const double *t, long n, double exposure,
+                     struct felds_flash_found *out, struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (n < 3)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a flash needs a clip of 3 frames or more");
+    double *w = malloc(sizeof *w * (size_t)n);
+    if (!w)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    memcpy(w, level, sizeof *w * (size_t)n);
+    double base = median_of(w, n);
+    for (long i = 0; i + 1 < n; i++) /* the frame-to-frame spread, for the noise */
+        w[i] = fabs(level[i + 1] - level[i]);
+    double spread = 1.4826 * median_of(w, n - 1) / sqrt(2.0);
+    double bar = base + fmax(6 * spread, 1.0);
+    long k0 = 0;
+    while (k0 < n && !(level[k0] > bar))
+        k0++;
+    if (k0 == n) {
+        free(w);
+        return FELDS_OK;
+    }
+    long k1 = k0;
+    while (k1 < n && level[k1] > bar)
+        k1++;
+    long m = 0; /* the lift of the frames lit whole: those within the run */
+    for (long i = k0 + 1; i + 1 < k1; i++)
+        w[m++] = level[i] - base;
+    double lift = m > 0 ? median_of(w, m) : fmax(level[k0], level[k1 - 1]) - base;
+    free(w);
+    double share = fmin(1, fmax(0, (level[k0] - base) / lift));
+    *out = (struct felds_flash_found){1, k0, k1 - k0, t[k0], t[k0], NAN, lift};
+    if (!(exposure > 0))
+        return FELDS_OK;
+    double start = t[k0] - 0.5 * exposure; /* the first lit frame's exposure opens */
+    if (share < 0.98 || k0 == 0) {
+        out->onset = start + (1 - share) * exposure;
+        /* the noise, and the clipping of the brightest pixels, which lifts a frame lit whole
+         * by a little less than its share says (0.3 % of the exposure on felds' renders) */
+        out->sigma = exposure * hypot(spread / lift, 0.005);
+    } else { /* lit whole: the flash began in the dark before, after the last exposure */
+        double dark = t[k0 - 1] + 0.5 * exposure;
+        out->onset = 0.5 * (dark + start);
+        out->sigma = fmax(start - dark, 0) / sqrt(12.0);
+    }
+    return FELDS_OK;
+}

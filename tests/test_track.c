@@ -1,0 +1,230 @@
+/* Tracking: the probe found in rendered frames against the camera's own silhouette of it
+ * (its centroid and the radius of its area), nothing found where it is not, the tracker's
+ * window, the flash's frame and onset, and the PGM/PPM reader. */
+#define _POSIX_C_SOURCE 200809L
+#define FELDS_TEST_SCRATCH "track"
+#include "felds_test.h"
+
+#include "felds/camera.h"
+#include "felds/constants.h"
+#include "felds/media.h"
+#include "felds/render.h"
+#include "felds/track.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { ROWS = 41 };
+
+/* A probe on a straight path: 0.3 m/s up towards the magnet, a little aside. */
+struct path {
+    double rows[ROWS][FELDS_TRAJECTORY_COLUMNS];
+    struct felds_trajectory tr;
+    struct felds_scene scene;
+};
+
+static void straight_path(struct path *p, double z0, unsigned long long seed)
+{
+    memset(p, 0, sizeof *p);
+    for (int i = 0; i < ROWS; i++) {
+        double t = 0.005 * i, *r = p->rows[i];
+        r[0] = t, r[1] = 0.004 + 0.01 * t, r[2] = -0.003, r[3] = z0 - 0.3 * t;
+        r[4] = 0.01, r[5] = 0, r[6] = -0.3;
+    }
+    p->tr = (struct felds_trajectory){.dt = 0.005, .n = ROWS, .cap = ROWS, .rows = &p->rows[0][0]};
+    p->scene = (struct felds_scene){.path = &p->tr, .probe_radius = 0.025, .face_radius = 0.04,
+                                    .magnet_length = 0.03, .seed = seed};
+}
+
+/* A Photron-like camera at distance d from the axis, looking at height z. */
+static struct felds_camera_spec camera_at(double d, double z, double read_noise)
+{
+    struct felds_camera_spec cam = {.width = 512, .height = 512, .fps = 1000, .exposure = 5e-4,
+                                    .fx = 1000, .fy = 1000, .cx = 258.3, .cy = 252.9,
+                                    .k1 = -0.02, .read_noise = read_noise, .gain = 30};
+    strcpy(cam.name, "test");
+    double pos[3] = {d, 0.01, z}, target[3] = {0, 0, z};
+    assert_int_equal(felds_camera_look_at(&cam, pos, target, 0, NULL), FELDS_OK);
+    return cam;
+}
+
+struct errors {
+    double centre2, radius2, du, dv;
+    int n, missed, tracked;
+};
+
+/* Tracks `frames` frames of the path and sets each detection against the silhouette. */
+static void track_path(const struct felds_camera_spec *cam, const struct path *p, int frames,
+                       double r_min, double r_max, struct errors *e)
+{
+    struct felds_render_view *view;
+    assert_int_equal(felds_render_view_create(cam, &p->scene, &view, NULL), FELDS_OK);
+    unsigned char *px = malloc((size_t)cam->width * cam->height);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = r_min, opt.r_max = r_max;
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    memset(e, 0, sizeof *e);
+    for (int k = 0; k < frames; k++) {
+        assert_int_equal(felds_render_frame(view, &p->scene, 0, k, px, NULL), FELDS_OK);
+        double t = cam->start + k / cam->fps, centre[3];
+        felds_scene_probe(&p->scene, t, centre);
+        struct felds_sphere_image im;
+        assert_int_equal(felds_camera_sphere(cam, centre, p->scene.probe_radius, &im), 0);
+        struct felds_circle c;
+        int got = felds_tracker_frame(&tr, px, cam->width, cam->height, t, &c, NULL);
+        assert_true(got >= 0);
+        if (!got) {
+            e->missed++;
+            continue;
+        }
+        double du = c.u - im.area_u, dv = c.v - im.area_v, dr = c.radius - im.radius;
+        e->centre2 += du * du + dv * dv, e->radius2 += dr * dr, e->n++;
+        e->du += du, e->dv += dv;
+    }
+    e->tracked = (int)tr.tracked;
+    free(px);
+    felds_render_view_free(view);
+}
+
+/* A 30-60 px probe at the renders' grey levels of noise: the centre within 0.1 px rms at 60
+ * and 45 px (1.2 and 2.5 DN), within 0.13 px at 31 px and 4 DN, where the shading's pull on
+ * the edge (0.08 px along v) shows most; the radius within 0.3 px; every frame found, all
+ * but the first in the tracking window. */
+static void test_sub_pixel_accuracy(void **state)
+{
+    (void)state;
+    const double distance[3] = {0.42, 0.55, 0.8}, noise[3] = {1.2, 2.5, 4.0};
+    for (int i = 0; i < 3; i++) {
+        struct felds_camera_spec cam = camera_at(distance[i], 0.06, noise[i]);
+        struct path p;
+        straight_path(&p, 0.1, 7 + i);
+        struct errors e;
+        track_path(&cam, &p, 40, 20, 80, &e);
+        double rms = sqrt(e.centre2 / e.n), rr = sqrt(e.radius2 / e.n);
+        printf("# %.2f m, noise %.1f DN: centre %.3f px rms (bias %.3f, %.3f), radius %.3f px "
+               "rms, %d tracked\n",
+               distance[i], noise[i], rms, e.du / e.n, e.dv / e.n, rr, e.tracked);
+        assert_int_equal(e.missed, 0);
+        assert_true(rms <= (i < 2 ? 0.1 : 0.13));
+        assert_true(rr <= 0.3);
+        assert_true(e.tracked >= 38);
+    }
+}
+
+/* No probe in the frame (it is far below the view): no detection, however the wall's seams
+ * and the magnet's edges line up. */
+static void test_nothing_where_nothing_is(void **state)
+{
+    (void)state;
+    struct felds_camera_spec cam = camera_at(0.42, 0.06, 1.2);
+    struct path p;
+    straight_path(&p, 0.9, 3);
+    struct errors e;
+    track_path(&cam, &p, 30, 20, 80, &e);
+    assert_int_equal(e.n, 0);
+    assert_int_equal(e.missed, 30);
+    /* and options that make no sense are refused */
+    unsigned char px[64 * 64] = {0};
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    struct felds_circle c;
+    opt.r_min = 10, opt.r_max = 5;
+    assert_int_equal(felds_detect_circle(px, 64, 64, &opt, &c, NULL), FELDS_ERR_INVALID);
+    opt.r_max = 20, opt.min_score = 0;
+    assert_int_equal(felds_detect_circle(px, 64, 64, &opt, &c, NULL), FELDS_ERR_INVALID);
+}
+
+/* The flash at 20.3 ms lights frame 20 (mid-exposure 20 ms, open 19.75-20.25 ms)? No: it
+ * begins after that exposure closes, in the dark gap, so frame 21 is the first, lit whole,
+ * and the onset is placed in the gap; a flash at 20.1 ms lights 30 % of frame 20's exposure,
+ * and the onset comes back to within a few microseconds. */
+static void test_flash(void **state)
+{
+    (void)state;
+    const double when[2] = {0.0203, 0.0201};
+    const long first[2] = {21, 20};
+    for (int w = 0; w < 2; w++) {
+        struct felds_camera_spec cam = camera_at(0.42, 0.06, 1.2);
+        struct path p;
+        straight_path(&p, 0.1, 5);
+        p.scene.has_flash = 1;
+        p.scene.flash = (struct felds_flash){when[w], 0.015, {0.1, 0.2, 0.05}};
+        struct felds_render_view *view;
+        assert_int_equal(felds_render_view_create(&cam, &p.scene, &view, NULL), FELDS_OK);
+        unsigned char *px = malloc((size_t)cam.width * cam.height);
+        double level[60], t[60];
+        for (int k = 0; k < 60; k++) {
+            assert_int_equal(felds_render_frame(view, &p.scene, 0, k, px, NULL), FELDS_OK);
+            level[k] = felds_frame_mean(px, cam.width, cam.height);
+            t[k] = k / cam.fps;
+        }
+        free(px);
+        felds_render_view_free(view);
+        struct felds_flash_found f;
+        assert_int_equal(felds_flash_find(level, t, 60, cam.exposure, &f, NULL), FELDS_OK);
+        assert_true(f.found);
+        assert_int_equal(f.frame, first[w]);
+        assert_int_equal(f.frames, 15 + (w == 1));
+        if (w == 0)
+            assert_true(f.onset > 0.02025 && f.onset < 0.02075);
+        else
+            assert_abs(f.onset, when[w], 5e-6);
+        /* a clip without a flash has none */
+        for (int k = 0; k < 60; k++)
+            level[k] = 100 + 0.01 * (k % 3);
+        assert_int_equal(felds_flash_find(level, t, 60, cam.exposure, &f, NULL), FELDS_OK);
+        assert_false(f.found);
+    }
+}
+
+/* PGM and PPM: the grey bytes as they are, colour by Rec. 601, anything else refused. */
+static void test_pnm(void **state)
+{
+    (void)state;
+    char path[192];
+    snprintf(path, sizeof path, "%s/a.pgm", felds_test_dir);
+    FILE *f = fopen(path, "wb");
+    fputs("P5\n# a comment\n3 2\n255\n", f);
+    fwrite("\x00\x10\x20\x30\x40\xff", 1, 6, f);
+    fclose(f);
+    unsigned char *px;
+    int w, h;
+    assert_int_equal(felds_pnm_read(path, &px, &w, &h, NULL), FELDS_OK);
+    assert_int_equal(w, 3);
+    assert_int_equal(h, 2);
+    assert_int_equal(px[1], 0x10);
+    assert_int_equal(px[5], 0xff);
+    free(px);
+    snprintf(path, sizeof path, "%s/b.ppm", felds_test_dir);
+    f = fopen(path, "wb");
+    fputs("P6 1 1 255\n", f);
+    fwrite("\xff\x00\x00", 1, 3, f);
+    fclose(f);
+    assert_int_equal(felds_pnm_read(path, &px, &w, &h, NULL), FELDS_OK);
+    assert_int_equal(px[0], 76); /* 0.299 of 255 */
+    free(px);
+    f = fopen(path, "wb");
+    fputs("P6 2 2 255\n\x01\x02", f); /* ends early */
+    fclose(f);
+    struct felds_error err;
+    assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
+    assert_non_null(strstr(err.message, "ends early"));
+    f = fopen(path, "wb");
+    fputs("P2 1 1 255\n0\n", f); /* text, not binary */
+    fclose(f);
+    assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sub_pixel_accuracy),
+        cmocka_unit_test(test_nothing_where_nothing_is),
+        cmocka_unit_test(test_flash),
+        cmocka_unit_test(test_pnm),
+    };
+    return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);
+}
