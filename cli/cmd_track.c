@@ -14,7 +14,12 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds track detect INPUT [--fps F] [--t0 T] [--radius R_MIN:R_MAX]\n"
     "                          [--roi X0:Y0:X1:Y1] [--min-score S] --out FILE.csv [--json]\n"
-    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T] [--json]\n\n"
+    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T] [--json]\n"
+    "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full]\n"
+    "                             --out CAMERA.yaml [--json]\n"
+    "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
+    "                               --detections B.csv [...] [--sigma PX] --out TRAJ.csv\n"
+    "                               [--json]\n\n"
     "INPUT is a video (any format FFmpeg reads: MP4/H.264, MKV, AVI) or a folder of PNG, PGM\n"
     "or PPM frames in the order of their names. Frame k is at T0 + k / F with --fps, else at\n"
     "the video's own time stamps plus T0 (a folder needs --fps). Pixels: the centre of the\n"
@@ -29,14 +34,37 @@ static const char help_text[] =
     "searched, tracked, fps_processed, file}.\n\n"
     "flash: the LED flash that synchronises the cameras (§5.1.1): the first frame it lights\n"
     "and, with the camera's --exposure, when it began within that frame's exposure. JSON:\n"
-    "{frame, t_s, onset_s, sigma_s, frames_lit, lift} (nulls without a flash).\n"
+    "{frame, t_s, onset_s, sigma_s, frames_lit, lift} (nulls without a flash).\n\n"
+    "calibrate: a camera from 6 or more known points not in one plane (POINTS.csv:\n"
+    "x_m,y_m,z_m,u_px,v_px, as felds synth writes calibration.csv): the direct linear\n"
+    "transform, then Levenberg-Marquardt with the lens's distortion (--lens, default k1k2).\n"
+    "Writes CAMERA.yaml (felds synth's camera.yaml format). JSON: {rms_px, dlt_rms_px,\n"
+    "points, iterations, P, K, distortion, position_m, file}.\n\n"
+    "triangulate: the probe's path from two or more calibrated cameras, each with its\n"
+    "detections (felds track detect's CSV, times on one clock: --t0 from the flash), paired\n"
+    "by time: at every time a camera saw it, the cameras that saw it then, or when fewer\n"
+    "than two did, the others interpolated between their frames. --sigma: the detections'\n"
+    "pixel error for err_m (default 0.1). Writes TRAJ.csv (t_s,x_m,y_m,z_m,err_m,rms_px,\n"
+    "cameras: bit i for the i-th --camera). JSON: {points, median_err_m, file}.\n"
     "docs/tracking.md.\n";
 
 const struct cli_command cli_track_command = {"track", run,
                                               "the probe and the flash in a camera's frames",
                                               help_text};
 
-enum { OPT_FPS = OPT_FIRST_COMMAND_OPTION, OPT_T0, OPT_RADIUS, OPT_ROI, OPT_SCORE, OPT_EXPOSURE };
+enum {
+    OPT_FPS = OPT_FIRST_COMMAND_OPTION,
+    OPT_T0,
+    OPT_RADIUS,
+    OPT_ROI,
+    OPT_SCORE,
+    OPT_EXPOSURE,
+    OPT_SIZE,
+    OPT_LENS,
+    OPT_CAMERA,
+    OPT_DETECTIONS,
+    OPT_SIGMA
+};
 
 /* "A:B" (or "A:B:C:D") into n numbers. */
 static int parse_list(const char *name, const char *text, double *v, int n)
@@ -275,8 +303,192 @@ static int flash(int argc, char **argv)
     return 0;
 }
 
+static void json_matrix(struct json *j, const char *key, const double *m, int rows, int cols)
+{
+    json_array_begin(j, key);
+    for (int r = 0; r < rows; r++)
+        json_numbers(j, NULL, m + r * cols, cols);
+    json_array_end(j);
+}
+
+static int calibrate(int argc, char **argv)
+{
+    static const struct option options[] = {{"size", required_argument, NULL, OPT_SIZE},
+                                            {"lens", required_argument, NULL, OPT_LENS},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    static const char *const lenses[] = {"none", "k1", "k1k2", "full"};
+    struct cli_common co = {0};
+    enum felds_calib_lens lens = FELDS_LENS_K1K2;
+    int c, code, width = 0, height = 0;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
+           CLI_OPTION) {
+        if (c == OPT_SIZE) {
+            char tail;
+            if (sscanf(optarg, "%dx%d%c", &width, &height, &tail) != 2 || width < 1 ||
+                height < 1 || width > FELDS_CAMERA_MAX_SIZE || height > FELDS_CAMERA_MAX_SIZE)
+                return cli_usage(&cli_track_command, "--size: WIDTHxHEIGHT in pixels (got '%s')",
+                                 optarg);
+        } else {
+            int k = 0;
+            while (k < 4 && strcmp(optarg, lenses[k]) != 0)
+                k++;
+            if (k == 4)
+                return cli_usage(&cli_track_command, "--lens: none, k1, k1k2 or full");
+            lens = (enum felds_calib_lens)k;
+        }
+    }
+    if (code != CLI_DONE)
+        return code;
+    if (optind != argc - 1)
+        return cli_usage(&cli_track_command, "calibrate needs one POINTS.csv");
+    if (!width)
+        return cli_usage(&cli_track_command, "calibrate needs --size WIDTHxHEIGHT");
+    if (!co.out_dir)
+        return cli_usage(&cli_track_command, "calibrate needs --out CAMERA.yaml");
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_calib_point *pts;
+    int n;
+    if (felds_calib_points_read(argv[optind], &pts, &n, &err) != FELDS_OK)
+        return cli_report(&err);
+    struct felds_camera_spec cam = {.read_noise = 1, .gain = 4};
+    snprintf(cam.name, sizeof cam.name, "calibrated");
+    struct felds_calib_result res;
+    int st = felds_calibrate(pts, n, width, height, lens, &cam, &res, &err);
+    free(pts);
+    if (st == FELDS_OK)
+        st = felds_camera_write_yaml(&cam, co.out_dir, &err);
+    if (st != FELDS_OK) {
+        if (!err.source[0])
+            felds_error_locate(&err, argv[optind], 0, NULL);
+        return cli_report(&err);
+    }
+    double P[3][4], K[3][3] = {{cam.fx, 0, cam.cx}, {0, cam.fy, cam.cy}, {0, 0, 1}};
+    felds_camera_matrix(&cam, P);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "rms_px", res.rms_px);
+        json_number(&j, "dlt_rms_px", res.dlt_rms_px);
+        json_int(&j, "points", res.points);
+        json_int(&j, "iterations", res.iterations);
+        json_matrix(&j, "P", &P[0][0], 3, 4);
+        json_matrix(&j, "K", &K[0][0], 3, 3);
+        const double d[5] = {cam.k1, cam.k2, cam.p1, cam.p2, cam.k3};
+        json_numbers(&j, "distortion", d, 5);
+        json_numbers(&j, "position_m", cam.position, 3);
+        json_string(&j, "file", co.out_dir);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("%d points: reprojection rms %.3f px (%.3f px by the DLT alone, %d iterations)\n"
+           "fx %.2f, fy %.2f, cx %.2f, cy %.2f px; k1 %.4g, k2 %.4g; the camera at (%.4f, %.4f, "
+           "%.4f) m\nwrote %s\n",
+           res.points, res.rms_px, res.dlt_rms_px, res.iterations, cam.fx, cam.fy, cam.cx, cam.cy,
+           cam.k1, cam.k2, cam.position[0], cam.position[1], cam.position[2], co.out_dir);
+    return 0;
+}
+
+#define MAX_CAMERAS 16
+
+static int triangulate(int argc, char **argv)
+{
+    static const struct option options[] = {{"camera", required_argument, NULL, OPT_CAMERA},
+                                            {"detections", required_argument, NULL, OPT_DETECTIONS},
+                                            {"sigma", required_argument, NULL, OPT_SIGMA},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {0};
+    const char *camera[MAX_CAMERAS], *dets[MAX_CAMERAS];
+    int ncam = 0, ndet = 0, c, code;
+    double sigma = 0.1;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
+           CLI_OPTION) {
+        if ((c == OPT_CAMERA && ncam == MAX_CAMERAS) || (c == OPT_DETECTIONS && ndet == MAX_CAMERAS))
+            return cli_usage(&cli_track_command, "at most %d cameras", MAX_CAMERAS);
+        if (c == OPT_CAMERA)
+            camera[ncam++] = optarg;
+        else if (c == OPT_DETECTIONS)
+            dets[ndet++] = optarg;
+        else if (parse_list("sigma", optarg, &sigma, 1) || (!(sigma > 0) && cli_usage(&cli_track_command, "--sigma must be > 0")))
+            return 2;
+    }
+    if (code != CLI_DONE)
+        return code;
+    if (ncam < 2 || ncam != ndet)
+        return cli_usage(&cli_track_command, "triangulate needs two or more --camera, each with "
+                                             "its --detections");
+    if (optind != argc)
+        return cli_usage(&cli_track_command, "triangulate takes no other argument ('%s')",
+                         argv[optind]);
+    if (!co.out_dir)
+        return cli_usage(&cli_track_command, "triangulate needs --out TRAJ.csv");
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct felds_camera_spec cams[MAX_CAMERAS];
+    struct felds_detection *d[MAX_CAMERAS] = {NULL};
+    long counts[MAX_CAMERAS];
+    int st = FELDS_OK;
+    for (int i = 0; i < ncam && st == FELDS_OK; i++)
+        if ((st = felds_camera_read_yaml(camera[i], &cams[i], &err)) == FELDS_OK)
+            st = felds_detections_read(dets[i], &d[i], &counts[i], &err);
+    struct felds_track_point *pts = NULL;
+    long n = 0;
+    if (st == FELDS_OK)
+        st = felds_triangulate_tracks(cams, (const struct felds_detection *const *)d, counts,
+                                      ncam, sigma, &pts, &n, &err);
+    for (int i = 0; i < ncam; i++)
+        free(d[i]);
+    double *rows = st == FELDS_OK ? malloc(sizeof(double) * 7 * (size_t)(n ? n : 1)) : NULL;
+    if (st == FELDS_OK && !rows)
+        st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    for (long i = 0; rows && i < n; i++) {
+        double *r = rows + 7 * i;
+        r[0] = pts[i].t, r[1] = pts[i].X[0], r[2] = pts[i].X[1], r[3] = pts[i].X[2];
+        r[4] = pts[i].error_m, r[5] = pts[i].rms_px, r[6] = pts[i].cameras;
+    }
+    static const char *const cols[] = {"t_s", "x_m", "y_m", "z_m", "err_m", "rms_px", "cameras"};
+    if (st == FELDS_OK)
+        st = felds_csv_write(co.out_dir, cols, 7, (int)n, rows, &err);
+    double median = NAN;
+    if (st == FELDS_OK && n > 0) { /* the median error, on a copy */
+        for (long i = 0; i < n; i++)
+            rows[i] = pts[i].error_m;
+        for (long i = 1; i < n; i++) /* insertion sort: a path is a few thousand points */
+            for (long k = i; k > 0 && rows[k - 1] > rows[k]; k--) {
+                double tmp = rows[k];
+                rows[k] = rows[k - 1], rows[k - 1] = tmp;
+            }
+        median = rows[n / 2];
+    }
+    free(rows);
+    free(pts);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "points", n);
+        json_number(&j, "median_err_m", median);
+        json_string(&j, "file", co.out_dir);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("%ld points from %d cameras, median error %.3g mm\nwrote %s\n", n, ncam, 1e3 * median,
+           co.out_dir);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"detect", detect}, {"flash", flash}};
-    return cli_dispatch(&cli_track_command, subs, 2, argc, argv);
+    static const struct cli_subcommand subs[] = {{"detect", detect},
+                                                 {"flash", flash},
+                                                 {"calibrate", calibrate},
+                                                 {"triangulate", triangulate}};
+    return cli_dispatch(&cli_track_command, subs, 4, argc, argv);
 }

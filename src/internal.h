@@ -66,4 +66,10 @@ int felds_fail_file(struct felds_error *err, const char *path, int status, const
 int felds_header_columns(char *header, int n, const char *const *prefix, const char *const *si,
                          int *col, double *scale);
 
+/* A CSV with a header line: the n columns named exactly names[k] (col[k] their indices, the
+ * first missing one an error naming it) and every row's numbers in m (as felds_read_numbers;
+ * the rows as long as the header). */
+int felds_read_named_columns(const char *path, int n, const char *const *names, int *col,
+                             struct felds_numbers *m, struct felds_error *err);
+
 #endif

@@ -116,3 +116,42 @@ int felds_header_columns(char *header, int n, const char *const *prefix,
             return k;
     return -1;
 }
+
+int felds_read_named_columns(const char *path, int n, const char *const *names, int *col,
+                             struct felds_numbers *m, struct felds_error *err)
+{
+    FILE *f = felds_open_input(path, err);
+    if (!f)
+        return FELDS_ERR_NOFILE;
+    static _Thread_local char header[1 << 14];
+    if (!fgets(header, sizeof header, f)) {
+        fclose(f);
+        return felds_fail_file(err, path, FELDS_ERR_SYNTAX, "empty: a header line is expected");
+    }
+    header[strcspn(header, "\r\n")] = '\0';
+    for (int k = 0; k < n; k++)
+        col[k] = -1;
+    int ncols = 0;
+    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
+         name = strtok_r(NULL, ",", &save), ncols++) {
+        while (*name == ' ')
+            name++;
+        for (int k = 0; k < n; k++)
+            if (col[k] < 0 && strcmp(name, names[k]) == 0)
+                col[k] = ncols;
+    }
+    for (int k = 0; k < n; k++)
+        if (col[k] < 0) {
+            fclose(f);
+            felds_error_set(err, FELDS_ERR_MISSING, "no column '%s' in the header", names[k]);
+            felds_error_locate(err, path, 1, NULL);
+            return FELDS_ERR_MISSING;
+        }
+    int st = felds_read_numbers(f, path, 1, m, err);
+    if (st == FELDS_OK && m->cols != ncols) {
+        free(m->v), m->v = NULL;
+        return felds_fail_file(err, path, FELDS_ERR_SYNTAX,
+                               "the rows' numbers do not match the header's columns");
+    }
+    return st;
+}

@@ -2,6 +2,7 @@
  * circle fit; and a tracker (docs/tracking.md). */
 #include "felds/track.h"
 #include "felds/constants.h"
+#include "internal.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -477,6 +478,37 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
     }
     free(gx), free(gy), free(acc), free(e);
     return found;
+}
+
+int felds_detections_read(const char *path, struct felds_detection **out, long *n,
+                          struct felds_error *err)
+{
+    static const char *const names[6] = {"frame", "t_s", "u_px", "v_px", "radius_px", "score"};
+    int col[6];
+    struct felds_numbers m;
+    *out = NULL, *n = 0;
+    int st = felds_read_named_columns(path, 6, names, col, &m, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_detection *d = malloc(sizeof *d * (size_t)m.rows);
+    if (!d) {
+        free(m.v);
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    }
+    for (int i = 0; i < m.rows; i++) {
+        const double *row = m.v + (size_t)i * m.cols;
+        d[i] = (struct felds_detection){(long)row[col[0]], row[col[1]], row[col[2]], row[col[3]],
+                                        row[col[4]], row[col[5]]};
+        if (i > 0 && !(d[i].t > d[i - 1].t)) {
+            free(m.v), free(d);
+            felds_error_set(err, FELDS_ERR_SYNTAX, "the times must increase (row %d)", i + 1);
+            felds_error_locate(err, path, i + 2, "t_s");
+            return FELDS_ERR_SYNTAX;
+        }
+    }
+    free(m.v);
+    *out = d, *n = m.rows;
+    return FELDS_OK;
 }
 
 void felds_tracker_init(struct felds_tracker *tr, const struct felds_detect_options *opt)

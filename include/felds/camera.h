@@ -89,6 +89,14 @@ int felds_camera_sphere(const struct felds_camera_spec *cam, const double centre
 int felds_camera_write_yaml(const struct felds_camera_spec *cam, const char *path,
                             struct felds_error *err);
 
+/* Reads a camera.yaml (felds_camera_write_yaml's, or felds track calibrate's) into *cam:
+ * width, height, K, R and t_m are needed; name, fps, exposure_s, distortion, read_noise_dn
+ * and gain_e_per_dn are taken when there; the position follows from R and t. Errors name
+ * the file, line and key: FELDS_ERR_NOFILE, FELDS_ERR_SYNTAX, FELDS_ERR_MISSING,
+ * FELDS_ERR_INVALID (a K with skew, an R that is not a rotation). */
+int felds_camera_read_yaml(const char *path, struct felds_camera_spec *cam,
+                           struct felds_error *err);
+
 FELDS_END_DECLS
 
 #endif

@@ -11,6 +11,7 @@
 #include "felds/export.h"
 
 #include "felds/cache.h"
+#include "felds/calib.h"
 #include "felds/camera.h"
 #include "felds/campaign.h"
 #include "felds/coil.h"

@@ -40,6 +40,17 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
                         const struct felds_detect_options *opt, struct felds_circle *out,
                         struct felds_error *err);
 
+/* A detection as felds track detect writes it (frame,t_s,u_px,v_px,radius_px,score). */
+struct felds_detection {
+    long frame;
+    double t, u, v, radius, score;
+};
+
+/* A detections CSV into *out (malloc'd, the caller's to free), *n rows, in time order
+ * (FELDS_ERR_SYNTAX naming the file when the times go back). */
+int felds_detections_read(const char *path, struct felds_detection **out, long *n,
+                          struct felds_error *err);
+
 /* A tracker: after two detections it predicts the next centre at constant velocity and
  * searches only a window around it for radii near the last one's; when that finds nothing
  * it searches the whole frame again. Plain data: zero it (or felds_tracker_init) to start. */
