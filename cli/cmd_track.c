@@ -19,7 +19,11 @@ static const char help_text[] =
     "                             --out CAMERA.yaml [--json]\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
     "                               --detections B.csv [...] [--sigma PX] --out TRAJ.csv\n"
-    "                               [--json]\n\n"
+    "                               [--json]\n"
+    "       felds track smooth TRAJ.csv --method moving|repeated|savgol --window N\n"
+    "                          [--passes K] [--order P] --out SMOOTH.csv [--json]\n"
+    "       felds track friction TRAJ.csv --from T0 --to T1 --mass M [--axis x|y|z]\n"
+    "                            [--method ... --window N --passes K --order P] [--json]\n\n"
     "INPUT is a video (any format FFmpeg reads: MP4/H.264, MKV, AVI) or a folder of PNG, PGM\n"
     "or PPM frames in the order of their names. Frame k is at T0 + k / F with --fps, else at\n"
     "the video's own time stamps plus T0 (a folder needs --fps). Pixels: the centre of the\n"
@@ -45,7 +49,17 @@ static const char help_text[] =
     "by time: at every time a camera saw it, the cameras that saw it then, or when fewer\n"
     "than two did, the others interpolated between their frames. --sigma: the detections'\n"
     "pixel error for err_m (default 0.1). Writes TRAJ.csv (t_s,x_m,y_m,z_m,err_m,rms_px,\n"
-    "cameras: bit i for the i-th --camera). JSON: {points, median_err_m, file}.\n"
+    "cameras: bit i for the i-th --camera). JSON: {points, median_err_m, file}.\n\n"
+    "smooth: the path (t_s,x_m,y_m,z_m) smoothed and differentiated, its steps even or not:\n"
+    "moving (the straight line through a window of N samples: the moving average on even\n"
+    "steps), repeated (that, K times over: the thesis's 3 samples 11 times), savgol\n"
+    "(Savitzky-Golay, a polynomial of order P through the window, its derivatives its\n"
+    "own). Writes SMOOTH.csv (t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,ax_m_s2,ay_m_s2,ax_m_s2).\n"
+    "friction (eq. 5.2): over [T0, T1] on one axis (default z), the time average of the\n"
+    "smoothed deceleration (v_end - v_start) / dt and the average of its samples (default\n"
+    "smoothing: repeated, 3 samples, 11 passes), and the parabola fitted to the raw\n"
+    "positions with its standard error; force = M x the fit. JSON: {accel_time_avg,\n"
+    "accel_point_avg, accel_fit, accel_fit_err, force, force_err, samples}.\n"
     "docs/tracking.md.\n";
 
 const struct cli_command cli_track_command = {"track", run,
@@ -63,7 +77,15 @@ enum {
     OPT_LENS,
     OPT_CAMERA,
     OPT_DETECTIONS,
-    OPT_SIGMA
+    OPT_SIGMA,
+    OPT_METHOD,
+    OPT_WINDOW,
+    OPT_PASSES,
+    OPT_ORDER,
+    OPT_FROM,
+    OPT_TO,
+    OPT_MASS,
+    OPT_AXIS
 };
 
 /* "A:B" (or "A:B:C:D") into n numbers. */
@@ -484,11 +506,190 @@ static int triangulate(int argc, char **argv)
     return 0;
 }
 
+/* The smoothing options both smooth and friction take. */
+static int smoothing_option(int c, struct felds_smooth_options *so)
+{
+    static const char *const methods[] = {"moving", "repeated", "savgol"};
+    if (c == OPT_METHOD) {
+        int k = 0;
+        while (k < 3 && strcmp(optarg, methods[k]) != 0)
+            k++;
+        if (k == 3)
+            return cli_usage(&cli_track_command, "--method: moving, repeated or savgol");
+        so->method = (enum felds_smooth_method)k;
+        return 0;
+    }
+    int *v = c == OPT_WINDOW ? &so->window : c == OPT_PASSES ? &so->passes : &so->order;
+    return cli_count(c == OPT_WINDOW ? "window" : c == OPT_PASSES ? "passes" : "order", optarg, v);
+}
+
+#define SMOOTHING_OPTIONS                                                                          \
+    {"method", required_argument, NULL, OPT_METHOD},                                               \
+        {"window", required_argument, NULL, OPT_WINDOW},                                           \
+        {"passes", required_argument, NULL, OPT_PASSES},                                           \
+    {                                                                                              \
+        "order", required_argument, NULL, OPT_ORDER                                                \
+    }
+
+/* The path of argv[optind] smoothed: t, raw, pos, vel, acc (n x 3 each but t), malloc'd. */
+struct smoothed {
+    double *t, *raw, *pos, *vel, *acc;
+    long n;
+};
+
+static void smoothed_free(struct smoothed *s)
+{
+    free(s->t), free(s->raw), free(s->pos), free(s->vel), free(s->acc);
+}
+
+static int smooth_path(const char *file, const struct felds_smooth_options *so,
+                       struct smoothed *s, struct felds_error *err)
+{
+    memset(s, 0, sizeof *s);
+    int st = felds_path_read(file, &s->t, &s->raw, &s->n, err);
+    if (st != FELDS_OK)
+        return st;
+    size_t size = sizeof(double) * 3 * (size_t)s->n;
+    s->pos = malloc(size), s->vel = malloc(size), s->acc = malloc(size);
+    if (!s->pos || !s->vel || !s->acc)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    st = felds_smooth(s->t, s->raw, s->n, 3, so, s->pos, s->vel, s->acc, err);
+    if (st != FELDS_OK && !err->source[0])
+        felds_error_locate(err, file, 0, NULL);
+    return st;
+}
+
+static int smooth(int argc, char **argv)
+{
+    static const struct option options[] = {SMOOTHING_OPTIONS, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    struct cli_common co = {0};
+    struct felds_smooth_options so = {FELDS_SMOOTH_SAVGOL, 0, 1, 2};
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
+           CLI_OPTION)
+        if (smoothing_option(c, &so))
+            return 2;
+    if (code != CLI_DONE)
+        return code;
+    if (optind != argc - 1)
+        return cli_usage(&cli_track_command, "smooth needs one TRAJ.csv");
+    if (!so.window)
+        return cli_usage(&cli_track_command, "smooth needs --window N");
+    if (!co.out_dir)
+        return cli_usage(&cli_track_command, "smooth needs --out SMOOTH.csv");
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct smoothed s;
+    int st = smooth_path(argv[optind], &so, &s, &err);
+    double *rows = st == FELDS_OK ? malloc(sizeof(double) * 10 * (size_t)s.n) : NULL;
+    if (st == FELDS_OK && !rows)
+        st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    for (long i = 0; rows && i < s.n; i++) {
+        double *r = rows + 10 * i;
+        r[0] = s.t[i];
+        for (int k = 0; k < 3; k++)
+            r[1 + k] = s.pos[3 * i + k], r[4 + k] = s.vel[3 * i + k], r[7 + k] = s.acc[3 * i + k];
+    }
+    static const char *const cols[] = {"t_s",    "x_m",    "y_m",     "z_m",     "vx_m_s",
+                                       "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2"};
+    if (st == FELDS_OK)
+        st = felds_csv_write(co.out_dir, cols, 10, (int)s.n, rows, &err);
+    free(rows);
+    long n = s.n;
+    smoothed_free(&s);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "samples", n);
+        json_string(&j, "file", co.out_dir);
+        json_object_end(&j);
+    } else {
+        printf("%ld samples smoothed\nwrote %s\n", n, co.out_dir);
+    }
+    return 0;
+}
+
+static int friction(int argc, char **argv)
+{
+    static const struct option options[] = {{"from", required_argument, NULL, OPT_FROM},
+                                            {"to", required_argument, NULL, OPT_TO},
+                                            {"mass", required_argument, NULL, OPT_MASS},
+                                            {"axis", required_argument, NULL, OPT_AXIS},
+                                            SMOOTHING_OPTIONS,
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {0};
+    struct felds_smooth_options so = {FELDS_SMOOTH_REPEATED, 3, 11, 2};
+    double t0 = NAN, t1 = NAN, mass = NAN;
+    int c, code, axis = 2, bad = 0;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
+           CLI_OPTION) {
+        if (c == OPT_FROM)
+            bad = cli_quantity("from", optarg, "s", &t0);
+        else if (c == OPT_TO)
+            bad = cli_quantity("to", optarg, "s", &t1);
+        else if (c == OPT_MASS)
+            bad = cli_quantity("mass", optarg, "kg", &mass) ||
+                  (!(mass > 0) && cli_usage(&cli_track_command, "--mass must be > 0"));
+        else if (c == OPT_AXIS)
+            bad = (strlen(optarg) != 1 || !strchr("xyz", optarg[0]))
+                      ? cli_usage(&cli_track_command, "--axis: x, y or z")
+                      : (axis = optarg[0] - 'x', 0);
+        else
+            bad = smoothing_option(c, &so);
+        if (bad)
+            return 2;
+    }
+    if (code != CLI_DONE)
+        return code;
+    if (optind != argc - 1)
+        return cli_usage(&cli_track_command, "friction needs one TRAJ.csv");
+    if (isnan(t0) || isnan(t1) || isnan(mass))
+        return cli_usage(&cli_track_command, "friction needs --from, --to and --mass");
+    struct felds_error err;
+    felds_error_clear(&err);
+    struct smoothed s;
+    int st = smooth_path(argv[optind], &so, &s, &err);
+    struct felds_friction fr;
+    if (st == FELDS_OK) { /* the one axis, out of the three */
+        for (long i = 0; i < s.n; i++)
+            s.raw[i] = s.raw[3 * i + axis], s.vel[i] = s.vel[3 * i + axis],
+            s.acc[i] = s.acc[3 * i + axis];
+        st = felds_friction(s.t, s.raw, s.vel, s.acc, s.n, t0, t1, mass, &fr, &err);
+    }
+    smoothed_free(&s);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_number(&j, "accel_time_avg", fr.accel_time_avg);
+        json_number(&j, "accel_point_avg", fr.accel_point_avg);
+        json_number(&j, "accel_fit", fr.accel_fit);
+        json_number(&j, "accel_fit_err", fr.accel_fit_err);
+        json_number(&j, "force", fr.force);
+        json_number(&j, "force_err", fr.force_err);
+        json_int(&j, "samples", fr.samples);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("%ld samples: acceleration %.4g m/s^2 (time average), %.4g m/s^2 (average of the "
+           "samples), %.4g +- %.2g m/s^2 (the parabola); force %.4g +- %.2g N\n",
+           fr.samples, fr.accel_time_avg, fr.accel_point_avg, fr.accel_fit, fr.accel_fit_err,
+           fr.force, fr.force_err);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
-    static const struct cli_subcommand subs[] = {{"detect", detect},
-                                                 {"flash", flash},
-                                                 {"calibrate", calibrate},
-                                                 {"triangulate", triangulate}};
-    return cli_dispatch(&cli_track_command, subs, 4, argc, argv);
+    static const struct cli_subcommand subs[] = {
+        {"detect", detect},           {"flash", flash},   {"calibrate", calibrate},
+        {"triangulate", triangulate}, {"smooth", smooth}, {"friction", friction}};
+    return cli_dispatch(&cli_track_command, subs, 6, argc, argv);
 }

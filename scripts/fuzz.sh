@@ -6,13 +6,13 @@
 # AddressSanitizer and UndefinedBehaviorSanitizer, the optional parts left out), and runs each
 # for SECONDS (default 60), from its seed corpus in fuzz/corpus/NAME; new inputs go to
 # build-fuzz/corpus/NAME, crashes to build-fuzz/crashes/. Prints each target's executions.
-# Usage: scripts/fuzz.sh [SECONDS] [TARGET ...]   (targets: config quantity tables checkpoint loadcell)
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET ...]   (targets: config quantity tables checkpoint loadcell tracking)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(config quantity tables checkpoint loadcell)
+[ ${#targets[@]} -gt 0 ] || targets=(config quantity tables checkpoint loadcell tracking)
 
 missing=()
 for p in clang libclang-rt-14-dev; do

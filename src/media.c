@@ -268,7 +268,9 @@ int felds_frames_open(const char *path, double fps, double t0, struct felds_fram
     memset(info, 0, sizeof *info);
     struct stat sb;
     int st;
-    if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+    if (stat(path, &sb) != 0) {
+        st = felds_error_set(err, FELDS_ERR_NOFILE, "%s: %s", path, strerror(errno));
+    } else if (S_ISDIR(sb.st_mode)) {
         st = fps > 0 ? list_folder(f, path, err)
                      : felds_error_set(err, FELDS_ERR_INVALID,
                                        "%s: a folder of images has no times: give a frame rate",

@@ -90,7 +90,7 @@ int felds_media_module_png_read(const char *path, unsigned char **pixels, int *w
     memset(&image, 0, sizeof image);
     image.version = PNG_IMAGE_VERSION;
     if (!png_image_begin_read_from_file(&image, path))
-        return fail(err, FELDS_ERR_IO, path, image.message[0] ? image.message : "not a PNG");
+        return fail(err, FELDS_ERR_SYNTAX, path, image.message[0] ? image.message : "not a PNG");
     image.format = PNG_FORMAT_GRAY;
     size_t n = PNG_IMAGE_SIZE(image);
     unsigned char *buf = malloc(n ? n : 1);
@@ -100,7 +100,7 @@ int felds_media_module_png_read(const char *path, unsigned char **pixels, int *w
     }
     if (!png_image_finish_read(&image, NULL, buf, 0, NULL)) {
         free(buf);
-        return fail(err, FELDS_ERR_IO, path, image.message[0] ? image.message : "bad PNG");
+        return fail(err, FELDS_ERR_SYNTAX, path, image.message[0] ? image.message : "bad PNG");
     }
     *pixels = buf;
     *width = (int)image.width, *height = (int)image.height;
@@ -144,13 +144,16 @@ static void writer_free(struct felds_video_writer *w)
     free(w);
 }
 
-static int av_fail(struct felds_error *err, const char *path, const char *what, int averr)
+/* FFmpeg's error averr as status: FELDS_ERR_IO writing, FELDS_ERR_SYNTAX for a video that
+ * cannot be read (the input's fault). */
+static int av_fail(struct felds_error *err, int status, const char *path, const char *what,
+                   int averr)
 {
     char text[AV_ERROR_MAX_STRING_SIZE] = "";
     av_strerror(averr, text, sizeof text);
-    felds_error_set(err, FELDS_ERR_IO, "%s: %s", what, text);
+    felds_error_set(err, status, "%s: %s", what, text);
     felds_error_locate(err, path, 0, NULL);
-    return FELDS_ERR_IO;
+    return status;
 }
 
 static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
@@ -192,7 +195,7 @@ int felds_media_module_writer_open(const char *path, enum felds_video_codec code
                                               : "FFmpeg has no H.264 encoder (libx264)");
     if (codec == FELDS_VIDEO_H264 && (width % 2 || height % 2))
         return fail(err, FELDS_ERR_INVALID, path, "H.264 needs an even width and height");
-    av_log_set_level(AV_LOG_ERROR);
+    av_log_set_level(AV_LOG_QUIET); /* its errors come back as statuses */
     struct felds_video_writer *w = calloc(1, sizeof *w);
     if (!w)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a video");
@@ -235,7 +238,7 @@ int felds_media_module_writer_open(const char *path, enum felds_video_codec code
     if (r < 0) {
         felds_outfile_abort(&w->file);
         writer_free(w);
-        return av_fail(err, path, "cannot start the video", r);
+        return av_fail(err, FELDS_ERR_IO, path, "cannot start the video", r);
     }
     *out = w;
     return FELDS_OK;
@@ -274,7 +277,7 @@ int felds_media_module_writer_frame(struct felds_video_writer *w, const unsigned
         f->pts = w->n++;
         r = encode(w, f);
     }
-    return r < 0 ? av_fail(err, w->file.path, "cannot encode a frame", r) : FELDS_OK;
+    return r < 0 ? av_fail(err, FELDS_ERR_IO, w->file.path, "cannot encode a frame", r) : FELDS_OK;
 }
 
 int felds_media_module_writer_close(struct felds_video_writer *w, int commit,
@@ -286,7 +289,7 @@ int felds_media_module_writer_close(struct felds_video_writer *w, int commit,
         if (r >= 0)
             r = av_write_trailer(w->format);
         if (r < 0)
-            st = av_fail(err, w->file.path, "cannot finish the video", r);
+            st = av_fail(err, FELDS_ERR_IO, w->file.path, "cannot finish the video", r);
     }
     if (w->format->pb)
         avio_closep(&w->format->pb);
@@ -333,7 +336,7 @@ int felds_media_module_reader_open(const char *path, struct felds_video_reader *
     if (!r)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a video");
     snprintf(r->path, sizeof r->path, "%s", path);
-    av_log_set_level(AV_LOG_ERROR);
+    av_log_set_level(AV_LOG_QUIET); /* its errors come back as statuses */
     const AVCodec *dec = NULL;
     int e = avformat_open_input(&r->format, path, NULL, NULL);
     if (e >= 0)
@@ -350,7 +353,7 @@ int felds_media_module_reader_open(const char *path, struct felds_video_reader *
         e = AVERROR(ENOMEM);
     if (e < 0) {
         felds_media_module_reader_close(r);
-        return av_fail(err, path, "cannot read the video", e);
+        return av_fail(err, FELDS_ERR_SYNTAX, path, "cannot read the video", e);
     }
     AVStream *s = r->format->streams[r->stream];
     r->time_base = av_q2d(s->time_base);
@@ -436,5 +439,5 @@ int felds_media_module_reader_frame(struct felds_video_reader *r, unsigned char 
     }
     if (e == 0)
         return 0;
-    return av_fail(err, r->path, "cannot decode a frame", e);
+    return av_fail(err, FELDS_ERR_SYNTAX, r->path, "cannot decode a frame", e);
 }

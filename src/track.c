@@ -595,11 +595,20 @@ int felds_flash_find(const double *level, const double *t, long n, double exposu
     double *w = malloc(sizeof *w * (size_t)n);
     if (!w)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    memcpy(w, level, sizeof *w * (size_t)n);
-    double base = median_of(w, n);
-    for (long i = 0; i + 1 < n; i++) /* the frame-to-frame spread, for the noise */
-        w[i] = fabs(level[i + 1] - level[i]);
-    double spread = 1.4826 * median_of(w, n - 1) / sqrt(2.0);
+    /* the frames the flash leaves dark: those below halfway from the darkest to the
+     * brightest (most of a clip, or at least those before the flash) */
+    double lo = level[0], hi = level[0];
+    for (long i = 1; i < n; i++)
+        lo = fmin(lo, level[i]), hi = fmax(hi, level[i]);
+    long m = 0, pairs = 0;
+    for (long i = 0; i < n; i++)
+        if (level[i] <= 0.5 * (lo + hi))
+            w[m++] = level[i];
+    double base = median_of(w, m);
+    for (long i = 0; i + 1 < n; i++) /* the frame-to-frame spread of the dark ones: the noise */
+        if (level[i] <= 0.5 * (lo + hi) && level[i + 1] <= 0.5 * (lo + hi))
+            w[pairs++] = fabs(level[i + 1] - level[i]);
+    double spread = pairs > 0 ? 1.4826 * median_of(w, pairs) / sqrt(2.0) : 0;
     double bar = base + fmax(6 * spread, 1.0);
     long k0 = 0;
     while (k0 < n && !(level[k0] > bar))
@@ -611,7 +620,7 @@ int felds_flash_find(const double *level, const double *t, long n, double exposu
     long k1 = k0;
     while (k1 < n && level[k1] > bar)
         k1++;
-    long m = 0; /* the lift of the frames lit whole: those within the run */
+    m = 0; /* the lift of the frames lit whole: those within the run */
     for (long i = k0 + 1; i + 1 < k1; i++)
         w[m++] = level[i] - base;
     double lift = m > 0 ? median_of(w, m) : fmax(level[k0], level[k1 - 1]) - base;

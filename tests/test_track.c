@@ -5,8 +5,10 @@
 #define FELDS_TEST_SCRATCH "track"
 #include "felds_test.h"
 
+#include "felds/calib.h"
 #include "felds/camera.h"
 #include "felds/constants.h"
+#include "felds/smooth.h"
 #include "felds/media.h"
 #include "felds/render.h"
 #include "felds/track.h"
@@ -218,6 +220,205 @@ static void test_pnm(void **state)
     assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
 }
 
+/* A small deterministic noise: the sum of three uniform deviates, rms 1/2 (Irwin-Hall). */
+static double noise(unsigned *state)
+{
+    double s = 0;
+    for (int i = 0; i < 3; i++) {
+        *state = *state * 1664525u + 1013904223u;
+        s += (*state >> 8) / 16777216.0 - 0.5;
+    }
+    return s;
+}
+
+/* A target of 5 x 5 x 5 points about the probe's volume, seen by cam (with noise of rms
+ * sigma px). Returns how many are in front of it and in the image. */
+static int target(const struct felds_camera_spec *cam, double sigma, struct felds_calib_point *p)
+{
+    int n = 0;
+    unsigned st = 42;
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++)
+            for (int k = 0; k < 5; k++) {
+                double X[3] = {-0.06 + 0.03 * i, -0.06 + 0.03 * j, 0.01 + 0.025 * k}, uv[2];
+                if (!(felds_camera_project(cam, X, uv) > 0) || uv[0] < 0 || uv[1] < 0 ||
+                    uv[0] > cam->width - 1 || uv[1] > cam->height - 1)
+                    continue;
+                p[n] = (struct felds_calib_point){{X[0], X[1], X[2]}, uv[0] + 2 * sigma * noise(&st),
+                                                  uv[1] + 2 * sigma * noise(&st)};
+                n++;
+            }
+    return n;
+}
+
+/* Exact points give the camera back exactly; points with 0.3 px of noise on each coordinate
+ * reproject to about 0.3 sqrt 2 px a point and the camera comes within a fraction of a pixel
+ * over the probe's volume; a flat target is refused. */
+static void test_calibration(void **state)
+{
+    (void)state;
+    struct felds_camera_spec truth = camera_at(0.42, 0.06, 1.2);
+    truth.k2 = 0.01;
+    struct felds_calib_point p[125];
+    int n = target(&truth, 0, p);
+    assert_true(n >= 40);
+    struct felds_camera_spec cam = {0};
+    struct felds_calib_result r;
+    assert_int_equal(felds_calibrate(p, n, 512, 512, FELDS_LENS_K1K2, &cam, &r, NULL), FELDS_OK);
+    assert_true(r.rms_px < 1e-6);
+    assert_rel(cam.fx, truth.fx, 1e-7);
+    assert_rel(cam.k1, truth.k1, 1e-4);
+    for (int i = 0; i < 3; i++)
+        assert_abs(cam.position[i], truth.position[i], 1e-8);
+    n = target(&truth, 0.3, p);
+    assert_int_equal(felds_calibrate(p, n, 512, 512, FELDS_LENS_K1K2, &cam, &r, NULL), FELDS_OK);
+    printf("# calibration with 0.3 px of noise: rms %.3f px (the DLT's %.3f)\n", r.rms_px,
+           r.dlt_rms_px);
+    assert_true(r.rms_px > 0.3 && r.rms_px < 0.45 && r.rms_px <= r.dlt_rms_px);
+    double worst = 0;
+    for (int i = 0; i < n; i++) {
+        double a[2], b[2];
+        felds_camera_project(&truth, p[i].X, a);
+        felds_camera_project(&cam, p[i].X, b);
+        worst = fmax(worst, hypot(a[0] - b[0], a[1] - b[1]));
+    }
+    assert_true(worst < 0.25);
+    /* a plane's points leave the camera undetermined */
+    for (int i = 0; i < n; i++)
+        p[i].X[2] = 0.05;
+    struct felds_error err;
+    assert_int_equal(felds_calibrate(p, n, 512, 512, FELDS_LENS_K1K2, &cam, &r, &err),
+                     FELDS_ERR_INVALID);
+    assert_int_equal(felds_calibrate(p, 5, 512, 512, FELDS_LENS_K1K2, &cam, &r, &err),
+                     FELDS_ERR_INVALID);
+}
+
+/* Two cameras at 90 degrees: an exact point comes back to 1e-9 m; with 0.1 px of noise it
+ * stays within a few of its standard errors; the camera survives its camera.yaml. */
+static void test_triangulation(void **state)
+{
+    (void)state;
+    struct felds_camera_spec cams[2] = {camera_at(0.42, 0.06, 1.2), camera_at(0.42, 0.06, 1.2)};
+    double pos[3] = {0.01, 0.4, 0.06}, target_at[3] = {0, 0, 0.06};
+    assert_int_equal(felds_camera_look_at(&cams[1], pos, target_at, 0, NULL), FELDS_OK);
+    cams[1].k1 = 0.03;
+    char path[192];
+    snprintf(path, sizeof path, "%s/cam.yaml", felds_test_dir);
+    assert_int_equal(felds_camera_write_yaml(&cams[1], path, NULL), FELDS_OK);
+    struct felds_camera_spec back;
+    assert_int_equal(felds_camera_read_yaml(path, &back, NULL), FELDS_OK);
+    assert_rel(back.fx, cams[1].fx, 1e-15);
+    assert_rel(back.k1, cams[1].k1, 1e-15);
+    for (int i = 0; i < 3; i++)
+        assert_abs(back.position[i], cams[1].position[i], 1e-15);
+    const double X[3] = {0.004, -0.007, 0.05};
+    double uv[2][2], got[3], e, rms;
+    for (int c = 0; c < 2; c++)
+        assert_true(felds_camera_project(&cams[c], X, uv[c]) > 0);
+    assert_int_equal(felds_triangulate(cams, (const double(*)[2])uv, 2, 0.1, got, &e, &rms, NULL),
+                     FELDS_OK);
+    for (int k = 0; k < 3; k++)
+        assert_abs(got[k], X[k], 1e-9);
+    assert_true(e > 1e-5 && e < 1e-4); /* 0.1 px at 1000 px over 0.4 m: about 0.04 mm */
+    unsigned st = 9;
+    double worst = 0;
+    for (int trial = 0; trial < 50; trial++) {
+        double noisy[2][2];
+        for (int c = 0; c < 2; c++)
+            for (int k = 0; k < 2; k++)
+                noisy[c][k] = uv[c][k] + 0.2 * noise(&st);
+        assert_int_equal(felds_triangulate(cams, (const double(*)[2])noisy, 2, 0.1, got, &e, &rms,
+                                           NULL),
+                         FELDS_OK);
+        double d = sqrt((got[0] - X[0]) * (got[0] - X[0]) + (got[1] - X[1]) * (got[1] - X[1]) +
+                        (got[2] - X[2]) * (got[2] - X[2]));
+        worst = fmax(worst, d / e);
+    }
+    assert_true(worst < 4);
+    /* one camera is not enough */
+    assert_int_equal(felds_triangulate(cams, (const double(*)[2])uv, 1, 0.1, got, &e, &rms, NULL),
+                     FELDS_ERR_INVALID);
+}
+
+/* On uneven steps (10 ms, then 1 ms: the two camera pairs) a parabola comes through
+ * Savitzky-Golay of order 2 exactly, with its velocity and acceleration, and a line through
+ * the moving line exactly; on even steps the repeated moving line is the repeated moving
+ * average. */
+static void test_smoothing(void **state)
+{
+    (void)state;
+    enum { N = 80 };
+    double t[N], x[N], pos[N], vel[N], acc[N];
+    for (int i = 0; i < N; i++) {
+        t[i] = i < 40 ? 0.01 * i : 0.39 + 0.001 * (i - 39);
+        x[i] = 0.1 + 0.2 * t[i] - 0.5 * 0.05 * t[i] * t[i];
+    }
+    struct felds_smooth_options sg = {FELDS_SMOOTH_SAVGOL, 9, 1, 2};
+    assert_int_equal(felds_smooth(t, x, N, 1, &sg, pos, vel, acc, NULL), FELDS_OK);
+    for (int i = 0; i < N; i++) {
+        assert_abs(pos[i], x[i], 1e-12);
+        assert_abs(vel[i], 0.2 - 0.05 * t[i], 1e-9);
+        assert_abs(acc[i], -0.05, 1e-6);
+    }
+    struct felds_smooth_options mv = {FELDS_SMOOTH_MOVING, 7, 1, 0};
+    for (int i = 0; i < N; i++)
+        x[i] = 0.3 - 0.1 * t[i];
+    assert_int_equal(felds_smooth(t, x, N, 1, &mv, pos, vel, acc, NULL), FELDS_OK);
+    for (int i = 0; i < N; i++) {
+        assert_abs(pos[i], x[i], 1e-12);
+        assert_abs(vel[i], -0.1, 1e-9);
+    }
+    /* even steps: 3 samples, 11 times, against the averages by hand (away from the ends) */
+    double y[N], a[N], b[N];
+    unsigned st = 5;
+    for (int i = 0; i < N; i++)
+        t[i] = 0.001 * i, y[i] = a[i] = noise(&st);
+    struct felds_smooth_options rep = {FELDS_SMOOTH_REPEATED, 3, 11, 0};
+    assert_int_equal(felds_smooth(t, y, N, 1, &rep, pos, NULL, NULL, NULL), FELDS_OK);
+    for (int p = 0; p < 11; p++) {
+        for (int i = 1; i + 1 < N; i++)
+            b[i] = (a[i - 1] + a[i] + a[i + 1]) / 3;
+        b[0] = a[0], b[N - 1] = a[N - 1]; /* (the ends differ; not compared) */
+        memcpy(a, b, sizeof a);
+    }
+    for (int i = 12; i + 12 < N; i++)
+        assert_abs(pos[i], a[i], 1e-12);
+    struct felds_smooth_options bad = {FELDS_SMOOTH_SAVGOL, 4, 1, 2};
+    assert_int_equal(felds_smooth(t, y, N, 1, &bad, pos, vel, acc, NULL), FELDS_ERR_INVALID);
+    t[5] = t[4];
+    assert_int_equal(felds_smooth(t, y, N, 1, &sg, pos, vel, acc, NULL), FELDS_ERR_INVALID);
+}
+
+/* A probe decelerated by 0.05 m/s^2 (11 mN on 218 g), its positions noisy by 10 um rms:
+ * the parabola's acceleration within three of its standard errors, eq. 5.2's two averages
+ * (away from the ends, where the smoothing is one-sided) within 0.015 m/s^2 of it: they
+ * differentiate the noise, so at 0.1 mm they would scatter by 0.04 m/s^2. */
+static void test_friction(void **state)
+{
+    (void)state;
+    enum { N = 400 };
+    double t[N], x[N], vel[N], acc[N];
+    unsigned st = 3;
+    for (int i = 0; i < N; i++) {
+        t[i] = 0.001 * i;
+        x[i] = 0.3 - 0.11 * t[i] + 0.5 * 0.05 * t[i] * t[i] + 2e-5 * noise(&st);
+    }
+    struct felds_smooth_options so = {FELDS_SMOOTH_REPEATED, 3, 11, 0};
+    assert_int_equal(felds_smooth(t, x, N, 1, &so, NULL, vel, acc, NULL), FELDS_OK);
+    struct felds_friction f;
+    assert_int_equal(felds_friction(t, x, vel, acc, N, 0.05, 0.3505, 0.218, &f, NULL), FELDS_OK);
+    printf("# friction: %.4f +- %.4f m/s^2 (time average %.4f, of the samples %.4f)\n",
+           f.accel_fit, f.accel_fit_err, f.accel_time_avg, f.accel_point_avg);
+    assert_int_equal(f.samples, 301);
+    assert_abs(f.accel_fit, 0.05, 3 * f.accel_fit_err);
+    assert_true(f.accel_fit_err > 0 && f.accel_fit_err < 0.002);
+    assert_abs(f.accel_time_avg, 0.05, 0.015);
+    assert_abs(f.accel_point_avg, 0.05, 0.015);
+    assert_rel(f.force, 0.218 * f.accel_fit, 1e-12);
+    assert_int_equal(felds_friction(t, x, vel, acc, N, 0.2, 0.2015, 0.218, &f, NULL),
+                     FELDS_ERR_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -225,6 +426,10 @@ int main(void)
         cmocka_unit_test(test_nothing_where_nothing_is),
         cmocka_unit_test(test_flash),
         cmocka_unit_test(test_pnm),
+        cmocka_unit_test(test_calibration),
+        cmocka_unit_test(test_triangulation),
+        cmocka_unit_test(test_smoothing),
+        cmocka_unit_test(test_friction),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);
 }

@@ -39,6 +39,7 @@
 #include "felds/render.h"
 #include "felds/sec.h"
 #include "felds/series.h"
+#include "felds/smooth.h"
 #include "felds/table.h"
 #include "felds/status.h"
 #include "felds/study.h"

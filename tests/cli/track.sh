@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# CLI tests: felds track, on recordings of a simulated drop (felds synth) and on bad input.
+. "$(dirname "$0")/common.sh"
+
+# the Photrons see the probe rise to the magnet from 3.45 s (frames 1450 on: 2 s + k ms)
+d="$tmp/drop"
+expect 0 '' -- "$felds" synth drop --drop drop1 --frames 1450:1520 --out "$d" --json
+p1="$d/cameras/photron_1" p2="$d/cameras/photron_2"
+expect 0 '' -- "$felds" track detect "$p1/video.mkv" --t0 3.45 --radius 20:80 --out "$tmp/a.csv" --json
+json_true '.frames == 70 and .detected == 70 and .tracked >= 68 and .fps_processed > 0'
+if [ "$(head -1 "$tmp/a.csv")" = 'frame,t_s,u_px,v_px,radius_px,score' ]; then ok; else ko "detections header"; fi
+expect 0 '' -- "$felds" track detect "$p2/video.mkv" --t0 3.45 --radius 20:80 --out "$tmp/b.csv"
+# against the truth: the projected centre is within 0.3 px of the silhouette's (perspective)
+paste -d, <(tail -n +2 "$tmp/a.csv") <(tail -n +2 "$p1/truth.csv") |
+  awk -F, '{ du = $3 - $9; dv = $4 - $10; s += du * du + dv * dv; n++ }
+           END { exit !(n == 70 && sqrt(s / n) < 0.3) }' && ok || ko "detections against truth.csv"
+
+# calibration from the target, then the path in 3-D against the truth (within 1 mm)
+expect 0 '' -- "$felds" track calibrate "$p1/calibration.csv" --size 512x512 --out "$tmp/a.yaml" --json
+json_true '.rms_px < 0.5 and .points == 67 and (.P | length) == 3 and (.position_m[0] - 0.4 | fabs) < 0.002'
+expect 0 'reprojection rms' -- "$felds" track calibrate "$p2/calibration.csv" --size 512x512 --out "$tmp/b.yaml"
+expect 0 '' -- "$felds" track triangulate --camera "$tmp/a.yaml" --detections "$tmp/a.csv" \
+  --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/path.csv" --json
+json_true '.points == 70 and .median_err_m < 2e-4'
+paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
+  awk -F, '{ dx = $2 - $13; dy = $3 - $14; dz = $4 - $15; s += dx * dx + dy * dy + dz * dz; n++ }
+           END { exit !(n == 70 && sqrt(s / n) < 1e-3) }' && ok || ko "3-D path against truth.csv"
+
+# smoothing and the deceleration (the magnet's pull, here: the probe speeds up)
+expect 0 '' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 15 --order 2 --out "$tmp/s.csv"
+if [ "$(head -1 "$tmp/s.csv")" = 't_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,ax_m_s2,ay_m_s2,az_m_s2' ]; then
+  ok; else ko "smooth header"; fi
+expect 0 '' -- "$felds" track friction "$tmp/path.csv" --from 3.46 --to 3.51 --mass 218g --json
+json_true '.samples == 51 and .accel_fit < 0 and .force_err > 0 and .accel_time_avg < 0'
+
+# the flash, in frame 50 of the Photrons (2.05 s, half of that frame's exposure)
+f="$tmp/flash"
+expect 0 '' -- "$felds" synth drop --drop drop1 --frames 44:58 --video png --out "$f"
+expect 0 '' -- "$felds" track flash "$f/cameras/photron_1/frames" --fps 1000 --t0 2.044 --exposure 0.5ms --json
+json_true '.frame == 6 and .frames_lit == 8 and (.onset_s - 2.05 | fabs) < 5e-6'
+
+# bad input: a clear message and exit 2
+expect 2 'needs --fps|give a frame rate' -- "$felds" track flash "$f/cameras/photron_1/frames"
+expect 2 'cannot open|No such file' -- "$felds" track detect "$tmp/none.mkv" --out "$tmp/x.csv"
+echo hello >"$tmp/text.mp4"
+expect 2 'cannot read the video' -- "$felds" track detect "$tmp/text.mp4" --out "$tmp/x.csv"
+expect 2 'radius: 2 numbers' -- "$felds" track detect "$p1/video.mkv" --radius 20 --out "$tmp/x.csv"
+expect 2 'the radii must satisfy' -- "$felds" track detect "$p1/video.mkv" --radius 50:20 --out "$tmp/x.csv"
+expect 2 'needs --out' -- "$felds" track detect "$p1/video.mkv"
+printf 'x_m,y_m,z_m,u_px\n0,0,0,1\n1,1,1,2\n' >"$tmp/short.csv"
+expect 2 "short.csv:1: no column 'v_px'" -- "$felds" track calibrate "$tmp/short.csv" --size 512x512 --out "$tmp/c.yaml"
+awk -F, 'NR == 1 || $3 == 0.01' "$p1/calibration.csv" >"$tmp/flat.csv"
+expect 2 'in a plane or a line' -- "$felds" track calibrate "$tmp/flat.csv" --size 512x512 --out "$tmp/c.yaml"
+expect 2 'size: WIDTHxHEIGHT' -- "$felds" track calibrate "$p1/calibration.csv" --size 512 --out "$tmp/c.yaml"
+grep -v '^K:\|^  - \[1' "$tmp/a.yaml" >"$tmp/noK.yaml"
+expect 2 'noK.yaml.*K' -- "$felds" track triangulate --camera "$tmp/noK.yaml" --detections "$tmp/a.csv" \
+  --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
+expect 2 'two or more --camera' -- "$felds" track triangulate --camera "$tmp/a.yaml" --detections "$tmp/a.csv" --out "$tmp/y.csv"
+printf 'frame,t_s,u_px,v_px,radius_px,score\n0,1,2,3,4,1\n1,0.5,2,3,4,1\n' >"$tmp/back.csv"
+expect 2 'back.csv:3.*times must increase' -- "$felds" track triangulate --camera "$tmp/a.yaml" \
+  --detections "$tmp/back.csv" --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
+expect 2 'window must be odd' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 4 --out "$tmp/z.csv"
+expect 2 'method: moving, repeated or savgol' -- "$felds" track smooth "$tmp/path.csv" --method spline --window 5 --out "$tmp/z.csv"
+expect 2 'needs --from, --to and --mass' -- "$felds" track friction "$tmp/path.csv" --from 3.46
+
+cli_summary
