@@ -13,53 +13,45 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds track detect INPUT [--fps F] [--t0 T] [--radius R_MIN:R_MAX]\n"
-    "                          [--roi X0:Y0:X1:Y1] [--min-score S] --out FILE.csv [--json]\n"
-    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T] [--json]\n"
-    "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full]\n"
-    "                             --out CAMERA.yaml [--json]\n"
+    "                          [--roi X0:Y0:X1:Y1] [--min-score S] [--preview K] --out FILE.csv\n"
+    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T]\n"
+    "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full] --out CAM.yaml\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
     "                               --detections B.csv [...] [--sigma PX] --out TRAJ.csv\n"
-    "                               [--json]\n"
-    "       felds track smooth TRAJ.csv --method moving|repeated|savgol --window N\n"
-    "                          [--passes K] [--order P] --out SMOOTH.csv [--json]\n"
+    "       felds track smooth TRAJ.csv --method moving|repeated|savgol --window N [--passes K]\n"
+    "                          [--order P] --out SMOOTH.csv\n"
     "       felds track friction TRAJ.csv --from T0 --to T1 --mass M [--axis x|y|z]\n"
-    "                            [--method ... --window N --passes K --order P] [--json]\n\n"
-    "INPUT is a video (any format FFmpeg reads: MP4/H.264, MKV, AVI) or a folder of PNG, PGM\n"
-    "or PPM frames in the order of their names. Frame k is at T0 + k / F with --fps, else at\n"
-    "the video's own time stamps plus T0 (a folder needs --fps). Pixels: the centre of the\n"
-    "top-left pixel is (0, 0), u to the right, v down.\n\n"
-    "detect: the probe in every frame (thesis §4.3.2): a circle Hough transform along the\n"
-    "gradient, the circle refined to sub-pixel edge points by a robust least-squares fit, and\n"
-    "tracking (a window where the last frames say it will be, else the whole frame again).\n"
-    "--radius in pixels (default 8 to a quarter of the frame), --roi where to look first,\n"
-    "--min-score the share of the circle's edge that must be found (default 0.6): a probe\n"
-    "hidden, smeared or mostly out of the frame gets no detection. Writes FILE.csv\n"
-    "(frame,t_s,u_px,v_px,radius_px,score, one row per detection). JSON: {frames, detected,\n"
-    "searched, tracked, fps_processed, file}.\n\n"
-    "flash: the LED flash that synchronises the cameras (§5.1.1): the first frame it lights\n"
-    "and, with the camera's --exposure, when it began within that frame's exposure. JSON:\n"
-    "{frame, t_s, onset_s, sigma_s, frames_lit, lift} (nulls without a flash).\n\n"
-    "calibrate: a camera from 6 or more known points not in one plane (POINTS.csv:\n"
-    "x_m,y_m,z_m,u_px,v_px, as felds synth writes calibration.csv): the direct linear\n"
-    "transform, then Levenberg-Marquardt with the lens's distortion (--lens, default k1k2).\n"
-    "Writes CAMERA.yaml (felds synth's camera.yaml format). JSON: {rms_px, dlt_rms_px,\n"
-    "points, iterations, P, K, distortion, position_m, file}.\n\n"
-    "triangulate: the probe's path from two or more calibrated cameras, each with its\n"
-    "detections (felds track detect's CSV, times on one clock: --t0 from the flash), paired\n"
-    "by time: at every time a camera saw it, the cameras that saw it then, or when fewer\n"
-    "than two did, the others interpolated between their frames. --sigma: the detections'\n"
-    "pixel error for err_m (default 0.1). Writes TRAJ.csv (t_s,x_m,y_m,z_m,err_m,rms_px,\n"
-    "cameras: bit i for the i-th --camera). JSON: {points, median_err_m, file}.\n\n"
-    "smooth: the path (t_s,x_m,y_m,z_m) smoothed and differentiated, its steps even or not:\n"
-    "moving (the straight line through a window of N samples: the moving average on even\n"
-    "steps), repeated (that, K times over: the thesis's 3 samples 11 times), savgol\n"
-    "(Savitzky-Golay, a polynomial of order P through the window, its derivatives its\n"
-    "own). Writes SMOOTH.csv (t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,ax_m_s2,ay_m_s2,ax_m_s2).\n"
-    "friction (eq. 5.2): over [T0, T1] on one axis (default z), the time average of the\n"
-    "smoothed deceleration (v_end - v_start) / dt and the average of its samples (default\n"
-    "smoothing: repeated, 3 samples, 11 passes), and the parabola fitted to the raw\n"
-    "positions with its standard error; force = M x the fit. JSON: {accel_time_avg,\n"
+    "                            [--method M --window N --passes K --order P]\n"
+    "       felds track lateral TRAJ.csv [--min-lateral D] [--out FIG.png]\n"
+    "Each takes --json.\n\n"
+    "INPUT: a video (MP4/H.264, MKV, AVI, ...) or a folder of PNG, PGM or PPM frames in name\n"
+    "order; frame k at T0 + k/F with --fps, else at the video's time stamps plus T0. Pixel\n"
+    "(0, 0) is the centre of the top-left one, u right, v down.\n"
+    "detect: the probe in every frame by a gradient Hough transform, sub-pixel edges and a\n"
+    "robust circle fit, tracked in a window where the last frames put it. No row where the\n"
+    "circle's score (the share of its edge found) is under --min-score (0.6). FILE.csv:\n"
+    "frame,t_s,u_px,v_px,radius_px,score; --preview K: FILE_preview.png, frame K with its\n"
+    "circle. JSON {frames, detected, searched, tracked, fps_processed, file, preview}.\n"
+    "flash: the LED flash's first lit frame and, with --exposure, its onset within it. JSON\n"
+    "{frame, t_s, onset_s, sigma_s, frames_lit, lift}.\n"
+    "calibrate: a camera from 6+ known points not in a plane (x_m,y_m,z_m,u_px,v_px): the\n"
+    "DLT, then Levenberg-Marquardt with the lens (default k1k2); writes camera.yaml. JSON\n"
+    "{rms_px, dlt_rms_px, points, iterations, P, K, distortion, position_m, file}.\n"
+    "triangulate: the 3-D path from 2+ calibrated cameras and their detections on one clock,\n"
+    "paired by time (cameras that saw the probe then, else the others interpolated).\n"
+    "TRAJ.csv: t_s,x_m,y_m,z_m,err_m,rms_px,cameras (bit i: the i-th --camera), and\n"
+    "TRAJ_path.png. JSON {points, median_err_m, file, figure}.\n"
+    "smooth: by least squares in time over N samples (steps even or not): moving (a line),\n"
+    "repeated (K times), savgol (order P). SMOOTH.csv adds vx..vz_m_s, ax..az_m_s2; with\n"
+    "SMOOTH_position, _velocity and _acceleration.png.\n"
+    "friction (eq. 5.2): on one axis over [T0, T1], the smoothed deceleration's time average\n"
+    "and sample average (default repeated, 3 samples, 11 passes) and the parabola through the\n"
+    "raw positions with its standard error; force = M x that. JSON {accel_time_avg,\n"
     "accel_point_avg, accel_fit, accel_fit_err, force, force_err, samples}.\n"
+    "lateral: the displacement across the axis against z (Fig. 5.20) and where the path\n"
+    "bends (two lines where they fit best; none within --min-lateral, 1 mm, of the start).\n"
+    "JSON {points, found, bend_height_m, slope_before,\n"
+    "slope_after, rms_m, max_lateral_m, figure}.\n"
     "docs/tracking.md.\n";
 
 const struct cli_command cli_track_command = {"track", run,
@@ -85,7 +77,9 @@ enum {
     OPT_FROM,
     OPT_TO,
     OPT_MASS,
-    OPT_AXIS
+    OPT_AXIS,
+    OPT_PREVIEW,
+    OPT_MIN_LATERAL
 };
 
 /* "A:B" (or "A:B:C:D") into n numbers. */
@@ -134,6 +128,71 @@ static double now(void)
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
+/* The file beside `path` with its extension replaced by `suffix` ("a/b.csv" + "_x.png"). */
+static int sibling(const char *path, const char *suffix, char *out, size_t size)
+{
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    size_t stem = dot && (!slash || dot > slash) ? (size_t)(dot - path) : strlen(path);
+    int n = snprintf(out, size, "%.*s%s", (int)stem, path, suffix);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+/* A figure of up to three series against x, written beside `csv`; 0 when written, 1 when
+ * felds has no figures, else an error status. */
+static int figure_beside(const char *csv, const char *suffix, const char *title,
+                         const char *xlabel, const char *ylabel, const double *x,
+                         const double *const *y, const char *const *labels, int nseries, long n,
+                         char *written, size_t size, struct felds_error *err)
+{
+    struct felds_plot_series series[3];
+    for (int k = 0; k < nseries; k++)
+        series[k] = (struct felds_plot_series){x, y[k], (int)n, labels[k], 0};
+    struct felds_plot plot = {.title = title, .xlabel = xlabel, .ylabel = ylabel,
+                              .series = series, .nseries = nseries};
+    if (sibling(csv, suffix, written, size) != 0)
+        return felds_error_set(err, FELDS_ERR_INVALID, "%s: the path is too long", csv);
+    int st = felds_plot_write(&plot, written, err);
+    return st == FELDS_ERR_UNSUPPORTED ? 1 : st;
+}
+
+/* Draws circle c into the frame: its edge and a cross at its centre, white on dark and
+ * black on light. */
+static void draw_circle(unsigned char *px, int w, int h, const struct felds_circle *c)
+{
+    int steps = (int)(2 * FELDS_PI * c->radius * 2) + 8;
+    for (int i = 0; i < steps; i++) {
+        double a = 2 * FELDS_PI * i / steps;
+        int x = (int)lround(c->u + c->radius * cos(a)), y = (int)lround(c->v + c->radius * sin(a));
+        if (x >= 0 && y >= 0 && x < w && y < h)
+            px[(size_t)y * w + x] = px[(size_t)y * w + x] < 128 ? 255 : 0;
+    }
+    for (int d = -4; d <= 4; d++) {
+        int x = (int)lround(c->u), y = (int)lround(c->v);
+        if (x + d >= 0 && x + d < w && y >= 0 && y < h)
+            px[(size_t)y * w + x + d] = 255;
+        if (y + d >= 0 && y + d < h && x >= 0 && x < w)
+            px[(size_t)(y + d) * w + x] = 255;
+    }
+}
+
+/* The preview: the frame as a PNG beside the CSV, the circle drawn in it. */
+static int write_preview(const char *csv, const unsigned char *px, int w, int h,
+                         const struct felds_circle *c, char *path, size_t size,
+                         struct felds_error *err)
+{
+    unsigned char *copy = malloc((size_t)w * h);
+    if (!copy)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    memcpy(copy, px, (size_t)w * h);
+    if (c)
+        draw_circle(copy, w, h, c);
+    int st = sibling(csv, "_preview.png", path, size) == 0
+                 ? felds_png_write(path, copy, w, h, err)
+                 : felds_error_set(err, FELDS_ERR_INVALID, "%s: the path is too long", csv);
+    free(copy);
+    return st;
+}
+
 static int detect(int argc, char **argv)
 {
     static const struct option options[] = {{"fps", required_argument, NULL, OPT_FPS},
@@ -141,10 +200,12 @@ static int detect(int argc, char **argv)
                                             {"radius", required_argument, NULL, OPT_RADIUS},
                                             {"roi", required_argument, NULL, OPT_ROI},
                                             {"min-score", required_argument, NULL, OPT_SCORE},
+                                            {"preview", required_argument, NULL, OPT_PREVIEW},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
     struct timing tm = {0, 0};
+    int preview = -1;
     struct felds_detect_options opt;
     felds_detect_options_default(&opt);
     int c, code, bad = 0;
@@ -163,6 +224,11 @@ static int detect(int argc, char **argv)
                 opt.roi[i] = (int)fmax(-1e6, fmin(1e6, v[i]));
             bad = bad || (!(v[2] > v[0] && v[3] > v[1]) &&
                           cli_usage(&cli_track_command, "--roi: X1 > X0 and Y1 > Y0"));
+        } else if (c == OPT_PREVIEW) {
+            bad = parse_list("preview", optarg, v, 1) ||
+                  ((!(v[0] >= 0 && v[0] < 1e9) || v[0] != floor(v[0])) &&
+                   cli_usage(&cli_track_command, "--preview takes a frame number"));
+            preview = (int)v[0];
         } else {
             bad = parse_list("min-score", optarg, &opt.min_score, 1);
         }
@@ -183,6 +249,10 @@ static int detect(int argc, char **argv)
     felds_tracker_init(&tr, &opt);
     static const char *const cols[] = {"frame", "t_s", "u_px", "v_px", "radius_px", "score"};
     struct felds_csv csv;
+    char preview_path[FELDS_PATH_MAX] = "";
+    unsigned char *shot = NULL;
+    struct felds_circle shot_circle;
+    int shot_hit = 0;
     int st = felds_csv_open(&csv, co.out_dir, cols, 6, &err);
     struct progress bar;
     progress_start(&bar, "detect", co.quiet || co.json);
@@ -205,6 +275,14 @@ static int detect(int argc, char **argv)
                 st = felds_error_set(&err, st, "%s: cannot write", co.out_dir);
             found++;
         }
+        if (n == preview && st == FELDS_OK) { /* kept for the end: nothing half done */
+            shot = malloc((size_t)info.width * info.height);
+            if (!shot)
+                st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+            else
+                memcpy(shot, px, (size_t)info.width * info.height), shot_circle = circle,
+                    shot_hit = hit;
+        }
         n++;
         if (info.frames > 0)
             progress_update(&bar, (double)n / info.frames);
@@ -214,12 +292,23 @@ static int detect(int argc, char **argv)
     double elapsed = now() - start;
     progress_finish(&bar);
     felds_frames_close(frames);
+    if (st == FELDS_OK && preview >= 0 && !shot)
+        st = felds_error_set(&err, FELDS_ERR_INVALID, "--preview %d: the input has %ld frames",
+                             preview, n);
+    if (st == FELDS_OK && shot)
+        st = write_preview(co.out_dir, shot, info.width, info.height,
+                           shot_hit ? &shot_circle : NULL, preview_path, sizeof preview_path,
+                           &err);
+    free(shot);
     if (st == FELDS_OK)
         st = felds_csv_commit(&csv, &err);
     else
         felds_csv_abort(&csv);
-    if (st != FELDS_OK)
+    if (st != FELDS_OK) {
+        if (preview_path[0])
+            remove(preview_path);
         return cli_report(&err);
+    }
     double fps = elapsed > 0 ? n / elapsed : NAN;
     if (co.json) {
         struct json j;
@@ -231,12 +320,16 @@ static int detect(int argc, char **argv)
         json_int(&j, "tracked", tr.tracked);
         json_number(&j, "fps_processed", fps);
         json_string(&j, "file", co.out_dir);
+        if (preview_path[0])
+            json_string(&j, "preview", preview_path);
         json_object_end(&j);
         return 0;
     }
     printf("%ld frames (%d x %d), the probe in %ld: %ld found in the tracking window, %ld "
            "searched whole; %.0f frames/s\nwrote %s\n",
            n, info.width, info.height, found, tr.tracked, tr.searched, fps, co.out_dir);
+    if (preview_path[0])
+        printf("  %s\n", preview_path);
     return 0;
 }
 
@@ -476,6 +569,24 @@ static int triangulate(int argc, char **argv)
     static const char *const cols[] = {"t_s", "x_m", "y_m", "z_m", "err_m", "rms_px", "cameras"};
     if (st == FELDS_OK)
         st = felds_csv_write(co.out_dir, cols, 7, (int)n, rows, &err);
+    char fig[FELDS_PATH_MAX] = "";
+    if (st == FELDS_OK && n > 1) { /* the path seen from the side: x and y against the height */
+        double *xs = malloc(sizeof(double) * 3 * (size_t)n);
+        if (!xs)
+            st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+        for (long i = 0; xs && i < n; i++)
+            xs[i] = 1e3 * pts[i].X[2], xs[n + i] = 1e3 * pts[i].X[0], xs[2 * n + i] = 1e3 * pts[i].X[1];
+        static const char *const labels[2] = {"x", "y"};
+        const double *y[2] = {xs ? xs + n : NULL, xs ? xs + 2 * n : NULL};
+        int got = xs ? figure_beside(co.out_dir, "_path.png", "The probe's path", "z (mm)",
+                                     "lateral (mm)", xs, y, labels, 2, n, fig, sizeof fig, &err)
+                     : FELDS_OK;
+        if (got == 1)
+            fig[0] = '\0';
+        else if (got != 0 && xs)
+            st = got;
+        free(xs);
+    }
     double median = NAN;
     if (st == FELDS_OK && n > 0) { /* the median error, on a copy */
         for (long i = 0; i < n; i++)
@@ -498,11 +609,15 @@ static int triangulate(int argc, char **argv)
         json_int(&j, "points", n);
         json_number(&j, "median_err_m", median);
         json_string(&j, "file", co.out_dir);
+        if (fig[0])
+            json_string(&j, "figure", fig);
         json_object_end(&j);
         return 0;
     }
     printf("%ld points from %d cameras, median error %.3g mm\nwrote %s\n", n, ncam, 1e3 * median,
            co.out_dir);
+    if (fig[0])
+        printf("  %s\n", fig);
     return 0;
 }
 
@@ -595,6 +710,32 @@ static int smooth(int argc, char **argv)
                                        "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2"};
     if (st == FELDS_OK)
         st = felds_csv_write(co.out_dir, cols, 10, (int)s.n, rows, &err);
+    /* the figures: each quantity's three components against time, in mm or m/s^2 */
+    static const char *const what[3][4] = {
+        {"_position.png", "Position", "position (mm)", "x y z"},
+        {"_velocity.png", "Velocity", "velocity (mm/s)", "vx vy vz"},
+        {"_acceleration.png", "Acceleration", "acceleration (m/s^2)", "ax ay az"}};
+    static const char *const labels[3][3] = {{"x", "y", "z"}, {"vx", "vy", "vz"}, {"ax", "ay", "az"}};
+    char figs[3][FELDS_PATH_MAX];
+    int nfigs = 0, no_figures = 0;
+    for (int q = 0; q < 3 && st == FELDS_OK && rows; q++) {
+        const double *src = q == 0 ? s.pos : q == 1 ? s.vel : s.acc, *y[3];
+        double scale = q < 2 ? 1e3 : 1;
+        for (int k = 0; k < 3; k++) { /* the rows' room, reused: one component a column */
+            double *col = rows + (size_t)k * s.n;
+            for (long i = 0; i < s.n; i++)
+                col[i] = scale * src[3 * i + k];
+            y[k] = col;
+        }
+        int got = figure_beside(co.out_dir, what[q][0], what[q][1], "time (s)", what[q][2], s.t,
+                                y, labels[q], 3, s.n, figs[nfigs], sizeof figs[nfigs], &err);
+        if (got == 1)
+            no_figures = 1;
+        else if (got == 0)
+            nfigs++;
+        else
+            st = got;
+    }
     free(rows);
     long n = s.n;
     smoothed_free(&s);
@@ -606,9 +747,17 @@ static int smooth(int argc, char **argv)
         json_object_begin(&j, NULL);
         json_int(&j, "samples", n);
         json_string(&j, "file", co.out_dir);
+        json_array_begin(&j, "figures");
+        for (int i = 0; i < nfigs; i++)
+            json_string(&j, NULL, figs[i]);
+        json_array_end(&j);
         json_object_end(&j);
     } else {
         printf("%ld samples smoothed\nwrote %s\n", n, co.out_dir);
+        for (int i = 0; i < nfigs; i++)
+            printf("  %s\n", figs[i]);
+        if (no_figures)
+            printf("(no figures: felds was built without them)\n");
     }
     return 0;
 }
@@ -686,10 +835,106 @@ static int friction(int argc, char **argv)
     return 0;
 }
 
+static int lateral(int argc, char **argv)
+{
+    static const struct option options[] = {{"min-lateral", required_argument, NULL, OPT_MIN_LATERAL},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    struct cli_common co = {0};
+    double floor_m = 1e-3;
+    int c, code;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
+           CLI_OPTION)
+        if (cli_quantity("min-lateral", optarg, "m", &floor_m) ||
+            (!(floor_m >= 0) && cli_usage(&cli_track_command, "--min-lateral must be >= 0")))
+            return 2;
+    if (code != CLI_DONE)
+        return code;
+    if (optind != argc - 1)
+        return cli_usage(&cli_track_command, "lateral needs one TRAJ.csv");
+    struct felds_error err;
+    felds_error_clear(&err);
+    double *t, *xyz;
+    long n;
+    struct felds_bend b;
+    int st = felds_path_read(argv[optind], &t, &xyz, &n, &err);
+    if (st == FELDS_OK)
+        st = felds_path_bend(xyz, n, &b, &err);
+    int small = st == FELDS_OK && b.max_lateral < floor_m; /* within the floor: no bend to see */
+    if (small)
+        b.found = 0;
+    if (st != FELDS_OK && !err.source[0])
+        felds_error_locate(&err, argv[optind], 0, NULL);
+    double *z = st == FELDS_OK ? malloc(sizeof(double) * 4 * (size_t)n) : NULL;
+    if (st == FELDS_OK && !z)
+        st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    int figure = 0;
+    if (st == FELDS_OK && co.out_dir) { /* the displacement, and the two lines through it */
+        double *d = z + n, *l1 = z + 2 * n, *l2 = z + 3 * n;
+        double zb = b.height, db = 0;
+        for (long i = 0; i < n; i++) {
+            z[i] = 1e3 * xyz[3 * i + 2];
+            d[i] = 1e3 * hypot(xyz[3 * i] - xyz[0], xyz[3 * i + 1] - xyz[1]);
+        }
+        /* the lines as drawn: through the bend's point, at their slopes */
+        for (long i = 0; i < b.at; i++)
+            db += (d[i] - b.slope_before * (z[i] - 1e3 * zb)) / b.at;
+        for (long i = 0; i < n; i++) {
+            double dz = z[i] - 1e3 * zb;
+            l1[i] = i < b.at ? db + b.slope_before * dz : NAN;
+            l2[i] = i >= b.at ? db + b.slope_after * dz : NAN;
+        }
+        struct felds_plot_series series[3] = {{z, d, (int)n, "measured", 0},
+                                              {z, l1, (int)b.at, "before the bend", 1},
+                                              {z + b.at, l2 + b.at, (int)(n - b.at), "after", 1}};
+        struct felds_plot plot = {.title = "Lateral displacement against height (Fig. 5.20)",
+                                  .xlabel = "z (mm)",
+                                  .ylabel = "lateral displacement (mm)",
+                                  .series = series,
+                                  .nseries = b.found ? 3 : 1,
+                                  .markers = b.found ? (double[]){1e3 * zb} : NULL,
+                                  .nmarkers = b.found};
+        st = felds_plot_write(&plot, co.out_dir, &err);
+        figure = st == FELDS_OK;
+    }
+    free(z), free(t), free(xyz);
+    if (st != FELDS_OK)
+        return cli_report(&err);
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "points", n);
+        json_bool(&j, "found", b.found);
+        json_number(&j, "bend_height_m", b.found ? b.height : NAN);
+        json_number(&j, "slope_before", b.found ? b.slope_before : NAN);
+        json_number(&j, "slope_after", b.found ? b.slope_after : NAN);
+        json_number(&j, "rms_m", b.rms);
+        json_number(&j, "max_lateral_m", b.max_lateral);
+        if (figure)
+            json_string(&j, "figure", co.out_dir);
+        json_object_end(&j);
+        return 0;
+    }
+    printf("%ld points, at most %.3f mm off the first one's line\n", n, 1e3 * b.max_lateral);
+    if (b.found)
+        printf("the path bends at z = %.1f mm: %.4f mm across per mm along before, %.4f after\n",
+               1e3 * b.height, b.slope_before, b.slope_after);
+    else if (small)
+        printf("no bend: the path stays within %.3g mm of where it started\n", 1e3 * floor_m);
+    else
+        printf("no bend: one straight line fits about as well as two\n");
+    if (figure)
+        printf("wrote %s\n", co.out_dir);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct cli_subcommand subs[] = {
-        {"detect", detect},           {"flash", flash},   {"calibrate", calibrate},
-        {"triangulate", triangulate}, {"smooth", smooth}, {"friction", friction}};
-    return cli_dispatch(&cli_track_command, subs, 6, argc, argv);
+        {"detect", detect},     {"flash", flash},       {"calibrate", calibrate},
+        {"triangulate", triangulate}, {"smooth", smooth}, {"friction", friction},
+        {"lateral", lateral}};
+    return cli_dispatch(&cli_track_command, subs, 7, argc, argv);
 }

@@ -234,3 +234,60 @@ int felds_friction(const double *t, const double *x, const double *vel, const do
     out->force_err = mass * out->accel_fit_err;
     return FELDS_OK;
 }
+
+/* Sums for the least-squares line of d against z over a run of samples. */
+struct line_sums {
+    double n, z, d, zz, zd, dd;
+};
+
+static void line_add(struct line_sums *s, double z, double d, double sign)
+{
+    s->n += sign, s->z += sign * z, s->d += sign * d;
+    s->zz += sign * z * z, s->zd += sign * z * d, s->dd += sign * d * d;
+}
+
+/* The line's slope, intercept and squares left. */
+static double line_fit(const struct line_sums *s, double *slope, double *intercept)
+{
+    double szz = s->zz - s->z * s->z / s->n, szd = s->zd - s->z * s->d / s->n;
+    double sdd = s->dd - s->d * s->d / s->n;
+    *slope = szz > 0 ? szd / szz : 0;
+    *intercept = (s->d - *slope * s->z) / s->n;
+    return fmax(0, sdd - *slope * szd);
+}
+
+int felds_path_bend(const double *xyz, long n, struct felds_bend *out, struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (n < 6)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a bend needs 6 points or more, not %ld", n);
+    double *d = malloc(sizeof *d * (size_t)n);
+    if (!d)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    struct line_sums all = {0}, before = {0}, after;
+    for (long i = 0; i < n; i++) {
+        d[i] = hypot(xyz[3 * i] - xyz[0], xyz[3 * i + 1] - xyz[1]);
+        out->max_lateral = fmax(out->max_lateral, d[i]);
+        line_add(&all, xyz[3 * i + 2], d[i], 1);
+    }
+    double a, b, one = line_fit(&all, &a, &b), best = INFINITY;
+    after = all;
+    for (long k = 1; k < n; k++) { /* samples [0, k) before, [k, n) after */
+        line_add(&before, xyz[3 * (k - 1) + 2], d[k - 1], 1);
+        line_add(&after, xyz[3 * (k - 1) + 2], d[k - 1], -1);
+        if (k < 3 || n - k < 3)
+            continue;
+        double a1, b1, a2, b2, sse = line_fit(&before, &a1, &b1) + line_fit(&after, &a2, &b2);
+        if (sse < best) {
+            best = sse, out->at = k, out->slope_before = a1, out->slope_after = a2;
+            double zk = xyz[3 * k + 2], meet = a1 != a2 ? (b2 - b1) / (a1 - a2) : zk;
+            double lo = fmin(xyz[3 * (k - 1) + 2], zk), hi = fmax(xyz[3 * (k - 1) + 2], zk);
+            out->height = meet >= lo - (hi - lo) && meet <= hi + (hi - lo) ? meet : zk;
+        }
+    }
+    free(d);
+    out->rms = sqrt(best / n);
+    /* the two lines' two more parameters must earn their keep: F(2, n - 4) over 10 */
+    out->found = n > 4 && best > 0 ? (one - best) / 2 / (best / (n - 4)) > 10 : one > 0;
+    return FELDS_OK;
+}

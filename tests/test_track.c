@@ -419,6 +419,33 @@ static void test_friction(void **state)
                      FELDS_ERR_INVALID);
 }
 
+/* A path that drifts 2 mm over 120 mm of height, then bends to 20 mm per 1000 at 180 mm:
+ * the bend is found there with both slopes; a straight path has none. */
+static void test_bend(void **state)
+{
+    (void)state;
+    enum { N = 200 };
+    double xyz[3 * N];
+    for (int i = 0; i < N; i++) {
+        double z = 0.3 - 0.0012 * i;
+        xyz[3 * i] = z > 0.18 ? 0.002 * (0.3 - z) / 0.12 : 0.002 + 0.02 * (0.18 - z);
+        xyz[3 * i + 1] = 0, xyz[3 * i + 2] = z;
+    }
+    struct felds_bend b;
+    assert_int_equal(felds_path_bend(xyz, N, &b, NULL), FELDS_OK);
+    assert_true(b.found);
+    assert_abs(b.height, 0.18, 1e-9);
+    assert_abs(b.slope_before, -0.002 / 0.12, 1e-9);
+    assert_abs(b.slope_after, -0.02, 1e-9);
+    assert_abs(b.max_lateral, 0.002 + 0.02 * (0.18 - (0.3 - 0.0012 * (N - 1))), 1e-12);
+    unsigned st = 2;
+    for (int i = 0; i < N; i++) /* straight, with noise */
+        xyz[3 * i] = 0.01 * (0.3 - xyz[3 * i + 2]) + 1e-5 * noise(&st);
+    assert_int_equal(felds_path_bend(xyz, N, &b, NULL), FELDS_OK);
+    assert_false(b.found);
+    assert_int_equal(felds_path_bend(xyz, 5, &b, NULL), FELDS_ERR_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -430,6 +457,7 @@ int main(void)
         cmocka_unit_test(test_triangulation),
         cmocka_unit_test(test_smoothing),
         cmocka_unit_test(test_friction),
+        cmocka_unit_test(test_bend),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);
 }

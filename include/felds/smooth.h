@@ -55,6 +55,22 @@ int felds_friction(const double *t, const double *x, const double *vel, const do
                    long n, double t0, double t1, double mass, struct felds_friction *out,
                    struct felds_error *err);
 
+/* The lateral displacement against height (Fig. 5.20) and where the path bends: d_i, the
+ * distance across the axis from the first point, against z_i, fitted by two straight lines
+ * split at the sample that leaves the least squares (three samples a side at least). A bend
+ * is `found` when the two lines' extra parameters pay: the F statistic of their squares
+ * against one line's, F(2, n - 4), over 10. Slopes are lateral per axial metre. */
+struct felds_bend {
+    int found;
+    long at;                          /* the first sample after the bend */
+    double height;                    /* m, z where the lines meet (or the split's) */
+    double slope_before, slope_after; /* d(lateral) / dz on either side */
+    double rms;                       /* m, of the two lines */
+    double max_lateral;               /* m */
+};
+
+int felds_path_bend(const double *xyz, long n, struct felds_bend *out, struct felds_error *err);
+
 FELDS_END_DECLS
 
 #endif

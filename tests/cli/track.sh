@@ -9,7 +9,9 @@ p1="$d/cameras/photron_1" p2="$d/cameras/photron_2"
 expect 0 '' -- "$felds" track detect "$p1/video.mkv" --t0 3.45 --radius 20:80 --out "$tmp/a.csv" --json
 json_true '.frames == 70 and .detected == 70 and .tracked >= 68 and .fps_processed > 0'
 if [ "$(head -1 "$tmp/a.csv")" = 'frame,t_s,u_px,v_px,radius_px,score' ]; then ok; else ko "detections header"; fi
-expect 0 '' -- "$felds" track detect "$p2/video.mkv" --t0 3.45 --radius 20:80 --out "$tmp/b.csv"
+expect 0 '' -- "$felds" track detect "$p2/video.mkv" --t0 3.45 --radius 20:80 --preview 10 --out "$tmp/b.csv" --json
+json_true '.detected == 70 and (.preview | endswith("b_preview.png"))'
+if [ -s "$tmp/b_preview.png" ]; then ok; else ko "no preview"; fi
 # against the truth: the projected centre is within 0.3 px of the silhouette's (perspective)
 paste -d, <(tail -n +2 "$tmp/a.csv") <(tail -n +2 "$p1/truth.csv") |
   awk -F, '{ du = $3 - $9; dv = $4 - $10; s += du * du + dv * dv; n++ }
@@ -30,6 +32,17 @@ paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
 expect 0 '' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 15 --order 2 --out "$tmp/s.csv"
 if [ "$(head -1 "$tmp/s.csv")" = 't_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,ax_m_s2,ay_m_s2,az_m_s2' ]; then
   ok; else ko "smooth header"; fi
+for f in s_position.png s_velocity.png s_acceleration.png path_path.png; do
+  if [ -s "$tmp/$f" ]; then ok; else ko "no figure $f"; fi
+done
+# the path stays on the axis: no bend; a drift that bends at 180 mm: found there
+expect 0 'no bend' -- "$felds" track lateral "$tmp/path.csv"
+awk 'BEGIN { print "t_s,x_m,y_m,z_m"; for (i = 0; i < 200; i++) { z = 0.3 - 0.0012 * i;
+             x = z > 0.18 ? 0.002 * (0.3 - z) / 0.12 : 0.002 + 0.02 * (0.18 - z);
+             printf "%g,%.9f,0,%.9f\n", i * 0.005, x, z } }' >"$tmp/bend.csv"
+expect 0 '' -- "$felds" track lateral "$tmp/bend.csv" --out "$tmp/bend.png" --json
+json_true '.found and (.bend_height_m - 0.18 | fabs) < 1e-6 and (.slope_after + 0.02 | fabs) < 1e-6'
+if [ -s "$tmp/bend.png" ]; then ok; else ko "no lateral figure"; fi
 expect 0 '' -- "$felds" track friction "$tmp/path.csv" --from 3.46 --to 3.51 --mass 218g --json
 json_true '.samples == 51 and .accel_fit < 0 and .force_err > 0 and .accel_time_avg < 0'
 
@@ -62,5 +75,7 @@ expect 2 'back.csv:3.*times must increase' -- "$felds" track triangulate --camer
 expect 2 'window must be odd' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 4 --out "$tmp/z.csv"
 expect 2 'method: moving, repeated or savgol' -- "$felds" track smooth "$tmp/path.csv" --method spline --window 5 --out "$tmp/z.csv"
 expect 2 'needs --from, --to and --mass' -- "$felds" track friction "$tmp/path.csv" --from 3.46
+expect 2 'preview 999: the input has 70 frames' -- "$felds" track detect "$p1/video.mkv" --radius 20:80 --preview 999 --out "$tmp/pv.csv"
+if [ ! -e "$tmp/pv_preview.png" ]; then ok; else ko "a refused detect left its preview"; fi
 
 cli_summary
