@@ -347,8 +347,11 @@ int felds_media_module_reader_open(const char *path, struct felds_video_reader *
         e = AVERROR(ENOMEM);
     if (e >= 0)
         e = avcodec_parameters_to_context(r->codec, r->format->streams[r->stream]->codecpar);
-    if (e >= 0)
+    if (e >= 0) { /* decode on every core: frames (H.264) or slices (FFV1) in parallel */
+        r->codec->thread_count = 0;
+        r->codec->thread_type = FF_THREAD_FRAME | FF_THREAD_SLICE;
         e = avcodec_open2(r->codec, dec, NULL);
+    }
     if (e >= 0 && (!(r->frame = av_frame_alloc()) || !(r->packet = av_packet_alloc())))
         e = AVERROR(ENOMEM);
     if (e < 0) {

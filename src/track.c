@@ -252,6 +252,7 @@ static double sample(const struct region *g, double u, double v)
 }
 
 #define RAY_STEP 0.5 /* px between a ray's samples */
+#define SHARPNESS 0.3 /* an edge's steepest slope (per px) over its change across 6 px, at least */
 
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks (a parabola through the three samples about the
@@ -290,6 +291,11 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
     double eu = u + rho * c, ev = v + rho * s;
     double along = 0.5 * (sample(g, eu - s, ev + c) - sample(g, eu + s, ev - c));
     if (!(fabs(along) <= 0.45 * top))
+        return NAN;
+    /* and it is sharp: most of the change 3 px either side happens within a pixel or two
+     * (the LED's glow, round and bright, fades over many) */
+    double across = fabs(sample(g, eu + 3 * c, ev + 3 * s) - sample(g, eu - 3 * c, ev - 3 * s));
+    if (!(top >= SHARPNESS * across))
         return NAN;
     return rho;
 }
@@ -433,6 +439,59 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     return 0;
 }
 
+/* Up to 3 candidate circles (u, v, r in g's image's pixels) by the votes over region g, the
+ * strongest first; *bar the edges' bar used. Returns how many, or FELDS_ERR_NOMEM. */
+static int candidates(const struct region *g, double edge, double (*cand)[3], double *bar)
+{
+    size_t n = (size_t)g->w * g->h;
+    int aw = (g->w + ACC_CELL - 1) / ACC_CELL, ah = (g->h + ACC_CELL - 1) / ACC_CELL;
+    long cap = (long)(n / 4 + 64);
+    short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
+    unsigned *acc = calloc((size_t)aw * ah, sizeof *acc);
+    struct edgel *e = malloc(sizeof *e * (size_t)cap);
+    int found = 0;
+    if (!gx || !gy || !acc || !e) {
+        found = FELDS_ERR_NOMEM;
+    } else {
+        gradient(g, gx, gy);
+        *bar = edge > 0 ? edge : edge_bar(gx, gy, n);
+        long ne = edgels(g, gx, gy, *bar, e, cap);
+        vote(g, e, ne, acc, aw, ah);
+        double tried[3][2];
+        for (int k = 0; k < 3; k++) {
+            double c[3];
+            if (!best_centre(g, acc, aw, ah, (const double(*)[2])tried, k, &c[0], &c[1]))
+                break;
+            tried[k][0] = c[0], tried[k][1] = c[1];
+            c[2] = best_radius(g, e, ne, c[0], c[1]);
+            if (!isnan(c[2]))
+                memcpy(cand[found++], c, sizeof c);
+        }
+    }
+    free(gx), free(gy), free(acc), free(e);
+    return found;
+}
+
+/* Large regions are searched at half the resolution, for radii of 16 px and more: the votes
+ * (the search's cost) fall fourfold, and the refinement works on the full image anyway. */
+#define COARSE_MIN_RADIUS 16
+#define COARSE_MIN_PIXELS (128 * 128)
+
+/* The region at half resolution (2 x 2 means), as an image of its own. */
+static unsigned char *halved(const struct region *g, int *hw, int *hh)
+{
+    *hw = g->w / 2, *hh = g->h / 2;
+    unsigned char *h = malloc((size_t)*hw * *hh);
+    for (int y = 0; h && y < *hh; y++) {
+        const unsigned char *r0 = g->px + (size_t)(g->y0 + 2 * y) * g->width + g->x0;
+        const unsigned char *r1 = r0 + g->width;
+        for (int x = 0; x < *hw; x++)
+            h[(size_t)y * *hw + x] =
+                (unsigned char)((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) / 4);
+    }
+    return h;
+}
+
 int felds_detect_circle(const unsigned char *pixels, int width, int height,
                         const struct felds_detect_options *opt, struct felds_circle *out,
                         struct felds_error *err)
@@ -444,40 +503,36 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
     g.px = pixels;
     if (g.w < 3 || g.h < 3)
         return 0;
-    size_t n = (size_t)g.w * g.h;
-    int aw = (g.w + ACC_CELL - 1) / ACC_CELL, ah = (g.h + ACC_CELL - 1) / ACC_CELL;
-    long cap = (long)(n / 4 + 64);
-    short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
-    unsigned *acc = calloc((size_t)aw * ah, sizeof *acc);
-    struct edgel *e = malloc(sizeof *e * (size_t)cap);
-    if (!gx || !gy || !acc || !e) {
-        free(gx), free(gy), free(acc), free(e);
+    double cand[3][3], bar = 0;
+    int n;
+    if (g.r_min >= COARSE_MIN_RADIUS && (long)g.w * g.h >= COARSE_MIN_PIXELS) {
+        int hw, hh;
+        unsigned char *h = halved(&g, &hw, &hh);
+        struct region c = {h, hw, hh, 0, 0, hw, hh, 0.5 * g.r_min, 0.5 * g.r_max};
+        n = h ? candidates(&c, opt->edge, cand, &bar) : FELDS_ERR_NOMEM;
+        free(h);
+        for (int k = 0; k < n; k++) /* half pixel (X, Y) spans pixels 2X and 2X + 1 */
+            cand[k][0] = g.x0 + 2 * cand[k][0] + 0.5, cand[k][1] = g.y0 + 2 * cand[k][1] + 0.5,
+            cand[k][2] *= 2;
+        bar = opt->edge > 0 ? opt->edge : 0.5 * bar; /* per pixel, not per half pixel */
+    } else {
+        n = candidates(&g, opt->edge, cand, &bar);
+    }
+    if (n < 0)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a %d x %d frame", g.w,
                                g.h);
-    }
-    gradient(&g, gx, gy);
-    double bar = opt->edge > 0 ? opt->edge : edge_bar(gx, gy, n);
-    long ne = edgels(&g, gx, gy, bar, e, cap);
-    vote(&g, e, ne, acc, aw, ah);
-    double tried[3][2];
-    int found = 0;
-    for (int k = 0; k < 3 && !found; k++) {
-        double c[3];
-        if (!best_centre(&g, acc, aw, ah, (const double(*)[2])tried, k, &c[0], &c[1]))
-            break;
-        tried[k][0] = c[0], tried[k][1] = c[1];
-        c[2] = best_radius(&g, e, ne, c[0], c[1]);
+    for (int k = 0; k < n; k++) {
         struct felds_circle got;
-        if (isnan(c[2]) || refine(&g, bar, c, &got) != 0)
+        if (refine(&g, bar, cand[k], &got) != 0)
             continue;
-        found = got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
-                got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
-                got.u <= width - 0.5 && got.v <= height - 0.5;
-        if (found)
+        if (got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
+            got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
+            got.u <= width - 0.5 && got.v <= height - 0.5) {
             *out = got;
+            return 1;
+        }
     }
-    free(gx), free(gy), free(acc), free(e);
-    return found;
+    return 0;
 }
 
 int felds_detections_read(const char *path, struct felds_detection **out, long *n,

@@ -7,6 +7,7 @@
 
 #include "felds/calib.h"
 #include "felds/camera.h"
+#include "felds/config.h"
 #include "felds/constants.h"
 #include "felds/smooth.h"
 #include "felds/media.h"
@@ -117,15 +118,26 @@ static void test_sub_pixel_accuracy(void **state)
 }
 
 /* No probe in the frame (it is far below the view): no detection, however the wall's seams
- * and the magnet's edges line up. */
+ * and the magnet's edges line up, and however round and bright the LED flash in view is. */
 static void test_nothing_where_nothing_is(void **state)
 {
     (void)state;
-    struct felds_camera_spec cam = camera_at(0.42, 0.06, 1.2);
+    struct felds_config cfg; /* the built-in Photron 2, which sees the LED near its corner */
+    assert_int_equal(felds_config_default(&cfg, NULL), FELDS_OK);
+    assert_int_equal(felds_config_finish(&cfg, NULL), FELDS_OK);
+    struct felds_camera_spec cam;
+    assert_int_equal(felds_camera_from_config(&cfg, 1, &cam, NULL), FELDS_OK);
+    cam.start = 0;
     struct path p;
     straight_path(&p, 0.9, 3);
+    p.scene.has_flash = 1;
+    p.scene.flash = cfg.flash;
+    p.scene.flash.time = 0.005;
+    double spot[2];
+    assert_true(felds_camera_project(&cam, p.scene.flash.position, spot) > 0);
+    assert_true(spot[0] > 50 && spot[0] < 460 && spot[1] > 50 && spot[1] < 460);
     struct errors e;
-    track_path(&cam, &p, 30, 20, 80, &e);
+    track_path(&cam, &p, 30, 16, 80, &e);
     assert_int_equal(e.n, 0);
     assert_int_equal(e.missed, 30);
     /* and options that make no sense are refused */
