@@ -258,7 +258,7 @@ static double sample(const struct region *g, double u, double v)
  * smoothed profile's derivative peaks (a parabola through the three samples about the
  * largest), if it passes the bar. Returns the radius there, or NaN. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
-                       double reach, double bar)
+                       double reach, double bar, double *strength)
 {
     enum { MAX_SAMPLES = 256 };
     int k = (int)ceil(reach / RAY_STEP);
@@ -297,11 +297,13 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
     double across = fabs(sample(g, eu + 3 * c, ev + 3 * s) - sample(g, eu - 3 * c, ev - 3 * s));
     if (!(top >= SHARPNESS * across))
         return NAN;
+    *strength = top;
     return rho;
 }
 
 /* A circle through points (x, y) by Kasa's algebraic fit: x^2 + y^2 + D x + E y + F = 0. */
-static int kasa(const double *x, const double *y, const unsigned char *use, int n, double c[3])
+static int kasa(const double *x, const double *y, const double *w, const unsigned char *use,
+                int n, double c[3])
 {
     double s[3][3] = {{0}}, b[3] = {0};
     int m = 0;
@@ -310,9 +312,9 @@ static int kasa(const double *x, const double *y, const unsigned char *use, int 
             continue;
         double row[3] = {x[i], y[i], 1}, z = -(x[i] * x[i] + y[i] * y[i]);
         for (int p = 0; p < 3; p++) {
-            b[p] += row[p] * z;
+            b[p] += w[i] * row[p] * z;
             for (int q = 0; q < 3; q++)
-                s[p][q] += row[p] * row[q];
+                s[p][q] += w[i] * row[p] * row[q];
         }
         m++;
     }
@@ -344,8 +346,8 @@ static int kasa(const double *x, const double *y, const unsigned char *use, int 
 }
 
 /* Gauss-Newton on the geometric distances |p - c| - R of the points in use. */
-static void geometric(const double *x, const double *y, const unsigned char *use, int n,
-                      double c[3])
+static void geometric(const double *x, const double *y, const double *w,
+                      const unsigned char *use, int n, double c[3])
 {
     for (int it = 0; it < 8; it++) {
         double a[3][3] = {{0}}, g[3] = {0};
@@ -357,9 +359,9 @@ static void geometric(const double *x, const double *y, const unsigned char *use
                 continue;
             double j[3] = {-dx / d, -dy / d, -1}, e = d - c[2];
             for (int p = 0; p < 3; p++) {
-                g[p] += j[p] * e;
+                g[p] += w[i] * j[p] * e;
                 for (int q = 0; q < 3; q++)
-                    a[p][q] += j[p] * j[q];
+                    a[p][q] += w[i] * j[p] * j[q];
             }
         }
         /* solve a step = -g by Cholesky on the 3 x 3 */
@@ -394,7 +396,8 @@ static int compare_doubles(const void *a, const void *b)
 #define MAX_RAYS 1440
 static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
 {
-    static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], e[MAX_RAYS], sorted[MAX_RAYS];
+    static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
+        sorted[MAX_RAYS];
     static _Thread_local unsigned char use[MAX_RAYS];
     int n = 0, kept = 0;
     for (int pass = 0; pass < 2; pass++) {
@@ -405,15 +408,16 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
         int found = 0;
         for (int i = 0; i < n; i++) {
             double a = 2 * FELDS_PI * (i + 0.5) / n;
-            double rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar);
+            double strength = 0, rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength);
             use[i] = !isnan(rho);
-            if (use[i])
-                x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a), found++;
+            if (use[i]) /* weighed by the edge's contrast squared: its error goes as 1 / it */
+                x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a),
+                w[i] = strength * strength, found++;
         }
-        if (found < 8 || kasa(x, y, use, n, c) != 0)
+        if (found < 8 || kasa(x, y, w, use, n, c) != 0)
             return -1;
         for (int round = 0; round < 3; round++) {
-            geometric(x, y, use, n, c);
+            geometric(x, y, w, use, n, c);
             int m = 0;
             for (int i = 0; i < n; i++)
                 if (use[i])
@@ -425,7 +429,7 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
             for (int i = 0; i < n; i++)
                 use[i] = use[i] && e[i] <= cut;
         }
-        geometric(x, y, use, n, c);
+        geometric(x, y, w, use, n, c);
     }
     double sum2 = 0;
     for (int i = 0; i < n; i++)

@@ -92,10 +92,9 @@ static void track_path(const struct felds_camera_spec *cam, const struct path *p
     felds_render_view_free(view);
 }
 
-/* A 30-60 px probe at the renders' grey levels of noise: the centre within 0.1 px rms at 60
- * and 45 px (1.2 and 2.5 DN), within 0.13 px at 31 px and 4 DN, where the shading's pull on
- * the edge (0.08 px along v) shows most; the radius within 0.3 px; every frame found, all
- * but the first in the tracking window. */
+/* A 30-60 px probe at the renders' grey levels of noise (1.2 to 4 DN): the centre within
+ * 0.1 px rms, the radius within 0.3 px, every frame found, all but the first in the
+ * tracking window. */
 static void test_sub_pixel_accuracy(void **state)
 {
     (void)state;
@@ -111,7 +110,7 @@ static void test_sub_pixel_accuracy(void **state)
                "rms, %d tracked\n",
                distance[i], noise[i], rms, e.du / e.n, e.dv / e.n, rr, e.tracked);
         assert_int_equal(e.missed, 0);
-        assert_true(rms <= (i < 2 ? 0.1 : 0.13));
+        assert_true(rms <= 0.1);
         assert_true(rr <= 0.3);
         assert_true(e.tracked >= 38);
     }
