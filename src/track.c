@@ -443,43 +443,30 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     return 0;
 }
 
-/* Up to 3 candidate circles (u, v, r in g's image's pixels) by the votes over region g, the
- * strongest first; *bar the edges' bar used. Returns how many, or FELDS_ERR_NOMEM. */
-static int candidates(const struct region *g, double edge, double (*cand)[3], double *bar)
-{
-    size_t n = (size_t)g->w * g->h;
-    int aw = (g->w + ACC_CELL - 1) / ACC_CELL, ah = (g->h + ACC_CELL - 1) / ACC_CELL;
-    long cap = (long)(n / 4 + 64);
-    short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
-    unsigned *acc = calloc((size_t)aw * ah, sizeof *acc);
-    struct edgel *e = malloc(sizeof *e * (size_t)cap);
-    int found = 0;
-    if (!gx || !gy || !acc || !e) {
-        found = FELDS_ERR_NOMEM;
-    } else {
-        gradient(g, gx, gy);
-        *bar = edge > 0 ? edge : edge_bar(gx, gy, n);
-        long ne = edgels(g, gx, gy, *bar, e, cap);
-        vote(g, e, ne, acc, aw, ah);
-        double tried[3][2];
-        for (int k = 0; k < 3; k++) {
-            double c[3];
-            if (!best_centre(g, acc, aw, ah, (const double(*)[2])tried, k, &c[0], &c[1]))
-                break;
-            tried[k][0] = c[0], tried[k][1] = c[1];
-            c[2] = best_radius(g, e, ne, c[0], c[1]);
-            if (!isnan(c[2]))
-                memcpy(cand[found++], c, sizeof c);
-        }
-    }
-    free(gx), free(gy), free(acc), free(e);
-    return found;
-}
+/* How many of the votes' peaks are refined before there is no probe: a wide-angle lens
+ * bends the wall's seams into arcs that can out-vote a small probe. */
+#define CANDIDATES 8
 
 /* Large regions are searched at half the resolution, for radii of 16 px and more: the votes
  * (the search's cost) fall fourfold, and the refinement works on the full image anyway. */
 #define COARSE_MIN_RADIUS 16
 #define COARSE_MIN_PIXELS (128 * 128)
+
+/* The votes over a region (the searched one, or it at half the resolution), and the peaks
+ * taken from them so far. */
+struct votes {
+    struct region g; /* where the votes were cast */
+    int scale;       /* 1, or 2 at half the resolution */
+    double x0, y0;   /* the searched region's corner in the image */
+    unsigned char *half;
+    unsigned *acc;
+    int aw, ah;
+    struct edgel *e;
+    long ne;
+    double bar; /* the edges' bar, per pixel of the image */
+    double tried[CANDIDATES][2];
+    int k;
+};
 
 /* The region at half resolution (2 x 2 means), as an image of its own. */
 static unsigned char *halved(const struct region *g, int *hw, int *hh)
@@ -496,6 +483,63 @@ static unsigned char *halved(const struct region *g, int *hw, int *hh)
     return h;
 }
 
+static void votes_free(struct votes *v)
+{
+    free(v->half), free(v->acc), free(v->e);
+}
+
+/* Casts the votes over g; FELDS_ERR_NOMEM when out of memory. */
+static int votes_cast(const struct region *g, double edge, struct votes *v)
+{
+    memset(v, 0, sizeof *v);
+    v->g = *g, v->scale = 1;
+    if (g->r_min >= COARSE_MIN_RADIUS && (long)g->w * g->h >= COARSE_MIN_PIXELS) {
+        int hw, hh;
+        if (!(v->half = halved(g, &hw, &hh)))
+            return FELDS_ERR_NOMEM;
+        v->g = (struct region){v->half, hw, hh, 0, 0, hw, hh, 0.5 * g->r_min, 0.5 * g->r_max};
+        v->scale = 2, v->x0 = g->x0, v->y0 = g->y0;
+    }
+    const struct region *r = &v->g;
+    size_t n = (size_t)r->w * r->h;
+    v->aw = (r->w + ACC_CELL - 1) / ACC_CELL, v->ah = (r->h + ACC_CELL - 1) / ACC_CELL;
+    long cap = (long)(n / 4 + 64);
+    short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
+    v->acc = calloc((size_t)v->aw * v->ah, sizeof *v->acc);
+    v->e = malloc(sizeof *v->e * (size_t)cap);
+    int st = gx && gy && v->acc && v->e ? FELDS_OK : FELDS_ERR_NOMEM;
+    if (st == FELDS_OK) {
+        gradient(r, gx, gy);
+        double bar = edge > 0 ? edge : edge_bar(gx, gy, n);
+        v->ne = edgels(r, gx, gy, bar, v->e, cap);
+        vote(r, v->e, v->ne, v->acc, v->aw, v->ah);
+        /* a half pixel's gradient is twice a pixel's */
+        v->bar = edge > 0 ? edge : bar / v->scale;
+    }
+    free(gx), free(gy);
+    return st;
+}
+
+/* The next strongest peak as a circle (u, v, r in the image's pixels); 0 when there is none
+ * left. */
+static int votes_next(struct votes *v, double c[3])
+{
+    while (v->k < CANDIDATES) {
+        if (!best_centre(&v->g, v->acc, v->aw, v->ah, (const double(*)[2])v->tried, v->k, &c[0],
+                         &c[1]))
+            return 0;
+        v->tried[v->k][0] = c[0], v->tried[v->k][1] = c[1];
+        v->k++;
+        c[2] = best_radius(&v->g, v->e, v->ne, c[0], c[1]);
+        if (isnan(c[2]))
+            continue;
+        if (v->scale == 2) /* half pixel (X, Y) spans pixels 2X and 2X + 1 */
+            c[0] = v->x0 + 2 * c[0] + 0.5, c[1] = v->y0 + 2 * c[1] + 0.5, c[2] *= 2;
+        return 1;
+    }
+    return 0;
+}
+
 int felds_detect_circle(const unsigned char *pixels, int width, int height,
                         const struct felds_detect_options *opt, struct felds_circle *out,
                         struct felds_error *err)
@@ -507,36 +551,26 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
     g.px = pixels;
     if (g.w < 3 || g.h < 3)
         return 0;
-    double cand[3][3], bar = 0;
-    int n;
-    if (g.r_min >= COARSE_MIN_RADIUS && (long)g.w * g.h >= COARSE_MIN_PIXELS) {
-        int hw, hh;
-        unsigned char *h = halved(&g, &hw, &hh);
-        struct region c = {h, hw, hh, 0, 0, hw, hh, 0.5 * g.r_min, 0.5 * g.r_max};
-        n = h ? candidates(&c, opt->edge, cand, &bar) : FELDS_ERR_NOMEM;
-        free(h);
-        for (int k = 0; k < n; k++) /* half pixel (X, Y) spans pixels 2X and 2X + 1 */
-            cand[k][0] = g.x0 + 2 * cand[k][0] + 0.5, cand[k][1] = g.y0 + 2 * cand[k][1] + 0.5,
-            cand[k][2] *= 2;
-        bar = opt->edge > 0 ? opt->edge : 0.5 * bar; /* per pixel, not per half pixel */
-    } else {
-        n = candidates(&g, opt->edge, cand, &bar);
-    }
-    if (n < 0)
+    struct votes v;
+    if (votes_cast(&g, opt->edge, &v) != FELDS_OK) {
+        votes_free(&v);
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a %d x %d frame", g.w,
                                g.h);
-    for (int k = 0; k < n; k++) {
-        struct felds_circle got;
-        if (refine(&g, bar, cand[k], &got) != 0)
-            continue;
-        if (got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
-            got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
-            got.u <= width - 0.5 && got.v <= height - 0.5) {
-            *out = got;
-            return 1;
-        }
     }
-    return 0;
+    int found = 0;
+    double c[3];
+    while (!found && votes_next(&v, c)) {
+        struct felds_circle got;
+        if (refine(&g, v.bar, c, &got) != 0)
+            continue;
+        found = got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
+                got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
+                got.u <= width - 0.5 && got.v <= height - 0.5;
+        if (found)
+            *out = got;
+    }
+    votes_free(&v);
+    return found;
 }
 
 int felds_detections_read(const char *path, struct felds_detection **out, long *n,
