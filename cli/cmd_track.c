@@ -13,7 +13,8 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds track detect INPUT [--fps F] [--t0 T] [--radius R_MIN:R_MAX]\n"
-    "                          [--roi X0:Y0:X1:Y1] [--min-score S] [--preview K] --out FILE.csv\n"
+    "                          [--roi X0:Y0:X1:Y1] [--min-score S] [--accumulator C]\n"
+    "                          [--votes V] [--preview K] --out FILE.csv\n"
     "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T]\n"
     "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full] --out CAM.yaml\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
@@ -29,7 +30,8 @@ static const char help_text[] =
     "(0, 0) is the centre of the top-left one, u right, v down.\n"
     "detect: the probe in every frame by a gradient Hough transform, sub-pixel edges and a\n"
     "robust circle fit, tracked in a window where the last frames put it. No row where the\n"
-    "circle's score (the share of its edge found) is under --min-score (0.6). FILE.csv:\n"
+    "circle's score (the share of its edge found) is under --min-score (0.6); accumulator\n"
+    "cells of C px (2), a centre needs V votes (8). FILE.csv:\n"
     "frame,t_s,u_px,v_px,radius_px,score; --preview K: FILE_preview.png, frame K with its\n"
     "circle. JSON {frames, detected, searched, tracked, fps_processed, file, preview}.\n"
     "flash: the LED flash's first lit frame and, with --exposure, its onset within it. JSON\n"
@@ -79,7 +81,9 @@ enum {
     OPT_MASS,
     OPT_AXIS,
     OPT_PREVIEW,
-    OPT_MIN_LATERAL
+    OPT_MIN_LATERAL,
+    OPT_CELL,
+    OPT_VOTES
 };
 
 /* "A:B" (or "A:B:C:D") into n numbers. */
@@ -201,6 +205,8 @@ static int detect(int argc, char **argv)
                                             {"roi", required_argument, NULL, OPT_ROI},
                                             {"min-score", required_argument, NULL, OPT_SCORE},
                                             {"preview", required_argument, NULL, OPT_PREVIEW},
+                                            {"accumulator", required_argument, NULL, OPT_CELL},
+                                            {"votes", required_argument, NULL, OPT_VOTES},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
@@ -224,6 +230,13 @@ static int detect(int argc, char **argv)
                 opt.roi[i] = (int)fmax(-1e6, fmin(1e6, v[i]));
             bad = bad || (!(v[2] > v[0] && v[3] > v[1]) &&
                           cli_usage(&cli_track_command, "--roi: X1 > X0 and Y1 > Y0"));
+        } else if (c == OPT_CELL || c == OPT_VOTES) {
+            int k;
+            bad = cli_count(c == OPT_CELL ? "accumulator" : "votes", optarg, &k);
+            if (c == OPT_CELL)
+                opt.cell = k;
+            else
+                opt.min_votes = k;
         } else if (c == OPT_PREVIEW) {
             bad = parse_list("preview", optarg, v, 1) ||
                   ((!(v[0] >= 0 && v[0] < 1e9) || v[0] != floor(v[0])) &&

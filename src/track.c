@@ -27,6 +27,8 @@ struct region {
     int width, height;   /* the image */
     int x0, y0, w, h;    /* the region */
     double r_min, r_max; /* px */
+    int cell;            /* px of an accumulator cell */
+    long min_votes;      /* a centre's 3 x 3 cells' votes, at least */
 };
 
 static int region_of(const struct felds_detect_options *opt, int width, int height,
@@ -49,7 +51,12 @@ static int region_of(const struct felds_detect_options *opt, int width, int heig
     if (!(opt->min_score > 0 && opt->min_score <= 1) || !(opt->edge >= 0))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "the score must lie in (0, 1] and the edge contrast be >= 0");
-    *g = (struct region){NULL, width, height, x0, y0, x1 - x0, y1 - y0, r_min, r_max};
+    int cell = opt->cell ? opt->cell : 2;
+    long votes = opt->min_votes ? opt->min_votes : 8;
+    if (cell < 1 || cell > 8 || votes < 1)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the accumulator's cells must be 1 to 8 px and the votes >= 1");
+    *g = (struct region){NULL, width, height, x0, y0, x1 - x0, y1 - y0, r_min, r_max, cell, votes};
     return FELDS_OK;
 }
 
@@ -103,9 +110,6 @@ static double edge_bar(const short *gx, const short *gy, size_t size)
     return fmax(fmax(p99 / 3.0, 3.0 * median), 2.0);
 }
 
-/* The accumulator's cells are ACC_CELL pixels wide: the refinement, not the vote, places
- * the circle, and a coarser accumulator stays in the cache. */
-#define ACC_CELL 2
 
 /* An edge pixel of the region, with its gradient's direction. */
 struct edgel {
@@ -165,12 +169,12 @@ static int steps_inside(double c, double d, int size, int steps)
 static void vote(const struct region *g, const struct edgel *e, long n, unsigned *acc, int aw,
                  int ah)
 {
-    int steps = (int)((g->r_max - g->r_min) / ACC_CELL) + 1; /* a cell a step */
+    int cell = g->cell, steps = (int)((g->r_max - g->r_min) / cell) + 1; /* a cell a step */
     for (long k = 0; k < n; k++) {
         double dx = e[k].dx, dy = e[k].dy;
         for (int s = -1; s <= 1; s += 2) { /* cell j holds centres in [j - 1/2, j + 1/2) */
-            double cx = (e[k].x + 0.5 * ACC_CELL + s * g->r_min * dx) / ACC_CELL;
-            double cy = (e[k].y + 0.5 * ACC_CELL + s * g->r_min * dy) / ACC_CELL;
+            double cx = (e[k].x + 0.5 * cell + s * g->r_min * dx) / cell;
+            double cy = (e[k].y + 0.5 * cell + s * g->r_min * dy) / cell;
             int m = steps_inside(cx, s * dx, aw, steps);
             m = steps_inside(cy, s * dy, ah, m);
             int32_t fx = (int32_t)(cx * 65536), fy = (int32_t)(cy * 65536);
@@ -199,16 +203,16 @@ static int best_centre(const struct region *g, const unsigned *acc, int aw, int 
                 continue;
             int near = 0;
             for (int k = 0; k < ntried && !near; k++) {
-                double du = g->x0 + ACC_CELL * x - tried[k][0];
-                double dv = g->y0 + ACC_CELL * y - tried[k][1];
+                double du = g->x0 + g->cell * x - tried[k][0];
+                double dv = g->y0 + g->cell * y - tried[k][1];
                 near = du * du + dv * dv < keep_off;
             }
             if (!near)
                 best = sum, bx = x, by = y;
         }
-    if (bx < 0 || best < 8)
+    if (bx < 0 || best < g->min_votes)
         return 0;
-    *u = g->x0 + ACC_CELL * bx, *v = g->y0 + ACC_CELL * by;
+    *u = g->x0 + g->cell * bx, *v = g->y0 + g->cell * by;
     return 1;
 }
 
@@ -497,12 +501,14 @@ static int votes_cast(const struct region *g, double edge, struct votes *v)
         int hw, hh;
         if (!(v->half = halved(g, &hw, &hh)))
             return FELDS_ERR_NOMEM;
-        v->g = (struct region){v->half, hw, hh, 0, 0, hw, hh, 0.5 * g->r_min, 0.5 * g->r_max};
+        /* cells of as many half pixels, and the votes of edges half as long */
+        v->g = (struct region){v->half, hw, hh, 0, 0, hw, hh, 0.5 * g->r_min, 0.5 * g->r_max,
+                               g->cell, (g->min_votes + 1) / 2};
         v->scale = 2, v->x0 = g->x0, v->y0 = g->y0;
     }
     const struct region *r = &v->g;
     size_t n = (size_t)r->w * r->h;
-    v->aw = (r->w + ACC_CELL - 1) / ACC_CELL, v->ah = (r->h + ACC_CELL - 1) / ACC_CELL;
+    v->aw = (r->w + r->cell - 1) / r->cell, v->ah = (r->h + r->cell - 1) / r->cell;
     long cap = (long)(n / 4 + 64);
     short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
     v->acc = calloc((size_t)v->aw * v->ah, sizeof *v->acc);
@@ -544,7 +550,7 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
                         const struct felds_detect_options *opt, struct felds_circle *out,
                         struct felds_error *err)
 {
-    struct region g = {NULL, 0, 0, 0, 0, 0, 0, 0, 0};
+    struct region g = {NULL, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     int st = region_of(opt, width, height, &g, err);
     if (st != FELDS_OK)
         return st;

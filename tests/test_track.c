@@ -18,6 +18,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* A small deterministic noise: the sum of three uniform deviates, rms 1/2 (Irwin-Hall). */
+static double noise(unsigned *state)
+{
+    double s = 0;
+    for (int i = 0; i < 3; i++) {
+        *state = *state * 1664525u + 1013904223u;
+        s += (*state >> 8) / 16777216.0 - 0.5;
+    }
+    return s;
+}
+
 enum { ROWS = 41 };
 
 /* A probe on a straight path: 0.3 m/s up towards the magnet, a little aside. */
@@ -113,6 +124,47 @@ static void test_sub_pixel_accuracy(void **state)
         assert_true(rms <= 0.1);
         assert_true(rr <= 0.3);
         assert_true(e.tracked >= 38);
+    }
+}
+
+/* An image felds did not render: a disc drawn here, each pixel covered by the share of its
+ * 16 x 16 sub-pixels inside it, darker or lighter than a wall that slopes across the frame,
+ * with a line through the wall and noise. The disc's centre comes back within 0.03 px and
+ * its radius within 0.03 px, at any sub-pixel position. */
+static void test_drawn_disc(void **state)
+{
+    (void)state;
+    enum { W = 320, H = 240 };
+    static unsigned char px[W * H];
+    unsigned st = 17;
+    const double centres[4][3] = {{150.3, 121.7, 40.2}, {101.55, 88.05, 25.7},
+                                  {210.9, 140.45, 55.1}, {160, 120, 33.33}};
+    for (int c = 0; c < 4; c++) {
+        double cu = centres[c][0], cv = centres[c][1], r = centres[c][2];
+        double inside = c % 2 ? 40 : 200; /* darker, then lighter than the wall */
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) {
+                double wall = 110 + 0.1 * x - 0.05 * y + (abs(x - 60) < 2 ? -50 : 0), cover = 0;
+                for (int j = 0; j < 16; j++)
+                    for (int i = 0; i < 16; i++) {
+                        double du = x - 0.5 + (i + 0.5) / 16 - cu, dv = y - 0.5 + (j + 0.5) / 16 - cv;
+                        cover += du * du + dv * dv < r * r;
+                    }
+                cover /= 256;
+                double value = cover * inside + (1 - cover) * wall + 2 * noise(&st);
+                px[y * W + x] = (unsigned char)fmax(0, fmin(255, lround(value)));
+            }
+        struct felds_detect_options opt;
+        felds_detect_options_default(&opt);
+        opt.r_min = 15, opt.r_max = 70;
+        struct felds_circle got;
+        assert_int_equal(felds_detect_circle(px, W, H, &opt, &got, NULL), 1);
+        printf("# drawn disc %d: centre off by %.4f, %.4f px, radius by %.4f px\n", c,
+               got.u - cu, got.v - cv, got.radius - r);
+        assert_abs(got.u, cu, 0.03);
+        assert_abs(got.v, cv, 0.03);
+        assert_abs(got.radius, r, 0.03);
+        assert_true(got.score > 0.9);
     }
 }
 
@@ -229,17 +281,6 @@ static void test_pnm(void **state)
     fputs("P2 1 1 255\n0\n", f); /* text, not binary */
     fclose(f);
     assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
-}
-
-/* A small deterministic noise: the sum of three uniform deviates, rms 1/2 (Irwin-Hall). */
-static double noise(unsigned *state)
-{
-    double s = 0;
-    for (int i = 0; i < 3; i++) {
-        *state = *state * 1664525u + 1013904223u;
-        s += (*state >> 8) / 16777216.0 - 0.5;
-    }
-    return s;
 }
 
 /* A target of 5 x 5 x 5 points about the probe's volume, seen by cam (with noise of rms
@@ -461,6 +502,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sub_pixel_accuracy),
+        cmocka_unit_test(test_drawn_disc),
         cmocka_unit_test(test_nothing_where_nothing_is),
         cmocka_unit_test(test_flash),
         cmocka_unit_test(test_pnm),

@@ -20,6 +20,9 @@ struct felds_detect_options {
     int roi[4];          /* x0, y0, x1, y1 (pixels, x1 and y1 excluded); all 0: the frame */
     double min_score;    /* 0-1: the share of the circle's edge that must be found (0.6) */
     double edge;         /* grey levels per px of edge contrast that vote; 0: from the frame */
+    int cell;            /* pixels voted on (half pixels in a half-resolution search) of an
+                            accumulator cell, 1-8; 0: 2 */
+    long min_votes;      /* votes a centre needs (3 x 3 cells); 0: 8 */
 };
 
 void felds_detect_options_default(struct felds_detect_options *opt);
