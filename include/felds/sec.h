@@ -73,7 +73,8 @@ int felds_sec_body_from_config(const struct felds_config *cfg, int with_probe,
 
 /* The body model's six modes, by frequency (Hz, ascending), with damping ratios and, per
  * mode, the share of its motion's kinetic energy that is tilt (0: pure heave, 1: pure
- * rocking). Without tilt, FELDS_ERR_MISSING naming the radius that is unset. */
+ * rocking). FELDS_ERR_INVALID for a body that does not tilt (no radii, or fewer than three
+ * cells or dampers). */
 int felds_sec_body_modes(const struct felds_sec_body *body, double freq[FELDS_SEC_BODY_DOF],
                          double xi[FELDS_SEC_BODY_DOF], double tilt[FELDS_SEC_BODY_DOF],
                          struct felds_error *err);
