@@ -46,6 +46,9 @@ static const char help_text[] =
 const struct cli_command cli_sec_command = {"sec", run, "modes and response of the SEC target",
                                             help_text};
 
+/* A mode is the SEC's rocking when tilt carries most of its kinetic energy. */
+#define ROCKING 0.5
+
 enum {
     OPT_PROBE = OPT_FIRST_COMMAND_OPTION,
     OPT_FORMAT,
@@ -126,7 +129,7 @@ static int modes(int argc, char **argv)
     int bodies = felds_sec_body_from_config(&cfg, with_probe, on_axis, &body, &berr) == FELDS_OK &&
                  felds_sec_body_modes(&body, bfreq, bxi, tilt, &berr) == FELDS_OK;
     for (int i = 0; bodies && i < FELDS_SEC_BODY_DOF; i++)
-        if (tilt[i] > 0.5)
+        if (tilt[i] > ROCKING)
             rfreq[nrock] = bfreq[i], rxi[nrock++] = bxi[i];
     if (co.json) {
         struct json j;
@@ -161,7 +164,7 @@ static int modes(int argc, char **argv)
                1e3 * hypot(cfg.sec.magnet_offset[0], cfg.sec.magnet_offset[1]));
     for (int i = 0; bodies && i < FELDS_SEC_BODY_DOF; i++)
         printf("  %8.3f Hz, damping ratio %.4f, %s (%.0f %% tilt)\n", bfreq[i], bxi[i],
-               tilt[i] > 0.5 ? "rocking" : "heave", 100 * tilt[i]);
+               tilt[i] > ROCKING ? "rocking" : "heave", 100 * tilt[i]);
     printf("wrote:\n  %s\n  %s\n", csv, fig);
     return 0;
 }
@@ -281,7 +284,7 @@ static int rocking_frequencies(const struct felds_config *cfg, int docked, const
         return 0;
     int n = 0;
     for (int i = 0; i < FELDS_SEC_BODY_DOF; i++)
-        if (tilt[i] > 0.5)
+        if (tilt[i] > ROCKING)
             out[n++] = freq[i];
     return n;
 }

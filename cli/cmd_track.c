@@ -522,6 +522,12 @@ static int calibrate(int argc, char **argv)
 
 #define MAX_CAMERAS 16
 
+static int by_value(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
 static int triangulate(int argc, char **argv)
 {
     static const struct option options[] = {{"camera", required_argument, NULL, OPT_CAMERA},
@@ -604,11 +610,7 @@ static int triangulate(int argc, char **argv)
     if (st == FELDS_OK && n > 0) { /* the median error, on a copy */
         for (long i = 0; i < n; i++)
             rows[i] = pts[i].error_m;
-        for (long i = 1; i < n; i++) /* insertion sort: a path is a few thousand points */
-            for (long k = i; k > 0 && rows[k - 1] > rows[k]; k--) {
-                double tmp = rows[k];
-                rows[k] = rows[k - 1], rows[k - 1] = tmp;
-            }
+        qsort(rows, (size_t)n, sizeof *rows, by_value);
         median = rows[n / 2];
     }
     free(rows);
