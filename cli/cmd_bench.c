@@ -261,7 +261,7 @@ static int flight(int argc, char **argv)
     double table = now() - t0;
     if (st != FELDS_OK)
         return cli_report(&err);
-    f.table = &t, f.table_scale = 1;
+    f.table = &t;
     /* the launch sits beyond the table's reach: there the force is taken as 0 */
     enum { N = 2000 };
     struct felds_flight_result res;

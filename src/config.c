@@ -85,6 +85,7 @@ static const struct field fields[] = {
     {"magnet.core.bh_table", K_PATH, "", "", CF(magnet.core.bh_table), 0, 0, NULL},
     {"magnet.table.file", K_PATH, "", "", CF(magnet.table.file), 0, 0, NULL},
     Q("magnet.table.scale", magnet.table.scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
+    Q("magnet.force_scale", magnet.force_scale, "", "", F_POSITIVE | F_DEFAULT, 1.0),
     E("magnet.flight_force", magnet.flight_force, flight_forces),
     Q("magnet.flight_table.rtol", magnet.flight_table.rtol, "", "", F_POSITIVE | F_DEFAULT, 1e-4),
     Q("magnet.flight_table.atol", magnet.flight_table.atol, "N", "uN", F_POSITIVE | F_DEFAULT,

@@ -189,7 +189,8 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
                                                err);
     f->table = t && t->nx > 0 ? t : NULL; /* an empty table: no field */
     f->has_magnet = f->table != NULL;
-    f->table_scale = cfg->magnet.model == FELDS_MAGNET_TABLE ? cfg->magnet.table.scale : 1.0;
+    if (cfg->magnet.model == FELDS_MAGNET_TABLE)
+        f->force_scale *= cfg->magnet.table.scale;
     return st;
 }
 
@@ -305,14 +306,14 @@ static int setup_coil_table(const struct felds_config *cfg, struct felds_flight_
     const struct felds_force_table *t =
         borrow(shared, f, SLOT_TABLE, how.key, make_coil_table, &how, &st, err);
     f->table = t;
-    f->table_scale = 1.0;
     return st;
 }
 
 /* A coil's force off the axis: its table, or with magnet.flight_force: exact (and for a dipole
- * probe) the series on the stand-in. On the axis the axial field's series serves. */
+ * probe) the series on the stand-in. On the axis (unless the flight may be moved off it later)
+ * the axial field's series serves. */
 static int setup_off_axis(const struct felds_config *cfg, struct felds_flight_shared *shared,
-                          struct felds_flight *f, struct felds_error *err)
+                          int may_leave, struct felds_flight *f, struct felds_error *err)
 {
     int exact = cfg->magnet.flight_force == FELDS_FLIGHT_FORCE_EXACT;
     if (exact && f->table)
@@ -320,7 +321,7 @@ static int setup_off_axis(const struct felds_config *cfg, struct felds_flight_sh
                                "magnet.flight_force: exact is for a coil: this magnet's forces "
                                "come from a table");
     if (!f->has_magnet || f->table || f->magnet.kind != FELDS_SOURCE_COIL ||
-        (f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
+        (!may_leave && f->velocity[0] == 0 && f->velocity[1] == 0 && f->position[0] == 0 &&
          f->position[1] == 0))
         return FELDS_OK;
     if (exact || f->probe.dipole) {
@@ -411,10 +412,11 @@ static void setup_environment(const struct felds_config *cfg, struct felds_fligh
     }
 }
 
-int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
-                             struct felds_flight *f, struct felds_error *err)
+static int from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                       int may_leave, struct felds_flight *f, struct felds_error *err)
 {
     memset(f, 0, sizeof *f);
+    f->force_scale = cfg->magnet.force_scale;
     int st = setup_magnet(cfg, shared, f, err);
     if (st == FELDS_OK)
         st = setup_probe(cfg, f, err);
@@ -425,10 +427,23 @@ int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight
     if (st == FELDS_OK && cfg->tether.friction_table[0])
         st = setup_friction(cfg, shared, f, err);
     if (st == FELDS_OK)
-        st = setup_off_axis(cfg, shared, f, err);
+        st = setup_off_axis(cfg, shared, may_leave, f, err);
     if (st != FELDS_OK)
         felds_flight_free(f);
     return st;
+}
+
+int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
+                             struct felds_flight *f, struct felds_error *err)
+{
+    return from_config(cfg, shared, 0, f, err);
+}
+
+int felds_flight_from_config_off_axis(const struct felds_config *cfg,
+                                      struct felds_flight_shared *shared, struct felds_flight *f,
+                                      struct felds_error *err)
+{
+    return from_config(cfg, shared, 1, f, err);
 }
 
 void felds_flight_free(struct felds_flight *f)
@@ -464,13 +479,13 @@ int felds_flight_force(const struct felds_flight *f, double t, const double p[3]
     double q[3] = {p[0], p[1], fmax(p[2], f->radius + FACE_CLEARANCE)};
     if (f->table) {
         felds_force_table_eval(f->table, q, out->magnetic);
-        for (int k = 0; k < 3; k++)
-            out->magnetic[k] *= f->table_scale;
     } else if (f->has_magnet) {
         int st = felds_probe_force(&f->magnet, 1, &f->probe, q, out->magnetic, err);
         if (st != FELDS_OK)
             return st;
     }
+    for (int k = 0; k < 3; k++)
+        out->magnetic[k] *= f->force_scale;
     double speed = sqrt(felds_dot3(v, v)), drag = 0.5 * f->air_density * f->drag_coefficient * FELDS_PI *
                                            f->radius * f->radius * speed;
     double d[3] = {p[0] - f->anchor[0], p[1] - f->anchor[1], p[2] - f->anchor[2]};

@@ -101,6 +101,7 @@ struct felds_magnet {
         char file[FELDS_CONFIG_PATH_MAX]; /* magnet.model: table; relative to the experiment */
         double scale;                     /* multiplies the table's forces */
     } table;
+    double force_scale; /* multiplies the magnet's force on the flying probe (a fitted scale) */
     enum felds_flight_force flight_force;
     struct {
         double rtol, atol; /* the table's tolerance: max(rtol |F|, atol); 1e-4, 1e-6 N */

@@ -22,6 +22,7 @@
 #include "felds/fem.h"
 #include "felds/field.h"
 #include "felds/fieldmap.h"
+#include "felds/fit.h"
 #include "felds/flight.h"
 #include "felds/format.h"
 #include "felds/impact.h"

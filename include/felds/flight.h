@@ -48,8 +48,8 @@ void felds_flight_shared_free(struct felds_flight_shared *shared);
 struct felds_flight {
     struct felds_source magnet; /* no field when the current is 0 */
     int has_magnet;
-    const struct felds_force_table *table; /* when set, the forces come from here ... */
-    double table_scale;                    /* ... times this (magnet.table.scale) */
+    const struct felds_force_table *table; /* when set, the forces come from here */
+    double force_scale; /* the magnetic force times this (magnet.table.scale; a fit's scale) */
     struct felds_probe_spec probe;
     double mass, radius; /* kg, m */
     double face_radius;  /* m */
@@ -92,6 +92,13 @@ double felds_flight_face_radius(const struct felds_config *cfg);
  * felds_flight_free. */
 int felds_flight_from_config(const struct felds_config *cfg, struct felds_flight_shared *shared,
                              struct felds_flight *f, struct felds_error *err);
+
+/* felds_flight_from_config for a flight whose launch the caller will move off the axis (a
+ * fit of its launch): a coil's table or stand-in is made even when the experiment's own launch
+ * is on the axis, where felds_flight_from_config would leave it out. */
+int felds_flight_from_config_off_axis(const struct felds_config *cfg,
+                                      struct felds_flight_shared *shared, struct felds_flight *f,
+                                      struct felds_error *err);
 
 /* The tether's axial friction at time t after launch (N, >= 0, before the viscous part): the
  * friction series when there is one; else axial_friction until friction_time; from a jam's
