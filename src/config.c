@@ -907,8 +907,10 @@ static const char *implausible(const struct field *f, double v, char *msg, size_
     return msg;
 }
 
-static int check_flags(void *base, const struct field *f, const char *key, unsigned int line,
-                       struct checker *ck)
+/* A value against its flags; an entry's field (of collection col_key, entry entry_name) is
+ * named in full only when it fails: the check runs for every flight of a study. */
+static int check_flags(void *base, const struct field *f, const char *col_key,
+                       const char *entry_name, unsigned int line, struct checker *ck)
 {
     if (is_unset(base, f) || f->kind == K_PATH)
         return FELDS_OK;
@@ -923,6 +925,11 @@ static int check_flags(void *base, const struct field *f, const char *key, unsig
         msg = implausible(f, v, text, sizeof text);
     if (!msg)
         return FELDS_OK;
+    char key[FELDS_ERROR_KEY_MAX];
+    if (col_key)
+        snprintf(key, sizeof key, "%s.%s.%s", col_key, entry_name, f->key);
+    else
+        snprintf(key, sizeof key, "%s", f->key);
     felds_error_set(ck->err, FELDS_ERR_RANGE, "%s", msg);
     felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
     return FELDS_ERR_RANGE;
@@ -938,7 +945,7 @@ static void fill_defaults(void *base, const struct field *table, size_t n)
 static int check_ranges(struct checker *ck)
 {
     for (size_t i = 0; i < NFIELDS; i++) {
-        int st = check_flags(ck->cfg, &fields[i], fields[i].key, ck->cfg->line[i], ck);
+        int st = check_flags(ck->cfg, &fields[i], NULL, NULL, ck->cfg->line[i], ck);
         if (st != FELDS_OK)
             return st;
     }
@@ -947,10 +954,8 @@ static int check_ranges(struct checker *ck)
         for (int e = 0; e < *entry_count(ck->cfg, col); e++) {
             void *entry = entry_at(ck->cfg, col, e);
             for (size_t i = 0; i < col->nfields; i++) {
-                char key[FELDS_ERROR_KEY_MAX];
-                snprintf(key, sizeof key, "%s.%s.%s", col->key, entry_name(entry, col),
-                         col->fields[i].key);
-                int st = check_flags(entry, &col->fields[i], key, entry_lines(entry, col)[i], ck);
+                int st = check_flags(entry, &col->fields[i], col->key, entry_name(entry, col),
+                                     entry_lines(entry, col)[i], ck);
                 if (st != FELDS_OK)
                     return st;
             }
