@@ -9,7 +9,10 @@
 #include <string.h>
 
 #include "felds/ode.h"
+#include "felds/output.h"
+#include "felds/plot.h"
 #include "felds/series.h"
+#include "felds/smooth.h"
 
 static const char *const kind_names[FELDS_FIT_KINDS] = {
     "scale",    "friction", "lateral_friction", "friction_time", "speed",
@@ -437,4 +440,123 @@ void felds_fit_result_free(struct felds_fit_result *r)
 {
     free(r->values);
     memset(r, 0, sizeof *r);
+}
+
+/* ---- output ---------------------------------------------------------------------------------- */
+
+/* The measured velocity, by Savitzky-Golay over 21 samples (NaN for fewer than 5 points). */
+static int measured_velocity(const struct felds_fit_result *r, double *vel,
+                             struct felds_error *err)
+{
+    long window = r->points >= 21 ? 21 : (r->points - 1) / 2 * 2 + 1;
+    if (window < 5) {
+        for (long i = 0; i < 3 * r->points; i++)
+            vel[i] = NAN;
+        return FELDS_OK;
+    }
+    const struct felds_smooth_options so = {FELDS_SMOOTH_SAVGOL, (int)window, 1, 2};
+    return felds_smooth(r->t, r->measured, r->points, 3, &so, NULL, vel, NULL, err);
+}
+
+static const char *const csv_columns[] = {"t_s",        "x_m",        "y_m",        "z_m",
+                                          "fit_x_m",    "fit_y_m",    "fit_z_m",    "fit_vx_m_s",
+                                          "fit_vy_m_s", "fit_vz_m_s", "vz_m_s"};
+enum { CSV_COLUMNS = sizeof csv_columns / sizeof *csv_columns };
+
+static int write_figure(const char *dir, const char *name, const char *format,
+                        const struct felds_plot *p, struct felds_error *err)
+{
+    char file[64], path[FELDS_PATH_MAX];
+    snprintf(file, sizeof file, "%s.%s", name, format);
+    int st = felds_output_join(path, sizeof path, dir, file, err);
+    return st == FELDS_OK ? felds_plot_write(p, path, err) : st;
+}
+
+/* Position (height and distance from the axis), approach speed and residuals in time. */
+static int figures(const struct felds_fit_result *r, const double *vel, const char *dir,
+                   const char *format, struct felds_error *err)
+{
+    const long n = r->points;
+    double *buf = malloc(sizeof(double) * 9 * (size_t)n);
+    if (!buf)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    double *z = buf, *zf = z + n, *lat = zf + n, *latf = lat + n, *v = latf + n, *vf = v + n;
+    double *dx = vf + n, *dy = dx + n, *dz = dy + n;
+    for (long i = 0; i < n; i++) {
+        const double *m = r->measured + 3 * i, *f = r->fitted + 3 * i;
+        z[i] = 1e3 * m[2], zf[i] = 1e3 * f[2];
+        lat[i] = 1e3 * hypot(m[0], m[1]), latf[i] = 1e3 * hypot(f[0], f[1]);
+        v[i] = 1e3 * -vel[3 * i + 2], vf[i] = 1e3 * -r->fitted_velocity[3 * i + 2];
+        dx[i] = 1e3 * (m[0] - f[0]), dy[i] = 1e3 * (m[1] - f[1]), dz[i] = 1e3 * (m[2] - f[2]);
+    }
+    const int N = (int)n;
+    struct felds_plot_series ps[4] = {{r->t, z, N, "height, measured", 0},
+                                      {r->t, zf, N, "height, fitted", 1},
+                                      {r->t, lat, N, "off the axis, measured", 0},
+                                      {r->t, latf, N, "off the axis, fitted", 1}};
+    struct felds_plot pp = {.title = "Measured and fitted position",
+                            .xlabel = "time (s)",
+                            .ylabel = "mm",
+                            .series = ps,
+                            .nseries = 4};
+    struct felds_plot_series vs[2] = {{r->t, v, N, "measured (Savitzky-Golay)", 0},
+                                      {r->t, vf, N, "fitted", 1}};
+    struct felds_plot pv = {.title = "Measured and fitted approach speed",
+                            .xlabel = "time (s)",
+                            .ylabel = "mm/s",
+                            .series = vs,
+                            .nseries = 2};
+    struct felds_plot_series rs[3] = {
+        {r->t, dx, N, "x", 0}, {r->t, dy, N, "y", 0}, {r->t, dz, N, "z", 0}};
+    struct felds_plot pr = {.title = "Residuals: measured less fitted",
+                            .xlabel = "time (s)",
+                            .ylabel = "mm",
+                            .series = rs,
+                            .nseries = 3};
+    int st = write_figure(dir, "fit_position", format, &pp, err);
+    if (st == FELDS_OK)
+        st = write_figure(dir, "fit_velocity", format, &pv, err);
+    if (st == FELDS_OK)
+        st = write_figure(dir, "fit_residual", format, &pr, err);
+    free(buf);
+    return st;
+}
+
+static int write_csv(const struct felds_fit_result *r, const double *vel, const char *dir,
+                     struct felds_error *err)
+{
+    double *rows = malloc(sizeof(double) * CSV_COLUMNS * (size_t)r->points);
+    if (!rows)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (long i = 0; i < r->points; i++) {
+        double *row = rows + CSV_COLUMNS * i;
+        row[0] = r->t[i];
+        for (int k = 0; k < 3; k++) {
+            row[1 + k] = r->measured[3 * i + k];
+            row[4 + k] = r->fitted[3 * i + k];
+            row[7 + k] = r->fitted_velocity[3 * i + k];
+        }
+        row[10] = vel[3 * i + 2];
+    }
+    char path[FELDS_PATH_MAX];
+    int st = felds_output_join(path, sizeof path, dir, "fit.csv", err);
+    if (st == FELDS_OK)
+        st = felds_csv_write(path, csv_columns, CSV_COLUMNS, (int)r->points, rows, err);
+    free(rows);
+    return st;
+}
+
+int felds_fit_write(const struct felds_fit_result *r, const char *dir, const char *format,
+                    struct felds_error *err)
+{
+    double *vel = malloc(sizeof *vel * 3 * (size_t)r->points);
+    if (!vel)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    int st = measured_velocity(r, vel, err);
+    if (st == FELDS_OK)
+        st = write_csv(r, vel, dir, err);
+    if (st == FELDS_OK)
+        st = figures(r, vel, dir, format, err);
+    free(vel);
+    return st;
 }
