@@ -66,7 +66,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c src/report.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -111,7 +111,7 @@ target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
-  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c cli/cmd_synth.c cli/cmd_loadcell.c cli/cmd_track.c cli/cmd_fit.c)
+  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c cli/cmd_synth.c cli/cmd_loadcell.c cli/cmd_track.c cli/cmd_fit.c cli/cmd_report.c)
 target_link_libraries(felds PRIVATE libfelds m)
 if(OpenMP_C_FOUND)
   target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)

@@ -320,8 +320,9 @@ static int uncertainties(const struct model *m, const gsl_matrix *J, struct feld
         double cii = gsl_matrix_get(cov, i, i);
         struct felds_fit_value *v = &r->values[i];
         v->error = cii > 0 ? sqrt(cii * s2) * m->typical[i] : NAN;
-        /* the path does not pin it down: more uncertain than it is large or matters */
-        v->identifiable = cii > 0 && v->error <= fmax(fabs(v->value), typical_of[v->kind]);
+        /* the path does not pin it down: more uncertain than its start is large, or than a
+         * change that matters (a value that runs away is judged by where it started) */
+        v->identifiable = cii > 0 && v->error <= fmax(fabs(v->initial), typical_of[v->kind]);
         for (size_t j = 0; j < p; j++) {
             double cjj = gsl_matrix_get(cov, j, j);
             double rho = cii > 0 && cjj > 0 ? gsl_matrix_get(cov, i, j) / sqrt(cii * cjj) : NAN;

@@ -38,7 +38,7 @@ if(FELDS_PLOT AND FELDS_FEM)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
   set(cli_parts basics magnetics launcher_sec flight studies fem demo)
   if(FELDS_MEDIA)
-    list(APPEND cli_parts sensors track fit)
+    list(APPEND cli_parts sensors track fit report)
   endif()
   foreach(part ${cli_parts})
     add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh

@@ -37,6 +37,7 @@
 #include "felds/probe.h"
 #include "felds/quadrature.h"
 #include "felds/reach.h"
+#include "felds/report.h"
 #include "felds/render.h"
 #include "felds/sec.h"
 #include "felds/series.h"

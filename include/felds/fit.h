@@ -55,7 +55,7 @@ struct felds_fit_options {
 
 /* One fitted value, in SI. A value is not identifiable when the path does not pin it down:
  * its column of the Jacobian is (numerically) a combination of the others' (error is then
- * NaN), its standard error exceeds both its value and a change that would matter (a scale of
+ * NaN), its standard error exceeds both its start and a change that would matter (a scale of
  * 1, 1 mN of friction, 0.1 mN lateral, 10 mm/s, 10 mrad, 1 mm, 1 ms, 0.1 s, 0.1 of mu), or it is
  * correlated by more than 0.999 with another (correlated_with: that one's index, else -1). */
 struct felds_fit_value {

@@ -1,0 +1,81 @@
+/* felds — a recorded drop analysed, and a campaign's report (thesis §5.1-5.3, Table 4.1;
+ * docs/report.md). Per drop: its load cells (the release, the impact, eq. 5.4's speed), its
+ * cameras put on the load cells' clock by the LED flash, calibrated from their targets and
+ * tracking the probe, the path in 3-D, where it bends, the flight fitted to it and the
+ * outcome. Across drops: the results table and one self-contained page with every figure.
+ */
+#ifndef FELDS_REPORT_H
+#define FELDS_REPORT_H
+
+#include "felds/export.h"
+
+#include "felds/config.h"
+#include "felds/fit.h"
+#include "felds/loadcell.h"
+#include "felds/smooth.h"
+#include "felds/status.h"
+
+FELDS_BEGIN_DECLS
+
+struct felds_drop_analysis_options {
+    unsigned free;   /* the fit's values (felds/fit.h bits); 0: scale, friction and speed, or
+                        for a drop whose tether jammed friction, speed and jam_start. Those the
+                        path cannot pin down are fixed, and the others fitted again */
+    double sigma_px; /* a detection's error for the triangulation (0: 0.3 px) */
+};
+
+/* What one camera gave. */
+struct felds_drop_camera {
+    char name[FELDS_NAME_MAX];
+    int used;                  /* 1: calibrated, on the clock and seeing the probe */
+    long frames, detected;
+    int flash_found;
+    double offset;             /* s: its clock's time on the recording's (flash.time - onset) */
+    double flash_sigma;        /* s */
+    double calibration_rms_px; /* NaN: calibrated from camera.yaml, not a target */
+};
+
+/* A drop analysed. Its arrays are owned by it: felds_drop_analysis_free. */
+struct felds_drop_analysis {
+    char name[FELDS_NAME_MAX]; /* the caller's to fill: felds_drop_analyse leaves it empty */
+    int has_cells;                       /* loadcells.txt was there */
+    struct felds_loadcell_analysis cells; /* when has_cells */
+    double cells_start;                  /* s, the recording's first sample */
+    long cells_samples;
+    double t_release, t_impact;          /* s on the recording's clock (NaN: not found) */
+    double impact_speed_cells;           /* m/s, eq. 5.4 (NaN: not found) */
+    int ncameras;
+    struct felds_drop_camera cameras[FELDS_MAX_CAMERAS];
+    long points;      /* of the path in 3-D */
+    double *t, *xyz;  /* points, points x 3 (m, on the recording's clock) */
+    struct felds_bend bend;
+    int fitted;                  /* 1: fit holds the flight fitted to the path */
+    struct felds_fit_result fit;
+    unsigned fixed; /* the values (felds/fit.h bits) that the path could not pin down, left at
+                       the experiment's and the others fitted again */
+    int docked; /* the recordings' outcome: 1 docked (an impact on the cells, and the probe held
+                   at the face if the cameras saw the end), 0 not */
+};
+
+/* Analyses the recordings in the folder `recordings` (felds synth drop's layout,
+ * docs/sensors.md: loadcells.txt; cameras/NAME/ with video.mkv, video.mp4 or frames/, and
+ * calibration.csv or camera.yaml) of the experiment cfg (finished, with the drop's values):
+ * every camera of cfg that has a folder there and whose flash is found. FELDS_ERR_NOFILE
+ * when the folder has neither load cells nor cameras; errors of the files name them. */
+int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
+                       const struct felds_drop_analysis_options *opt,
+                       struct felds_drop_analysis *out, struct felds_error *err);
+void felds_drop_analysis_free(struct felds_drop_analysis *a);
+
+/* The report of a campaign's n drops analysed (cfg: the campaign's experiment, finished;
+ * drops[i] analysed with drop cfg->drops[index[i]]'s values) in the folder dir, which must
+ * exist: per drop dir/NAME/ with path.csv, fit.csv and its figures, cells.png; across drops
+ * results.csv (the table), friction.png (friction against launch speed), scale.png (the
+ * force scale per drop); and dir/index.html, one page with them all (the figures inlined:
+ * it needs no other file), each figure with a link to the CSV behind it. */
+int felds_report_write(const struct felds_config *cfg, const struct felds_drop_analysis *drops,
+                       const int *index, int n, const char *dir, struct felds_error *err);
+
+FELDS_END_DECLS
+
+#endif
