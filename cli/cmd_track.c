@@ -18,7 +18,8 @@ static const char help_text[] =
     "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T]\n"
     "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full] --out CAM.yaml\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
-    "                               --detections B.csv [...] [--sigma PX] --out TRAJ.csv\n"
+    "                               --detections B.csv [...] [--sigma PX] [--probe-radius R]\n"
+    "                               --out TRAJ.csv\n"
     "       felds track smooth TRAJ.csv --method moving|repeated|savgol --window N [--passes K]\n"
     "                          [--order P] --out SMOOTH.csv\n"
     "       felds track friction TRAJ.csv --from T0 --to T1 --mass M [--axis x|y|z]\n"
@@ -40,7 +41,9 @@ static const char help_text[] =
     "DLT, then Levenberg-Marquardt with the lens (default k1k2); writes camera.yaml. JSON\n"
     "{rms_px, dlt_rms_px, points, iterations, P, K, distortion, position_m, file}.\n"
     "triangulate: the 3-D path from 2+ calibrated cameras and their detections on one clock,\n"
-    "paired by time (cameras that saw the probe then, else the others interpolated).\n"
+    "paired by time (cameras that saw the probe then, else the others interpolated);\n"
+    "--probe-radius: each detection moved from its silhouette's centre to the image of\n"
+    "the sphere's (off the axis they differ by ~(R/d)^2 of the distance).\n"
     "TRAJ.csv: t_s,x_m,y_m,z_m,err_m,rms_px,cameras (bit i: the i-th --camera), and\n"
     "TRAJ_path.png. JSON {points, median_err_m, file, figure}.\n"
     "smooth: by least squares in time over N samples (steps even or not): moving (a line),\n"
@@ -72,6 +75,7 @@ enum {
     OPT_CAMERA,
     OPT_DETECTIONS,
     OPT_SIGMA,
+    OPT_PROBE_RADIUS,
     OPT_METHOD,
     OPT_WINDOW,
     OPT_PASSES,
@@ -533,12 +537,14 @@ static int triangulate(int argc, char **argv)
     static const struct option options[] = {{"camera", required_argument, NULL, OPT_CAMERA},
                                             {"detections", required_argument, NULL, OPT_DETECTIONS},
                                             {"sigma", required_argument, NULL, OPT_SIGMA},
+                                            {"probe-radius", required_argument, NULL,
+                                             OPT_PROBE_RADIUS},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
     const char *camera[MAX_CAMERAS], *dets[MAX_CAMERAS];
     int ncam = 0, ndet = 0, c, code;
-    double sigma = 0.1;
+    double sigma = 0.1, radius = 0;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
            CLI_OPTION) {
@@ -548,7 +554,11 @@ static int triangulate(int argc, char **argv)
             camera[ncam++] = optarg;
         else if (c == OPT_DETECTIONS)
             dets[ndet++] = optarg;
-        else if (parse_list("sigma", optarg, &sigma, 1) || (!(sigma > 0) && cli_usage(&cli_track_command, "--sigma must be > 0")))
+        else if (c == OPT_PROBE_RADIUS) {
+            if (cli_quantity("probe-radius", optarg, "m", &radius) ||
+                (!(radius > 0) && cli_usage(&cli_track_command, "--probe-radius must be > 0")))
+                return 2;
+        } else if (parse_list("sigma", optarg, &sigma, 1) || (!(sigma > 0) && cli_usage(&cli_track_command, "--sigma must be > 0")))
             return 2;
     }
     if (code != CLI_DONE)
@@ -574,7 +584,7 @@ static int triangulate(int argc, char **argv)
     long n = 0;
     if (st == FELDS_OK)
         st = felds_triangulate_tracks(cams, (const struct felds_detection *const *)d, counts,
-                                      ncam, sigma, &pts, &n, &err);
+                                      ncam, sigma, radius, &pts, &n, &err);
     for (int i = 0; i < ncam; i++)
         free(d[i]);
     double *rows = st == FELDS_OK ? malloc(sizeof(double) * 7 * (size_t)(n ? n : 1)) : NULL;

@@ -524,10 +524,28 @@ static int pixel_at(const struct felds_detection *d, long n, double period, doub
     return 1;
 }
 
+/* The probe is a sphere: its silhouette's centre, which the detections find, is not the image
+ * of its centre. Off the optical axis a sphere images as an ellipse that lies out from that
+ * image, by 1 / (1 - sin^2(alpha) / cos^2(theta)) before the lens (alpha the sphere's angular
+ * radius, theta its angle off the axis: a 0.4 % stretch about the principal point for the
+ * probe 40 cm from a Photron, which a fit of the flight reads as a 0.7 % stronger pull), and
+ * a wide-angle lens pulls it back in. Each view's pixel is moved by its silhouette's offset at
+ * the point triangulated first (felds_camera_sphere), and the point triangulated again. */
+static void sphere_correct(const struct felds_camera_spec *used, double (*uv)[2], int views,
+                           const double X[3], double radius)
+{
+    for (int v = 0; v < views; v++) {
+        struct felds_sphere_image s;
+        if (felds_camera_sphere(&used[v], X, radius, &s) == 0)
+            uv[v][0] -= s.area_u - s.u, uv[v][1] -= s.area_v - s.v;
+    }
+}
+
 int felds_triangulate_tracks(const struct felds_camera_spec *cams,
                              const struct felds_detection *const *detections,
                              const long *counts, int ncams, double sigma_px,
-                             struct felds_track_point **out, long *n, struct felds_error *err)
+                             double sphere_radius, struct felds_track_point **out, long *n,
+                             struct felds_error *err)
 {
     *out = NULL, *n = 0;
     if (ncams < 2 || ncams > MAX_VIEWS)
@@ -572,6 +590,12 @@ int felds_triangulate_tracks(const struct felds_camera_spec *cams,
         if (felds_triangulate(used, (const double(*)[2])uv, views, sigma_px, p->X, &p->error_m,
                               &p->rms_px, &e) != FELDS_OK)
             continue; /* rays that do not meet: no point */
+        if (sphere_radius > 0) {
+            sphere_correct(used, uv, views, p->X, sphere_radius);
+            if (felds_triangulate(used, (const double(*)[2])uv, views, sigma_px, p->X,
+                                  &p->error_m, &p->rms_px, &e) != FELDS_OK)
+                continue;
+        }
         p->t = times[i], p->cameras = mask;
         k++;
     }

@@ -288,7 +288,7 @@ static int analyse_camera(const struct felds_config *cfg, int index, const char 
 
 static int triangulate(const struct felds_camera_spec *cams, struct footage *f,
                        const struct felds_drop_camera *info, int ncams, double sigma_px,
-                       struct felds_drop_analysis *out, struct felds_error *err)
+                       double radius, struct felds_drop_analysis *out, struct felds_error *err)
 {
     const struct felds_detection *det[FELDS_MAX_CAMERAS];
     struct felds_camera_spec used[FELDS_MAX_CAMERAS];
@@ -301,7 +301,7 @@ static int triangulate(const struct felds_camera_spec *cams, struct footage *f,
         return FELDS_OK;
     struct felds_track_point *p = NULL;
     long n = 0;
-    int st = felds_triangulate_tracks(used, det, counts, k, sigma_px, &p, &n, err);
+    int st = felds_triangulate_tracks(used, det, counts, k, sigma_px, radius, &p, &n, err);
     if (st == FELDS_OK && n > 0) {
         out->t = malloc(sizeof *out->t * (size_t)n);
         out->xyz = malloc(sizeof *out->xyz * 3 * (size_t)n);
@@ -391,7 +391,7 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
                              "recording there", recordings);
     if (st == FELDS_OK)
         st = triangulate(cams, f, out->cameras, cfg->n_cameras,
-                         opt->sigma_px > 0 ? opt->sigma_px : 0.3, out, err);
+                         opt->sigma_px > 0 ? opt->sigma_px : 0.3, cfg->probe.radius, out, err);
     for (int i = 0; i < cfg->n_cameras; i++)
         footage_free(&f[i]);
     if (st == FELDS_OK && out->points >= 8)

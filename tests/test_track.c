@@ -392,6 +392,49 @@ static void test_triangulation(void **state)
                      FELDS_ERR_INVALID);
 }
 
+/* A sphere's silhouettes, as the detector finds their centres, seen from two cameras (one
+ * with a wide-angle lens) off their optical axes: the path through them is the sphere's
+ * centre when triangulated as a sphere's, and a fifth of a millimetre off when taken for
+ * points. */
+static void test_sphere_silhouettes(void **state)
+{
+    (void)state;
+    struct felds_camera_spec cams[2] = {camera_at(0.42, 0.06, 1.2), camera_at(0.42, 0.06, 1.2)};
+    double pos[3] = {0.01, 0.4, 0.2}, target_at[3] = {0, 0, 0.2};
+    assert_int_equal(felds_camera_look_at(&cams[1], pos, target_at, 0, NULL), FELDS_OK);
+    cams[1].k1 = -0.18, cams[1].k2 = 0.03;
+    enum { N = 5 };
+    struct felds_detection det[2][N];
+    double X[N][3];
+    for (int i = 0; i < N; i++) {
+        X[i][0] = 0.003, X[i][1] = -0.004, X[i][2] = 0.03 + 0.07 * i;
+        for (int c = 0; c < 2; c++) {
+            struct felds_sphere_image s;
+            assert_int_equal(felds_camera_sphere(&cams[c], X[i], 0.025, &s), 0);
+            det[c][i] = (struct felds_detection){i, 0.01 * i, s.area_u, s.area_v, s.radius, 1};
+        }
+    }
+    const struct felds_detection *d[2] = {det[0], det[1]};
+    const long counts[2] = {N, N};
+    for (int as_sphere = 0; as_sphere < 2; as_sphere++) {
+        struct felds_track_point *p;
+        long n;
+        assert_int_equal(felds_triangulate_tracks(cams, d, counts, 2, 0.1, as_sphere ? 0.025 : 0,
+                                                  &p, &n, NULL),
+                         FELDS_OK);
+        assert_int_equal(n, N);
+        double worst = 0;
+        for (int i = 0; i < N; i++)
+            for (int k = 0; k < 3; k++)
+                worst = fmax(worst, fabs(p[i].X[k] - X[i][k]));
+        if (as_sphere)
+            assert_true(worst < 2e-6);
+        else
+            assert_true(worst > 1e-4);
+        free(p);
+    }
+}
+
 /* On uneven steps (10 ms, then 1 ms: the two camera pairs) a parabola comes through
  * Savitzky-Golay of order 2 exactly, with its velocity and acceleration, and a line through
  * the moving line exactly; on even steps the repeated moving line is the repeated moving
@@ -508,6 +551,7 @@ int main(void)
         cmocka_unit_test(test_pnm),
         cmocka_unit_test(test_calibration),
         cmocka_unit_test(test_triangulation),
+        cmocka_unit_test(test_sphere_silhouettes),
         cmocka_unit_test(test_smoothing),
         cmocka_unit_test(test_friction),
         cmocka_unit_test(test_bend),

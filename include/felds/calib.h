@@ -70,12 +70,16 @@ struct felds_detection;
 /* The probe's path from ncams cameras' detections (each in time order): at every time one
  * of them saw it, the cameras with a detection then (to 1 us), or, when fewer than two have,
  * those whose detections on either side (at most 2.5 of its frame periods apart) interpolate
- * to it; points seen by fewer than two are left out. *out is malloc'd (the caller frees),
- * *n points in time order. ncams at most 16. */
+ * to it; points seen by fewer than two are left out. With sphere_radius > 0 (m) the
+ * detections are a sphere's silhouettes, whose centres are not the images of its centre:
+ * each is moved by its silhouette's offset (felds_camera_sphere) at the point first found,
+ * and the point found again. *out is malloc'd (the caller frees), *n points in time order.
+ * ncams at most 16. */
 int felds_triangulate_tracks(const struct felds_camera_spec *cams,
                              const struct felds_detection *const *detections,
                              const long *counts, int ncams, double sigma_px,
-                             struct felds_track_point **out, long *n, struct felds_error *err);
+                             double sphere_radius, struct felds_track_point **out, long *n,
+                             struct felds_error *err);
 
 FELDS_END_DECLS
 

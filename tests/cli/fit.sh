@@ -38,11 +38,17 @@ for c in 1 2; do
   expect 0 '' -- "$felds" track detect "$p/video.mkv" --t0 3.15 --radius 20:80 --out "$tmp/d$c.csv"
   expect 0 '' -- "$felds" track calibrate "$p/calibration.csv" --size 512x512 --out "$tmp/c$c.yaml"
 done
-expect 0 '' -- "$felds" track triangulate --camera "$tmp/c1.yaml" --detections "$tmp/d1.csv" \
-  --camera "$tmp/c2.yaml" --detections "$tmp/d2.csv" --out "$tmp/path.csv"
-expect 0 '' -- "$felds" fit --drop drop1 --trajectory "$tmp/path.csv" --launch-time 2 --free scale --json
-# the calibration's bias (a 0.3 % stretch in depth) is most of the 0.6 % left
-json_true '.points == 410 and (.parameters.scale.value - 1.33 | fabs) < 0.02 and .rms_residual_m < 1e-4'
+for r in 0 25mm; do
+  expect 0 '' -- "$felds" track triangulate --camera "$tmp/c1.yaml" --detections "$tmp/d1.csv" \
+    --camera "$tmp/c2.yaml" --detections "$tmp/d2.csv" $([ $r = 0 ] || echo --probe-radius $r) \
+    --out "$tmp/path_$r.csv"
+done
+# taken for points, the probe's silhouettes stretch the path by 0.4 % about the cameras' axes,
+# and the pull comes out 0.6 % strong; as a sphere's, 0.2 %, and the path 3 times closer
+expect 0 '' -- "$felds" fit --drop drop1 --trajectory "$tmp/path_0.csv" --launch-time 2 --free scale --json
+json_true '.points == 410 and (.parameters.scale.value - 1.338 | fabs) < 0.004 and .rms_residual_m > 5e-5'
+expect 0 '' -- "$felds" fit --drop drop1 --trajectory "$tmp/path_25mm.csv" --launch-time 2 --free scale --json
+json_true '.points == 410 and (.parameters.scale.value - 1.33 | fabs) < 0.004 and .rms_residual_m < 3e-5'
 
 # bad input
 expect 2 "'nonsense' is not a value" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,nonsense
