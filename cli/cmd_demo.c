@@ -1,6 +1,7 @@
-/* felds CLI — `felds demo`: the main job on an experiment, stage by stage. Each capability of
- * felds adds its stage here, until the demo simulates a whole drop and writes its report. */
-#define _DEFAULT_SOURCE /* mkdtemp */
+/* felds CLI — `felds demo`: the main job on an experiment, stage by stage, from the magnet's
+ * design to the report of a drop recorded, analysed and fitted. */
+#define _DEFAULT_SOURCE /* mkdtemp, d_type */
+#define _XOPEN_SOURCE 700 /* nftw */
 #include "cli.h"
 #include "felds/reach.h"
 #include "json.h"
@@ -8,6 +9,7 @@
 #include "felds/fem.h"
 
 #include <dirent.h>
+#include <ftw.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -35,9 +37,15 @@ static const char help_text[] =
     "  6. the coil in its iron pot core (magnet.core.*) by the FEM (felds fem, coarse mesh):\n"
     "     the force at 1 and 5 mm against the bare coil's, the masses, fem_map.png (|B| and\n"
     "     flux lines) and fem_axis.png (B and mu0 H along the axis) with their CSV\n"
+    "  7. the experiment's first drop recorded by its cameras and load cells (felds synth\n"
+    "     drop): recording/\n"
+    "  8. that recording analysed and the flight fitted to it (felds report): the outcome,\n"
+    "     the impact, the force scale found\n"
+    "  9. the report: index.html (one page, every figure), results.csv, DROP/\n"
     "z is in the magnet frame: the pole face is z = 0, the winding fills -length <= z <= 0.\n\n"
     "options:\n"
     "  --out DIR          output directory (created if missing)\n"
+    "  --quick            stages 1-6 only: no recording, analysis or report\n"
     "  --format F         figure format: png (default), svg or pdf\n"
     "  --set key=value    override an experiment value; repeatable\n"
     "  --json             print one JSON object with the results and the files written\n"
@@ -49,7 +57,7 @@ const struct cli_command cli_demo_command = {"demo", run,
                                              "(default: FELDs 2014)",
                                              help_text};
 
-enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION };
+enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION, OPT_QUICK };
 enum { AXIAL_POINTS = 401 };
 
 struct demo {
@@ -69,24 +77,31 @@ struct demo {
     struct felds_config pot_cfg;  /* the experiment with magnet.model: pot-core */
     struct felds_config coil_cfg; /* and with magnet.model: coil, the bare coil of stage 3 */
     double holding_force;         /* N, the flight's magnet on the probe at a 1 mm gap */
-    int has_pot, flown, simulated, pot_solved;
-    char files[16][FELDS_PATH_MAX];
+    double capture_gap;           /* m, where the flight's magnet pulls 15 mN along the axis */
+    struct felds_synth_result recording;   /* stage 7 */
+    struct felds_drop_analysis analysis;   /* stage 8 */
+    int quick, has_pot, flown, simulated, pot_solved, recorded, analysed;
+    const char *dir; /* where the files go once every stage has run */
+    char files[24][FELDS_PATH_MAX];
     int nfiles;
 };
 
 static int parse(int argc, char **argv, struct demo *d)
 {
-    static const struct option options[] = {
-        {"format", required_argument, NULL, OPT_FORMAT}, CLI_COMMON_OPTIONS, {0, 0, 0, 0}};
+    static const struct option options[] = {{"format", required_argument, NULL, OPT_FORMAT},
+                                            {"quick", no_argument, NULL, OPT_QUICK},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
     int c, code;
     cli_options_begin();
     d->co.out_dir = "felds-out";
     d->format = "png";
     while ((code = cli_next_option(argc, argv, options, &cli_demo_command, &d->co, &c)) ==
            CLI_OPTION) {
-        if (c == OPT_FORMAT) {
+        if (c == OPT_FORMAT)
             d->format = optarg;
-        }
+        else
+            d->quick = 1;
     }
     if (code != CLI_DONE)
         return code;
@@ -100,6 +115,10 @@ static int parse(int argc, char **argv, struct demo *d)
 /* Joins the output directory and name into the next slot of d->files. */
 static const char *out_path(struct demo *d, const char *name, struct felds_error *err)
 {
+    if (d->nfiles == (int)(sizeof d->files / sizeof *d->files)) {
+        felds_error_set(err, FELDS_ERR_INVALID, "the demo writes more files than it lists");
+        return NULL;
+    }
     char *slot = d->files[d->nfiles];
     if (felds_output_join(slot, FELDS_PATH_MAX, d->co.out_dir, name, err) != FELDS_OK)
         return NULL;
@@ -235,6 +254,25 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
 
 /* ---- stages 4 and 5: the flight and the SEC's response ---------------------------------- */
 
+/* The gap along the axis where the flight's magnet pulls 15 mN (bisection; NaN if it never
+ * does within 1 mm to 30 cm). */
+static double capture_gap(const struct felds_flight *f)
+{
+    double lo = 1e-3, hi = 0.3;
+    const double still[3] = {0, 0, 0};
+    struct felds_flight_forces fo;
+    for (int i = 0; i < 60; i++) {
+        double mid = 0.5 * (lo + hi), p[3] = {0, 0, f->radius + mid};
+        if (felds_flight_force(f, 0, p, still, &fo, NULL) != FELDS_OK)
+            return NAN;
+        if (-fo.magnetic[2] >= 15e-3)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo > 1e-3 && hi < 0.3 ? 0.5 * (lo + hi) : NAN;
+}
+
 static int stage_flight(struct demo *d, struct felds_error *err)
 {
     struct felds_flight f;
@@ -248,6 +286,8 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     const double p1[3] = {0, 0, f.radius + 1e-3}, still[3] = {0, 0, 0};
     if (st == FELDS_OK && (st = felds_flight_force(&f, 0, p1, still, &at_1mm, err)) == FELDS_OK)
         d->holding_force = -at_1mm.magnetic[2];
+    if (st == FELDS_OK)
+        d->capture_gap = capture_gap(&f);
     felds_flight_free(&f);
     double *t = st == FELDS_OK ? malloc(sizeof *t * 6 * (size_t)(tr.n + 1)) : NULL;
     if (st == FELDS_OK && (!t || tr.truncated))
@@ -393,6 +433,50 @@ static int stage_pot_core(struct demo *d, struct progress *pg, struct felds_erro
     return st;
 }
 
+/* 7-9: the first drop recorded by the experiment's sensors, the recording analysed as felds
+ * report does (the flight fitted to its path), and the report's page. */
+static int stage_recording(struct demo *d, struct progress *pg, struct felds_error *err)
+{
+    static struct felds_config drop_cfg;
+    const struct felds_drop *drop = &d->cfg.drops[0];
+    if (cli_load_experiment(d->file, drop->name, &d->co, &drop_cfg) != 0)
+        return felds_error_set(err, FELDS_ERR_INVALID, "%s: its values do not load", drop->name);
+    const char *rec = out_path(d, "recording", err);
+    if (!rec)
+        return FELDS_ERR_INVALID;
+    struct felds_synth_options o;
+    felds_synth_options_default(&o);
+    progress_update(pg, 0.8);
+    int st = felds_synth_drop(&drop_cfg, drop, rec, &o, &d->recording, err);
+    if (st != FELDS_OK)
+        return st;
+    d->recorded = 1;
+    progress_update(pg, 0.9);
+    if ((st = felds_drop_analyse(&drop_cfg, rec, NULL, &d->analysis, err)) != FELDS_OK)
+        return st;
+    d->analysed = 1;
+    snprintf(d->analysis.name, sizeof d->analysis.name, "%s", drop->name);
+    const int index = 0;
+    if ((st = felds_report_write(&d->cfg, &d->analysis, &index, 1, d->co.out_dir, err)) !=
+        FELDS_OK)
+        return st;
+    const char *written[] = {"index.html", "results.csv", drop->name};
+    for (size_t i = 0; i < sizeof written / sizeof *written; i++)
+        if (!out_path(d, written[i], err))
+            return FELDS_ERR_INVALID;
+    return FELDS_OK;
+}
+
+/* The fitted value of a kind in the demo's analysis, NaN when it was not fitted. */
+static double fitted_value(const struct felds_drop_analysis *a, int kind, double *error)
+{
+    *error = NAN;
+    for (int i = 0; a->fitted && i < a->fit.count; i++)
+        if (a->fit.values[i].kind == kind)
+            return *error = a->fit.values[i].error, a->fit.values[i].value;
+    return NAN;
+}
+
 static void report(const struct demo *d)
 {
     if (d->co.json) {
@@ -441,6 +525,23 @@ static void report(const struct demo *d)
             json_int(&j, "newton_iterations", d->pot.newton_iterations);
             json_object_end(&j);
         }
+        if (d->flown)
+            json_number(&j, "capture_gap_15mN", d->capture_gap);
+        if (d->analysed) {
+            const struct felds_drop_analysis *a = &d->analysis;
+            double e, scale = fitted_value(a, FELDS_FIT_SCALE, &e);
+            json_object_begin(&j, "recording");
+            json_string(&j, "drop", a->name);
+            json_bool(&j, "docked", a->docked);
+            json_number(&j, "t_release", a->t_release);
+            json_number(&j, "t_impact", a->t_impact);
+            json_number(&j, "impact_speed_cells", a->impact_speed_cells);
+            json_number(&j, "impact_speed_fit", a->fitted ? a->fit.flight.impact_speed : NAN);
+            json_int(&j, "points", a->points);
+            json_number(&j, "force_scale", scale);
+            json_number(&j, "force_scale_stderr", e);
+            json_object_end(&j);
+        }
         json_array_begin(&j, "files");
         for (int i = 0; i < d->nfiles; i++)
             json_string(&j, NULL, d->files[i]);
@@ -479,6 +580,27 @@ static void report(const struct demo *d)
                -d->pot.force_5mm, 1e3 * d->pot.face_field, d->pot.iron_mass,
                d->pot.copper_mass);
     }
+    if (d->flown && !isnan(d->capture_gap))
+        printf("   the magnet pulls 15 mN up to a %.1f mm gap along the axis\n",
+               1e3 * d->capture_gap);
+    if (d->analysed) {
+        const struct felds_drop_analysis *a = &d->analysis;
+        double e, scale = fitted_value(a, FELDS_FIT_SCALE, &e);
+        int cams = 0;
+        for (int i = 0; i < a->ncameras; i++)
+            cams += a->cameras[i].used;
+        printf("7. %s recorded: %d cameras, the load cells at %.0f Hz\n", a->name,
+               d->recording.n_cameras, a->cells.rate);
+        printf("8. analysed: %s; release at %.4f s and impact at %.4f s on the load cells;\n",
+               a->docked ? "docked" : "not docked", a->t_release, a->t_impact);
+        printf("   %ld points in 3-D from %d cameras", a->points, cams);
+        if (!isnan(scale))
+            printf(", fitted force scale %.4f +- %.4f", scale, e);
+        if (a->fitted)
+            printf(",\n   the fitted flight meets the face at %.3f m/s",
+                   a->fit.flight.impact_speed);
+        printf("\n9. report: %s/index.html\n", d->dir);
+    }
     printf("\n");
     printf("wrote:\n");
     for (int i = 0; i < d->nfiles; i++)
@@ -502,6 +624,18 @@ static int stage_folder(const char *dir, char *staging, size_t n)
 }
 
 /* Moves (or, with to NULL, removes) every file of folder `from`, then the folder itself. */
+static int remove_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb, (void)flag, (void)ftw;
+    return remove(path);
+}
+
+/* A file, or a folder with all it holds (the demo's own, of an earlier run). */
+static int remove_tree(const char *path)
+{
+    return nftw(path, remove_entry, 16, FTW_DEPTH | FTW_PHYS);
+}
+
 static int empty_folder(const char *from, const char *to)
 {
     DIR *d = opendir(from);
@@ -514,9 +648,11 @@ static int empty_folder(const char *from, const char *to)
         snprintf(a, sizeof a, "%s/%s", from, e->d_name);
         if (to) {
             snprintf(b, sizeof b, "%s/%s", to, e->d_name);
+            if (e->d_type == DT_DIR && access(b, F_OK) == 0)
+                remove_tree(b); /* a folder is not renamed over one that holds files */
             failed |= rename(a, b) != 0;
         } else {
-            unlink(a);
+            remove_tree(a);
         }
     }
     if (d)
@@ -556,7 +692,7 @@ static int run(int argc, char **argv)
     if ((code = cli_make_out_dir(d.co.out_dir)) != 0)
         return code;
     char staging[FELDS_PATH_MAX];
-    const char *dir = d.co.out_dir;
+    const char *dir = d.dir = d.co.out_dir;
     if (stage_folder(dir, staging, sizeof staging))
         return 1;
     d.co.out_dir = staging;
@@ -573,8 +709,12 @@ static int run(int argc, char **argv)
         st = stage_sec(&d, &err);
     if (st == FELDS_OK && d.has_pot)
         st = stage_pot_core(&d, &pg, &err);
+    if (st == FELDS_OK && !d.quick && d.flown && d.cfg.n_drops > 0 && d.cfg.n_cameras >= 2 &&
+        felds_video_can_encode(FELDS_VIDEO_FFV1))
+        st = stage_recording(&d, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK) {
+        felds_drop_analysis_free(&d.analysis);
         empty_folder(staging, NULL);
         return cli_report(&err);
     }
@@ -584,5 +724,6 @@ static int run(int argc, char **argv)
     }
     rename_files(&d, staging, dir);
     report(&d);
+    felds_drop_analysis_free(&d.analysis);
     return 0;
 }

@@ -13,7 +13,8 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds fit [FILE] [--drop NAME] [--set key=value ...] --trajectory PATH.csv\n"
     "                 --free NAME,... [--launch-time T] [--window A:B] [--knots K]\n"
-    "                 [--sigma M] [--rtol R] [--out DIR] [--format png|svg|pdf] [--json]\n\n"
+    "                 [--sigma M] [--white] [--rtol R] [--out DIR] [--format png|svg|pdf]\n"
+    "                 [--json]\n\n"
     "Fits the flight of FILE (default: the built-in experiment; --drop and --set as in\n"
     "felds fly) to a measured path (t_s,x_m,y_m,z_m, as felds track triangulate writes it\n"
     "or felds synth's trajectory.csv) by nonlinear least squares on the positions\n"
@@ -30,14 +31,17 @@ static const char help_text[] =
     "  --launch-time T  the launch on the path's clock (default: the path's first time)\n"
     "  --window A:B     fit the points from A to B s only (default: all from the launch)\n"
     "  --sigma M        a coordinate's error when known (default: from the residuals)\n"
+    "  --white          the residuals taken as independent (default: the errors grown by\n"
+    "                   sqrt((1+rho)/(1-rho)) for their correlation rho along the path)\n"
     "  --rtol R         the flight's tolerance (default 1e-10)\n"
     "Standard errors from the covariance, scaled by the residuals (or --sigma); a value\n"
     "the path cannot pin down is reported as not identifiable.\n"
     "--out DIR: fit.csv (t_s, x_m..z_m measured, fit_x_m..fit_z_m, fit_vx_m_s..fit_vz_m_s,\n"
     "vz_m_s measured by Savitzky-Golay), fit_position, fit_velocity and fit_residual\n"
     "figures (Fig. 5.13-5.15, 5.19). JSON: {parameters:{NAME:{value, stderr, initial,\n"
-    "identifiable}}, correlation, rms_residual_m, rms_initial_m, converged, iterations,\n"
-    "points, outcome, t_contact, impact_speed, warnings}. docs/fit.md.\n";
+    "identifiable}}, correlation, rms_residual_m, rms_initial_m, residual_correlation,\n"
+    "error_inflation, converged, iterations, points, outcome, t_contact, impact_speed,\n"
+    "warnings}. docs/fit.md.\n";
 
 const struct cli_command cli_fit_command = {"fit", run,
                                             "the flight fitted to a measured path", help_text};
@@ -51,7 +55,8 @@ enum {
     OPT_KNOTS,
     OPT_SIGMA,
     OPT_RTOL,
-    OPT_FORMAT
+    OPT_FORMAT,
+    OPT_WHITE
 };
 
 static int parse_free(const char *text, unsigned *free_mask)
@@ -122,6 +127,8 @@ static void print_json(const struct felds_fit_result *r)
     json_array_end(&j);
     json_number(&j, "rms_residual_m", r->rms_residual);
     json_number(&j, "rms_initial_m", r->rms_initial);
+    json_number(&j, "residual_correlation", r->residual_correlation);
+    json_number(&j, "error_inflation", r->error_inflation);
     json_bool(&j, "converged", r->converged);
     json_int(&j, "iterations", r->iterations);
     json_int(&j, "points", r->points);
@@ -150,6 +157,9 @@ static void print_text(const struct felds_fit_result *r)
     printf("rms residual %.4g mm (from %.4g mm) over %ld points, %d iterations%s\n",
            1e3 * r->rms_residual, 1e3 * r->rms_initial, r->points, r->iterations,
            r->converged ? "" : ", not converged");
+    if (r->error_inflation > 1)
+        printf("the residuals' correlation along the path %.3f: the errors grown %.3g times\n",
+               r->residual_correlation, r->error_inflation);
     printf("fitted flight: %s", felds_outcome_name(r->flight.outcome));
     if (!isnan(r->flight.t_contact))
         printf(", first contact %.4f s after the launch at %.4f m/s", r->flight.t_contact,
@@ -176,6 +186,7 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
                                             {"sigma", required_argument, NULL, OPT_SIGMA},
                                             {"rtol", required_argument, NULL, OPT_RTOL},
                                             {"format", required_argument, NULL, OPT_FORMAT},
+                                            {"white", no_argument, NULL, OPT_WHITE},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code, bad = 0;
@@ -197,6 +208,7 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
                 bad = cli_usage(&cli_fit_command, "--sigma must be > 0");
             break;
         case OPT_RTOL: bad = cli_tolerance(optarg, &a->opt.rtol); break;
+        case OPT_WHITE: a->opt.white = 1; break;
         default: a->format = optarg; break;
         }
         if (bad)

@@ -26,6 +26,7 @@ static const double typical_of[FELDS_FIT_KINDS] = {1.0,  1e-3, 1e-4, 0.1,  0.01,
 #define DIFF_STEP 1e-4     /* of a typical change, for the central differences */
 #define FAILED_RESIDUAL 1.0 /* m: a trial whose flight fails is far off */
 #define CORRELATED 0.999
+#define MAX_CORRELATION 0.999 /* of the residuals: the errors at most 45 times the white ones */
 #define MAX_VALUES (FELDS_FIT_KINDS + 64)
 
 const char *felds_fit_kind_name(int kind)
@@ -305,8 +306,32 @@ static double rms_of(const struct model *m)
     return sqrt(s / (3.0 * (double)m->n));
 }
 
-/* Standard errors and correlations from the scaled Jacobian at the solution. */
-static int uncertainties(const struct model *m, const gsl_matrix *J, struct felds_fit_result *r)
+/* The residuals' correlation from one point to the next (each coordinate's about its mean,
+ * pooled): a bias that changes slowly along the path (the cameras', the detector's) is not
+ * noise, and the points it runs through count for less than their number. */
+static double residual_correlation(const struct model *m)
+{
+    double lag = 0, var = 0;
+    for (int k = 0; k < 3; k++) {
+        double mean = 0;
+        for (long i = 0; i < m->n; i++)
+            mean += m->pos[3 * i + k] - m->xyz[3 * i + k];
+        mean /= (double)m->n;
+        for (long i = 0; i < m->n; i++) {
+            double d = m->pos[3 * i + k] - m->xyz[3 * i + k] - mean;
+            var += d * d;
+            if (i > 0)
+                lag += d * (m->pos[3 * (i - 1) + k] - m->xyz[3 * (i - 1) + k] - mean);
+        }
+    }
+    return var > 0 ? lag / var : 0.0;
+}
+
+/* Standard errors and correlations from the scaled Jacobian at the solution; unless the
+ * residuals are taken as independent, the variance is inflated by (1 + rho) / (1 - rho) for
+ * their correlation rho from point to point (an AR(1) series' effective number of points). */
+static int uncertainties(const struct model *m, const gsl_matrix *J, int white,
+                         struct felds_fit_result *r)
 {
     const size_t p = (size_t)m->count;
     gsl_matrix *cov = gsl_matrix_alloc(p, p);
@@ -316,6 +341,10 @@ static int uncertainties(const struct model *m, const gsl_matrix *J, struct feld
     double dof = 3.0 * (double)m->n - (double)p;
     double s2 = m->sigma > 0 ? m->sigma * m->sigma
                              : r->rms_residual * r->rms_residual * 3.0 * (double)m->n / dof;
+    double rho = fmin(residual_correlation(m), MAX_CORRELATION);
+    r->residual_correlation = rho;
+    r->error_inflation = white || rho <= 0 ? 1.0 : sqrt((1 + rho) / (1 - rho));
+    s2 *= r->error_inflation * r->error_inflation;
     for (size_t i = 0; i < p; i++) {
         double cii = gsl_matrix_get(cov, i, i);
         struct felds_fit_value *v = &r->values[i];
@@ -381,7 +410,7 @@ static int solve(struct model *m, struct felds_fit_result *r, const struct felds
         r->rms_residual = rms_of(m);
         for (size_t i = 0; i < p; i++)
             r->values[i].value = x[i];
-        st = uncertainties(m, gsl_multifit_nlinear_jac(w), r);
+        st = uncertainties(m, gsl_multifit_nlinear_jac(w), opt->white, r);
         if (st != FELDS_OK)
             felds_error_set(err, st, "out of memory");
     }

@@ -174,10 +174,26 @@ void felds_outfile_abort(struct felds_outfile *of)
     of->temp[0] = '\0';
 }
 
-int felds_output_mkdir(const char *path, struct felds_error *err)
+static int make_one(const char *path)
 {
     struct stat sb;
-    if (mkdir(path, 0755) == 0 || (errno == EEXIST && stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)))
+    return mkdir(path, 0755) == 0 || (errno == EEXIST && stat(path, &sb) == 0 &&
+                                      S_ISDIR(sb.st_mode));
+}
+
+int felds_output_mkdir(const char *path, struct felds_error *err)
+{
+    char buf[FELDS_PATH_MAX];
+    if (snprintf(buf, sizeof buf, "%s", path) >= (int)sizeof buf)
+        return felds_error_set(err, FELDS_ERR_INVALID, "%s: path is too long", path);
+    /* the parents first, as mkdir -p: a new user's --out runs/drop1 should just work */
+    for (char *p = buf + 1; *p; p++)
+        if (*p == '/') {
+            *p = '\0';
+            make_one(buf); /* a parent that cannot be made fails the last mkdir, named */
+            *p = '/';
+        }
+    if (make_one(buf))
         return FELDS_OK;
     return io_error(err, path, "create directory");
 }

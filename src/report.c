@@ -284,6 +284,28 @@ static int analyse_camera(const struct felds_config *cfg, int index, const char 
     return FELDS_OK;
 }
 
+/* Every camera, each on a thread of its own (decoding and tracking a clip is sequential);
+ * the first camera's error, in the experiment's order, is the one reported. */
+static int analyse_cameras(const struct felds_config *cfg, const char *recordings,
+                           struct felds_camera_spec *cams, struct footage *f,
+                           struct felds_drop_camera *info, struct felds_error *err)
+{
+    int status[FELDS_MAX_CAMERAS];
+    struct felds_error errs[FELDS_MAX_CAMERAS];
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int i = 0; i < cfg->n_cameras; i++) {
+        felds_error_clear(&errs[i]);
+        status[i] = analyse_camera(cfg, i, recordings, &cams[i], &f[i], &info[i], &errs[i]);
+    }
+    for (int i = 0; i < cfg->n_cameras; i++)
+        if (status[i] != FELDS_OK) {
+            if (err)
+                *err = errs[i];
+            return status[i];
+        }
+    return FELDS_OK;
+}
+
 /* ---- the drop ------------------------------------------------------------------------------- */
 
 static int triangulate(const struct felds_camera_spec *cams, struct footage *f,
@@ -381,8 +403,8 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
     struct footage f[FELDS_MAX_CAMERAS];
     memset(f, 0, sizeof f);
     out->ncameras = cfg->n_cameras;
-    for (int i = 0; st == FELDS_OK && i < cfg->n_cameras; i++)
-        st = analyse_camera(cfg, i, recordings, &cams[i], &f[i], &out->cameras[i], err);
+    if (st == FELDS_OK)
+        st = analyse_cameras(cfg, recordings, cams, f, out->cameras, err);
     int seen = 0;
     for (int i = 0; i < cfg->n_cameras; i++)
         seen += out->cameras[i].frames > 0;
@@ -724,9 +746,11 @@ static void drop_section(FILE *out, const char *dir, const struct felds_drop_ana
             fprintf(out, "<td>%s</td></tr>\n", v->identifiable ? "yes" : "no");
         }
         fprintf(out, "</table>\n<p>rms residual %.4g mm over %ld points (%s); the fitted "
-                "flight: %s.",
+                "flight: %s. The residuals' correlation from point to point, %.3f, grows the "
+                "standard errors %.3g times.",
                 1e3 * f->rms_residual, f->points, f->converged ? "converged" : "not converged",
-                felds_outcome_name(f->flight.outcome));
+                felds_outcome_name(f->flight.outcome), f->residual_correlation,
+                f->error_inflation);
         for (int k = 0; k < FELDS_FIT_KINDS; k++)
             if (a->fixed & 1u << k)
                 fprintf(out, " %s: not identifiable from this path, left at the experiment's.",

@@ -48,6 +48,17 @@ if(FELDS_PLOT AND FELDS_FEM)
   endforeach()
   # The answer files hold the ordinary build's last digits (the sanitizer build's code differs in
   # them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
+  # The whole demo records and analyses a drop: minutes under the sanitizers, whose run of
+  # tests/cli/report.sh covers that code on a short recording.
+  # So does the tutorial's: its commands, in order (docs/tutorial.md).
+  if(FELDS_MEDIA AND NOT FELDS_SANITIZE)
+    foreach(part story tutorial)
+      add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
+               $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
+      set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 900
+                           ENVIRONMENT "${test_cache}" FIXTURES_REQUIRED cache)
+    endforeach()
+  endif()
   if(NOT FELDS_SANITIZE)
     add_test(NAME golden COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden.sh $<TARGET_FILE:felds>
              ${CMAKE_SOURCE_DIR})

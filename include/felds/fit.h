@@ -2,7 +2,8 @@
  * the values of the model that are least known (the magnetic force's scale, the tether's
  * friction, the launch, the jam) chosen so that the flight follows what the cameras saw, by
  * nonlinear least squares on the positions (GSL's multifit_nlinear, Levenberg-Marquardt),
- * with standard errors from the covariance scaled by the residuals. Plain data in, a result
+ * with standard errors from the covariance scaled by the residuals and grown for their
+ * correlation along the path. Plain data in, a result
  * the caller frees out; nothing kept.
  */
 #ifndef FELDS_FIT_H
@@ -49,6 +50,8 @@ struct felds_fit_options {
     double t_first, t_last; /* s on the path's clock: the points fitted (NaN: from the launch,
                                to the end) */
     double sigma;           /* m, a coordinate's error when known; 0: from the residuals */
+    int white;              /* 1: the residuals taken as independent; 0: the standard errors
+                               grown for their correlation from point to point */
     double rtol;            /* the flight's tolerance (0: 1e-10) */
     int max_iterations;     /* 0: 100 */
 };
@@ -76,6 +79,8 @@ struct felds_fit_result {
     double *measured, *fitted;      /* points x 3: the path's positions, the flight's there */
     double *fitted_velocity;        /* points x 3 */
     double rms_initial, rms_residual; /* m, over the coordinates, before and after */
+    double residual_correlation;      /* from one point to the next, pooled over x, y, z */
+    double error_inflation;           /* sqrt((1 + rho) / (1 - rho)), or 1 */
     int iterations, converged;
     struct felds_flight_result flight; /* the fitted flight's outcome, impact, ... */
 };

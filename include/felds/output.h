@@ -46,7 +46,7 @@ void felds_outfile_abort(struct felds_outfile *of);
  * Async-signal-safe: for a handler of SIGINT or SIGTERM, before the process ends. */
 void felds_output_remove_temporaries(void);
 
-/* Creates directory path (one level; an existing directory is fine). */
+/* Creates directory path and its missing parents (an existing directory is fine). */
 int felds_output_mkdir(const char *path, struct felds_error *err);
 
 /* Joins dir and name into buf of size n ("dir/name"); FELDS_ERR_INVALID if it does not fit. */

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# CLI tests: the whole felds demo, from the magnet to the report of drop 1 recorded, analysed
+# and fitted (tests/cli/demo.sh: its design stages, and how it fails).
+. "$(dirname "$0")/common.sh"
+
+# an earlier demo's folder of the drop is replaced whole, not merged into
+mkdir -p "$tmp/demo/drop1" && touch "$tmp/demo/drop1/stale.csv"
+expect 0 '' -- "$felds" demo --quiet --json --out "$tmp/demo"
+json_true '.flight.outcome == "docked" and (.capture_gap_15mN - 0.0547 | fabs) < 0.001
+  and .recording.drop == "drop1" and .recording.docked and .recording.points > 1000
+  and (.recording.t_release - 2 | fabs) < 0.002 and (.recording.t_impact - 3.5525 | fabs) < 0.002
+  and (.recording.force_scale - 1 | fabs) < 0.01 and .recording.force_scale_stderr > 0
+  and (.recording.impact_speed_fit - 0.974 | fabs) < 0.01
+  and (.files | map(select(endswith("index.html"))) | length) == 1'
+for f in index.html results.csv drop1/fit.csv drop1/fit_position.png drop1/cells.png \
+         recording/loadcells.txt recording/cameras/photron_1/video.mkv; do
+  if [ -s "$tmp/demo/$f" ]; then ok; else ko "the demo did not write $f"; fi
+done
+if command -v chromium >/dev/null; then
+  figures=$(grep -o '<img' "$tmp/demo/index.html" | wc -l)
+  chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --dump-dom \
+    "file://$tmp/demo/index.html" 2>/dev/null | grep -q "data-figures=\"$figures/$figures\"" &&
+    [ "$figures" -ge 4 ] && ok || ko "chromium does not draw all $figures figures of the demo's report"
+else
+  ko "chromium is not installed (scripts/setup.sh installs it)"
+fi
+if [ ! -e "$tmp/demo/drop1/stale.csv" ] && [ -z "$(find "$tmp" -maxdepth 1 -name 'demo.tmp.*')" ]; then
+  ok; else ko "the demo merged into an old folder, or left its temporary one"; fi
+
+cli_summary
