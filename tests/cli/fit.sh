@@ -19,8 +19,9 @@ for f in fit_position.png fit_velocity.png fit_residual.png; do
 done
 # along the axis the lateral friction never acts: said, not made up
 expect 0 'warning: lateral_friction is not identifiable' -- "$felds" fit --drop drop1 \
-  --trajectory "$tmp/t.csv" --free scale,lateral_friction
-expect 0 '' -- "$felds" fit --drop drop1 --trajectory "$tmp/t.csv" --free scale,lateral_friction --json
+  --set tether.friction=6mN --trajectory "$tmp/t.csv" --free scale,lateral_friction
+expect 0 '' -- "$felds" fit --drop drop1 --set tether.friction=6mN --trajectory "$tmp/t.csv" \
+  --free scale,lateral_friction --json
 json_true '(.warnings | length) == 1 and .parameters.lateral_friction.identifiable == false
   and .parameters.lateral_friction.stderr == null'
 # a window, and the path's clock 2 s ahead of the flight's
