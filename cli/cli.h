@@ -91,6 +91,10 @@ int cli_tolerance(const char *text, double *rtol);
  * reports and returns 2 on error. */
 int cli_mesh_size(const char *text, double *size);
 
+/* Adds the fit's values named in text ("scale,friction,...", felds/fit.h) to *free_mask;
+ * reports an unknown name as cmd's usage error and returns 2, else 0. */
+int cli_fit_free(const struct cli_command *cmd, const char *text, unsigned *free_mask);
+
 /* Creates the output directory; reports and returns an exit code. */
 int cli_make_out_dir(const char *dir);
 

@@ -59,17 +59,16 @@ enum {
     OPT_WHITE
 };
 
-static int parse_free(const char *text, unsigned *free_mask)
+int cli_fit_free(const struct cli_command *cmd, const char *text, unsigned *free_mask)
 {
     char buf[512];
     if (snprintf(buf, sizeof buf, "%s", text) >= (int)sizeof buf)
-        return cli_usage(&cli_fit_command, "--free: too long");
+        return cli_usage(cmd, "--free: too long");
     for (char *save = NULL, *name = strtok_r(buf, ",", &save); name;
          name = strtok_r(NULL, ",", &save)) {
         int k = felds_fit_kind_of(name);
         if (k < 0)
-            return cli_usage(&cli_fit_command,
-                             "--free: '%s' is not a value felds fit knows (felds fit --help)",
+            return cli_usage(cmd, "--free: '%s' is not a value felds fit knows (felds fit --help)",
                              name);
         *free_mask |= 1u << k;
     }
@@ -195,7 +194,7 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
         switch (c) {
         case OPT_DROP: a->drop = optarg; break;
         case OPT_TRAJECTORY: a->trajectory = optarg; break;
-        case OPT_FREE: bad = parse_free(optarg, &a->opt.free); break;
+        case OPT_FREE: bad = cli_fit_free(&cli_fit_command, optarg, &a->opt.free); break;
         case OPT_LAUNCH:
             bad = cli_quantity("--launch-time", optarg, "s", &a->opt.launch_time);
             a->launch_given = 1;

@@ -51,22 +51,6 @@ static int listed(const char *list, const char *name)
     return 0;
 }
 
-static int parse_free(const char *text, unsigned *mask)
-{
-    char buf[512];
-    if (snprintf(buf, sizeof buf, "%s", text) >= (int)sizeof buf)
-        return cli_usage(&cli_report_command, "--free: too long");
-    for (char *save = NULL, *name = strtok_r(buf, ",", &save); name;
-         name = strtok_r(NULL, ",", &save)) {
-        int k = felds_fit_kind_of(name);
-        if (k < 0)
-            return cli_usage(&cli_report_command, "--free: '%s' is not a value felds fit knows",
-                             name);
-        *mask |= 1u << k;
-    }
-    return 0;
-}
-
 static void print_json(const struct felds_config *cfg, const struct felds_drop_analysis *a,
                        const int *index, int n, const char *page)
 {
@@ -187,7 +171,7 @@ static int run(int argc, char **argv)
            CLI_OPTION) {
         if (c == OPT_DROPS)
             only = optarg;
-        else if (parse_free(optarg, &free_mask))
+        else if (cli_fit_free(&cli_report_command, optarg, &free_mask))
             return 2;
     }
     if (code != CLI_DONE)

@@ -1,7 +1,6 @@
 /* felds — the flight fitted to a measured path (felds/fit.h; docs/fit.md). */
 #include "felds/fit.h"
 
-#include <gsl/gsl_blas.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <math.h>
 #include <stdio.h>

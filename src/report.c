@@ -102,9 +102,8 @@ static void probe_radii(const struct felds_config *cfg, const struct felds_camer
     const double R = cfg->probe.radius, top = cfg->gun.distance + 2 * R;
     double near = INFINITY, far = 0;
     for (int i = 0; i <= 20; i++) {
-        double X[3] = {0, 0, R + (top - R) * i / 20.0};
-        double d = sqrt(pow(X[0] - cam->position[0], 2) + pow(X[1] - cam->position[1], 2) +
-                        pow(X[2] - cam->position[2], 2));
+        const double *c = cam->position, z = R + (top - R) * i / 20.0;
+        double d = sqrt(c[0] * c[0] + c[1] * c[1] + (z - c[2]) * (z - c[2]));
         near = fmin(near, d), far = fmax(far, d);
     }
     double limit = 0.45 * (cam->width < cam->height ? cam->width : cam->height);
@@ -115,7 +114,7 @@ static void probe_radii(const struct felds_config *cfg, const struct felds_camer
 /* The probe in every frame, and each frame's mean for the flash. */
 struct footage {
     struct felds_detection *det;
-    long n, cap, frames;
+    long n, frames;
     double *level, *t;
 };
 

@@ -49,6 +49,17 @@ json_true() {
      jq -e "$1" "$tmp/out" >/dev/null 2>&1; then ok; else ko "json: $1"; head -c 300 "$tmp/out"; echo; fi
 }
 
+# page_draws PAGE MIN: headless Chromium loads PAGE (a felds report) and draws every one of
+# its figures, of which there are MIN or more (the page's body counts them once loaded).
+page_draws() {
+  local figures
+  figures=$(grep -o '<img' "$1" | wc -l)
+  if ! command -v chromium >/dev/null; then ko "chromium is not installed (scripts/setup.sh installs it)"; return; fi
+  chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --dump-dom \
+    "file://$1" 2>/dev/null | grep -q "data-figures=\"$figures/$figures\"" && [ "$figures" -ge "$2" ] &&
+    ok || ko "chromium does not draw all $figures figures of $1"
+}
+
 # The closing line ctest and CI read; the exit status says whether all passed.
 cli_summary() {
   echo "$passed passed, $failed failed"

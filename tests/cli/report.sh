@@ -25,14 +25,7 @@ if [ "$(head -1 "$tmp/rep/results.csv" | cut -d, -f1-3)" = 'drop_index,compressi
 # the page is whole: no file but itself holds a figure, and a browser draws every one of them
 if ! grep -q '<img[^>]*src="[^d]' "$tmp/rep/index.html" && grep -q 'data:image/png;base64' "$tmp/rep/index.html"; then
   ok; else ko "index.html names a figure outside itself"; fi
-if command -v chromium >/dev/null; then
-  figures=$(grep -o '<img' "$tmp/rep/index.html" | wc -l)
-  chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --dump-dom \
-    "file://$tmp/rep/index.html" 2>/dev/null | grep -q "data-figures=\"$figures/$figures\"" &&
-    [ "$figures" -ge 8 ] && ok || ko "chromium does not draw all $figures figures of index.html"
-else
-  ko "chromium is not installed (scripts/setup.sh installs it)"
-fi
+page_draws "$tmp/rep/index.html" 8
 expect 0 'drop1: docked' -- "$felds" report "${sets[@]}" --drops drop1 --out "$tmp/rep1"
 expect 0 'report: ' -- "$felds" report "${sets[@]}" --drops drop4 --free speed --out "$tmp/rep4"
 

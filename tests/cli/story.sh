@@ -16,14 +16,7 @@ for f in index.html results.csv drop1/fit.csv drop1/fit_position.png drop1/cells
          recording/loadcells.txt recording/cameras/photron_1/video.mkv; do
   if [ -s "$tmp/demo/$f" ]; then ok; else ko "the demo did not write $f"; fi
 done
-if command -v chromium >/dev/null; then
-  figures=$(grep -o '<img' "$tmp/demo/index.html" | wc -l)
-  chromium --headless --no-sandbox --disable-gpu --virtual-time-budget=10000 --dump-dom \
-    "file://$tmp/demo/index.html" 2>/dev/null | grep -q "data-figures=\"$figures/$figures\"" &&
-    [ "$figures" -ge 4 ] && ok || ko "chromium does not draw all $figures figures of the demo's report"
-else
-  ko "chromium is not installed (scripts/setup.sh installs it)"
-fi
+page_draws "$tmp/demo/index.html" 4
 if [ ! -e "$tmp/demo/drop1/stale.csv" ] && [ -z "$(find "$tmp" -maxdepth 1 -name 'demo.tmp.*')" ]; then
   ok; else ko "the demo merged into an old folder, or left its temporary one"; fi
 
