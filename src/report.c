@@ -58,7 +58,7 @@ static int analyse_cells(const struct felds_config *cfg, const char *dir,
         out->impact_speed_cells = a->energy.found && a->impact.found ? a->energy.impact_speed
                                                                       : NAN;
     }
-    if (st != FELDS_OK && !err->source[0])
+    if (st != FELDS_OK && err && !err->source[0])
         felds_error_locate(err, path, 0, NULL);
     felds_loadcell_recording_free(&rec);
     return st;
@@ -88,7 +88,7 @@ static int calibrated(const struct felds_camera *c, const char *dir,
         st = felds_calibrate(points, n, c->width, c->height, FELDS_LENS_K1K2, cam, &r, err);
     if (st == FELDS_OK)
         *rms = r.rms_px;
-    else if (!err->source[0])
+    else if (err && !err->source[0])
         felds_error_locate(err, path, 0, NULL);
     free(points);
     return st;

@@ -18,7 +18,8 @@ FELDS_BEGIN_DECLS
 
 /* What may be fitted, each a value of struct felds_flight. */
 enum felds_fit_kind {
-    FELDS_FIT_SCALE,            /* force_scale: the magnetic force's scale */
+    FELDS_FIT_SCALE,            /* force_scale: the magnetic force's scale (magnet.force_scale
+                                   times a table magnet's magnet.table.scale) */
     FELDS_FIT_FRICTION,         /* axial_friction, N */
     FELDS_FIT_LATERAL_FRICTION, /* lateral_friction, N */
     FELDS_FIT_FRICTION_TIME,    /* friction_time, s after the launch */
