@@ -231,7 +231,7 @@ static int film(const char *media, const struct felds_camera *c,
         st = got;
     felds_frames_close(frames);
     free(recent.px);
-    if (st == FELDS_OK)
+    if (st == FELDS_OK && f->n > 1)
         qsort(f->det, (size_t)f->n, sizeof *f->det, by_frame);
     return st;
 }
