@@ -29,11 +29,13 @@ static const char help_text[] =
     "Writes into DIR (default felds-out): index.html (one page, the figures inlined),\n"
     "results.csv (one row per drop: Table 4.1's parameters, the recorded and the found\n"
     "outcome, the release and impact, the launch speed, force scale and friction with their\n"
-    "standard errors, the bend), friction.png, scale.png, and per drop NAME/ with path.csv,\n"
+    "standard errors, the bend, and the model's flight of the drop beside them),\n"
+    "friction.png, scale.png, and per drop NAME/ with path.csv,\n"
     "fit.csv, cells.csv and their figures.\n"
     "JSON: {drops:[{drop, docked, recorded_docked, t_release_s, t_impact_s,\n"
     "impact_speed_cells_m_s, cameras, points, parameters:{NAME:{value, stderr,\n"
-    "identifiable}}, rms_residual_m}], agreeing, recorded, report}.\n";
+    "identifiable}}, rms_residual_m, simulated:{docked, outcome, launch_speed_m_s,\n"
+    "impact_speed_m_s}}], agreeing, recorded, report}.\n";
 
 const struct cli_command cli_report_command = {
     "report", run, "a campaign's recordings analysed into one report", help_text};
@@ -89,6 +91,13 @@ static void print_json(const struct felds_config *cfg, const struct felds_drop_a
         }
         json_object_end(&j);
         json_number(&j, "rms_residual_m", a[i].fitted ? a[i].fit.rms_residual : NAN);
+        const struct felds_flight_result *m = &a[i].simulated.flight;
+        json_object_begin(&j, "simulated");
+        json_bool(&j, "docked", m->outcome == FELDS_DOCKED);
+        json_string(&j, "outcome", felds_outcome_name(m->outcome));
+        json_number(&j, "launch_speed_m_s", m->launch_speed);
+        json_number(&j, "impact_speed_m_s", m->impact_speed);
+        json_object_end(&j);
         json_object_end(&j);
     }
     json_array_end(&j);

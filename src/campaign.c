@@ -37,6 +37,8 @@ int felds_drop_simulate(const struct felds_config *cfg, const struct felds_drop 
         tr = &own;
     struct felds_flight f;
     felds_trajectory_init(tr, NULL, dt);
+    if (!(dt > 0)) /* (sampling would never move on) */
+        return felds_error_set(err, FELDS_ERR_INVALID, "the trajectory's interval must be > 0");
     int st = felds_flight_from_config(cfg, shared, &f, err);
     if (st != FELDS_OK)
         return st;

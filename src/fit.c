@@ -154,7 +154,7 @@ static int simulate(struct model *m, const double *x, struct felds_error *err)
     return FELDS_OK;
 }
 
-/* ---- GSL's callbacks, on the scaled values u = x / typical ------------------------------------ */
+/* ---- GSL's callbacks, on the scaled values u = x / typical ----------------------------------- */
 
 static void unscale(const struct model *m, const gsl_vector *u, double *x)
 {

@@ -151,8 +151,8 @@ static int add_detection(struct footage *f, long *cap, long frame, double t,
 
 static int by_frame(const void *a, const void *b)
 {
-    long x = ((const struct felds_detection *)a)->frame, y = ((const struct felds_detection *)b)->frame;
-    return (x > y) - (x < y);
+    const struct felds_detection *x = a, *y = b;
+    return (x->frame > y->frame) - (x->frame < y->frame);
 }
 
 /* A clip's frames kept for going back: the probe found after frames that were not searched
@@ -419,6 +419,8 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
         st = felds_path_bend(out->xyz, out->points, &out->bend, err);
     if (st == FELDS_OK && out->points >= 8)
         st = fit_flight(cfg, opt, out, err);
+    if (st == FELDS_OK)
+        st = felds_drop_simulate(cfg, NULL, NULL, 1e-3, NULL, &out->simulated, err);
     if (st != FELDS_OK) {
         felds_drop_analysis_free(out);
         return st;
@@ -456,7 +458,8 @@ static const char *const result_columns[] = {
     "t_release_s",     "t_impact_s",        "impact_speed_cells_m_s", "launch_speed_m_s",
     "launch_speed_err_m_s", "scale",        "scale_err",      "friction_N",
     "friction_err_N",  "impact_speed_fit_m_s", "bend_height_m", "points",
-    "cameras"};
+    "cameras",         "simulated_docked",  "simulated_launch_speed_m_s",
+    "simulated_impact_speed_m_s"};
 enum { RESULT_COLUMNS = sizeof result_columns / sizeof *result_columns };
 
 static void result_row(const struct felds_drop *d, int index, const struct felds_drop_analysis *a,
@@ -472,7 +475,8 @@ static void result_row(const struct felds_drop *d, int index, const struct felds
         a->impact_speed_cells, fitted(a, FELDS_FIT_SPEED, &e), e, fitted(a, FELDS_FIT_SCALE, &e),
         e, fitted(a, FELDS_FIT_FRICTION, &e), e,
         a->fitted ? a->fit.flight.impact_speed : NAN, a->bend.found ? a->bend.height : NAN,
-        (double)a->points, cams};
+        (double)a->points, cams, a->simulated.flight.outcome == FELDS_DOCKED,
+        a->simulated.flight.launch_speed, a->simulated.flight.impact_speed};
     memcpy(row, v, sizeof v);
 }
 
@@ -687,7 +691,8 @@ static void results_table(FILE *out, const struct felds_config *cfg, const int *
           "<th>release (s)</th><th>impact (s)</th><th>impact speed, cells (m/s)</th>"
           "<th>launch speed (mm/s)</th><th>force scale</th><th>friction (mN)</th>"
           "<th>impact speed, fit (m/s)</th><th>bend (mm)</th><th>points</th><th>cameras</th>"
-          "</tr>\n",
+          "<th>model: docked</th><th>model: launch speed (mm/s)</th>"
+          "<th>model: impact speed (m/s)</th></tr>\n",
           out);
     for (int i = 0; i < n; i++) {
         const double *r = rows + (size_t)i * RESULT_COLUMNS;
@@ -709,6 +714,9 @@ static void results_table(FILE *out, const struct felds_config *cfg, const int *
         number(out, 1e3 * r[18], "%.0f");
         number(out, r[19], "%.0f");
         number(out, r[20], "%.0f");
+        fprintf(out, "<td>%s</td>", yes_no(r[21]));
+        number(out, 1e3 * r[22], "%.2f");
+        number(out, r[23], "%.3f");
         fputs("</tr>\n", out);
     }
     fputs("</table>\n", out);
@@ -795,7 +803,9 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
             "agrees with the recorded one in %d of %d drops.</p>\n<h2>Results</h2>\n",
             n, felds_version(), agree, recorded);
     results_table(out, cfg, index, rows, n);
-    fputs("<p><a href=\"results.csv\">results.csv</a></p>\n", out);
+    fputs("<p>The last three columns are the model's flight of each drop (felds campaign), "
+          "beside what the recordings show. <a href=\"results.csv\">results.csv</a></p>\n",
+          out);
     figure(out, dir, "", "friction.png", "The tether's friction against the launch speed",
            "results.csv");
     figure(out, dir, "", "scale.png", "The force scale per drop", "results.csv");

@@ -25,8 +25,8 @@ struct felds_drop_result {
 
 /* Flies the drop (cfg: the experiment with the drop applied and finished, e.g. by
  * felds_config_apply_drop then felds_config_finish; drop: its entry, for the recorded
- * outcome). The trajectory, sampled every dt seconds with the forces, goes to tr when it is
- * not NULL (started here; the caller frees it with felds_trajectory_free, also on error);
+ * outcome). The trajectory, sampled every dt seconds (> 0) with the forces, goes to tr when
+ * it is not NULL (started here; the caller frees it with felds_trajectory_free, also on error);
  * shared as for felds_flight_from_config. */
 int felds_drop_simulate(const struct felds_config *cfg, const struct felds_drop *drop,
                         struct felds_flight_shared *shared, double dt,

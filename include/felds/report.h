@@ -9,6 +9,7 @@
 
 #include "felds/export.h"
 
+#include "felds/campaign.h"
 #include "felds/config.h"
 #include "felds/fit.h"
 #include "felds/loadcell.h"
@@ -55,6 +56,7 @@ struct felds_drop_analysis {
                        the experiment's and the others fitted again */
     int docked; /* the recordings' outcome: 1 docked (an impact on the cells, and the probe held
                    at the face if the cameras saw the end), 0 not */
+    struct felds_drop_result simulated; /* the model's flight of the drop (felds campaign's) */
 };
 
 /* Analyses the recordings in the folder `recordings` (felds synth drop's layout,
@@ -70,9 +72,10 @@ void felds_drop_analysis_free(struct felds_drop_analysis *a);
 /* The report of a campaign's n drops analysed (cfg: the campaign's experiment, finished;
  * drops[i] analysed with drop cfg->drops[index[i]]'s values) in the folder dir, which must
  * exist: per drop dir/NAME/ with path.csv, fit.csv and its figures, cells.png; across drops
- * results.csv (the table), friction.png (friction against launch speed), scale.png (the
- * force scale per drop); and dir/index.html, one page with them all (the figures inlined:
- * it needs no other file), each figure with a link to the CSV behind it. */
+ * results.csv (the table, with the model's flight beside what the recordings show),
+ * friction.png (friction against launch speed), scale.png (the force scale per drop); and
+ * dir/index.html, one page with them all (the figures inlined: it needs no other file),
+ * each figure with a link to the CSV behind it. */
 int felds_report_write(const struct felds_config *cfg, const struct felds_drop_analysis *drops,
                        const int *index, int n, const char *dir, struct felds_error *err);
 

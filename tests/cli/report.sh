@@ -15,7 +15,9 @@ json_true '(.drops | length) == 2 and .agreeing == 2 and .recorded == 2
   and .drops[1].t_impact_s == null and .drops[0].cameras == 2 and .drops[0].points >= 25
   and (.drops[0].parameters.speed.value - 0.2256 | fabs) < 0.003
   and (.drops[1].parameters.speed.value - 0.1096 | fabs) < 0.003
-  and (.report | endswith("rep/index.html"))'
+  and (.report | endswith("rep/index.html"))
+  and .drops[0].simulated.docked and .drops[1].simulated.outcome == "stall"
+  and (.drops[0].simulated.launch_speed_m_s - 0.2256 | fabs) < 1e-4'
 for f in index.html results.csv drop1/path.csv drop1/fit.csv drop1/fit_position.png \
          drop1/cells.csv drop1/cells.png drop4/fit_velocity.png; do
   if [ -s "$tmp/rep/$f" ]; then ok; else ko "no $f"; fi
