@@ -80,7 +80,7 @@ struct demo {
     double capture_gap;           /* m, where the flight's magnet pulls 15 mN along the axis */
     struct felds_synth_result recording;   /* stage 7 */
     struct felds_drop_analysis analysis;   /* stage 8 */
-    int quick, has_pot, flown, simulated, pot_solved, recorded, analysed;
+    int quick, has_pot, flown, simulated, pot_solved, analysed;
     const char *dir; /* where the files go once every stage has run */
     char files[24][FELDS_PATH_MAX];
     int nfiles;
@@ -450,7 +450,6 @@ static int stage_recording(struct demo *d, struct progress *pg, struct felds_err
     int st = felds_synth_drop(&drop_cfg, drop, rec, &o, &d->recording, err);
     if (st != FELDS_OK)
         return st;
-    d->recorded = 1;
     progress_update(pg, 0.9);
     if ((st = felds_drop_analyse(&drop_cfg, rec, NULL, &d->analysis, err)) != FELDS_OK)
         return st;
@@ -465,16 +464,6 @@ static int stage_recording(struct demo *d, struct progress *pg, struct felds_err
         if (!out_path(d, written[i], err))
             return FELDS_ERR_INVALID;
     return FELDS_OK;
-}
-
-/* The fitted value of a kind in the demo's analysis, NaN when it was not fitted. */
-static double fitted_value(const struct felds_drop_analysis *a, int kind, double *error)
-{
-    *error = NAN;
-    for (int i = 0; a->fitted && i < a->fit.count; i++)
-        if (a->fit.values[i].kind == kind)
-            return *error = a->fit.values[i].error, a->fit.values[i].value;
-    return NAN;
 }
 
 static void report(const struct demo *d)
@@ -529,7 +518,7 @@ static void report(const struct demo *d)
             json_number(&j, "capture_gap_15mN", d->capture_gap);
         if (d->analysed) {
             const struct felds_drop_analysis *a = &d->analysis;
-            double e, scale = fitted_value(a, FELDS_FIT_SCALE, &e);
+            double e, scale = felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &e);
             json_object_begin(&j, "recording");
             json_string(&j, "drop", a->name);
             json_bool(&j, "docked", a->docked);
@@ -585,7 +574,7 @@ static void report(const struct demo *d)
                1e3 * d->capture_gap);
     if (d->analysed) {
         const struct felds_drop_analysis *a = &d->analysis;
-        double e, scale = fitted_value(a, FELDS_FIT_SCALE, &e);
+        double e, scale = felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &e);
         int cams = 0;
         for (int i = 0; i < a->ncameras; i++)
             cams += a->cameras[i].used;

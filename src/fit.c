@@ -471,6 +471,17 @@ void felds_fit_result_free(struct felds_fit_result *r)
     memset(r, 0, sizeof *r);
 }
 
+double felds_fit_value_of(const struct felds_fit_result *r, int kind, double *error)
+{
+    for (int i = 0; i < r->count; i++)
+        if (r->values[i].kind == kind) {
+            *error = r->values[i].error;
+            return r->values[i].value;
+        }
+    *error = NAN;
+    return NAN;
+}
+
 /* ---- output ---------------------------------------------------------------------------------- */
 
 /* The measured velocity, by Savitzky-Golay over 21 samples (NaN for fewer than 5 points). */

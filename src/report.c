@@ -440,18 +440,6 @@ void felds_drop_analysis_free(struct felds_drop_analysis *a)
 
 /* ---- the report ----------------------------------------------------------------------------- */
 
-/* A fitted value of the kind, and its standard error (NaN when not fitted). */
-static double fitted(const struct felds_drop_analysis *a, int kind, double *error)
-{
-    *error = NAN;
-    for (int i = 0; a->fitted && i < a->fit.count; i++)
-        if (a->fit.values[i].kind == kind) {
-            *error = a->fit.values[i].error;
-            return a->fit.values[i].value;
-        }
-    return NAN;
-}
-
 static const char *const result_columns[] = {
     "drop_index",      "compression_m",     "distance_m",     "misalignment_rad",
     "release",         "jammed",            "recorded_docked", "docked",
@@ -472,8 +460,8 @@ static void result_row(const struct felds_drop *d, int index, const struct felds
     double v[RESULT_COLUMNS] = {
         index + 1, d->compression, d->distance, d->misalignment, d->release,
         d->jammed == 1, d->docked < 0 ? NAN : d->docked, a->docked, a->t_release, a->t_impact,
-        a->impact_speed_cells, fitted(a, FELDS_FIT_SPEED, &e), e, fitted(a, FELDS_FIT_SCALE, &e),
-        e, fitted(a, FELDS_FIT_FRICTION, &e), e,
+        a->impact_speed_cells, felds_fit_value_of(&a->fit, FELDS_FIT_SPEED, &e), e, felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &e),
+        e, felds_fit_value_of(&a->fit, FELDS_FIT_FRICTION, &e), e,
         a->fitted ? a->fit.flight.impact_speed : NAN, a->bend.found ? a->bend.height : NAN,
         (double)a->points, cams, a->simulated.flight.outcome == FELDS_DOCKED,
         a->simulated.flight.launch_speed, a->simulated.flight.impact_speed};

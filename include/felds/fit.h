@@ -100,6 +100,10 @@ int felds_fit_flight(const struct felds_flight *base, const double *t, const dou
 
 void felds_fit_result_free(struct felds_fit_result *r);
 
+/* The fitted value of a kind (its first, for the friction curve) and its standard error into
+ * *error; NaN for both when the result does not hold it. */
+double felds_fit_value_of(const struct felds_fit_result *r, int kind, double *error);
+
 /* Writes into the folder dir (which must exist): fit.csv (t_s, the measured x_m..z_m, the
  * fitted fit_x_m..fit_z_m and fit_vx_m_s..fit_vz_m_s, and the measured vz_m_s by
  * Savitzky-Golay over 21 points), and the figures fit_position, fit_velocity and fit_residual
