@@ -122,6 +122,21 @@ int cli_quantity(const char *name, const char *text, const char *unit, double *v
     return 2;
 }
 
+int cli_window(const struct cli_command *cmd, const char *text, double w[2])
+{
+    char a[64];
+    const char *colon = strchr(text, ':');
+    if (!colon || (size_t)(colon - text) >= sizeof a)
+        return cli_usage(cmd, "--window: T0:T1 (got '%s')", text);
+    memcpy(a, text, (size_t)(colon - text));
+    a[colon - text] = '\0';
+    if (cli_quantity("window", a, "s", &w[0]) || cli_quantity("window", colon + 1, "s", &w[1]))
+        return 2;
+    if (!(w[1] > w[0]))
+        return cli_usage(cmd, "--window: T1 must be after T0");
+    return 0;
+}
+
 int cli_count(const char *name, const char *text, int *v)
 {
     char *end;

@@ -80,6 +80,10 @@ int cli_load_experiment(const char *path, const char *drop, const struct cli_com
  * error, 0 on success. */
 int cli_quantity(const char *name, const char *text, const char *unit, double *v);
 
+/* Parses --window T0:T1 (times with units, T1 after T0) into w; reports a bad one as cmd's
+ * usage error and returns 2, else 0. */
+int cli_window(const struct cli_command *cmd, const char *text, double w[2]);
+
 /* Parses a positive whole number; reports and returns 2 on error. */
 int cli_count(const char *name, const char *text, int *v);
 

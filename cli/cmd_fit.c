@@ -12,7 +12,7 @@ static int run(int argc, char **argv);
 
 static const char help_text[] =
     "usage: felds fit [FILE] [--drop NAME] [--set key=value ...] --trajectory PATH.csv\n"
-    "                 --free NAME,... [--launch-time T] [--window A:B] [--knots K]\n"
+    "                 --free NAME,... [--launch-time T] [--window T0:T1] [--knots K]\n"
     "                 [--sigma M] [--white] [--rtol R] [--out DIR] [--format png|svg|pdf]\n"
     "                 [--json]\n\n"
     "Fits the flight of FILE (default: the built-in experiment; --drop and --set as in\n"
@@ -29,7 +29,7 @@ static const char help_text[] =
     "  friction_curve     the axial friction in time: K values (--knots, 6), linear\n"
     "                     between, evenly from the launch to the last point (Fig. 5.26)\n"
     "  --launch-time T  the launch on the path's clock (default: the path's first time)\n"
-    "  --window A:B     fit the points from A to B s only (default: all from the launch)\n"
+    "  --window T0:T1   fit the points from T0 to T1 only (default: all from the launch)\n"
     "  --sigma M        a coordinate's error when known (default: from the residuals)\n"
     "  --white          the residuals taken as independent (default: the errors grown by\n"
     "                   sqrt((1+rho)/(1-rho)) for their correlation rho along the path)\n"
@@ -72,19 +72,6 @@ int cli_fit_free(const struct cli_command *cmd, const char *text, unsigned *free
                              name);
         *free_mask |= 1u << k;
     }
-    return 0;
-}
-
-static int parse_window(const char *text, double *a, double *b)
-{
-    char *end;
-    *a = strtod(text, &end);
-    if (end == text || *end != ':')
-        return cli_usage(&cli_fit_command, "--window takes A:B in seconds, not '%s'", text);
-    const char *second = end + 1;
-    *b = strtod(second, &end);
-    if (end == second || *end || !(*b > *a))
-        return cli_usage(&cli_fit_command, "--window takes A:B with B > A, not '%s'", text);
     return 0;
 }
 
@@ -199,7 +186,12 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
             bad = cli_quantity("--launch-time", optarg, "s", &a->opt.launch_time);
             a->launch_given = 1;
             break;
-        case OPT_WINDOW: bad = parse_window(optarg, &a->opt.t_first, &a->opt.t_last); break;
+        case OPT_WINDOW: {
+            double w[2];
+            if (!(bad = cli_window(&cli_fit_command, optarg, w)))
+                a->opt.t_first = w[0], a->opt.t_last = w[1];
+            break;
+        }
         case OPT_KNOTS: bad = cli_count("--knots", optarg, &a->opt.knots); break;
         case OPT_SIGMA:
             bad = cli_quantity("--sigma", optarg, "m", &a->opt.sigma);

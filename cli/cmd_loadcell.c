@@ -48,21 +48,6 @@ const struct cli_command cli_loadcell_command = {
 enum { OPT_EXPERIMENT = OPT_FIRST_COMMAND_OPTION, OPT_RATE, OPT_COMMA, OPT_WINDOW, OPT_TAPER,
        OPT_PAD, OPT_SEGMENT };
 
-static int parse_window(const char *text, double w[2])
-{
-    char a[64];
-    const char *colon = strchr(text, ':');
-    if (!colon || (size_t)(colon - text) >= sizeof a)
-        return cli_usage(&cli_loadcell_command, "--window: T0:T1 (got '%s')", text);
-    memcpy(a, text, (size_t)(colon - text));
-    a[colon - text] = '\0';
-    if (cli_quantity("window", a, "s", &w[0]) || cli_quantity("window", colon + 1, "s", &w[1]))
-        return 2;
-    if (!(w[1] > w[0]))
-        return cli_usage(&cli_loadcell_command, "--window: T1 must be after T0");
-    return 0;
-}
-
 /* peaks_hz, peak_amplitudes, prominences_db: most prominent first */
 static void json_peaks(struct json *j, const struct felds_peak *p, int n)
 {
@@ -330,7 +315,7 @@ static int analyse(int argc, char **argv)
         else if (c == OPT_COMMA)
             ro.decimal_comma = 1;
         else if (c == OPT_WINDOW)
-            bad = parse_window(optarg, opt.window);
+            bad = cli_window(&cli_loadcell_command, optarg, opt.window);
         else if (c == OPT_TAPER)
             bad = !(opt.window_type = felds_window_by_name(optarg)) &&
                   cli_usage(&cli_loadcell_command, "--taper: rectangular, hann or flattop");

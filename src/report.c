@@ -340,7 +340,8 @@ static int triangulate(const struct felds_camera_spec *cams, struct footage *f,
 }
 
 static int fit_flight(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
-                      struct felds_drop_analysis *out, struct felds_error *err)
+                      struct felds_flight_shared *shared, struct felds_drop_analysis *out,
+                      struct felds_error *err)
 {
     unsigned free_ = o->free;
     if (!free_)
@@ -352,7 +353,7 @@ static int fit_flight(const struct felds_config *cfg, const struct felds_drop_an
     if (isnan(fo.launch_time))
         fo.launch_time = out->t[0];
     struct felds_flight f;
-    int st = felds_flight_from_config_off_axis(cfg, NULL, &f, err);
+    int st = felds_flight_from_config_off_axis(cfg, shared, &f, err);
     if (st != FELDS_OK)
         return st;
     /* what the path cannot pin down is fixed at the experiment's value, and the rest fitted
@@ -417,10 +418,16 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
         footage_free(&f[i]);
     if (st == FELDS_OK && out->points >= 8)
         st = felds_path_bend(out->xyz, out->points, &out->bend, err);
-    if (st == FELDS_OK && out->points >= 8)
-        st = fit_flight(cfg, opt, out, err);
+    /* the fit's flights and the model's one share the magnet's force table (the FEM's, when
+     * the cache is off or cold) */
+    struct felds_flight_shared *shared = NULL;
     if (st == FELDS_OK)
-        st = felds_drop_simulate(cfg, NULL, NULL, 1e-3, NULL, &out->simulated, err);
+        st = felds_flight_shared_create(&shared, err);
+    if (st == FELDS_OK && out->points >= 8)
+        st = fit_flight(cfg, opt, shared, out, err);
+    if (st == FELDS_OK)
+        st = felds_drop_simulate(cfg, NULL, shared, 1e-3, NULL, &out->simulated, err);
+    felds_flight_shared_free(shared);
     if (st != FELDS_OK) {
         felds_drop_analysis_free(out);
         return st;

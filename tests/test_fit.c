@@ -130,8 +130,8 @@ static void test_recovers_truth(void **state)
         assert_int_equal(r.flight.outcome, FELDS_DOCKED);
         felds_fit_result_free(&r);
     }
-    /* the standard errors are the scatter's: the mean square of 8 z's is within 0.25-2.2
-     * of 1 for chi^2(8)/8 at 99 % either side */
+    /* the standard errors are the scatter's: the mean square of 8 z's lies between
+     * chi^2(8)/8's 0.5 % and 99 % points, 0.17 and 2.5 */
     for (int i = 0; i < 5; i++)
         if (!(chi2[i] / SEEDS > 0.17 && chi2[i] / SEEDS < 2.5))
             fail_msg("value %d: mean z^2 = %.3g over %d noises", i, chi2[i] / SEEDS, SEEDS);

@@ -55,7 +55,7 @@ json_true '.points == 410 and (.parameters.scale.value - 1.33 | fabs) < 0.004 an
 expect 2 "'nonsense' is not a value" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,nonsense
 expect 2 'needs --trajectory' -- "$felds" fit --free scale
 expect 2 'needs --free' -- "$felds" fit --trajectory "$tmp/t.csv"
-expect 2 'A:B with B > A' -- "$felds" fit --trajectory "$tmp/t.csv" --free scale --window 3:2
+expect 2 'T1 must be after T0' -- "$felds" fit --trajectory "$tmp/t.csv" --free scale --window 3:2
 expect 2 'jams' -- "$felds" fit --drop drop1 --trajectory "$tmp/t.csv" --free jam_mu --out "$tmp/no"
 expect 2 'replaces' -- "$felds" fit --trajectory "$tmp/t.csv" --free friction_curve,friction
 expect 2 'too few' -- "$felds" fit --trajectory "$tmp/t.csv" --free scale --window 9:10
