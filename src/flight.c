@@ -594,6 +594,18 @@ static double ev_taut(double t, const double *y, void *p)
     return sqrt(felds_dot3(d, d)) - f->tether_length;
 }
 
+/* The tether stops paying out: the probe no longer moves away from the anchor. Off the
+ * axis that can happen before its axial speed is 0 (it drifts sideways, towards the axis);
+ * where friction holds it there, the integrator would otherwise chatter between paying out
+ * with friction and slack without, for ever. */
+static double ev_slack(double t, const double *y, void *p)
+{
+    (void)t;
+    const struct felds_flight *f = ((struct flight_run *)p)->f;
+    double d[3] = {y[0] - f->anchor[0], y[1] - f->anchor[1], y[2] - f->anchor[2]};
+    return felds_dot3(d, y + 3);
+}
+
 static double ev_escape(double t, const double *y, void *p)
 {
     (void)t;
@@ -682,13 +694,14 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     out->launch_speed = sqrt(felds_dot3(f->velocity, f->velocity));
     run.max_lateral = hypot(y[0], y[1]);
     int contacted = 0, stretched = 0;
+    const int off_axis = y[0] != 0 || y[1] != 0 || y[3] != 0 || y[4] != 0;
     struct magnet_motion magnet = {{{0, 0}, {0, 0}}, 0, 0, 0};
     for (;;) {
         /* before contact: touching, turning back (a stall), the tether; after a bounce:
          * touching again, the tether, getting away */
-        felds_ode_event before[3] = {ev_contact, ev_turn, ev_taut};
+        felds_ode_event before[4] = {ev_contact, ev_turn, ev_taut, ev_slack};
         felds_ode_event after[4] = {ev_contact, ev_taut, ev_escape, ev_apex};
-        int dir_before[3] = {-1, 1, 1}, dir_after[4] = {-1, 1, 1, -1};
+        int dir_before[4] = {-1, 1, 1, -1}, dir_after[4] = {-1, 1, 1, -1};
         double until = next_break(f, t);
         run.leg_first = nextafter(t, INFINITY), run.leg_last = nextafter(until, -INFINITY);
         /* a bounce's top matters only where friction can hold the probe there: not in a leg
@@ -698,7 +711,9 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
                                       .direction = contacted ? dir_after : dir_before,
-                                      .nevents = contacted ? 3 + friction : stretched ? 2 : 3,
+                                      .nevents = contacted   ? 3 + friction
+                                                 : stretched ? 2
+                                                             : 3 + (friction && off_axis),
                                       .on_step = step,
                                       .controlled = 6}; /* the work only checks the energy */
         struct felds_ode_result r;
@@ -715,6 +730,13 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
         }
         const felds_ode_event which = o.events[r.event];
         if (which == ev_apex) { /* held there by the tether's friction, or falls back */
+            if (held_by_friction(f, t, y)) {
+                out->outcome = FELDS_STALL;
+                break;
+            }
+            continue;
+        }
+        if (which == ev_slack) { /* held where the tether stopped paying out, or pulled on */
             if (held_by_friction(f, t, y)) {
                 out->outcome = FELDS_STALL;
                 break;
@@ -845,4 +867,21 @@ void felds_trajectory_free(struct felds_trajectory *tr)
     free(tr->rows);
     tr->rows = NULL;
     tr->n = tr->cap = 0;
+}
+
+double felds_flight_capture_gap(const struct felds_flight *f, double threshold)
+{
+    double lo = 1e-3, hi = 0.3;
+    const double still[3] = {0, 0, 0};
+    struct felds_flight_forces fo;
+    for (int i = 0; i < 60; i++) {
+        double mid = 0.5 * (lo + hi), p[3] = {0, 0, f->radius + mid};
+        if (felds_flight_force(f, 0, p, still, &fo, NULL) != FELDS_OK)
+            return NAN;
+        if (-fo.magnetic[2] >= threshold)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo > 1e-3 && hi < 0.3 ? 0.5 * (lo + hi) : NAN;
 }

@@ -13,6 +13,13 @@ for f in flight_z.png flight_path.png; do
 done
 expect 0 '' -- "$felds" fly --drop drop5 --set tether.friction=40mN --json
 json_true '.outcome == "stall" and .t_contact == null'
+# off the axis, friction that outlasts the pull holds the probe where its tether stops paying
+# out (it drifts towards the axis with its axial speed not yet 0): a stall, not ten million
+# steps of chatter between friction and slack
+expect 0 '' -- "$felds" fly --set tether.friction=12.9mN --set tether.friction_time=1.446s \
+  --set gun.distance=16.13cm --set gun.compression=9.39mm --set gun.misalignment=-0.0116 \
+  --rtol 1e-6 --json
+json_true '.outcome == "stall" and .t_end > 1.2 and .t_end < 1.3 and .max_lateral > 1e-4'
 expect 0 '' -- "$felds" fly --set magnet.supply.current=0 --json
 json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
 expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
