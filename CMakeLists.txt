@@ -17,6 +17,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
 # Optional parts, on by default: without them libfelds builds and runs, and the calls that
 # need them return FELDS_ERR_UNSUPPORTED.
@@ -66,7 +67,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c src/report.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c src/report.c src/design.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})
@@ -75,7 +76,8 @@ set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VE
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_include_directories(libfelds PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::GSL PkgConfig::FFTW m)
+target_link_libraries(libfelds PRIVATE PkgConfig::YAML PkgConfig::GSL PkgConfig::FFTW
+  PkgConfig::NLOPT m)
 target_link_libraries(libfelds PRIVATE ${CMAKE_DL_LIBS})
 
 # The heavy dependencies live in modules that libfelds loads when a call first needs them
@@ -111,7 +113,8 @@ target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
 add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
-  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c cli/cmd_synth.c cli/cmd_loadcell.c cli/cmd_track.c cli/cmd_fit.c cli/cmd_report.c)
+  cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c cli/cmd_synth.c cli/cmd_loadcell.c cli/cmd_track.c cli/cmd_fit.c cli/cmd_report.c
+  cli/cmd_design.c)
 target_link_libraries(felds PRIVATE libfelds m)
 if(OpenMP_C_FOUND)
   target_link_libraries(felds PRIVATE OpenMP::OpenMP_C)

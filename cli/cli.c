@@ -2,6 +2,7 @@
 #define _DEFAULT_SOURCE /* flock */
 #include "cli.h"
 #include "felds/cache.h"
+#include "felds/module.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -247,4 +248,36 @@ int cli_check_format(const struct cli_command *cmd, const char *format)
     if (strcmp(format, "png") && strcmp(format, "svg") && strcmp(format, "pdf"))
         return cli_usage(cmd, "--format must be png, svg or pdf, not '%s'", format);
     return 0;
+}
+
+int cli_processes_begin(struct cli_processes *p)
+{
+    memset(p, 0, sizeof *p);
+    p->p.size = 1;
+    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
+    if (!n)
+        n = getenv("PMI_SIZE");
+    if (!n || atoi(n) <= 1)
+        return 0;
+#ifdef FELDS_HAVE_MPI
+    struct felds_error err;
+    felds_error_clear(&err);
+    void (*begin)(struct felds_study_processes *) = (void (*)(struct felds_study_processes *))
+        felds_module_function("mpi", "felds_mpi_module_begin", &err);
+    p->end = (void (*)(void))felds_module_function("mpi", "felds_mpi_module_end", &err);
+    if (!begin || !p->end)
+        return cli_report(&err);
+    begin(&p->p);
+    return 0;
+#else
+    fprintf(stderr, "felds: this felds was built without MPI: run it without mpirun\n");
+    return 2;
+#endif
+}
+
+int cli_processes_end(struct cli_processes *p, int code)
+{
+    if (p->end)
+        p->end();
+    return code;
 }

@@ -104,6 +104,17 @@ int cli_make_out_dir(const char *dir);
 
 void cli_print_help(const struct cli_command *cmd);
 
+/* The processes under mpirun (and only there, so that the ordinary binary starts without
+ * libmpi): the MPI module joins them in cli_processes_begin (0, or an exit code when it
+ * cannot be loaded); alone, rank 0 of 1 without callbacks. cli_processes_end leaves MPI and
+ * returns code. */
+struct cli_processes {
+    struct felds_study_processes p;
+    void (*end)(void); /* the MPI module's, once begun */
+};
+int cli_processes_begin(struct cli_processes *p);
+int cli_processes_end(struct cli_processes *p, int code);
+
 /* A sub-command of a family ("felds coil design"). */
 struct cli_subcommand {
     const char *name;
@@ -124,6 +135,6 @@ extern const struct cli_command cli_config_command, cli_coil_command, cli_demo_c
     cli_field_command, cli_force_command, cli_table_command, cli_bench_command, cli_reach_command,
     cli_gun_command, cli_impact_command, cli_sec_command, cli_fly_command, cli_sweep_command,
     cli_montecarlo_command, cli_fem_command, cli_campaign_command, cli_synth_command, cli_loadcell_command,
-    cli_track_command, cli_fit_command, cli_report_command;
+    cli_track_command, cli_fit_command, cli_report_command, cli_design_command;
 
 #endif

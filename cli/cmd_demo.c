@@ -254,25 +254,6 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
 
 /* ---- stages 4 and 5: the flight and the SEC's response ---------------------------------- */
 
-/* The gap along the axis where the flight's magnet pulls 15 mN (bisection; NaN if it never
- * does within 1 mm to 30 cm). */
-static double capture_gap(const struct felds_flight *f)
-{
-    double lo = 1e-3, hi = 0.3;
-    const double still[3] = {0, 0, 0};
-    struct felds_flight_forces fo;
-    for (int i = 0; i < 60; i++) {
-        double mid = 0.5 * (lo + hi), p[3] = {0, 0, f->radius + mid};
-        if (felds_flight_force(f, 0, p, still, &fo, NULL) != FELDS_OK)
-            return NAN;
-        if (-fo.magnetic[2] >= 15e-3)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    return lo > 1e-3 && hi < 0.3 ? 0.5 * (lo + hi) : NAN;
-}
-
 static int stage_flight(struct demo *d, struct felds_error *err)
 {
     struct felds_flight f;
@@ -287,7 +268,7 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     if (st == FELDS_OK && (st = felds_flight_force(&f, 0, p1, still, &at_1mm, err)) == FELDS_OK)
         d->holding_force = -at_1mm.magnetic[2];
     if (st == FELDS_OK)
-        d->capture_gap = capture_gap(&f);
+        d->capture_gap = felds_flight_capture_gap(&f, FELDS_PERTURBATION_FORCE);
     felds_flight_free(&f);
     double *t = st == FELDS_OK ? malloc(sizeof *t * 6 * (size_t)(tr.n + 1)) : NULL;
     if (st == FELDS_OK && (!t || tr.truncated))

@@ -4,7 +4,6 @@
 #include "cli.h"
 #include "json.h"
 #include "progress.h"
-#include "felds/module.h"
 #include "felds/plot.h"
 #include "felds/study.h"
 
@@ -282,7 +281,7 @@ static int run_sweep(int argc, char **argv)
     if (open_output(&h.out, path, &b.study, &err) != FELDS_OK)
         return cli_report(&err);
     progress_start(&h.pg, "sweep", b.co.quiet || b.co.json);
-    struct felds_study_hooks hooks = {on_run, on_progress, NULL, b.paths ? paths : NULL, &h};
+    struct felds_study_hooks hooks = {on_run, on_progress, NULL, b.paths ? paths : NULL, &h, NULL};
     struct felds_study_tally t;
     int st = felds_study_run(&cfg, &b.study, 0, NULL, NULL, &hooks, &t, &err);
     progress_finish(&h.pg);
@@ -312,47 +311,6 @@ static int run_sweep(int argc, char **argv)
         printf("\nwrote %s\n", path);
     }
     return 0;
-}
-
-/* ---- Monte Carlo: the processes under mpirun ------------------------------------------------ */
-
-struct processes {
-    struct felds_study_processes p;
-    void (*end)(void); /* the MPI module's, once begun */
-};
-
-/* Under mpirun (and only there, so that the ordinary binary starts without libmpi) the MPI
- * module joins the processes: 0, or 2 when it cannot be loaded. */
-static int processes_begin(struct processes *p)
-{
-    memset(p, 0, sizeof *p);
-    p->p.size = 1;
-    const char *n = getenv("OMPI_COMM_WORLD_SIZE");
-    if (!n)
-        n = getenv("PMI_SIZE");
-    if (!n || atoi(n) <= 1)
-        return 0;
-#ifdef FELDS_HAVE_MPI
-    struct felds_error err;
-    felds_error_clear(&err);
-    void (*begin)(struct felds_study_processes *) = (void (*)(struct felds_study_processes *))
-        felds_module_function("mpi", "felds_mpi_module_begin", &err);
-    p->end = (void (*)(void))felds_module_function("mpi", "felds_mpi_module_end", &err);
-    if (!begin || !p->end)
-        return cli_report(&err);
-    begin(&p->p);
-    return 0;
-#else
-    fprintf(stderr, "felds: this felds was built without MPI: run it without mpirun\n");
-    return 2;
-#endif
-}
-
-static int processes_end(struct processes *p, int code)
-{
-    if (p->end)
-        p->end();
-    return code;
 }
 
 /* ---- Monte Carlo ----------------------------------------------------------------------------- */
@@ -401,7 +359,7 @@ static int failure(const struct batch *b, const struct felds_study_tally *t, int
     return cli_report(err);
 }
 
-static int montecarlo(int argc, char **argv, const struct processes *procs)
+static int montecarlo(int argc, char **argv, const struct cli_processes *procs)
 {
     static struct batch b;
     memset(&b, 0, sizeof b);
@@ -427,7 +385,7 @@ static int montecarlo(int argc, char **argv, const struct processes *procs)
     sa.sa_handler = on_sigint;
     sigaction(SIGINT, &sa, &old);
     progress_start(&h.pg, "montecarlo", b.co.quiet || b.co.json || !lead);
-    struct felds_study_hooks hooks = {on_run, on_progress, &interrupted, NULL, &h};
+    struct felds_study_hooks hooks = {on_run, on_progress, &interrupted, NULL, &h, NULL};
     struct felds_study_tally t;
     int st = felds_study_run(&cfg, &b.study, 1, b.checkpoint, &procs->p, &hooks, &t, &err);
     progress_finish(&h.pg);
@@ -445,7 +403,7 @@ static int montecarlo(int argc, char **argv, const struct processes *procs)
 
 static int run_montecarlo(int argc, char **argv)
 {
-    struct processes procs;
-    int st = processes_begin(&procs);
-    return st ? st : processes_end(&procs, montecarlo(argc, argv, &procs));
+    struct cli_processes procs;
+    int st = cli_processes_begin(&procs);
+    return st ? st : cli_processes_end(&procs, montecarlo(argc, argv, &procs));
 }

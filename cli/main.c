@@ -24,6 +24,7 @@ static const struct cli_command *const commands[] = {
     &cli_force_command, &cli_reach_command,      &cli_fly_command,  &cli_campaign_command,
     &cli_sweep_command, &cli_montecarlo_command, &cli_gun_command,  &cli_impact_command,
     &cli_sec_command,   &cli_synth_command,      &cli_loadcell_command, &cli_track_command, &cli_fit_command, &cli_report_command,
+    &cli_design_command,
     &cli_table_command,
     &cli_fem_command,   &cli_bench_command,
 };

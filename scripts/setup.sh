@@ -8,7 +8,7 @@ packages=(build-essential cmake ninja-build pkg-config libgsl-dev libyaml-dev
           libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core jq
           libopenmpi-dev openmpi-bin libgmsh-dev libsuitesparse-dev valgrind
           libpng-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libfftw3-dev
-          chromium)
+          libnlopt-dev chromium)
 
 missing=()
 for p in "${packages[@]}"; do

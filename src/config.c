@@ -810,6 +810,47 @@ int felds_config_set_number(struct felds_config *cfg, const char *key, double va
     return FELDS_OK;
 }
 
+/* A top-level key's field, or an error naming the key: the getters do not reach into the
+ * collections, whose entries they would have to make. */
+static const struct field *number_field(const char *key, struct felds_error *err)
+{
+    const struct field *f = find_field(fields, NFIELDS, key);
+    if (!f) {
+        int entry = strncmp(key, "drops.", 6) == 0 || strncmp(key, "cameras.", 8) == 0;
+        set_fail(err, "", key, FELDS_ERR_UNKNOWN_KEY, "%s",
+                 entry ? "is a drop's or a camera's: only the experiment's own keys here"
+                       : "unknown key");
+        return NULL;
+    }
+    if (f->kind != K_QUANTITY && f->kind != K_INT && f->kind != K_BOOL) {
+        set_fail(err, "", key, FELDS_ERR_TYPE, "is not a number%s", "");
+        return NULL;
+    }
+    return f;
+}
+
+int felds_config_key_unit(const char *key, const char **unit, int *whole,
+                          struct felds_error *err)
+{
+    const struct field *f = number_field(key, err);
+    if (!f)
+        return err ? err->status : FELDS_ERR_UNKNOWN_KEY;
+    *unit = f->kind == K_QUANTITY ? f->unit : "";
+    *whole = f->kind != K_QUANTITY;
+    return FELDS_OK;
+}
+
+int felds_config_get_number(const struct felds_config *cfg, const char *key, double *value,
+                            struct felds_error *err)
+{
+    const struct field *f = number_field(key, err);
+    if (!f)
+        return err ? err->status : FELDS_ERR_UNKNOWN_KEY;
+    void *base = (void *)cfg; /* read only */
+    *value = f->kind == K_QUANTITY ? *dbl(base, f) : (double)*integer(base, f);
+    return FELDS_OK;
+}
+
 /* ---- defaults, derived values and checks ---------------------------------------------------- */
 
 struct checker {

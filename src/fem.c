@@ -570,8 +570,8 @@ int felds_fem_model_from_config(const struct felds_config *cfg, double gap, doub
     p->coil_r_inner = g->r_inner, p->coil_r_outer = g->r_outer, p->coil_length = g->length;
     p->ampere_turns = g->turns * current;
     p->element_size = element_size;
-    double slot = FELDS_PI * (g->r_outer * g->r_outer - g->r_inner * g->r_inner) * g->length;
-    m->copper_mass = 8960 * g->fill * slot;
+    if ((st = felds_magnet_masses(cfg, &m->copper_mass, &m->iron_mass, err)) != FELDS_OK)
+        return st;
     if (cfg->magnet.model == FELDS_MAGNET_POT_CORE) {
         const struct felds_core *c = &cfg->magnet.core;
         p->has_core = 1, p->core_pole = c->pole != 0;
@@ -579,8 +579,6 @@ int felds_fem_model_from_config(const struct felds_config *cfg, double gap, doub
         if ((st = core_curve(cfg, &m->core, err)) != FELDS_OK)
             return st;
         p->core = &m->core;
-        double pole = p->core_pole ? 0 : FELDS_PI * g->r_inner * g->r_inner * g->length;
-        m->iron_mass = c->density * (FELDS_PI * c->radius * c->radius * c->height - slot - pole);
     }
     if (!isnan(gap)) {
         p->has_sphere = 1;

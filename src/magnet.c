@@ -1,6 +1,7 @@
 /* felds — the experiment's magnet as a source, and what differs between magnet models. */
 #include "felds/magnet.h"
 #include "felds/coil.h"
+#include "felds/constants.h"
 
 #include "felds/output.h"
 #include "felds/probe.h"
@@ -24,6 +25,25 @@ int felds_magnet_current(const struct felds_config *cfg, double *current, struct
         if (st != FELDS_OK)
             return st;
         *current = d.current;
+    }
+    return FELDS_OK;
+}
+
+int felds_magnet_masses(const struct felds_config *cfg, double *copper, double *iron,
+                        struct felds_error *err)
+{
+    const struct felds_magnet *m = &cfg->magnet;
+    if (m->model != FELDS_MAGNET_COIL && m->model != FELDS_MAGNET_POT_CORE)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "magnet.model table is a force table: its masses are not known");
+    const struct felds_coil_geometry *g = &m->coil;
+    double slot = FELDS_PI * (g->r_outer * g->r_outer - g->r_inner * g->r_inner) * g->length;
+    *copper = FELDS_COPPER_DENSITY * g->fill * slot;
+    *iron = 0;
+    if (m->model == FELDS_MAGNET_POT_CORE) {
+        const struct felds_core *c = &m->core;
+        double bore = c->pole ? 0 : FELDS_PI * g->r_inner * g->r_inner * g->length;
+        *iron = c->density * (FELDS_PI * c->radius * c->radius * c->height - slot - bore);
     }
     return FELDS_OK;
 }

@@ -522,10 +522,12 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
     done = shared_done;
 
     /* the first run to fly reads or makes what every other one borrows */
-    struct felds_flight_shared *shared = NULL;
+    struct felds_flight_shared *shared = hooks ? hooks->shared : NULL, *own = NULL;
     int failed = INT_MAX;
-    if (felds_flight_shared_create(&shared, err) != FELDS_OK)
+    if (!shared && felds_flight_shared_create(&own, err) != FELDS_OK)
         return err ? err->status : FELDS_ERR_NOMEM;
+    if (!shared)
+        shared = own;
     if (done < st.total) {
         double v[FELDS_STUDY_MAX_AXES];
         struct felds_config cfg;
@@ -548,7 +550,7 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
     else
         status = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     free(rec);
-    felds_flight_shared_free(shared);
+    felds_flight_shared_free(own);
     if (journal && fclose(journal) != 0 && status == FELDS_OK)
         status = felds_error_set(err, FELDS_ERR_IO, "the checkpoint cannot be written");
     if (status == FELDS_OK || status == FELDS_ERR_INTERRUPTED) {

@@ -144,7 +144,7 @@ static void test_threads_agree(void **state)
     struct felds_config cfg;
     struct felds_study s = launch_study(&cfg, 40);
     struct seen one = {0}, two = {0};
-    struct felds_study_hooks h1 = {on_run, NULL, NULL, NULL, &one}, h2 = h1;
+    struct felds_study_hooks h1 = {on_run, NULL, NULL, NULL, &one, NULL}, h2 = h1;
     h2.user = &two;
     struct felds_study_tally t1, t2;
     assert_int_equal(felds_study_run(&cfg, &s, 1, NULL, NULL, &h1, &t1, NULL), FELDS_OK);
@@ -167,7 +167,7 @@ static void test_interrupt(void **state)
     struct felds_config cfg;
     struct felds_study s = launch_study(&cfg, 100);
     volatile sig_atomic_t stop = 1; /* set before the first batch: it alone is flown */
-    struct felds_study_hooks h = {NULL, NULL, &stop, NULL, NULL};
+    struct felds_study_hooks h = {NULL, NULL, &stop, NULL, NULL, NULL};
     struct felds_study_tally t;
     assert_int_equal(felds_study_run(&cfg, &s, 1, NULL, NULL, &h, &t, NULL),
                      FELDS_ERR_INTERRUPTED);

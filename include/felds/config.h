@@ -313,6 +313,16 @@ int felds_config_set(struct felds_config *cfg, const char *assignment, struct fe
 int felds_config_set_number(struct felds_config *cfg, const char *key, double value,
                             struct felds_error *err);
 
+/* A top-level numeric key's SI unit (static storage; "" when dimensionless or a count) and
+ * whether it takes whole numbers (a count or a flag), and its value in cfg (NaN when unset;
+ * a count not given is FELDS_UNSET_COUNT). FELDS_ERR_UNKNOWN_KEY for a key that is no
+ * top-level key (a drop's or a camera's included), FELDS_ERR_TYPE for one that takes a name
+ * or a path. For the design optimiser, which varies and reads keys by name. */
+int felds_config_key_unit(const char *key, const char **unit, int *whole,
+                          struct felds_error *err);
+int felds_config_get_number(const struct felds_config *cfg, const char *key, double *value,
+                            struct felds_error *err);
+
 /* Applies the drop called name (Table 4.1): each of its parameters that is given replaces the
  * experiment's (compression, distance, misalignment and release the gun's, a compression
  * unsetting gun.speed so that the launcher decides it; the frictions and friction_time the

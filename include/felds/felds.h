@@ -18,6 +18,7 @@
 #include "felds/config.h"
 #include "felds/contour.h"
 #include "felds/constants.h"
+#include "felds/design.h"
 #include "felds/elliptic.h"
 #include "felds/fem.h"
 #include "felds/field.h"

@@ -139,6 +139,13 @@ struct felds_flight_forces {
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err);
 
+/* The gap (m) between the face and the probe's surface, on the axis, out to which the
+ * flight's magnet pulls the probe with at least threshold (N; FELDS_PERTURBATION_FORCE is the
+ * thesis's 15 mN): bisection between 1 mm and 30 cm on the flight's own force (its table or
+ * source, with its force_scale), taking the pull as falling with the gap. NaN when it is
+ * below the threshold at 1 mm or above it at 30 cm. */
+double felds_flight_capture_gap(const struct felds_flight *f, double threshold);
+
 /* A flight's trajectory sampled at a fixed interval from the integrator's dense output: pass
  * felds_trajectory_step as felds_fly's on_step and the trajectory as its user pointer. Each row
  * has FELDS_TRAJECTORY_COLUMNS values, named by felds_trajectory_columns: t, position,

@@ -21,6 +21,13 @@ FELDS_BEGIN_DECLS
  * the supply voltage over the winding's resistance. FELDS_ERR_INVALID for a force table. */
 int felds_magnet_current(const struct felds_config *cfg, double *current, struct felds_error *err);
 
+/* The masses (kg) of a finished experiment's coil or pot-core magnet: the winding's copper
+ * (its window times magnet.coil.fill at FELDS_COPPER_DENSITY) and a pot core's iron (the
+ * cylinder less the winding's slot and, without a pole, the bore; 0 for an air coil).
+ * FELDS_ERR_INVALID for a force table. */
+int felds_magnet_masses(const struct felds_config *cfg, double *copper, double *iron,
+                        struct felds_error *err);
+
 /* The coil of a finished experiment as a placed source; *current gets the current used (A).
  * FELDS_ERR_INVALID for magnet models that are no closed-form source (a pot core's field
  * comes from the FEM; table magnets are force tables). */

@@ -93,6 +93,9 @@ struct felds_study_hooks {
     const volatile sig_atomic_t *stop;
     struct felds_trajectory *paths;
     void *user;
+    /* Borrowed: the flights' context (tables, series) for studies that follow one another on
+     * the same magnet, e.g. a design's candidates; NULL: the study makes its own. */
+    struct felds_flight_shared *shared;
 };
 
 struct felds_study_tally {
