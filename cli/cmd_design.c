@@ -383,6 +383,11 @@ static void print_text(const struct args *a, const struct felds_design_result *r
     const char *name = felds_design_figure_name(p->objective);
     if (!r->found) {
         printf("no candidate of %d met every limit\n", r->nhistory);
+        for (int k = 0; k < r->nhistory; k++)
+            if (r->history[k].refused[0]) {
+                printf("  the first refused: %s\n", r->history[k].refused);
+                break;
+            }
     } else {
         printf("best of %d candidates: %s = %.6g", r->nhistory, name,
                r->best.figure[p->objective]);
@@ -434,21 +439,31 @@ static void on_progress(double fraction, void *user)
     progress_update(&((struct watch *)user)->pg, fraction);
 }
 
+/* design_history.csv, design_history.png (left out by a felds without figures, or with
+ * fewer than two feasible candidates to draw) and, when a design met the limits,
+ * design_best.yaml; files[0..*nfiles) the paths written. */
 static int write_outputs(const struct args *a, const struct felds_config *base,
                          const struct felds_design_result *r, char files[][FELDS_PATH_MAX],
                          int *nfiles, struct felds_error *err)
 {
     static const char *const names[] = {"design_history.csv", "design_history.png",
                                         "design_best.yaml"};
-    int st = felds_output_mkdir(a->co.out_dir, err);
-    for (int i = 0; st == FELDS_OK && i < 3 && (i < 2 || r->found); i++) {
-        st = felds_output_join(files[i], FELDS_PATH_MAX, a->co.out_dir, names[i], err);
+    int st = felds_output_mkdir(a->co.out_dir, err), feasible = 0;
+    for (int k = 0; k < r->nhistory; k++)
+        feasible += r->history[k].feasible;
+    for (int i = 0; st == FELDS_OK && i < (r->found ? 3 : 2); i++) {
+        if (i == 1 && feasible < 2)
+            continue;
+        char *path = files[*nfiles];
+        st = felds_output_join(path, FELDS_PATH_MAX, a->co.out_dir, names[i], err);
         if (st == FELDS_OK)
-            st = i == 0   ? write_history(files[i], &a->p, r, err)
-                 : i == 1 ? draw_history(files[i], &a->p, r, err)
-                          : write_best(files[i], base, &a->p, r, err);
+            st = i == 0   ? write_history(path, &a->p, r, err)
+                 : i == 1 ? draw_history(path, &a->p, r, err)
+                          : write_best(path, base, &a->p, r, err);
         if (st == FELDS_OK)
-            *nfiles = i + 1;
+            ++*nfiles;
+        else if (st == FELDS_ERR_UNSUPPORTED && i == 1)
+            st = FELDS_OK;
     }
     return st;
 }

@@ -879,9 +879,13 @@ static int bad_against(struct checker *ck, const char *key, const char *other, c
     const struct field *f = find_field(fields, NFIELDS, other);
     struct felds_error *e = ck->err;
     if (f && e && e->line > 0 && ck->cfg->overridden[field_index(f)]) {
-        char message[FELDS_ERROR_MESSAGE_MAX];
-        snprintf(message, sizeof message, "makes %.60s (%.120s:%d) fail: %.150s", key, e->source,
-                 e->line, e->message);
+        char message[FELDS_ERROR_MESSAGE_MAX], where[144];
+        if (e->source[0])
+            snprintf(where, sizeof where, "%.120s:%d", e->source, e->line);
+        else
+            snprintf(where, sizeof where, "the built-in experiment's line %d", e->line);
+        snprintf(message, sizeof message, "makes %.60s (%.140s) fail: %.150s", key, where,
+                 e->message);
         memcpy(e->message, message, sizeof message);
         felds_error_locate(e, "--set", 0, other);
     }

@@ -1,6 +1,6 @@
 /* felds — the design optimiser: NLopt's local searches over experiment keys, each candidate
  * scored by its masses, its nominal flight and a Monte Carlo on common random numbers. */
-#define _POSIX_C_SOURCE 200809L /* strtok_r-free; fileno */
+#define _POSIX_C_SOURCE 200809L /* fdopen, ftruncate */
 #include "felds/design.h"
 #include "felds/coil.h"
 #include "felds/constants.h"
@@ -10,11 +10,13 @@
 
 #include "internal.h"
 
+#include <fcntl.h>
 #include <math.h>
 #include <nlopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 /* ---- figures, keys and limits ---------------------------------------------------------- */
 
@@ -580,6 +582,14 @@ static int check_problem(const struct felds_design_problem *p, struct felds_erro
             !(p->vars[i].hi > p->vars[i].lo))
             return felds_error_set(err, FELDS_ERR_INVALID, "%s: its bounds must be finite, "
                                    "HI above LO", p->vars[i].key);
+    const char *unit;
+    int whole;
+    for (int i = 0; i < p->nvars; i++)
+        if (felds_config_key_unit(p->vars[i].key, &unit, &whole, err) != FELDS_OK)
+            return err ? err->status : FELDS_ERR_INVALID;
+    for (int i = 0; i < p->dispersion.naxes; i++) /* else every candidate would be refused */
+        if (felds_config_key_unit(p->dispersion.axes[i].key, &unit, &whole, err) != FELDS_OK)
+            return err ? err->status : FELDS_ERR_INVALID;
     if (p->nconstraints < 0 || p->nconstraints > FELDS_DESIGN_MAX_CONSTRAINTS)
         return felds_error_set(err, FELDS_ERR_INVALID, "at most %d limits",
                                FELDS_DESIGN_MAX_CONSTRAINTS);
@@ -617,44 +627,62 @@ static int own_point(const struct felds_config *base, const struct felds_design_
 
 #define JOURNAL_HEADER "felds design journal 1 %016llx %d\n"
 
-/* Reads the journal at path when there is one (its candidates into s->replay) and writes it
- * again whole, less a line cut by a kill, through a temporary file; s->journal is then open
- * for appending. */
+/* Opens the journal at path (made when missing; locked, so that two optimisations cannot
+ * share one) and reads what it holds into s->replay, less a last line cut by a kill, which
+ * is cut off. s->journal is then open for appending. Under processes, only process 0 writes
+ * it; the others read it. */
 static int journal_open(struct search *s, const char *path, unsigned long long sig)
 {
-    FILE *old = fopen(path, "r");
-    if (old) {
-        unsigned long long their = 0;
-        int nvars = 0;
-        int ok = fscanf(old, "felds design journal 1 %llx %d\n", &their, &nvars) == 2 &&
-                 their == sig && nvars == s->p->nvars;
-        struct felds_design_candidate c;
-        while (ok && journal_read(old, &c, s->p->nvars)) {
-            void *grown = realloc(s->replay, sizeof c * (size_t)(s->nreplay + 1));
-            if (!grown) {
-                fclose(old);
-                return felds_error_set(s->err, FELDS_ERR_NOMEM, "out of memory");
-            }
-            s->replay = grown;
-            s->replay[s->nreplay++] = c;
-        }
-        fclose(old);
-        if (!ok)
-            return felds_error_set(s->err, FELDS_ERR_INVALID, "%s: a checkpoint of another "
-                                   "optimisation (or not one): remove it to start afresh",
-                                   path);
+    const struct felds_study_processes *procs = s->h ? s->h->processes : NULL;
+    const int lead = !procs || procs->rank == 0;
+    int fd = open(path, lead ? O_RDWR | O_CREAT : O_RDONLY, 0644);
+    if (fd < 0 && !lead)
+        return FELDS_OK; /* process 0 makes it */
+    if (fd < 0)
+        return felds_error_set(s->err, FELDS_ERR_IO, "%s: cannot be opened", path);
+    struct flock whole = {.l_type = F_WRLCK, .l_whence = SEEK_SET, .l_start = 0, .l_len = 0};
+    if (lead && fcntl(fd, F_SETLK, &whole) != 0) {
+        close(fd);
+        return felds_error_set(s->err, FELDS_ERR_INVALID, "%s: in use by another run (each "
+                               "optimisation needs its own checkpoint)", path);
     }
-    char tmp[FELDS_ERROR_SOURCE_MAX + 8];
-    snprintf(tmp, sizeof tmp, "%s.part", path);
-    FILE *f = fopen(tmp, "w");
-    if (!f)
-        return felds_error_set(s->err, FELDS_ERR_IO, "%s: cannot be written", tmp);
-    fprintf(f, JOURNAL_HEADER, sig, s->p->nvars);
-    for (int i = 0; i < s->nreplay; i++)
-        journal_write(f, &s->replay[i], s->p->nvars);
-    if (fflush(f) != 0 || rename(tmp, path) != 0) {
+    FILE *f = fdopen(fd, lead ? "r+" : "r");
+    if (!f) {
+        close(fd);
+        return felds_error_set(s->err, FELDS_ERR_NOMEM, "out of memory");
+    }
+    unsigned long long theirs = 0;
+    int nvars = 0, fresh = fgetc(f) == EOF, ok = fresh;
+    rewind(f);
+    if (!fresh)
+        ok = fscanf(f, "felds design journal 1 %llx %d\n", &theirs, &nvars) == 2 &&
+             theirs == sig && nvars == s->p->nvars;
+    long good = ftell(f);
+    struct felds_design_candidate c;
+    while (ok && !fresh && journal_read(f, &c, s->p->nvars)) {
+        void *grown = realloc(s->replay, sizeof c * (size_t)(s->nreplay + 1));
+        if (!grown) {
+            fclose(f);
+            return felds_error_set(s->err, FELDS_ERR_NOMEM, "out of memory");
+        }
+        s->replay = grown;
+        s->replay[s->nreplay++] = c;
+        good = ftell(f);
+    }
+    if (!ok) {
         fclose(f);
-        remove(tmp);
+        return felds_error_set(s->err, FELDS_ERR_INVALID, "%s: a checkpoint of another "
+                               "optimisation (or not one): remove it to start afresh", path);
+    }
+    if (!lead) {
+        fclose(f);
+        return FELDS_OK;
+    }
+    if (fresh)
+        fprintf(f, JOURNAL_HEADER, sig, s->p->nvars);
+    if (fflush(f) != 0 || (!fresh && (ftruncate(fd, good) != 0 || fseek(f, good, SEEK_SET))))
+    {
+        fclose(f);
         return felds_error_set(s->err, FELDS_ERR_IO, "%s: cannot be written", path);
     }
     s->journal = f;

@@ -4,7 +4,7 @@ if(NOT CMOCKA_FOUND)
 endif()
 
 set(unit_tests units format config coil field magnetics probe table launcher sec ode flight study
-  camera loadcell dsp track fit)
+  camera loadcell dsp track fit design)
 if(FELDS_PLOT)
   list(APPEND unit_tests output) # its figures
 endif()
@@ -36,7 +36,7 @@ if(FELDS_PLOT AND FELDS_FEM)
   set_tests_properties(cache PROPERTIES ENVIRONMENT "${test_cache}" FIXTURES_SETUP cache
                        TIMEOUT 600)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
-  set(cli_parts basics magnetics launcher_sec flight studies fem demo)
+  set(cli_parts basics magnetics launcher_sec flight studies design fem demo)
   if(FELDS_MEDIA)
     list(APPEND cli_parts sensors track fit report)
   endif()
