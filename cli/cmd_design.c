@@ -20,6 +20,7 @@ static const char help_text[] =
     "                             [--search-runs N] [--seed S] [--starts K]\n"
     "                             [--evaluations M] [--xtol X]\n"
     "                             [--algorithm cobyla|bobyqa|subplex] [--checkpoint FILE]\n"
+    "                             [--pareto OBJECTIVE,COST [--pareto-points K]]\n"
     "                             [--threads N] [--rtol R] [--exact] [--out DIR] [--json]\n\n"
     "Varies experiment keys of FILE (default: the built-in experiment) between bounds (SI\n"
     "numbers or quantities: --vary magnet.coil.r_inner=15mm:40mm; counts are rounded) to\n"
@@ -49,7 +50,14 @@ static const char help_text[] =
     "runs, keys, figures, feasible, refused) and design_history.png (the objective by\n"
     "candidate). JSON: {objective:{figure, maximise, value, fresh, ci95}, keys:{KEY:value},\n"
     "figures:{...}, constraints:[{constraint, value, met, active}], found, candidates,\n"
-    "files}. docs/design-optimiser.md.\n";
+    "files}.\n"
+    "--pareto OBJECTIVE,COST traces the trade-off: the best OBJECTIVE (maximised unless\n"
+    "--minimise names it) with COST, a figure kept low, at most each of K levels (default\n"
+    "6) from its least within the limits to its value at the best: design_pareto.csv,\n"
+    "design_pareto.png, design_best.yaml; JSON {objective, cost, front:[{feasible, cost,\n"
+    "objective, keys}], files}. docs/design-optimiser.md.\n";
+
+enum { FRONT_MAX = 64 }; /* --pareto-points */
 
 static const struct cli_subcommand subs[] = {{"optimise", run}};
 
@@ -76,7 +84,9 @@ enum {
     OPT_ALGORITHM,
     OPT_CHECKPOINT,
     OPT_THREADS,
-    OPT_RTOL
+    OPT_RTOL,
+    OPT_PARETO,
+    OPT_PARETO_POINTS
 };
 
 struct args {
@@ -84,6 +94,9 @@ struct args {
     const char *file, *checkpoint;
     struct felds_design_problem p;
     int objective_given;
+    const char *pareto;              /* --pareto OBJECTIVE,COST */
+    enum felds_design_figure cost;   /* its cost */
+    int pareto_points;
 };
 
 static int parse_item(struct args *a, int c, const char *text)
@@ -177,6 +190,39 @@ static int parse_algorithm(const char *text, enum felds_design_algorithm *alg)
                      text);
 }
 
+/* --pareto OBJECTIVE,COST: the objective (maximised unless --minimise names it) against a
+ * cost kept low. */
+static int parse_pareto(struct args *a)
+{
+    char objective[64];
+    const char *comma = strchr(a->pareto, ',');
+    if (!comma || (size_t)(comma - a->pareto) >= sizeof objective)
+        return cli_usage(&cli_design_command, "--pareto: expected OBJECTIVE,COST, got '%s'",
+                         a->pareto);
+    snprintf(objective, sizeof objective, "%.*s", (int)(comma - a->pareto), a->pareto);
+    struct felds_error err;
+    felds_error_clear(&err);
+    enum felds_design_figure f;
+    if (felds_design_figure_parse(objective, &f, &err) != FELDS_OK ||
+        felds_design_figure_parse(comma + 1, &a->cost, &err) != FELDS_OK)
+        return cli_usage(&cli_design_command, "--pareto: %s", err.message);
+    if (a->objective_given && f != a->p.objective)
+        return cli_usage(&cli_design_command, "--pareto's objective is not --%s's",
+                         a->p.maximise ? "maximise" : "minimise");
+    if (f == a->cost)
+        return cli_usage(&cli_design_command, "--pareto: the cost must differ from the "
+                         "objective");
+    if (a->checkpoint)
+        return cli_usage(&cli_design_command, "--pareto keeps no --checkpoint");
+    if (a->p.nconstraints == FELDS_DESIGN_MAX_CONSTRAINTS)
+        return cli_usage(&cli_design_command, "--pareto needs room for one more limit "
+                         "(at most %d --constraint)", FELDS_DESIGN_MAX_CONSTRAINTS - 1);
+    a->p.objective = f;
+    if (!a->objective_given)
+        a->p.maximise = 1;
+    return 0;
+}
+
 static int parse(int argc, char **argv, struct args *a)
 {
     static const struct option options[] = {
@@ -195,12 +241,15 @@ static int parse(int argc, char **argv, struct args *a)
         {"checkpoint", required_argument, NULL, OPT_CHECKPOINT},
         {"threads", required_argument, NULL, OPT_THREADS},
         {"rtol", required_argument, NULL, OPT_RTOL},
+        {"pareto", required_argument, NULL, OPT_PARETO},
+        {"pareto-points", required_argument, NULL, OPT_PARETO_POINTS},
         CLI_EXACT_OPTION,
         CLI_COMMON_OPTIONS,
         {0, 0, 0, 0}};
     int c, code;
     felds_design_problem_default(&a->p);
     a->co.out_dir = "felds-out";
+    a->pareto_points = 6;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_design_command, &a->co, &c)) ==
            CLI_OPTION) {
@@ -213,6 +262,13 @@ static int parse(int argc, char **argv, struct args *a)
             bad = parse_algorithm(optarg, &a->p.algorithm);
         else if (c == OPT_CHECKPOINT)
             a->checkpoint = optarg;
+        else if (c == OPT_PARETO)
+            a->pareto = optarg;
+        else if (c == OPT_PARETO_POINTS)
+            bad = cli_count("pareto-points", optarg, &a->pareto_points) ||
+                  (a->pareto_points < 2 || a->pareto_points > FRONT_MAX
+                       ? cli_usage(&cli_design_command, "--pareto-points: 2 to %d", FRONT_MAX)
+                       : 0);
         else
             bad = parse_number(c, optarg, &a->p);
         if (bad)
@@ -224,6 +280,8 @@ static int parse(int argc, char **argv, struct args *a)
         return 2;
     if (a->p.nvars == 0)
         return cli_usage(&cli_design_command, "give at least one --vary key=LO:HI");
+    if (a->pareto && parse_pareto(a))
+        return 2;
     if (a->p.search_runs > a->p.dispersion.runs)
         return cli_usage(&cli_design_command, "--search-runs: at most --runs (%ld)",
                          a->p.dispersion.runs);
@@ -302,12 +360,12 @@ static int draw_history(const char *path, const struct felds_design_problem *p,
 }
 
 static int write_best(const char *path, const struct felds_config *base,
-                      const struct felds_design_problem *p, const struct felds_design_result *r,
-                      struct felds_error *err)
+                      const struct felds_design_problem *p,
+                      const struct felds_design_candidate *best, struct felds_error *err)
 {
     struct felds_config *cfg = malloc(sizeof *cfg);
     char *yaml = NULL;
-    int st = cfg ? felds_design_configure(base, p, r->best.x, cfg, err)
+    int st = cfg ? felds_design_configure(base, p, best->x, cfg, err)
                  : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     if (st == FELDS_OK)
         st = felds_config_to_yaml(cfg, &yaml, err);
@@ -316,7 +374,7 @@ static int write_best(const char *path, const struct felds_config *base,
     if (st == FELDS_OK && (st = felds_outfile_open(&of, path, err)) == FELDS_OK) {
         fprintf(of.fp, "# felds design optimise: the best design found (%s %s = %.6g)\n",
                 p->maximise ? "maximise" : "minimise", felds_design_figure_name(p->objective),
-                r->best.figure[p->objective]);
+                best->figure[p->objective]);
         fputs(yaml, of.fp);
         st = felds_outfile_commit(&of, err);
     }
@@ -459,7 +517,137 @@ static int write_outputs(const struct args *a, const struct felds_config *base,
         if (st == FELDS_OK)
             st = i == 0   ? write_history(path, &a->p, r, err)
                  : i == 1 ? draw_history(path, &a->p, r, err)
-                          : write_best(path, base, &a->p, r, err);
+                          : write_best(path, base, &a->p, &r->best, err);
+        if (st == FELDS_OK)
+            ++*nfiles;
+        else if (st == FELDS_ERR_UNSUPPORTED && i == 1)
+            st = FELDS_OK;
+    }
+    return st;
+}
+
+/* ---- the trade-off front (--pareto) ------------------------------------------------------ */
+
+static int write_front(const char *path, const struct args *a,
+                       const struct felds_design_candidate *front, struct felds_error *err)
+{
+    struct felds_outfile of;
+    int st = felds_outfile_open(&of, path, err);
+    if (st != FELDS_OK)
+        return st;
+    fprintf(of.fp, "point,%s,%s", felds_design_figure_name(a->cost),
+            felds_design_figure_name(a->p.objective));
+    for (int i = 0; i < a->p.nvars; i++)
+        fprintf(of.fp, ",%s", a->p.vars[i].key);
+    fputs(",feasible\n", of.fp);
+    for (int k = 0; k < a->pareto_points; k++) {
+        const struct felds_design_candidate *c = &front[k];
+        fprintf(of.fp, "%d,", k + 1);
+        if (c->feasible)
+            fprintf(of.fp, "%.12g,%.12g", c->figure[a->cost], c->figure[a->p.objective]);
+        else
+            fputc(',', of.fp);
+        for (int i = 0; i < a->p.nvars; i++) {
+            fputc(',', of.fp);
+            if (c->feasible)
+                fprintf(of.fp, "%.12g", c->x[i]);
+        }
+        fprintf(of.fp, ",%d\n", c->feasible);
+    }
+    return felds_outfile_commit(&of, err);
+}
+
+static void axis_label(enum felds_design_figure f, char *out, size_t n)
+{
+    const char *unit = felds_design_figure_unit(f);
+    snprintf(out, n, "%s%s%s%s", felds_design_figure_name(f), unit[0] ? " (" : "", unit,
+             unit[0] ? ")" : "");
+}
+
+static int draw_front(const char *path, const struct args *a,
+                      const struct felds_design_candidate *front, struct felds_error *err)
+{
+    double x[FRONT_MAX], y[FRONT_MAX];
+    int n = 0;
+    for (int k = 0; k < a->pareto_points; k++)
+        if (front[k].feasible)
+            x[n] = front[k].figure[a->cost], y[n++] = front[k].figure[a->p.objective];
+    char title[160], xlabel[96], ylabel[96];
+    snprintf(title, sizeof title, "Trade-off: the best %s for each %s",
+             felds_design_figure_name(a->p.objective), felds_design_figure_name(a->cost));
+    axis_label(a->cost, xlabel, sizeof xlabel);
+    axis_label(a->p.objective, ylabel, sizeof ylabel);
+    struct felds_plot_series s = {x, y, n, "front", 0};
+    struct felds_plot plot = {
+        .title = title, .xlabel = xlabel, .ylabel = ylabel, .series = &s, .nseries = 1};
+    return felds_plot_write(&plot, path, err);
+}
+
+static void print_front(const struct args *a, const struct felds_design_candidate *front,
+                        char files[][FELDS_PATH_MAX], int nfiles)
+{
+    if (a->co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_string(&j, "objective", felds_design_figure_name(a->p.objective));
+        json_string(&j, "cost", felds_design_figure_name(a->cost));
+        json_array_begin(&j, "front");
+        for (int k = 0; k < a->pareto_points; k++) {
+            const struct felds_design_candidate *c = &front[k];
+            json_object_begin(&j, NULL);
+            json_bool(&j, "feasible", c->feasible);
+            json_number(&j, "cost", c->feasible ? c->figure[a->cost] : NAN);
+            json_number(&j, "objective", c->feasible ? c->figure[a->p.objective] : NAN);
+            json_object_begin(&j, "keys");
+            for (int i = 0; i < a->p.nvars; i++)
+                json_number(&j, a->p.vars[i].key, c->feasible ? c->x[i] : NAN);
+            json_object_end(&j);
+            json_object_end(&j);
+        }
+        json_array_end(&j);
+        json_array_begin(&j, "files");
+        for (int i = 0; i < nfiles; i++)
+            json_string(&j, NULL, files[i]);
+        json_array_end(&j);
+        json_object_end(&j);
+        return;
+    }
+    printf("%-6s %14s %14s\n", "point", felds_design_figure_name(a->cost),
+           felds_design_figure_name(a->p.objective));
+    for (int k = 0; k < a->pareto_points; k++) {
+        if (front[k].feasible)
+            printf("%-6d %14.6g %14.6g\n", k + 1, front[k].figure[a->cost],
+                   front[k].figure[a->p.objective]);
+        else
+            printf("%-6d %14s %14s\n", k + 1, "-", "-");
+    }
+    for (int i = 0; i < nfiles; i++)
+        printf("%s %s\n", i ? "     " : "wrote", files[i]);
+}
+
+/* design_pareto.csv and .png (without figures, or with fewer than two points: the CSV
+ * alone), and the objective's best as design_best.yaml. */
+static int write_front_outputs(const struct args *a, const struct felds_config *base,
+                               const struct felds_design_candidate *front,
+                               char files[][FELDS_PATH_MAX], int *nfiles,
+                               struct felds_error *err)
+{
+    static const char *const names[] = {"design_pareto.csv", "design_pareto.png",
+                                        "design_best.yaml"};
+    const struct felds_design_candidate *top = &front[a->pareto_points - 1];
+    int st = felds_output_mkdir(a->co.out_dir, err), feasible = 0;
+    for (int k = 0; k < a->pareto_points; k++)
+        feasible += front[k].feasible;
+    for (int i = 0; st == FELDS_OK && i < (top->feasible ? 3 : 2); i++) {
+        if (i == 1 && feasible < 2)
+            continue;
+        char *path = files[*nfiles];
+        st = felds_output_join(path, FELDS_PATH_MAX, a->co.out_dir, names[i], err);
+        if (st == FELDS_OK)
+            st = i == 0   ? write_front(path, a, front, err)
+                 : i == 1 ? draw_front(path, a, front, err)
+                          : write_best(path, base, &a->p, top, err);
         if (st == FELDS_OK)
             ++*nfiles;
         else if (st == FELDS_ERR_UNSUPPORTED && i == 1)
@@ -490,10 +678,13 @@ static int optimise(int argc, char **argv, const struct cli_processes *procs)
     sigaction(SIGINT, &sa, &old);
     struct felds_design_hooks hooks = {on_candidate, on_progress, &interrupted,
                                        procs->p.size > 1 ? &procs->p : NULL, &w};
-    struct felds_design_result r;
+    struct felds_design_result r = {0};
+    static struct felds_design_candidate front[FRONT_MAX];
     struct felds_error err;
     felds_error_clear(&err);
-    int st = felds_design_optimise(&cfg, &a.p, a.checkpoint, &hooks, &r, &err);
+    int st = a.pareto ? felds_design_pareto(&cfg, &a.p, a.cost, a.pareto_points, &hooks, front,
+                                            &err)
+                      : felds_design_optimise(&cfg, &a.p, a.checkpoint, &hooks, &r, &err);
     progress_finish(&w.pg);
     sigaction(SIGINT, &old, NULL);
     static char files[3][FELDS_PATH_MAX];
@@ -501,9 +692,13 @@ static int optimise(int argc, char **argv, const struct cli_processes *procs)
     struct felds_error werr;
     felds_error_clear(&werr);
     int wst = FELDS_OK;
-    if (lead && (st == FELDS_OK || st == FELDS_ERR_INTERRUPTED) && r.nhistory > 0)
+    if (lead && a.pareto && st == FELDS_OK)
+        wst = write_front_outputs(&a, &cfg, front, files, &nfiles, &werr);
+    else if (lead && (st == FELDS_OK || st == FELDS_ERR_INTERRUPTED) && r.nhistory > 0)
         wst = write_outputs(&a, &cfg, &r, files, &nfiles, &werr);
-    if (st == FELDS_OK && wst == FELDS_OK && lead)
+    if (st == FELDS_OK && wst == FELDS_OK && lead && a.pareto)
+        print_front(&a, front, files, nfiles);
+    else if (st == FELDS_OK && wst == FELDS_OK && lead)
         (a.co.json ? print_json : print_text)(&a, &r, files, nfiles);
     felds_design_result_free(&r);
     if (wst != FELDS_OK)

@@ -785,3 +785,74 @@ void felds_design_result_free(struct felds_design_result *r)
     r->history = NULL;
     r->nhistory = 0;
 }
+
+/* ---- the trade-off front ---------------------------------------------------------------- */
+
+struct front_watch {
+    const struct felds_design_hooks *outer;
+    int step, steps;
+};
+
+static void front_progress(double fraction, void *user)
+{
+    const struct front_watch *w = user;
+    w->outer->progress((w->step + fraction) / w->steps, w->outer->user);
+}
+
+static void front_candidate(const struct felds_design_candidate *c,
+                            const struct felds_design_candidate *best, void *user)
+{
+    const struct front_watch *w = user;
+    w->outer->on_candidate(c, best, w->outer->user);
+}
+
+/* One optimisation of the front: the best into *best (feasible 0 when none). */
+static int front_step(const struct felds_config *base, const struct felds_design_problem *q,
+                      struct front_watch *w, struct felds_design_candidate *best,
+                      struct felds_error *err)
+{
+    const struct felds_design_hooks *h = w->outer;
+    struct felds_design_hooks inner = {h && h->on_candidate ? front_candidate : NULL,
+                                       h && h->progress ? front_progress : NULL,
+                                       h ? h->stop : NULL, h ? h->processes : NULL, w};
+    struct felds_design_result r;
+    int st = felds_design_optimise(base, q, NULL, &inner, &r, err);
+    if (st == FELDS_OK && r.found)
+        *best = r.best;
+    else
+        best->feasible = 0;
+    felds_design_result_free(&r);
+    w->step++;
+    return st;
+}
+
+int felds_design_pareto(const struct felds_config *base, const struct felds_design_problem *p,
+                        enum felds_design_figure cost, int count,
+                        const struct felds_design_hooks *hooks,
+                        struct felds_design_candidate *front, struct felds_error *err)
+{
+    if (count < 2 || (unsigned)cost >= FELDS_FIGURE_COUNT || cost == p->objective ||
+        p->nconstraints >= FELDS_DESIGN_MAX_CONSTRAINTS)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a front needs 2 or more points, a cost "
+                               "other than the objective, and room for one more limit");
+    memset(front, 0, sizeof *front * (size_t)count);
+    struct front_watch w = {hooks, 0, count + 1};
+    struct felds_design_candidate top, least;
+    int st = front_step(base, p, &w, &top, err); /* the objective's best: the costliest end */
+    struct felds_design_problem q = *p;
+    q.objective = cost, q.maximise = 0;
+    if (st == FELDS_OK && top.feasible)
+        st = front_step(base, &q, &w, &least, err); /* the cheapest design within the limits */
+    if (st != FELDS_OK || !top.feasible || !least.feasible)
+        return st;
+    q = *p;
+    struct felds_design_constraint *level = &q.constraints[q.nconstraints++];
+    level->figure = cost, level->upper = 1;
+    double lo = least.figure[cost], hi = top.figure[cost];
+    for (int k = 0; st == FELDS_OK && k < count - 1; k++) {
+        level->limit = lo + (hi - lo) * k / (count - 1);
+        st = front_step(base, &q, &w, &front[k], err);
+    }
+    front[count - 1] = top;
+    return st;
+}

@@ -573,6 +573,15 @@ static double ev_apex(double t, const double *y, void *p)
     return y[5] - APEX_SPEED;
 }
 
+/* ev_turn off the axis: a probe that drifts away from the axis keeps its line paying out as
+ * its axial speed falls to 0, so that the friction would flip with that speed's sign and
+ * the integrator hover at 0 for ever; the probe has stopped when the speed is APEX_SPEED. */
+static double ev_halt(double t, const double *y, void *p)
+{
+    (void)t, (void)p;
+    return y[5] + APEX_SPEED;
+}
+
 /* At the top of a bounce the tether's friction holds the probe when the pull towards the face
  * does not exceed it: the probe would start back, the tether pay out, and the friction stop
  * it at once (Coulomb friction sticking; left to the integrator, the probe hovers at the top
@@ -592,18 +601,6 @@ static double ev_taut(double t, const double *y, void *p)
     const struct felds_flight *f = ((struct flight_run *)p)->f;
     double d[3] = {y[0] - f->anchor[0], y[1] - f->anchor[1], y[2] - f->anchor[2]};
     return sqrt(felds_dot3(d, d)) - f->tether_length;
-}
-
-/* The tether stops paying out: the probe no longer moves away from the anchor. Off the
- * axis that can happen before its axial speed is 0 (it drifts sideways, towards the axis);
- * where friction holds it there, the integrator would otherwise chatter between paying out
- * with friction and slack without, for ever. */
-static double ev_slack(double t, const double *y, void *p)
-{
-    (void)t;
-    const struct felds_flight *f = ((struct flight_run *)p)->f;
-    double d[3] = {y[0] - f->anchor[0], y[1] - f->anchor[1], y[2] - f->anchor[2]};
-    return felds_dot3(d, y + 3);
 }
 
 static double ev_escape(double t, const double *y, void *p)
@@ -699,21 +696,22 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
     for (;;) {
         /* before contact: touching, turning back (a stall), the tether; after a bounce:
          * touching again, the tether, getting away */
-        felds_ode_event before[4] = {ev_contact, ev_turn, ev_taut, ev_slack};
-        felds_ode_event after[4] = {ev_contact, ev_taut, ev_escape, ev_apex};
-        int dir_before[4] = {-1, 1, 1, -1}, dir_after[4] = {-1, 1, 1, -1};
+        felds_ode_event before[3] = {ev_contact, off_axis ? ev_halt : ev_turn, ev_taut};
+        felds_ode_event after[5] = {ev_contact, ev_taut, ev_escape, ev_apex, ev_halt};
+        int dir_before[3] = {-1, 1, 1}, dir_after[5] = {-1, 1, 1, -1, 1};
         double until = next_break(f, t);
         run.leg_first = nextafter(t, INFINITY), run.leg_last = nextafter(until, -INFINITY);
         /* a bounce's top matters only where friction can hold the probe there: not in a leg
-         * without it (at a top without friction the pull, towards the face, brings it back) */
+         * without it (at a top without friction the pull, towards the face, brings it back);
+         * so does, off the axis, its stop on the way back, where the pull has weakened */
         int friction = f->friction_in_time || felds_flight_axial_friction(f, run.leg_first) > 0;
         struct felds_ode_options o = {.rtol = rtol > 0 ? rtol : 1e-9,
                                       .atol = 1e-12,
                                       .events = contacted ? after : before,
                                       .direction = contacted ? dir_after : dir_before,
-                                      .nevents = contacted   ? 3 + friction
+                                      .nevents = contacted   ? 3 + friction * (1 + off_axis)
                                                  : stretched ? 2
-                                                             : 3 + (friction && off_axis),
+                                                             : 3,
                                       .on_step = step,
                                       .controlled = 6}; /* the work only checks the energy */
         struct felds_ode_result r;
@@ -736,16 +734,16 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
             }
             continue;
         }
-        if (which == ev_slack) { /* held where the tether stopped paying out, or pulled on */
-            if (held_by_friction(f, t, y)) {
-                out->outcome = FELDS_STALL;
-                break;
-            }
-            continue;
-        }
         if (which == ev_turn) { /* turned back by friction, or by the stretched tether */
             out->outcome = stretched ? FELDS_TAUT : FELDS_STALL;
             break;
+        }
+        if (which == ev_halt) { /* stopped, or about to turn back; else on */
+            if (stretched || held_by_friction(f, t, y)) {
+                out->outcome = stretched ? FELDS_TAUT : FELDS_STALL;
+                break;
+            }
+            continue;
         }
         if (which == ev_taut && f->tether_stiffness > 0 && !contacted) {
             stretched = 1; /* on to the tether's full stretch, where the probe turns back */

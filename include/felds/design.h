@@ -174,6 +174,19 @@ int felds_design_optimise(const struct felds_config *base, const struct felds_de
 
 void felds_design_result_free(struct felds_design_result *r);
 
+/* The trade-off between the objective and a cost to keep low (magnet.mass, magnet.power,
+ * ...): the objective's best (felds_design_optimise) and the cost's least value within the
+ * limits (the cost minimised) bound the cost; at count levels evenly between them, the
+ * objective is optimised again with the cost at most that level (the last level is the
+ * objective's best itself). front: count candidates (the caller's), each the best at its
+ * level, feasible 0 where none met the limits (all of them when the problem has no design
+ * that meets its limits). count + 1 optimisations in all, without a checkpoint; hooks as
+ * for felds_design_optimise, the progress over the whole front. */
+int felds_design_pareto(const struct felds_config *base, const struct felds_design_problem *p,
+                        enum felds_design_figure cost, int count,
+                        const struct felds_design_hooks *hooks,
+                        struct felds_design_candidate *front, struct felds_error *err);
+
 FELDS_END_DECLS
 
 #endif

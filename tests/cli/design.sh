@@ -54,6 +54,24 @@ for alg in subplex bobyqa; do
   json_true '.objective.value > 0.0387 and .constraints[0].value <= 13'
 done
 
+# --- a trade-off front: the farthest reach for each power, with the copper at most 0.5 kg.
+# Its cheap end is the least power that 0.5 kg of copper allows at 12 V through 0.6 mm wire,
+# P = V^2 A^2 rho_Cu / (rho m) = 12.27 W; the reach grows with the power along it ---
+front="--set magnet.model=coil --set magnet.coil.r_inner=5mm --vary magnet.coil.r_outer=10mm:90mm
+  --vary magnet.coil.turns=300:5000 --constraint magnet.copper_mass<=0.5kg
+  --pareto reach,magnet.power --pareto-points 3 --starts 1"
+expect 0 '' -- $d $front --out "$tmp/front" --json
+json_true '.objective == "reach" and .cost == "magnet.power" and (.front | length) == 3 and
+  all(.front[]; .feasible) and (.front[0].cost - 12.27 | fabs) < 0.1 and
+  .front[0].cost < .front[1].cost and .front[1].cost < .front[2].cost and
+  .front[0].objective < .front[1].objective and .front[1].objective < .front[2].objective and
+  (.files | length) == 3'
+if [ "$(wc -l <"$tmp/front/design_pareto.csv")" -eq 4 ] && [ -s "$tmp/front/design_pareto.png" ]
+then ok; else ko "the front's files"; fi
+expect 2 'not --maximise' -- $d $front --maximise p_docked --out "$tmp/no"
+expect 2 'OBJECTIVE,COST' -- $d --vary gun.distance=0.2:0.4 --pareto reach --out "$tmp/no"
+expect 2 'keeps no --checkpoint' -- $d $front --checkpoint "$tmp/ck-front" --out "$tmp/no"
+
 # --- the capture probability on the built-in experiment, with common random numbers ---
 # A faster launch loses fewer probes to the tether's friction and hits harder: the best
 # launch is the fastest that the load cells' limit on the impact speed allows.

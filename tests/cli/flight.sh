@@ -13,13 +13,25 @@ for f in flight_z.png flight_path.png; do
 done
 expect 0 '' -- "$felds" fly --drop drop5 --set tether.friction=40mN --json
 json_true '.outcome == "stall" and .t_contact == null'
-# off the axis, friction that outlasts the pull holds the probe where its tether stops paying
-# out (it drifts towards the axis with its axial speed not yet 0): a stall, not ten million
-# steps of chatter between friction and slack
+# off the axis, friction that outlasts the pull stops the probe: a stall, not ten million
+# steps of its axial speed hovering at 0 while the friction flips with that speed's sign (the
+# line paying out as the probe drifts sideways), the pot core's and a coil's
 expect 0 '' -- "$felds" fly --set tether.friction=12.9mN --set tether.friction_time=1.446s \
   --set gun.distance=16.13cm --set gun.compression=9.39mm --set gun.misalignment=-0.0116 \
   --rtol 1e-6 --json
 json_true '.outcome == "stall" and .t_end > 1.2 and .t_end < 1.3 and .max_lateral > 1e-4'
+expect 0 '' -- "$felds" fly --set magnet.model=coil --set magnet.coil.r_inner=40mm \
+  --set magnet.coil.r_outer=53.33mm --set magnet.coil.turns=760 --set magnet.coil.wire_diameter=0.4714mm \
+  --set gun.distance=26.82cm --set gun.compression=12.31mm --set tether.friction=6.86mN \
+  --set tether.friction_time=3.9s --set gun.lateral_velocity_ratio=0.121 --set gun.misalignment=-0.00146 \
+  --rtol 1e-6 --json
+json_true '.outcome == "stall" and .t_end > 3.5 and .t_end < 3.9 and .max_lateral > 0.03'
+# and after a bounce, drifting out to where the pull is weaker than the friction (run 1065)
+expect 0 '' -- "$felds" montecarlo --runs 1066 --set magnet.model=coil --set magnet.coil.r_inner=35mm \
+  --set magnet.coil.r_outer=50mm --set magnet.coil.turns=712 --dist tether.friction=uniform:0.003:0.015 \
+  --dist tether.friction_time=uniform:0.3:4 --dist gun.lateral_velocity_ratio=uniform:0.10:0.15 \
+  --dist gun.misalignment=normal:0:0.02 --json
+json_true '.runs == 1066 and .outcomes.stall > 0 and .outcomes.docked > 500'
 expect 0 '' -- "$felds" fly --set magnet.supply.current=0 --json
 json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
 expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
