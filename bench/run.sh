@@ -3,7 +3,7 @@
 # here, never in the tests. Usage: bench/run.sh [path/to/felds]   (default build/felds)
 set -euo pipefail
 felds=${1:-"$(dirname "$0")/../build/felds"}
-for b in field flight fem startup synth loadcell track; do
+for b in field flight fem startup synth loadcell track design; do
   printf '%s ' "$b"
   "$felds" bench "$b" --json
 done

@@ -3,6 +3,7 @@
 #define _DEFAULT_SOURCE /* wait4, for a child's resident set; nftw */
 #define _XOPEN_SOURCE 700
 #include "cli.h"
+#include "felds/cache.h"
 #include "json.h"
 #include "felds/fem.h"
 
@@ -30,7 +31,8 @@ static const char help_text[] =
     "       felds bench startup [--json]\n"
     "       felds bench synth [--video mkv|mp4|png] [--json]\n"
     "       felds bench loadcell [--json]\n"
-    "       felds bench track [--json]\n\n"
+    "       felds bench track [--json]\n"
+    "       felds bench design [--runs N] [--json]\n\n"
     "flight on one core: drop 1 of the built-in experiment with its bare coil flown through\n"
     "       the 101 x 101 force table of its probe and coil (felds table make's default grid,\n"
     "       made first), repeated, at tolerance R (default 1e-6, felds montecarlo's):\n"
@@ -64,7 +66,10 @@ static const char help_text[] =
     "track on one core: felds track detect's search on 200 frames of the built-in Photron 1\n"
     "       (512 x 512, rendered into memory first, the probe rising through the view), radii\n"
     "       20-80 px: the whole frame each time, then the tracker. JSON keys: frames, width,\n"
-    "       height, fps_full_frame, fps_tracking, found_full_frame, found_tracking.\n";
+    "       height, fps_full_frame, fps_tracking, found_full_frame, found_tracking.\n"
+    "design on every thread, without the cache: docs/design-optimiser.md's six-key air-coil\n"
+    "       design of FELDs (13 W, 2.25 kg) with N Monte Carlo runs a candidate (10^4). JSON\n"
+    "       keys: keys, runs, candidates, seconds, s_per_candidate, p_docked, fresh.\n";
 
 const struct cli_command cli_bench_command = {"bench", run, "benchmarks (figures, not tests)",
                                               help_text};
@@ -659,11 +664,84 @@ static int track(int argc, char **argv)
     return 0;
 }
 
+/* The FELDs study of docs/design-optimiser.md: six keys of an air coil and the launcher
+ * under the thesis's limits, every table made afresh as on a first run. */
+static int design(int argc, char **argv)
+{
+    struct cli_common co = {0};
+    enum { OPT_RUNS = OPT_FIRST_COMMAND_OPTION };
+    static const struct option options[] = {{"runs", required_argument, NULL, OPT_RUNS},
+                                            CLI_COMMON_OPTIONS,
+                                            {0, 0, 0, 0}};
+    int c, code, runs = 10000;
+    cli_options_begin();
+    while ((code = cli_next_option(argc, argv, options, &cli_bench_command, &co, &c)) ==
+           CLI_OPTION)
+        if (cli_count("runs", optarg, &runs))
+            return 2;
+    if (code != CLI_DONE)
+        return code;
+    static const char *const keys[] = {
+        "magnet.coil.r_inner=20mm:60mm",   "magnet.coil.r_outer=30mm:100mm",
+        "magnet.coil.turns=200:3000",      "magnet.coil.wire_diameter=0.3mm:1.5mm",
+        "gun.distance=25cm:45cm",          "gun.compression=10mm:40mm"};
+    static const char *const dists[] = {
+        "tether.friction=uniform:0.003:0.015", "tether.friction_time=uniform:0.3:4",
+        "gun.lateral_velocity_ratio=uniform:0.10:0.15", "gun.misalignment=normal:0:0.02"};
+    static const char *const limits[] = {"magnet.power<=13W", "magnet.mass<=2.25kg"};
+    static struct felds_config cfg;
+    struct felds_design_problem p;
+    struct felds_error err;
+    felds_error_clear(&err);
+    felds_design_problem_default(&p);
+    p.dispersion.runs = runs, p.starts = 2;
+    int st = felds_cache_set_dir(NULL, &err);
+    if (st == FELDS_OK)
+        st = felds_config_default(&cfg, &err);
+    if (st == FELDS_OK)
+        st = felds_config_set(&cfg, "magnet.model=coil", &err);
+    for (int i = 0; st == FELDS_OK && i < 6; i++)
+        st = felds_design_variable_parse(keys[i], &p.vars[p.nvars++], &err);
+    for (int i = 0; st == FELDS_OK && i < 4; i++)
+        st = felds_study_axis_parse(dists[i], 1, &p.dispersion.axes[p.dispersion.naxes++], &err);
+    for (int i = 0; st == FELDS_OK && i < 2; i++)
+        st = felds_design_constraint_parse(limits[i], &p.constraints[p.nconstraints++], &err);
+    struct felds_design_result r = {0};
+    double t0 = now();
+    if (st == FELDS_OK)
+        st = felds_design_optimise(&cfg, &p, NULL, NULL, &r, &err);
+    double seconds = now() - t0;
+    if (st != FELDS_OK) {
+        felds_design_result_free(&r);
+        return cli_report(&err);
+    }
+    double best = r.found ? r.best.figure[FELDS_FIGURE_P_DOCKED] : NAN;
+    if (co.json) {
+        struct json j;
+        json_init(&j, stdout);
+        json_object_begin(&j, NULL);
+        json_int(&j, "keys", p.nvars);
+        json_int(&j, "runs", runs);
+        json_int(&j, "candidates", r.nhistory);
+        json_number(&j, "seconds", seconds);
+        json_number(&j, "s_per_candidate", seconds / r.nhistory);
+        json_number(&j, "p_docked", best);
+        json_number(&j, "fresh", r.p_fresh);
+        json_object_end(&j);
+    } else {
+        printf("a six-key design, %d runs a candidate: %d candidates in %.0f s (%.2f s each); "
+               "best p_docked %.4f, %.4f on fresh draws\n",
+               runs, r.nhistory, seconds, seconds / r.nhistory, best, r.p_fresh);
+    }
+    felds_design_result_free(&r);
+    return 0;
+}
+
 static int run(int argc, char **argv)
 {
     static const struct cli_subcommand subs[] = {{"field", field},     {"flight", flight},
                                                  {"fem", fem},         {"startup", startup},
                                                  {"synth", synth},     {"loadcell", loadcell},
-                                                 {"track", track}};
-    return cli_dispatch(&cli_bench_command, subs, 7, argc, argv);
+                                                 {"track", track},     {"design", design}};
+    return cli_dispatch(&cli_bench_command, subs, 8, argc, argv);
 }

@@ -47,6 +47,19 @@ static struct felds_design_candidate score(const struct felds_design_problem *p,
     return c;
 }
 
+/* The coil's farthest reach over its outer radius and turns within 13 W, from starts
+ * starts. */
+static void coil_reach_problem(struct felds_design_problem *p, const char *outer,
+                               const char *turns, int starts)
+{
+    felds_design_problem_default(p);
+    vary(p, outer);
+    vary(p, turns);
+    limit(p, "magnet.power<=13W");
+    p->objective = FELDS_FIGURE_REACH;
+    p->starts = starts;
+}
+
 /* The coil's turns at 12 V that draw 13 W through 0.6 mm wire over mean radius (a + b)/2:
  * R = 4 rho N (a + b) / d^2 = V^2 / P. */
 static double turns_at_13W(double a, double b)
@@ -65,12 +78,7 @@ static void test_known_optimum(void **state)
     const char *sets[] = {"magnet.model=coil", "magnet.coil.r_inner=5mm", NULL};
     load(sets);
     struct felds_design_problem p;
-    felds_design_problem_default(&p);
-    vary(&p, "magnet.coil.r_outer=10mm:90mm");
-    vary(&p, "magnet.coil.turns=300:5000");
-    limit(&p, "magnet.power<=13W");
-    p.objective = FELDS_FIGURE_REACH;
-    p.starts = 1;
+    coil_reach_problem(&p, "magnet.coil.r_outer=10mm:90mm", "magnet.coil.turns=300:5000", 1);
 
     double grid_best = 0, grid_b = NAN;
     for (double b = 0.040; b <= 0.080 + 1e-12; b += 0.0005) {
@@ -214,12 +222,7 @@ static void test_resume(void **state)
     const char *sets[] = {"magnet.model=coil", NULL};
     load(sets);
     struct felds_design_problem p;
-    felds_design_problem_default(&p);
-    vary(&p, "magnet.coil.r_outer=40mm:80mm");
-    vary(&p, "magnet.coil.turns=500:2000");
-    limit(&p, "magnet.power<=13W");
-    p.objective = FELDS_FIGURE_REACH;
-    p.starts = 2;
+    coil_reach_problem(&p, "magnet.coil.r_outer=40mm:80mm", "magnet.coil.turns=500:2000", 2);
     char journal[128];
     snprintf(journal, sizeof journal, "%s/journal.txt", felds_test_dir);
     struct felds_design_result whole, cut, resumed;
