@@ -6,6 +6,12 @@ foreach(name coil_design)
   set_tests_properties(example_${name} PROPERTIES PASS_REGULAR_EXPRESSION "1100 turns")
 endforeach()
 
+add_executable(example_design_optimise design_optimise.c)
+target_link_libraries(example_design_optimise PRIVATE libfelds)
+add_test(NAME example_design_optimise COMMAND example_design_optimise)
+set_tests_properties(example_design_optimise PROPERTIES
+  PASS_REGULAR_EXPRESSION "outer radius 59\\.[0-9] mm.*reach 38\\.90 mm" TIMEOUT 300)
+
 add_executable(example_force_table force_table.c)
 target_link_libraries(example_force_table PRIVATE libfelds)
 add_test(NAME example_force_table COMMAND example_force_table)
