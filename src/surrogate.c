@@ -98,7 +98,7 @@ static int fit(struct felds_surrogate *sur, struct patch *p, double tol)
                     sum += row * t[i][k];
                 }
                 sum *= (i ? 2.0 : 1.0) * (j ? 2.0 : 1.0) / (ORDER * ORDER);
-                c[(q * ORDER + i) * ORDER + j] = sum;
+                c[(q * ORDER + j) * ORDER + i] = sum; /* by j, then i: see evaluate */
                 if (i >= ORDER - 2 || j >= ORDER - 2)
                     tail = fmax(tail, fabs(sum));
             }
@@ -210,20 +210,23 @@ static void chebyshev(double x, double *t)
         t[k] = 2.0 * x * t[k - 1] - t[k - 2];
 }
 
-/* sum_ij c_ij T_i(x) T_j(y) for both components at once: independent products that the
- * compiler can vectorise, rather than Clenshaw's dependent chain. */
+/* sum_ij c_ij T_i(x) T_j(y) for both components at once, rather than Clenshaw's dependent
+ * chain. The coefficients are stored by j, then i, so that the inner sums s_i = sum_j c_ij
+ * T_j(y) run across i in contiguous memory (vectorised), each still summed in the order of
+ * j: the same numbers, bit for bit, as a sum row by row. */
 static void evaluate(const double *c, double x, double y, double *first, double *second)
 {
-    double tx[ORDER], ty[ORDER], a = 0, b = 0;
+    double tx[ORDER], ty[ORDER], s1[ORDER] = {0}, s2[ORDER] = {0}, a = 0, b = 0;
     chebyshev(x, tx);
     chebyshev(y, ty);
+    for (int j = 0; j < ORDER; j++) {
+        const double *r1 = c + j * ORDER, *r2 = c + (ORDER + j) * ORDER;
+        for (int i = 0; i < ORDER; i++)
+            s1[i] += r1[i] * ty[j], s2[i] += r2[i] * ty[j];
+    }
     for (int i = 0; i < ORDER; i++) {
-        const double *r1 = c + i * ORDER, *r2 = c + (ORDER + i) * ORDER;
-        double s1 = 0, s2 = 0;
-        for (int j = 0; j < ORDER; j++)
-            s1 += r1[j] * ty[j], s2 += r2[j] * ty[j];
-        a += tx[i] * s1;
-        b += tx[i] * s2;
+        a += tx[i] * s1[i];
+        b += tx[i] * s2[i];
     }
     *first = a;
     *second = b;
