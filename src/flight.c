@@ -278,8 +278,10 @@ static int make_coil_table(void *table, const void *how, struct felds_error *err
     int cached = felds_cache_path("table", h->key, path, sizeof path, NULL) == FELDS_OK;
     if (cached && felds_force_table_load(table, h->key, path, NULL) == FELDS_OK)
         return FELDS_OK;
-    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-8, 0, NULL, NULL};
-    struct felds_table_accuracy acc = {h->rtol, h->atol, 0, 0, 0};
+    /* the series to a hundredth of the table's tolerance: finer would not show in it */
+    const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-2 * fmax(h->rtol, 1e-6), 0,
+                                          NULL, NULL};
+    struct felds_table_accuracy acc = {h->rtol, h->atol, 0, 0, 0, 0};
     const double R = h->sphere->radius;
     int st = felds_force_table_make_adaptive(table, h->coil, 1, h->sphere, h->extent,
                                              R + FACE_CLEARANCE, h->extent,
@@ -299,7 +301,7 @@ static int setup_coil_table(const struct felds_config *cfg, struct felds_flight_
                                  cfg->magnet.flight_table.rtol, cfg->magnet.flight_table.atol,
                                  ""};
     snprintf(how.key, sizeof how.key,
-             "felds %s | coil-table %a %a %a %a %a %a | %a %a %a %a | %a %a %a", felds_version(),
+             "felds %s | coil-table 2 %a %a %a %a %a %a | %a %a %a %a | %a %a %a", felds_version(),
              m->r_inner, m->r_outer, m->length, m->turns, m->current, m->centre[2], p->radius,
              p->shell, p->mu_r, p->saturation, how.extent, how.rtol, how.atol);
     int st;

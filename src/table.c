@@ -132,8 +132,7 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
     /* refuse the grid before any work if the sphere reaches a winding anywhere on it */
     for (int iz = 0; iz < nz; iz++)
         for (int ix = 0; ix < nx; ix++) {
-            double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0,
-                           node_z(z0, z1, nz, g->z_map, iz)};
+            double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0, node_z(z0, z1, nz, g->z_map, iz)};
             double d = felds_source_distance(src, n, p);
             if (!(d > s->radius)) {
                 felds_force_table_free(t);
@@ -264,42 +263,337 @@ static int sample(const struct felds_source *src, int n, const struct felds_sphe
     return first_err.status ? first_err.status : FELDS_ERR_RANGE;
 }
 
-/* The points halfway between neighbouring nodes of t: along x ((nx - 1) nz of them), then
- * along z (nx (nz - 1)), in the mapped coordinates. */
-static void check_points(const struct felds_force_table *t, double (*p)[2])
+/* A cell is settled when its checks and its neighbours' all come within SETTLED of the
+ * tolerance: finer levels then take their new nodes there from the level that checked it
+ * (interpolated) and do not check it again, so that the exact forces go where the table is
+ * still short of its tolerance. */
+#define SETTLED 0.25
+/* points of a Halton sequence at which the finished table is checked once more: they look
+ * at settled cells, whose interpolated nodes no finer level looked at */
+#define VERIFY_POINTS 64
+
+/* One level of the refinement: its nodes as a table, and per cell (row-major, (nx - 1)
+ * (nz - 1) of them) 1 while it is checked, 0 once settled. */
+struct level {
+    struct felds_force_table t;
+    unsigned char *open;
+};
+
+/* A level's check points: halfway between neighbouring nodes along x ((nx - 1) nz of them,
+ * k = iz (nx - 1) + ix), then along z (nx (nz - 1), k = mx + iz nx + ix); per point the
+ * exact force, the table's error and its ratio to the tolerance, NaN where not checked. */
+struct checks {
+    long m, mx;
+    double *fx, *fz, *error, *ratio;
+};
+
+static void level_free(struct level *lv)
+{
+    felds_force_table_free(&lv->t);
+    free(lv->open);
+    lv->open = NULL;
+}
+
+static void checks_free(struct checks *c)
+{
+    free(c->fx), free(c->fz), free(c->error), free(c->ratio);
+    memset(c, 0, sizeof *c);
+}
+
+/* Node i of t's grid along x and along z, in metres. */
+static double table_x(const struct felds_force_table *t, int n, int i)
+{
+    return node_x(t->x0, t->x1, n, t->x_map, i);
+}
+
+static double table_z(const struct felds_force_table *t, int n, int i)
+{
+    return node_z(t->z0, t->z1, n, t->z_map, i);
+}
+
+/* Check point k of t: a node of the grid with 2n - 1 nodes in the checked direction. */
+static void check_point(const struct felds_force_table *t, const struct checks *c, long k,
+                        double p[2])
 {
     const int nx = t->nx, nz = t->nz;
-    const double u0 = to_u(t->x0, t->x_map), u1 = to_u(t->x1, t->x_map),
-                 v1 = to_v(t->z1 - t->z0, t->z_map);
-    long k = 0;
-    for (int iz = 0; iz < nz; iz++)
-        for (int ix = 0; ix + 1 < nx; ix++, k++) {
-            p[k][0] = t->x_map * sinh(grid(u0, u1, 2 * nx - 1, 2 * ix + 1));
-            p[k][1] = node_z(t->z0, t->z1, nz, t->z_map, iz);
+    if (k < c->mx) {
+        p[0] = table_x(t, 2 * nx - 1, 2 * (int)(k % (nx - 1)) + 1);
+        p[1] = table_z(t, nz, (int)(k / (nx - 1)));
+    } else {
+        k -= c->mx;
+        p[0] = table_x(t, nx, (int)(k % nx));
+        p[1] = table_z(t, 2 * nz - 1, 2 * (int)(k / nx) + 1);
+    }
+}
+
+/* Does check point k of t lie on the edge of an open cell? */
+static int check_is_open(const struct felds_force_table *t, const struct checks *c,
+                         const unsigned char *open, long k)
+{
+    const int nx = t->nx, nz = t->nz, cx = nx - 1;
+    if (k < c->mx) {
+        int ix = (int)(k % cx), iz = (int)(k / cx);
+        return (iz > 0 && open[(iz - 1) * cx + ix]) || (iz < nz - 1 && open[iz * cx + ix]);
+    }
+    k -= c->mx;
+    int ix = (int)(k % nx), iz = (int)(k / nx);
+    return (ix > 0 && open[iz * cx + ix - 1]) || (ix < nx - 1 && open[iz * cx + ix]);
+}
+
+/* The exact forces at the m points p, and the table's error there against them (in N and as
+ * a ratio to the tolerance): into error[k] and ratio[k]. */
+static int exact_and_error(const struct felds_source *src, int n, const struct felds_sphere *s,
+                           const struct felds_force_table *t, const double (*p)[2], long m,
+                           const struct felds_table_options *o, struct felds_table_accuracy *acc,
+                           double *fx, double *fz, double *error, double *ratio,
+                           struct felds_error *err)
+{
+    int st = sample(src, n, s, p, m, o, fx, fz, err);
+    acc->evaluations += m;
+    for (long k = 0; st == FELDS_OK && k < m; k++) {
+        double f[3], q[3] = {p[k][0], 0.0, p[k][1]};
+        felds_force_table_eval(t, q, f);
+        error[k] = hypot(f[0] - fx[k], f[2] - fz[k]);
+        ratio[k] = error[k] / fmax(acc->rtol * hypot(fx[k], fz[k]), acc->atol);
+    }
+    return st;
+}
+
+/* Checks the level at the check points of its open cells; the largest ratio along x and
+ * along z into worst. */
+static int check_level(const struct felds_source *src, int n, const struct felds_sphere *s,
+                       const struct level *lv, const struct felds_table_options *o,
+                       struct felds_table_accuracy *acc, struct checks *c, double worst[2],
+                       struct felds_error *err)
+{
+    const struct felds_force_table *t = &lv->t;
+    c->mx = (long)(t->nx - 1) * t->nz;
+    c->m = c->mx + (long)t->nx * (t->nz - 1);
+    const size_t m = (size_t)c->m;
+    c->fx = malloc(m * sizeof *c->fx), c->fz = malloc(m * sizeof *c->fz);
+    c->error = malloc(m * sizeof *c->error), c->ratio = malloc(m * sizeof *c->ratio);
+    double(*p)[2] = malloc(m * sizeof *p), *v = malloc(4 * m * sizeof *v);
+    long *at = malloc(m * sizeof *at), used = 0;
+    int st = FELDS_OK;
+    if (!c->fx || !c->fz || !c->error || !c->ratio || !p || !v || !at)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory to check the table");
+    for (long k = 0; st == FELDS_OK && k < c->m; k++) {
+        c->fx[k] = c->fz[k] = c->error[k] = c->ratio[k] = NAN;
+        if (check_is_open(t, c, lv->open, k))
+            check_point(t, c, k, p[used]), at[used++] = k;
+    }
+    if (st == FELDS_OK)
+        st = exact_and_error(src, n, s, t, (const double(*)[2])p, used, o, acc, v, v + used,
+                             v + 2 * used, v + 3 * used, err);
+    worst[0] = worst[1] = 0;
+    for (long j = 0; st == FELDS_OK && j < used; j++) {
+        long k = at[j];
+        c->fx[k] = v[j], c->fz[k] = v[used + j];
+        c->error[k] = v[2 * used + j], c->ratio[k] = v[3 * used + j];
+        worst[k >= c->mx] = fmax(worst[k >= c->mx], c->ratio[k]);
+    }
+    free(p), free(v), free(at);
+    return st;
+}
+
+/* The cells left open at the next level: those within one cell of a cell with a check that
+ * misses `settle` of the tolerance (every cell when settle is 0). */
+static void next_open(const struct level *lv, const struct checks *c, double settle,
+                      unsigned char *next)
+{
+    const int nx = lv->t.nx, cx = nx - 1, cz = lv->t.nz - 1;
+    unsigned char *hot = next + (size_t)cx * cz; /* scratch: the second half of next */
+    for (int iz = 0; iz < cz; iz++)
+        for (int ix = 0; ix < cx; ix++) {
+            /* its four edges' checks (NaN where settled: fmax passes over them) */
+            double r =
+                fmax(fmax(c->ratio[iz * cx + ix], c->ratio[(iz + 1) * cx + ix]),
+                     fmax(c->ratio[c->mx + iz * nx + ix], c->ratio[c->mx + iz * nx + ix + 1]));
+            hot[iz * cx + ix] = !(settle > 0) || r > settle;
         }
-    for (int iz = 0; iz + 1 < nz; iz++)
-        for (int ix = 0; ix < nx; ix++, k++) {
-            p[k][0] = node_x(t->x0, t->x1, nx, t->x_map, ix);
-            p[k][1] = t->z0 + t->z_map * expm1(grid(0, v1, 2 * nz - 1, 2 * iz + 1));
+    for (int iz = 0; iz < cz; iz++)
+        for (int ix = 0; ix < cx; ix++) {
+            int any = 0;
+            for (int jz = iz - 1; jz <= iz + 1; jz++)
+                for (int jx = ix - 1; jx <= ix + 1; jx++)
+                    any |= jz >= 0 && jz < cz && jx >= 0 && jx < cx && hot[jz * cx + jx];
+            next[iz * cx + ix] = (unsigned char)any;
         }
 }
 
-/* The table's error at the check points against the exact forces there: the largest ratio
- * to the tolerance among the first mx (along x) and among the rest (along z). */
-static void check_errors(const struct felds_force_table *t, const double (*p)[2], long mx,
-                         long m, const double *fx, const double *fz,
-                         struct felds_table_accuracy *acc, double ratio[2])
+/* The finer level: the old nodes, the check points' exact forces where they were checked,
+ * the new cell centres' exact forces in open cells, and everywhere else the old level's
+ * interpolated force (settled: within its tolerance there). */
+static int refine_level(const struct felds_source *src, int n, const struct felds_sphere *s,
+                        const struct level *lv, const struct checks *c, const unsigned char *next,
+                        int grow_x, int grow_z, const struct felds_table_options *o,
+                        struct felds_table_accuracy *acc, struct level *fine,
+                        struct felds_error *err)
 {
-    ratio[0] = ratio[1] = 0;
-    for (long k = 0; k < m; k++) {
-        double f[3], q[3] = {p[k][0], 0.0, p[k][1]};
-        felds_force_table_eval(t, q, f);
-        double e = hypot(f[0] - fx[k], f[2] - fz[k]);
-        double tol = fmax(acc->rtol * hypot(fx[k], fz[k]), acc->atol);
-        double *r = &ratio[k >= mx];
-        *r = fmax(*r, e / tol);
-        acc->max_error = fmax(acc->max_error, e);
+    const struct felds_force_table *t = &lv->t;
+    const int nx = grow_x ? 2 * t->nx - 1 : t->nx, nz = grow_z ? 2 * t->nz - 1 : t->nz;
+    int st = felds_force_table_alloc(&fine->t, nx, nz, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_force_table *f = &fine->t;
+    f->x0 = t->x0, f->x1 = t->x1, f->z0 = t->z0, f->z1 = t->z1;
+    f->x_map = t->x_map, f->z_map = t->z_map, f->axisymmetric = 1;
+    const size_t nodes = (size_t)nx * nz, cells = (size_t)(nx - 1) * (nz - 1);
+    fine->open = malloc(cells);
+    double(*p)[2] = malloc(nodes * sizeof *p), *v = malloc(2 * nodes * sizeof *v);
+    long *at = malloc(nodes * sizeof *at), used = 0;
+    if (!fine->open || !p || !v || !at)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory to refine the table");
+    for (int fz = 0; st == FELDS_OK && fz < nz; fz++)
+        for (int fx = 0; fx < nx; fx++) {
+            int ix = grow_x ? fx / 2 : fx, iz = grow_z ? fz / 2 : fz;
+            int odd_x = grow_x && fx % 2, odd_z = grow_z && fz % 2;
+            size_t to = (size_t)fz * nx + fx;
+            long k = odd_x && !odd_z   ? (long)iz * (t->nx - 1) + ix
+                     : odd_z && !odd_x ? c->mx + (long)iz * t->nx + ix
+                                       : -1;
+            double q[3] = {table_x(f, nx, fx), 0.0, table_z(f, nz, fz)}, g[3];
+            if (!odd_x && !odd_z) {
+                f->fx[to] = t->fx[(size_t)iz * t->nx + ix],
+                f->fz[to] = t->fz[(size_t)iz * t->nx + ix];
+            } else if (k >= 0 && !isnan(c->fx[k])) {
+                f->fx[to] = c->fx[k], f->fz[to] = c->fz[k];
+            } else if (k < 0 && next[iz * (t->nx - 1) + ix]) {
+                p[used][0] = q[0], p[used][1] = q[2], at[used++] = (long)to;
+            } else {
+                felds_force_table_eval(t, q, g);
+                f->fx[to] = g[0], f->fz[to] = g[2];
+            }
+        }
+    if (st == FELDS_OK) {
+        st = sample(src, n, s, (const double(*)[2])p, used, o, v, v + used, err);
+        acc->evaluations += used;
     }
+    for (long j = 0; st == FELDS_OK && j < used; j++)
+        f->fx[at[j]] = v[j], f->fz[at[j]] = v[used + j];
+    for (int fz = 0; st == FELDS_OK && fz < nz - 1; fz++)
+        for (int fx = 0; fx < nx - 1; fx++)
+            fine->open[fz * (nx - 1) + fx] =
+                next[(grow_z ? fz / 2 : fz) * (t->nx - 1) + (grow_x ? fx / 2 : fx)];
+    free(p), free(v), free(at);
+    if (st != FELDS_OK)
+        level_free(fine);
+    return st;
+}
+
+/* The first level: 17 x 17 nodes, all computed, every cell open. */
+static int first_level(const struct felds_source *src, int n, const struct felds_sphere *s,
+                       double x1, double z0, double z1, double x_map, double z_map,
+                       const struct felds_table_options *o, struct felds_table_accuracy *acc,
+                       struct level *lv, struct felds_error *err)
+{
+    enum { N = 17 };
+    int st = felds_force_table_alloc(&lv->t, N, N, err);
+    if (st != FELDS_OK)
+        return st;
+    struct felds_force_table *t = &lv->t;
+    t->x0 = 0, t->x1 = x1, t->z0 = z0, t->z1 = z1, t->x_map = x_map, t->z_map = z_map;
+    t->axisymmetric = 1;
+    double p[N * N][2];
+    for (int k = 0; k < N * N; k++)
+        p[k][0] = table_x(t, N, k % N), p[k][1] = table_z(t, N, k / N);
+    lv->open = malloc((N - 1) * (N - 1));
+    if (!lv->open)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory for the table");
+    else
+        memset(lv->open, 1, (N - 1) * (N - 1));
+    if (st == FELDS_OK) {
+        st = sample(src, n, s, (const double(*)[2])p, N * N, o, t->fx, t->fz, err);
+        acc->evaluations += N * N;
+    }
+    if (st != FELDS_OK)
+        level_free(lv);
+    return st;
+}
+
+/* The finished table's largest error ratio at points it was not made from, spread like its
+ * nodes (a Halton sequence, even in the mapped coordinates): into acc->verified_ratio. */
+static int verify(const struct felds_source *src, int n, const struct felds_sphere *s,
+                  const struct felds_force_table *t, const struct felds_table_options *o,
+                  struct felds_table_accuracy *acc, struct felds_error *err)
+{
+    enum { M = VERIFY_POINTS };
+    double p[M][2], fx[M], fz[M], e[M], r[M];
+    for (int k = 0; k < M; k++) {
+        double u = 0, v = 0;
+        for (int i = k + 1, b = 2; i > 0; i /= 2, b *= 2)
+            u += (double)(i % 2) / b;
+        for (int i = k + 1, b = 3; i > 0; i /= 3, b *= 3)
+            v += (double)(i % 3) / b;
+        p[k][0] = t->x_map * sinh(u * to_u(t->x1, t->x_map));
+        p[k][1] = t->z0 + t->z_map * expm1(v * to_v(t->z1 - t->z0, t->z_map));
+    }
+    int st = exact_and_error(src, n, s, t, (const double(*)[2])p, M, o, acc, fx, fz, e, r, err);
+    acc->verified_ratio = 0;
+    for (int k = 0; st == FELDS_OK && k < M; k++)
+        acc->verified_ratio = fmax(acc->verified_ratio, r[k]);
+    return st;
+}
+
+/* Refines level by level until every check meets the tolerance (see next_open for settle). */
+static int refine_to_tolerance(const struct felds_source *src, int n, const struct felds_sphere *s,
+                               double x1, double z0, double z1, double x_map, double z_map,
+                               double settle, const struct felds_table_options *o,
+                               struct felds_table_accuracy *acc, struct felds_force_table *out,
+                               struct felds_error *err)
+{
+    const long limit = acc->max_points > 0 ? acc->max_points : 4000000;
+    struct level lv = {0};
+    struct checks c = {0};
+    double settled_error = 0, settled_ratio = 0, worst[2];
+    int st = first_level(src, n, s, x1, z0, z1, x_map, z_map, o, acc, &lv, err);
+    while (st == FELDS_OK &&
+           (st = check_level(src, n, s, &lv, o, acc, &c, worst, err)) == FELDS_OK) {
+        const struct felds_force_table *t = &lv.t;
+        if (worst[0] <= 1 && worst[1] <= 1) {
+            for (long k = 0; k < c.m; k++)
+                settled_error = fmax(settled_error, c.error[k]);
+            settled_ratio = fmax(settled_ratio, fmax(worst[0], worst[1]));
+            break;
+        }
+        int grow_x = worst[0] > 1, grow_z = worst[1] > 1;
+        double nodes = (double)(grow_x ? 2 * t->nx - 1 : t->nx) * (grow_z ? 2 * t->nz - 1 : t->nz);
+        if (nodes > (double)limit) {
+            st = felds_error_set(err, FELDS_ERR_NUMERIC,
+                                 "the force table would need more than %ld nodes for its "
+                                 "tolerance (at %d x %d its error is %.3g times it)",
+                                 limit, t->nx, t->nz, fmax(worst[0], worst[1]));
+            break;
+        }
+        unsigned char *next = malloc(2 * (size_t)(t->nx - 1) * (t->nz - 1));
+        if (!next) {
+            st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory to refine the table");
+            break;
+        }
+        next_open(&lv, &c, settle, next);
+        for (long k = 0; k < c.m; k++) /* checked here for the last time */
+            if (!isnan(c.error[k]) && !check_is_open(t, &c, next, k))
+                settled_error = fmax(settled_error, c.error[k]),
+                settled_ratio = fmax(settled_ratio, c.ratio[k]);
+        struct level fine = {0};
+        st = refine_level(src, n, s, &lv, &c, next, grow_x, grow_z, o, acc, &fine, err);
+        free(next);
+        checks_free(&c);
+        level_free(&lv);
+        lv = fine;
+    }
+    checks_free(&c);
+    if (st == FELDS_OK)
+        st = verify(src, n, s, &lv.t, o, acc, err);
+    free(lv.open);
+    if (st != FELDS_OK) {
+        felds_force_table_free(&lv.t);
+        return st;
+    }
+    *out = lv.t;
+    out->error_ratio = settled_ratio;
+    acc->max_error = settled_error;
+    return FELDS_OK;
 }
 
 int felds_force_table_make_adaptive(struct felds_force_table *t, const struct felds_source *src,
@@ -319,7 +613,6 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "an adaptive table needs x1 > 0, z1 > z0, maps > 0 and a "
                                "tolerance > 0");
-    const long limit = acc->max_points > 0 ? acc->max_points : 4000000;
     acc->evaluations = 0;
     /* one stand-in of the source's field over the whole region serves every level */
     struct felds_source fast = src[0];
@@ -329,50 +622,19 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
         double sign = src[0].axis[2] > 0 ? 1.0 : -1.0, zc = src[0].centre[2];
         double za = sign * (z0 - s->radius - zc), zb = sign * (z1 + s->radius - zc);
         if (felds_surrogate_build(&src[0], x1 + s->radius, fmin(za, zb), fmax(za, zb),
-                                  fmax(1e-13, fmin(1e-11, 1e-2 * o->tolerance)), &sur,
-                                  NULL) == FELDS_OK)
+                                  fmax(1e-13, 1e-2 * o->tolerance), &sur, NULL) == FELDS_OK)
             fast.surrogate = sur, src = &fast;
     }
-    int nx = 17, nz = 17, st;
-    for (;;) {
-        const struct felds_grid g = {0, x1, nx, z0, z1, nz, x_map, z_map};
-        if ((st = felds_force_table_make(t, src, n, s, &g, o, err)) != FELDS_OK)
-            break;
-        long mx = (long)(nx - 1) * nz, m = mx + (long)nx * (nz - 1);
-        double(*p)[2] = malloc((size_t)m * sizeof *p), *fx = malloc((size_t)m * sizeof *fx),
-                  *fz = malloc((size_t)m * sizeof *fz);
-        if (!p || !fx || !fz)
-            st = felds_error_set(err, FELDS_ERR_NOMEM, "no memory to check the table");
-        double ratio[2];
-        if (st == FELDS_OK) {
-            check_points(t, p);
-            st = sample(src, n, s, (const double(*)[2])p, m, o, fx, fz, err);
-        }
-        if (st == FELDS_OK) {
-            acc->max_error = 0;
-            check_errors(t, (const double(*)[2])p, mx, m, fx, fz, acc, ratio);
-            acc->evaluations += (long)nx * nz + m;
-            t->error_ratio = fmax(ratio[0], ratio[1]);
-        }
-        free(p), free(fx), free(fz);
-        if (st != FELDS_OK || (ratio[0] <= 1 && ratio[1] <= 1))
-            break;
-        int grow_x = ratio[0] > 1 ? 2 * nx - 1 : nx, grow_z = ratio[1] > 1 ? 2 * nz - 1 : nz;
-        if ((double)grow_x * grow_z > (double)limit) {
-            st = felds_error_set(err, FELDS_ERR_NUMERIC,
-                                 "the force table would need more than %ld nodes for its "
-                                 "tolerance (at %d x %d its error is %.3g times it)",
-                                 limit, nx, nz, t->error_ratio);
-            break;
-        }
+    int st = refine_to_tolerance(src, n, s, x1, z0, z1, x_map, z_map, SETTLED, o, acc, t, err);
+    if (st == FELDS_OK && !(acc->verified_ratio <= 2)) {
+        /* more than its edges' checks allow inside a cell (at most their sum): a settled cell
+         * was not as smooth as its checks said, so check every cell instead */
         felds_force_table_free(t);
-        nx = grow_x, nz = grow_z;
+        st = refine_to_tolerance(src, n, s, x1, z0, z1, x_map, z_map, 0, o, acc, t, err);
     }
     felds_surrogate_free(sur);
-    if (st != FELDS_OK) {
-        felds_force_table_free(t);
+    if (st != FELDS_OK)
         return st;
-    }
     t->far_tail = 1;
     return FELDS_OK;
 }
@@ -384,8 +646,7 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
 static void hermite_weights(double u, double w[4])
 {
     double u2 = u * u, u3 = u2 * u;
-    double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2,
-           h11 = u3 - u2;
+    double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2, h11 = u3 - u2;
     w[0] = -0.5 * h10;
     w[1] = h00 - 0.5 * h11;
     w[2] = h01 + 0.5 * h10;
@@ -407,8 +668,8 @@ static void fold_edges(int i, int n, double w[4], int idx[4])
     }
 }
 
-static double bicubic(const double *v, int nx, const int ix[4], const int iz[4],
-                      const double wx[4], const double wz[4])
+static double bicubic(const double *v, int nx, const int ix[4], const int iz[4], const double wx[4],
+                      const double wz[4])
 {
     double sum = 0;
     for (int j = 0; j < 4; j++) {
@@ -590,7 +851,6 @@ static int regular_axis(const double *v, size_t n, size_t stride, double *lo, do
     return expected;
 }
 
-
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
                                     double length_unit, double force_unit, struct felds_error *err)
 {
@@ -609,7 +869,8 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         double zlo, zhi, xlo, xhi;
         if (regular_axis(m[0].v, (size_t)rows * cols, 1, &zlo, &zhi, nz) < 0 ||
             regular_axis(m[1].v, (size_t)rows * cols, 1, &xlo, &xhi, nx) < 0)
-            st = felds_fail_file(err, paths[0], FELDS_ERR_SYNTAX, "X and Y are not a regular meshgrid");
+            st = felds_fail_file(err, paths[0], FELDS_ERR_SYNTAX,
+                                 "X and Y are not a regular meshgrid");
         else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
             t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
             t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
@@ -629,8 +890,6 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         free(m[i].v);
     return st;
 }
-
-
 
 int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
                                struct felds_error *err)
@@ -677,7 +936,7 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
          regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi, nx) < 0 ||
          regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi, nz) < 0))
         st = felds_fail_file(err, path, FELDS_ERR_SYNTAX,
-                       "the rows do not fill a complete regular x-z grid");
+                             "the rows do not fill a complete regular x-z grid");
     char *seen = st == FELDS_OK ? calloc((size_t)rows, 1) : NULL;
     if (st == FELDS_OK && !seen)
         st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
@@ -703,4 +962,3 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     free(m.v);
     return st;
 }
-

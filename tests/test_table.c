@@ -230,12 +230,15 @@ static void test_adaptive(void **state)
     struct felds_error err;
     felds_error_clear(&err);
     struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-9, 1, NULL, NULL};
-    struct felds_table_accuracy acc = {1e-3, 1e-5, 0, 0, 0};
+    struct felds_table_accuracy acc = {1e-3, 1e-5, 0, 0, 0, 0};
     if (felds_force_table_make_adaptive(&a, &coil, 1, &sphere, top, z0, top, 0.021, 0.25 * R, &o,
                                         &acc, &err) != FELDS_OK)
         fail_msg("adaptive: %s", err.message);
     assert_true(a.axisymmetric && a.far_tail && a.error_ratio <= 1 && a.nx > 17);
-    assert_true(acc.evaluations > (long)a.nx * a.nz);
+    /* about one exact force per node: the settled cells' nodes and checks cost none */
+    if (!(acc.evaluations > (long)a.nx * a.nz / 2 && acc.evaluations < 2L * a.nx * a.nz))
+        fail_msg("%ld exact forces for %d x %d nodes", acc.evaluations, a.nx, a.nz);
+    assert_true(acc.verified_ratio > 0 && acc.verified_ratio <= 2);
     o.threads = 2;
     assert_int_equal(felds_force_table_make_adaptive(&b, &coil, 1, &sphere, top, z0, top, 0.021,
                                                      0.25 * R, &o, &acc, &err),

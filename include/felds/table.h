@@ -87,13 +87,20 @@ struct felds_table_accuracy {
     long max_points;   /* the table may not grow past this many nodes (0: 4 000 000) */
     double max_error;   /* out: N, the largest |F_table - F| at the check points */
     long evaluations;   /* out: exact forces computed, nodes and checks */
+    /* out: the largest |F_table - F| over the tolerance at 64 points of none of the levels'
+     * grids (inside cells, where up to the sum of its edges' errors is to be expected) */
+    double verified_ratio;
 };
 
 /* An axisymmetric table of sphere s in the field of sources coaxial with z (through the
  * origin) over 0 <= x <= x1, z0 <= z <= z1, mapped (x_map, z_map > 0), made with error
  * control: from 17 x 17 nodes the table is checked against the exact force halfway between
  * neighbouring nodes along x and along z, and the direction that misses the tolerance is
- * refined (2n - 1 nodes, so the old nodes stay) until every check point meets it. far_tail
+ * refined (2n - 1 nodes, so the old nodes stay) until every check point meets it. Cells
+ * whose checks (and their neighbours') come within a quarter of the tolerance are settled:
+ * finer levels interpolate their new nodes there and do not check them again; 64 points
+ * inside cells check the finished table, which is made again with every cell checked when
+ * they find more than twice the tolerance (docs/force-tables.md). far_tail
  * is set (above z1 the z^-7 fall-off). FELDS_ERR_NUMERIC when the tolerance would need more
  * than acc->max_points nodes; as felds_force_table_make otherwise. Deterministic for any
  * thread count. t is the caller's to free. */
