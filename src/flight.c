@@ -56,17 +56,26 @@ enum { KEY_MAX = 1024 };
 /* m: below this gap the force is taken at it (the series converges there, a table starts) */
 #define FACE_CLEARANCE 1e-4
 
-/* A context holds one of each thing: made once, under the lock, by the first flight that asks,
- * and lent to every later one that asks with the same key (a text of what it depends on). */
-enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN, SLOTS };
+/* A context holds things made once each, under the lock, by the first flight that asks, and
+ * lent to every later one that asks with the same key (a text of what it depends on): any
+ * number of them, kept until the context is freed, since flights may still hold the older
+ * ones (the candidates of a design each have their own coil's table). */
+enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN };
+
+struct thing {
+    int slot;
+    char key[KEY_MAX];
+    union {
+        struct felds_force_table table;
+        struct felds_series series;
+        struct felds_surrogate *standin;
+    } is;
+};
 
 struct felds_flight_shared {
     mtx_t lock;
-    char key[SLOTS][KEY_MAX];
-    int made[SLOTS];
-    struct felds_force_table table;
-    struct felds_series series;
-    struct felds_surrogate *standin;
+    struct thing **things; /* the newest last */
+    int count, cap;
 };
 
 int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err)
@@ -82,16 +91,24 @@ int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_er
     return FELDS_OK;
 }
 
+static void thing_free(struct thing *t)
+{
+    if (t->slot == SLOT_TABLE)
+        felds_force_table_free(&t->is.table);
+    else if (t->slot == SLOT_SERIES)
+        felds_series_free(&t->is.series);
+    else
+        felds_surrogate_free(t->is.standin);
+    free(t);
+}
+
 void felds_flight_shared_free(struct felds_flight_shared *shared)
 {
     if (!shared)
         return;
-    if (shared->made[SLOT_TABLE])
-        felds_force_table_free(&shared->table);
-    if (shared->made[SLOT_SERIES])
-        felds_series_free(&shared->series);
-    if (shared->made[SLOT_STANDIN])
-        felds_surrogate_free(shared->standin);
+    for (int i = 0; i < shared->count; i++)
+        thing_free(shared->things[i]);
+    free(shared->things);
     mtx_destroy(&shared->lock);
     free(shared);
 }
@@ -99,43 +116,66 @@ void felds_flight_shared_free(struct felds_flight_shared *shared)
 /* Makes a context's thing (where `thing` points) from `how`. */
 typedef int (*make_fn)(void *thing, const void *how, struct felds_error *err);
 
-static void *thing_of(struct felds_flight_shared *ctx, int slot)
+static struct thing *find(const struct felds_flight_shared *ctx, int slot, const char *key)
 {
-    return slot == SLOT_TABLE ? (void *)&ctx->table
-           : slot == SLOT_SERIES ? (void *)&ctx->series
-                                 : (void *)&ctx->standin;
+    for (int i = ctx->count - 1; i >= 0; i--) /* a study asks for its newest again and again */
+        if (ctx->things[i]->slot == slot && strcmp(ctx->things[i]->key, key) == 0)
+            return ctx->things[i];
+    return NULL;
 }
 
-/* ctx's thing of the slot when its key is key, made first if ctx has none yet; NULL (with
- * *st FELDS_OK) when ctx holds another one. */
+/* A new thing of ctx, made from how. */
+static struct thing *add(struct felds_flight_shared *ctx, int slot, const char *key,
+                         make_fn make, const void *how, int *st, struct felds_error *err)
+{
+    struct thing *t = calloc(1, sizeof *t);
+    if (ctx->count == ctx->cap) {
+        int cap = ctx->cap ? 2 * ctx->cap : 8;
+        struct thing **more = realloc(ctx->things, (size_t)cap * sizeof *more);
+        if (more)
+            ctx->things = more, ctx->cap = cap;
+    }
+    if (!t || ctx->count == ctx->cap) {
+        free(t);
+        *st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+        return NULL;
+    }
+    t->slot = slot;
+    snprintf(t->key, KEY_MAX, "%s", key);
+    if ((*st = make(&t->is, how, err)) != FELDS_OK) {
+        free(t);
+        return NULL;
+    }
+    ctx->things[ctx->count++] = t;
+    return t;
+}
+
+/* ctx's thing of the slot and key, made first if ctx has none yet; NULL when it cannot be
+ * made (*st says why). */
 static const void *lend(struct felds_flight_shared *ctx, int slot, const char *key, make_fn make,
                         const void *how, int *st, struct felds_error *err)
 {
-    const void *lent = NULL;
     mtx_lock(&ctx->lock);
     *st = FELDS_OK;
-    if (!ctx->made[slot] && (*st = make(thing_of(ctx, slot), how, err)) == FELDS_OK) {
-        snprintf(ctx->key[slot], KEY_MAX, "%s", key);
-        ctx->made[slot] = 1;
-    }
-    if (*st == FELDS_OK && strcmp(ctx->key[slot], key) == 0)
-        lent = thing_of(ctx, slot);
+    struct thing *t = find(ctx, slot, key);
+    if (!t)
+        t = add(ctx, slot, key, make, how, st, err);
     mtx_unlock(&ctx->lock);
-    return lent;
+    return t ? &t->is : NULL;
 }
 
-/* The thing from shared when it has the same, else from the flight's own context (made when
- * it first needs one). */
+/* The thing from shared, or without one from the flight's own context (made when it first
+ * needs one). */
 static const void *borrow(struct felds_flight_shared *shared, struct felds_flight *f, int slot,
                           const char *key, make_fn make, const void *how, int *st,
                           struct felds_error *err)
 {
-    const void *lent = shared ? lend(shared, slot, key, make, how, st, err) : NULL;
-    if (lent || (shared && *st != FELDS_OK))
-        return lent;
-    if (!f->own && (*st = felds_flight_shared_create(&f->own, err)) != FELDS_OK)
-        return NULL;
-    return lend(f->own, slot, key, make, how, st, err);
+    if (!shared) {
+        if (!f->own && (*st = felds_flight_shared_create(&f->own, err)) != FELDS_OK)
+            return NULL;
+        shared = f->own;
+    }
+    return lend(shared, slot, key, make, how, st, err);
 }
 
 /* ---- the magnet's force table ----------------------------------------------------------------- */

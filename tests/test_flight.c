@@ -368,7 +368,7 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
         fail_msg("%s", err.message);
     felds_flight_free(&f);
     /* flights of one shared context borrow the one table read (its scale is each flight's
-     * own); a table of another file is the flight's own */
+     * own); a table of another file is the context's too, beside the first */
     struct felds_flight_shared *shared;
     assert_int_equal(felds_flight_shared_create(&shared, &err), FELDS_OK);
     struct felds_config scaled = c, other = c;
@@ -379,7 +379,11 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
     assert_int_equal(felds_flight_from_config(&other, shared, &h, &err), FELDS_OK);
     assert_ptr_equal(f.table, g.table);
     assert_true(f.own == NULL && g.own == NULL);
-    assert_true(h.table != f.table && h.own != NULL);
+    assert_true(h.table != f.table && h.own == NULL);
+    struct felds_flight k;
+    assert_int_equal(felds_flight_from_config(&c, shared, &k, &err), FELDS_OK);
+    assert_ptr_equal(k.table, f.table);
+    felds_flight_free(&k);
     struct felds_flight_forces ff, fg;
     const double at[3] = {0.01, 0, 0.04}, v[3] = {0};
     assert_int_equal(felds_flight_force(&f, 0, at, v, &ff, &err), FELDS_OK);

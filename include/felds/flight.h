@@ -33,10 +33,12 @@ enum felds_outcome {
 /* "docked", "escaped", ... (static storage). */
 const char *felds_outcome_name(enum felds_outcome o);
 
-/* What many flights of one experiment share: the force table read from its file, made by
- * the FEM for a pot core or made with error control for a coil flown off the axis, the
- * tether's friction series, and the coil's stand-in for exact flights off the axis. The first flight that needs one makes it here; the others with the same
- * inputs (compared by value) borrow it. Thread-safe: flights may be set up from several
+/* What many flights share: the force tables read from their files, made by the FEM for a
+ * pot core or made with error control for a coil flown off the axis, the tether's friction
+ * series, and the coil's stand-ins for exact flights off the axis. The first flight that
+ * needs one makes it here; the others with the same inputs (compared by value) borrow it.
+ * Each is kept until the context is freed, so one context serves flights of different
+ * experiments too (a design's candidates). Thread-safe: flights may be set up from several
  * threads at once, and the context makes one thing at a time (the FEM, through Gmsh, can only
  * run one at a time anyway). Created by felds_flight_shared_create and owned by the caller,
  * who frees it with felds_flight_shared_free after the last flight that borrows from it. */
