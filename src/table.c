@@ -74,17 +74,42 @@ static double node_z(double z0, double z1, int n, double a, int i)
     return i == n - 1 ? z1 : z0 + a * expm1(grid(0, to_v(z1 - z0, a), n, i));
 }
 
-/* Where x and z fall on the table's grid, in node spacings from its first node. */
-static double grid_x(const struct felds_force_table *t, double x)
+/* Records t's mapped extents, which every evaluation divides by, for its grid as it is now:
+ * done by each felds function that makes or reads a table. */
+static void remember_map(struct felds_force_table *t)
 {
-    double a = t->x_map, u0 = to_u(t->x0, a);
-    return (to_u(x, a) - u0) / (to_u(t->x1, a) - u0) * (t->nx - 1);
+    struct felds_table_mapped *m = &t->mapped;
+    m->x0 = t->x0, m->x1 = t->x1, m->x_map = t->x_map;
+    m->z0 = t->z0, m->z1 = t->z1, m->z_map = t->z_map;
+    m->u0 = to_u(t->x0, t->x_map);
+    m->u_span = to_u(t->x1, t->x_map) - m->u0;
+    m->v_span = to_v(t->z1 - t->z0, t->z_map);
 }
 
-static double grid_z(const struct felds_force_table *t, double z)
+/* t's mapped extents: the remembered ones while its grid is the one they were worked out
+ * for, else worked out now (a table whose grid was set by hand). */
+static struct felds_table_mapped mapped_extents(const struct felds_force_table *t)
 {
-    double a = t->z_map;
-    return to_v(z - t->z0, a) / to_v(t->z1 - t->z0, a) * (t->nz - 1);
+    const struct felds_table_mapped *m = &t->mapped;
+    if (m->x0 == t->x0 && m->x1 == t->x1 && m->x_map == t->x_map && m->z0 == t->z0 &&
+        m->z1 == t->z1 && m->z_map == t->z_map)
+        return *m;
+    struct felds_force_table copy = *t;
+    remember_map(&copy);
+    return copy.mapped;
+}
+
+/* Where x and z fall on the table's grid, in node spacings from its first node. */
+static double grid_x(const struct felds_force_table *t, const struct felds_table_mapped *m,
+                     double x)
+{
+    return (to_u(x, t->x_map) - m->u0) / m->u_span * (t->nx - 1);
+}
+
+static double grid_z(const struct felds_force_table *t, const struct felds_table_mapped *m,
+                     double z)
+{
+    return to_v(z - t->z0, t->z_map) / m->v_span * (t->nz - 1);
 }
 
 /* ---- making --------------------------------------------------------------------------------- */
@@ -121,6 +146,7 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
     }
     t->x0 = x0, t->x1 = x1, t->z0 = z0, t->z1 = z1;
     t->x_map = g->x_map > 0 ? g->x_map : 0, t->z_map = g->z_map > 0 ? g->z_map : 0;
+    remember_map(t);
     double origin[3], axis[3];
     int symmetric = felds_sources_coaxial(src, n, origin, axis) && fabs(axis[2]) == 1.0 &&
                     origin[0] == 0.0 && origin[1] == 0.0;
@@ -438,6 +464,7 @@ static int refine_level(const struct felds_source *src, int n, const struct feld
     struct felds_force_table *f = &fine->t;
     f->x0 = t->x0, f->x1 = t->x1, f->z0 = t->z0, f->z1 = t->z1;
     f->x_map = t->x_map, f->z_map = t->z_map, f->axisymmetric = 1;
+    remember_map(f);
     const size_t nodes = (size_t)nx * nz, cells = (size_t)(nx - 1) * (nz - 1);
     fine->open = malloc(cells);
     double(*p)[2] = malloc(nodes * sizeof *p), *v = malloc(2 * nodes * sizeof *v);
@@ -493,6 +520,7 @@ static int first_level(const struct felds_source *src, int n, const struct felds
         return st;
     struct felds_force_table *t = &lv->t;
     t->x0 = 0, t->x1 = x1, t->z0 = z0, t->z1 = z1, t->x_map = x_map, t->z_map = z_map;
+    remember_map(t);
     t->axisymmetric = 1;
     double p[N * N][2];
     for (int k = 0; k < N * N; k++)
@@ -696,7 +724,8 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
     }
     if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
         return;
-    double gx = grid_x(t, x), gz = grid_z(t, z);
+    const struct felds_table_mapped m = mapped_extents(t);
+    double gx = grid_x(t, &m, x), gz = grid_z(t, &m, z);
     int ix = (int)gx, iz = (int)gz;
     if (ix > t->nx - 2)
         ix = t->nx - 2;
@@ -822,6 +851,7 @@ int felds_force_table_load(struct felds_force_table *t, const char *key, const c
     t->nx = h.nx, t->nz = h.nz, t->axisymmetric = h.axisymmetric, t->far_tail = h.far_tail;
     t->x0 = h.x0, t->x1 = h.x1, t->z0 = h.z0, t->z1 = h.z1, t->scale = h.scale;
     t->x_map = h.x_map, t->z_map = h.z_map, t->error_ratio = h.error_ratio;
+    remember_map(t);
     return FELDS_OK;
 }
 
@@ -874,6 +904,7 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
             t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
             t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
+            remember_map(t);
             t->axisymmetric = xlo >= 0;
             double zstep = (zhi - zlo) / (nz - 1), xstep = (xhi - xlo) / (nx - 1);
             for (int r = 0; r < rows; r++)
@@ -943,6 +974,7 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     if (st == FELDS_OK && (st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
         t->x0 = xlo * scale[0], t->x1 = xhi * scale[0];
         t->z0 = zlo * scale[1], t->z1 = zhi * scale[1];
+        remember_map(t);
         t->axisymmetric = xlo >= 0;
         for (int r = 0; r < rows && st == FELDS_OK; r++) {
             const double *row = m.v + (size_t)r * cols;

@@ -117,6 +117,14 @@ static void test_interpolation(void **state)
     t.scale = 1.33;
     felds_force_table_eval(&t, pc, r);
     assert_rel(r[2], 1.33 * unscaled, 1e-15);
+    /* a grid changed by hand after felds made the table is read as it is now: stretched
+     * twice across, the same forces at twice the distance from the axis */
+    t.scale = 1;
+    const double twice[3] = {0.04, 0, 0.0655};
+    t.x1 *= 2;
+    felds_force_table_eval(&t, twice, r);
+    assert_rel(r[0], c[0], 1e-14);
+    assert_rel(r[2], c[2], 1e-14);
     felds_force_table_free(&t);
 }
 

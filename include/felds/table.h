@@ -35,6 +35,12 @@ struct felds_force_table {
     /* a checked table's largest interpolation error between its nodes over its tolerance
      * (<= 1: met; felds_force_table_make_adaptive), NaN when unchecked */
     double error_ratio;
+    /* felds' own: the mapped extents that every evaluation divides by, worked out once for
+     * the grid above when felds makes or reads the table (and again at each evaluation when
+     * the grid has been changed since) */
+    struct felds_table_mapped {
+        double x0, x1, x_map, z0, z1, z_map, u0, u_span, v_span;
+    } mapped;
 };
 
 /* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
