@@ -442,6 +442,9 @@ static const struct felds_design_candidate *candidate_at(struct search *s, const
         }
         int st = felds_design_evaluate(s->base, p, x, s->runs, s->seed, s->shared,
                                        s->h, &c, s->err);
+        /* the tables of the magnets tried last stay (a search over the launcher keeps its
+         * one), the rest go: a long search over the magnet would keep hundreds */
+        felds_flight_shared_trim(s->shared, 4);
         if (st != FELDS_OK) {
             s->status = st;
             return NULL;

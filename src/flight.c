@@ -57,13 +57,15 @@ enum { KEY_MAX = 1024 };
 #define FACE_CLEARANCE 1e-4
 
 /* A context holds things made once each, under the lock, by the first flight that asks, and
- * lent to every later one that asks with the same key (a text of what it depends on): any
- * number of them, kept until the context is freed, since flights may still hold the older
- * ones (the candidates of a design each have their own coil's table). */
-enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN };
+ * lent to every later one that asks with the same key (a text of what it depends on): up to
+ * KEPT of them, kept until the context is freed or trimmed, since flights may still hold the
+ * older ones. Past KEPT (a study whose every run has its own magnet) a flight makes its own,
+ * freed with it. */
+enum { SLOT_TABLE, SLOT_SERIES, SLOT_STANDIN, KEPT = 16 };
 
 struct thing {
     int slot;
+    long used; /* when it was last lent, on the context's clock */
     char key[KEY_MAX];
     union {
         struct felds_force_table table;
@@ -74,8 +76,9 @@ struct thing {
 
 struct felds_flight_shared {
     mtx_t lock;
-    struct thing **things; /* the newest last */
-    int count, cap;
+    struct thing *things[KEPT]; /* the newest last */
+    int count;
+    long clock;
 };
 
 int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err)
@@ -108,9 +111,26 @@ void felds_flight_shared_free(struct felds_flight_shared *shared)
         return;
     for (int i = 0; i < shared->count; i++)
         thing_free(shared->things[i]);
-    free(shared->things);
     mtx_destroy(&shared->lock);
     free(shared);
+}
+
+void felds_flight_shared_trim(struct felds_flight_shared *shared, int keep)
+{
+    if (!shared)
+        return;
+    mtx_lock(&shared->lock);
+    while (shared->count > (keep > 0 ? keep : 0)) {
+        int last = 0; /* the least recently lent goes first */
+        for (int i = 1; i < shared->count; i++)
+            if (shared->things[i]->used < shared->things[last]->used)
+                last = i;
+        thing_free(shared->things[last]);
+        memmove(&shared->things[last], &shared->things[last + 1],
+                (size_t)(shared->count - last - 1) * sizeof shared->things[0]);
+        shared->count--;
+    }
+    mtx_unlock(&shared->lock);
 }
 
 /* Makes a context's thing (where `thing` points) from `how`. */
@@ -124,19 +144,12 @@ static struct thing *find(const struct felds_flight_shared *ctx, int slot, const
     return NULL;
 }
 
-/* A new thing of ctx, made from how. */
+/* A new thing of ctx, made from how (ctx has room for it). */
 static struct thing *add(struct felds_flight_shared *ctx, int slot, const char *key,
                          make_fn make, const void *how, int *st, struct felds_error *err)
 {
     struct thing *t = calloc(1, sizeof *t);
-    if (ctx->count == ctx->cap) {
-        int cap = ctx->cap ? 2 * ctx->cap : 8;
-        struct thing **more = realloc(ctx->things, (size_t)cap * sizeof *more);
-        if (more)
-            ctx->things = more, ctx->cap = cap;
-    }
-    if (!t || ctx->count == ctx->cap) {
-        free(t);
+    if (!t) {
         *st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
         return NULL;
     }
@@ -151,31 +164,32 @@ static struct thing *add(struct felds_flight_shared *ctx, int slot, const char *
 }
 
 /* ctx's thing of the slot and key, made first if ctx has none yet; NULL when it cannot be
- * made (*st says why). */
+ * made (*st says why) or ctx is full (*st FELDS_OK). */
 static const void *lend(struct felds_flight_shared *ctx, int slot, const char *key, make_fn make,
                         const void *how, int *st, struct felds_error *err)
 {
     mtx_lock(&ctx->lock);
     *st = FELDS_OK;
     struct thing *t = find(ctx, slot, key);
-    if (!t)
+    if (!t && ctx->count < KEPT)
         t = add(ctx, slot, key, make, how, st, err);
+    if (t)
+        t->used = ++ctx->clock;
     mtx_unlock(&ctx->lock);
     return t ? &t->is : NULL;
 }
 
-/* The thing from shared, or without one from the flight's own context (made when it first
- * needs one). */
+/* The thing from shared, else from the flight's own context (made when it first needs one). */
 static const void *borrow(struct felds_flight_shared *shared, struct felds_flight *f, int slot,
                           const char *key, make_fn make, const void *how, int *st,
                           struct felds_error *err)
 {
-    if (!shared) {
-        if (!f->own && (*st = felds_flight_shared_create(&f->own, err)) != FELDS_OK)
-            return NULL;
-        shared = f->own;
-    }
-    return lend(shared, slot, key, make, how, st, err);
+    const void *lent = shared ? lend(shared, slot, key, make, how, st, err) : NULL;
+    if (lent || (shared && *st != FELDS_OK))
+        return lent;
+    if (!f->own && (*st = felds_flight_shared_create(&f->own, err)) != FELDS_OK)
+        return NULL;
+    return lend(f->own, slot, key, make, how, st, err);
 }
 
 /* ---- the magnet's force table ----------------------------------------------------------------- */

@@ -389,7 +389,16 @@ static struct felds_flight_result table_flight(const struct felds_flight *direct
     assert_int_equal(felds_flight_force(&f, 0, at, v, &ff, &err), FELDS_OK);
     assert_int_equal(felds_flight_force(&g, 0, at, v, &fg, &err), FELDS_OK);
     assert_rel(fg.magnetic[2], 1.5 * ff.magnetic[2], 1e-15);
+    /* trimmed to one, it keeps the table lent last (k's, which is f's), not h's: with the
+     * file gone, the one is still lent and the other cannot be read again */
     felds_flight_free(&f), felds_flight_free(&g), felds_flight_free(&h);
+    felds_flight_shared_trim(shared, 1);
+    snprintf(path, sizeof path, "%s/forces.csv", dir);
+    assert_int_equal(remove(path), 0);
+    assert_int_equal(felds_flight_from_config(&c, shared, &k, &err), FELDS_OK);
+    assert_true(k.table != NULL && k.own == NULL);
+    felds_flight_free(&k);
+    assert_int_not_equal(felds_flight_from_config(&other, shared, &k, &err), FELDS_OK);
     felds_flight_shared_free(shared);
     char cmd[160];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);

@@ -37,14 +37,18 @@ const char *felds_outcome_name(enum felds_outcome o);
  * pot core or made with error control for a coil flown off the axis, the tether's friction
  * series, and the coil's stand-ins for exact flights off the axis. The first flight that
  * needs one makes it here; the others with the same inputs (compared by value) borrow it.
- * Each is kept until the context is freed, so one context serves flights of different
- * experiments too (a design's candidates). Thread-safe: flights may be set up from several
+ * Each is kept until the context is freed or trimmed, so one context serves flights of
+ * different experiments too (a design's candidates). Thread-safe: flights may be set up from several
  * threads at once, and the context makes one thing at a time (the FEM, through Gmsh, can only
  * run one at a time anyway). Created by felds_flight_shared_create and owned by the caller,
  * who frees it with felds_flight_shared_free after the last flight that borrows from it. */
 struct felds_flight_shared;
 int felds_flight_shared_create(struct felds_flight_shared **out, struct felds_error *err);
 void felds_flight_shared_free(struct felds_flight_shared *shared);
+/* Frees all but the `keep` things of shared that were lent last, for one context that serves
+ * a long run of experiments (a design's candidates); no flight may be borrowing the others.
+ * A context keeps at most 16 things: past that a flight makes its own, freed with it. */
+void felds_flight_shared_trim(struct felds_flight_shared *shared, int keep);
 
 /* Everything the flight needs, in SI; felds_flight_from_config fills it from an experiment. */
 struct felds_flight {
