@@ -3,8 +3,12 @@
 #include "felds/constants.h"
 
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #define ORDER 14 /* Chebyshev points per direction in a patch */
 #define MAX_DEPTH 10
@@ -26,6 +30,9 @@ struct felds_surrogate {
     double *coef;
     int ncoef, cap_coef;
     int exact;
+    /* a root's tree built on its own (build_in_parallel): the patches all trees have made
+     * together, and 1 once they would pass MAX_PATCHES (then the build is made serially) */
+    atomic_int *made, *over;
 };
 
 static int grow(void **p, int *cap, int need, size_t size)
@@ -120,8 +127,13 @@ static int refine(struct felds_surrogate *sur, int index, int depth, double tol)
         if (ok < 0)
             return -1;
     }
-    if (ok || depth >= MAX_DEPTH || sur->npatches + 4 > MAX_PATCHES ||
-        (touches_winding(&sur->source, &p) && depth >= 6)) {
+    int split = !ok && depth < MAX_DEPTH && !(touches_winding(&sur->source, &p) && depth >= 6);
+    int full = split && !sur->made && sur->npatches + 4 > MAX_PATCHES;
+    if (split && sur->made && atomic_fetch_add(sur->made, 4) + 4 > MAX_PATCHES) {
+        atomic_store(sur->over, 1); /* the serial build would meet its limit: it decides */
+        return -2;
+    }
+    if (!split || full) {
         sur->exact += !ok;
         sur->patches[index] = p;
         return 0;
@@ -138,10 +150,73 @@ static int refine(struct felds_surrogate *sur, int index, int depth, double tol)
     }
     p.child = first;
     sur->patches[index] = p;
-    for (int c = 0; c < 4; c++)
-        if (refine(sur, first + c, depth + 1, tol) < 0)
-            return -1;
+    for (int c = 0; c < 4; c++) {
+        int st = refine(sur, first + c, depth + 1, tol);
+        if (st < 0)
+            return st;
+    }
     return 0;
+}
+
+static void part_free(struct felds_surrogate *part)
+{
+    free(part->patches);
+    free(part->coef);
+}
+
+/* Appends root i's tree, built on its own in part (its root first, then its patches in the
+ * order the serial build appends them), to sur: the same patches and coefficients. */
+static int append_tree(struct felds_surrogate *sur, int i, const struct felds_surrogate *part)
+{
+    int at = sur->npatches, from = sur->ncoef;
+    if (!grow((void **)&sur->patches, &sur->cap_patches, at + part->npatches - 1,
+              sizeof *sur->patches) ||
+        !grow((void **)&sur->coef, &sur->cap_coef, from + part->ncoef, sizeof *sur->coef))
+        return -1;
+    for (int k = 0; k < part->npatches; k++) {
+        struct patch q = part->patches[k];
+        q.child = q.child >= 0 ? at + q.child - 1 : -1;
+        q.coef = q.coef >= 0 ? from + q.coef : -1;
+        sur->patches[k ? at + k - 1 : i] = q;
+    }
+    memcpy(sur->coef + from, part->coef, sizeof *sur->coef * (size_t)part->ncoef);
+    sur->npatches += part->npatches - 1, sur->ncoef += part->ncoef, sur->exact += part->exact;
+    return 0;
+}
+
+/* The roots' trees on every thread, joined in order: the serial build's stand-in, bit for
+ * bit, as long as it stays within MAX_PATCHES; 1 (nothing built) when it would not, -1 out
+ * of memory. */
+static int build_in_parallel(struct felds_surrogate *sur, int roots, double tol)
+{
+    struct felds_surrogate *part = calloc((size_t)roots, sizeof *part);
+    atomic_int made = roots, over = 0, failed = 0;
+    if (!part)
+        return -1;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1)
+#endif
+    for (int i = 0; i < roots; i++) {
+        struct felds_surrogate *q = &part[i];
+        q->source = sur->source, q->made = &made, q->over = &over;
+        if (atomic_load(&over) || atomic_load(&failed))
+            continue;
+        if (!grow((void **)&q->patches, &q->cap_patches, 1, sizeof *q->patches)) {
+            atomic_store(&failed, 1);
+            continue;
+        }
+        q->patches[0] = sur->patches[i], q->npatches = 1;
+        if (refine(q, 0, 0, tol) == -1)
+            atomic_store(&failed, 1);
+    }
+    int st = atomic_load(&failed) ? -1 : atomic_load(&over) ? 1 : 0;
+    for (int i = 0; i < roots; i++) {
+        if (st == 0 && append_tree(sur, i, &part[i]) < 0)
+            st = -1;
+        part_free(&part[i]);
+    }
+    free(part);
+    return st;
 }
 
 int felds_surrogate_build(const struct felds_source *s, double rho_max, double z_min, double z_max,
@@ -175,9 +250,13 @@ int felds_surrogate_build(const struct felds_source *s, double rho_max, double z
         struct patch *p = &sur->patches[i];
         int ir = i % sur->nr, iz = i / sur->nr;
         p->r0 = ir * dr, p->r1 = (ir + 1) * dr, p->z0 = z_min + iz * dz, p->z1 = p->z0 + dz;
+    }
+    int parallel = st == FELDS_OK ? build_in_parallel(sur, roots, tol) : 0;
+    if (parallel < 0)
+        st = FELDS_ERR_NOMEM;
+    for (int i = 0; st == FELDS_OK && parallel > 0 && i < roots; i++)
         if (refine(sur, i, 0, tol) < 0)
             st = FELDS_ERR_NOMEM;
-    }
     if (st != FELDS_OK) {
         felds_surrogate_free(sur);
         return felds_error_set(err, st, "out of memory building the field's stand-in");

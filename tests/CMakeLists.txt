@@ -21,6 +21,10 @@ foreach(name ${unit_tests})
   add_test(NAME ${name} COMMAND test_${name})
 endforeach()
 
+if(OpenMP_C_FOUND) # the stand-in built on one thread and on two
+  target_link_libraries(test_magnetics PRIVATE OpenMP::OpenMP_C)
+endif()
+
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
          $<TARGET_FILE:libfelds> ${CMAKE_SOURCE_DIR})
 if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime

@@ -13,6 +13,9 @@
 #include <gsl/gsl_deriv.h>
 #include <gsl/gsl_integration.h>
 #include <gsl/gsl_sf_ellint.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 static const double mu0 = FELDS_MU0;
 
@@ -387,6 +390,26 @@ static void test_surrogate(void **state)
     felds_field(&fast, 1, p, b2);
     for (int k = 0; k < 3; k++)
         assert_abs(b2[k], b1[k], 1e-11 * fabs(b1[2]));
+#ifdef _OPENMP
+    /* the roots' trees are built on every thread and joined in order: one thread makes the
+     * same stand-in, bit for bit */
+    struct felds_surrogate *one;
+    int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    assert_int_equal(felds_surrogate_build(&coil, 0.08, 0.02, 0.15, 1e-12, &one, NULL), FELDS_OK);
+    omp_set_num_threads(threads);
+    int patches1, exact1;
+    felds_surrogate_stats(one, &patches1, &exact1);
+    assert_int_equal(patches1, patches);
+    for (int i = 0; i < 500; i++) {
+        double rho = 0.08 * (i + 0.5) / 500, z = 0.02 + 0.13 * ((i * 37) % 500 + 0.5) / 500;
+        double b[2], b1[2];
+        assert_true(felds_surrogate_eval(sur, rho, z, &b[0], &b[1]));
+        assert_true(felds_surrogate_eval(one, rho, z, &b1[0], &b1[1]));
+        assert_memory_equal(b, b1, sizeof b);
+    }
+    felds_surrogate_free(one);
+#endif
     felds_surrogate_free(sur);
     struct felds_source line;
     const double v[2][3] = {{0, 0, 0}, {1, 0, 0}};

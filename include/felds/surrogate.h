@@ -22,7 +22,9 @@ struct felds_surrogate;
 
 /* Builds the stand-in of loop or coil s (its own surrogate pointer is ignored) over
  * 0 <= rho <= rho_max, z_min <= z <= z_max in the source's frame (z along its axis from its
- * centre). tol: relative, at least 1e-13 (what the coefficients' rounding allows). */
+ * centre). tol: relative, at least 1e-13 (what the coefficients' rounding allows). On every
+ * OpenMP thread, the same stand-in for any thread count. *out is the caller's to free with
+ * felds_surrogate_free. */
 int felds_surrogate_build(const struct felds_source *s, double rho_max, double z_min, double z_max,
                           double tol, struct felds_surrogate **out, struct felds_error *err);
 
