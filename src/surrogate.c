@@ -179,7 +179,8 @@ static int append_tree(struct felds_surrogate *sur, int i, const struct felds_su
         q.coef = q.coef >= 0 ? from + q.coef : -1;
         sur->patches[k ? at + k - 1 : i] = q;
     }
-    memcpy(sur->coef + from, part->coef, sizeof *sur->coef * (size_t)part->ncoef);
+    if (part->ncoef) /* none where the whole root lies in the winding */
+        memcpy(sur->coef + from, part->coef, sizeof *sur->coef * (size_t)part->ncoef);
     sur->npatches += part->npatches - 1, sur->ncoef += part->ncoef, sur->exact += part->exact;
     return 0;
 }
