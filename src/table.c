@@ -158,7 +158,8 @@ int felds_force_table_make(struct felds_force_table *t, const struct felds_sourc
     /* refuse the grid before any work if the sphere reaches a winding anywhere on it */
     for (int iz = 0; iz < nz; iz++)
         for (int ix = 0; ix < nx; ix++) {
-            double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0, node_z(z0, z1, nz, g->z_map, iz)};
+            double p[3] = {node_x(x0, x1, nx, g->x_map, ix), 0.0,
+                           node_z(z0, z1, nz, g->z_map, iz)};
             double d = felds_source_distance(src, n, p);
             if (!(d > s->radius)) {
                 felds_force_table_free(t);
@@ -553,8 +554,8 @@ static int verify(const struct felds_source *src, int n, const struct felds_sphe
             u += (double)(i % 2) / b;
         for (int i = k + 1, b = 3; i > 0; i /= 3, b *= 3)
             v += (double)(i % 3) / b;
-        p[k][0] = t->x_map * sinh(u * to_u(t->x1, t->x_map));
-        p[k][1] = t->z0 + t->z_map * expm1(v * to_v(t->z1 - t->z0, t->z_map));
+        p[k][0] = t->x_map * sinh(u * t->mapped.u_span);
+        p[k][1] = t->z0 + t->z_map * expm1(v * t->mapped.v_span);
     }
     int st = exact_and_error(src, n, s, t, (const double(*)[2])p, M, o, acc, fx, fz, e, r, err);
     acc->verified_ratio = 0;
@@ -674,7 +675,8 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
 static void hermite_weights(double u, double w[4])
 {
     double u2 = u * u, u3 = u2 * u;
-    double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2, h11 = u3 - u2;
+    double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2,
+           h11 = u3 - u2;
     w[0] = -0.5 * h10;
     w[1] = h00 - 0.5 * h11;
     w[2] = h01 + 0.5 * h10;
@@ -696,8 +698,8 @@ static void fold_edges(int i, int n, double w[4], int idx[4])
     }
 }
 
-static double bicubic(const double *v, int nx, const int ix[4], const int iz[4], const double wx[4],
-                      const double wz[4])
+static double bicubic(const double *v, int nx, const int ix[4], const int iz[4],
+                      const double wx[4], const double wz[4])
 {
     double sum = 0;
     for (int j = 0; j < 4; j++) {
@@ -881,6 +883,7 @@ static int regular_axis(const double *v, size_t n, size_t stride, double *lo, do
     return expected;
 }
 
+
 int felds_force_table_read_matrices(struct felds_force_table *t, const char *const paths[4],
                                     double length_unit, double force_unit, struct felds_error *err)
 {
@@ -899,8 +902,7 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         double zlo, zhi, xlo, xhi;
         if (regular_axis(m[0].v, (size_t)rows * cols, 1, &zlo, &zhi, nz) < 0 ||
             regular_axis(m[1].v, (size_t)rows * cols, 1, &xlo, &xhi, nx) < 0)
-            st = felds_fail_file(err, paths[0], FELDS_ERR_SYNTAX,
-                                 "X and Y are not a regular meshgrid");
+            st = felds_fail_file(err, paths[0], FELDS_ERR_SYNTAX, "X and Y are not a regular meshgrid");
         else if ((st = felds_force_table_alloc(t, nx, nz, err)) == FELDS_OK) {
             t->x0 = xlo * length_unit, t->x1 = xhi * length_unit;
             t->z0 = zlo * length_unit, t->z1 = zhi * length_unit;
@@ -921,6 +923,8 @@ int felds_force_table_read_matrices(struct felds_force_table *t, const char *con
         free(m[i].v);
     return st;
 }
+
+
 
 int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
                                struct felds_error *err)
@@ -967,7 +971,7 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
          regular_axis(m.v + col[0], (size_t)rows, (size_t)cols, &xlo, &xhi, nx) < 0 ||
          regular_axis(m.v + col[1], (size_t)rows, (size_t)cols, &zlo, &zhi, nz) < 0))
         st = felds_fail_file(err, path, FELDS_ERR_SYNTAX,
-                             "the rows do not fill a complete regular x-z grid");
+                       "the rows do not fill a complete regular x-z grid");
     char *seen = st == FELDS_OK ? calloc((size_t)rows, 1) : NULL;
     if (st == FELDS_OK && !seen)
         st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
@@ -994,3 +998,4 @@ int felds_force_table_read_csv(struct felds_force_table *t, const char *path,
     free(m.v);
     return st;
 }
+
