@@ -13,9 +13,11 @@
 #include <limits.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 #include <yaml.h>
 
 enum kind { K_QUANTITY, K_INT, K_BOOL, K_ENUM, K_PATH };
@@ -917,23 +919,59 @@ static const struct {
 
 enum { PLAUSIBLE = sizeof plausible / sizeof plausible[0] };
 
-/* The plausible[] row of a unit (PLAUSIBLE for none), remembered by the unit's address: a
- * study checks every key of every run's experiment, and the comparisons would show. */
-static size_t plausible_row(const char *unit)
+static size_t plausible_row_by_name(const char *unit)
 {
-    enum { MEMO = 48 };
-    static _Thread_local const char *memo_unit[MEMO];
-    static _Thread_local size_t memo_row[MEMO];
-    static _Thread_local int memo_n;
-    for (int k = 0; k < memo_n; k++)
-        if (memo_unit[k] == unit)
-            return memo_row[k];
     size_t row = 0;
     while (row < PLAUSIBLE && strcmp(unit, plausible[row].unit) != 0)
         row++;
-    if (memo_n < MEMO)
-        memo_unit[memo_n] = unit, memo_row[memo_n++] = row;
     return row;
+}
+
+/* Every field's unit's plausible[] row, by the unit's address, worked out once: a study checks
+ * every key of every run's experiment, and comparing the names would show. */
+enum { UNIT_SLOTS = 256 };
+static struct {
+    const char *unit;
+    size_t row;
+} unit_rows[UNIT_SLOTS];
+static once_flag unit_rows_once = ONCE_FLAG_INIT;
+static size_t units_known;
+
+static size_t unit_slot(const char *unit)
+{
+    return (size_t)((uintptr_t)unit >> 3) % UNIT_SLOTS;
+}
+
+static void remember_units(const struct field *f, size_t n)
+{
+    for (size_t i = 0; i < n && units_known < UNIT_SLOTS / 2; i++) {
+        if (f[i].kind != K_QUANTITY)
+            continue;
+        size_t s = unit_slot(f[i].unit);
+        while (unit_rows[s].unit && unit_rows[s].unit != f[i].unit)
+            s = (s + 1) % UNIT_SLOTS;
+        if (!unit_rows[s].unit) {
+            unit_rows[s].unit = f[i].unit, unit_rows[s].row = plausible_row_by_name(f[i].unit);
+            units_known++;
+        }
+    }
+}
+
+static void know_units(void)
+{
+    remember_units(fields, NFIELDS);
+    for (size_t c = 0; c < NCOLLECTIONS; c++)
+        remember_units(collections[c].fields, collections[c].nfields);
+}
+
+/* The plausible[] row of a unit (PLAUSIBLE for none). */
+static size_t plausible_row(const char *unit)
+{
+    call_once(&unit_rows_once, know_units);
+    for (size_t s = unit_slot(unit); unit_rows[s].unit; s = (s + 1) % UNIT_SLOTS)
+        if (unit_rows[s].unit == unit)
+            return unit_rows[s].row;
+    return plausible_row_by_name(unit);
 }
 
 static const char *implausible(const struct field *f, double v, char *msg, size_t n)

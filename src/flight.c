@@ -200,6 +200,15 @@ struct table_how {
     const char *key;
 };
 
+/* A flight's table with its cells worked out, which every flight that borrows it reads
+ * (without them, when there is no memory for them, it is read from its nodes: slower). */
+static int prepared(struct felds_force_table *t)
+{
+    if (t->nx > 0)
+        felds_force_table_prepare(t, NULL);
+    return FELDS_OK;
+}
+
 /* A table that is made, not read, comes from the on-disk cache when it holds one of the same
  * key (felds' version included: a new release may make it differently), and goes there after
  * it is made. The cache is a convenience: when it cannot be written the table still is. */
@@ -211,12 +220,12 @@ static int make_table(void *table, const void *how, struct felds_error *err)
     int cached = h->type->make_table && felds_cache_path("table", key, path, sizeof path, NULL) ==
                                             FELDS_OK;
     if (cached && felds_force_table_load(table, key, path, NULL) == FELDS_OK)
-        return FELDS_OK;
+        return prepared(table);
     int st = h->type->flight_table(h->cfg, table, err);
-    const struct felds_force_table *t = table;
+    struct felds_force_table *t = table;
     if (st == FELDS_OK && cached && t->nx > 0)
         felds_force_table_save(t, key, path, NULL);
-    return st;
+    return st == FELDS_OK ? prepared(t) : st;
 }
 
 /* The magnet's forces: the table its type gives a flight, or the coil as a source. */
@@ -331,7 +340,7 @@ static int make_coil_table(void *table, const void *how, struct felds_error *err
     char path[FELDS_PATH_MAX];
     int cached = felds_cache_path("table", h->key, path, sizeof path, NULL) == FELDS_OK;
     if (cached && felds_force_table_load(table, h->key, path, NULL) == FELDS_OK)
-        return FELDS_OK;
+        return prepared(table);
     /* the series to a hundredth of the table's tolerance: finer would not show in it */
     const struct felds_table_options o = {FELDS_FORCE_MULTIPOLE, 1e-2 * fmax(h->rtol, 1e-6), 0,
                                           NULL, NULL};
@@ -342,7 +351,7 @@ static int make_coil_table(void *table, const void *how, struct felds_error *err
                                              0.6 * h->coil->r_outer, 0.25 * R, &o, &acc, err);
     if (st == FELDS_OK && cached)
         felds_force_table_save(table, h->key, path, NULL);
-    return st;
+    return st == FELDS_OK ? prepared(table) : st;
 }
 
 static int setup_coil_table(const struct felds_config *cfg, struct felds_flight_shared *shared,
@@ -511,7 +520,7 @@ void felds_flight_free(struct felds_flight *f)
     f->magnet.surrogate = NULL;
 }
 
-double felds_flight_axial_friction(const struct felds_flight *f, double t)
+static inline double axial_friction(const struct felds_flight *f, double t)
 {
     if (f->friction_in_time)
         return felds_series_eval(f->friction_in_time, t);
@@ -523,55 +532,72 @@ double felds_flight_axial_friction(const struct felds_flight *f, double t)
     return t < f->friction_time ? f->axial_friction : 0.0;
 }
 
+double felds_flight_axial_friction(const struct felds_flight *f, double t)
+{
+    return axial_friction(f, t);
+}
+
 #define LATERAL_SLIP 1e-4 /* m/s */
+
+/* Coulomb friction sideways, eased in below LATERAL_SLIP, as the friction per unit of lateral
+ * speed: a probe flown along the axis, whose lateral speed is rounding, is not kicked about by
+ * it (the integrator would crawl). The easing (15u - 10u^3 + 3u^5)/8 of u = speed/LATERAL_SLIP
+ * meets full friction with two derivatives: a kink there, where the speed passes through 0 as
+ * the pull turns the probe back towards the axis, would refuse the steps across it. */
+static double lateral_easing(const double v[3])
+{
+    double u2 = (v[0] * v[0] + v[1] * v[1]) / (LATERAL_SLIP * LATERAL_SLIP);
+    return u2 >= 1 ? 1.0 / sqrt(u2 * LATERAL_SLIP * LATERAL_SLIP)
+                   : (15 - 10 * u2 + 3 * u2 * u2) / (8 * LATERAL_SLIP);
+}
 
 int felds_flight_force(const struct felds_flight *f, double t, const double p[3], const double v[3],
                        struct felds_flight_forces *out, struct felds_error *err)
 {
-    memset(out, 0, sizeof *out);
     /* trial stages may peek past the contact plane: take the force there from just above it
      * (0.1 mm for the series, which converges there), so that a step which would jump the
      * whole well sees it and is refused */
     double q[3] = {p[0], p[1], fmax(p[2], f->radius + FACE_CLEARANCE)};
+    double *mag = out->magnetic;
     if (f->table) {
-        felds_force_table_eval(f->table, q, out->magnetic);
+        felds_force_table_eval(f->table, q, mag);
     } else if (f->has_magnet) {
-        int st = felds_probe_force(&f->magnet, 1, &f->probe, q, out->magnetic, err);
+        int st = felds_probe_force(&f->magnet, 1, &f->probe, q, mag, err);
         if (st != FELDS_OK)
             return st;
+    } else {
+        mag[0] = mag[1] = mag[2] = 0.0;
     }
-    for (int k = 0; k < 3; k++)
-        out->magnetic[k] *= f->force_scale;
     double speed = sqrt(felds_dot3(v, v)), drag = 0.5 * f->air_density * f->drag_coefficient * FELDS_PI *
                                            f->radius * f->radius * speed;
     double d[3] = {p[0] - f->anchor[0], p[1] - f->anchor[1], p[2] - f->anchor[2]};
     /* the tether pays out while the probe moves away from its anchor (at the anchor itself,
      * whichever way it moves) and until it has run out */
-    double reach = sqrt(felds_dot3(d, d));
-    int deploying = (felds_dot3(d, v) > 0 || reach < 1e-9) && reach < f->tether_length;
-    for (int k = 0; k < 3; k++)
-        out->drag[k] = -drag * v[k];
-    out->gravity[2] = f->mass * f->gravity;
+    double reach = sqrt(felds_dot3(d, d)), outward = felds_dot3(d, v);
+    int deploying = (outward > 0 || reach < 1e-9) && reach < f->tether_length;
+    double *tether = out->tether;
+    tether[0] = tether[1] = tether[2] = 0.0;
     if (deploying) {
         if (v[2] != 0)
-            out->tether[2] = -copysign(
-                felds_flight_axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
-        /* Coulomb friction, eased in below LATERAL_SLIP: a probe flown along the axis, whose
-         * lateral speed is rounding, is not kicked about by it (the integrator would crawl) */
-        double lat = fmax(sqrt(v[0] * v[0] + v[1] * v[1]), LATERAL_SLIP);
-        out->tether[0] = -f->lateral_friction * v[0] / lat;
-        out->tether[1] = -f->lateral_friction * v[1] / lat;
+            tether[2] = -copysign(axial_friction(f, t) + f->viscous_friction * fabs(v[2]), v[2]);
+        double per_speed = f->lateral_friction * lateral_easing(v);
+        tether[0] = -per_speed * v[0];
+        tether[1] = -per_speed * v[1];
     }
     if (reach > f->tether_length && f->tether_stiffness > 0) {
         /* a stretched elastic tether pulls towards its anchor; a rope never pushes */
-        double rate = felds_dot3(d, v) / reach;
         double tension = fmax(0.0, f->tether_stiffness * (reach - f->tether_length) +
-                                       f->tether_damping * rate);
+                                       f->tether_damping * (outward / reach));
         for (int k = 0; k < 3; k++)
-            out->tether[k] -= tension * d[k] / reach;
+            tether[k] -= tension * d[k] / reach;
     }
-    for (int k = 0; k < 3; k++)
-        out->total[k] = out->magnetic[k] + out->drag[k] + out->gravity[k] + out->tether[k];
+    out->gravity[0] = out->gravity[1] = 0.0;
+    out->gravity[2] = f->mass * f->gravity;
+    for (int k = 0; k < 3; k++) {
+        mag[k] *= f->force_scale;
+        out->drag[k] = -drag * v[k];
+        out->total[k] = mag[k] + out->drag[k] + out->gravity[k] + tether[k];
+    }
     return FELDS_OK;
 }
 
@@ -769,7 +795,8 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                                  : stretched ? 2
                                                              : 3,
                                       .on_step = step,
-                                      .controlled = 6}; /* the work only checks the energy */
+                                      .controlled = 6, /* the work only checks the energy */
+                                      .block = 3};
         struct felds_ode_result r;
         int st = felds_ode_solve(rhs, 7, t, y, until, &o, &run, &r, err);
         out->steps += r.steps;

@@ -521,12 +521,27 @@ static double unclamped_push(const struct contact *c, const double y[NS])
  * the rate times x below 0.4) TERMS terms are exact to rounding. */
 enum { TERMS = 16 };
 
+/* out = A y for a system matrix (system_matrix's): the positions' rows are the velocities
+ * themselves and the constant's row is 0, so only the velocities' rows are sums: the same
+ * numbers as apply, in less than half the work. */
+static void apply_system(sec_matrix A, const double y[NS], double out[NS])
+{
+    static const int sums[3] = {2, 3, 5};
+    out[0] = y[2], out[1] = y[3], out[4] = y[5], out[6] = 0;
+    for (int r = 0; r < 3; r++) {
+        const double *row = A[sums[r]];
+        double sum = 0;
+        for (int k = 0; k < NS; k++)
+            sum += row[k] * y[k];
+        out[sums[r]] = sum;
+    }
+}
+
 static void taylor(sec_matrix A, const double y[NS], double T[TERMS][NS])
 {
     memcpy(T[0], y, sizeof T[0]);
     for (int k = 1; k < TERMS; k++) {
-        memcpy(T[k], T[k - 1], sizeof T[k]);
-        apply(A, T[k]);
+        apply_system(A, T[k - 1], T[k]);
         for (int i = 0; i < NS; i++)
             T[k][i] /= k;
     }

@@ -7,6 +7,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -38,7 +39,8 @@ void felds_force_table_free(struct felds_force_table *t)
     free(t->fx);
     free(t->fz);
     free(t->truncation);
-    t->fx = t->fz = t->truncation = NULL;
+    free(t->cells);
+    t->fx = t->fz = t->truncation = t->cells = NULL;
     t->nx = t->nz = 0;
 }
 
@@ -709,6 +711,108 @@ static double bicubic(const double *v, int nx, const int ix[4], const int iz[4],
     return sum;
 }
 
+/* The weights of hermite_weights as cubics in u: W[k][a] is weight k's coefficient of u^a. */
+static const double hermite_cubics[4][4] = {
+    {0, -0.5, 1, -0.5}, {1, 0, -2.5, 1.5}, {0, 0.5, 2, -1.5}, {0, 0, -0.5, 0.5}};
+
+/* Cell i's weights as cubics, with the axis's mirror (odd: F_x) and the edges folded in as
+ * felds_force_table_eval folds them; idx: the nodes they weigh. */
+static void cell_cubics(int i, int n, int mirrored, int odd, double W[4][4], int idx[4])
+{
+    for (int a = 0; a < 4; a++) {
+        double w[4];
+        for (int k = 0; k < 4; k++)
+            w[k] = hermite_cubics[k][a];
+        if (mirrored && i == 0) {
+            w[2] += odd ? -w[0] : w[0];
+            w[0] = 0;
+        }
+        fold_edges(i, n, w, idx);
+        for (int k = 0; k < 4; k++)
+            W[k][a] = w[k];
+    }
+}
+
+/* c[a][b], the coefficient of u^a v^b in the cell at (ix, iz) of the values v. */
+static void cell_coefficients(const double *values, int nx, const double Wx[4][4],
+                              const int jx[4], const double Wz[4][4], const int jz[4],
+                              double *c)
+{
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++) {
+            double sum = 0;
+            for (int l = 0; l < 4; l++) {
+                const double *row = values + (size_t)jz[l] * nx;
+                double inner = 0;
+                for (int k = 0; k < 4; k++)
+                    inner += Wx[k][a] * row[jx[k]];
+                sum += Wz[l][b] * inner;
+            }
+            c[4 * a + b] = sum;
+        }
+}
+
+int felds_force_table_prepare(struct felds_force_table *t, struct felds_error *err)
+{
+    free(t->cells);
+    t->cells = NULL;
+    if (t->nx < 2 || t->nz < 2 || !t->fx || !t->fz)
+        return felds_error_set(err, FELDS_ERR_INVALID, "no table to prepare");
+    size_t ncells = (size_t)(t->nx - 1) * (size_t)(t->nz - 1);
+    double *cells = ncells < SIZE_MAX / 256 ? malloc(ncells * 32 * sizeof *cells) : NULL;
+    if (!cells)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "no memory for the table's cells");
+    int mirrored = t->x_map > 0 && t->axisymmetric;
+    for (int iz = 0; iz < t->nz - 1; iz++) {
+        double Wz[4][4];
+        int jz[4];
+        cell_cubics(iz, t->nz, 0, 0, Wz, jz);
+        for (int ix = 0; ix < t->nx - 1; ix++) {
+            double Wx[4][4], Wx_odd[4][4];
+            int jx[4];
+            cell_cubics(ix, t->nx, mirrored, 0, Wx, jx);
+            cell_cubics(ix, t->nx, mirrored, 1, Wx_odd, jx);
+            double *c = cells + 32 * ((size_t)iz * (t->nx - 1) + ix);
+            cell_coefficients(t->fx, t->nx, (const double(*)[4])Wx_odd, jx,
+                              (const double(*)[4])Wz, jz, c);
+            cell_coefficients(t->fz, t->nx, (const double(*)[4])Wx, jx, (const double(*)[4])Wz,
+                              jz, c + 16);
+        }
+    }
+    t->cells = cells;
+    return FELDS_OK;
+}
+
+/* The polynomial with coefficients c[a][b] at (u, v). */
+static double cell_polynomial(const double *c, double u, double v)
+{
+    double sum = 0;
+    for (int a = 3; a >= 0; a--)
+        sum = sum * u + (((c[4 * a + 3] * v + c[4 * a + 2]) * v + c[4 * a + 1]) * v + c[4 * a]);
+    return sum;
+}
+
+/* The interpolant in cell (ix, iz) at (gx, gz) from the nodes themselves. */
+static void interpolate_in_cell(const struct felds_force_table *t, double gx, double gz, int ix,
+                                int iz, double scale, double *fx, double *fz)
+{
+    double wx[4], wz[4], wx_odd[4];
+    int jx[4], jz[4];
+    hermite_weights(gx - ix, wx);
+    hermite_weights(gz - iz, wz);
+    memcpy(wx_odd, wx, sizeof wx);
+    if (t->x_map > 0 && t->axisymmetric && ix == 0) {
+        /* the axis mirrors the table: F_z(-x) = F_z(x), F_x(-x) = -F_x(x) */
+        wx[2] += wx[0], wx_odd[2] -= wx_odd[0];
+        wx[0] = wx_odd[0] = 0;
+    }
+    fold_edges(ix, t->nx, wx, jx);
+    fold_edges(ix, t->nx, wx_odd, jx);
+    fold_edges(iz, t->nz, wz, jz);
+    *fx = scale * bicubic(t->fx, t->nx, jx, jz, wx_odd, wz);
+    *fz = scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
+}
+
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3])
 {
     f[0] = f[1] = f[2] = 0.0;
@@ -733,21 +837,14 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
         ix = t->nx - 2;
     if (iz > t->nz - 2)
         iz = t->nz - 2;
-    double wx[4], wz[4], wx_odd[4];
-    int jx[4], jz[4];
-    hermite_weights(gx - ix, wx);
-    hermite_weights(gz - iz, wz);
-    memcpy(wx_odd, wx, sizeof wx);
-    if (t->x_map > 0 && t->axisymmetric && ix == 0) {
-        /* the axis mirrors the table: F_z(-x) = F_z(x), F_x(-x) = -F_x(x) */
-        wx[2] += wx[0], wx_odd[2] -= wx_odd[0];
-        wx[0] = wx_odd[0] = 0;
+    double fx, scale = tail * t->scale;
+    if (t->cells) {
+        const double *c = t->cells + 32 * ((size_t)iz * (t->nx - 1) + ix);
+        fx = scale * cell_polynomial(c, gx - ix, gz - iz);
+        f[2] = scale * cell_polynomial(c + 16, gx - ix, gz - iz);
+    } else {
+        interpolate_in_cell(t, gx, gz, ix, iz, scale, &fx, &f[2]);
     }
-    fold_edges(ix, t->nx, wx, jx);
-    fold_edges(ix, t->nx, wx_odd, jx);
-    fold_edges(iz, t->nz, wz, jz);
-    double fx = tail * t->scale * bicubic(t->fx, t->nx, jx, jz, wx_odd, wz);
-    f[2] = tail * t->scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
     if (t->axisymmetric) { /* (no -0 where the point is on a coordinate plane) */
         f[0] = p[0] != 0 ? fx * p[0] / rho : 0.0;
         f[1] = p[1] != 0 ? fx * p[1] / rho : 0.0;

@@ -1,6 +1,6 @@
 /* The Dormand–Prince integrator against closed forms: decay, the harmonic oscillator's energy
- * over many periods, the dense output between steps, event times of a falling body, and
- * integration backwards. */
+ * over many periods, the dense output between steps, event times of a falling body and at a
+ * jump of the right-hand side, errors measured per vector, and integration backwards. */
 #include "felds_test.h"
 
 #include "felds/ode.h"
@@ -160,6 +160,65 @@ static void test_events(void **state)
                      FELDS_ERR_INVALID);
 }
 
+/* A ramp whose slope jumps a hundredfold where it crosses 1/2 (friction letting go as a probe
+ * stops): the crossing is found at t = 1/2 itself, on steps that end there, not on the
+ * interpolant of a step whose stages saw the other side. */
+static int kinked(double t, const double *y, double *dy, void *p)
+{
+    (void)t, (void)p;
+    dy[0] = y[0] < 0.5 ? 1.0 : 100.0;
+    return 0;
+}
+
+static double half(double t, const double *y, void *p)
+{
+    (void)t, (void)p;
+    return y[0] - 0.5;
+}
+
+static void test_event_at_a_jump(void **state)
+{
+    (void)state;
+    felds_ode_event events[1] = {half};
+    struct felds_ode_options o = {.rtol = 1e-9, .events = events, .nevents = 1, .h0 = 0.3};
+    struct felds_ode_result r;
+    double y[1] = {0.0};
+    assert_int_equal(felds_ode_solve(kinked, 1, 0.0, y, 2.0, &o, NULL, &r, NULL), FELDS_OK);
+    assert_int_equal(r.event, 0);
+    assert_abs(r.t, 0.5, 1e-13);
+    assert_abs(y[0], 0.5, 1e-13);
+}
+
+/* Two oscillators in one vector, one a billion times smaller and three times faster: with its
+ * error measured against the vector's length (block) it costs no steps, and the large one
+ * stays as accurate; measured against its own size, it sets the steps. */
+static int two_oscillators(double t, const double *y, double *dy, void *p)
+{
+    (void)t, (void)p;
+    dy[0] = y[2], dy[1] = y[3], dy[2] = -y[0], dy[3] = -9 * y[1];
+    return 0;
+}
+
+static void test_error_per_vector(void **state)
+{
+    (void)state;
+    struct felds_ode_result own, vector;
+    double a[4] = {1, 1e-9, 0, 0}, b[4] = {1, 1e-9, 0, 0};
+    struct felds_ode_options o = {.rtol = 1e-7, .atol = 1e-20};
+    assert_int_equal(felds_ode_solve(two_oscillators, 4, 0, a, 10, &o, NULL, &own, NULL),
+                     FELDS_OK);
+    o.block = 2;
+    assert_int_equal(felds_ode_solve(two_oscillators, 4, 0, b, 10, &o, NULL, &vector, NULL),
+                     FELDS_OK);
+    if (!(vector.steps < 0.5 * own.steps))
+        fail_msg("%ld steps per vector against %ld per component", vector.steps, own.steps);
+    assert_abs(b[0], cos(10.0), 1e-5);
+    assert_abs(b[1], 1e-9 * cos(30.0), 1e-13);
+    o.controlled = 3;
+    assert_int_equal(felds_ode_solve(two_oscillators, 4, 0, b, 10, &o, NULL, &vector, NULL),
+                     FELDS_ERR_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -168,6 +227,8 @@ int main(void)
         cmocka_unit_test(test_oscillator_energy),
         cmocka_unit_test(test_dense_output),
         cmocka_unit_test(test_events),
+        cmocka_unit_test(test_event_at_a_jump),
+        cmocka_unit_test(test_error_per_vector),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,5 +1,5 @@
 /* Force tables: samples equal direct forces, thread-count independence, interpolation
- * accuracy and C1 continuity, file round trips (felds CSV, CSV in other units, MATLAB-style
+ * accuracy and C1 continuity, prepared cells against the nodes, file round trips (felds CSV, CSV in other units, MATLAB-style
  * matrices), bad grids, and zero outside. */
 #define _POSIX_C_SOURCE 200809L
 #include "felds_test.h"
@@ -78,6 +78,45 @@ static void test_samples_and_threads(void **state)
     felds_force_table_free(&b);
 }
 
+/* felds_force_table_prepare's cells give the nodes' interpolant to rounding, everywhere: in
+ * cells at the edges, by the axis (mirrored when mapped), below the first row, in the far
+ * tail, outside; and the unprepared reading is left as it was. */
+static void expect_prepared_same(struct felds_force_table *t, double xmax, double zlo,
+                                 double zhi)
+{
+    enum { POINTS = 2000 };
+    static double before[POINTS][3];
+    double p[POINTS][3];
+    unsigned seed = 777;
+    for (int k = 0; k < POINTS; k++) {
+        for (int c = 0; c < 3; c++) {
+            seed = seed * 1664525u + 1013904223u;
+            p[k][c] = (seed >> 8) / 16777216.0;
+        }
+        p[k][0] = (2 * p[k][0] - 1) * 1.05 * xmax;
+        p[k][1] = k % 3 ? 0 : (2 * p[k][1] - 1) * 0.5 * xmax;
+        p[k][2] = zlo + p[k][2] * (zhi - zlo);
+        felds_force_table_eval(t, p[k], before[k]);
+    }
+    struct felds_error err;
+    assert_int_equal(felds_force_table_prepare(t, &err), FELDS_OK);
+    assert_non_null(t->cells);
+    double worst = 0;
+    for (int k = 0; k < POINTS; k++) {
+        double f[3];
+        felds_force_table_eval(t, p[k], f);
+        double size = fabs(before[k][0]) + fabs(before[k][1]) + fabs(before[k][2]);
+        for (int c = 0; c < 3; c++) {
+            if (size == 0)
+                assert_true(f[c] == 0);
+            else
+                worst = fmax(worst, fabs(f[c] - before[k][c]) / size);
+        }
+    }
+    if (!(worst < 1e-12))
+        fail_msg("prepared cells differ from the nodes' interpolant by %g", worst);
+}
+
 static void test_interpolation(void **state)
 {
     (void)state;
@@ -125,7 +164,10 @@ static void test_interpolation(void **state)
     felds_force_table_eval(&t, twice, r);
     assert_rel(r[0], c[0], 1e-14);
     assert_rel(r[2], c[2], 1e-14);
+    t.x1 /= 2;
+    expect_prepared_same(&t, 0.04, 0.02, 0.12);
     felds_force_table_free(&t);
+    assert_null(t.cells);
 }
 
 static void test_csv_round_trip_and_units(void **state)
@@ -285,6 +327,7 @@ static void test_adaptive(void **state)
                                                      0.25 * R, &o, &acc, &err),
                      FELDS_ERR_NUMERIC);
     assert_non_null(strstr(err.message, "would need more than"));
+    expect_prepared_same(&a, top, 0.0, 1.2 * top);
     felds_force_table_free(&a);
 }
 

@@ -2,7 +2,8 @@
  * for the flight and the structure (Hairer, Nørsett & Wanner, Solving ODEs I, §II.5-6).
  *
  * Steps are controlled on the embedded 4th-order error in the mixed norm
- * sqrt(mean((err_i / (atol + rtol max(|y0_i|, |y1_i|)))^2)) <= 1; each accepted step offers
+ * sqrt(mean((err_i / (atol + rtol max(|y0_i|, |y1_i|)))^2)) <= 1 (with |y_i| the length of
+ * component i's vector when the components come in blocks); each accepted step offers
  * Shampine's continuous 5th-order extension to the caller, and sign changes of event
  * functions are located on it to 1e-13 of the step. Up to FELDS_ODE_MAX_DIM equations.
  * Nothing is allocated; the caller owns every array.
@@ -50,6 +51,11 @@ struct felds_ode_options {
     /* the first this many components set the step (the rest, e.g. a diagnostic integral,
      * ride along without a say); 0: all */
     int controlled;
+    /* > 1: the controlled components are vectors of this many (a position, a velocity), and
+     * each one's error is measured against its vector's length, not its own size: a lateral
+     * speed of 1e-6 m/s beside an axial 0.2 m/s needs no 1e-12 of absolute accuracy; 0 or
+     * 1: each against its own */
+    int block;
 };
 
 struct felds_ode_result {

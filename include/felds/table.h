@@ -41,6 +41,9 @@ struct felds_force_table {
     struct felds_table_mapped {
         double x0, x1, x_map, z0, z1, z_map, u0, u_span, v_span;
     } mapped;
+    /* felds' own, owned by the table: each cell's interpolant as polynomial coefficients, or
+     * NULL (felds_force_table_prepare) */
+    double *cells;
 };
 
 /* Allocates an nx × nz table (nx, nz >= 2) with zero forces, scale 1. */
@@ -121,6 +124,13 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
  * an induced dipole's pull in a dipole's field, which a magnet's is far away, so that a table
  * of the near field does not end in a step (felds sets it on the FEM's flight tables). */
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
+
+/* Works out each cell's interpolant once, as the coefficients of a polynomial in the cell, so
+ * that felds_force_table_eval then costs a quarter as much (the same forces to rounding; a
+ * flight prepares its table). It reads fx and fz as they are: prepare again after changing
+ * them. The coefficients take (nx - 1)(nz - 1) 256 bytes, which the table owns and
+ * felds_force_table_free frees. */
+int felds_force_table_prepare(struct felds_force_table *t, struct felds_error *err);
 
 /* Saves t exactly (binary, this machine's byte order) with the key it was made from, for the
  * cache; written whole or not at all. */
