@@ -274,11 +274,47 @@ static void unset(void *base, const struct field *f)
         *integer(base, f) = f->kind == K_BOOL ? -1 : f->kind == K_INT ? FELDS_UNSET_COUNT : 0;
 }
 
-static const struct field *find_field(const struct field *table, size_t n, const char *key)
+static const struct field *find_in(const struct field *table, size_t n, const char *key)
 {
     for (size_t i = 0; i < n; i++)
         if (strcmp(table[i].key, key) == 0)
             return &table[i];
+    return NULL;
+}
+
+/* The experiment's keys by their hash, worked out once: a study finishes every run's
+ * experiment, which looks keys up by name, and the comparisons would show. */
+enum { KEY_SLOTS = 1024 };
+_Static_assert(NFIELDS < KEY_SLOTS / 2, "raise KEY_SLOTS");
+static short key_slots[KEY_SLOTS]; /* field index + 1, 0 for an empty slot */
+static once_flag key_slots_once = ONCE_FLAG_INIT;
+
+static size_t key_hash(const char *key)
+{
+    size_t h = 2166136261u; /* FNV-1a */
+    for (const unsigned char *c = (const unsigned char *)key; *c; c++)
+        h = (h ^ *c) * 16777619u;
+    return h % KEY_SLOTS;
+}
+
+static void hash_keys(void)
+{
+    for (size_t i = 0; i < NFIELDS; i++) {
+        size_t s = key_hash(fields[i].key);
+        while (key_slots[s])
+            s = (s + 1) % KEY_SLOTS;
+        key_slots[s] = (short)(i + 1);
+    }
+}
+
+static const struct field *find_field(const struct field *table, size_t n, const char *key)
+{
+    if (table != fields)
+        return find_in(table, n, key);
+    call_once(&key_slots_once, hash_keys);
+    for (size_t s = key_hash(key); key_slots[s]; s = (s + 1) % KEY_SLOTS)
+        if (strcmp(fields[key_slots[s] - 1].key, key) == 0)
+            return &fields[key_slots[s] - 1];
     return NULL;
 }
 

@@ -795,6 +795,11 @@ int felds_fly(const struct felds_flight *f, double rtol, felds_flight_step_fn on
                                                  : stretched ? 2
                                                              : 3,
                                       .on_step = step,
+                                      /* after the first contact, which sets the impact
+                                       * speed, the face's bounces and the escape height are
+                                       * found on the interpolant: the forces are the same
+                                       * on either side of them */
+                                      .smooth = contacted ? 1u | 4u : 0u,
                                       .controlled = 6, /* the work only checks the energy */
                                       .block = 3};
         struct felds_ode_result r;

@@ -30,18 +30,24 @@ struct stages {
     double k[7][FELDS_ODE_MAX_DIM];
 };
 
-/* The scale of component i's error: atol + rtol times the larger of its sizes at the step's
- * ends, where a component's size is that of its block (felds_ode_options.block). */
-static double error_scale(const struct felds_ode_options *o, const double *y, const double *y1,
-                          int i)
+/* The scales of the controlled components' errors: atol + rtol times the larger of each one's
+ * sizes at the step's ends, where a component's size is its block's length
+ * (felds_ode_options.block) or its own. */
+static void error_scales(const struct felds_ode_options *o, const double *y, const double *y1,
+                         double *scale)
 {
-    if (o->block <= 1)
-        return o->atol + o->rtol * fmax(fabs(y[i]), fabs(y1[i]));
-    int first = i - i % o->block;
-    double s0 = 0, s1 = 0;
-    for (int k = first; k < first + o->block; k++)
-        s0 += y[k] * y[k], s1 += y1[k] * y1[k];
-    return o->atol + o->rtol * sqrt(fmax(s0, s1));
+    if (o->block <= 1) {
+        for (int i = 0; i < o->controlled; i++)
+            scale[i] = o->atol + o->rtol * fmax(fabs(y[i]), fabs(y1[i]));
+        return;
+    }
+    for (int first = 0; first < o->controlled; first += o->block) {
+        double s0 = 0, s1 = 0;
+        for (int k = first; k < first + o->block; k++)
+            s0 += y[k] * y[k], s1 += y1[k] * y1[k];
+        for (int k = first; k < first + o->block; k++)
+            scale[k] = o->atol + o->rtol * sqrt(fmax(s0, s1));
+    }
 }
 
 /* One trial step from (t, y) of size h: y1, and (with o) the error estimate's norm. */
@@ -70,12 +76,12 @@ static int trial(felds_ode_rhs f, int n, double t, const double *y, double h, st
         return 1;
     if (!o)
         return 0;
-    double sum = 0;
+    double sum = 0, sc[FELDS_ODE_MAX_DIM];
+    error_scales(o, y, y1, sc);
     for (int i = 0; i < o->controlled; i++) {
         double e = h * (e1 * k[0][i] + e3 * k[2][i] + e4 * k[3][i] + e5 * k[4][i] + e6 * k[5][i] +
                         e7 * k[6][i]);
-        double sc = error_scale(o, y, y1, i);
-        sum += (e / sc) * (e / sc);
+        sum += (e / sc[i]) * (e / sc[i]);
     }
     *norm = sqrt(sum / o->controlled);
     return 0;
@@ -290,7 +296,9 @@ int felds_ode_solve(felds_ode_rhs f, int n, double t0, double *y, double t_end,
         if (which >= 0) {
             /* The right-hand side may change at the event itself (friction reversing as the
              * probe stops): then stages past it spoil the step's interpolant. */
-            te = refine_event(f, n, t, y, te, o.events[which], user, &s, &d, &res->evaluations);
+            if (!(o.smooth >> which & 1u))
+                te = refine_event(f, n, t, y, te, o.events[which], user, &s, &d,
+                                  &res->evaluations);
             d.t_stop = te;
             if (o.on_step)
                 o.on_step(&d, user);

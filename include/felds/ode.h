@@ -47,6 +47,9 @@ struct felds_ode_options {
     const felds_ode_event *events;
     const int *direction;
     int nevents;
+    /* bit i set: the right-hand side is the same on either side of event i, which is then
+     * located on the step's interpolant alone (else refined on steps that end at it) */
+    unsigned smooth;
     felds_ode_step_fn on_step; /* may be NULL */
     /* the first this many components set the step (the rest, e.g. a diagnostic integral,
      * ride along without a say); 0: all */
