@@ -680,7 +680,7 @@ static int run(int argc, char **argv)
     if (st == FELDS_OK && d.has_pot)
         st = stage_pot_core(&d, &pg, &err);
     if (st == FELDS_OK && !d.quick && d.flown && d.cfg.n_drops > 0 && d.cfg.n_cameras >= 2 &&
-        felds_video_can_encode(FELDS_VIDEO_FFV1))
+        felds_video_can_encode(FELDS_VIDEO_FFVHUFF))
         st = stage_recording(&d, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK) {

@@ -22,7 +22,7 @@ static const char help_text[] =
     "noise, in 8-bit grey; the load cells record the SEC's response (felds sec simulate)\n"
     "through their chain (load_cells.*) with noise, at the drop's load_cell_rate.\n"
     "Writes into DIR (default felds-out):\n"
-    "  cameras/NAME/video.mkv (FFV1, lossless; default), video.mp4 (H.264) or frames/*.png,\n"
+    "  cameras/NAME/video.mkv (FFVHuff, lossless; default), video.mp4 (H.264) or frames/*.png,\n"
     "  cameras/NAME/camera.yaml (K, distortion, R, t, P), cameras/NAME/truth.csv (frame, t_s,\n"
     "  u_px, v_px, radius_px, x_m, y_m, z_m: the probe's centre in frames that show it),\n"
     "  loadcells.txt (LabVIEW measurement file, volts; --decimal-comma as an Italian-locale\n"

@@ -122,8 +122,9 @@ struct felds_video_writer {
 
 static const AVCodec *encoder_for(enum felds_video_codec codec)
 {
-    return codec == FELDS_VIDEO_FFV1 ? avcodec_find_encoder(AV_CODEC_ID_FFV1)
-                                     : avcodec_find_encoder_by_name("libx264");
+    return codec == FELDS_VIDEO_FFV1      ? avcodec_find_encoder(AV_CODEC_ID_FFV1)
+           : codec == FELDS_VIDEO_FFVHUFF ? avcodec_find_encoder(AV_CODEC_ID_FFVHUFF)
+                                          : avcodec_find_encoder_by_name("libx264");
 }
 
 int felds_media_module_can_encode(enum felds_video_codec codec)
@@ -163,7 +164,7 @@ static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
     c->width = width, c->height = height;
     c->time_base = av_d2q(1 / fps, 1 << 20);
     c->framerate = av_d2q(fps, 1 << 20);
-    c->gop_size = codec == FELDS_VIDEO_FFV1 ? 1 : 50;
+    c->gop_size = codec == FELDS_VIDEO_H264 ? 50 : 1;
     c->thread_count = 0;
     AVDictionary *opts = NULL;
     if (codec == FELDS_VIDEO_FFV1) {
@@ -171,6 +172,8 @@ static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
         av_dict_set(&opts, "level", "3", 0);
         av_dict_set(&opts, "slices", "4", 0);
         av_dict_set(&opts, "slicecrc", "1", 0);
+    } else if (codec == FELDS_VIDEO_FFVHUFF) {
+        c->pix_fmt = AV_PIX_FMT_GRAY8;
     } else {
         c->pix_fmt = AV_PIX_FMT_YUV420P;
         av_dict_set(&opts, "preset", "veryfast", 0);
@@ -191,8 +194,9 @@ int felds_media_module_writer_open(const char *path, enum felds_video_codec code
     const AVCodec *enc = encoder_for(codec);
     if (!enc)
         return fail(err, FELDS_ERR_UNSUPPORTED, path,
-                    codec == FELDS_VIDEO_FFV1 ? "FFmpeg has no FFV1 encoder"
-                                              : "FFmpeg has no H.264 encoder (libx264)");
+                    codec == FELDS_VIDEO_FFV1      ? "FFmpeg has no FFV1 encoder"
+                    : codec == FELDS_VIDEO_FFVHUFF ? "FFmpeg has no FFVHuff encoder"
+                                                   : "FFmpeg has no H.264 encoder (libx264)");
     if (codec == FELDS_VIDEO_H264 && (width % 2 || height % 2))
         return fail(err, FELDS_ERR_INVALID, path, "H.264 needs an even width and height");
     av_log_set_level(AV_LOG_QUIET); /* its errors come back as statuses */
@@ -206,7 +210,7 @@ int felds_media_module_writer_open(const char *path, enum felds_video_codec code
     }
     fclose(w->file.fp); /* FFmpeg writes the temporary file by its name */
     w->file.fp = NULL;
-    const char *container = codec == FELDS_VIDEO_FFV1 ? "matroska" : "mp4";
+    const char *container = codec == FELDS_VIDEO_H264 ? "mp4" : "matroska";
     int r = avformat_alloc_output_context2(&w->format, NULL, container, w->file.temp);
     if (r >= 0 && !(w->codec = avcodec_alloc_context3(enc)))
         r = AVERROR(ENOMEM);

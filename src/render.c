@@ -507,7 +507,7 @@ static void expose(const float *sigma, uint64_t key, const float *row, unsigned 
                     (double)((h >> 32) & 0xffff) + (double)(h >> 48)) *
                        (1.0 / 65536) -
                    2.0;
-        double s = fmax(0, row[u]);
+        double s = row[u] > 0 ? row[u] : 0; /* (not fmax: a call per pixel) */
         double x = s + sigma[s < 255 ? (int)s : 255] * g;
         out[u] = (unsigned char)(x <= 0 ? 0 : x >= 255 ? 255 : (int)(x + 0.5));
     }

@@ -29,6 +29,13 @@ void felds_synth_options_default(struct felds_synth_options *opt)
     opt->seed = 1;
 }
 
+/* An MKV is lossless HuffYUV: FFV1's files are a fifth smaller, but it writes and reads
+ * them ten and five times as slowly, and a drop's recording is some 1.4 GB of pixels. */
+static enum felds_video_codec video_codec(enum felds_synth_video video)
+{
+    return video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFVHUFF : FELDS_VIDEO_H264;
+}
+
 static int join(char *buf, const char *dir, const char *name, struct felds_error *err)
 {
     return felds_output_join(buf, FELDS_PATH_MAX, dir, name, err);
@@ -301,10 +308,8 @@ static int open_clip(struct clip *c, const char *cameras_dir, const struct felds
     if (st == FELDS_OK && opt->video == FELDS_SYNTH_PNG)
         st = felds_output_mkdir(res->media, err);
     else if (st == FELDS_OK)
-        st = felds_video_writer_open(res->media,
-                                     opt->video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFV1
-                                                                   : FELDS_VIDEO_H264,
-                                     c->cam->width, c->cam->height, c->cam->fps, &c->video, err);
+        st = felds_video_writer_open(res->media, video_codec(opt->video), c->cam->width,
+                                     c->cam->height, c->cam->fps, &c->video, err);
     if (st == FELDS_OK && (st = join(path, c->dir, "truth.csv", err)) == FELDS_OK) {
         st = felds_csv_open(&c->truth, path, cols, 8, err);
         if (st != FELDS_OK) {
@@ -538,9 +543,9 @@ static int check_inputs(const struct felds_config *cfg, const struct felds_drop 
         return felds_error_set(err, FELDS_ERR_UNSUPPORTED, "felds was built without images and "
                                "videos (libpng, FFmpeg: -DFELDS_MEDIA=ON)");
     if (cfg->n_cameras > 0 && opt->video != FELDS_SYNTH_PNG &&
-        !felds_video_can_encode(opt->video == FELDS_SYNTH_MKV ? FELDS_VIDEO_FFV1 : FELDS_VIDEO_H264))
+        !felds_video_can_encode(video_codec(opt->video)))
         return felds_error_set(err, FELDS_ERR_UNSUPPORTED, "this felds cannot encode %s videos "
-                               "(FFmpeg's libraries%s)", opt->video == FELDS_SYNTH_MKV ? "FFV1" : "H.264",
+                               "(FFmpeg's libraries%s)", opt->video == FELDS_SYNTH_MKV ? "FFVHuff" : "H.264",
                                opt->video == FELDS_SYNTH_MKV ? "" : " with libx264");
     return FELDS_OK;
 }

@@ -93,6 +93,15 @@ static void test_ffv1_is_lossless(void **state)
     assert_int_equal(max_err, 0);
 }
 
+static void test_ffvhuff_is_lossless(void **state)
+{
+    (void)state;
+    int max_err;
+    double mean_err;
+    video_round_trip(FELDS_VIDEO_FFVHUFF, "clip-huff.mkv", 1000, &max_err, &mean_err);
+    assert_int_equal(max_err, 0);
+}
+
 static void test_h264_within_its_error(void **state)
 {
     (void)state;
@@ -254,6 +263,7 @@ int main(void)
     const struct CMUnitTest codecs[] = {
         cmocka_unit_test(test_png_round_trip),
         cmocka_unit_test(test_ffv1_is_lossless),
+        cmocka_unit_test(test_ffvhuff_is_lossless),
         cmocka_unit_test(test_h264_within_its_error),
     };
     const struct CMUnitTest drop[] = {
