@@ -23,7 +23,9 @@ static const char help_text[] =
     "               LED flash (flash.time), the probe tracked in every frame\n"
     "  path         triangulated from every camera on the clock; where it bends\n"
     "  fit          the flight fitted to the path from the release (felds fit): --free, by\n"
-    "               default scale,friction,speed (a jammed drop: friction,speed,jam_start)\n"
+    "               default scale,friction,speed (a jammed drop: friction,speed,jam_start);\n"
+    "               each camera's clock moved by its flash's uncertainty and the path\n"
+    "               fitted again: the changes join the standard errors (clock_stderr)\n"
     "  outcome      docked: an impact on the cells and the probe held at the face\n"
     "--drops limits it to some drops; --set applies to every drop, over its own values.\n"
     "Writes into DIR (default felds-out): index.html (one page, the figures inlined),\n"
@@ -33,7 +35,7 @@ static const char help_text[] =
     "friction.png, scale.png, and per drop NAME/ with path.csv,\n"
     "fit.csv, cells.csv and their figures.\n"
     "JSON: {drops:[{drop, docked, recorded_docked, t_release_s, t_impact_s,\n"
-    "impact_speed_cells_m_s, cameras, points, parameters:{NAME:{value, stderr,\n"
+    "impact_speed_cells_m_s, cameras, points, parameters:{NAME:{value, stderr, clock_stderr,\n"
     "identifiable}}, rms_residual_m, simulated:{docked, outcome, launch_speed_m_s,\n"
     "impact_speed_m_s}}], agreeing, recorded, report}.\n";
 
@@ -86,6 +88,7 @@ static void print_json(const struct felds_config *cfg, const struct felds_drop_a
             json_object_begin(&j, v->name);
             json_number(&j, "value", v->value);
             json_number(&j, "stderr", v->error);
+            json_number(&j, "clock_stderr", v->clock_error);
             json_bool(&j, "identifiable", v->identifiable);
             json_object_end(&j);
         }

@@ -339,19 +339,29 @@ static int triangulate(const struct felds_camera_spec *cams, struct footage *f,
     return st;
 }
 
-static int fit_flight(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
-                      struct felds_flight_shared *shared, struct felds_drop_analysis *out,
-                      struct felds_error *err)
+/* The fit's options: the values asked for (by default scale, friction and speed; a jammed
+ * drop's friction, speed and jam start) less those the path could not pin down. */
+static struct felds_fit_options fit_options(const struct felds_config *cfg,
+                                            const struct felds_drop_analysis_options *o,
+                                            const struct felds_drop_analysis *a)
 {
     unsigned free_ = o->free;
     if (!free_)
         free_ = cfg->tether.jam.active == 1
                     ? 1u << FELDS_FIT_FRICTION | 1u << FELDS_FIT_SPEED | 1u << FELDS_FIT_JAM_START
                     : 1u << FELDS_FIT_SCALE | 1u << FELDS_FIT_FRICTION | 1u << FELDS_FIT_SPEED;
-    struct felds_fit_options fo = {.free = free_, .launch_time = out->t_release,
+    struct felds_fit_options fo = {.free = free_ & ~a->fixed, .launch_time = a->t_release,
                                    .t_first = NAN, .t_last = NAN};
     if (isnan(fo.launch_time))
-        fo.launch_time = out->t[0];
+        fo.launch_time = a->t[0];
+    return fo;
+}
+
+static int fit_flight(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
+                      struct felds_flight_shared *shared, struct felds_drop_analysis *out,
+                      struct felds_error *err)
+{
+    struct felds_fit_options fo = fit_options(cfg, o, out);
     struct felds_flight f;
     int st = felds_flight_from_config_off_axis(cfg, shared, &f, err);
     if (st != FELDS_OK)
@@ -376,6 +386,53 @@ static int fit_flight(const struct felds_config *cfg, const struct felds_drop_an
         return FELDS_OK;
     out->fitted = st == FELDS_OK;
     return st;
+}
+
+/* The cameras' clocks in the fitted values: each camera's clock is set by the flash to
+ * within flash_sigma (a GoPro's 10 ms frames to some 2 ms), and a clock that is off moves
+ * its part of the path along it. Each camera's clock is moved by its sigma, the path
+ * triangulated and fitted again, and the values' changes added to their errors in
+ * quadrature (as clock_error). */
+static int clock_errors(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
+                        struct felds_flight_shared *shared, const struct felds_camera_spec *cams,
+                        struct footage *f, double sigma_px, struct felds_drop_analysis *out,
+                        struct felds_error *err)
+{
+    const int n = out->fit.count;
+    double *sum = calloc((size_t)n, sizeof *sum);
+    if (!sum)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    struct felds_fit_options fo = fit_options(cfg, o, out);
+    struct felds_flight flight;
+    int st = felds_flight_from_config_off_axis(cfg, shared, &flight, err);
+    for (int c = 0; st == FELDS_OK && c < cfg->n_cameras; c++) {
+        double shift = out->cameras[c].flash_sigma;
+        if (!out->cameras[c].used || !(shift > 0))
+            continue;
+        for (long i = 0; i < f[c].n; i++)
+            f[c].det[i].t += shift;
+        struct felds_drop_analysis moved = {0};
+        st = triangulate(cams, f, out->cameras, cfg->n_cameras, sigma_px, cfg->probe.radius,
+                         &moved, err);
+        struct felds_fit_result r = {0};
+        if (st == FELDS_OK && moved.points >= 8 &&
+            (st = felds_fit_flight(&flight, moved.t, moved.xyz, moved.points, &fo, &r, err)) ==
+                FELDS_OK)
+            for (int k = 0; k < n && k < r.count; k++)
+                sum[k] += pow(r.values[k].value - out->fit.values[k].value, 2);
+        felds_fit_result_free(&r);
+        free(moved.t), free(moved.xyz);
+        for (long i = 0; i < f[c].n; i++)
+            f[c].det[i].t -= shift;
+    }
+    felds_flight_free(&flight);
+    for (int k = 0; st == FELDS_OK && k < n; k++) {
+        struct felds_fit_value *v = &out->fit.values[k];
+        v->clock_error = sqrt(sum[k]);
+        v->error = hypot(v->error, v->clock_error);
+    }
+    free(sum);
+    return st == FELDS_ERR_INVALID ? FELDS_OK : st; /* a moved path too short to fit */
 }
 
 /* Docked: the cells saw the impact, and the probe is held at the face where the cameras saw
@@ -411,11 +468,10 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
     if (st == FELDS_OK && !out->has_cells && !seen)
         st = felds_error_set(err, FELDS_ERR_NOFILE, "%s: no loadcells.txt and no camera's "
                              "recording there", recordings);
+    const double sigma_px = opt->sigma_px > 0 ? opt->sigma_px : 0.3;
     if (st == FELDS_OK)
-        st = triangulate(cams, f, out->cameras, cfg->n_cameras,
-                         opt->sigma_px > 0 ? opt->sigma_px : 0.3, cfg->probe.radius, out, err);
-    for (int i = 0; i < cfg->n_cameras; i++)
-        footage_free(&f[i]);
+        st = triangulate(cams, f, out->cameras, cfg->n_cameras, sigma_px, cfg->probe.radius, out,
+                         err);
     if (st == FELDS_OK && out->points >= 8)
         st = felds_path_bend(out->xyz, out->points, &out->bend, err);
     /* the fit's flights and the model's one share the magnet's force table (the FEM's, when
@@ -425,6 +481,10 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
         st = felds_flight_shared_create(&shared, err);
     if (st == FELDS_OK && out->points >= 8)
         st = fit_flight(cfg, opt, shared, out, err);
+    if (st == FELDS_OK && out->fitted)
+        st = clock_errors(cfg, opt, shared, cams, f, sigma_px, out, err);
+    for (int i = 0; i < cfg->n_cameras; i++)
+        footage_free(&f[i]);
     if (st == FELDS_OK)
         st = felds_drop_simulate(cfg, NULL, shared, 1e-3, NULL, &out->simulated, err);
     felds_flight_shared_free(shared);
@@ -736,14 +796,15 @@ static void drop_section(FILE *out, const char *dir, const struct felds_drop_ana
     fputs("</table>\n", out);
     if (a->fitted) {
         const struct felds_fit_result *f = &a->fit;
-        fputs("<table><tr><th>fitted</th><th>value</th><th>standard error</th><th>start</th>"
-              "<th>identifiable</th></tr>\n",
+        fputs("<table><tr><th>fitted</th><th>value</th><th>standard error</th>"
+              "<th>of it, the clocks'</th><th>start</th><th>identifiable</th></tr>\n",
               out);
         for (int i = 0; i < f->count; i++) {
             const struct felds_fit_value *v = &f->values[i];
             fprintf(out, "<tr><td>%s</td>", v->name);
             number(out, v->value, "%.6g");
             number(out, v->error, "%.3g");
+            number(out, v->clock_error, "%.3g");
             number(out, v->initial, "%.6g");
             fprintf(out, "<td>%s</td></tr>\n", v->identifiable ? "yes" : "no");
         }

@@ -54,9 +54,10 @@ if(FELDS_PLOT AND FELDS_FEM)
   # them, e.g. in the SEC's eigenvalues); tests/cli/ runs the same commands under the sanitizers.
   # The whole demo records and analyses a drop: minutes under the sanitizers, whose run of
   # tests/cli/report.sh covers that code on a short recording.
-  # So does the tutorial's: its commands, in order (docs/tutorial.md).
+  # So does the tutorial's: its commands, in order (docs/tutorial.md); and the round trip of
+  # the whole recorded campaign through felds report (tests/cli/roundtrip.sh).
   if(FELDS_MEDIA AND NOT FELDS_SANITIZE)
-    foreach(part story tutorial)
+    foreach(part story tutorial roundtrip)
       add_test(NAME cli_${part} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/${part}.sh
                $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
       set_tests_properties(cli_${part} PROPERTIES LABELS cli TIMEOUT 900

@@ -66,6 +66,9 @@ struct felds_fit_value {
     char name[24]; /* the kind's name; the friction curve's values are friction_1, ... */
     int kind;
     double initial, value, error; /* error: the standard error */
+    /* the part of error that the cameras' clocks bring (felds_drop_analyse; 0 for a path
+     * fitted alone): error is the fit's own and this in quadrature */
+    double clock_error;
     double knot_time;             /* s after the launch, for the friction curve's values */
     int identifiable, correlated_with;
 };
