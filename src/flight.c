@@ -228,6 +228,38 @@ static int make_table(void *table, const void *how, struct felds_error *err)
     return st == FELDS_OK ? prepared(t) : st;
 }
 
+/* The last table key worked out on this thread, and what it came from (the key of a magnet
+ * type reads only the magnet, the probe and the experiment's folder): a study's runs share
+ * their magnet, and printing some twenty numbers in %a for each was a twentieth of a
+ * lateral flight. */
+static _Thread_local struct {
+    struct felds_magnet magnet;
+    struct felds_probe probe;
+    char source[sizeof ((struct felds_config *)0)->source];
+    char key[KEY_MAX];
+    int valid;
+} last_key;
+
+static int magnet_table_key(const struct felds_config *cfg, const struct felds_magnet_type *type,
+                            char key[KEY_MAX], struct felds_error *err)
+{
+    if (last_key.valid && memcmp(&last_key.magnet, &cfg->magnet, sizeof cfg->magnet) == 0 &&
+        memcmp(&last_key.probe, &cfg->probe, sizeof cfg->probe) == 0 &&
+        strcmp(last_key.source, cfg->source) == 0) {
+        memcpy(key, last_key.key, KEY_MAX);
+        return FELDS_OK;
+    }
+    size_t used = (size_t)snprintf(key, KEY_MAX, "%s ", type->name);
+    int st = type->table_key(cfg, key + used, KEY_MAX - used, err);
+    if (st == FELDS_OK) {
+        last_key.magnet = cfg->magnet, last_key.probe = cfg->probe;
+        memcpy(last_key.source, cfg->source, sizeof last_key.source);
+        memcpy(last_key.key, key, KEY_MAX);
+        last_key.valid = 1;
+    }
+    return st;
+}
+
 /* The magnet's forces: the table its type gives a flight, or the coil as a source. */
 static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shared *shared,
                         struct felds_flight *f, struct felds_error *err)
@@ -244,8 +276,7 @@ static int setup_magnet(const struct felds_config *cfg, struct felds_flight_shar
         return FELDS_OK;
     }
     char key[KEY_MAX];
-    size_t used = (size_t)snprintf(key, sizeof key, "%s ", type->name);
-    if ((st = type->table_key(cfg, key + used, sizeof key - used, err)) != FELDS_OK)
+    if ((st = magnet_table_key(cfg, type, key, err)) != FELDS_OK)
         return st;
     const struct table_how how = {type, cfg, key};
     const struct felds_force_table *t = borrow(shared, f, SLOT_TABLE, key, make_table, &how, &st,

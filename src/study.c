@@ -110,10 +110,10 @@ void felds_montecarlo_draw(const struct felds_study *s, long i, double *v)
     gsl_rng_free(r);
 }
 
-int felds_study_configure(const struct felds_config *base, const struct felds_study *s,
-                          const double *v, struct felds_config *cfg, struct felds_error *err)
+/* cfg (the base experiment, or an earlier run's of the same study) with run values v. */
+static int configure_run(const struct felds_study *s, const double *v, struct felds_config *cfg,
+                         struct felds_error *err)
 {
-    *cfg = *base;
     for (int i = 0; i < s->naxes; i++) {
         if (!isfinite(v[i]))
             return felds_error_set(err, FELDS_ERR_NOMEM, "no value could be drawn");
@@ -122,6 +122,13 @@ int felds_study_configure(const struct felds_config *base, const struct felds_st
             return st;
     }
     return felds_config_finish(cfg, err);
+}
+
+int felds_study_configure(const struct felds_config *base, const struct felds_study *s,
+                          const double *v, struct felds_config *cfg, struct felds_error *err)
+{
+    *cfg = *base;
+    return configure_run(s, v, cfg, err);
 }
 
 void felds_wilson_interval(long k, long n, double level, double ci[2])
@@ -360,20 +367,25 @@ static void blame_run(const struct study *st, long i, const double *v, struct fe
     memcpy(err->message, message, sizeof message);
 }
 
-/* One run of the study, borrowing what `shared` holds; its path into path unless NULL. */
-static int fly_run(const struct study *st, struct felds_flight_shared *shared, long i,
-                   struct felds_trajectory *path, struct felds_flight_result *r,
-                   struct felds_error *err)
+/* One run of the study in cfg, the thread's experiment: the base, or the thread's last run's,
+ * which differs from the base in the values every run sets again (the copy of the whole
+ * experiment was a fortieth of a lateral flight); after a run refused, the base again, as a
+ * half-finished experiment would not finish as a fresh one. It borrows what `shared` holds;
+ * its path into path unless NULL. */
+static int fly_run(const struct study *st, struct felds_config *cfg,
+                   struct felds_flight_shared *shared, long i, struct felds_trajectory *path,
+                   struct felds_flight_result *r, struct felds_error *err)
 {
     double v[FELDS_STUDY_MAX_AXES];
-    struct felds_config cfg;
     struct felds_flight f;
     values_of(st, i, v);
-    int status = felds_study_configure(st->base, st->s, v, &cfg, err);
-    if (status != FELDS_OK)
+    int status = configure_run(st->s, v, cfg, err);
+    if (status != FELDS_OK) {
         blame_run(st, i, v, err);
+        *cfg = *st->base;
+    }
     if (status == FELDS_OK)
-        status = felds_flight_from_config(&cfg, shared, &f, err);
+        status = felds_flight_from_config(cfg, shared, &f, err);
     if (status != FELDS_OK)
         return status;
     if (path)
@@ -395,23 +407,29 @@ static void fly_batch(const struct study *st, struct felds_flight_shared *shared
     struct felds_trajectory *paths = st->hooks ? st->hooks->paths : NULL;
 #ifdef _OPENMP
     int threads = st->s->threads > 0 ? st->s->threads : omp_get_max_threads();
-#pragma omp parallel for schedule(dynamic) num_threads(threads)
+#pragma omp parallel num_threads(threads)
 #endif
-    for (long i = from; i < to; i++) {
-        if (i % procs->size != procs->rank)
-            continue; /* another process's run */
-        struct felds_error e = {0};
-        struct felds_flight_result r;
-        if (fly_run(st, shared, i, paths ? &paths[i] : NULL, &r, &e) == FELDS_OK) {
-            to_record(&r, rec + (size_t)(i - from) * FELDS_STUDY_RECORD);
-            continue;
-        }
+    {
+        struct felds_config cfg = *st->base; /* the thread's (fly_run) */
+#ifdef _OPENMP
+#pragma omp for schedule(dynamic)
+#endif
+        for (long i = from; i < to; i++) {
+            if (i % procs->size != procs->rank)
+                continue; /* another process's run */
+            struct felds_error e = {0};
+            struct felds_flight_result r;
+            if (fly_run(st, &cfg, shared, i, paths ? &paths[i] : NULL, &r, &e) == FELDS_OK) {
+                to_record(&r, rec + (size_t)(i - from) * FELDS_STUDY_RECORD);
+                continue;
+            }
 #ifdef _OPENMP
 #pragma omp critical
 #endif
-        if (i < *failed) {
-            *failed = (int)i;
-            *err = e;
+            if (i < *failed) {
+                *failed = (int)i;
+                *err = e;
+            }
         }
     }
 }
