@@ -733,7 +733,8 @@ static void cell_cubics(int i, int n, int mirrored, int odd, double W[4][4], int
     }
 }
 
-/* c[a][b], the coefficient of u^a v^b in the cell at (ix, iz) of the values v. */
+/* c[a][b]: the coefficient of u^a v^b in the interpolant of `values` in the cell whose weights
+ * (Wx, Wz) and nodes (jx, jz) are given. */
 static void cell_coefficients(const double *values, int nx, const double Wx[4][4],
                               const int jx[4], const double Wz[4][4], const int jz[4],
                               double *c)
