@@ -357,20 +357,18 @@ static struct felds_fit_options fit_options(const struct felds_config *cfg,
     return fo;
 }
 
+/* The flight f (the drop's, off the axis) fitted to the path. */
 static int fit_flight(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
-                      struct felds_flight_shared *shared, struct felds_drop_analysis *out,
+                      const struct felds_flight *f, struct felds_drop_analysis *out,
                       struct felds_error *err)
 {
     struct felds_fit_options fo = fit_options(cfg, o, out);
-    struct felds_flight f;
-    int st = felds_flight_from_config_off_axis(cfg, shared, &f, err);
-    if (st != FELDS_OK)
-        return st;
+    int st = FELDS_OK;
     /* what the path cannot pin down is fixed at the experiment's value, and the rest fitted
      * again: a value that runs away drags the others with it */
     for (int pass = 0; pass < 3 && fo.free; pass++) {
         felds_fit_result_free(&out->fit);
-        st = felds_fit_flight(&f, out->t, out->xyz, out->points, &fo, &out->fit, err);
+        st = felds_fit_flight(f, out->t, out->xyz, out->points, &fo, &out->fit, err);
         if (st != FELDS_OK)
             break;
         unsigned lost = 0;
@@ -381,7 +379,6 @@ static int fit_flight(const struct felds_config *cfg, const struct felds_drop_an
             break;
         fo.free &= ~lost, out->fixed |= lost;
     }
-    felds_flight_free(&f);
     if (st == FELDS_ERR_INVALID) /* too short a path to fit: the drop is still reported */
         return FELDS_OK;
     out->fitted = st == FELDS_OK;
@@ -394,7 +391,7 @@ static int fit_flight(const struct felds_config *cfg, const struct felds_drop_an
  * triangulated and fitted again, and the values' changes added to their errors in
  * quadrature (as clock_error). */
 static int clock_errors(const struct felds_config *cfg, const struct felds_drop_analysis_options *o,
-                        struct felds_flight_shared *shared, const struct felds_camera_spec *cams,
+                        const struct felds_flight *flight, const struct felds_camera_spec *cams,
                         struct footage *f, double sigma_px, struct felds_drop_analysis *out,
                         struct felds_error *err)
 {
@@ -403,8 +400,7 @@ static int clock_errors(const struct felds_config *cfg, const struct felds_drop_
     if (!sum)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     struct felds_fit_options fo = fit_options(cfg, o, out);
-    struct felds_flight flight;
-    int st = felds_flight_from_config_off_axis(cfg, shared, &flight, err);
+    int st = FELDS_OK;
     for (int c = 0; st == FELDS_OK && c < cfg->n_cameras; c++) {
         double shift = out->cameras[c].flash_sigma;
         if (!out->cameras[c].used || !(shift > 0))
@@ -416,7 +412,7 @@ static int clock_errors(const struct felds_config *cfg, const struct felds_drop_
                          &moved, err);
         struct felds_fit_result r = {0};
         if (st == FELDS_OK && moved.points >= 8 &&
-            (st = felds_fit_flight(&flight, moved.t, moved.xyz, moved.points, &fo, &r, err)) ==
+            (st = felds_fit_flight(flight, moved.t, moved.xyz, moved.points, &fo, &r, err)) ==
                 FELDS_OK)
             for (int k = 0; k < n && k < r.count; k++)
                 sum[k] += pow(r.values[k].value - out->fit.values[k].value, 2);
@@ -425,7 +421,6 @@ static int clock_errors(const struct felds_config *cfg, const struct felds_drop_
         for (long i = 0; i < f[c].n; i++)
             f[c].det[i].t -= shift;
     }
-    felds_flight_free(&flight);
     for (int k = 0; st == FELDS_OK && k < n; k++) {
         struct felds_fit_value *v = &out->fit.values[k];
         v->clock_error = sqrt(sum[k]);
@@ -479,10 +474,14 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
     struct felds_flight_shared *shared = NULL;
     if (st == FELDS_OK)
         st = felds_flight_shared_create(&shared, err);
-    if (st == FELDS_OK && out->points >= 8)
-        st = fit_flight(cfg, opt, shared, out, err);
-    if (st == FELDS_OK && out->fitted)
-        st = clock_errors(cfg, opt, shared, cams, f, sigma_px, out, err);
+    struct felds_flight model;
+    if (st == FELDS_OK && out->points >= 8 &&
+        (st = felds_flight_from_config_off_axis(cfg, shared, &model, err)) == FELDS_OK) {
+        st = fit_flight(cfg, opt, &model, out, err);
+        if (st == FELDS_OK && out->fitted)
+            st = clock_errors(cfg, opt, &model, cams, f, sigma_px, out, err);
+        felds_flight_free(&model);
+    }
     for (int i = 0; i < cfg->n_cameras; i++)
         footage_free(&f[i]);
     if (st == FELDS_OK)
