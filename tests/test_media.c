@@ -84,20 +84,13 @@ static void video_round_trip(enum felds_video_codec codec, const char *name, dou
     felds_video_reader_close(r);
 }
 
-static void test_ffv1_is_lossless(void **state)
+static void test_ffv1_and_ffvhuff_are_lossless(void **state)
 {
     (void)state;
     int max_err;
     double mean_err;
     video_round_trip(FELDS_VIDEO_FFV1, "clip.mkv", 1000, &max_err, &mean_err);
     assert_int_equal(max_err, 0);
-}
-
-static void test_ffvhuff_is_lossless(void **state)
-{
-    (void)state;
-    int max_err;
-    double mean_err;
     video_round_trip(FELDS_VIDEO_FFVHUFF, "clip-huff.mkv", 1000, &max_err, &mean_err);
     assert_int_equal(max_err, 0);
 }
@@ -262,8 +255,7 @@ int main(void)
 {
     const struct CMUnitTest codecs[] = {
         cmocka_unit_test(test_png_round_trip),
-        cmocka_unit_test(test_ffv1_is_lossless),
-        cmocka_unit_test(test_ffvhuff_is_lossless),
+        cmocka_unit_test(test_ffv1_and_ffvhuff_are_lossless),
         cmocka_unit_test(test_h264_within_its_error),
     };
     const struct CMUnitTest drop[] = {
