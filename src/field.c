@@ -106,6 +106,142 @@ double felds_loop_vector_potential(double a, double current, double rho, double 
            felds_cel_continued(q, 0.0, 2.0 * k2 / (1.0 + q));
 }
 
+/* ---- far from a winding: the exterior multipole series ------------------------------------ */
+
+/* Outside the sphere of radius R = sqrt(b^2 + h^2) that holds a winding (radii a <= b, half
+ * length h, surface current k = N I / L per unit length), the field is a sum of odd
+ * multipoles whose coefficients follow from the on-axis closed form. There, with
+ * F(u) = u [asinh(b/u) - asinh(a/u)] / (b - a) = sum_n c_n E_n u^(-2n) / (2n + 1),
+ * c_n = (-1)^n (2n)! / (4^n n!^2) and E_n = (b^(2n+1) - a^(2n+1)) / (b - a), the on-axis
+ * B_z = (mu0 k / 2) [F(z + h) - F(z - h)] = (mu0 k / 2) sum_N g_N R^(2N+1) z^(-(2N+1)) for
+ * z > R, where the binomial series of (z +- h)^(-2n) leaves only odd powers of h:
+ *   g_N = -2 sum_(n=1..N) c_n E_n / (2n + 1) C(2N, 2N + 1 - 2n) h^(2N+1-2n)
+ * (lengths in units of R, so that nothing overflows). Each term is the closed form's
+ * difference without its cancellation, which costs the direct forms (z/R)^3 of their digits. */
+enum { FAR_TERMS = 200 };
+
+struct far_series {
+    double radius;      /* R */
+    double scale;       /* mu0 k / 2 */
+    double g[FAR_TERMS + 1];
+    int terms;
+};
+
+/* The series for a winding, to `terms` (<= FAR_TERMS) terms. The terms' rounding errors, up
+ * to 2^N of the unit in g_N, are outweighed by q^(2N) wherever q < 0.7. */
+static void far_series_init(struct far_series *fs, double a, double b, double h, double k,
+                            int terms)
+{
+    double big_r = hypot(b, h);
+    fs->radius = big_r, fs->scale = 0.5 * FELDS_MU0 * k, fs->terms = terms;
+    a /= big_r, b /= big_r, h /= big_r;
+    double cn[FAR_TERMS + 1], en[FAR_TERMS + 1], apow = a; /* apow = a^(2n-1) */
+    cn[0] = en[0] = 1.0;
+    for (int n = 1; n <= fs->terms; n++) {
+        cn[n] = -cn[n - 1] * (2.0 * n - 1) / (2.0 * n);
+        en[n] = b * b * en[n - 1] + apow * (a + b); /* positive terms, also for a = b */
+        apow *= a * a;
+    }
+    for (int big_n = 1; big_n <= fs->terms; big_n++) {
+        /* binom = C(2N, k) h^k for k = 2N + 1 - 2n, from n = N (k = 1) down to n = 1 */
+        double sum = 0.0, binom = 2.0 * big_n * h;
+        for (int n = big_n; n >= 1; n--) {
+            sum += cn[n] * en[n] / (2.0 * n + 1) * binom;
+            int kk = 2 * big_n + 1 - 2 * n; /* the next k is kk + 2 */
+            binom *= h * h * (2.0 * big_n - kk) * (2.0 * big_n - kk - 1) / ((kk + 1.0) * (kk + 2.0));
+        }
+        fs->g[big_n] = -2.0 * sum;
+    }
+}
+
+/* B_rho and B_z at (rho, z), r >= R, from the series: the scalar potential's degree l = 2N - 1
+ * term that gives the on-axis g_N gives B_r = s g_N q^(2N+1) P_l(cos t) and
+ * B_t = s g_N / (2N) q^(2N+1) sin t P_l'(cos t), with q = R / r and s = mu0 k / 2. */
+static void far_series_field(const struct far_series *fs, double rho, double z, double *b_rho,
+                             double *b_z)
+{
+    double r = hypot(rho, z), x = z / r, y = rho / r, q = fs->radius / r;
+    double p_prev = 1.0, p = x, dp_prev = 0.0, dp = 1.0; /* P_l, P_l' at l = 1 */
+    double qpow = q * q * q, br = 0.0, bt = 0.0;
+    for (int big_n = 1; big_n <= fs->terms; big_n++) {
+        int l = 2 * big_n - 1;
+        br += fs->g[big_n] * qpow * p;
+        bt += fs->g[big_n] / (2.0 * big_n) * qpow * dp;
+        qpow *= q * q;
+        for (int step = 0; step < 2; step++, l++) { /* to degree l + 2 */
+            double p_next = ((2.0 * l + 1) * x * p - l * p_prev) / (l + 1.0);
+            double dp_next = dp_prev + (2.0 * l + 1) * p;
+            p_prev = p, p = p_next, dp_prev = dp, dp = dp_next;
+        }
+    }
+    br *= fs->scale, bt *= fs->scale * y;
+    *b_rho = br * y + bt * x;
+    *b_z = br * x - bt * y;
+}
+
+/* Far enough that the series beats the direct forms: r >= 1.5 R, where 51 terms reach 1e-18
+ * and the direct forms still hold 1e-13 (docs/magnetics.md). */
+#define FAR_RATIO 1.5
+
+/* The winding's field at (rho, z) by the series when the point is far enough; returns 0 (and
+ * leaves the outputs alone) when it is not. */
+static int winding_far_field(double a, double b, double h, double k, double rho, double z,
+                             double *b_rho, double *b_z)
+{
+    double r = hypot(rho, z), big_r = hypot(b, h);
+    if (!(r >= FAR_RATIO * big_r))
+        return 0;
+    int terms = (int)ceil(18.0 * log(10.0) / (2.0 * log(r / big_r))); /* q^(2N) < 1e-18 */
+    struct far_series fs;
+    far_series_init(&fs, a, b, h, k, terms < 2 ? 2 : terms);
+    far_series_field(&fs, rho, z, b_rho, b_z);
+    return 1;
+}
+
+/* The number of terms after which q^(2N+1) C(2N + k, k), the series' share in the Taylor
+ * coefficient of order k, has passed its peak and fallen below 1e-18 of it; 0 when that
+ * takes more than FAR_TERMS. */
+static int far_taylor_terms(double q, int order)
+{
+    double log_term = 0.0, log_peak = 0.0;
+    for (int n = 1; n < FAR_TERMS; n++) {
+        log_term += log(q * q * (2.0 * n + order + 1) * (2.0 * n + order + 2) /
+                        ((2.0 * n + 1) * (2.0 * n + 2)));
+        log_peak = fmax(log_peak, log_term);
+        if (log_term < log_peak - 18.0 * log(10.0))
+            return n + 1;
+    }
+    return 0;
+}
+
+/* The Taylor coefficients t[0..order] of the winding's on-axis B_z about z0 by the series,
+ * where |z0| >= FAR_RATIO R and it converges within FAR_TERMS terms; returns 0 otherwise.
+ * For z0 > 0 each term's (z0 + s)^(-m), m = 2N + 1, has the coefficients (-1)^j
+ * C(m + j - 1, j) z0^(-m-j); B_z is even, so for z0 < 0 the signs drop. */
+static int winding_far_taylor(double a, double b, double h, double k, double z0, int order,
+                              double *t)
+{
+    double big_r = hypot(b, h), u = fabs(z0), q = big_r / u;
+    int terms = u >= FAR_RATIO * big_r ? far_taylor_terms(q, order) : 0;
+    if (terms == 0)
+        return 0;
+    struct far_series fs;
+    far_series_init(&fs, a, b, h, k, terms);
+    memset(t, 0, sizeof(double) * (size_t)(order + 1));
+    double qpow = q * q * q;
+    for (int n = 1; n <= terms; n++, qpow *= q * q) {
+        double w = fs.g[n] * qpow; /* times C(2N + j, j), built up in j */
+        for (int j = 0; j <= order; j++) {
+            t[j] += w;
+            w *= (2.0 * n + j + 1) / (j + 1.0);
+        }
+    }
+    double step = (z0 > 0 ? -1.0 : 1.0) / u, factor = fs.scale;
+    for (int j = 0; j <= order; j++, factor *= step)
+        t[j] *= factor;
+    return 1;
+}
+
 /* ---- the current sheet --------------------------------------------------------------------- */
 
 /* One end's terms of Derby & Olbert's sheet: alpha cel(kc, 1, 1, -1) and
@@ -122,6 +258,8 @@ static void sheet_end(double a, double rho, double zz, double *t_rho, double *t_
 void felds_sheet_field_cyl(double a, double half_length, double k, double rho, double z,
                            double *b_rho, double *b_z)
 {
+    if (winding_far_field(a, a, half_length, k, rho, z, b_rho, b_z))
+        return;
     double rp, zp, rm, zm;
     sheet_end(a, rho, z + half_length, &rp, &zp);
     sheet_end(a, rho, z - half_length, &rm, &zm);
@@ -199,6 +337,9 @@ static void sheet_integrand(double r, void *ctx, double *out)
 void felds_coil_field_cyl(double r_inner, double r_outer, double length, double turns,
                           double current, double rho, double z, double *b_rho, double *b_z)
 {
+    if (winding_far_field(r_inner, r_outer, 0.5 * length, turns * current / length, rho, z, b_rho,
+                          b_z))
+        return;
     struct coil_point cp = {0.5 * length, rho, z};
     struct radial rd = {{rho + I * fabs(z - cp.half), rho + I * fabs(z + cp.half)},
                         rho,
@@ -222,51 +363,17 @@ static double radial_integral(double a, double b, double u)
     return u * (asinh(b / au) - asinh(a / au));
 }
 
-/* radial_integral(z + h) - radial_integral(z - h) far from the coil (|z| - h > 1.5 r_outer,
- * where the closed form has lost 1e-12 already and the series gains 0.44 per term), where the
- * two nearly cancel: with asinh x = sum c_n x^(2n+1) / (2n+1) (c_n = (-1)^n (2n)! /
- * (4^n n!^2)), each integral is sum a_n (b^(2n+1) - a^(2n+1)) u^(-2n), and the difference of
- * the powers, z^(-2n) [(1 + t)^(-2n) - (1 - t)^(-2n)] with t = h / z, is the sum of odd
- * binomial terms -2 sum C(2n, k) t^k / (1 - t^2)^(2n): every term without cancellation. In
- * the ratios to z, so that nothing overflows at any distance. */
-static double far_axial_difference(double a, double b, double h, double z)
-{
-    double t = h / z, alpha = a / z, beta = b / z, q = 1 - t * t;
-    /* d = beta^(2n+1) - alpha^(2n+1) by d_n = beta^2 d_(n-1) + alpha^(2n-1) (beta^2 -
-     * alpha^2): positive terms only, also for a thin winding (a close to b) */
-    double c = 1, sum = 0, qpow = 1, d = (b - a) / z, apow = alpha;
-    double gap2 = (b - a) / z * ((b + a) / z);
-    for (int n = 1; n < 200; n++) {
-        c *= -(2.0 * n - 1) / (2.0 * n);
-        d = beta * beta * d + apow * gap2;
-        apow *= alpha * alpha, qpow *= q * q;
-        /* the odd binomial sum: C(2n, k) t^k */
-        double odd = 0, binom = 2.0 * n, tk = t;
-        for (int k = 1; k <= 2 * n; k += 2) {
-            odd += binom * tk;
-            binom *= (2.0 * n - k) * (2.0 * n - k - 1) / ((k + 1.0) * (k + 2.0));
-            tk *= t * t;
-        }
-        double term = c / (2 * n + 1) * d * (-2 * odd / qpow);
-        sum += term;
-        if (fabs(term) <= 1e-17 * fabs(sum))
-            break;
-    }
-    return z * sum;
-}
-
 double felds_thick_coil_axial_field(double r_inner, double r_outer, double length, double turns,
                                     double current, double z)
 {
     if (!(r_inner >= 0) || !(r_outer > r_inner) || !(length > 0))
         return NAN;
+    double h = 0.5 * length, b_rho, b_z;
+    if (winding_far_field(r_inner, r_outer, h, turns * current / length, 0.0, z, &b_rho, &b_z))
+        return b_z;
     double j = turns * current / ((r_outer - r_inner) * length);
-    double h = 0.5 * length, u = fabs(z); /* the field is even in z */
-    double difference = u - h > 1.5 * r_outer
-                            ? far_axial_difference(r_inner, r_outer, h, u)
-                            : radial_integral(r_inner, r_outer, z + h) -
-                                  radial_integral(r_inner, r_outer, z - h);
-    return 0.5 * FELDS_MU0 * j * difference;
+    return 0.5 * FELDS_MU0 * j *
+           (radial_integral(r_inner, r_outer, z + h) - radial_integral(r_inner, r_outer, z - h));
 }
 
 /* ---- polylines ------------------------------------------------------------------------------- */
@@ -577,10 +684,15 @@ int felds_axial_taylor(const struct felds_source *src, int n, const double p[3],
         }
         double h = 0.5 * s->length,
                j = s->turns * s->current / ((s->r_outer - s->r_inner) * s->length);
-        struct taylor_ctx tc = {z + h, z - h, order};
-        struct radial rd = {
-            {I * fabs(z + h), I * fabs(z - h)}, 0.0, 0, sheet_taylor, &tc, order + 1};
-        radial_panel(&rd, s->r_inner, s->r_outer, 0, local_t);
+        if (winding_far_taylor(s->r_inner, s->r_outer, h, s->turns * s->current / s->length, z,
+                               order, local_t)) {
+            j = 1.0; /* the series' coefficients are in tesla already */
+        } else {
+            struct taylor_ctx tc = {z + h, z - h, order};
+            struct radial rd = {
+                {I * fabs(z + h), I * fabs(z - h)}, 0.0, 0, sheet_taylor, &tc, order + 1};
+            radial_panel(&rd, s->r_inner, s->r_outer, 0, local_t);
+        }
         for (int k = 0; k <= order; k++, flip *= sign)
             t[k] += flip * j * local_t[k];
     }

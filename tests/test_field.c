@@ -100,8 +100,8 @@ static void test_far_field_dipole(void **state)
 /* Against the closed form evaluated with 50 digits (mpmath): near, where the closed form
  * holds, and far, where its two end terms cancel and felds sums the far-field series
  * instead: 3e-12 at 12 cm, 8e-10 at 10 m and 1e-3 at 1 km before it; now 1e-12 anywhere,
- * either side of the switch to the series (1.5 outer radii past the winding's end, at
- * 6.57 cm), and a million metres away the dipole's field, which the coil's then is to 1e-15. */
+ * either side of the switch to the series (at 1.5 R = 5.61 cm, R = sqrt(b^2 + (L/2)^2)), and a
+ * million metres away the dipole's field, which the coil's then is to 1e-15. */
 static void test_precision_at_any_distance(void **state)
 {
     (void)state;
@@ -121,6 +121,51 @@ static void test_precision_at_any_distance(void **state)
                FELDS_MU0 * m / (2 * FELDS_PI * far * far * far), 1e-12);
 }
 
+/* Off the axis, against the coils' loops integrated over the winding with 50 digits (mpmath,
+ * tests/reference/coil_far_field.py), on both sides of the switch to the exterior multipole
+ * series at 1.5 R (R = sqrt(b^2 + (L/2)^2)): at 1.3 R and 1.7 R, 1.5 R at 60 degrees, 3 R on
+ * the axis, for a thick, a thin-walled, a long and a flat solid winding (one ampere-turn). */
+static void test_off_axis_at_any_distance(void **state)
+{
+    (void)state;
+    static const double ref[][7] = { /* a, b, L, rho, z, B_rho, B_z */
+        {0.02, 0.035, 0.0264, 0.024314170765214264243, 0.042113379109256953569, 1.8204495978029773007e-6, 2.4737512576343794038e-6},
+        {0.02, 0.035, 0.0264, 0.048592360510681100272, 0.028054812421401074126, 2.062895454345104386e-6, -6.6465424935113888874e-8},
+        {0.02, 0.035, 0.0264, 0.06359090815517576802, 0, 0, -1.1214677696602532338e-6},
+        {0.02, 0.035, 0.0264, 0.0, 0.11221924968560429651, 0.0, 3.2025147624074592196e-7},
+        {0.0349, 0.035, 0.0264, 0.024314170765214264243, 0.042113379109256953569, 2.1869534924249446069e-6, 3.5789818209945219332e-6},
+        {0.0349, 0.035, 0.0264, 0.048592360510681100272, 0.028054812421401074126, 3.4663501505146096259e-6, 2.6014706871520865813e-7},
+        {0.0349, 0.035, 0.0264, 0.06359090815517576802, 0, 0, -1.9717592375674099295e-6},
+        {0.0349, 0.035, 0.0264, 0.0, 0.11221924968560429651, 0.0, 4.8344428605228250356e-7},
+        {0.005, 0.01, 0.2, 0.065324191537285786756, 0.11314481870593986682, 1.9784331911299637211e-8, 2.374744787579028332e-9},
+        {0.005, 0.01, 0.2, 0.13055171389146907711, 0.075374067158406677027, 3.9640959572196435671e-9, -2.5036382984976009591e-9},
+        {0.005, 0.01, 0.2, 0.17084788555905513459, 0, 0, -2.3648098906337872301e-9},
+        {0.005, 0.01, 0.2, 0.0, 0.30149626863362670811, 0.0, 1.6858345440552919966e-9},
+        {0.0, 0.03, 0.002, 0.019510830325744724696, 0.033793749422045491636, 1.2554234699342402392e-6, 1.7491043700734317813e-6},
+        {0.0, 0.03, 0.002, 0.038992787794667874965, 0.022512496529705451573, 1.5468047649794606097e-6, 7.9746633881889688357e-8},
+        {0.0, 0.03, 0.002, 0.051028325467332356898, 0, 0, -9.3288441727259284886e-7},
+        {0.0, 0.03, 0.002, 0.0, 0.09004998611882180629, 0.0, 2.3472390040940825876e-7},
+    };
+    for (size_t i = 0; i < sizeof ref / sizeof ref[0]; i++) {
+        const double *r = ref[i];
+        double br, bz, size = hypot(r[5], r[6]);
+        felds_coil_field_cyl(r[0], r[1], r[2], 1.0, 1.0, r[3], r[4], &br, &bz);
+        assert_abs(br, r[5], 1e-13 * size);
+        assert_abs(bz, r[6], 1e-13 * size);
+    }
+    /* either side of the switch, the direct integral and the series meet */
+    double big_r = hypot(b, 0.5 * len);
+    for (double angle = 0; angle < 1.6; angle += 0.25) {
+        double lo[2], hi[2], r_lo = 1.5 * big_r * (1 - 4e-16),
+               r_hi = 1.5 * big_r * (1 + 4e-16);
+        felds_coil_field_cyl(a, b, len, n, cur, r_lo * sin(angle), r_lo * cos(angle), &lo[0], &lo[1]);
+        felds_coil_field_cyl(a, b, len, n, cur, r_hi * sin(angle), r_hi * cos(angle), &hi[0], &hi[1]);
+        double size = hypot(lo[0], lo[1]);
+        assert_abs(hi[0], lo[0], 1e-13 * size);
+        assert_abs(hi[1], lo[1], 1e-13 * size);
+    }
+}
+
 static void test_invalid_geometry(void **state)
 {
     (void)state;
@@ -138,6 +183,7 @@ int main(void)
         cmocka_unit_test(test_thin_sheet_limit),         cmocka_unit_test(test_far_field_dipole),
         cmocka_unit_test(test_invalid_geometry),
         cmocka_unit_test(test_precision_at_any_distance),
+        cmocka_unit_test(test_off_axis_at_any_distance),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

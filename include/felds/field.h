@@ -40,7 +40,9 @@ void felds_sheet_field_cyl(double a, double half_length, double k, double rho, d
 /* A thick coil of turns × current spread uniformly over r_inner <= r <= r_outer,
  * |z| <= length/2: nested sheets integrated over r by Gauss–Legendre panels whose order
  * follows the distance to the integrand's singularities, to ~1e-13 relative everywhere
- * (inside the winding too). */
+ * (inside the winding too); from 1.5 R on (R = sqrt(r_outer^2 + (length/2)^2)) the exterior
+ * multipole series, where the sheets' end terms would cancel. Sheets, the axial closed form
+ * below and felds_axial_taylor take the same series there. */
 void felds_coil_field_cyl(double r_inner, double r_outer, double length, double turns,
                           double current, double rho, double z, double *b_rho, double *b_z);
 

@@ -13,6 +13,32 @@ expect 0 '' -- "$felds" field --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0
 json_true '(.points[0].B[2] - 0.024428026045 | fabs) < 1e-12'
 expect 0 '' -- "$felds" field "$coil" --at 0,0,-13.2mm --at 0,0,5cm --json
 json_true '(.points | length) == 2 and (.points[0].B[2] - 0.024428025 | fabs) < 1e-8'
+# far away, on and off the axis, against 50 digits (tests/reference/coil_far_field.py): the
+# exterior multipole series where the direct forms cancel (1.3e-3 at 1 km before it)
+while read -r x z bx bz; do
+  expect 0 '' -- "$felds" field --coil 0.02,0.035,0.0264 --turns 1100 --current 1.1 --at "$x,0,$z" --json
+  json_true "(.points[0].B[0] - ($bx) | fabs) <= 1e-12 * ($bx | fabs) + 1e-12 * ($bz | fabs) and
+             (.points[0].B[2] - ($bz) | fabs) <= 1e-12 * ($bz | fabs) + 1e-12 * ($bx | fabs)"
+done <<'EOF'
+0 10 0 5.892002562479600631e-10
+6 8 4.242256876494490841e-10 2.7103589212370357757e-10
+10 0 0 -2.9460489361346863117e-10
+0 100 0 5.8920564803872560597e-13
+60 80 4.2422808161961080273e-13 2.7103463584052642165e-13
+100 0 0 -2.9460287167430528556e-13
+0 1000 0 5.8920570195688708068e-16
+600 800 4.2422810555927600367e-16 2.7103462327759520516e-16
+1000 0 0 -2.9460285145499296992e-16
+EOF
+while read -r z fz; do
+  expect 0 '' -- "$felds" force --coil 0.02,0.035,0.0264 --turns 1100 --current 1.1 --sphere 25mm --mu-r 1000 --at "0,0,$z" --json
+  json_true "(.points[0].F[2] / ($fz) - 1 | fabs) <= 1e-12"
+done <<'EOF'
+1 -1.6214975881059395334e-10
+10 -1.6224464520113399292e-17
+100 -1.6224559126354189229e-24
+1000 -1.6224560072388578728e-31
+EOF
 expect 2 'expected X,Y,Z' -- "$felds" field --loop 1 --current 1 --at 1,2
 expect 2 'give at least one point' -- "$felds" field --loop 1 --current 1
 expect 2 'loop radius must be > 0' -- "$felds" field --loop -1 --current 1 --at 0,0,0
