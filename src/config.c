@@ -1351,18 +1351,34 @@ const struct felds_drop *felds_config_find_drop(const struct felds_config *cfg, 
 
 /* ---- YAML output --------------------------------------------------------------------------- */
 
+/* v in the key's unit for people, in the fewest digits that read back as v bit for bit; where
+ * no decimal in that unit does, in the SI unit, whose 17 digits always do. */
+static void write_quantity(FILE *out, double v, const struct field *f)
+{
+    struct felds_unit u;
+    char text[64];
+    const char *units[2] = {f->show, f->unit};
+    for (int k = 0; k < 2; k++) {
+        if (!units[k][0] || felds_unit_parse(units[k], &u, NULL) != FELDS_OK)
+            continue;
+        for (int digits = 15; digits <= 17; digits++) {
+            double back;
+            snprintf(text, sizeof text, "%.*g %s", digits, v / u.scale, units[k]);
+            if (felds_quantity_parse(text, f->unit, &back, NULL) == FELDS_OK && back == v) {
+                fputs(text, out);
+                return;
+            }
+        }
+    }
+    fprintf(out, "%.17g", v);
+}
+
 static void write_value(FILE *out, const void *base, const struct field *f)
 {
     switch (f->kind) {
-    case K_QUANTITY: {
-        struct felds_unit u;
-        double v = *dbl((void *)base, f);
-        if (f->show[0] && felds_unit_parse(f->show, &u, NULL) == FELDS_OK)
-            fprintf(out, "%.15g %s", v / u.scale, f->show);
-        else
-            fprintf(out, "%.15g", v);
+    case K_QUANTITY:
+        write_quantity(out, *dbl((void *)base, f), f);
         break;
-    }
     case K_INT:
         fprintf(out, "%d", *integer((void *)base, f));
         break;
@@ -1501,10 +1517,15 @@ int felds_config_to_yaml_sources(const struct felds_config *cfg, const char *sou
         int depth = 0;
         for (const char *p = f->key; *p; p++)
             depth += *p == '.';
-        fprintf(out, "%*s%s: ", 2 * depth, "", leaf ? leaf + 1 : f->key);
+        /* a derived value is a comment, so that the file read back and edited derives it
+         * again from what it was derived from */
+        fprintf(out, "%*s%s%s: ", 2 * depth, "", cfg->derived[i] ? "# " : "",
+                leaf ? leaf + 1 : f->key);
         write_value(out, cfg, f);
         if (source_text)
             write_source(out, cfg, i, source_text);
+        else if (cfg->derived[i])
+            fputs("  (derived)", out);
         fputc('\n', out);
         prev = f->key;
     }

@@ -227,6 +227,42 @@ static void test_yaml_round_trip(void **state)
     }
 }
 
+/* A saved experiment holds what was given, each number bit for bit, and what was derived only
+ * as a comment: read back it is the same experiment, and edited it derives again. */
+static void test_saved_file_stays_true(void **state)
+{
+    (void)state;
+    struct felds_config a, b;
+    struct felds_error err;
+    assert_int_equal(felds_config_default(&a, &err), FELDS_OK);
+    /* values that no 15-digit decimal in their shown unit reads back as */
+    assert_int_equal(felds_config_set_number(&a, "gun.distance", 0.1 + 0.2, &err), FELDS_OK);
+    assert_int_equal(felds_config_set_number(&a, "probe.mass", 0.2180000000000001, &err), FELDS_OK);
+    assert_int_equal(felds_config_set_number(&a, "magnet.coil.r_outer", nextafter(0.035, 1), &err),
+                     FELDS_OK);
+    assert_int_equal(felds_config_finish(&a, &err), FELDS_OK);
+    char *yaml, *again;
+    assert_int_equal(felds_config_to_yaml(&a, &yaml, &err), FELDS_OK);
+    assert_non_null(strstr(yaml, "    # length: "));
+    assert_null(strstr(yaml, "\n    length: "));
+    int st = load(yaml, &b, &err);
+    if (st != FELDS_OK)
+        fail_msg("reloading: %s\n%s", err.message, yaml);
+    assert_true(b.gun.distance == a.gun.distance);
+    assert_true(b.probe.mass == a.probe.mass);
+    assert_true(b.magnet.coil.r_outer == a.magnet.coil.r_outer);
+    assert_true(b.magnet.coil.length == a.magnet.coil.length);
+    assert_true(b.magnet.coil.fill == a.magnet.coil.fill);
+    assert_int_equal(felds_config_to_yaml(&b, &again, &err), FELDS_OK);
+    assert_string_equal(again, yaml); /* every written value, the same digits */
+    felds_config_yaml_free(again);
+    /* edited, the saved file derives the winding's length from the new turns */
+    assert_int_equal(felds_config_set(&b, "magnet.coil.turns=1210", &err), FELDS_OK);
+    assert_int_equal(felds_config_finish(&b, &err), FELDS_OK);
+    assert_rel(b.magnet.coil.length, 1.1 * a.magnet.coil.length, 1e-15);
+    felds_config_yaml_free(yaml);
+}
+
 static void test_minimal_and_defaults(void **state)
 {
     (void)state;
@@ -383,6 +419,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_default_is_felds_2014),
         cmocka_unit_test(test_yaml_round_trip),
+        cmocka_unit_test(test_saved_file_stays_true),
         cmocka_unit_test(test_model_names),
         cmocka_unit_test(test_derived_follow_overrides),
         cmocka_unit_test(test_minimal_and_defaults),

@@ -6,6 +6,13 @@
 "$felds" config show --set magnet.model=coil >"$tmp/coil.yaml"
 coil=$tmp/coil.yaml
 
+# a saved experiment keeps what was derived as a comment: edited, it derives again
+expect 0 '' -- "$felds" field --set magnet.model=coil --set magnet.coil.turns=2200 --at 0,0,5cm --json
+cp "$tmp/out" "$tmp/builtin-2200.json"
+expect 0 '' -- "$felds" field "$coil" --set magnet.coil.turns=2200 --at 0,0,5cm --json
+if cmp -s "$tmp/out" "$tmp/builtin-2200.json"; then ok; else ko "the saved experiment kept the derived length"; fi
+if grep -q '^    # length: 26.4 mm  (derived)$' "$coil"; then ok; else ko "config show writes the derived length as a value"; fi
+
 # --- fields and forces ---
 expect 0 '' -- "$felds" field --loop 1 --current 1 --at 1,0,1 --json
 json_true '(.points[0].H[0] - 0.0910 | fabs) < 5e-4 and (.points[0].H[2] - 0.0768 | fabs) < 5e-4'
