@@ -58,10 +58,6 @@ static int common_option(struct cli_common *co, int c, const char *arg,
         if (felds_cache_set_dir(strcmp(arg, "off") == 0 ? "" : arg, NULL) != FELDS_OK)
             *exit_code = cli_usage(cmd, "--cache: the folder's name is too long");
         return 1;
-    case OPT_HELP:
-        cli_print_help(cmd);
-        *exit_code = 0;
-        return 1;
     }
     return 0;
 }
@@ -198,16 +194,35 @@ int cli_make_out_dir(const char *dir)
     return 0; /* a folder that cannot be locked (a file system without locks) is still used */
 }
 
+/* 1 when --help stands among the arguments (before a "--"), wherever and with whatever else. */
+static int help_wanted(int argc, char **argv)
+{
+    for (int i = 1; i < argc && strcmp(argv[i], "--") != 0; i++)
+        if (strcmp(argv[i], "--help") == 0)
+            return 1;
+    return 0;
+}
+
+/* Help: printed, and the process ends with 0 before anything is loaded, checked or written. */
+static void help_and_exit(const struct cli_command *cmd)
+{
+    cli_print_help(cmd);
+    fflush(stdout);
+    exit(0);
+}
+
 int cli_dispatch(const struct cli_command *family, const struct cli_subcommand *subs, int n,
                  int argc, char **argv)
 {
-    if (argc < 2 || strcmp(argv[1], "--help") == 0) {
+    if (argc < 2) {
         cli_print_help(family);
-        return argc < 2 ? 2 : 0;
+        return 2;
     }
     for (int i = 0; i < n; i++)
         if (strcmp(argv[1], subs[i].name) == 0)
             return subs[i].run(argc - 1, argv + 1);
+    if (help_wanted(argc, argv))
+        help_and_exit(family);
     return cli_usage(family, "unknown %s command '%s'", family->name, argv[1]);
 }
 
@@ -221,6 +236,8 @@ int cli_next_option(int argc, char **argv, const struct option *options,
                     const struct cli_command *cmd, struct cli_common *co, int *c)
 {
     int code;
+    if (optind == 1 && help_wanted(argc, argv))
+        help_and_exit(cmd);
     for (;;) {
         *c = getopt_long(argc, argv, "", options, NULL);
         if (*c == -1)

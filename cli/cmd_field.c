@@ -335,7 +335,7 @@ static int pot_core_forces(const struct magnet_args *a, const struct felds_confi
     const struct felds_force_table *t = code ? NULL : pot_core_table(cfg, &code);
     for (int i = 0; t && i < a->nat; i++) {
         const double *p = a->at[i];
-        if (!(hypot(p[0], p[1]) <= t->x1 && p[2] >= t->z0 && p[2] <= t->z1))
+        if (!felds_force_table_covers(t, p))
             return cli_usage(a->cmd,
                              "--at %g,%g,%g: outside the pot core's force table (up to %g m "
                              "from the axis, %g to %g m above the face)",

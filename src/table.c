@@ -814,6 +814,26 @@ static void interpolate_in_cell(const struct felds_force_table *t, double gx, do
     *fz = scale * bicubic(t->fz, t->nx, jx, jz, wx, wz);
 }
 
+/* Moves (x, z) onto the table's rectangle when it lies outside by no more than rounding
+ * (26 mm read as 0.026000000000000002 m against an edge at 0.026) and returns 1; returns 0
+ * when it lies farther out. */
+static int snap_onto_edges(const struct felds_force_table *t, double *x, double *z)
+{
+    double slack = 1e-12 * ((t->x1 - t->x0) + (t->z1 - t->z0));
+    if (!(*x >= t->x0 - slack && *x <= t->x1 + slack && *z >= t->z0 - slack &&
+          *z <= t->z1 + slack))
+        return 0;
+    *x = fmin(fmax(*x, t->x0), t->x1);
+    *z = fmin(fmax(*z, t->z0), t->z1);
+    return 1;
+}
+
+int felds_force_table_covers(const struct felds_force_table *t, const double p[3])
+{
+    double x = t->axisymmetric ? hypot(p[0], p[1]) : p[0], z = p[2];
+    return (x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1) || snap_onto_edges(t, &x, &z);
+}
+
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3])
 {
     f[0] = f[1] = f[2] = 0.0;
@@ -829,7 +849,7 @@ void felds_force_table_eval(const struct felds_force_table *t, const double p[3]
         tail = r2 * r2 * r2 * r;
         z = t->z1;
     }
-    if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1))
+    if (!(x >= t->x0 && x <= t->x1 && z >= t->z0 && z <= t->z1) && !snap_onto_edges(t, &x, &z))
         return;
     const struct felds_table_mapped m = mapped_extents(t);
     double gx = grid_x(t, &m, x), gz = grid_z(t, &m, z);

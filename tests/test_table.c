@@ -153,6 +153,17 @@ static void test_interpolation(void **state)
     felds_force_table_eval(&t, below, b);
     felds_force_table_eval(&t, first, f0);
     assert_rel(b[2], f0[2], 1e-15);
+    /* an edge given in other units (100 mm, 0.1 m) lies on the grid to within rounding: the
+     * edge's force, not 0; a micrometre out is outside */
+    const double top[3] = {0.01, 0, 0.1}, top_rounded[3] = {0.01, 0, nextafter(0.1, 1) + 1e-17},
+                 top_out[3] = {0.01, 0, 0.100001};
+    double e[3], er[3];
+    felds_force_table_eval(&t, top, e);
+    felds_force_table_eval(&t, top_rounded, er);
+    assert_true(e[2] != 0 && er[2] == e[2]);
+    assert_true(felds_force_table_covers(&t, top_rounded) && !felds_force_table_covers(&t, top_out));
+    felds_force_table_eval(&t, top_out, er);
+    assert_true(er[2] == 0);
     t.scale = 1.33;
     felds_force_table_eval(&t, pc, r);
     assert_rel(r[2], 1.33 * unscaled, 1e-15);

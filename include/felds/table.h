@@ -5,8 +5,8 @@
  * the axis, the pole face at z = 0). Interpolation is bicubic (cubic Hermite with
  * finite-difference slopes in each direction: C1). Between the pole face (z = 0) and the
  * table's first row the first row's force holds (a table cannot reach the face where the
- * sphere would touch the winding); everywhere else outside the rectangle the force is 0,
- * never extrapolated. A table owns its arrays: release it with felds_force_table_free.
+ * sphere would touch the winding); everywhere else outside the rectangle (its edges taken to
+ * within rounding) the force is 0, never extrapolated. A table owns its arrays: release it with felds_force_table_free.
  */
 #ifndef FELDS_TABLE_H
 #define FELDS_TABLE_H
@@ -124,6 +124,11 @@ int felds_force_table_make_adaptive(struct felds_force_table *t, const struct fe
  * an induced dipole's pull in a dipole's field, which a magnet's is far away, so that a table
  * of the near field does not end in a step (felds sets it on the FEM's flight tables). */
 void felds_force_table_eval(const struct felds_force_table *t, const double p[3], double f[3]);
+
+/* 1 when p lies on the table's grid (for an axisymmetric table, its distance from the axis),
+ * its edges taken to within rounding (a part in 1e12 of the grid's extent), where
+ * felds_force_table_eval reads the edge's force; 0 outside. */
+int felds_force_table_covers(const struct felds_force_table *t, const double p[3]);
 
 /* Works out each cell's interpolant once, as the coefficients of a polynomial in the cell, so
  * that felds_force_table_eval then costs a quarter as much (the same forces to rounding; a

@@ -13,6 +13,13 @@ expect 0 'usage: felds coil design' -- "$felds" help coil
 expect 0 'usage: felds coil design' -- "$felds" coil design --help
 expect 0 'usage: felds config show' -- "$felds" config --help
 expect 2 "unknown command 'nope'" -- "$felds" help nope
+# help, for every command and sub-command its usage and exit 0 wherever --help stands, with an
+# experiment that the command would refuse and an unknown option beside it: help loads nothing
+for c in $("$felds" --help | awk '/^commands:/ {f = 1; next} f && /^  [a-z]/ {print $1}'); do
+  for s in "" $("$felds" "$c" --help | grep -oE "felds $c [a-z]+" | awk '{print $3}' | sort -u); do
+    expect 0 "usage: felds $c" -- "$felds" $c $s --set probe.model=dipole --bogus --help
+  done
+done
 expect 2 "option '--bogus'" -- "$felds" coil design --bogus
 expect 2 "needs a value" -- "$felds" coil design --turns
 expect 2 "unknown coil command" -- "$felds" coil redesign

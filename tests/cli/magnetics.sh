@@ -111,6 +111,12 @@ json_true '(.axial_reach / 0.055 - 1 | fabs) < 0.1 and (.files | length) == 4'
 expect 0 '' -- "$felds" force --at 0,0,60mm --json
 json_true '.points[0].F[2] < -0.05 and .points[0].F[0] == 0'
 expect 2 'outside the pot core.s force table' -- "$felds" force --at 0,0,50cm
+# the table's edge, in metres or millimetres (0.026 and 0.026000000000000002 m): the same force
+expect 0 '' -- "$felds" force --at 0,0,0.026 --json
+cp "$tmp/out" "$tmp/edge.json"
+expect 0 '' -- "$felds" force --at 0,0,26mm --json
+if [ "$(jq '.points[0].F[2]' "$tmp/out")" = "$(jq '.points[0].F[2]' "$tmp/edge.json")" ]; then ok; else ko "the table's edge in m and mm"; fi
+expect 2 'outside the pot core.s force table' -- "$felds" force --at 0,0,25.9mm
 expect 2 'the experiment.s own probe' -- "$felds" force --dipole 0.8 --at 0,0,0.1
 expect 0 '' -- "$felds" field --at 0,0,5cm --json
 b_iron=$(jq '.points[0].B[2]' "$tmp/out")
