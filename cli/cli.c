@@ -96,10 +96,8 @@ int cli_load_experiment(const char *path, const char *drop, const struct cli_com
     struct felds_error err;
     felds_error_clear(&err);
     int st = path ? felds_config_load_file(cfg, path, &err) : felds_config_default(cfg, &err);
-    if (st == FELDS_OK && drop)
-        st = felds_config_apply_drop(cfg, drop, &err);
-    for (int i = 0; st == FELDS_OK && i < co->nsets; i++)
-        st = felds_config_set(cfg, co->sets[i], &err);
+    if (st == FELDS_OK)
+        st = felds_config_apply_drop_sets(cfg, drop, co->sets, co->nsets, &err);
     if (st == FELDS_OK)
         st = felds_config_finish(cfg, &err);
     if (st != FELDS_OK)

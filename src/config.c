@@ -1314,6 +1314,20 @@ int felds_config_finish(struct felds_config *cfg, struct felds_error *err)
     return FELDS_OK;
 }
 
+int felds_config_apply_drop_sets(struct felds_config *cfg, const char *name,
+                                 const char *const *sets, int nsets, struct felds_error *err)
+{
+    int st = FELDS_OK;
+    for (int pass = 0; pass < 2 && st == FELDS_OK; pass++) {
+        if (pass == 1 && name)
+            st = felds_config_apply_drop(cfg, name, err);
+        for (int i = 0; st == FELDS_OK && i < nsets; i++)
+            if ((strncmp(sets[i], "drops.", 6) == 0) == (pass == 0))
+                st = felds_config_set(cfg, sets[i], err);
+    }
+    return st;
+}
+
 int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err)
 {
     const struct felds_drop *d = felds_config_find_drop(cfg, name);

@@ -603,9 +603,7 @@ static int drop_experiment(const struct felds_config *base, const char *name,
                            struct felds_error *err)
 {
     memcpy(cfg, base, sizeof *cfg);
-    int st = name ? felds_config_apply_drop(cfg, name, err) : FELDS_OK;
-    for (int i = 0; st == FELDS_OK && i < nsets; i++)
-        st = felds_config_set(cfg, sets[i], err);
+    int st = felds_config_apply_drop_sets(cfg, name, sets, nsets, err);
     return st == FELDS_OK ? felds_config_finish(cfg, err) : st;
 }
 

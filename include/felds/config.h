@@ -331,6 +331,13 @@ int felds_config_get_number(const struct felds_config *cfg, const char *key, dou
  * FELDS_ERR_INVALID if there is no such drop. */
 int felds_config_apply_drop(struct felds_config *cfg, const char *name, struct felds_error *err);
 
+/* The assignments ("key=value", not owned) and drop `name` (NULL: none) applied to cfg in the
+ * order that makes every door set a drop alike: first the assignments to drops.* (they edit
+ * or add the entry that the drop is applied from), then the drop, then the rest (which beat
+ * the drop's values). cfg is not finished. */
+int felds_config_apply_drop_sets(struct felds_config *cfg, const char *name,
+                                 const char *const *sets, int nsets, struct felds_error *err);
+
 /* Fills the documented defaults of unset optional values, derives what follows from others
  * (the coil length from turns, wire and fill), and checks required values and physical
  * ranges. Returns FELDS_OK or an input error naming the key and its line. */

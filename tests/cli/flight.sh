@@ -37,6 +37,16 @@ json_true '.outcome == "escaped" and (.energy_error | . < 1e-9)'
 expect 0 '' -- "$felds" fly --set "gun.misalignment=20 deg" --set gun.speed=0.3 --json
 json_true '.outcome == "miss"'
 expect 2 "no drop 'drop7'" -- "$felds" fly --drop drop7
+# a drop's values set like any other, by every door: --set edits the entry the drop is flown
+# from, or adds one (drop 1 docks at 21 mm of compression and stalls at 5 mm)
+expect 0 '' -- "$felds" fly --drop drop1 --set drops.drop1.compression=5mm --json
+json_true '.outcome == "stall"'
+expect 0 '' -- "$felds" fly --drop drop9 --set drops.drop9.compression=5mm --set drops.drop9.distance=30cm --json
+json_true '.outcome == "stall"'
+expect 0 '' -- "$felds" fly --drop drop1 --set drops.drop1.compression=5mm --set gun.compression=21mm --json
+json_true '.outcome == "docked"'
+expect 0 '' -- "$felds" campaign --set drops.drop1.compression=5mm --out "$tmp/camp5" --json
+json_true '[.drops[] | select(.drop == "drop1")][0].simulated.outcome == "stall"'
 # file < drop < --set: an override beats the drop's values
 expect 0 '' -- "$felds" fly --drop drop2 --set gun.speed=0.2 --json
 json_true '.launch_speed == 0.2'
