@@ -418,18 +418,30 @@ static void points_report(const struct magnet_args *a)
     }
 }
 
+/* 0 when the result at point i is finite; else the point named, exit 2: no NaN or infinity
+ * reaches an output that the user did not ask for. */
+static int finite_result(const struct magnet_args *a, int i, const double v[3], const char *what)
+{
+    if (isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]))
+        return 0;
+    if (a->points)
+        return cli_usage(a->cmd, "%s: point %d (%g,%g,%g): the %s is not finite there", a->points,
+                         i + 1, a->at[i][0], a->at[i][1], a->at[i][2], what);
+    return cli_usage(a->cmd, "--at %g,%g,%g: the %s is not finite there", a->at[i][0],
+                     a->at[i][1], a->at[i][2], what);
+}
+
 /* B and H at every point of --points into the CSV --out. */
-static int field_points_file(const struct magnet_args *a, const struct felds_source *src)
+static int field_points_file(const struct magnet_args *a, const double (*fields)[3])
 {
     double *values = malloc(sizeof *values * 6 * (size_t)a->nat);
     if (!values)
         return cli_usage(NULL, "out of memory");
-    for (int i = 0; i < a->nat; i++) {
-        double *v = values + 6 * (size_t)i;
-        felds_field(src, 1, a->at[i], v);
-        for (int k = 0; k < 3; k++)
-            v[3 + k] = v[k] / FELDS_MU0;
-    }
+    for (int i = 0; i < a->nat; i++)
+        for (int k = 0; k < 3; k++) {
+            values[6 * (size_t)i + k] = fields[i][k];
+            values[6 * (size_t)i + 3 + k] = fields[i][k] / FELDS_MU0;
+        }
     static const char *const cols[] = {"bx_T", "by_T", "bz_T", "hx_A_m", "hy_A_m", "hz_A_m"};
     int code = cli_write_points(a->co.out_dir, cols, 6, (const double(*)[3])a->at, values, a->nat);
     free(values);
@@ -453,9 +465,19 @@ static int field_body(int argc, char **argv)
         free(a.at);
         return code;
     }
-    if (a.points && a.co.out_dir) {
-        code = field_points_file(&a, &src);
-        free(a.at);
+    double(*fields)[3] = calloc((size_t)a.nat, sizeof *fields);
+    code = fields ? 0 : cli_usage(NULL, "out of memory");
+    for (int i = 0; i < a.nat && code == 0; i++) {
+        felds_field(&src, 1, a.at[i], fields[i]);
+        code = finite_result(&a, i, fields[i], "field");
+    }
+    if (code == 0 && a.points && a.co.out_dir) {
+        code = field_points_file(&a, (const double(*)[3])fields);
+        free(fields), free(a.at);
+        return code;
+    }
+    if (code != 0) {
+        free(fields), free(a.at);
         return code;
     }
     struct json j;
@@ -468,8 +490,7 @@ static int field_body(int argc, char **argv)
                "Bz (T)");
     }
     for (int i = 0; i < a.nat; i++) {
-        double b[3], h[3];
-        felds_field(&src, 1, a.at[i], b);
+        double *b = fields[i], h[3];
         for (int k = 0; k < 3; k++)
             h[k] = b[k] / FELDS_MU0;
         if (a.co.json) {
@@ -487,7 +508,7 @@ static int field_body(int argc, char **argv)
         json_array_end(&j);
         json_object_end(&j);
     }
-    free(a.at);
+    free(fields), free(a.at);
     return 0;
 }
 
@@ -532,8 +553,8 @@ static int make_probe(const struct magnet_args *a, const struct felds_config *cf
         return 2;
     if (!(sphere->radius > 0) || !(sphere->shell >= 0) || sphere->shell >= sphere->radius)
         return cli_usage(a->cmd, "the sphere needs a radius > 0 and 0 <= shell < radius");
-    if (!(sphere->mu_r >= 1))
-        return cli_usage(a->cmd, "--mu-r must be >= 1 for soft iron");
+    if (!(sphere->mu_r >= 1 && sphere->mu_r <= FELDS_MU_R_MAX))
+        return cli_usage(a->cmd, "--mu-r must be between 1 and %g for soft iron", FELDS_MU_R_MAX);
     return 0;
 }
 
@@ -634,6 +655,9 @@ static int force_body(int argc, char **argv)
     }
     if (!f || !tq || !res)
         code = cli_usage(NULL, "out of memory");
+    for (int i = 0; code == 0 && i < a.nat; i++)
+        if ((code = finite_result(&a, i, f[i], "force")) == 0 && dipole)
+            code = finite_result(&a, i, tq[i], "torque");
     if (code == 0 && a.points && a.co.out_dir) {
         code = force_points_file(&a, f, dipole ? tq : NULL);
         free(f), free(tq), free(res), free(a.at);

@@ -1183,8 +1183,9 @@ static int check_probe(struct checker *ck)
     if (p->shell >= p->radius)
         return bad_against(ck, "probe.shell", "probe.radius",
                            "must be < probe.radius (%g m); 0 means a solid sphere", p->radius);
-    if (p->mu_r < 1.0)
-        return bad(ck, "probe.mu_r", FELDS_ERR_RANGE, "must be >= 1 for soft iron (got %g)",
+    if (!(p->mu_r >= 1.0 && p->mu_r <= FELDS_MU_R_MAX))
+        return bad(ck, "probe.mu_r", FELDS_ERR_RANGE,
+                   "must be between 1 and 1e7 (the most permeable alloys reach ~1e6; got %g)",
                    p->mu_r);
     if (p->model == FELDS_PROBE_DIPOLE)
         return require(ck, "probe.moment", "for a dipole probe");

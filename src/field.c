@@ -6,6 +6,7 @@
 #include "felds/surrogate.h"
 
 #include <complex.h>
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -512,7 +513,9 @@ static double local(const struct felds_source *s, const double p[3], double *z, 
     *z = felds_dot3(d, s->axis);
     for (int k = 0; k < 3; k++)
         e[k] = d[k] - *z * s->axis[k];
-    double rho = sqrt(felds_dot3(e, e));
+    double rho2 = felds_dot3(e, e);
+    /* beyond 1e154 m the squares overflow: the slower hypot keeps rho finite */
+    double rho = rho2 <= DBL_MAX ? sqrt(rho2) : hypot(hypot(e[0], e[1]), e[2]);
     for (int k = 0; k < 3; k++)
         e[k] = rho > 0 ? e[k] / rho : 0.0;
     return rho;

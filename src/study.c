@@ -9,6 +9,8 @@
 #include "felds/output.h"
 #include "internal.h"
 
+#include <ctype.h>
+#include <errno.h>
 #include <fcntl.h>
 #include <gsl/gsl_cdf.h>
 #include <gsl/gsl_randist.h>
@@ -52,10 +54,18 @@ int felds_study_axis_parse(const char *text, int draws, struct felds_study_axis 
     }
     int used = 0;
     ax->law = FELDS_LAW_GRID;
-    if (sscanf(eq + 1, "%lf:%lf:%d%n", &ax->a, &ax->b, &ax->count, &used) != 3 || eq[1 + used] ||
-        ax->count < 1 || ax->count > 10000 || !isfinite(ax->a) || !isfinite(ax->b))
+    /* the count read as a long and checked before it narrows: %d would wrap 4294967298 to 2 */
+    if (sscanf(eq + 1, "%lf:%lf:%n", &ax->a, &ax->b, &used) != 2 || used == 0 ||
+        !isdigit((unsigned char)eq[1 + used]) || !isfinite(ax->a) || !isfinite(ax->b))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "expected key=START:STOP:COUNT (COUNT 1..10000), got '%s'", text);
+    char *end;
+    errno = 0;
+    long count = strtol(eq + 1 + used, &end, 10);
+    if (*end || errno || count < 1 || count > 10000)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "expected key=START:STOP:COUNT (COUNT 1..10000), got '%s'", text);
+    ax->count = (int)count;
     return FELDS_OK;
 }
 
@@ -514,6 +524,11 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
     if (s->naxes < 1 || s->naxes > FELDS_STUDY_MAX_AXES)
         return felds_error_set(err, FELDS_ERR_INVALID, "a study varies 1 to %d keys",
                                FELDS_STUDY_MAX_AXES);
+    for (int i = 0; i < s->naxes; i++)
+        for (int k = 0; k < i; k++)
+            if (strcmp(s->axes[i].key, s->axes[k].key) == 0) /* the last would win unseen */
+                return felds_error_set(err, FELDS_ERR_INVALID, "%s: varied twice (one --vary or --dist a key)",
+                                       s->axes[i].key);
     int status = monte_carlo ? FELDS_OK : felds_sweep_size(s, &st.total, err);
     if (status == FELDS_OK && monte_carlo && (s->runs < 1 || s->runs > INT_MAX))
         status = felds_error_set(err, FELDS_ERR_RANGE, "runs must be 1 to %d", INT_MAX);

@@ -13,4 +13,8 @@
  * the thesis and of common tables for pure copper). */
 #define FELDS_COPPER_RESISTIVITY 1.68e-8
 
+/* The largest relative permeability felds takes: the most permeable alloys (supermalloy,
+ * Metglas) reach ~1e6, and far beyond it the shell's response overflows. */
+#define FELDS_MU_R_MAX 1e7
+
 #endif

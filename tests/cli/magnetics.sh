@@ -13,6 +13,13 @@ expect 0 '' -- "$felds" field "$coil" --set magnet.coil.turns=2200 --at 0,0,5cm 
 if cmp -s "$tmp/out" "$tmp/builtin-2200.json"; then ok; else ko "the saved experiment kept the derived length"; fi
 if grep -q '^    # length: 26.4 mm  (derived)$' "$coil"; then ok; else ko "config show writes the derived length as a value"; fi
 
+# no NaN or infinity that the user did not ask for: a point 1e300 m away has a field that
+# underflows to 0, a permeability of 1e200 is refused by either door
+expect 0 '' -- "$felds" field "$coil" --at 1e300,0,0 --at 1e200,1e200,1e200 --json
+json_true '[.points[].B[]] | all(. == 0)'
+expect 2 'probe.mu_r: must be between 1 and 1e7' -- "$felds" force "$coil" --set probe.mu_r=1e200 --at 0,0,5cm
+expect 2 'mu-r must be between 1 and' -- "$felds" force "$coil" --mu-r 1e200 --sphere 25mm --at 0,0,5cm
+
 # --- fields and forces ---
 expect 0 '' -- "$felds" field --loop 1 --current 1 --at 1,0,1 --json
 json_true '(.points[0].H[0] - 0.0910 | fabs) < 5e-4 and (.points[0].H[2] - 0.0768 | fabs) < 5e-4'

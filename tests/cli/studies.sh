@@ -10,6 +10,11 @@ expect 0 '' -- "$felds" sweep --quiet --vary gun.distance=0.1:0.3:2 --out "$tmp/
 if [ "$(head -c 4 "$tmp/paths.png" | od -An -c | tr -d ' ')" = '211PNG' ]; then ok; else ko "sweep --paths wrote no PNG"; fi
 expect 2 'a .png, .svg or .pdf' -- "$felds" sweep --vary gun.distance=0.1:0.3:2 --paths "$tmp/paths.jpg"
 expect 2 'at most 200 flights' -- "$felds" sweep --vary gun.distance=0.1:0.3:201 --paths "$tmp/paths.png"
+# a count past int is refused, not wrapped (4294967298 was 2 flights); a key varied twice too
+expect 2 'COUNT 1..10000' -- "$felds" sweep --vary gun.distance=0.1:0.7:4294967298
+expect 2 'COUNT 1..10000' -- "$felds" sweep --vary gun.distance=0.1:0.7:2x
+expect 2 'gun.distance: varied twice' -- "$felds" sweep --vary gun.distance=0.1:0.7:2 --vary gun.distance=0.2:0.3:2
+expect 2 'probe.mass: varied twice' -- "$felds" montecarlo --runs 4 --dist probe.mass=uniform:0.1:0.3 --dist probe.mass=normal:0.2:0.01
 expect 2 "option '--paths' does not go with felds montecarlo" -- "$felds" montecarlo --runs 2 --dist gun.speed=normal:0.3:0.01 --paths "$tmp/p.png"
 expect 0 '' -- "$felds" montecarlo --runs 20 --seed 3 --dist gun.speed=normal:0.3:0.01 --json
 json_true '.runs == 20 and .p_docked == 1 and (.ci95[0] - 0.8389 | fabs) < 1e-3 and .ci95[1] == 1'
