@@ -117,7 +117,7 @@ if(OpenMP_C_FOUND)
 endif()
 target_compile_definitions(libfelds PRIVATE FELDS_VERSION="${PROJECT_VERSION}")
 
-add_executable(felds cli/main.c cli/cli.c cli/json.c cli/progress.c
+add_executable(felds cli/main.c cli/cli.c cli/values.c cli/json.c cli/progress.c
   cli/cmd_config.c cli/cmd_coil.c cli/cmd_demo.c cli/cmd_field.c
   cli/cmd_table.c cli/cmd_bench.c cli/cmd_gun.c cli/cmd_sec.c cli/points.c cli/cmd_fly.c cli/cmd_campaign.c cli/cmd_sweep.c cli/cmd_fem.c cli/cmd_synth.c cli/cmd_loadcell.c cli/cmd_track.c cli/cmd_fit.c cli/cmd_report.c
   cli/cmd_design.c)

@@ -237,11 +237,14 @@ int cli_next_option(int argc, char **argv, const struct option *options,
     if (optind == 1 && help_wanted(argc, argv))
         help_and_exit(cmd);
     for (;;) {
-        *c = getopt_long(argc, argv, "", options, NULL);
+        int index = -1;
+        *c = getopt_long(argc, argv, "", options, &index);
         if (*c == -1)
             return CLI_DONE;
         if (*c == '?')
             return bad_option(cmd, argc, argv);
+        if (index >= 0 && optarg && cli_check_value(cmd->name, options[index].name, optarg))
+            return 2;
         if (!common_option(co, *c, optarg, cmd, &code))
             return CLI_OPTION;
         if (code >= 0)
@@ -249,9 +252,24 @@ int cli_next_option(int argc, char **argv, const struct option *options,
     }
 }
 
+/* 1 when argv[i], which stands where a file would, is a unit that lost its number: "--r-inner
+ * 25 mm" read as --r-inner 25 and a file called mm. */
+static int stray_unit(int argc, char **argv, int i)
+{
+    struct felds_unit u;
+    return i >= 2 && i < argc && argv[i - 2][0] == '-' && argv[i][0] && access(argv[i], F_OK) != 0 &&
+           felds_unit_parse(argv[i], &u, NULL) == FELDS_OK;
+}
+
 int cli_experiment_argument(const struct cli_command *cmd, int argc, char **argv,
                             const char **file)
 {
+    if (stray_unit(argc, argv, optind))
+        return cli_usage(cmd,
+                         "'%s' looks like a unit: give a value and its unit as one argument, "
+                         "%s %s%s or %s '%s %s'",
+                         argv[optind], argv[optind - 2], argv[optind - 1], argv[optind],
+                         argv[optind - 2], argv[optind - 1], argv[optind]);
     *file = optind < argc ? argv[optind++] : NULL;
     if (optind < argc)
         return cli_usage(cmd, "unexpected argument '%s'", argv[optind]);

@@ -4,6 +4,7 @@
 #define FELDS_CLI_H
 
 #include <getopt.h>
+#include <stdio.h>
 
 #include "felds/felds.h"
 
@@ -75,6 +76,16 @@ int cli_report(const struct felds_error *err);
  * exit code (0 on success), reporting any error. */
 int cli_load_experiment(const char *path, const char *drop, const struct cli_common *co,
                         struct felds_config *cfg);
+
+/* Checks an option's value where it enters, by the one table of what each option of each
+ * command takes (cli/values.c: quantities with their units and signs, counts, lists, ranges):
+ * an empty value, trailing text, NaN, an infinity or a value out of range is reported naming
+ * the option, and returns 2; 0 when the value passes or the option takes none of the table's.
+ * cli_next_option calls it for every option of every command. */
+int cli_check_value(const char *command, const char *option, const char *text);
+
+/* Prints that table, a line an option (felds help options). */
+void cli_print_value_rules(FILE *out);
 
 /* Parses the quantity text of option name in the SI unit `unit`; reports and returns 2 on
  * error, 0 on success. */

@@ -27,7 +27,7 @@ static const char help_text[] =
     "options (quantities take units: 20mm, \"0.6 mm\", 12V; a bare number is SI):\n"
     "  --voltage V          supply voltage across the coil\n"
     "  --current I          impose the current instead (the voltage then follows)\n"
-    "  --wire-diameter d    conductor diameter\n"
+    "  --wire-diameter d    conductor diameter, with its unit (0.6mm: a bare number is refused)\n"
     "  --r-inner a          inner winding radius\n"
     "  --r-outer b          outer winding radius\n"
     "  --turns N            number of turns (the winding length follows)\n"

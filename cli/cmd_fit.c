@@ -183,7 +183,7 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
         case OPT_TRAJECTORY: a->trajectory = optarg; break;
         case OPT_FREE: bad = cli_fit_free(&cli_fit_command, optarg, &a->opt.free); break;
         case OPT_LAUNCH:
-            bad = cli_quantity("--launch-time", optarg, "s", &a->opt.launch_time);
+            bad = cli_quantity("launch-time", optarg, "s", &a->opt.launch_time);
             a->launch_given = 1;
             break;
         case OPT_WINDOW: {
@@ -192,9 +192,9 @@ static int parse(int argc, char **argv, struct cli_common *co, struct fit_args *
                 a->opt.t_first = w[0], a->opt.t_last = w[1];
             break;
         }
-        case OPT_KNOTS: bad = cli_count("--knots", optarg, &a->opt.knots); break;
+        case OPT_KNOTS: bad = cli_count("knots", optarg, &a->opt.knots); break;
         case OPT_SIGMA:
-            bad = cli_quantity("--sigma", optarg, "m", &a->opt.sigma);
+            bad = cli_quantity("sigma", optarg, "m", &a->opt.sigma);
             if (!bad && !(a->opt.sigma > 0))
                 bad = cli_usage(&cli_fit_command, "--sigma must be > 0");
             break;

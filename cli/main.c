@@ -33,7 +33,8 @@ static const struct cli_command *const commands[] = {
 static void print_usage(FILE *out)
 {
     fputs("usage: felds <command> [options]\n"
-          "       felds help <command> | felds <command> --help | felds --version\n\n"
+          "       felds help <command> | felds <command> --help | felds --version\n"
+          "       felds help options   (what each option's value takes: kind, unit, sign)\n\n"
           "felds designs, simulates and analyses electromagnetic soft-docking experiments\n"
           "(the FELDs drop-tower experiment is built in as the default).\n\ncommands:\n",
           out);
@@ -90,6 +91,10 @@ static int help(int argc, char **argv)
 {
     if (argc < 3) {
         print_usage(stdout);
+        return 0;
+    }
+    if (strcmp(argv[2], "options") == 0) {
+        cli_print_value_rules(stdout);
         return 0;
     }
     const struct cli_command *cmd = find_command(argv[2]);

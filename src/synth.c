@@ -513,8 +513,14 @@ static int record_cameras(const struct felds_config *cfg, const struct felds_sce
 static int check_inputs(const struct felds_config *cfg, const struct felds_drop *drop,
                         const struct felds_synth_options *opt, struct felds_error *err)
 {
-    if (!isnan(opt->duration) && !(opt->duration > 0))
-        return felds_error_set(err, FELDS_ERR_RANGE, "the duration must be > 0");
+    /* beyond the microgravity there is no flight to film (and 1e4 s of frames would run for
+     * hours, 1e18 s overflow the frame count) */
+    if (!isnan(opt->duration) &&
+        !(opt->duration > 0 && opt->duration <= cfg->environment.duration))
+        return felds_error_set(err, FELDS_ERR_RANGE,
+                               "the duration must be > 0 and within the microgravity "
+                               "(environment.duration, %g s)",
+                               cfg->environment.duration);
     if (opt->first_frame < 0 || (opt->last_frame >= 0 && opt->last_frame <= opt->first_frame))
         return felds_error_set(err, FELDS_ERR_RANGE, "frames A:B need 0 <= A < B");
     struct felds_camera_spec cam;

@@ -40,7 +40,7 @@ if(FELDS_PLOT AND FELDS_FEM)
   set_tests_properties(cache PROPERTIES ENVIRONMENT "${test_cache}" FIXTURES_SETUP cache
                        TIMEOUT 600)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
-  set(cli_parts basics magnetics launcher_sec flight studies design fem demo)
+  set(cli_parts basics options magnetics launcher_sec flight studies design fem demo)
   if(FELDS_MEDIA)
     list(APPEND cli_parts sensors track fit report)
   endif()

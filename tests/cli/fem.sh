@@ -42,7 +42,7 @@ json_true '.points[0].F[2] < -1 and .points[0].newton_iterations > 1'
 expect 2 'bh-bad.csv: row 2: H must increase' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --set "magnet.core.bh_table=$tmp/bh-bad.csv" --gap 5mm
 expect 2 'magnet.core.bh_table: goes with magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set "magnet.core.bh_table=$tmp/bh.csv" --gap 5mm
 expect 2 'magnet.core.bh_table: required for magnet.core.material: table' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.material=table --gap 5mm
-expect 2 '--gap must be > 0' -- "$felds" fem force --gap 0
+expect 2 "--gap: must be > 0 \\(got '0'\\)" -- "$felds" fem force --gap 0
 # what the mesher cannot do is refused before it starts (it aborted the process, rc 134, or
 # gave a field of 0 with rc 0)
 expect 2 'the model spans 5e\+07 elements of 0.002 m' -- "$felds" fem force --gap 1e5 --mesh coarse
@@ -53,7 +53,7 @@ expect 2 'the model spans 2.5e\+03 elements' -- "$felds" fem force --set magnet.
 expect 2 'probe.radius: 100000 m is beyond' -- "$felds" fly --set probe.radius=100km
 expect 2 'the model spans' -- "$felds" fly --set probe.radius=5km
 expect 2 'at least 0.05 mm from the face' -- "$felds" fem force --gap 0.01mm
-expect 2 'at takes X,Y,Z' -- "$felds" fem field --at 1,2
+expect 2 "--at: expected 3 values separated by ','" -- "$felds" fem field --at 1,2
 expect 2 "option '--gap' does not go with felds fem field" -- "$felds" fem field --gap 1mm
 expect 2 'mesh: an element size' -- "$felds" fem force --gap 1mm --mesh 1m
 expect 2 'magnet.core.radius: must be > magnet.coil.r_outer' -- "$felds" fem force --set magnet.model=pot-core --set magnet.core.radius=30mm --gap 1mm

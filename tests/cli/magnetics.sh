@@ -53,9 +53,9 @@ done <<'EOF'
 100 -1.6224559126354189229e-24
 1000 -1.6224560072388578728e-31
 EOF
-expect 2 'expected X,Y,Z' -- "$felds" field --loop 1 --current 1 --at 1,2
+expect 2 "--at: expected 3 values separated by ','" -- "$felds" field --loop 1 --current 1 --at 1,2
 expect 2 'give at least one point' -- "$felds" field --loop 1 --current 1
-expect 2 'loop radius must be > 0' -- "$felds" field --loop -1 --current 1 --at 0,0,0
+expect 2 "--loop: must be > 0 \\(got '-1'\\)" -- "$felds" field --loop -1 --current 1 --at 0,0,0
 expect 2 'does not go with felds field' -- "$felds" field --sphere 1 --at 0,0,0
 expect 0 '' -- "$felds" force --coil 20mm,35mm,26.4mm --turns 1100 --current 1.0626 --sphere 25mm --at 0,0,45mm --json
 cp "$tmp/out" "$tmp/multipole.json"

@@ -70,7 +70,10 @@ if grep -q 'recordings: "drop4"' "$tmp/camp/campaign.yaml" && [ -s "$tmp/camp/dr
 expect 2 'drops.drop2.compression' -- "$felds" synth campaign --set drops.drop2.compression=-1mm --out "$tmp/bad"
 
 # refused before anything is written
-expect 2 'A:B' -- "$felds" synth drop --frames 5 --out "$tmp/bad"
+expect 2 "--frames: expected 2 values separated by ':'" -- "$felds" synth drop --frames 5 --out "$tmp/bad"
+# a recording lasts at most the microgravity: 1e4 s once ran for hours, 1e18 s wrote 0 frames
+expect 2 'within the microgravity' -- "$felds" synth drop --duration 1e4 --out "$tmp/long"
+expect 2 'within the microgravity' -- "$felds" synth drop --duration 1e18 --out "$tmp/long"
 expect 2 '0 <= A < B' -- "$felds" synth drop --frames 3:2 --out "$tmp/bad"
 expect 2 'mkv, mp4 or png' -- "$felds" synth drop --video avi --out "$tmp/bad"
 expect 2 'exclude each other' -- "$felds" synth drop --frames 0:2 --duration 1s --out "$tmp/bad"

@@ -123,12 +123,12 @@ fi
 expect 2 'checkpoint of other runs' -- "$felds" montecarlo --runs 5 --seed 1 --dist gun.speed=uniform:0.1:0.2 --checkpoint "$tmp/ck"
 expect 2 'normal:MEAN:SD' -- "$felds" montecarlo --runs 3 --dist gun.speed=gauss:1:2
 # a seed out of range is refused, not wrapped; a sweep too large to count is refused, not "0 flights"
-expect 2 "--seed takes a whole number from 0 to 18446744073709551615, not '-1'" -- "$felds" montecarlo --runs 3 --seed -1 --dist gun.speed=normal:0.3:0.01
-expect 2 "not '99999999999999999999999'" -- "$felds" montecarlo --runs 3 --seed 99999999999999999999999 --dist gun.speed=normal:0.3:0.01
+expect 2 "--seed: expected a whole number from 0 to 2\\^64 - 1 \\(got '-1'\\)" -- "$felds" montecarlo --runs 3 --seed -1 --dist gun.speed=normal:0.3:0.01
+expect 2 "--seed: .*\\(got '99999999999999999999999'\\)" -- "$felds" montecarlo --runs 3 --seed 99999999999999999999999 --dist gun.speed=normal:0.3:0.01
 expect 2 'a sweep has at most 1000000 flights' -- "$felds" sweep --vary gun.speed=0.1:0.2:8192 --vary gun.distance=0.1:0.2:8192 --vary probe.mass=0.1:0.2:8192 --vary tether.friction=0:0.1:8192 --vary tether.length=0.5:0.6:8192
 expect 2 "--dist: expected key=normal:MEAN:SD or key=uniform:LO:HI, got 'gun.speed=normal:0.3:0.01x'" -- "$felds" montecarlo --runs 3 --dist gun.speed=normal:0.3:0.01x
-expect 2 '--rtol: expected a number in .0, 1., got .2.' -- "$felds" montecarlo --runs 3 --dist gun.speed=normal:0.3:0.01 --rtol 2
-expect 2 '--rtol: expected a number in .0, 1., got .x.' -- "$felds" bench flight --rtol x
+expect 2 '--rtol: expected a number in .0, 1. .got .2..' -- "$felds" montecarlo --runs 3 --dist gun.speed=normal:0.3:0.01 --rtol 2
+expect 2 '--rtol: expected a number in .0, 1. .got .x..' -- "$felds" bench flight --rtol x
 expect 2 'give --runs' -- "$felds" montecarlo --dist gun.speed=normal:0.2:0.01
 expect 2 'START:STOP:COUNT' -- "$felds" sweep --vary gun.speed=0.1:0.2
 expect 2 'probe.mas: unknown key' -- "$felds" sweep --vary probe.mas=0.1:0.2:2 --out "$tmp/bad-sweep.csv"
