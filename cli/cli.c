@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 void cli_print_help(const struct cli_command *cmd)
@@ -230,6 +231,22 @@ void cli_options_begin(void)
     opterr = 0;
 }
 
+/* The argument that names the same existing file as out, other than out itself, or NULL. */
+static const char *input_at(int argc, char **argv, const char *out)
+{
+    struct stat o, a;
+    if (stat(out, &o) != 0 || !S_ISREG(o.st_mode))
+        return NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *arg = argv[i], *eq = arg[0] == '-' ? strchr(arg, '=') : NULL;
+        if (eq)
+            arg = eq + 1;
+        if (arg != out && stat(arg, &a) == 0 && a.st_dev == o.st_dev && a.st_ino == o.st_ino)
+            return arg;
+    }
+    return NULL;
+}
+
 int cli_next_option(int argc, char **argv, const struct option *options,
                     const struct cli_command *cmd, struct cli_common *co, int *c)
 {
@@ -245,6 +262,10 @@ int cli_next_option(int argc, char **argv, const struct option *options,
             return bad_option(cmd, argc, argv);
         if (index >= 0 && optarg && cli_check_value(cmd->name, options[index].name, optarg))
             return 2;
+        const char *input = *c == OPT_OUT ? input_at(argc, argv, optarg) : NULL;
+        if (input)
+            return cli_usage(cmd, "--out %s: is the input %s too: felds does not write over what "
+                                  "it reads", optarg, input);
         if (!common_option(co, *c, optarg, cmd, &code))
             return CLI_OPTION;
         if (code >= 0)

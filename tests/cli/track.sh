@@ -58,6 +58,12 @@ expect 2 'cannot open|No such file' -- "$felds" track detect "$tmp/none.mkv" --o
 echo hello >"$tmp/text.mp4"
 expect 2 'cannot read the video' -- "$felds" track detect "$tmp/text.mp4" --out "$tmp/x.csv"
 expect 2 "--radius: expected 2 values separated by ':'" -- "$felds" track detect "$p1/video.mkv" --radius 20 --out "$tmp/x.csv"
+# an output that is an input is refused, and the input kept (the CSV once replaced the video)
+cp "$p1/calibration.csv" "$tmp/points.csv"
+size=$(stat -c %s "$p1/video.mkv")
+expect 2 'is the input .* too' -- "$felds" track detect "$p1/video.mkv" --out "$p1/video.mkv"
+expect 2 'is the input .* too' -- "$felds" track calibrate "$tmp/points.csv" --size 512x512 --out "$tmp/points.csv"
+if [ "$(stat -c %s "$p1/video.mkv")" = "$size" ] && cmp -s "$tmp/points.csv" "$p1/calibration.csv"; then ok; else ko "an input was written over"; fi
 expect 2 'the radii must satisfy' -- "$felds" track detect "$p1/video.mkv" --radius 50:20 --out "$tmp/x.csv"
 expect 2 'needs --out' -- "$felds" track detect "$p1/video.mkv"
 printf 'x_m,y_m,z_m,u_px\n0,0,0,1\n1,1,1,2\n' >"$tmp/short.csv"
