@@ -6,9 +6,11 @@
 
 #include <math.h>
 #include <plplot.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 static const char *device_for(const char *path)
 {
@@ -35,6 +37,22 @@ static double shown(const struct felds_plot *p, double y)
     return p->logy ? (y > 0 ? log10(y) : NAN) : y;
 }
 
+/* lo..hi made a range PLplot can draw: 0..1 when nothing finite was seen, and at least a
+ * millionth of its magnitude wide (PLplot ends the process on a narrower one: a constant
+ * record, a magnet without current). */
+static void drawable_range(double *lo, double *hi)
+{
+    if (!isfinite(*lo) || !isfinite(*hi) || *hi < *lo) {
+        *lo = 0.0, *hi = 1.0;
+        return;
+    }
+    double need = fmax(1e-6 * fmax(fabs(*lo), fabs(*hi)), 1e-300);
+    if (*hi - *lo < need) {
+        double mid = 0.5 * (*lo + *hi);
+        *lo = mid - need, *hi = mid + need;
+    }
+}
+
 static void data_range(const struct felds_plot *p, double *x0, double *x1, double *y0, double *y1)
 {
     *x0 = *y0 = INFINITY;
@@ -57,6 +75,8 @@ static void data_range(const struct felds_plot *p, double *x0, double *x1, doubl
     if (p->equal_axes) {
         double pad = 0.02 * fmax(*x1 - *x0, *y1 - *y0);
         *x0 -= pad, *x1 += pad, *y0 -= pad, *y1 += pad;
+        drawable_range(x0, x1);
+        drawable_range(y0, y1);
         return;
     }
     double pad = 0.05 * (*y1 - *y0);
@@ -65,6 +85,8 @@ static void data_range(const struct felds_plot *p, double *x0, double *x1, doubl
     *y0 -= pad, *y1 += pad;
     if (!(*x1 > *x0))
         *x0 -= 1.0, *x1 += 1.0;
+    drawable_range(x0, x1);
+    drawable_range(y0, y1);
 }
 
 static void draw_legend(const struct felds_plot *p)
@@ -177,6 +199,19 @@ static void draw(const struct felds_plot *p)
 }
 
 /* Opens a PLplot stream on a temporary file beside path. */
+/* The figure being drawn, whose temporary file goes if PLplot ends the process (plexit: a
+ * range felds did not foresee) instead of returning. One at a time: PLplot's streams are
+ * global state. */
+static char drawing[FELDS_PATH_MAX + 32];
+
+static int remove_drawing(const char *message)
+{
+    (void)message;
+    if (drawing[0])
+        unlink(drawing);
+    return 0;
+}
+
 static int begin(const char *path, struct felds_outfile *of, struct felds_error *err)
 {
     const char *dev = device_for(path);
@@ -198,6 +233,8 @@ static int begin(const char *path, struct felds_outfile *of, struct felds_error 
     }
     plsdev(dev);
     plsfnam(of->temp);
+    snprintf(drawing, sizeof drawing, "%s", of->temp);
+    plsexit(remove_drawing);
     return FELDS_OK;
 }
 
@@ -231,6 +268,7 @@ static int ends_whole(const char *path, const char *device)
 static int finish(const char *path, struct felds_outfile *of, struct felds_error *err)
 {
     plend1();
+    drawing[0] = '\0';
     struct stat sb;
     if (stat(of->temp, &sb) == 0 && sb.st_size > 0 && !ends_whole(of->temp, device_for(path))) {
         felds_outfile_abort(of);
@@ -297,8 +335,7 @@ int felds_plot_module_map_write(const struct felds_plot_map *m, const char *path
             if (isfinite(v))
                 lo = fmin(lo, v), hi = fmax(hi, v);
         }
-    if (!(hi > lo))
-        hi = lo + 1;
+    drawable_range(&lo, &hi);
     for (int ix = 0; ix < m->nx; ix++)
         for (int iz = 0; iz < m->nz; iz++)
             if (!isfinite(img[ix][iz]))

@@ -20,6 +20,13 @@ json_true '[.points[].B[]] | all(. == 0)'
 expect 2 'probe.mu_r: must be between 1 and 1e7' -- "$felds" force "$coil" --set probe.mu_r=1e200 --at 0,0,5cm
 expect 2 'mu-r must be between 1 and' -- "$felds" force "$coil" --mu-r 1e200 --sphere 25mm --at 0,0,5cm
 
+# figures of nothing (a magnet without current) are drawn, not left half-written: PLplot
+# ended the process on their empty ranges and left *.png.tmp.* behind
+expect 0 '' -- "$felds" reach "$coil" --set magnet.supply.current=0 --out "$tmp/reach0" --json
+expect 0 '' -- "$felds" field "$coil" --set magnet.supply.current=0 --map --out "$tmp/map0" --json
+if [ -s "$tmp/reach0/reach_axis.png" ] && [ -s "$tmp/map0/field_map.png" ] &&
+   [ -z "$(find "$tmp/reach0" "$tmp/map0" -name '*.tmp.*')" ]; then ok; else ko "figures of a magnet without current"; fi
+
 # --- fields and forces ---
 expect 0 '' -- "$felds" field --loop 1 --current 1 --at 1,0,1 --json
 json_true '(.points[0].H[0] - 0.0910 | fabs) < 5e-4 and (.points[0].H[2] - 0.0768 | fabs) < 5e-4'

@@ -41,6 +41,10 @@ expect 0 'release +1\.9999' -- "$felds" loadcell analyse "$d/loadcells.txt" --ta
 printf 't_s;F [N]\n0,0;1,5\n0,001;1,5\n0,001;2\n' >"$tmp/back.csv"
 expect 2 'back.csv:4: column 1: the time does not increase' -- "$felds" loadcell analyse "$tmp/back.csv"
 printf 't_s,F_N\n0,1\n0.1,1\n' >"$tmp/short.csv"
+# a constant record is analysed and drawn (PLplot ended the process on its flat range)
+awk 'BEGIN {print "t_s,F_N"; for (i = 0; i < 5000; i++) printf "%.6f,1\n", i / 4950}' >"$tmp/const.csv"
+expect 0 '' -- "$felds" loadcell analyse "$tmp/const.csv" --out "$tmp/const" --json
+if [ -s "$tmp/const/loadcell_spectrum.png" ] && [ -z "$(find "$tmp/const" -name '*.tmp.*')" ]; then ok; else ko "a constant record's figures"; fi
 expect 2 'short.csv: a recording to analyse needs 0.5 s' -- "$felds" loadcell analyse "$tmp/short.csv"
 awk 'BEGIN { print "t_s,F [lbf]"; for (i = 0; i < 1000; i++) printf "%.3f,1\n", i / 1000 }' >"$tmp/lbf.csv"
 expect 2 "unit 'lbf'" -- "$felds" loadcell analyse "$tmp/lbf.csv"
