@@ -70,6 +70,8 @@ int cli_fit_free(const struct cli_command *cmd, const char *text, unsigned *free
         if (k < 0)
             return cli_usage(cmd, "--free: '%s' is not a value felds fit knows (felds fit --help)",
                              name);
+        if (*free_mask & (1u << k))
+            return cli_usage(cmd, "--free: '%s' is given twice", name);
         *free_mask |= 1u << k;
     }
     return 0;

@@ -26,7 +26,8 @@ static const char help_text[] =
     "               default scale,friction,speed (a jammed drop: friction,speed,jam_start);\n"
     "               each camera's clock moved by its flash's uncertainty and the path\n"
     "               fitted again: the changes join the standard errors (clock_stderr)\n"
-    "  outcome      docked: an impact on the cells and the probe held at the face\n"
+    "  outcome      docked: an impact on the cells and the probe held at the face;\n"
+    "               without load cells a path that ends off the face is unknown (null)\n"
     "--drops limits it to some drops; --set applies to every drop, over its own values.\n"
     "Writes into DIR (default felds-out): index.html (one page, the figures inlined),\n"
     "results.csv (one row per drop: Table 4.1's parameters, the recorded and the found\n"
@@ -70,7 +71,10 @@ static void print_json(const struct felds_config *cfg, const struct felds_drop_a
             cams += a[i].cameras[k].used;
         json_object_begin(&j, NULL);
         json_string(&j, "drop", d->name);
-        json_bool(&j, "docked", a[i].docked);
+        if (a[i].docked >= 0)
+            json_bool(&j, "docked", a[i].docked);
+        else
+            json_null(&j, "docked");
         if (d->docked >= 0) {
             json_bool(&j, "recorded_docked", d->docked);
             recorded++, agreeing += d->docked == a[i].docked;
@@ -115,7 +119,9 @@ static void print_text(const struct felds_config *cfg, const struct felds_drop_a
 {
     for (int i = 0; i < n; i++) {
         const struct felds_drop *d = &cfg->drops[index[i]];
-        printf("%s: %s", d->name, a[i].docked ? "docked" : "not docked");
+        printf("%s: %s", d->name,
+               a[i].docked < 0 ? "docked unknown (no load cells, the path ends off the face)"
+                               : a[i].docked ? "docked" : "not docked");
         if (d->docked >= 0 && d->docked != a[i].docked)
             printf(" (recorded: %s)", d->docked ? "docked" : "not docked");
         printf(", %ld points", a[i].points);

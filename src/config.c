@@ -749,7 +749,7 @@ static int set_fail(struct felds_error *err, const char *source, const char *key
 }
 
 /* Where key lives: the struct holding it (cfg, or a drop or camera, added when new) and its
- * field; its line slot in *line (NULL for entries). Errors are located at source. */
+ * field; its line slot (cfg's or the entry's) in *line. Errors are located at source. */
 static int resolve(struct felds_config *cfg, const char *key, const char *source, void **base,
                    const struct field **field, unsigned int **line, struct felds_error *err)
 {
@@ -778,7 +778,7 @@ static int resolve(struct felds_config *cfg, const char *key, const char *source
             felds_error_locate(err, source, 0, key);
             return err ? err->status : FELDS_ERR_INVALID;
         }
-        *base = e, *field = ef, *line = NULL;
+        *base = e, *field = ef, *line = &entry_lines(e, c)[ef - c->fields];
         return FELDS_OK;
     }
     if (is_section(key) || find_collection(key))
@@ -1026,21 +1026,77 @@ static const char *implausible(const struct field *f, double v, char *msg, size_
     return msg;
 }
 
-/* A value against its flags; an entry's field (of collection col_key, entry entry_name) is
- * named in full only when it fails: the check runs for every flight of a study. */
-static int check_flags(void *base, const struct field *f, const char *col_key,
+/* The bounds of keys whose unit says nothing of their range (dimensionless, or a rate or a
+ * tolerance that would make the work endless): "cameras.k1" for an entry's field. */
+static const struct bound {
+    const char *key;
+    double lo, hi;
+    const char *why;
+} bounds[] = {
+    {"magnet.flight_table.rtol", 1e-10, 0.5, "a table's tolerance below 1e-10 never ends"},
+    {"magnet.flight_table.atol", 1e-12, 1, "a table's tolerance below 1e-12 N never ends"},
+    {"magnet.force_scale", 1e-6, 100, "a scale of the computed force"},
+    {"magnet.table.scale", 1e-6, 100, "a scale of the table's force"},
+    {"probe.drag_coefficient", 0, 10, "a sphere's is about 0.5"},
+    {"load_cells.sample_rate", 1, 1e5, "load cells ring below 100 Hz; 1e7 Hz took 8 GB"},
+    {"cameras.fps", 1e-3, 1e6, "the fastest cameras film about 1e6 frames a second"},
+    {"cameras.width", 1, 16384, "pixels"},
+    {"cameras.height", 1, 16384, "pixels"},
+    {"cameras.aspect", 0.1, 10, "a pixel's height over its width"},
+    {"cameras.k1", -1, 1, "a lens's radial distortion"},
+    {"cameras.k2", -1, 1, "a lens's radial distortion"},
+    {"cameras.k3", -1, 1, "a lens's radial distortion"},
+    {"cameras.p1", -0.1, 0.1, "a lens's tangential distortion"},
+    {"cameras.p2", -0.1, 0.1, "a lens's tangential distortion"},
+    {"cameras.gain", 1e-3, 1e3, "grey levels per electron"},
+    {"cameras.read_noise", 0, 1e3, "grey levels"},
+};
+enum { NBOUNDS = sizeof bounds / sizeof bounds[0] };
+
+/* Each field's bound (its index in bounds[], or -1), worked out once: a study checks every
+ * run's experiment. */
+static signed char plain_bound[NFIELDS], entry_bound[NCOLLECTIONS][FELDS_ENTRY_MAX_FIELDS];
+static once_flag bounds_once = ONCE_FLAG_INIT;
+
+static void find_bounds(void)
+{
+    memset(plain_bound, -1, sizeof plain_bound);
+    memset(entry_bound, -1, sizeof entry_bound);
+    for (int b = 0; b < NBOUNDS; b++) {
+        for (size_t i = 0; i < NFIELDS; i++)
+            if (strcmp(fields[i].key, bounds[b].key) == 0)
+                plain_bound[i] = (signed char)b;
+        for (size_t c = 0; c < NCOLLECTIONS; c++) {
+            size_t n = strlen(collections[c].key);
+            if (strncmp(bounds[b].key, collections[c].key, n) || bounds[b].key[n] != '.')
+                continue;
+            for (size_t i = 0; i < collections[c].nfields; i++)
+                if (strcmp(collections[c].fields[i].key, bounds[b].key + n + 1) == 0)
+                    entry_bound[c][i] = (signed char)b;
+        }
+    }
+}
+
+/* A value against its flags and its bound (bounds[bound], -1 for none); an entry's field (of
+ * collection col_key, entry entry_name) is named in full only when it fails: the check runs
+ * for every flight of a study. */
+static int check_flags(void *base, const struct field *f, int bound, const char *col_key,
                        const char *entry_name, unsigned int line, struct checker *ck)
 {
     if (is_unset(base, f) || f->kind == K_PATH)
         return FELDS_OK;
     double v = f->kind == K_QUANTITY ? *dbl(base, f) : (double)*integer(base, f);
     const char *msg = NULL;
-    char text[160];
+    char text[200];
     if ((f->flags & F_POSITIVE) && !(v > 0))
         msg = "must be > 0";
     else if ((f->flags & F_NONNEG) && !(v >= 0))
         msg = "must be >= 0";
-    else if (f->kind == K_QUANTITY)
+    else if (bound >= 0 && !(v >= bounds[bound].lo && v <= bounds[bound].hi)) {
+        snprintf(text, sizeof text, "must be between %g and %g (%s; got %g)", bounds[bound].lo,
+                 bounds[bound].hi, bounds[bound].why, v);
+        msg = text;
+    } else if (f->kind == K_QUANTITY)
         msg = implausible(f, v, text, sizeof text);
     if (!msg)
         return FELDS_OK;
@@ -1061,10 +1117,13 @@ static void fill_defaults(void *base, const struct field *table, size_t n)
             *dbl(base, &table[i]) = table[i].def;
 }
 
+static int check_exposures(struct checker *ck);
+
 static int check_ranges(struct checker *ck)
 {
+    call_once(&bounds_once, find_bounds);
     for (size_t i = 0; i < NFIELDS; i++) {
-        int st = check_flags(ck->cfg, &fields[i], NULL, NULL, ck->cfg->line[i], ck);
+        int st = check_flags(ck->cfg, &fields[i], plain_bound[i], NULL, NULL, ck->cfg->line[i], ck);
         if (st != FELDS_OK)
             return st;
     }
@@ -1073,13 +1132,35 @@ static int check_ranges(struct checker *ck)
         for (int e = 0; e < *entry_count(ck->cfg, col); e++) {
             void *entry = entry_at(ck->cfg, col, e);
             for (size_t i = 0; i < col->nfields; i++) {
-                int st = check_flags(entry, &col->fields[i], col->key, entry_name(entry, col),
-                                     entry_lines(entry, col)[i], ck);
+                int st = check_flags(entry, &col->fields[i], entry_bound[c][i], col->key,
+                                     entry_name(entry, col), entry_lines(entry, col)[i], ck);
                 if (st != FELDS_OK)
                     return st;
             }
         }
     }
+    return check_exposures(ck);
+}
+
+/* A camera's shutter is open at most for a frame's period. */
+static int check_exposures(struct checker *ck)
+{
+    const struct field *f = find_in(camera_fields, sizeof camera_fields / sizeof camera_fields[0],
+                                    "exposure");
+    for (int e = 0; e < ck->cfg->n_cameras; e++) {
+        const struct felds_camera *cam = &ck->cfg->cameras[e];
+        if (isnan(cam->exposure) || isnan(cam->fps) || cam->exposure * cam->fps <= 1.0)
+            continue;
+        char key[FELDS_ERROR_KEY_MAX];
+        snprintf(key, sizeof key, "cameras.%s.exposure", cam->name);
+        unsigned int line = cam->line[f - camera_fields];
+        felds_error_set(ck->err, FELDS_ERR_RANGE,
+                        "must not be longer than a frame (1/fps = %g s; got %g s)", 1.0 / cam->fps,
+                        cam->exposure);
+        felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
+        return FELDS_ERR_RANGE;
+    }
+    return FELDS_OK;
     return FELDS_OK;
 }
 
@@ -1374,11 +1455,13 @@ static void write_quantity(FILE *out, double v, const struct field *f)
     char text[64];
     const char *units[2] = {f->show, f->unit};
     for (int k = 0; k < 2; k++) {
-        if (!units[k][0] || felds_unit_parse(units[k], &u, NULL) != FELDS_OK)
+        if (units[k][0] && felds_unit_parse(units[k], &u, NULL) != FELDS_OK)
             continue;
+        double scale = units[k][0] ? u.scale : 1.0;
         for (int digits = 15; digits <= 17; digits++) {
             double back;
-            snprintf(text, sizeof text, "%.*g %s", digits, v / u.scale, units[k]);
+            snprintf(text, sizeof text, "%.*g%s%s", digits, v / scale, units[k][0] ? " " : "",
+                     units[k]);
             if (felds_quantity_parse(text, f->unit, &back, NULL) == FELDS_OK && back == v) {
                 fputs(text, out);
                 return;

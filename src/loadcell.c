@@ -1,5 +1,6 @@
 /* felds — load-cell recordings in LabVIEW's measurement format and delimited text. */
 #include "felds/loadcell.h"
+#include "felds/units.h"
 #include "felds/constants.h"
 #include "felds/format.h"
 #include "felds/output.h"
@@ -295,9 +296,13 @@ static long lvm_layout(struct text *tx, char *sep, int *decimal_comma, long *nam
     return 0;
 }
 
-/* The first line of numbers of a delimited text, its separator and decimal comma. */
+/* The first row of a delimited text, its separator and decimal comma: the first line at least
+ * half of whose values are numbers, so that a row with a bad value (NaN, an overflow) is
+ * still a row, refused with its line and column, and not taken for the header. The header is
+ * the line before it when that line holds no number at all; lines before it are a preamble. */
 static long text_layout(struct text *tx, char *sep, int *decimal_comma, long *names)
 {
+    long words = -1; /* the last line without a number so far */
     for (long i = 0; i < tx->nlines; i++) {
         if (blank(tx->line[i]) || tx->line[i][0] == '#')
             continue;
@@ -305,16 +310,18 @@ static long text_layout(struct text *tx, char *sep, int *decimal_comma, long *na
         snprintf(copy, sizeof copy, "%s", tx->line[i]);
         char s = detect_separator(copy);
         int dc = *decimal_comma >= 0 ? *decimal_comma : s != ',' && strchr(copy, ',') != NULL;
-        int n = split(copy, s, field, FELDS_LOADCELL_MAX_CHANNELS + 1), all = n > 0;
-        for (int k = 0; k < n && all && n <= FELDS_LOADCELL_MAX_CHANNELS + 1; k++) {
+        int n = split(copy, s, field, FELDS_LOADCELL_MAX_CHANNELS + 1), numbers = 0;
+        for (int k = 0; k < n; k++) {
             double x;
-            all = number(field[k], dc, &x);
+            numbers += number(field[k], dc, &x);
         }
-        if (all) {
+        if (n > 0 && 2 * numbers >= n && numbers > 0) {
             *sep = s, *decimal_comma = dc;
-            *names = i > 0 && !blank(tx->line[i - 1]) ? i - 1 : -1;
+            *names = words == i - 1 ? words : -1;
             return i;
         }
+        if (numbers == 0)
+            words = i;
     }
     return -1;
 }
@@ -365,6 +372,31 @@ static int read_rows(struct text *tx, const char *path, long first, char sep, in
     return FELDS_OK;
 }
 
+/* The time column's unit from its name ("t_ms", "Time (s)", "time"): its scale to seconds in
+ * *scale (1 when the name gives none); FELDS_ERR_UNIT when it names a unit of another kind. */
+static int time_unit(const char *name, double *scale, struct felds_error *err)
+{
+    char unit[32] = "";
+    const char *open = strpbrk(name, "([");
+    const char *us = strrchr(name, '_');
+    if (open) {
+        size_t n = strcspn(open + 1, ")]");
+        snprintf(unit, sizeof unit, "%.*s", (int)n, open + 1);
+    } else if (us) {
+        snprintf(unit, sizeof unit, "%s", us + 1);
+    }
+    struct felds_unit u, seconds;
+    *scale = 1.0;
+    if (!unit[0] || felds_unit_parse(unit, &u, NULL) != FELDS_OK)
+        return FELDS_OK; /* a name without a unit: seconds */
+    felds_unit_parse("s", &seconds, NULL);
+    if (!felds_unit_same_dimension(&u, &seconds))
+        return felds_error_set(err, FELDS_ERR_UNIT,
+                               "the time column '%s' names a unit that is not a time", name);
+    *scale = u.scale;
+    return FELDS_OK;
+}
+
 static void read_names(char *line, char sep, int has_time, struct felds_loadcell_recording *rec)
 {
     char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
@@ -402,6 +434,18 @@ int felds_loadcell_read(const char *path, const struct felds_loadcell_read_optio
         snprintf(names_copy, sizeof names_copy, "%s", tx.line[names]);
     if (st == FELDS_OK)
         st = read_rows(&tx, path, first, sep, decimal_comma, opt, rec, err);
+    if (st == FELDS_OK && names >= 0 && !(opt->rate > 0)) {
+        char time_name[FELDS_LOADCELL_NAME_MAX], line[4096];
+        char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
+        snprintf(line, sizeof line, "%s", names_copy);
+        split(line, sep, field, FELDS_LOADCELL_MAX_CHANNELS + 2);
+        trim_copy(time_name, sizeof time_name, field[0]);
+        double scale;
+        if ((st = time_unit(time_name, &scale, err)) != FELDS_OK)
+            felds_error_locate(err, path, (int)names + 1, "column 1");
+        for (long i = 0; st == FELDS_OK && scale != 1.0 && i < rec->n; i++)
+            rec->t[i] *= scale;
+    }
     if (st == FELDS_OK)
         read_names(names >= 0 ? names_copy : NULL, sep, !(opt->rate > 0), rec);
     text_free(&tx);

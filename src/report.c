@@ -431,14 +431,17 @@ static int clock_errors(const struct felds_config *cfg, const struct felds_drop_
 }
 
 /* Docked: the cells saw the impact, and the probe is held at the face where the cameras saw
- * the end (a path that ends before the impact leaves it to the cells). */
+ * the end (a path that ends before the impact leaves it to the cells). Without the cells a
+ * path held at the face docked, and one that ends away from it cannot tell: a camera may have
+ * stopped filming before the end (-1, unknown). */
 static int docked(const struct felds_config *cfg, const struct felds_drop_analysis *a)
 {
-    if (a->has_cells && isnan(a->t_impact))
+    int held = a->points && a->xyz[3 * (a->points - 1) + 2] - cfg->probe.radius < HELD_AT_FACE;
+    if (!a->has_cells)
+        return held ? 1 : -1;
+    if (isnan(a->t_impact))
         return 0;
-    if (!a->points || (a->has_cells && a->t[a->points - 1] < a->t_impact))
-        return 1;
-    return a->xyz[3 * (a->points - 1) + 2] - cfg->probe.radius < HELD_AT_FACE;
+    return !a->points || a->t[a->points - 1] < a->t_impact || held;
 }
 
 int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
@@ -525,7 +528,8 @@ static void result_row(const struct felds_drop *d, int index, const struct felds
         cams += a->cameras[i].used;
     double v[RESULT_COLUMNS] = {
         index + 1, d->compression, d->distance, d->misalignment, d->release,
-        d->jammed == 1, d->docked < 0 ? NAN : d->docked, a->docked, a->t_release, a->t_impact,
+        d->jammed == 1, d->docked < 0 ? NAN : d->docked, a->docked < 0 ? NAN : a->docked,
+        a->t_release, a->t_impact,
         a->impact_speed_cells, felds_fit_value_of(&a->fit, FELDS_FIT_SPEED, &e), e, felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &e),
         e, felds_fit_value_of(&a->fit, FELDS_FIT_FRICTION, &e), e,
         a->fitted ? a->fit.flight.impact_speed : NAN, a->bend.found ? a->bend.height : NAN,

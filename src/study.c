@@ -525,6 +525,12 @@ int felds_study_run(const struct felds_config *base, const struct felds_study *s
         return felds_error_set(err, FELDS_ERR_INVALID, "a study varies 1 to %d keys",
                                FELDS_STUDY_MAX_AXES);
     for (int i = 0; i < s->naxes; i++)
+        if (strncmp(s->axes[i].key, "drops.", 6) == 0) /* it would be set and never flown */
+            return felds_error_set(err, FELDS_ERR_INVALID,
+                                   "%s: a drop's value; a study flies the experiment's own "
+                                   "(gun.*, tether.*), not a drop's",
+                                   s->axes[i].key);
+    for (int i = 0; i < s->naxes; i++)
         for (int k = 0; k < i; k++)
             if (strcmp(s->axes[i].key, s->axes[k].key) == 0) /* the last would win unseen */
                 return felds_error_set(err, FELDS_ERR_INVALID, "%s: varied twice (one --vary or --dist a key)",

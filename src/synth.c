@@ -1,4 +1,5 @@
 /* felds — a simulated drop's recordings: cameras, load cells, trajectory. */
+#define _POSIX_C_SOURCE 200809L /* opendir, unlink, rmdir */
 #include "felds/synth.h"
 #include "felds/camera.h"
 #include "felds/felds.h"
@@ -7,12 +8,15 @@
 #include "felds/render.h"
 #include "felds/sec.h"
 
+#include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <threads.h>
+#include <unistd.h>
 
 #include "internal.h"
 
@@ -288,6 +292,40 @@ static int write_calibration(const struct felds_camera_spec *cam, const double l
     return st == FELDS_OK ? felds_csv_commit(&csv, err) : st;
 }
 
+/* An earlier recording's media in a camera's folder gone (video.mkv, video.mp4, and the PNG
+ * frames felds wrote into frames/), so that a new one replaces it whole instead of lying
+ * beside it. Files of anyone else's are left. */
+static int clear_media(const char *dir, struct felds_error *err)
+{
+    char path[FELDS_PATH_MAX];
+    static const char *const videos[] = {"video.mkv", "video.mp4"};
+    for (int i = 0; i < 2; i++) {
+        int st = join(path, dir, videos[i], err);
+        if (st != FELDS_OK)
+            return st;
+        if (unlink(path) != 0 && errno != ENOENT)
+            return felds_error_set(err, FELDS_ERR_IO, "%s: cannot remove: %s", path,
+                                   strerror(errno));
+    }
+    char frames[FELDS_PATH_MAX];
+    int st = join(frames, dir, "frames", err);
+    DIR *d = st == FELDS_OK ? opendir(frames) : NULL;
+    if (!d)
+        return st;
+    for (struct dirent *e; st == FELDS_OK && (e = readdir(d)) != NULL;) {
+        const char *n = e->d_name; /* felds's own: six digits and .png */
+        if (strlen(n) != 10 || strspn(n, "0123456789") != 6 || strcmp(n + 6, ".png") != 0)
+            continue;
+        if ((st = join(path, frames, n, err)) == FELDS_OK && unlink(path) != 0)
+            st = felds_error_set(err, FELDS_ERR_IO, "%s: cannot remove: %s", path,
+                                 strerror(errno));
+    }
+    closedir(d);
+    if (st == FELDS_OK)
+        rmdir(frames); /* kept when it holds other files */
+    return st;
+}
+
 static int open_clip(struct clip *c, const char *cameras_dir, const struct felds_synth_options *opt,
                      struct felds_synth_camera *res, struct felds_error *err)
 {
@@ -297,6 +335,8 @@ static int open_clip(struct clip *c, const char *cameras_dir, const struct felds
     int st = join(c->dir, cameras_dir, c->cam->name, err);
     if (st == FELDS_OK)
         st = felds_output_mkdir(c->dir, err);
+    if (st == FELDS_OK)
+        st = clear_media(c->dir, err);
     if (st == FELDS_OK && (st = join(path, c->dir, "camera.yaml", err)) == FELDS_OK)
         st = felds_camera_write_yaml(c->cam, path, err);
     if (st == FELDS_OK)

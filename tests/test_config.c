@@ -263,6 +263,37 @@ static void test_saved_file_stays_true(void **state)
     felds_config_yaml_free(yaml);
 }
 
+/* Keys whose unit says nothing of their range have bounds, and each door meets them: an
+ * override of a camera's value is blamed on --set, not on the file's line. */
+static void test_bounds(void **state)
+{
+    (void)state;
+    static const char *const bad[][2] = {
+        {"magnet.flight_table.rtol=1e-300", "magnet.flight_table.rtol"},
+        {"magnet.flight_table.atol=1e-300 N", "magnet.flight_table.atol"},
+        {"probe.drag_coefficient=1e30", "probe.drag_coefficient"},
+        {"magnet.force_scale=1e300", "magnet.force_scale"},
+        {"magnet.table.scale=1e9", "magnet.table.scale"},
+        {"load_cells.sample_rate=1e7 Hz", "load_cells.sample_rate"},
+        {"cameras.photron_1.k1=-2", "cameras.photron_1.k1"},
+        {"cameras.gopro_1.p2=0.5", "cameras.gopro_1.p2"},
+        {"cameras.photron_1.width=20000", "cameras.photron_1.width"},
+        {"cameras.photron_1.fps=1e9 Hz", "cameras.photron_1.fps"},
+        {"cameras.photron_1.exposure=5 ms", "cameras.photron_1.exposure"},
+        {"probe.mu_r=1e200", "probe.mu_r"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        struct felds_config c;
+        struct felds_error err;
+        assert_int_equal(felds_config_default(&c, &err), FELDS_OK);
+        assert_int_equal(felds_config_set(&c, bad[i][0], &err), FELDS_OK);
+        assert_int_equal(felds_config_finish(&c, &err), FELDS_ERR_RANGE);
+        assert_string_equal(err.key, bad[i][1]);
+        assert_string_equal(err.source, "--set");
+        assert_int_equal(err.line, 0);
+    }
+}
+
 static void test_minimal_and_defaults(void **state)
 {
     (void)state;
@@ -420,6 +451,7 @@ int main(void)
         cmocka_unit_test(test_default_is_felds_2014),
         cmocka_unit_test(test_yaml_round_trip),
         cmocka_unit_test(test_saved_file_stays_true),
+        cmocka_unit_test(test_bounds),
         cmocka_unit_test(test_model_names),
         cmocka_unit_test(test_derived_follow_overrides),
         cmocka_unit_test(test_minimal_and_defaults),

@@ -116,6 +116,23 @@ static void test_malformed(void **state)
     refused("back.txt", "t\tF\n0\t1\n2\t2\n1\t3\n", FELDS_ERR_INVALID, 4, "column 1");
     refused("empty.txt", "", FELDS_ERR_INVALID, 0, NULL);
     refused("words.txt", "time force\nnone here\n", FELDS_ERR_INVALID, 0, NULL);
+    /* a bad value in the first row is that row's error, not the header (which the NaN row
+     * once replaced, its newtons then read as volts) */
+    refused("nan.csv", "t_s,F_N\n0,nan\n0.001,1\n0.002,1\n", FELDS_ERR_SYNTAX, 2, "column 2");
+    refused("huge.csv", "t_s,F_N\n0,1e999\n0.001,1\n0.002,1\n", FELDS_ERR_SYNTAX, 2, "column 2");
+    /* the time's unit is read from its name, or refused */
+    refused("kg.csv", "t_kg,F_N\n0,1\n1,1\n", FELDS_ERR_UNIT, 1, "column 1");
+    struct felds_loadcell_recording rec;
+    struct felds_error err;
+    const char *path = file_with("ms.csv", "t_ms,F_N\n0,1\n2,1.5\n4,2\n");
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_abs(rec.t[2], 0.004, 1e-18);
+    assert_string_equal(rec.unit[0], "N");
+    felds_loadcell_recording_free(&rec);
+    path = file_with("paren.csv", "Time (ms);Cell (N)\n0;1\n1;1.5\n");
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_abs(rec.t[1], 0.001, 1e-18);
+    felds_loadcell_recording_free(&rec);
 }
 
 /* A drop of known content: a 8.8 N preload per cell released at 2.00013 s into a 24.85 Hz

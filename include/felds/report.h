@@ -55,7 +55,8 @@ struct felds_drop_analysis {
     unsigned fixed; /* the values (felds/fit.h bits) that the path could not pin down, left at
                        the experiment's and the others fitted again */
     int docked; /* the recordings' outcome: 1 docked (an impact on the cells, and the probe held
-                   at the face if the cameras saw the end), 0 not */
+                   at the face if the cameras saw the end), 0 not, -1 unknown (no load cells,
+                   and a path that ends away from the face) */
     struct felds_drop_result simulated; /* the model's flight of the drop (felds campaign's) */
 };
 

@@ -53,6 +53,7 @@ json_true '.points == 410 and (.parameters.scale.value - 1.33 | fabs) < 0.004 an
 
 # bad input
 expect 2 "'nonsense' is not a value" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,nonsense
+expect 2 "--free: 'scale' is given twice" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,friction,scale
 expect 2 'needs --trajectory' -- "$felds" fit --free scale
 expect 2 'needs --free' -- "$felds" fit --trajectory "$tmp/t.csv"
 expect 2 'T1 must be after T0' -- "$felds" fit --trajectory "$tmp/t.csv" --free scale --window 3:2

@@ -70,7 +70,7 @@ expect 2 'sec.dampers.count: must be > 0' -- "$felds" sec modes --set sec.damper
 expect 2 'load_cells.adc_bits: must be > 0' -- "$felds" sec modes --set load_cells.adc_bits=0
 expect 2 'drops.drop1.release: must be > 0' -- "$felds" sec modes --set drops.drop1.release=0
 # counts are checked before they become sizes
-expect 2 'load_cells.sample_rate: 1e\+09 Hz gives 7.04e\+09 samples' -- "$felds" sec simulate --set load_cells.sample_rate=1e9 --out "$tmp/sec-big"
+expect 2 'load_cells.sample_rate: must be between 1 and 100000' -- "$felds" sec simulate --set load_cells.sample_rate=1e9 --out "$tmp/sec-big"
 expect 2 'drops.drop1.load_cell_rate: 1e\+09 Hz' -- "$felds" sec simulate --drop drop1 --set drops.drop1.load_cell_rate=1e9 --out "$tmp/sec-big"
 if [ ! -e "$tmp/sec-big" ]; then ok; else ko "a refused sec simulate created its output folder"; fi
 

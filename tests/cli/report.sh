@@ -30,6 +30,11 @@ if ! grep -q '<img[^>]*src="[^d]' "$tmp/rep/index.html" && grep -q 'data:image/p
 page_draws "$tmp/rep/index.html" 8
 expect 0 'drop1: docked' -- "$felds" report "${sets[@]}" --drops drop1 --out "$tmp/rep1"
 expect 0 'report: ' -- "$felds" report "${sets[@]}" --drops drop4 --free speed --out "$tmp/rep4"
+# without the load cells a path that the cameras stopped filming off the face is unknown, not
+# "not docked"
+cp -r "$tmp/drop1" "$tmp/drop1-video" && rm "$tmp/drop1-video/loadcells.txt"
+expect 0 '' -- "$felds" report --set drops.drop1.recordings="$tmp/drop1-video" --drops drop1 --out "$tmp/repv" --json
+json_true '.drops[0].docked == null'
 
 # bad input
 expect 2 'no drop of the built-in experiment has recordings' -- "$felds" report --out "$tmp/no"

@@ -15,6 +15,14 @@ for c in photron_1 photron_2 gopro_1 gopro_2; do
     ok; else ko "$c: truth.csv header"; fi
 done
 if [ "$(head -1 "$d/loadcells.txt" | tr -d '\t')" = 'LabVIEW Measurement' ]; then ok; else ko "LabVIEW header"; fi
+# a second recording into the folder replaces the first's media whole: fewer frames leave no
+# stale ones, a video leaves no frames/ beside it
+cp -r "$d" "$tmp/again" && touch "$tmp/again/cameras/photron_1/frames/notes.txt"
+expect 0 '' -- "$felds" synth drop --drop drop1 --frames 0:2 --video png --out "$tmp/again" --quiet
+if [ "$(ls "$tmp/again/cameras/gopro_1/frames" | wc -l)" -eq 2 ]; then ok; else ko "stale frames kept"; fi
+expect 0 '' -- "$felds" synth drop --drop drop1 --frames 0:2 --out "$tmp/again" --quiet
+if [ ! -e "$tmp/again/cameras/gopro_1/frames" ] && [ -s "$tmp/again/cameras/gopro_1/video.mkv" ] &&
+   [ -e "$tmp/again/cameras/photron_1/frames/notes.txt" ]; then ok; else ko "the old frames/ beside the video"; fi
 if [ "$(head -1 "$d/trajectory.csv")" = 't_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s' ]; then ok; else ko "trajectory header"; fi
 if jq -e '.cells == 3 and (.frequencies_hz | length) == 2 and .t_impact_s > 2' \
      "$d/loadcells_truth.json" >/dev/null; then ok; else ko "loadcells_truth.json"; fi
@@ -81,8 +89,8 @@ expect 2 'within the microgravity' -- "$felds" synth drop --duration 1e18 --out 
 expect 2 '0 <= A < B' -- "$felds" synth drop --frames 3:2 --out "$tmp/bad"
 expect 2 'mkv, mp4 or png' -- "$felds" synth drop --video avi --out "$tmp/bad"
 expect 2 'exclude each other' -- "$felds" synth drop --frames 0:2 --duration 1s --out "$tmp/bad"
-expect 2 'cameras.photron_1.width: must be <= 16384' -- "$felds" synth drop --set cameras.photron_1.width=20000 --out "$tmp/bad"
-expect 2 'cameras.photron_1.exposure: the exposure cannot outlast' -- "$felds" synth drop --set cameras.photron_1.exposure=2ms --out "$tmp/bad"
+expect 2 'cameras.photron_1.width: must be between 1 and 16384' -- "$felds" synth drop --set cameras.photron_1.width=20000 --out "$tmp/bad"
+expect 2 'cameras.photron_1.exposure: must not be longer than a frame' -- "$felds" synth drop --set cameras.photron_1.exposure=2ms --out "$tmp/bad"
 expect 2 'cameras.cam9.x: a camera needs' -- "$felds" synth drop --set cameras.cam9.fps=10 --out "$tmp/bad"
 expect 2 'cameras.gopro_1: the lens distortion' -- "$felds" synth drop --set cameras.gopro_1.k1=-0.5 --out "$tmp/bad"
 expect 2 'drops.drop1.load_cell_rate: 1e\+09 Hz' -- "$felds" synth drop --drop drop1 --set drops.drop1.load_cell_rate=1e9 --out "$tmp/bad"

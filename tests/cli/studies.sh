@@ -13,6 +13,7 @@ expect 2 'at most 200 flights' -- "$felds" sweep --vary gun.distance=0.1:0.3:201
 # a count past int is refused, not wrapped (4294967298 was 2 flights); a key varied twice too
 expect 2 'COUNT 1..10000' -- "$felds" sweep --vary gun.distance=0.1:0.7:4294967298
 expect 2 'COUNT 1..10000' -- "$felds" sweep --vary gun.distance=0.1:0.7:2x
+expect 2 "drops.drop1.distance: a drop's value" -- "$felds" sweep --vary drops.drop1.distance=0.2:0.3:2
 expect 2 'gun.distance: varied twice' -- "$felds" sweep --vary gun.distance=0.1:0.7:2 --vary gun.distance=0.2:0.3:2
 expect 2 'probe.mass: varied twice' -- "$felds" montecarlo --runs 4 --dist probe.mass=uniform:0.1:0.3 --dist probe.mass=normal:0.2:0.01
 expect 2 "option '--paths' does not go with felds montecarlo" -- "$felds" montecarlo --runs 2 --dist gun.speed=normal:0.3:0.01 --paths "$tmp/p.png"
