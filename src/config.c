@@ -1161,7 +1161,6 @@ static int check_exposures(struct checker *ck)
         return FELDS_ERR_RANGE;
     }
     return FELDS_OK;
-    return FELDS_OK;
 }
 
 /* Sets the derived value of key to v, marked as derived. */

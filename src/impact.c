@@ -9,6 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "internal.h"
+
 int felds_contact_from_drop(double h0, double h, double dt, double mass, struct felds_contact *out,
                             struct felds_error *err)
 {
@@ -134,12 +136,9 @@ int felds_contact_from_measurements(const char *path, struct felds_contact_stats
                                     struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open");
-        felds_error_locate(err, path, 0, NULL);
-        return FELDS_ERR_NOFILE;
-    }
+    FILE *f = felds_open_input(path, err);
+    if (!f)
+        return err ? err->status : FELDS_ERR_NOFILE;
     double *v = malloc(sizeof *v * 3 * MAX_DROPS);
     int n = 0, st = v ? read_drops(f, path, v, v + MAX_DROPS, v + 2 * MAX_DROPS, &n, err)
                       : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");

@@ -49,7 +49,8 @@ struct felds_numbers {
     int rows, cols; /* cols: of the first row */
 };
 
-/* fopen for reading; NULL with err naming the file. */
+/* fopen for reading, past a UTF-8 byte-order mark; NULL with err naming the file (a folder
+ * is refused as FELDS_ERR_INVALID). */
 FILE *felds_open_input(const char *path, struct felds_error *err);
 
 /* Reads the rest of f from line lineno + 1 on (numbers separated by spaces, tabs, commas or

@@ -397,6 +397,22 @@ static int time_unit(const char *name, double *scale, struct felds_error *err)
     return FELDS_OK;
 }
 
+/* The times in seconds, by the unit in the name of the first column of the header line. */
+static int scale_time(const char *header, char sep, struct felds_loadcell_recording *rec,
+                      struct felds_error *err)
+{
+    char line[4096], name[FELDS_LOADCELL_NAME_MAX], *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
+    snprintf(line, sizeof line, "%s", header);
+    if (split(line, sep, field, FELDS_LOADCELL_MAX_CHANNELS + 2) < 1)
+        return FELDS_OK;
+    trim_copy(name, sizeof name, field[0]);
+    double scale;
+    int st = time_unit(name, &scale, err);
+    for (long i = 0; st == FELDS_OK && scale != 1.0 && i < rec->n; i++)
+        rec->t[i] *= scale;
+    return st;
+}
+
 static void read_names(char *line, char sep, int has_time, struct felds_loadcell_recording *rec)
 {
     char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
@@ -434,18 +450,9 @@ int felds_loadcell_read(const char *path, const struct felds_loadcell_read_optio
         snprintf(names_copy, sizeof names_copy, "%s", tx.line[names]);
     if (st == FELDS_OK)
         st = read_rows(&tx, path, first, sep, decimal_comma, opt, rec, err);
-    if (st == FELDS_OK && names >= 0 && !(opt->rate > 0)) {
-        char time_name[FELDS_LOADCELL_NAME_MAX], line[4096];
-        char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
-        snprintf(line, sizeof line, "%s", names_copy);
-        split(line, sep, field, FELDS_LOADCELL_MAX_CHANNELS + 2);
-        trim_copy(time_name, sizeof time_name, field[0]);
-        double scale;
-        if ((st = time_unit(time_name, &scale, err)) != FELDS_OK)
-            felds_error_locate(err, path, (int)names + 1, "column 1");
-        for (long i = 0; st == FELDS_OK && scale != 1.0 && i < rec->n; i++)
-            rec->t[i] *= scale;
-    }
+    if (st == FELDS_OK && names >= 0 && !(opt->rate > 0) &&
+        (st = scale_time(names_copy, sep, rec, err)) != FELDS_OK)
+        felds_error_locate(err, path, (int)names + 1, "column 1");
     if (st == FELDS_OK)
         read_names(names >= 0 ? names_copy : NULL, sep, !(opt->rate > 0), rec);
     text_free(&tx);
@@ -872,6 +879,16 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
         total[i] = 0;
         for (int k = 0; k < rec->channels; k++)
             total[i] += rec->v[(size_t)i * rec->channels + k];
+    }
+    double w0 = opt->window[0], w1 = opt->window[1];
+    if (!isnan(w0) && !isnan(w1) &&
+        !(w1 > w0 && w0 < rec->t[rec->n - 1] && w1 > rec->t[0])) { /* an empty spectrum */
+        free(total);
+        felds_error_set(err, FELDS_ERR_RANGE,
+                        "%g to %g s lies outside the recording (%g to %g s)", w0, w1, rec->t[0],
+                        rec->t[rec->n - 1]);
+        felds_error_locate(err, NULL, 0, "window");
+        return FELDS_ERR_RANGE;
     }
     struct signal sum = {rec->t, rec->n, rate, total, 1};
     out->rate = rate;

@@ -9,14 +9,28 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 FILE *felds_open_input(const char *path, struct felds_error *err)
 {
     FILE *f = fopen(path, "r");
+    struct stat sb;
     if (!f) {
         felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
         felds_error_locate(err, path, 0, NULL);
+        return NULL;
     }
+    if (fstat(fileno(f), &sb) == 0 && S_ISDIR(sb.st_mode)) { /* fopen takes a folder */
+        fclose(f);
+        felds_error_set(err, FELDS_ERR_INVALID, "is a folder, not a file");
+        felds_error_locate(err, path, 0, NULL);
+        return NULL;
+    }
+    /* a UTF-8 byte-order mark, as spreadsheet programs write it, is not part of the text */
+    unsigned char bom[3];
+    if (S_ISREG(sb.st_mode) &&
+        !(fread(bom, 1, 3, f) == 3 && bom[0] == 0xEF && bom[1] == 0xBB && bom[2] == 0xBF))
+        rewind(f);
     return f;
 }
 

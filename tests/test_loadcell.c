@@ -133,6 +133,14 @@ static void test_malformed(void **state)
     assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
     assert_abs(rec.t[1], 0.001, 1e-18);
     felds_loadcell_recording_free(&rec);
+    /* a spreadsheet's UTF-8 byte-order mark is no part of the header's first name */
+    path = file_with("bom.csv", "\xef\xbb\xbft_ms,F_N\n0,1\n2,1.5\n");
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_abs(rec.t[1], 0.002, 1e-18);
+    assert_string_equal(rec.unit[0], "N");
+    felds_loadcell_recording_free(&rec);
+    /* a folder is refused as bad input, not as a failing disk */
+    assert_int_equal(felds_loadcell_read(felds_test_dir, NULL, &rec, &err), FELDS_ERR_INVALID);
 }
 
 /* A drop of known content: a 8.8 N preload per cell released at 2.00013 s into a 24.85 Hz

@@ -6,7 +6,8 @@
  * finite-difference slopes in each direction: C1). Between the pole face (z = 0) and the
  * table's first row the first row's force holds (a table cannot reach the face where the
  * sphere would touch the winding); everywhere else outside the rectangle (its edges taken to
- * within rounding) the force is 0, never extrapolated. A table owns its arrays: release it with felds_force_table_free.
+ * within rounding) the force is 0, never extrapolated. A table owns its arrays: release it
+ * with felds_force_table_free.
  */
 #ifndef FELDS_TABLE_H
 #define FELDS_TABLE_H

@@ -52,6 +52,8 @@ printf 't_s,F_N\n0,1\n0.1,1\n' >"$tmp/short.csv"
 # a constant record is analysed and drawn (PLplot ended the process on its flat range)
 awk 'BEGIN {print "t_s,F_N"; for (i = 0; i < 5000; i++) printf "%.6f,1\n", i / 4950}' >"$tmp/const.csv"
 expect 0 '' -- "$felds" loadcell analyse "$tmp/const.csv" --out "$tmp/const" --json
+expect 2 'lies outside the recording' -- "$felds" loadcell analyse "$tmp/const.csv" --window 10:11
+expect 2 'is a folder, not a file' -- "$felds" loadcell analyse "$tmp"
 if [ -s "$tmp/const/loadcell_spectrum.png" ] && [ -z "$(find "$tmp/const" -name '*.tmp.*')" ]; then ok; else ko "a constant record's figures"; fi
 expect 2 'short.csv: a recording to analyse needs 0.5 s' -- "$felds" loadcell analyse "$tmp/short.csv"
 awk 'BEGIN { print "t_s,F [lbf]"; for (i = 0; i < 1000; i++) printf "%.3f,1\n", i / 1000 }' >"$tmp/lbf.csv"
