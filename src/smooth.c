@@ -7,6 +7,7 @@
 #include <string.h>
 
 #define MAX_ORDER 6
+#define PATH_EXTENT 1e3 /* m: farther than any docking felds simulates begins */
 
 int felds_path_read(const char *path, double **t, double **xyz, long *n, struct felds_error *err)
 {
@@ -23,13 +24,29 @@ int felds_path_read(const char *path, double **t, double **xyz, long *n, struct 
         *t = *xyz = NULL;
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     }
-    for (long i = 0; i < m.rows; i++) {
+    for (long i = 0; i < m.rows && st == FELDS_OK; i++) {
         const double *row = m.v + (size_t)i * m.cols;
         (*t)[i] = row[col[0]];
         for (int k = 0; k < 3; k++)
             (*xyz)[3 * i + k] = row[col[1 + k]];
+        /* what triangulate refuses, every reader of paths refuses: a sample out of order or
+         * twice, and a place no experiment of felds's reaches (z = 1e6 m was fitted) */
+        const double *p = *xyz + 3 * i;
+        if (i > 0 && !((*t)[i] > (*t)[i - 1]))
+            st = felds_error_set(err, FELDS_ERR_INVALID, "row %ld: the times must increase", i + 1);
+        else if (!(fabs(p[0]) <= PATH_EXTENT && fabs(p[1]) <= PATH_EXTENT &&
+                   fabs(p[2]) <= PATH_EXTENT))
+            st = felds_error_set(err, FELDS_ERR_RANGE,
+                                 "row %ld: (%g, %g, %g) m is beyond %g m from the pole face", i + 1,
+                                 p[0], p[1], p[2], PATH_EXTENT);
     }
     free(m.v);
+    if (st != FELDS_OK) {
+        felds_error_locate(err, path, 0, NULL);
+        free(*t), free(*xyz);
+        *t = *xyz = NULL;
+        return st;
+    }
     *n = m.rows;
     return FELDS_OK;
 }

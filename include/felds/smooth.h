@@ -12,7 +12,9 @@
 FELDS_BEGIN_DECLS
 
 /* A path's CSV (t_s,x_m,y_m,z_m with a header; other columns ignored, as felds track
- * triangulate writes it) into *t (n) and *xyz (n x 3), malloc'd, the caller's to free. */
+ * triangulate writes it) into *t (n) and *xyz (n x 3), malloc'd, the caller's to free. Times
+ * must increase and every point lie within 1 km of the pole face, else the row is named
+ * (FELDS_ERR_INVALID, FELDS_ERR_RANGE) and nothing is returned. */
 int felds_path_read(const char *path, double **t, double **xyz, long *n, struct felds_error *err);
 
 enum felds_smooth_method {

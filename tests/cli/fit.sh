@@ -54,6 +54,11 @@ json_true '.points == 410 and (.parameters.scale.value - 1.33 | fabs) < 0.004 an
 # bad input
 expect 2 "'nonsense' is not a value" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,nonsense
 expect 2 "--free: 'scale' is given twice" -- "$felds" fit --trajectory "$tmp/t.csv" --free scale,friction,scale
+# a path with a row twice, or a place no drop reaches, is refused at its row (both were fitted)
+awk -F, 'NR == 3 {print; print; next} {print}' "$tmp/t.csv" >"$tmp/twice.csv"
+expect 2 'twice.csv: row 3: the times must increase' -- "$felds" fit --trajectory "$tmp/twice.csv" --free scale
+awk -F, 'BEGIN {OFS = ","} NR == 5 {$4 = 1e6} {print}' "$tmp/t.csv" >"$tmp/far.csv"
+expect 2 'far.csv: row 4: .* m is beyond 1000 m' -- "$felds" fit --trajectory "$tmp/far.csv" --free scale
 expect 2 'needs --trajectory' -- "$felds" fit --free scale
 expect 2 'needs --free' -- "$felds" fit --trajectory "$tmp/t.csv"
 expect 2 'T1 must be after T0' -- "$felds" fit --trajectory "$tmp/t.csv" --free scale --window 3:2
