@@ -291,6 +291,20 @@ static void set_position(struct felds_camera_spec *cam)
             -(cam->R[0][i] * cam->t[0] + cam->R[1][i] * cam->t[1] + cam->R[2][i] * cam->t[2]);
 }
 
+/* A fit that a lens and a sensor could have made: a finite residual, finite and positive
+ * focal lengths, finite distortion with k1 within the +-1 an experiment's camera takes. A
+ * degenerate set of points (not seen by one camera, or coplanar) ends elsewhere: rms
+ * infinite, fx 0, fy negative. */
+static int a_camera(const struct felds_camera_spec *c, double rms)
+{
+    const double terms[4] = {c->k2, c->k3, c->p1, c->p2};
+    for (int i = 0; i < 4; i++)
+        if (!isfinite(terms[i]))
+            return 0;
+    return isfinite(rms) && c->fx > 0 && c->fy > 0 && isfinite(c->fx) && isfinite(c->fy) &&
+           isfinite(c->cx) && isfinite(c->cy) && fabs(c->k1) <= 1;
+}
+
 int felds_calibrate(const struct felds_calib_point *points, int n, int width, int height,
                     enum felds_calib_lens lens, struct felds_camera_spec *cam,
                     struct felds_calib_result *out, struct felds_error *err)
@@ -343,6 +357,11 @@ int felds_calibrate(const struct felds_calib_point *points, int n, int width, in
     if (!(rms <= out->dlt_rms_px)) /* never worse than the linear solution */
         refined = c, rms = out->dlt_rms_px;
     out->rms_px = rms;
+    if (!a_camera(&refined, rms))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "the points do not make a camera (rms %g px, fx %g, fy %g, k1 %g): "
+                               "are they where this camera saw them, and not all on one plane?",
+                               rms, refined.fx, refined.fy, refined.k1);
     set_position(&refined);
     *cam = refined;
     return FELDS_OK;

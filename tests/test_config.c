@@ -276,7 +276,7 @@ static void test_bounds(void **state)
         {"magnet.table.scale=1e9", "magnet.table.scale"},
         {"load_cells.sample_rate=1e7 Hz", "load_cells.sample_rate"},
         {"cameras.photron_1.k1=-2", "cameras.photron_1.k1"},
-        {"cameras.gopro_1.p2=0.5", "cameras.gopro_1.p2"},
+        {"cameras.gopro_1.p2=1.5", "cameras.gopro_1.p2"},
         {"cameras.photron_1.width=20000", "cameras.photron_1.width"},
         {"cameras.photron_1.fps=1e9 Hz", "cameras.photron_1.fps"},
         {"cameras.photron_1.exposure=5 ms", "cameras.photron_1.exposure"},

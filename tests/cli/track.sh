@@ -64,6 +64,12 @@ size=$(stat -c %s "$p1/video.mkv")
 expect 2 'is the input .* too' -- "$felds" track detect "$p1/video.mkv" --out "$p1/video.mkv"
 expect 2 'is the input .* too' -- "$felds" track calibrate "$tmp/points.csv" --size 512x512 --out "$tmp/points.csv"
 if [ "$(stat -c %s "$p1/video.mkv")" = "$size" ] && cmp -s "$tmp/points.csv" "$p1/calibration.csv"; then ok; else ko "an input was written over"; fi
+# points no camera could have seen make no camera (it wrote rms inf, fx 0, fy < 0, exit 0)
+awk 'BEGIN {srand(3); print "x_m,y_m,z_m,u_px,v_px"; for (i = 0; i < 20; i++)
+  printf "%g,%g,%g,%g,%g\n", rand() * 0.1, rand() * 0.1, rand() * 0.1, rand() * 512, rand() * 512}' >"$tmp/random.csv"
+for lens in k1k2 none; do
+  expect 2 'the points do not make a camera' -- "$felds" track calibrate "$tmp/random.csv" --size 512x512 --lens $lens --out "$tmp/random.yaml"
+done
 expect 2 'the radii must satisfy' -- "$felds" track detect "$p1/video.mkv" --radius 50:20 --out "$tmp/x.csv"
 expect 2 'needs --out' -- "$felds" track detect "$p1/video.mkv"
 printf 'x_m,y_m,z_m,u_px\n0,0,0,1\n1,1,1,2\n' >"$tmp/short.csv"
