@@ -352,6 +352,26 @@ static yaml_node_t *yaml_lookup(struct yaml_in *in, yaml_node_t *map, const char
     return NULL;
 }
 
+/* Every key of map is one of known (NULL-ended): a misspelt key would be dropped unseen. */
+static int yaml_known_keys(struct yaml_in *in, yaml_node_t *map, const char *const *known,
+                           const char *section)
+{
+    for (yaml_node_pair_t *p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top;
+         p++) {
+        yaml_node_t *k = yaml_document_get_node(&in->doc, p->key);
+        const char *name = k && k->type == YAML_SCALAR_NODE ? (const char *)k->data.scalar.value : "";
+        int found = 0;
+        for (int i = 0; known[i] && !found; i++)
+            found = strcmp(name, known[i]) == 0;
+        if (!found) {
+            char key[96];
+            snprintf(key, sizeof key, "%s%s%s", section, section[0] ? "." : "", name);
+            return yaml_fail(in, k, key, FELDS_ERR_UNKNOWN_KEY, "unknown key in a camera.yaml");
+        }
+    }
+    return FELDS_OK;
+}
+
 static int yaml_number(struct yaml_in *in, yaml_node_t *node, const char *key, double *v)
 {
     char *end;
@@ -400,7 +420,12 @@ static int camera_from_yaml(struct yaml_in *in, yaml_node_t *root, struct felds_
         return yaml_fail(in, root, "", FELDS_ERR_SYNTAX, "a camera.yaml is a mapping of keys");
     memset(cam, 0, sizeof *cam);
     double w, h, K[9], t[3];
-    int st;
+    static const char *const keys[] = {"name", "width", "height", "fps", "exposure_s", "K",
+                                       "distortion", "R", "t_m", "position_m", "P",
+                                       "read_noise_dn", "gain_e_per_dn", NULL};
+    int st = yaml_known_keys(in, root, keys, "");
+    if (st != FELDS_OK)
+        return st;
     if ((st = yaml_number(in, yaml_lookup(in, root, "width"), "width", &w)) ||
         (st = yaml_number(in, yaml_lookup(in, root, "height"), "height", &h)) ||
         (st = yaml_numbers(in, yaml_lookup(in, root, "K"), "K", 3, 3, K)) ||
@@ -447,14 +472,22 @@ static int camera_from_yaml(struct yaml_in *in, yaml_node_t *root, struct felds_
     yaml_node_t *d = yaml_lookup(in, root, "distortion");
     if (d && d->type != YAML_MAPPING_NODE)
         return yaml_fail(in, d, "distortion", FELDS_ERR_SYNTAX, "a mapping {k1, k2, p1, p2, k3}");
-    static const char *const terms[5] = {"k1", "k2", "p1", "p2", "k3"};
+    static const char *const terms[6] = {"k1", "k2", "p1", "p2", "k3", NULL};
+    static const double bound[5] = {1, 100, 1, 1, 100}; /* as an experiment's camera takes */
     double *slot[5] = {&cam->k1, &cam->k2, &cam->p1, &cam->p2, &cam->k3};
+    if (d && (st = yaml_known_keys(in, d, terms, "distortion")) != FELDS_OK)
+        return st;
     for (int i = 0; d && i < 5; i++) {
         yaml_node_t *v = yaml_lookup(in, d, terms[i]);
         char key[32];
         snprintf(key, sizeof key, "distortion.%s", terms[i]);
         if (v && (st = yaml_number(in, v, key, slot[i])) != FELDS_OK)
             return st;
+        if (!(fabs(*slot[i]) <= bound[i]))
+            return yaml_fail(in, v, key, FELDS_ERR_RANGE,
+                             i == 0 ? "beyond +-1: no lens felds models distorts so"
+                                    : "beyond what a lens's fit gives (+-100 for k2, k3; +-1 "
+                                      "for p1, p2)");
     }
     return FELDS_OK;
 }
@@ -483,6 +516,14 @@ int felds_camera_read_yaml(const char *path, struct felds_camera_spec *cam,
     } else {
         st = camera_from_yaml(&in, yaml_document_get_root_node(&in.doc), cam);
         yaml_document_delete(&in.doc);
+        /* one camera a file: a second document would be dropped unseen */
+        if (st == FELDS_OK && yaml_parser_load(&parser, &in.doc)) {
+            yaml_node_t *second = yaml_document_get_root_node(&in.doc);
+            if (second)
+                st = yaml_fail(&in, second, NULL, FELDS_ERR_SYNTAX,
+                               "a second YAML document: a camera.yaml holds one camera");
+            yaml_document_delete(&in.doc);
+        }
     }
     yaml_parser_delete(&parser);
     fclose(f);

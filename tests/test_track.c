@@ -363,6 +363,27 @@ static void test_triangulation(void **state)
     assert_rel(back.k1, cams[1].k1, 1e-15);
     for (int i = 0; i < 3; i++)
         assert_abs(back.position[i], cams[1].position[i], 1e-15);
+    /* a key felds does not know, a second document or a lens no fit gives is refused */
+    static const struct {
+        const char *append;
+        int status;
+    } bad[] = {{"colour: red\n", FELDS_ERR_UNKNOWN_KEY},
+               {"---\nname: other\n", FELDS_ERR_SYNTAX}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        assert_int_equal(felds_camera_write_yaml(&cams[1], path, NULL), FELDS_OK);
+        FILE *f = fopen(path, "a");
+        fputs(bad[i].append, f);
+        fclose(f);
+        struct felds_error err;
+        assert_int_equal(felds_camera_read_yaml(path, &back, &err), bad[i].status);
+        assert_true(err.line > 1);
+    }
+    cams[1].k1 = -50;
+    assert_int_equal(felds_camera_write_yaml(&cams[1], path, NULL), FELDS_OK);
+    struct felds_error err;
+    assert_int_equal(felds_camera_read_yaml(path, &back, &err), FELDS_ERR_RANGE);
+    assert_string_equal(err.key, "distortion.k1");
+    cams[1].k1 = 0.03;
     const double X[3] = {0.004, -0.007, 0.05};
     double uv[2][2], got[3], e, rms;
     for (int c = 0; c < 2; c++)
