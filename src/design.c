@@ -308,26 +308,49 @@ static int problem_signature(const struct felds_config *base, const struct felds
     return FELDS_OK;
 }
 
-static void journal_write(FILE *f, const struct felds_design_candidate *c, int nvars)
+/* A journal line's check: the FNV-1a of its text before the check, as the Monte Carlo's
+ * checkpoint has it, so that an edited, repeated or missing line is found. */
+static unsigned journal_check(const char *text, size_t n)
 {
-    fprintf(f, "%d %d %ld", c->search, c->feasible, c->runs);
+    return (unsigned)(felds_fnv1a(FELDS_FNV1A_START, text, n) & 0xffffffffu);
+}
+
+/* Candidate `index` as a line: its number, the search, the figures (hexadecimal floats: exact
+ * on reading back), why it was refused, and the check. */
+static void journal_write(FILE *f, int index, const struct felds_design_candidate *c, int nvars)
+{
+    char line[2048];
+    int n = snprintf(line, sizeof line, "%d %d %d %ld", index, c->search, c->feasible, c->runs);
     for (int i = 0; i < nvars; i++)
-        fprintf(f, " %a", c->x[i]);
+        n += snprintf(line + n, sizeof line - (size_t)n, " %a", c->x[i]);
     for (int i = 0; i < FELDS_FIGURE_COUNT; i++)
-        fprintf(f, " %a", c->figure[i]);
-    fprintf(f, " |%s\n", c->refused);
+        n += snprintf(line + n, sizeof line - (size_t)n, " %a", c->figure[i]);
+    n += snprintf(line + n, sizeof line - (size_t)n, " |%s|", c->refused);
+    fprintf(f, "%s%08x\n", line, journal_check(line, (size_t)n));
     fflush(f);
 }
 
-/* One journal line into c; 0 at its end or on a cut line (a kill mid-write). */
-static int journal_read(FILE *f, struct felds_design_candidate *c, int nvars)
+enum { JOURNAL_END, JOURNAL_LINE, JOURNAL_DAMAGED };
+
+/* Line `index` of the journal into c: JOURNAL_LINE; JOURNAL_END at its end or on a last line
+ * cut by a kill mid-write; JOURNAL_DAMAGED for a line that is not candidate `index` as felds
+ * wrote it. */
+static int journal_read(FILE *f, int index, struct felds_design_candidate *c, int nvars)
 {
     char line[2048];
-    if (!fgets(line, sizeof line, f) || !strchr(line, '\n'))
-        return 0;
+    if (!fgets(line, sizeof line, f))
+        return JOURNAL_END;
+    if (!strchr(line, '\n'))
+        return fgetc(f) == EOF ? JOURNAL_END : JOURNAL_DAMAGED;
     memset(c, 0, sizeof *c);
-    char *at = line, *end;
-    c->search = (int)strtol(at, &end, 10);
+    char *last = strrchr(line, '|'), *end;
+    unsigned check;
+    if (!last || sscanf(last + 1, "%8x", &check) != 1 ||
+        journal_check(line, (size_t)(last + 1 - line)) != check)
+        return JOURNAL_DAMAGED;
+    if (strtol(line, &end, 10) != index)
+        return JOURNAL_DAMAGED;
+    c->search = (int)strtol(end, &end, 10);
     c->feasible = (int)strtol(end, &end, 10);
     c->runs = strtol(end, &end, 10);
     for (int i = 0; i < nvars; i++)
@@ -335,11 +358,11 @@ static int journal_read(FILE *f, struct felds_design_candidate *c, int nvars)
     for (int i = 0; i < FELDS_FIGURE_COUNT; i++)
         c->figure[i] = strtod(end, &end);
     char *bar = strstr(end, " |");
-    if (!bar)
-        return 0;
-    bar[strcspn(bar, "\n")] = '\0';
+    if (!bar || bar + 1 >= last)
+        return JOURNAL_DAMAGED;
+    *last = '\0';
     snprintf(c->refused, sizeof c->refused, "%s", bar + 2);
-    return 1;
+    return JOURNAL_LINE;
 }
 
 /* ---- the searches ----------------------------------------------------------------------- */
@@ -451,7 +474,7 @@ static const struct felds_design_candidate *candidate_at(struct search *s, const
         }
         c.search = s->search;
         if (s->journal)
-            journal_write(s->journal, &c, p->nvars);
+            journal_write(s->journal, r->nhistory + 1, &c, p->nvars);
     }
     if ((s->status = record(s, &c)) != FELDS_OK)
         return NULL;
@@ -628,7 +651,7 @@ static int own_point(const struct felds_config *base, const struct felds_design_
     return st;
 }
 
-#define JOURNAL_HEADER "felds design journal 1 %016llx %d\n"
+#define JOURNAL_HEADER "felds design journal 2 %016llx %d\n"
 
 /* Opens the journal at path (made when missing; locked, so that two optimisations cannot
  * share one) and reads what it holds into s->replay, less a last line cut by a kill, which
@@ -658,11 +681,13 @@ static int journal_open(struct search *s, const char *path, unsigned long long s
     int nvars = 0, fresh = fgetc(f) == EOF, ok = fresh;
     rewind(f);
     if (!fresh)
-        ok = fscanf(f, "felds design journal 1 %llx %d\n", &theirs, &nvars) == 2 &&
+        ok = fscanf(f, "felds design journal 2 %llx %d\n", &theirs, &nvars) == 2 &&
              theirs == sig && nvars == s->p->nvars;
     long good = ftell(f);
     struct felds_design_candidate c;
-    while (ok && !fresh && journal_read(f, &c, s->p->nvars)) {
+    int line = JOURNAL_END;
+    while (ok && !fresh &&
+           (line = journal_read(f, s->nreplay + 1, &c, s->p->nvars)) == JOURNAL_LINE) {
         void *grown = realloc(s->replay, sizeof c * (size_t)(s->nreplay + 1));
         if (!grown) {
             fclose(f);
@@ -676,6 +701,12 @@ static int journal_open(struct search *s, const char *path, unsigned long long s
         fclose(f);
         return felds_error_set(s->err, FELDS_ERR_INVALID, "%s: a checkpoint of another "
                                "optimisation (or not one): remove it to start afresh", path);
+    }
+    if (line == JOURNAL_DAMAGED) {
+        fclose(f);
+        return felds_error_set(s->err, FELDS_ERR_INVALID, "%s: damaged after candidate %d (a "
+                               "line edited, repeated or missing): remove it to start afresh",
+                               path, s->nreplay);
     }
     if (!lead) {
         fclose(f);

@@ -240,6 +240,33 @@ static void test_resume(void **state)
     assert_memory_equal(resumed.best.x, whole.best.x, sizeof whole.best.x);
     assert_true(resumed.best.figure[FELDS_FIGURE_REACH] == whole.best.figure[FELDS_FIGURE_REACH]);
 
+    /* a candidate edited (its figures as a hand would change them) or a line deleted is
+     * found by the lines' numbers and checks, and refused */
+    FILE *f = fopen(journal, "r");
+    char text[1 << 16];
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = '\0';
+    char *third = strchr(strchr(strchr(text, '\n') + 1, '\n') + 1, '\n') + 1; /* candidate 3 */
+    char *fourth = strchr(third, '\n') + 1;
+    char edited[1 << 16];
+    memcpy(edited, text, n + 1);
+    char *digit = strchr(edited + (third - text) + 8, 'p') - 1; /* a figure's last digit */
+    *digit = *digit == '1' ? '2' : '1';
+    for (int kind = 0; kind < 2; kind++) {
+        f = fopen(journal, "w");
+        if (kind == 0)
+            fputs(edited, f);
+        else /* candidate 3 deleted */
+            fwrite(text, 1, (size_t)(third - text), f), fputs(fourth, f);
+        fclose(f);
+        struct felds_design_result damaged;
+        assert_int_equal(felds_design_optimise(&base, &p, journal, NULL, &damaged, &err),
+                         FELDS_ERR_INVALID);
+        assert_non_null(strstr(err.message, "damaged after candidate 2"));
+        felds_design_result_free(&damaged);
+    }
+
     p.starts = 3; /* another problem */
     struct felds_design_result other;
     assert_int_equal(felds_design_optimise(&base, &p, journal, NULL, &other, &err),
