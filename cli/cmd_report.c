@@ -56,6 +56,27 @@ static int listed(const char *list, const char *name)
     return 0;
 }
 
+/* Every name of --drops is a drop of the campaign with recordings: a misspelt one would be
+ * left out unseen. */
+static int drops_known(const struct felds_config *campaign, const char *list)
+{
+    char buf[1024];
+    if (!list)
+        return 0;
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *save = NULL, *name = strtok_r(buf, ",", &save); name;
+         name = strtok_r(NULL, ",", &save)) {
+        const struct felds_drop *d = felds_config_find_drop(campaign, name);
+        if (!d)
+            return cli_usage(&cli_report_command, "--drops: no drop '%s' in the experiment",
+                             name);
+        if (!d->recordings[0])
+            return cli_usage(&cli_report_command,
+                             "--drops: %s has no recordings (drops.%s.recordings)", name, name);
+    }
+    return 0;
+}
+
 static void print_json(const struct felds_config *cfg, const struct felds_drop_analysis *a,
                        const int *index, int n, const char *page)
 {
@@ -142,7 +163,7 @@ static int analyse(const char *file, const char *only, unsigned free_mask,
     static struct felds_config cfg;
     struct progress bar;
     progress_start(&bar, "report", co->quiet || co->json);
-    int code = 0;
+    int code = drops_known(campaign, only);
     *n = 0;
     for (int i = 0; i < campaign->n_drops && code == 0; i++) {
         const struct felds_drop *d = &campaign->drops[i];

@@ -560,6 +560,31 @@ static void sphere_correct(const struct felds_camera_spec *used, double (*uv)[2]
     }
 }
 
+/* Camera c's detections could be its own: each centre within its image (a partly cut probe's
+ * within its radius of it), and, when both are known, the detections' frame rate the
+ * camera's. A Photron's camera paired with a GoPro's detections fails both. */
+static int detections_of(const struct felds_camera_spec *cam, const struct felds_detection *d,
+                         long n, int c, struct felds_error *err)
+{
+    for (long i = 0; i < n; i++) {
+        double r = d[i].radius > 0 ? d[i].radius : 0;
+        if (!(d[i].u >= -0.5 - r && d[i].u <= cam->width - 0.5 + r && d[i].v >= -0.5 - r &&
+              d[i].v <= cam->height - 0.5 + r))
+            return felds_error_set(err, FELDS_ERR_INVALID,
+                                   "camera %d's detection at %g s, (%g, %g) px, lies outside its "
+                                   "%d x %d image: are the detections this camera's?",
+                                   c + 1, d[i].t, d[i].u, d[i].v, cam->width, cam->height);
+    }
+    long frames = n > 1 ? d[n - 1].frame - d[0].frame : 0;
+    double fps = frames > 0 ? frames / (d[n - 1].t - d[0].t) : 0;
+    if (cam->fps > 0 && fps > 0 && fabs(fps / cam->fps - 1) > 0.02)
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "camera %d films at %g fps, its detections at %g fps: are they "
+                               "this camera's?",
+                               c + 1, cam->fps, fps);
+    return FELDS_OK;
+}
+
 int felds_triangulate_tracks(const struct felds_camera_spec *cams,
                              const struct felds_detection *const *detections,
                              const long *counts, int ncams, double sigma_px,
@@ -571,8 +596,12 @@ int felds_triangulate_tracks(const struct felds_camera_spec *cams,
         return felds_error_set(err, FELDS_ERR_INVALID, "a path needs 2 to %d cameras", MAX_VIEWS);
     long total = 0;
     double period[MAX_VIEWS];
-    for (int c = 0; c < ncams; c++)
+    for (int c = 0; c < ncams; c++) {
+        int st = detections_of(&cams[c], detections[c], counts[c], c, err);
+        if (st != FELDS_OK)
+            return st;
         total += counts[c], period[c] = frame_period(detections[c], counts[c]);
+    }
     double *times = malloc(sizeof *times * (size_t)(total ? total : 1));
     struct felds_track_point *pts = malloc(sizeof *pts * (size_t)(total ? total : 1));
     if (!times || !pts) {

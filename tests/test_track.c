@@ -424,6 +424,8 @@ static void test_sphere_silhouettes(void **state)
     double pos[3] = {0.01, 0.4, 0.2}, target_at[3] = {0, 0, 0.2};
     assert_int_equal(felds_camera_look_at(&cams[1], pos, target_at, 0, NULL), FELDS_OK);
     cams[1].k1 = -0.18, cams[1].k2 = 0.03;
+    for (int c = 0; c < 2; c++) /* sensors large enough for the path, far off their axes */
+        cams[c].width = cams[c].height = 2048, cams[c].cx += 768, cams[c].cy += 768;
     enum { N = 5 };
     struct felds_detection det[2][N];
     double X[N][3];
@@ -432,7 +434,8 @@ static void test_sphere_silhouettes(void **state)
         for (int c = 0; c < 2; c++) {
             struct felds_sphere_image s;
             assert_int_equal(felds_camera_sphere(&cams[c], X[i], 0.025, &s), 0);
-            det[c][i] = (struct felds_detection){i, 0.01 * i, s.area_u, s.area_v, s.radius, 1};
+            det[c][i] = (struct felds_detection){10 * i, 0.01 * i, s.area_u, s.area_v, s.radius,
+                                                 1}; /* every tenth frame of 1000 fps */
         }
     }
     const struct felds_detection *d[2] = {det[0], det[1]};

@@ -74,7 +74,9 @@ struct felds_detection;
  * detections are a sphere's silhouettes, whose centres are not the images of its centre:
  * each is moved by its silhouette's offset (felds_camera_sphere) at the point first found,
  * and the point found again. *out is malloc'd (the caller frees), *n points in time order.
- * ncams at most 16. */
+ * ncams at most 16. Detections that cannot be their camera's (a centre outside its image by
+ * more than the probe's radius, or a frame rate 2 % off the camera's fps when it has one)
+ * are refused (FELDS_ERR_INVALID). */
 int felds_triangulate_tracks(const struct felds_camera_spec *cams,
                              const struct felds_detection *const *detections,
                              const long *counts, int ncams, double sigma_px,

@@ -81,6 +81,13 @@ grep -v '^K:\|^  - \[1' "$tmp/a.yaml" >"$tmp/noK.yaml"
 expect 2 'noK.yaml.*K' -- "$felds" track triangulate --camera "$tmp/noK.yaml" --detections "$tmp/a.csv" \
   --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
 expect 2 'two or more --camera' -- "$felds" track triangulate --camera "$tmp/a.yaml" --detections "$tmp/a.csv" --out "$tmp/y.csv"
+# a GoPro's camera with a Photron's detections (100 against 1000 fps) is refused, not paired
+expect 2 'camera 1 films at 100 fps, its detections at 1000 fps' -- "$felds" track triangulate \
+  --camera "$d/cameras/gopro_1/camera.yaml" --detections "$tmp/a.csv" --camera "$tmp/b.yaml" \
+  --detections "$tmp/b.csv" --out "$tmp/y.csv"
+awk -F, 'BEGIN {OFS = ","} NR > 1 {$3 += 600} {print}' "$tmp/a.csv" >"$tmp/wide.csv"
+expect 2 "camera 1's detection at .* lies outside its 512 x 512 image" -- "$felds" track triangulate \
+  --camera "$tmp/a.yaml" --detections "$tmp/wide.csv" --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
 printf 'frame,t_s,u_px,v_px,radius_px,score\n0,1,2,3,4,1\n1,0.5,2,3,4,1\n' >"$tmp/back.csv"
 expect 2 'back.csv:3.*times must increase' -- "$felds" track triangulate --camera "$tmp/a.yaml" \
   --detections "$tmp/back.csv" --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
