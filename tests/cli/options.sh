@@ -7,10 +7,26 @@
 
 "$felds" help options >"$tmp/rules"
 families=$("$felds" --help | awk '/^commands:/ {f = 1; next} f && /^  [a-z]/ {print $1}')
-declare -A subs
+declare -A subs usage
 for c in $families; do
   subs[$c]=$("$felds" "$c" --help | grep -oE "felds $c [a-z]+" | awk '{print $3}' | sort -u | tr '\n' ' ')
+  # each sub-command's usage lines, to walk an option on the sub-commands that take it
+  while IFS=: read -r s text; do usage[$c.$s]=$text; done < <("$felds" "$c" --help | awk -v fam="$c" '
+    { line = $0; while (match(line, "felds " fam " [a-z]+")) {
+        s = substr(line, RSTART + length("felds " fam " "), RLENGTH - length("felds " fam " "))
+        line = substr(line, RSTART + RLENGTH) }
+      if (s != "") text[s] = text[s] " " $0 }
+    /^$/ {s = ""}
+    END {for (k in text) print k ":" text[k]}')
 done
+# the sub-commands of c whose usage shows option (all of them when none does)
+subs_taking() {
+  local c=$1 option=$2 s found=""
+  for s in ${subs[$c]}; do
+    case "${usage[$c.$s]:-} " in *" $option "* | *"[$option "* | *"[$option]"*) found="$found $s" ;; esac
+  done
+  echo "${found:-${subs[$c]}}"
+}
 
 # every option that the help shows with a value is in the table (or common to every command)
 for c in $families; do
@@ -34,7 +50,7 @@ while read -r line; do
   case $commands in "(every command)"*) commands=$families ;; esac
   if [ "$kind" = text ]; then values=(""); else values=("" nan -inf 1e999 1x "1,,2"); fi
   for c in $commands; do
-    for s in "" ${subs[$c]}; do
+    for s in "" $(subs_taking "$c" "$option"); do
       [ -n "$s" ] || [ -z "${subs[$c]// /}" ] || continue
       for v in "${values[@]}"; do
         expect 2 "$option" -- "$felds" $c $s "$option" "$v"
