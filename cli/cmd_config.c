@@ -90,6 +90,38 @@ static int show(int argc, char **argv)
     return 0;
 }
 
+/* The tables the experiment names read as the commands will read them: a B-H curve whose H
+ * decreases or a force table that is not one is found here, not by the first flight. */
+static int check_tables(const struct felds_config *cfg, struct felds_error *err)
+{
+    const char *bh[2] = {cfg->magnet.core.material == FELDS_CORE_TABLE ? cfg->magnet.core.bh_table
+                                                                        : "",
+                         cfg->probe.bh_table};
+    char path[2 * FELDS_CONFIG_PATH_MAX + 2];
+    int st = FELDS_OK;
+    for (int i = 0; i < 2 && st == FELDS_OK; i++) {
+        struct felds_bh curve;
+        if (bh[i][0] && (st = felds_config_path(cfg, bh[i], path, sizeof path)) == FELDS_OK &&
+            (st = felds_bh_read_csv(&curve, path, err)) == FELDS_OK)
+            felds_bh_free(&curve);
+    }
+    if (st == FELDS_OK && cfg->magnet.model == FELDS_MAGNET_TABLE &&
+        (st = felds_config_path(cfg, cfg->magnet.table.file, path, sizeof path)) == FELDS_OK) {
+        struct felds_force_table t;
+        if ((st = felds_force_table_read_csv(&t, path, err)) == FELDS_OK)
+            felds_force_table_free(&t);
+    }
+    if (st == FELDS_OK && cfg->tether.friction_table[0] &&
+        (st = felds_config_path(cfg, cfg->tether.friction_table, path, sizeof path)) == FELDS_OK) {
+        struct felds_series series;
+        if ((st = felds_series_read_csv(&series, path, "t", "s", "friction", "N", err)) == FELDS_OK)
+            felds_series_free(&series);
+    }
+    return st == FELDS_ERR_INVALID && !err->message[0]
+               ? felds_error_set(err, st, "a table's path is too long")
+               : st;
+}
+
 static int check(int argc, char **argv)
 {
     struct cli_common co = {0};
@@ -104,7 +136,7 @@ static int check(int argc, char **argv)
         return code;
     struct felds_error err;
     felds_error_clear(&err);
-    if (felds_config_check_files(&cfg, &err) != FELDS_OK)
+    if (felds_config_check_files(&cfg, &err) != FELDS_OK || check_tables(&cfg, &err) != FELDS_OK)
         return cli_report(&err);
     if (co.json) {
         struct json j;

@@ -28,7 +28,8 @@ enum value_kind {
 enum {
     POSITIVE = 1,  /* > 0 */
     NONNEG = 2,    /* >= 0 */
-    UNIT_NEEDED = 4 /* a bare number is refused: metres are not what a user would guess */
+    UNIT_NEEDED = 4, /* a bare number is refused: metres are not what a user would guess */
+    AT_MOST_ONE = 8  /* <= 1: a share */
 };
 
 struct value_rule {
@@ -150,7 +151,7 @@ static const struct value_rule rules[] = {
     {"track", "exposure", V_QUANTITY, "s", POSITIVE, 0},
     {"track", "radius", V_RANGE, "", POSITIVE, 2},
     {"track", "roi", V_RANGE, "", NONNEG, 4},
-    {"track", "min-score", V_QUANTITY, "", POSITIVE, 0},
+    {"track", "min-score", V_QUANTITY, "", POSITIVE | AT_MOST_ONE, 0},
     {"track", "accumulator", V_QUANTITY, "", POSITIVE, 0},
     {"track", "votes", V_QUANTITY, "", POSITIVE, 0},
     {"track", "preview", V_INDEX, NULL, 0, 0},
@@ -246,6 +247,8 @@ static int check_quantity(const struct value_rule *r, const char *part, const ch
         return refuse(r->option, "must be > 0", text);
     if ((r->flags & NONNEG) && !(v >= 0))
         return refuse(r->option, "must be >= 0", text);
+    if ((r->flags & AT_MOST_ONE) && !(v <= 1))
+        return refuse(r->option, "must be <= 1", text);
     return 0;
 }
 
@@ -339,6 +342,8 @@ void cli_print_value_rules(FILE *out)
             fputs(", > 0", out);
         if (r->flags & NONNEG)
             fputs(", >= 0", out);
+        if (r->flags & AT_MOST_ONE)
+            fputs(", <= 1", out);
         if (r->flags & UNIT_NEEDED)
             fputs(", unit required", out);
         fputc('\n', out);

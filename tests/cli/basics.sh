@@ -55,6 +55,13 @@ expect 2 '--sources goes with config show' -- "$felds" config check "$src/data/f
 line=$(grep -n 'bh_table:' "$tmp/bh.yaml" | cut -d: -f1)
 expect 2 "bh.yaml:$line: magnet.core.bh_table: .*nothere.csv: cannot be read" -- "$felds" config check "$tmp/bh.yaml"
 expect 2 '--set: tether.friction_table: /nope.csv: cannot be read' -- "$felds" config check "$src/data/felds2014.yaml" --set tether.friction_table=/nope.csv
+# and each table it names is one: read as the commands read it (both were called valid)
+printf 'H_A/m,B_T\n0,0\n100,0.5\n50,0.8\n1000,1.5\n' >"$tmp/bh-down.csv"
+expect 2 'bh-down.csv: row 3: H must increase' -- "$felds" config check "$src/data/felds2014.yaml" \
+  --set magnet.core.material=table --set magnet.core.bh_table="$tmp/bh-down.csv"
+printf 'hello\n' >"$tmp/not-a-table.csv"
+expect 2 'not-a-table.csv:1: the header needs x, z, fx and fz' -- "$felds" config check "$src/data/felds2014.yaml" \
+  --set magnet.model=table --set magnet.table.file="$tmp/not-a-table.csv" --set magnet.face_radius=5cm
 expect 2 'felds: error: --r-outer: must be > r_inner' -- "$felds" coil design --r-outer 10mm
 expect 2 "felds: error: --voltage: unit 'kg'" -- "$felds" coil design --voltage 12kg
 expect 2 'felds: error: --fill' -- "$felds" coil design --fill 0.95

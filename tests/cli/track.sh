@@ -58,6 +58,7 @@ expect 2 'cannot open|No such file' -- "$felds" track detect "$tmp/none.mkv" --o
 echo hello >"$tmp/text.mp4"
 expect 2 'cannot read the video' -- "$felds" track detect "$tmp/text.mp4" --out "$tmp/x.csv"
 expect 2 "--radius: expected 2 values separated by ':'" -- "$felds" track detect "$p1/video.mkv" --radius 20 --out "$tmp/x.csv"
+expect 2 "--min-score: must be <= 1 .got '2'." -- "$felds" track detect "$p1/video.mkv" --min-score 2 --out "$tmp/x.csv"
 # an output that is an input is refused, and the input kept (the CSV once replaced the video)
 cp "$p1/calibration.csv" "$tmp/points.csv"
 size=$(stat -c %s "$p1/video.mkv")
