@@ -171,6 +171,13 @@ static int analyse(const char *file, const char *only, unsigned free_mask,
             continue;
         if ((code = cli_load_experiment(file, d->name, co, &cfg)) != 0)
             break;
+        if ((free_mask & FELDS_FIT_JAM_VALUES) && cfg.tether.jam.active != 1) {
+            code = cli_usage(&cli_report_command,
+                             "--free: %s's tether does not jam: free the jam's values for the "
+                             "jammed drops alone (--drops)",
+                             d->name);
+            break;
+        }
         char dir[FELDS_PATH_MAX];
         struct felds_error err;
         felds_error_clear(&err);

@@ -211,8 +211,7 @@ static int jacobian(const gsl_vector *u, void *user, gsl_matrix *J)
 static int check_kinds(const struct felds_flight *base, const struct felds_fit_options *opt,
                        struct felds_error *err)
 {
-    unsigned jam = 1u << FELDS_FIT_JAM_START | 1u << FELDS_FIT_JAM_MU |
-                   1u << FELDS_FIT_JAM_FORM_TIME;
+    unsigned jam = FELDS_FIT_JAM_VALUES;
     unsigned friction = jam | 1u << FELDS_FIT_FRICTION | 1u << FELDS_FIT_FRICTION_TIME;
     if (!(opt->free & ((1u << FELDS_FIT_KINDS) - 1)))
         return felds_error_set(err, FELDS_ERR_INVALID, "a fit needs a value to fit");

@@ -36,6 +36,10 @@ enum felds_fit_kind {
     FELDS_FIT_KINDS
 };
 
+/* The jam's values, which need a tether that jams. */
+#define FELDS_FIT_JAM_VALUES                                                                       \
+    (1u << FELDS_FIT_JAM_START | 1u << FELDS_FIT_JAM_MU | 1u << FELDS_FIT_JAM_FORM_TIME)
+
 /* "scale", "friction", "lateral_friction", "friction_time", "speed", "tilt_x", "tilt_y",
  * "offset_x", "offset_y", "launch_time", "jam_start", "jam_mu", "jam_form_time",
  * "friction_curve" (static storage); felds_fit_kind_of gives the kind of a name, or -1. */

@@ -41,6 +41,7 @@ expect 2 'no drop of the built-in experiment has recordings' -- "$felds" report 
 expect 2 "'nonsense' is not a value" -- "$felds" report "${sets[@]}" --free nonsense
 expect 2 "--drops: no drop 'drop9' in the experiment" -- "$felds" report "${sets[@]}" --drops drop1,drop9
 expect 2 '--drops: drop2 has no recordings' -- "$felds" report "${sets[@]}" --drops drop2
+expect 2 "--free: drop1's tether does not jam" -- "$felds" report "${sets[@]}" --free scale,jam_start
 expect 2 'no loadcells.txt and no camera' -- "$felds" report --set drops.drop2.recordings="$tmp/none" \
   --out "$tmp/no"
 mkdir -p "$tmp/broken"
