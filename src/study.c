@@ -367,7 +367,7 @@ static void blame_run(const struct study *st, long i, const double *v, struct fe
     if (err->status == FELDS_ERR_UNKNOWN_KEY || err->status == FELDS_ERR_TYPE)
         return; /* the option's key itself, whatever the run */
     char message[FELDS_ERROR_MESSAGE_MAX];
-    int used = snprintf(message, sizeof message, "run %ld (", i);
+    int used = snprintf(message, sizeof message, "run %ld (", i + 1); /* counted from 1 */
     for (int k = 0; k < st->s->naxes && used < (int)sizeof message; k++)
         used += snprintf(message + used, sizeof message - (size_t)used, "%s%s = %g",
                          k ? ", " : "", st->s->axes[k].key, v[k]);
@@ -463,7 +463,7 @@ static int run_failed(int failed, struct felds_error *err)
         return felds_error_set(err, FELDS_ERR_NUMERIC, "%s", "");
     if (!err->key[0]) {
         char where[32];
-        snprintf(where, sizeof where, "run %d", failed);
+        snprintf(where, sizeof where, "run %d", failed + 1);
         felds_error_locate(err, NULL, 0, where);
     }
     return err->status;

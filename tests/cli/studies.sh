@@ -137,7 +137,7 @@ if [ ! -e "$tmp/bad-sweep.csv" ]; then ok; else ko "a failed sweep left its file
 
 # a run's values that make the experiment impossible are blamed on --vary or --dist, with the
 # run and its values, never on --set
-expect 2 '^felds: error: --vary: probe.mass: run 0 \(probe.mass = -0.1\): must be > 0' -- "$felds" sweep --vary probe.mass=-0.1:0.1:3 --out "$tmp/sw-bad.csv"
-expect 2 '^felds: error: --dist: probe.mass: run 1 \(probe.mass = -0.31' -- "$felds" montecarlo --runs 10 --dist probe.mass=normal:0.2:1
+expect 2 '^felds: error: --vary: probe.mass: run 1 \(probe.mass = -0.1\): must be > 0' -- "$felds" sweep --vary probe.mass=-0.1:0.1:3 --out "$tmp/sw-bad.csv"
+expect 2 '^felds: error: --dist: probe.mass: run 2 \(probe.mass = -0.31' -- "$felds" montecarlo --runs 10 --dist probe.mass=normal:0.2:1
 if [ ! -e "$tmp/sw-bad.csv" ]; then ok; else ko "a refused sweep wrote its CSV"; fi
 cli_summary
