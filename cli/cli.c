@@ -176,14 +176,10 @@ int cli_mesh_size(const char *text, double *size)
     return 0;
 }
 
-int cli_make_out_dir(const char *dir)
+/* The run takes the folder whole: a second felds writing into it at the same time would
+ * interleave their files (the lock goes with the process). */
+static int hold_dir(const char *dir)
 {
-    struct felds_error err;
-    felds_error_clear(&err);
-    if (felds_output_mkdir(dir, &err) != FELDS_OK)
-        return cli_report(&err);
-    /* the run takes the folder whole: a second felds writing into it at the same time would
-     * interleave their files (the lock goes with the process) */
     int fd = open(dir, O_RDONLY | O_DIRECTORY);
     if (fd >= 0 && flock(fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
         close(fd);
@@ -191,6 +187,21 @@ int cli_make_out_dir(const char *dir)
         return 2;
     }
     return 0; /* a folder that cannot be locked (a file system without locks) is still used */
+}
+
+int cli_make_out_dir(const char *dir)
+{
+    struct felds_error err;
+    felds_error_clear(&err);
+    if (felds_output_mkdir(dir, &err) != FELDS_OK)
+        return cli_report(&err);
+    return hold_dir(dir);
+}
+
+int cli_hold_out_dir(const char *dir)
+{
+    struct stat sb;
+    return stat(dir, &sb) == 0 && S_ISDIR(sb.st_mode) ? hold_dir(dir) : 0;
 }
 
 /* 1 when --help stands among the arguments (before a "--"), wherever and with whatever else. */

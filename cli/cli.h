@@ -110,8 +110,12 @@ int cli_mesh_size(const char *text, double *size);
  * reports an unknown name as cmd's usage error and returns 2, else 0. */
 int cli_fit_free(const struct cli_command *cmd, const char *text, unsigned *free_mask);
 
-/* Creates the output directory; reports and returns an exit code. */
+/* Creates the output directory and holds it for the run; reports and returns an exit code. */
 int cli_make_out_dir(const char *dir);
+
+/* Holds the output directory for the run when it exists already, without making it (a
+ * command refused later leaves no folder behind); reports and returns an exit code. */
+int cli_hold_out_dir(const char *dir);
 
 void cli_print_help(const struct cli_command *cmd);
 

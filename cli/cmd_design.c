@@ -668,6 +668,13 @@ static int optimise(int argc, char **argv, const struct cli_processes *procs)
     if ((code = cli_load_experiment(a.file, NULL, &a.co, &cfg)) != 0)
         return code;
     const int lead = procs->p.rank == 0;
+    /* the folder taken before the search, as every command takes it: a search of hours would
+     * otherwise end writing into another run's folder; every process learns process 0's word */
+    int taken = lead ? cli_hold_out_dir(a.co.out_dir) : 0;
+    if (procs->p.size > 1 && procs->p.share)
+        procs->p.share(&taken, procs->p.user);
+    if (taken != 0)
+        return taken;
     static struct watch w;
     memset(&w, 0, sizeof w);
     w.p = &a.p;

@@ -84,10 +84,14 @@ static void show_progress(double fraction, void *user)
 }
 
 /* The output folder, once the input is known good, is the run's alone. */
+/* The folder's refusal, said by cli_make_out_dir already: the library's "not taken" that
+ * follows is not said again. */
+static int folder_refused;
+
 static int take_folder(const char *dir, void *user)
 {
     (void)user;
-    return cli_make_out_dir(dir);
+    return folder_refused = cli_make_out_dir(dir);
 }
 
 static void print_json(const struct felds_synth_result *r)
@@ -191,7 +195,7 @@ static int drop_command(int argc, char **argv)
     int st = felds_synth_drop(&cfg, drop, co.out_dir, &opt, &res, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
-        return cli_report(&err);
+        return folder_refused ? folder_refused : cli_report(&err);
     if (co.json)
         print_json(&res);
     else
@@ -223,7 +227,7 @@ static int campaign_command(int argc, char **argv)
     int st = felds_synth_campaign(&base, co.sets, co.nsets, co.out_dir, &opt, res, &err);
     progress_finish(&pg);
     if (st != FELDS_OK)
-        return cli_report(&err);
+        return folder_refused ? folder_refused : cli_report(&err);
     struct json j;
     if (co.json) {
         json_init(&j, stdout);

@@ -114,4 +114,14 @@ else
   expect 0 '' -- timeout 300 mpirun -np 2 $d $mc --threads 1 --out "$tmp/mc" --json
   if cmp -s "$tmp/out" "$tmp/mc.json"; then ok; else ko "design under mpirun differs"; fi
 fi
+# the output folder is taken before the search, as every command takes it: a folder another
+# run holds is refused at once (the search once ran and wrote into it)
+mkdir -p "$tmp/held"
+flock "$tmp/held" sleep 60 &
+holder=$!
+until ! flock -n "$tmp/held" true 2>/dev/null; do sleep 0.1; done
+expect 2 'in use by another felds run' -- "$felds" design optimise --vary magnet.coil.turns=500:2000 \
+  --maximise reach --out "$tmp/held"
+kill "$holder" 2>/dev/null; wait "$holder" 2>/dev/null
+if [ ! -e "$tmp/held/design_history.csv" ]; then ok; else ko "the search wrote into a held folder"; fi
 cli_summary

@@ -102,6 +102,7 @@ mkdir "$tmp/locked"
 flock "$tmp/locked" sleep 4 &
 sleep 0.5
 expect 2 'in use by another felds run' -- "$felds" synth drop --frames 0:1 --out "$tmp/locked"
+if [ "$(grep -c 'felds: error' "$tmp/err")" -eq 1 ]; then ok; else ko "a held folder said twice"; fi
 wait
 
 cli_summary
