@@ -275,24 +275,73 @@ static int fail_at(struct felds_error *err, const char *path, long line, int col
     return status;
 }
 
-/* Where a LabVIEW file's data begin (the line after its column names, in *names) and its
- * separators. 0 when the text is not a LabVIEW measurement file. */
-static long lvm_layout(struct text *tx, char *sep, int *decimal_comma, long *names)
+/* How a LabVIEW file lays out its time: X_Columns One (a time column first, the default), No
+ * (none: the segment header's X0 and Delta_X give it) or Multi (a time column before every
+ * channel). */
+enum lvm_x { LVM_X_ONE, LVM_X_NO, LVM_X_MULTI };
+
+struct lvm {
+    enum lvm_x x;
+    double x0, dx; /* LVM_X_NO: the first channel's start and step (s) */
+};
+
+/* The first value after a header line's key, in *v; 0 when there is none. */
+static int header_number(const char *line, size_t key, char sep, int decimal_comma, double *v)
+{
+    char copy[256], *field[4];
+    snprintf(copy, sizeof copy, "%s", line + key);
+    return split(copy, sep, field, 3) >= 2 && number(field[1], decimal_comma, v);
+}
+
+/* Where a LabVIEW file's data begin (the line after its column names, in *names), its
+ * separators and its time's layout. 0 when the text is not a LabVIEW measurement file, -1 for
+ * an X_Columns felds does not know (refused, never guessed). */
+static long lvm_layout(struct text *tx, char *sep, int *decimal_comma, long *names,
+                       struct lvm *lv)
 {
     if (tx->nlines < 1 || strncmp(tx->line[0], "LabVIEW Measurement", 19) != 0)
         return 0;
     int headers = 0;
+    lv->x = LVM_X_ONE, lv->x0 = 0, lv->dx = NAN;
     for (long i = 1; i < tx->nlines; i++) {
         const char *l = tx->line[i];
+        int dc = *decimal_comma > 0;
         if (strncmp(l, "Decimal_Separator", 17) == 0 && *decimal_comma < 0)
             *decimal_comma = strchr(l + 17, ',') != NULL;
         else if (strncmp(l, "Separator", 9) == 0)
             *sep = strstr(l, "Comma") ? ',' : strstr(l, "Semicolon") ? ';' : '\t';
+        else if (strncmp(l, "X_Columns", 9) == 0) {
+            const char *mode = l + 9 + strspn(l + 9, "\t ,;");
+            if (strncmp(mode, "No", 2) == 0)
+                lv->x = LVM_X_NO;
+            else if (strncmp(mode, "Multi", 5) == 0)
+                lv->x = LVM_X_MULTI;
+            else if (strncmp(mode, "One", 3) != 0)
+                return -(i + 1);
+        } else if (headers == 1 && strncmp(l, "X0", 2) == 0)
+            header_number(l, 0, *sep, dc, &lv->x0);
+        else if (headers == 1 && strncmp(l, "Delta_X", 7) == 0)
+            header_number(l, 0, *sep, dc, &lv->dx);
         else if (strncmp(l, "***End_of_Header***", 19) == 0 && ++headers == 2) {
             *names = i + 1 < tx->nlines ? i + 1 : -1;
             return i + 2;
         }
     }
+    return 0;
+}
+
+/* 1 when line i starts another segment's header (LabVIEW writes one for every segment after
+ * the first): from its "Channels" line to its "***End_of_Header***" and column names, which
+ * *skip_to then passes. */
+static int lvm_segment(struct text *tx, long i, long *skip_to)
+{
+    if (strncmp(tx->line[i], "Channels", 8) != 0)
+        return 0;
+    for (long k = i + 1; k < tx->nlines; k++)
+        if (strncmp(tx->line[k], "***End_of_Header***", 19) == 0) {
+            *skip_to = k + 2; /* past the column names */
+            return 1;
+        }
     return 0;
 }
 
@@ -326,15 +375,22 @@ static long text_layout(struct text *tx, char *sep, int *decimal_comma, long *na
     return -1;
 }
 
+/* The rows from line `first` on: the first column the time, or, with rate > 0, none (sample k
+ * at start + k / rate). In a LabVIEW file (lvm) later segments' headers are passed over. */
 static int read_rows(struct text *tx, const char *path, long first, char sep, int decimal_comma,
-                     const struct felds_loadcell_read_options *opt,
-                     struct felds_loadcell_recording *rec, struct felds_error *err)
+                     double rate, double start, int lvm, struct felds_loadcell_recording *rec,
+                     struct felds_error *err)
 {
-    int has_time = !(opt->rate > 0), ncols = -1;
+    int has_time = !(rate > 0), ncols = -1;
     long cap = 0;
     for (long i = first; i < tx->nlines; i++) {
         if (blank(tx->line[i]) || tx->line[i][0] == '#')
             continue;
+        long next;
+        if (lvm && lvm_segment(tx, i, &next)) {
+            i = next - 1;
+            continue;
+        }
         char *field[FELDS_LOADCELL_MAX_CHANNELS + 3];
         int n = split(tx->line[i], sep, field, FELDS_LOADCELL_MAX_CHANNELS + 2);
         if (n > FELDS_LOADCELL_MAX_CHANNELS + has_time)
@@ -359,7 +415,7 @@ static int read_rows(struct text *tx, const char *path, long first, char sep, in
         for (int k = 0; k < n; k++)
             if (!number(field[k], decimal_comma, &row[k]))
                 return fail_at(err, path, i + 1, k + 1, FELDS_ERR_SYNTAX, "not a number");
-        double t = has_time ? row[0] : rec->n / opt->rate;
+        double t = has_time ? row[0] : start + rec->n / rate;
         if (rec->n > 0 && !(t > rec->t[rec->n - 1]))
             return fail_at(err, path, i + 1, 1, FELDS_ERR_INVALID, "the time does not increase");
         rec->t[rec->n] = t;
@@ -426,6 +482,35 @@ static void read_names(char *line, char sep, int has_time, struct felds_loadcell
     }
 }
 
+/* X_Columns Multi: the columns read as channels alternate a channel and the next one's time
+ * (time, Y1, X2, Y2, X3, Y3): the Y columns kept as the channels, each X checked against the
+ * first column's time, since felds reads one clock. */
+static int one_clock(struct felds_loadcell_recording *rec, const char *path,
+                     struct felds_error *err)
+{
+    int read = rec->channels, kept = (read + 1) / 2;
+    if (read % 2 == 0)
+        return felds_fail_file(err, path, FELDS_ERR_SYNTAX,
+                               "X_Columns Multi: the columns do not alternate time and channel");
+    for (long i = 0; i < rec->n; i++) {
+        const double *row = rec->v + (size_t)i * read;
+        for (int j = 1; j < kept; j++)
+            if (fabs(row[2 * j - 1] - rec->t[i]) > 1e-9 * fmax(1.0, fabs(rec->t[i])))
+                return felds_fail_file(err, path, FELDS_ERR_INVALID,
+                                       "X_Columns Multi: the channels' times differ; felds "
+                                       "reads one clock for all");
+        double *out = rec->v + (size_t)i * kept;
+        for (int j = 0; j < kept; j++)
+            out[j] = row[2 * j];
+    }
+    for (int j = 0; j < kept; j++) {
+        memmove(rec->name[j], rec->name[2 * j], sizeof rec->name[j]);
+        memmove(rec->unit[j], rec->unit[2 * j], sizeof rec->unit[j]);
+    }
+    rec->channels = kept;
+    return FELDS_OK;
+}
+
 int felds_loadcell_read(const char *path, const struct felds_loadcell_read_options *opt,
                         struct felds_loadcell_recording *rec, struct felds_error *err)
 {
@@ -437,24 +522,40 @@ int felds_loadcell_read(const char *path, const struct felds_loadcell_read_optio
     int st = text_read(path, &tx, err);
     char sep = '\t';
     int decimal_comma = opt->decimal_comma;
-    long names = -1, first = st == FELDS_OK ? lvm_layout(&tx, &sep, &decimal_comma, &names) : 0;
-    if (st == FELDS_OK && first == 0)
+    struct lvm lv = {LVM_X_ONE, 0, NAN};
+    long names = -1,
+         first = st == FELDS_OK ? lvm_layout(&tx, &sep, &decimal_comma, &names, &lv) : 0;
+    int lvm = first != 0;
+    if (st == FELDS_OK && first < 0) {
+        st = fail_at(err, path, -first, 0, FELDS_ERR_SYNTAX,
+                     "X_Columns: felds reads No, One or Multi");
+    } else if (st == FELDS_OK && first == 0) {
         first = text_layout(&tx, &sep, &decimal_comma, &names);
-    if (st == FELDS_OK && first < 0)
-        st = felds_fail_file(err, path, FELDS_ERR_INVALID, "no rows of numbers");
+        if (first < 0)
+            st = felds_fail_file(err, path, FELDS_ERR_INVALID, "no rows of numbers");
+    }
     if (decimal_comma < 0)
         decimal_comma = 0;
+    double rate = opt->rate, start = 0;
+    if (st == FELDS_OK && lvm && lv.x == LVM_X_NO) { /* the time from the segment's header */
+        if (!(lv.dx > 0))
+            st = felds_fail_file(err, path, FELDS_ERR_SYNTAX,
+                                 "X_Columns No needs the segment's Delta_X");
+        rate = 1.0 / lv.dx, start = lv.x0;
+    }
     /* The names' line is split after the rows: both split in place, and rows come first. */
     char names_copy[4096] = "";
     if (st == FELDS_OK && names >= 0)
         snprintf(names_copy, sizeof names_copy, "%s", tx.line[names]);
     if (st == FELDS_OK)
-        st = read_rows(&tx, path, first, sep, decimal_comma, opt, rec, err);
-    if (st == FELDS_OK && names >= 0 && !(opt->rate > 0) &&
+        st = read_rows(&tx, path, first, sep, decimal_comma, rate, start, lvm, rec, err);
+    if (st == FELDS_OK && names >= 0 && !(rate > 0) &&
         (st = scale_time(names_copy, sep, rec, err)) != FELDS_OK)
         felds_error_locate(err, path, (int)names + 1, "column 1");
     if (st == FELDS_OK)
-        read_names(names >= 0 ? names_copy : NULL, sep, !(opt->rate > 0), rec);
+        read_names(names >= 0 ? names_copy : NULL, sep, !(rate > 0), rec);
+    if (st == FELDS_OK && lvm && lv.x == LVM_X_MULTI)
+        st = one_clock(rec, path, err);
     text_free(&tx);
     if (st != FELDS_OK)
         felds_loadcell_recording_free(rec);

@@ -147,6 +147,77 @@ static void test_malformed(void **state)
  * decay (damping ratio 0.05); at 4.30117 s an impact starts a 30 Hz decay (0.02) and a
  * weaker 24 Hz one, the latter out of phase in the third cell (the SEC rocking); from 6.74 s
  * the cells sit at their rated 29.4 N; 3 mN of noise. */
+/* LabVIEW's layouts, written here by hand as LabVIEW writes them (not by felds's writer):
+ * X_Columns Multi (a time column before every channel), No (the time from the segment's X0
+ * and Delta_X), a second segment, and what felds does not read refused with its line. */
+static const char lvm_head[] =
+    "LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\n"
+    "Decimal_Separator\t.\nMulti_Headings\tNo\nX_Columns\t%s\nTime_Pref\tRelative\n"
+    "Operator\trig\nDate\t2014/11/18\nTime\t10:12:00\n***End_of_Header***\t\n\t\n";
+static const char lvm_segment[] =
+    "Channels\t3\t\t\nSamples\t3\t3\t3\nDate\t2014/11/18\t2014/11/18\t2014/11/18\n"
+    "X_Dimension\tTime\tTime\tTime\nX0\t%s\t%s\t%s\nDelta_X\t0.001\t0.001\t0.001\n"
+    "***End_of_Header***\t\t\t\n";
+
+static const char *lvm_file(const char *name, const char *x_columns, const char *names,
+                            const char *rows, const char *more)
+{
+    static char text[8192];
+    int n = snprintf(text, sizeof text, lvm_head, x_columns);
+    n += snprintf(text + n, sizeof text - (size_t)n, lvm_segment, "5.0E-1", "5.0E-1", "5.0E-1");
+    snprintf(text + n, sizeof text - (size_t)n, "%s\n%s%s", names, rows, more ? more : "");
+    return file_with(name, text);
+}
+
+static void test_lvm_layouts(void **state)
+{
+    (void)state;
+    struct felds_loadcell_recording rec;
+    struct felds_error err;
+    const char *path = lvm_file("multi.lvm", "Multi",
+                                "X_Value\tCell 1 (V)\tX_Value\tCell 2 (V)\tX_Value\tCell 3 (N)\tComment",
+                                "0.5\t1.0\t0.5\t2.0\t0.5\t3.0\t\n0.501\t1.1\t0.501\t2.1\t0.501\t3.1\t\n"
+                                "0.502\t1.2\t0.502\t2.2\t0.502\t3.2\t\n", NULL);
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_int_equal(rec.channels, 3); /* it read 5: the X columns as cells */
+    assert_int_equal(rec.n, 3);
+    assert_abs(rec.t[2], 0.502, 1e-15);
+    assert_abs(rec.v[2 * 3 + 1], 2.2, 1e-15);
+    assert_abs(rec.v[2 * 3 + 2], 3.2, 1e-15);
+    assert_string_equal(rec.name[2], "Cell 3 (N)");
+    assert_string_equal(rec.unit[2], "N");
+    felds_loadcell_recording_free(&rec);
+    /* No: no time column; the time from the segment's X0 and Delta_X */
+    path = lvm_file("no.lvm", "No", "Cell 1 (V)\tCell 2 (V)\tCell 3 (V)\tComment",
+                    "1.0\t2.0\t3.0\t\n1.1\t2.1\t3.1\t\n1.2\t2.2\t3.2\t\n", NULL);
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_int_equal(rec.channels, 3);
+    assert_abs(rec.t[0], 0.5, 1e-15);
+    assert_abs(rec.t[2], 0.502, 1e-15);
+    assert_abs(rec.v[1 * 3 + 2], 3.1, 1e-15);
+    assert_string_equal(rec.name[0], "Cell 1 (V)");
+    felds_loadcell_recording_free(&rec);
+    /* One, in two segments: the second's header passed over, its rows read on */
+    char more[1024];
+    snprintf(more, sizeof more, lvm_segment, "5.03E-1", "5.03E-1", "5.03E-1");
+    strcat(more, "X_Value\tCell 1\tCell 2\tCell 3\tComment\n0.503\t1.3\t2.3\t3.3\t\n");
+    path = lvm_file("segments.lvm", "One", "X_Value\tCell 1\tCell 2\tCell 3\tComment",
+                    "0.5\t1.0\t2.0\t3.0\t\n0.501\t1.1\t2.1\t3.1\t\n0.502\t1.2\t2.2\t3.2\t\n", more);
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    assert_int_equal(rec.n, 4);
+    assert_abs(rec.t[3], 0.503, 1e-15);
+    assert_abs(rec.v[3 * 3], 1.3, 1e-15);
+    felds_loadcell_recording_free(&rec);
+    /* refused, never guessed: an X_Columns felds does not know, channels on other clocks */
+    path = lvm_file("bogus.lvm", "Some", "X_Value\tCell 1\tComment", "0.5\t1\t\n0.501\t2\t\n", NULL);
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_ERR_SYNTAX);
+    assert_int_equal(err.line, 7);
+    path = lvm_file("clocks.lvm", "Multi", "X_Value\tCell 1\tX_Value\tCell 2\tComment",
+                    "0.5\t1.0\t0.6\t2.0\t\n0.501\t1.1\t0.601\t2.1\t\n", NULL);
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "one clock"));
+}
+
 static void test_analysis_of_a_known_drop(void **state)
 {
     (void)state;
@@ -256,6 +327,7 @@ int main(void)
         cmocka_unit_test(test_lvm_round_trip),
         cmocka_unit_test(test_other_rigs),
         cmocka_unit_test(test_malformed),
+        cmocka_unit_test(test_lvm_layouts),
         cmocka_unit_test(test_analysis_of_a_known_drop),
         cmocka_unit_test(test_to_newtons),
     };
