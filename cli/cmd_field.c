@@ -471,12 +471,9 @@ static int field_body(int argc, char **argv)
         felds_field(&src, 1, a.at[i], fields[i]);
         code = finite_result(&a, i, fields[i], "field");
     }
-    if (code == 0 && a.points && a.co.out_dir) {
-        code = field_points_file(&a, (const double(*)[3])fields);
-        free(fields), free(a.at);
-        return code;
-    }
-    if (code != 0) {
+    if (code != 0 || (a.points && a.co.out_dir)) {
+        if (code == 0)
+            code = field_points_file(&a, (const double(*)[3])fields);
         free(fields), free(a.at);
         return code;
     }
