@@ -1,7 +1,7 @@
 # Fuzz targets for felds's readers (docs/errors.md). With FELDS_FUZZ (clang) each is a
 # libFuzzer program (scripts/fuzz.sh runs them); in every build each is also a replay program
 # that ctest runs over its seed corpus, so that what was found once stays fixed.
-set(FELDS_FUZZ_TARGETS config quantity tables checkpoint loadcell tracking)
+set(FELDS_FUZZ_TARGETS config quantity tables checkpoint loadcell tracking detect)
 foreach(name ${FELDS_FUZZ_TARGETS})
   if(FELDS_FUZZ)
     add_executable(fuzz_${name} ${name}.c input.c)

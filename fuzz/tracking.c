@@ -1,5 +1,5 @@
-/* felds fuzzing — the tracking's readers and the detector: the same bytes as a camera.yaml,
- * a calibration target, a detections CSV, a path, a PGM/PPM, and as a frame to search. */
+/* felds fuzzing — the tracking's readers: the same bytes as a camera.yaml, a calibration
+ * target, a detections CSV, a path and a PGM/PPM (the detector has its own target). */
 #include "fuzz.h"
 #include "felds/calib.h"
 #include "felds/media.h"
@@ -7,21 +7,6 @@
 #include "felds/track.h"
 
 #include <stdlib.h>
-
-/* The bytes as a square grey frame, as large as they fill (at least 16 x 16). */
-static void search_frame(const uint8_t *data, size_t size)
-{
-    int side = 16;
-    while ((size_t)(side + 1) * (side + 1) <= size && side < 256)
-        side++;
-    if ((size_t)side * side > size)
-        return;
-    struct felds_detect_options opt;
-    felds_detect_options_default(&opt);
-    opt.r_min = 3, opt.r_max = side / 2;
-    struct felds_circle c;
-    felds_detect_circle(data, side, side, &opt, &c, NULL);
-}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -55,6 +40,5 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     int w, h;
     if (felds_pnm_read(path, &px, &w, &h, NULL) == FELDS_OK)
         free(px);
-    search_frame(data, size);
     return 0;
 }

@@ -360,7 +360,9 @@ static long text_layout(struct text *tx, char *sep, int *decimal_comma, long *na
         char s = detect_separator(copy);
         int dc = *decimal_comma >= 0 ? *decimal_comma : s != ',' && strchr(copy, ',') != NULL;
         int n = split(copy, s, field, FELDS_LOADCELL_MAX_CHANNELS + 1), numbers = 0;
-        for (int k = 0; k < n; k++) {
+        /* a line of too many values counts by the values split off (read_rows refuses it) */
+        int split_off = n < FELDS_LOADCELL_MAX_CHANNELS + 1 ? n : FELDS_LOADCELL_MAX_CHANNELS + 1;
+        for (int k = 0; k < split_off; k++) {
             double x;
             numbers += number(field[k], dc, &x);
         }
@@ -615,10 +617,11 @@ static double at(const struct signal *s, long i)
     return s->x[i * s->stride];
 }
 
+/* The first sample at or after t, within [0, n]; 0 for a time not found (NaN). */
 static long index_at(const struct signal *s, double t)
 {
-    long i = (long)ceil((t - s->t[0]) * s->rate - 1e-9);
-    return i < 0 ? 0 : i > s->n ? s->n : i;
+    double i = ceil((t - s->t[0]) * s->rate - 1e-9);
+    return !(i > 0) ? 0 : i > (double)s->n ? s->n : (long)i;
 }
 
 static int compare_doubles(const void *a, const void *b)
@@ -648,7 +651,10 @@ static double noise_rms(const struct signal *s)
 static int uniform_rate(const struct felds_loadcell_recording *rec, double *rate,
                         struct felds_error *err)
 {
-    if (rec->n < 2 || !(rec->t[rec->n - 1] - rec->t[0] >= 0.5))
+    if (rec->n < FELDS_LOADCELL_MIN_SAMPLES)
+        return felds_error_set(err, FELDS_ERR_INVALID, "a recording to analyse needs %d samples "
+                               "(this one has %ld)", FELDS_LOADCELL_MIN_SAMPLES, rec->n);
+    if (!(rec->t[rec->n - 1] - rec->t[0] >= 0.5))
         return felds_error_set(err, FELDS_ERR_INVALID, "a recording to analyse needs 0.5 s");
     double dt = (rec->t[rec->n - 1] - rec->t[0]) / (rec->n - 1);
     for (long i = 1; i < rec->n; i++)

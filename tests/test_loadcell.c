@@ -141,6 +141,15 @@ static void test_malformed(void **state)
     felds_loadcell_recording_free(&rec);
     /* a folder is refused as bad input, not as a failing disk */
     assert_int_equal(felds_loadcell_read(felds_test_dir, NULL, &rec, &err), FELDS_ERR_INVALID);
+    /* a line of more values than felds splits off, before any row (it once read past them) */
+    refused("wide.csv", ",,,+,,La,,,,,,,,,,,,,,,,,,,,\n", FELDS_ERR_INVALID, 0, NULL);
+    /* two samples over 2 s are read, but are too few to analyse (their intervals were NaN) */
+    path = file_with("two.txt", "1.0 2.0\n3.0 40\n");
+    assert_int_equal(felds_loadcell_read(path, NULL, &rec, &err), FELDS_OK);
+    struct felds_loadcell_analysis a;
+    assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, &err), FELDS_ERR_INVALID);
+    assert_non_null(strstr(err.message, "16 samples"));
+    felds_loadcell_recording_free(&rec);
 }
 
 /* A drop of known content: a 8.8 N preload per cell released at 2.00013 s into a 24.85 Hz

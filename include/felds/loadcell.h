@@ -20,6 +20,8 @@ FELDS_BEGIN_DECLS
 
 #define FELDS_LOADCELL_MAX_CHANNELS 16
 #define FELDS_LOADCELL_NAME_MAX 48
+/* the fewest samples felds_loadcell_analyse takes: a spectrum and a baseline need some */
+#define FELDS_LOADCELL_MIN_SAMPLES 16
 
 struct felds_loadcell_recording {
     int channels;
@@ -142,7 +144,7 @@ struct felds_loadcell_analysis {
  * after the release and after the impact per channel and for the sum, the beat and the
  * secondary component's phase between the channels, and the energy of eq. 5.3-5.4.
  * FELDS_ERR_INVALID for a recording that is not uniformly sampled (steps within 1 %) or too
- * short (0.5 s). docs/loadcell.md gives the methods. */
+ * short (0.5 s, FELDS_LOADCELL_MIN_SAMPLES). docs/loadcell.md gives the methods. */
 int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
                            const struct felds_loadcell_options *opt,
                            struct felds_loadcell_analysis *out, struct felds_error *err);
