@@ -29,12 +29,13 @@ static const char help_text[] =
     "INPUT: a video (MP4/H.264, MKV, AVI, ...) or a folder of PNG, PGM or PPM frames in name\n"
     "order; frame k at T0 + k/F with --fps, else at the video's time stamps plus T0. Pixel\n"
     "(0, 0) is the centre of the top-left one, u right, v down.\n"
-    "detect: the probe in every frame by a gradient Hough transform, sub-pixel edges and a\n"
-    "robust circle fit, tracked in a window where the last frames put it. No row where the\n"
-    "circle's score (the share of its edge found) is under --min-score (0.6); accumulator\n"
-    "cells of C px (2), a centre needs V votes (8). FILE.csv:\n"
-    "frame,t_s,u_px,v_px,radius_px,score; --preview K: FILE_preview.png, frame K with its\n"
-    "circle. JSON {frames, detected, searched, tracked, fps_processed, file, preview}.\n"
+    "detect: the probe in every frame by a gradient Hough transform, sub-pixel edges (sharp\n"
+    "or blurred) and a robust circle fit, tracked in a window where the last frames put it.\n"
+    "No row where the circle's score (the share of its edge within the frame found) is under\n"
+    "--min-score (0.6); accumulator cells of C px (2), a centre needs V votes (8). FILE.csv:\n"
+    "frame,t_s,u_px,v_px,radius_px,score,partial (1: cut by the frame's edge); --preview K:\n"
+    "FILE_preview.png, frame K with its circle. JSON {frames, detected, searched, tracked,\n"
+    "fps_processed, file, preview}.\n"
     "flash: the LED flash's first lit frame and, with --exposure, its onset within it. JSON\n"
     "{frame, t_s, onset_s, sigma_s, frames_lit, lift}.\n"
     "calibrate: a camera from 6+ known points not in a plane (x_m,y_m,z_m,u_px,v_px): the\n"
@@ -264,13 +265,14 @@ static int detect(int argc, char **argv)
         return code;
     struct felds_tracker tr;
     felds_tracker_init(&tr, &opt);
-    static const char *const cols[] = {"frame", "t_s", "u_px", "v_px", "radius_px", "score"};
+    static const char *const cols[] = {"frame", "t_s",   "u_px",   "v_px",
+                                       "radius_px", "score", "partial"};
     struct felds_csv csv;
     char preview_path[FELDS_PATH_MAX] = "";
     unsigned char *shot = NULL;
     struct felds_circle shot_circle;
     int shot_hit = 0;
-    int st = felds_csv_open(&csv, co.out_dir, cols, 6, &err);
+    int st = felds_csv_open(&csv, co.out_dir, cols, 7, &err);
     struct progress bar;
     progress_start(&bar, "detect", co.quiet || co.json);
     long n = 0, found = 0;
@@ -286,7 +288,8 @@ static int detect(int argc, char **argv)
             break;
         }
         if (hit) {
-            double row[6] = {(double)n, t, circle.u, circle.v, circle.radius, circle.score};
+            double row[7] = {(double)n, t, circle.u, circle.v, circle.radius, circle.score,
+                             (double)circle.partial};
             st = felds_csv_row(&csv, row);
             if (st != FELDS_OK)
                 st = felds_error_set(&err, st, "%s: cannot write", co.out_dir);

@@ -256,7 +256,57 @@ static double sample(const struct region *g, double u, double v)
 }
 
 #define RAY_STEP 0.5 /* px between a ray's samples */
-#define SHARPNESS 0.3 /* an edge's steepest slope (per px) over its change across 6 px, at least */
+/* The widest edge taken (px, full width at half the derivative's peak): a step blurred by a
+ * Gaussian of sigma 4.5 px (optics, focus, compression, the ray's own smoothing), 2.355 sigma.
+ * The LED's glow, round and bright, fades over many more. */
+#define WIDEST_EDGE 10.6
+
+/* Where |d| falls to half its peak at best, walking by step (-1 or +1) from it: the distance
+ * (px, interpolated), or NaN when it stays above half within the samples [lo, hi). */
+static double half_width(const double *d, int best, int step, int lo, int hi)
+{
+    double half = 0.5 * fabs(d[best]);
+    for (int i = best + step; i >= lo && i < hi; i += step)
+        if (fabs(d[i]) < half) {
+            double a = fabs(d[i - step]), b = fabs(d[i]);
+            return (fabs((double)(i - best)) - (a - half) / (a - b)) * RAY_STEP;
+        }
+    return NAN;
+}
+
+/* The edge's place (samples from best): the centroid of the derivative over a window as wide
+ * either side, to the edge's width or to where either side loses its sign or falls below a
+ * tenth of the peak. A blurred edge's peak is flat and noisy; its centroid uses every sample
+ * across it (on a sharp one, the few about it); the window's symmetry keeps a shaded side's
+ * slope, which a one-sided window would take in, from pulling it. */
+static double centroid(const double *d, int best, double width)
+{
+    int reach = (int)ceil(fmax(0.5 * width, 0.5) / RAY_STEP);
+    double floor = 0.1 * d[best];
+    for (int step = -1; step <= 1; step += 2)
+        for (int j = 1; j <= reach; j++)
+            if (!(d[best + step * j] / floor > 1)) { /* below the tenth, or of the other sign */
+                reach = j - 1;
+                break;
+            }
+    double sum = d[best], moment = 0;
+    for (int j = 1; j <= reach; j++)
+        sum += d[best - j] + d[best + j], moment += j * (d[best + j] - d[best - j]);
+    return moment / sum;
+}
+
+/* The edge's place (samples from best): on a sharp edge the parabola through the three
+ * samples about the peak, which the neighbourhood (a shaded probe's slope inside) does not
+ * reach; on an edge blurred wider than 2 px, where that peak is flat and noisy, the centroid. */
+#define BLURRED_EDGE 2.0
+static double place(const double *d, int best, double width)
+{
+    if (width > BLURRED_EDGE)
+        return centroid(d, best, width);
+    double y0 = fabs(d[best - 1]), y1 = fabs(d[best]), y2 = fabs(d[best + 1]);
+    double den = y0 - 2 * y1 + y2;
+    return den < 0 ? 0.5 * (y0 - y2) / den : 0;
+}
 
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks (a parabola through the three samples about the
@@ -264,42 +314,54 @@ static double sample(const struct region *g, double u, double v)
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
                        double reach, double bar, double *strength)
 {
-    enum { MAX_SAMPLES = 256 };
-    int k = (int)ceil(reach / RAY_STEP);
-    if (2 * k + 5 > MAX_SAMPLES)
-        k = (MAX_SAMPLES - 5) / 2;
-    double c = cos(a), s = sin(a), prof[MAX_SAMPLES], smooth[MAX_SAMPLES];
-    int n = 2 * k + 5;
+    enum { MAX_SAMPLES = 320 };
+    /* beyond the reach, as far again as half the widest edge: where its width is measured */
+    int k = (int)ceil(reach / RAY_STEP), extra = (int)ceil(0.5 * WIDEST_EDGE / RAY_STEP) + 1;
+    if (2 * (k + extra) + 5 > MAX_SAMPLES)
+        k = (MAX_SAMPLES - 5) / 2 - extra;
+    int n = 2 * (k + extra) + 5, lo = extra + 2, hi = n - extra - 2;
+    double c = cos(a), s = sin(a), prof[MAX_SAMPLES], smooth[MAX_SAMPLES], d[MAX_SAMPLES];
     for (int i = 0; i < n; i++) {
-        double rho = r + (i - k - 2) * RAY_STEP;
+        double rho = r + (i - k - extra - 2) * RAY_STEP;
         prof[i] = sample(g, u + rho * c, v + rho * s);
-        if (isnan(prof[i]))
-            return NAN; /* the ray leaves the frame */
     }
     for (int i = 1; i + 1 < n; i++)
         smooth[i] = 0.25 * (prof[i - 1] + 2 * prof[i] + prof[i + 1]);
-    int best = -1;
-    double top = 0, d[MAX_SAMPLES];
-    for (int i = 2; i + 2 < n; i++) {
+    for (int i = 2; i + 2 < n; i++)
         d[i] = (smooth[i + 1] - smooth[i - 1]) / (2 * RAY_STEP);
+    for (int i = lo - 1; i <= hi; i++)
+        if (isnan(d[i])) {
+            *strength = -1; /* the ray leaves the frame */
+            return NAN;
+        }
+    int best = -1;
+    double top = 0;
+    for (int i = lo; i < hi; i++)
         if (fabs(d[i]) > top)
             top = fabs(d[i]), best = i;
-    }
-    if (best < 3 || best > n - 4 || top < bar)
+    if (best < lo + 1 || best > hi - 2 || top < bar)
         return NAN; /* none, or at the window's end: not this edge */
-    double y0 = fabs(d[best - 1]), y1 = top, y2 = fabs(d[best + 1]);
-    double den = y0 - 2 * y1 + y2, off = den < 0 ? 0.5 * (y0 - y2) / den : 0;
-    double rho = r + (best - k - 2 + off) * RAY_STEP;
+    /* it is an edge, however blurred, not a glow: its derivative's peak is narrow (where the
+     * frame ends a side is not measured and counts as wide) */
+    double left = half_width(d, best, -1, 2, n - 2), right = half_width(d, best, 1, 2, n - 2);
+    if (!(left + right <= WIDEST_EDGE))
+        return NAN;
+    double width = left + right;
+    double rho = r + (best - k - extra - 2 + place(d, best, width)) * RAY_STEP;
+    double eu = u + rho * c, ev = v + rho * s;
+    /* and outside a blurred step the wall is level again within the edge's width, where a
+     * glow's light goes on falling */
+    if (width > BLURRED_EDGE) {
+        double inner = sample(g, eu - width * c, ev - width * s);
+        double near = sample(g, eu + width * c, ev + width * s);
+        double far = sample(g, eu + 2 * width * c, ev + 2 * width * s);
+        if (!(fabs(far - near) <= 0.2 * fabs(near - inner)))
+            return NAN;
+    }
     /* a circle's edge crosses its ray square on: the change along the edge must be small
      * beside the change across it (a line that the ray meets aslant is not the probe) */
-    double eu = u + rho * c, ev = v + rho * s;
     double along = 0.5 * (sample(g, eu - s, ev + c) - sample(g, eu + s, ev - c));
     if (!(fabs(along) <= 0.45 * top))
-        return NAN;
-    /* and it is sharp: most of the change 3 px either side happens within a pixel or two
-     * (the LED's glow, round and bright, fades over many) */
-    double across = fabs(sample(g, eu + 3 * c, ev + 3 * s) - sample(g, eu - 3 * c, ev - 3 * s));
-    if (!(top >= SHARPNESS * across))
         return NAN;
     *strength = top;
     return rho;
@@ -396,24 +458,28 @@ static int compare_doubles(const void *a, const void *b)
 
 /* The circle refined from a first guess c: edge points on rays about it, fitted, outliers
  * (the tether, the magnet, a seam behind) dropped by their distance from the fit, twice
- * over from the refined centre. Returns 0 with out filled, -1 when too little was found. */
+ * over from the refined centre. Rays that leave the frame are not counted against the score
+ * (a probe cut by the frame's edge is partial), but half the rays must stay within it.
+ * Returns 0 with out filled, -1 when too little was found. */
 #define MAX_RAYS 1440
 static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
 {
     static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
         sorted[MAX_RAYS];
     static _Thread_local unsigned char use[MAX_RAYS];
-    int n = 0, kept = 0;
+    int n = 0, kept = 0, outside = 0;
     for (int pass = 0; pass < 2; pass++) {
         n = (int)(2 * FELDS_PI * c[2] / 1.5);
         n = n < 32 ? 32 : n > MAX_RAYS ? MAX_RAYS : n;
         /* the first pass from the vote's centre, the second from the fit's, known closely */
         double reach = pass == 0 ? fmax(3.0, 0.15 * c[2]) + 2.0 : fmax(2.5, 0.05 * c[2]);
         int found = 0;
+        outside = 0;
         for (int i = 0; i < n; i++) {
             double a = 2 * FELDS_PI * (i + 0.5) / n;
             double strength = 0, rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength);
             use[i] = !isnan(rho);
+            outside += strength < 0;
             if (use[i]) /* weighed by the edge's contrast squared: its error goes as 1 / it */
                 x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a),
                 w[i] = strength * strength, found++;
@@ -441,9 +507,10 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
             double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
             sum2 += r * r, kept++;
         }
-    if (kept < 8)
+    if (kept < 8 || 2 * outside > n) /* less than half the edge within the frame */
         return -1;
-    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / n, sqrt(sum2 / kept), kept};
+    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside),
+                                 sqrt(sum2 / kept), kept, outside > 0};
     return 0;
 }
 

@@ -27,12 +27,14 @@ struct felds_detect_options {
 
 void felds_detect_options_default(struct felds_detect_options *opt);
 
-/* A detection: the circle (px) with its score (the share of its perimeter where an edge was
- * found on it), the rms distance of those edge points from it and how many there were. */
+/* A detection: the circle (px) with its score (the share of its perimeter within the frame
+ * where an edge was found on it), the rms distance of those edge points from it and how many
+ * there were; partial when part of the circle lies outside the frame. */
 struct felds_circle {
     double u, v, radius;
     double score, rms;
     int edges;
+    int partial;
 };
 
 /* The most convincing circle in the image's region of interest: 1 with *out set, 0 when none

@@ -48,7 +48,7 @@ done
 expect 0 'release +1\.9999' -- "$felds" loadcell analyse "$d/loadcells.txt" --taper hann --zero-pad 8
 printf 't_s;F [N]\n0,0;1,5\n0,001;1,5\n0,001;2\n' >"$tmp/back.csv"
 expect 2 'back.csv:4: column 1: the time does not increase' -- "$felds" loadcell analyse "$tmp/back.csv"
-printf 't_s,F_N\n0,1\n0.1,1\n' >"$tmp/short.csv"
+awk 'BEGIN { print "t_s,F_N"; for (i = 0; i < 20; i++) printf "%.3f,1\n", i / 1000 }' >"$tmp/short.csv"
 # a constant record is analysed and drawn (PLplot ended the process on its flat range)
 awk 'BEGIN {print "t_s,F_N"; for (i = 0; i < 5000; i++) printf "%.6f,1\n", i / 4950}' >"$tmp/const.csv"
 expect 0 '' -- "$felds" loadcell analyse "$tmp/const.csv" --out "$tmp/const" --json

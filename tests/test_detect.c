@@ -1,0 +1,276 @@
+/* Detection on frames as real cameras make them: blurred by the optics (Gaussian) and by the
+ * motion (a streak), noisy, on a sloping or textured wall, the probe flat or shaded, cut by
+ * the frame's edge, and frames without it. The frames are drawn by a renderer of this file's
+ * own (not src/render.c): a disc's coverage by sub-pixels, the motion as the mean of discs
+ * along the streak, a separable Gaussian kernel, Box-Muller noise, rounding to 8 bits. The
+ * truth is the disc's centre (mid-exposure under motion). */
+#include "felds_test.h"
+
+#include "felds/track.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+
+struct frame_spec {
+    int w, h;
+    double u, v, r;          /* the disc (px); under motion its mid-exposure centre */
+    double inside, wall;     /* grey levels: the disc (its mean when shaded) and the wall */
+    double shade;            /* 0: flat; else the Lambertian term's grey levels */
+    double slope;            /* grey levels per px of the wall's gradient, across the frame */
+    double texture;          /* grey levels of the wall's pattern */
+    double blur;             /* px, the Gaussian's sigma */
+    double streak, angle;    /* px the disc moves during the exposure, and which way (rad) */
+    double noise;            /* grey levels rms */
+    int present;             /* 0: the wall alone */
+};
+
+static double uniform(unsigned long long *s)
+{
+    *s = *s * 6364136223846793005ull + 1442695040888963407ull;
+    return ((*s >> 11) + 0.5) / 9007199254740992.0;
+}
+
+static double gauss(unsigned long long *s)
+{
+    return sqrt(-2 * log(uniform(s))) * cos(2 * PI * uniform(s));
+}
+
+static double wall_at(const struct frame_spec *f, double x, double y)
+{
+    double pattern = sin(x / 7.3 + 1.1) * sin(y / 11.9) + 0.5 * sin((x + 2 * y) / 3.1);
+    return f->wall + f->slope * (x - 0.5 * f->w) + f->texture * pattern;
+}
+
+/* The disc's grey level at (x, y) inside it, centre (cu, cv): flat, or lit from the upper
+ * left as a sphere is (its mean then about `inside`). */
+static double disc_at(const struct frame_spec *f, double x, double y, double cu, double cv)
+{
+    if (f->shade == 0)
+        return f->inside;
+    double nx = (x - cu) / f->r, ny = (y - cv) / f->r, q = 1 - nx * nx - ny * ny;
+    double nz = q > 0 ? sqrt(q) : 0, lit = -0.35 * nx - 0.45 * ny + 0.82 * nz;
+    return f->inside + f->shade * (lit - 0.55);
+}
+
+/* One pixel's value without blur or noise: 4 x 4 sub-pixels, each the mean over the streak's
+ * positions. */
+static double pixel(const struct frame_spec *f, int x, int y)
+{
+    int steps = f->streak > 0 ? (int)ceil(2 * f->streak) + 1 : 1;
+    double du = cos(f->angle), dv = sin(f->angle), sum = 0;
+    for (int j = 0; j < 4; j++)
+        for (int i = 0; i < 4; i++) {
+            double sx = x - 0.375 + 0.25 * i, sy = y - 0.375 + 0.25 * j;
+            double wall = wall_at(f, sx, sy), mean = 0;
+            for (int k = 0; k < steps; k++) {
+                double s = steps > 1 ? f->streak * ((double)k / (steps - 1) - 0.5) : 0;
+                double cu = f->u + s * du, cv = f->v + s * dv;
+                double ex = sx - cu, ey = sy - cv;
+                mean += f->present && ex * ex + ey * ey < f->r * f->r ? disc_at(f, sx, sy, cu, cv)
+                                                                      : wall;
+            }
+            sum += mean / steps;
+        }
+    return sum / 16;
+}
+
+/* A separable Gaussian over the image, its edges held. */
+static void blur(double *img, int w, int h, double sigma)
+{
+    if (sigma <= 0)
+        return;
+    int reach = (int)ceil(4 * sigma);
+    double *k = malloc(sizeof *k * (2 * reach + 1)), *tmp = malloc(sizeof *tmp * w * h), sum = 0;
+    for (int i = -reach; i <= reach; i++)
+        sum += k[i + reach] = exp(-0.5 * i * i / (sigma * sigma));
+    for (int i = 0; i <= 2 * reach; i++)
+        k[i] /= sum;
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double s = 0;
+            for (int i = -reach; i <= reach; i++) {
+                int xi = x + i < 0 ? 0 : x + i >= w ? w - 1 : x + i;
+                s += k[i + reach] * img[y * w + xi];
+            }
+            tmp[y * w + x] = s;
+        }
+    for (int y = 0; y < h; y++)
+        for (int x = 0; x < w; x++) {
+            double s = 0;
+            for (int i = -reach; i <= reach; i++) {
+                int yi = y + i < 0 ? 0 : y + i >= h ? h - 1 : y + i;
+                s += k[i + reach] * tmp[yi * w + x];
+            }
+            img[y * w + x] = s;
+        }
+    free(k), free(tmp);
+}
+
+/* The frame drawn into px (w x h bytes). Pixels far from the disc's reach are the wall's
+ * centre sample alone (the pattern is smooth on the scale of a pixel). */
+static void draw(const struct frame_spec *f, unsigned char *px, unsigned long long seed)
+{
+    double *img = malloc(sizeof *img * f->w * f->h);
+    double reach = f->r + 0.5 * f->streak + 2;
+    for (int y = 0; y < f->h; y++)
+        for (int x = 0; x < f->w; x++) {
+            double ex = x - f->u, ey = y - f->v, d = sqrt(ex * ex + ey * ey);
+            int near = f->present && d < reach && d > f->r - 0.5 * f->streak - 2;
+            double inside = f->present && d <= f->r - 0.5 * f->streak - 2;
+            img[y * f->w + x] = near ? pixel(f, x, y)
+                                : inside ? disc_at(f, x, y, f->u, f->v)
+                                         : wall_at(f, x, y);
+        }
+    blur(img, f->w, f->h, f->blur);
+    for (int i = 0; i < f->w * f->h; i++) {
+        double v = img[i] + f->noise * gauss(&seed);
+        px[i] = (unsigned char)(v < 0 ? 0 : v > 255 ? 255 : lround(v));
+    }
+    free(img);
+}
+
+struct tally {
+    int frames, found, wrong, missed, partial;
+    double err2, worst, rms_worst;
+};
+
+/* Draws `frames` frames of the case, each probe somewhere else at another sub-pixel position
+ * and radius in [r_lo, r_hi], searched for radii in [0.75 r_lo, 1.3 r_hi]; a detection within
+ * 2 px and 10 % of the radius is the probe, any other is wrong. cut > 0 puts the probe over
+ * the left or top edge by that share of its radius. */
+static struct tally run_case(const char *name, struct frame_spec f, double r_lo, double r_hi,
+                             int frames, double cut, unsigned long long seed)
+{
+    struct tally t = {0};
+    unsigned char *px = malloc((size_t)f.w * f.h);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = 0.75 * r_lo, opt.r_max = fmin(1.3 * r_hi, 0.5 * (f.w > f.h ? f.w : f.h));
+    for (int k = 0; k < frames; k++) {
+        f.r = r_lo + (r_hi - r_lo) * uniform(&seed);
+        double margin = f.r + 0.5 * f.streak + 3;
+        f.u = margin + (f.w - 2 * margin) * uniform(&seed);
+        f.v = margin + (f.h - 2 * margin) * uniform(&seed);
+        if (cut > 0) {
+            if (k % 2)
+                f.u = (1 - cut) * f.r;
+            else
+                f.v = (1 - cut) * f.r;
+        }
+        f.angle = 2 * PI * uniform(&seed);
+        draw(&f, px, seed + 17 * k);
+        struct felds_circle c;
+        int got = felds_detect_circle(px, f.w, f.h, &opt, &c, NULL);
+        assert_true(got >= 0);
+        t.frames++;
+        if (!got) {
+            t.missed += f.present;
+            continue;
+        }
+        double e = hypot(c.u - f.u, c.v - f.v);
+        if (!f.present || e > 2 || fabs(c.radius - f.r) > 0.1 * f.r) {
+            t.wrong++;
+            continue;
+        }
+        t.found++, t.err2 += e * e, t.worst = fmax(t.worst, e);
+        t.rms_worst = fmax(t.rms_worst, c.rms);
+        t.partial += c.partial;
+    }
+    free(px);
+    printf("# %-28s found %3d of %3d, wrong %d, centre %.3f px rms (worst %.3f), fit rms <= %.3f\n",
+           name, t.found, f.present ? t.frames : 0, t.wrong, t.found ? sqrt(t.err2 / t.found) : 0,
+           t.worst, t.rms_worst);
+    return t;
+}
+
+static double rms(const struct tally *t)
+{
+    return t->found ? sqrt(t->err2 / t->found) : INFINITY;
+}
+
+static const struct frame_spec base = {.w = 512, .h = 512, .inside = 190, .wall = 70,
+                                       .present = 1};
+
+/* Optics' blur up to sigma 3 px on flat and shaded probes of 15-150 px, 1-5 DN of noise: every
+ * probe found, none wrongly; a flat one's centre within 0.15 px rms up to sigma 1.5 px and
+ * 0.3 px at 3, a shaded one's within 0.25 and 0.45 px. */
+static void test_blur(void **state)
+{
+    (void)state;
+    const double sigma[] = {0.5, 1.0, 1.5, 2.0, 3.0};
+    int bad = 0;
+    for (int i = 0; i < 5; i++)
+        for (int shaded = 0; shaded < 2; shaded++) {
+            struct frame_spec f = base;
+            f.blur = sigma[i], f.noise = 1 + i, f.shade = shaded ? 80 : 0;
+            char name[64];
+            snprintf(name, sizeof name, "blur %.1f px, %s, small", sigma[i],
+                     shaded ? "shaded" : "flat");
+            struct tally small = run_case(name, f, 15, 50, 12, 0, 100 + i);
+            snprintf(name, sizeof name, "blur %.1f px, %s, large", sigma[i],
+                     shaded ? "shaded" : "flat");
+            struct tally large = run_case(name, f, 50, 150, 8, 0, 200 + i);
+            /* a shaded sphere's limb darkening, blurred, pulls its edge inward unevenly */
+            double bound = shaded ? (sigma[i] <= 1.5 ? 0.25 : 0.45) : sigma[i] <= 1.5 ? 0.15 : 0.3;
+            bad += small.found < small.frames || large.found < large.frames ||
+                   small.wrong + large.wrong > 0 || rms(&small) > bound || rms(&large) > bound;
+        }
+    assert_int_equal(bad, 0);
+}
+
+/* Probes cut by the frame's left or top edge by up to half their radius: found, marked
+ * partial, the centre as close as on whole ones at that blur; a probe over the edge by more
+ * than its radius is not taken for another. */
+static void test_cut_by_the_edge(void **state)
+{
+    (void)state;
+    const double cut[] = {0.1, 0.3, 0.5};
+    for (int i = 0; i < 3; i++)
+        for (int blurred = 0; blurred < 2; blurred++) {
+            struct frame_spec f = base;
+            f.blur = blurred ? 2.0 : 0.7, f.noise = 3;
+            char name[64];
+            snprintf(name, sizeof name, "cut %.0f %% of r, blur %.1f px", 100 * cut[i], f.blur);
+            struct tally t = run_case(name, f, 20, 80, 10, cut[i], 300 + i);
+            assert_int_equal(t.found, t.frames);
+            assert_int_equal(t.partial, t.found);
+            assert_int_equal(t.wrong, 0);
+            assert_true(rms(&t) <= (blurred ? 0.3 : 0.15));
+        }
+}
+
+/* A wall that slopes across the frame or carries a pattern, blurred and noisy: the probe
+ * found on it, and nothing found on the wall alone. */
+static void test_walls(void **state)
+{
+    (void)state;
+    for (int textured = 0; textured < 2; textured++) {
+        struct frame_spec f = base;
+        f.blur = 1.5, f.noise = 3;
+        if (textured)
+            f.texture = 15;
+        else
+            f.slope = 0.15;
+        struct tally t = run_case(textured ? "textured wall" : "sloping wall", f, 15, 100, 12, 0,
+                                  400 + textured);
+        assert_int_equal(t.found, t.frames);
+        assert_true(rms(&t) <= 0.15);
+        f.present = 0;
+        t = run_case(textured ? "textured wall, no probe" : "sloping wall, no probe", f, 15, 100,
+                     12, 0, 500 + textured);
+        assert_int_equal(t.wrong, 0);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_blur),
+        cmocka_unit_test(test_cut_by_the_edge),
+        cmocka_unit_test(test_walls),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
