@@ -257,9 +257,9 @@ static double sample(const struct region *g, double u, double v)
 
 #define RAY_STEP 0.5 /* px between a ray's samples */
 /* The widest edge taken (px, full width at half the derivative's peak): a step blurred by a
- * Gaussian of sigma 4.5 px (optics, focus, compression, the ray's own smoothing), 2.355 sigma.
- * The LED's glow, round and bright, fades over many more. */
-#define WIDEST_EDGE 10.6
+ * Gaussian of sigma 4.5 px (optics, focus, compression, the ray's own smoothing), 2.355 sigma,
+ * or moved 20 px during the exposure, along the motion. */
+#define WIDEST_EDGE 20.0
 
 /* Where |d| falls to half its peak at best, walking by step (-1 or +1) from it: the distance
  * (px, interpolated), or NaN when it stays above half within the samples [lo, hi). */
@@ -274,38 +274,47 @@ static double half_width(const double *d, int best, int step, int lo, int hi)
     return NAN;
 }
 
-/* The edge's place (samples from best): the centroid of the derivative over a window as wide
- * either side, to the edge's width or to where either side loses its sign or falls below a
- * tenth of the peak. A blurred edge's peak is flat and noisy; its centroid uses every sample
- * across it (on a sharp one, the few about it); the window's symmetry keeps a shaded side's
- * slope, which a one-sided window would take in, from pulling it. */
-static double centroid(const double *d, int best, double width)
-{
-    int reach = (int)ceil(fmax(0.5 * width, 0.5) / RAY_STEP);
-    double floor = 0.1 * d[best];
-    for (int step = -1; step <= 1; step += 2)
-        for (int j = 1; j <= reach; j++)
-            if (!(d[best + step * j] / floor > 1)) { /* below the tenth, or of the other sign */
-                reach = j - 1;
-                break;
-            }
-    double sum = d[best], moment = 0;
-    for (int j = 1; j <= reach; j++)
-        sum += d[best - j] + d[best + j], moment += j * (d[best + j] - d[best - j]);
-    return moment / sum;
-}
-
-/* The edge's place (samples from best): on a sharp edge the parabola through the three
- * samples about the peak, which the neighbourhood (a shaded probe's slope inside) does not
- * reach; on an edge blurred wider than 2 px, where that peak is flat and noisy, the centroid. */
+/* The edge's place (samples from best), given where its derivative d (valid in [lo, hi))
+ * falls to half the peak on either side (left, right: px). On a sharp edge (2 px wide or
+ * less), the parabola through the three samples about the peak, which the neighbourhood (a
+ * shaded probe's slope inside) does not reach. On a blurred one, whose peak is flat and
+ * noisy (and under motion a plateau as long as the streak), the derivative's centroid over
+ * a window that is moved until it is centred on its own centroid (a mean shift, from the
+ * half-maximum points' middle): half the edge's width either side, or less where the
+ * derivative loses its sign or falls below a tenth of the peak on either side, so that the
+ * window stays symmetric and a shaded side's slope does not pull it. */
 #define BLURRED_EDGE 2.0
-static double place(const double *d, int best, double width)
+static double place(const double *d, int best, double left, double right, int lo, int hi)
 {
-    if (width > BLURRED_EDGE)
-        return centroid(d, best, width);
-    double y0 = fabs(d[best - 1]), y1 = fabs(d[best]), y2 = fabs(d[best + 1]);
-    double den = y0 - 2 * y1 + y2;
-    return den < 0 ? 0.5 * (y0 - y2) / den : 0;
+    if (left + right <= BLURRED_EDGE) {
+        double y0 = fabs(d[best - 1]), y1 = fabs(d[best]), y2 = fabs(d[best + 1]);
+        double den = y0 - 2 * y1 + y2;
+        return den < 0 ? 0.5 * (y0 - y2) / den : 0;
+    }
+    double floor = 0.1 * d[best];
+    int a = best, b = best; /* where it keeps its sign and a tenth of its peak */
+    while (a - 1 >= lo && d[a - 1] / floor > 1)
+        a--;
+    while (b + 1 < hi && d[b + 1] / floor > 1)
+        b++;
+    double pos = best + 0.5 * (right - left) / RAY_STEP;
+    for (int it = 0; it < 6; it++) {
+        double half = fmin(0.5 * (left + right) / RAY_STEP, fmin(pos - a, b - pos) + 0.5);
+        double sum = 0, moment = 0;
+        for (int i = a; i <= b; i++) {
+            double w = fmin(1, fmax(0, half + 0.5 - fabs(i - pos)));
+            sum += w * d[i], moment += w * d[i] * i;
+        }
+        if (!(sum / floor > 0))
+            break;
+        double next = moment / sum;
+        if (fabs(next - pos) < 1e-3) {
+            pos = next;
+            break;
+        }
+        pos = next;
+    }
+    return pos - best;
 }
 
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
@@ -347,7 +356,7 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
     if (!(left + right <= WIDEST_EDGE))
         return NAN;
     double width = left + right;
-    double rho = r + (best - k - extra - 2 + place(d, best, width)) * RAY_STEP;
+    double rho = r + (best - k - extra - 2 + place(d, best, left, right, 2, n - 2)) * RAY_STEP;
     double eu = u + rho * c, ev = v + rho * s;
     /* and outside a blurred step the wall is level again within the edge's width, where a
      * glow's light goes on falling */

@@ -265,12 +265,34 @@ static void test_walls(void **state)
     }
 }
 
+/* Motion blur: the probe moves 5-15 px during the exposure (a streak along the motion) on
+ * top of sigma 1 px of optics: found, its centre the mid-exposure one. */
+static void test_motion(void **state)
+{
+    (void)state;
+    const double streak[] = {5, 10, 15};
+    for (int i = 0; i < 3; i++) {
+        struct frame_spec f = base;
+        f.blur = 1.0, f.noise = 3, f.streak = streak[i];
+        char name[64];
+        snprintf(name, sizeof name, "streak %.0f px, small", streak[i]);
+        struct tally small = run_case(name, f, 15, 50, 10, 0, 600 + i);
+        snprintf(name, sizeof name, "streak %.0f px, large", streak[i]);
+        struct tally large = run_case(name, f, 50, 150, 6, 0, 700 + i);
+        assert_int_equal(small.found, small.frames);
+        assert_int_equal(large.found, large.frames);
+        assert_true(rms(&small) <= 0.3);
+        assert_true(rms(&large) <= 0.3);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_blur),
         cmocka_unit_test(test_cut_by_the_edge),
         cmocka_unit_test(test_walls),
+        cmocka_unit_test(test_motion),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
