@@ -291,21 +291,24 @@ static double place(const double *d, int best, double left, double right, int lo
         double den = y0 - 2 * y1 + y2;
         return den < 0 ? 0.5 * (y0 - y2) / den : 0;
     }
-    double floor = 0.1 * d[best];
+    double tenth = 0.1 * d[best];
     int a = best, b = best; /* where it keeps its sign and a tenth of its peak */
-    while (a - 1 >= lo && d[a - 1] / floor > 1)
+    while (a - 1 >= lo && d[a - 1] / tenth > 1)
         a--;
-    while (b + 1 < hi && d[b + 1] / floor > 1)
+    while (b + 1 < hi && d[b + 1] / tenth > 1)
         b++;
     double pos = best + 0.5 * (right - left) / RAY_STEP;
+    double widest = 0.5 * (left + right) / RAY_STEP;
     for (int it = 0; it < 6; it++) {
-        double half = fmin(0.5 * (left + right) / RAY_STEP, fmin(pos - a, b - pos) + 0.5);
-        double sum = 0, moment = 0;
-        for (int i = a; i <= b; i++) {
-            double w = fmin(1, fmax(0, half + 0.5 - fabs(i - pos)));
+        double side = (pos - a < b - pos ? pos - a : b - pos) + 0.5;
+        double half = widest < side ? widest : side, sum = 0, moment = 0;
+        int i0 = (int)ceil(pos - half - 0.5), i1 = (int)floor(pos + half + 0.5);
+        for (int i = i0 < a ? a : i0; i <= (i1 > b ? b : i1); i++) {
+            double w = half + 0.5 - fabs(i - pos); /* 1 inside, a share at the ends */
+            w = w > 1 ? 1 : w;
             sum += w * d[i], moment += w * d[i] * i;
         }
-        if (!(sum / floor > 0))
+        if (!(sum / tenth > 0))
             break;
         double next = moment / sum;
         if (fabs(next - pos) < 1e-3) {
@@ -317,27 +320,45 @@ static double place(const double *d, int best, double left, double right, int lo
     return pos - best;
 }
 
+/* A ray's samples: the image every RAY_STEP from r0 (bilinear), smoothed by [1 2 1]/4, and
+ * its derivative, filled as far as they are needed. */
+enum { MAX_SAMPLES = 320 };
+struct ray {
+    const struct region *g;
+    double u, v, c, s, r0;
+    double prof[MAX_SAMPLES], smooth[MAX_SAMPLES], d[MAX_SAMPLES];
+};
+
+/* The derivative at samples [i0, i1) (from the image's samples [i0 - 2, i1 + 2)). */
+static void ray_fill(struct ray *ry, int i0, int i1)
+{
+    for (int i = i0 - 2; i < i1 + 2; i++) {
+        double rho = ry->r0 + i * RAY_STEP;
+        ry->prof[i] = sample(ry->g, ry->u + rho * ry->c, ry->v + rho * ry->s);
+    }
+    for (int i = i0 - 1; i < i1 + 1; i++)
+        ry->smooth[i] = 0.25 * (ry->prof[i - 1] + 2 * ry->prof[i] + ry->prof[i + 1]);
+    for (int i = i0; i < i1; i++)
+        ry->d[i] = (ry->smooth[i + 1] - ry->smooth[i - 1]) / (2 * RAY_STEP);
+}
+
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
- * smoothed profile's derivative peaks (a parabola through the three samples about the
- * largest), if it passes the bar. Returns the radius there, or NaN. */
+ * smoothed profile's derivative peaks, if it passes the bar, placed by its width. Returns the
+ * radius there, or NaN (with *strength -1 when the ray leaves the frame). The samples beyond
+ * the reach, as far again as half the widest edge, are taken only for an edge wider than the
+ * reach's margin shows. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
                        double reach, double bar, double *strength)
 {
-    enum { MAX_SAMPLES = 320 };
-    /* beyond the reach, as far again as half the widest edge: where its width is measured */
+    static _Thread_local struct ray ry;
     int k = (int)ceil(reach / RAY_STEP), extra = (int)ceil(0.5 * WIDEST_EDGE / RAY_STEP) + 1;
     if (2 * (k + extra) + 5 > MAX_SAMPLES)
         k = (MAX_SAMPLES - 5) / 2 - extra;
     int n = 2 * (k + extra) + 5, lo = extra + 2, hi = n - extra - 2;
-    double c = cos(a), s = sin(a), prof[MAX_SAMPLES], smooth[MAX_SAMPLES], d[MAX_SAMPLES];
-    for (int i = 0; i < n; i++) {
-        double rho = r + (i - k - extra - 2) * RAY_STEP;
-        prof[i] = sample(g, u + rho * c, v + rho * s);
-    }
-    for (int i = 1; i + 1 < n; i++)
-        smooth[i] = 0.25 * (prof[i - 1] + 2 * prof[i] + prof[i + 1]);
-    for (int i = 2; i + 2 < n; i++)
-        d[i] = (smooth[i + 1] - smooth[i - 1]) / (2 * RAY_STEP);
+    ry.g = g, ry.u = u, ry.v = v, ry.c = cos(a), ry.s = sin(a);
+    ry.r0 = r - (k + extra + 2) * RAY_STEP;
+    const double *d = ry.d;
+    ray_fill(&ry, lo - 2, hi + 2);
     for (int i = lo - 1; i <= hi; i++)
         if (isnan(d[i])) {
             *strength = -1; /* the ray leaves the frame */
@@ -352,12 +373,19 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
         return NAN; /* none, or at the window's end: not this edge */
     /* it is an edge, however blurred, not a glow: its derivative's peak is narrow (where the
      * frame ends a side is not measured and counts as wide) */
-    double left = half_width(d, best, -1, 2, n - 2), right = half_width(d, best, 1, 2, n - 2);
+    double left = half_width(d, best, -1, lo - 2, hi + 2), right = half_width(d, best, 1, lo - 2, hi + 2);
+    int wide = isnan(left) || isnan(right);
+    if (wide) { /* measured on the samples beyond */
+        ray_fill(&ry, 2, lo - 2), ray_fill(&ry, hi + 2, n - 2);
+        left = half_width(d, best, -1, 2, n - 2), right = half_width(d, best, 1, 2, n - 2);
+    }
     if (!(left + right <= WIDEST_EDGE))
         return NAN;
     double width = left + right;
-    double rho = r + (best - k - extra - 2 + place(d, best, left, right, 2, n - 2)) * RAY_STEP;
-    double eu = u + rho * c, ev = v + rho * s;
+    double rho = r + (best - k - extra - 2 +
+                      place(d, best, left, right, wide ? 2 : lo - 2, wide ? n - 2 : hi + 2)) *
+                         RAY_STEP;
+    double c = ry.c, s = ry.s, eu = u + rho * c, ev = v + rho * s;
     /* and outside a blurred step the wall is level again within the edge's width, where a
      * glow's light goes on falling */
     if (width > BLURRED_EDGE) {
