@@ -174,8 +174,9 @@ static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
         av_dict_set(&opts, "slicecrc", "1", 0);
     } else if (codec == FELDS_VIDEO_FFVHUFF) {
         c->pix_fmt = AV_PIX_FMT_GRAY8;
-    } else {
+    } else { /* the grey levels go into the luma as they are: full range, and marked so */
         c->pix_fmt = AV_PIX_FMT_YUV420P;
+        c->color_range = AVCOL_RANGE_JPEG;
         av_dict_set(&opts, "preset", "veryfast", 0);
         av_dict_set(&opts, "crf", "12", 0);
     }
@@ -405,7 +406,18 @@ static int decode_next(struct felds_video_reader *r)
     }
 }
 
-/* 8-bit luma planes are the grey image as they are; anything else goes through swscale. */
+/* 1 when the frame's luma is in the limited (video) range, 16-235: a YUV frame not marked
+ * full range (H.264 and H.265 from cameras, unless their stream says otherwise); grey
+ * formats and the yuvj ones are full range. */
+static int limited_range(const AVFrame *f, const AVPixFmtDescriptor *d)
+{
+    return d->nb_components >= 3 && f->color_range != AVCOL_RANGE_JPEG &&
+           strncmp(d->name, "yuvj", 4) != 0;
+}
+
+/* 8-bit luma planes are the grey image, limited range expanded to full (so that an edge's
+ * contrast and the flash's lift are the scene's, whatever the camera wrote); anything else
+ * goes through swscale. */
 static int to_grey(struct felds_video_reader *r, unsigned char *pixels)
 {
     AVFrame *f = r->frame;
@@ -417,6 +429,15 @@ static int to_grey(struct felds_video_reader *r, unsigned char *pixels)
         for (int v = 0; v < f->height; v++)
             memcpy(pixels + (size_t)v * f->width, f->data[0] + (size_t)v * f->linesize[0],
                    (size_t)f->width);
+        if (limited_range(f, d)) {
+            unsigned char full[256];
+            for (int y = 0; y < 256; y++) {
+                long g = lround((y - 16) * 255.0 / 219.0);
+                full[y] = (unsigned char)(g < 0 ? 0 : g > 255 ? 255 : g);
+            }
+            for (size_t i = 0; i < (size_t)f->width * f->height; i++)
+                pixels[i] = full[pixels[i]];
+        }
         return 0;
     }
     r->sws = sws_getCachedContext(r->sws, f->width, f->height, f->format, f->width, f->height,

@@ -185,9 +185,10 @@ static void vote(const struct region *g, const struct edgel *e, long n, unsigned
     }
 }
 
-/* The accumulator's strongest 3 x 3 sum away from the centres already tried. */
-static int best_centre(const struct region *g, const unsigned *acc, int aw, int ah,
-                       const double (*tried)[2], int ntried, double *u, double *v)
+/* The accumulator's strongest 3 x 3 sum away from the centres already tried: its votes, or
+ * 0 when none has min_votes. */
+static long best_centre(const struct region *g, const unsigned *acc, int aw, int ah,
+                        const double (*tried)[2], int ntried, double *u, double *v)
 {
     long best = 0;
     int bx = -1, by = -1;
@@ -213,7 +214,7 @@ static int best_centre(const struct region *g, const unsigned *acc, int aw, int 
     if (bx < 0 || best < g->min_votes)
         return 0;
     *u = g->x0 + g->cell * bx, *v = g->y0 + g->cell * by;
-    return 1;
+    return best;
 }
 
 /* The radius about (u, v) that most edge pixels pointing at it agree on. */
@@ -538,16 +539,16 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
         }
         geometric(x, y, w, use, n, c);
     }
-    double sum2 = 0;
+    double sum2 = 0, contrast = 0;
     for (int i = 0; i < n; i++)
         if (use[i]) {
             double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
-            sum2 += r * r, kept++;
+            sum2 += r * r, contrast += sqrt(w[i]), kept++;
         }
     if (kept < 8 || 2 * outside > n) /* less than half the edge within the frame */
         return -1;
     *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside),
-                                 sqrt(sum2 / kept), kept, outside > 0};
+                                 sqrt(sum2 / kept), contrast / kept, kept, outside > 0};
     return 0;
 }
 
@@ -630,13 +631,14 @@ static int votes_cast(const struct region *g, double edge, struct votes *v)
     return st;
 }
 
-/* The next strongest peak as a circle (u, v, r in the image's pixels); 0 when there is none
- * left. */
-static int votes_next(struct votes *v, double c[3])
+/* The next strongest peak as a circle (u, v, r in the image's pixels): its votes, or 0 when
+ * there is none left. */
+static long votes_next(struct votes *v, double c[3])
 {
     while (v->k < CANDIDATES) {
-        if (!best_centre(&v->g, v->acc, v->aw, v->ah, (const double(*)[2])v->tried, v->k, &c[0],
-                         &c[1]))
+        long votes = best_centre(&v->g, v->acc, v->aw, v->ah, (const double(*)[2])v->tried,
+                                 v->k, &c[0], &c[1]);
+        if (!votes)
             return 0;
         v->tried[v->k][0] = c[0], v->tried[v->k][1] = c[1];
         v->k++;
@@ -645,7 +647,7 @@ static int votes_next(struct votes *v, double c[3])
             continue;
         if (v->scale == 2) /* half pixel (X, Y) spans pixels 2X and 2X + 1 */
             c[0] = v->x0 + 2 * c[0] + 0.5, c[1] = v->y0 + 2 * c[1] + 0.5, c[2] *= 2;
-        return 1;
+        return votes;
     }
     return 0;
 }
@@ -667,17 +669,25 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a %d x %d frame", g.w,
                                g.h);
     }
+    /* the peaks in the votes' order; of those that pass, the one whose edge stands out most
+     * (a ring or a faint disc on the wall can out-vote the probe, not out-contrast it), among
+     * the peaks with half the first passing one's votes or more */
     int found = 0;
-    double c[3];
-    while (!found && votes_next(&v, c)) {
+    long votes, first = 0;
+    double c[3], quality = 0;
+    while ((votes = votes_next(&v, c)) > 0 && !(found && 2 * votes < first)) {
         struct felds_circle got;
         if (refine(&g, v.bar, c, &got) != 0)
             continue;
-        found = got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
-                got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
-                got.u <= width - 0.5 && got.v <= height - 0.5;
-        if (found)
-            *out = got;
+        if (!(got.score >= opt->min_score && got.radius >= 0.9 * g.r_min &&
+              got.radius <= 1.1 * g.r_max && got.u >= -0.5 && got.v >= -0.5 &&
+              got.u <= width - 0.5 && got.v <= height - 0.5))
+            continue;
+        if (!found)
+            first = votes;
+        if (got.score * got.contrast > quality)
+            *out = got, quality = got.score * got.contrast;
+        found = 1;
     }
     votes_free(&v);
     return found;
@@ -738,11 +748,13 @@ int felds_tracker_frame(struct felds_tracker *tr, const unsigned char *pixels, i
                         int height, double t, struct felds_circle *out, struct felds_error *err)
 {
     int got = 0;
+    double u = 0, v = 0, jump = INFINITY;
     if (tr->have > 0) {
-        double u, v, margin;
+        double margin;
         predict(tr, t, &u, &v, &margin);
         struct felds_detect_options w = tr->opt;
         double reach = 1.15 * tr->r[0] + margin;
+        jump = 2 * reach; /* further than the probe can have moved since it was last seen */
         w.r_min = fmax(2, 0.85 * tr->r[0]), w.r_max = fmax(w.r_min + 2, 1.15 * tr->r[0]);
         w.roi[0] = (int)floor(u - reach), w.roi[1] = (int)floor(v - reach);
         w.roi[2] = (int)ceil(u + reach) + 1, w.roi[3] = (int)ceil(v + reach) + 1;
@@ -761,14 +773,21 @@ int felds_tracker_frame(struct felds_tracker *tr, const unsigned char *pixels, i
         if (got < 0)
             return got;
         tr->searched++;
+        /* a circle the probe cannot have reached is something else on the wall */
+        if (got && hypot(out->u - u, out->v - v) > jump)
+            got = 0;
     }
     if (!got) {
-        tr->have = 0; /* lost: the next frame searches afresh */
+        /* the probe hidden for a few frames keeps its track; then it is lost, and the next
+         * frame searches afresh */
+        if (tr->have > 0 && ++tr->missed > FELDS_TRACKER_COAST)
+            tr->have = 0, tr->missed = 0;
         return 0;
     }
     tr->t[1] = tr->t[0], tr->u[1] = tr->u[0], tr->v[1] = tr->v[0], tr->r[1] = tr->r[0];
     tr->t[0] = t, tr->u[0] = out->u, tr->v[0] = out->v, tr->r[0] = out->radius;
     tr->have = tr->have < 2 ? tr->have + 1 : 2;
+    tr->missed = 0;
     return 1;
 }
 

@@ -21,6 +21,11 @@ foreach(name ${unit_tests})
   add_test(NAME ${name} COMMAND test_${name})
 endforeach()
 
+if(FELDS_MEDIA) # compressed clips written by the test with FFmpeg's own libraries
+  target_link_libraries(test_detect PRIVATE PkgConfig::MEDIA)
+  target_compile_definitions(test_detect PRIVATE FELDS_TEST_VIDEO=1)
+endif()
+
 if(OpenMP_C_FOUND) # the stand-in built on one thread and on two
   target_link_libraries(test_magnetics PRIVATE OpenMP::OpenMP_C)
 endif()

@@ -25,6 +25,10 @@ struct frame_spec {
     double streak, angle;    /* px the disc moves during the exposure, and which way (rad) */
     double noise;            /* grey levels rms */
     int present;             /* 0: the wall alone */
+    int others;              /* circles drawn on the wall that are not the probe */
+    struct {
+        double u, v, r, line, value; /* a ring of that line's width, or a disc (line 0) */
+    } other[4];
 };
 
 static double uniform(unsigned long long *s)
@@ -40,8 +44,23 @@ static double gauss(unsigned long long *s)
 
 static double wall_at(const struct frame_spec *f, double x, double y)
 {
+    for (int k = 0; k < f->others; k++) {
+        double d = hypot(x - f->other[k].u, y - f->other[k].v), r = f->other[k].r;
+        if (f->other[k].line > 0 ? fabs(d - r) < 0.5 * f->other[k].line : d < r)
+            return f->other[k].value;
+    }
     double pattern = sin(x / 7.3 + 1.1) * sin(y / 11.9) + 0.5 * sin((x + 2 * y) / 3.1);
     return f->wall + f->slope * (x - 0.5 * f->w) + f->texture * pattern;
+}
+
+/* 1 when pixel (x, y) lies near the edge of a circle that is not the probe. */
+static int near_other(const struct frame_spec *f, int x, int y)
+{
+    for (int k = 0; k < f->others; k++)
+        if (fabs(hypot(x - f->other[k].u, y - f->other[k].v) - f->other[k].r) <
+            0.5 * f->other[k].line + 2)
+            return 1;
+    return 0;
 }
 
 /* The disc's grey level at (x, y) inside it, centre (cu, cv): flat, or lit from the upper
@@ -120,7 +139,7 @@ static void draw(const struct frame_spec *f, unsigned char *px, unsigned long lo
             double ex = x - f->u, ey = y - f->v, d = sqrt(ex * ex + ey * ey);
             int near = f->present && d < reach && d > f->r - 0.5 * f->streak - 2;
             double inside = f->present && d <= f->r - 0.5 * f->streak - 2;
-            img[y * f->w + x] = near ? pixel(f, x, y)
+            img[y * f->w + x] = near || near_other(f, x, y) ? pixel(f, x, y)
                                 : inside ? disc_at(f, x, y, f->u, f->v)
                                          : wall_at(f, x, y);
         }
@@ -286,6 +305,183 @@ static void test_motion(void **state)
     }
 }
 
+/* A tracked clip with circles on the wall 130-440 px from the probe (two dark rings, a light
+ * disc, each about the probe's size): the probe moves across the frame on a curve, hidden
+ * behind nothing for three frames on the way. Every frame with the probe gives it, no frame
+ * gives another circle. */
+static void test_tracked_among_circles(void **state)
+{
+    (void)state;
+    struct frame_spec f = base;
+    f.blur = 1.2, f.noise = 3, f.r = 30, f.others = 3;
+    f.other[0].u = 430, f.other[0].v = 430, f.other[0].r = 28, f.other[0].line = 3;
+    f.other[0].value = 20;
+    f.other[1].u = 80, f.other[1].v = 80, f.other[1].r = 34, f.other[1].line = 2;
+    f.other[1].value = 30;
+    f.other[2].u = 420, f.other[2].v = 80, f.other[2].r = 40, f.other[2].value = 120;
+    enum { FRAMES = 60 };
+    unsigned char *px = malloc((size_t)f.w * f.h);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = 20, opt.r_max = 45;
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    int shown = 0, found = 0, wrong = 0;
+    for (int k = 0; k < FRAMES; k++) {
+        double s = (double)k / (FRAMES - 1);
+        f.u = 110 + 300 * s, f.v = 330 - 120 * sin(3.14159 * s) + 60 * s;
+        f.present = k < 30 || k > 32;
+        draw(&f, px, 900 + k);
+        struct felds_circle c;
+        int got = felds_tracker_frame(&tr, px, f.w, f.h, 0.001 * k, &c, NULL);
+        assert_true(got >= 0);
+        shown += f.present;
+        if (got && f.present && hypot(c.u - f.u, c.v - f.v) < 2)
+            found++;
+        else if (got)
+            wrong++, printf("# frame %d: a circle at %.1f, %.1f (r %.1f)\n", k, c.u, c.v, c.radius);
+    }
+    free(px);
+    printf("# tracked among circles: the probe in %d of %d frames, %d other circles\n", found,
+           shown, wrong);
+    assert_int_equal(found, shown);
+    assert_int_equal(wrong, 0);
+}
+
+#ifdef FELDS_TEST_VIDEO
+#include "felds/media.h"
+
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+
+static int drain(AVCodecContext *c, AVPacket *pkt, AVFormatContext *fmt, AVStream *st)
+{
+    int e;
+    while ((e = avcodec_receive_packet(c, pkt)) == 0) {
+        pkt->duration = 1; /* a frame: without it the edit list cuts the last one */
+        av_packet_rescale_ts(pkt, c->time_base, st->time_base);
+        pkt->stream_index = st->index;
+        if (av_interleaved_write_frame(fmt, pkt) < 0)
+            return -1;
+    }
+    return e == AVERROR(EAGAIN) || e == AVERROR_EOF ? 0 : -1;
+}
+
+/* A clip written here with FFmpeg's own libraries (not felds's writer), as a camera writes
+ * it: yuv420p, the luma in the limited range 16-235 and not marked otherwise, by the encoder
+ * named at the given CRF. Frame k is f with the probe at place[k]. 1 when written, 0 when
+ * this FFmpeg has no such encoder. */
+static int write_clip(const char *path, const char *encoder, int crf, struct frame_spec f,
+                      const double (*place)[2], int frames)
+{
+    const AVCodec *codec = avcodec_find_encoder_by_name(encoder);
+    if (!codec)
+        return 0;
+    AVFormatContext *fmt = NULL;
+    assert_true(avformat_alloc_output_context2(&fmt, NULL, NULL, path) >= 0);
+    AVStream *st = avformat_new_stream(fmt, NULL);
+    AVCodecContext *c = avcodec_alloc_context3(codec);
+    c->width = f.w, c->height = f.h, c->pix_fmt = AV_PIX_FMT_YUV420P;
+    c->time_base = (AVRational){1, 100}, c->framerate = (AVRational){100, 1}, c->gop_size = 12;
+    if (fmt->oformat->flags & AVFMT_GLOBALHEADER)
+        c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    AVDictionary *o = NULL;
+    char q[16];
+    snprintf(q, sizeof q, "%d", crf);
+    av_dict_set(&o, "crf", q, 0);
+    av_dict_set(&o, "preset", "fast", 0);
+    if (strcmp(encoder, "libx265") == 0)
+        av_dict_set(&o, "x265-params", "log-level=error", 0);
+    assert_true(avcodec_open2(c, codec, &o) >= 0);
+    av_dict_free(&o);
+    assert_true(avcodec_parameters_from_context(st->codecpar, c) >= 0);
+    st->time_base = c->time_base;
+    assert_true(avio_open(&fmt->pb, path, AVIO_FLAG_WRITE) >= 0);
+    assert_true(avformat_write_header(fmt, NULL) >= 0);
+    AVFrame *frame = av_frame_alloc();
+    frame->format = c->pix_fmt, frame->width = f.w, frame->height = f.h;
+    assert_true(av_frame_get_buffer(frame, 0) >= 0);
+    AVPacket *pkt = av_packet_alloc();
+    unsigned char *px = malloc((size_t)f.w * f.h);
+    for (int k = 0; k < frames; k++) {
+        f.u = place[k][0], f.v = place[k][1];
+        draw(&f, px, 1000 + k);
+        assert_true(av_frame_make_writable(frame) >= 0);
+        for (int y = 0; y < f.h; y++)
+            for (int x = 0; x < f.w; x++)
+                frame->data[0][y * frame->linesize[0] + x] =
+                    (uint8_t)lround(16 + px[y * f.w + x] * 219.0 / 255.0);
+        for (int p = 1; p <= 2; p++)
+            for (int y = 0; y < f.h / 2; y++)
+                memset(frame->data[p] + y * frame->linesize[p], 128, (size_t)f.w / 2);
+        frame->pts = k;
+        assert_true(avcodec_send_frame(c, frame) >= 0);
+        assert_int_equal(drain(c, pkt, fmt, st), 0);
+    }
+    assert_true(avcodec_send_frame(c, NULL) >= 0);
+    assert_int_equal(drain(c, pkt, fmt, st), 0);
+    assert_true(av_write_trailer(fmt) >= 0);
+    avio_closep(&fmt->pb);
+    free(px);
+    av_packet_free(&pkt), av_frame_free(&frame), avcodec_free_context(&c);
+    avformat_free_context(fmt);
+    return 1;
+}
+
+/* H.264 and H.265 at CRF 18 and 28, as cameras write them (limited-range luma): every probe
+ * found, the centre within 0.15 px rms; the wall's level read back in full range (70, not
+ * the 76 that limited range read as full would give). */
+static void test_compressed(void **state)
+{
+    (void)state;
+    enum { FRAMES = 24 };
+    const char *const encoders[2] = {"libx264", "libx265"};
+    const int crfs[2] = {18, 28};
+    struct frame_spec f = base;
+    f.blur = 1.0, f.noise = 2, f.r = 32;
+    double place[FRAMES][2];
+    for (int k = 0; k < FRAMES; k++) /* across the frame, 12.3 px a frame */
+        place[k][0] = 60.2 + 12.3 * k, place[k][1] = 300.7 - 5.1 * k;
+    for (int e = 0; e < 2; e++)
+        for (int q = 0; q < 2; q++) {
+            char path[64];
+            snprintf(path, sizeof path, "/tmp/felds-test-detect-%d-%d.mp4", e, q);
+            if (!write_clip(path, encoders[e], crfs[q], f, (const double(*)[2])place, FRAMES)) {
+                printf("# %s: not in this FFmpeg\n", encoders[e]);
+                continue;
+            }
+            struct felds_frames *fr;
+            struct felds_video_info info;
+            assert_int_equal(felds_frames_open(path, 0, 0, &fr, &info, NULL), FELDS_OK);
+            struct felds_detect_options opt;
+            felds_detect_options_default(&opt);
+            opt.r_min = 20, opt.r_max = 50;
+            struct felds_tracker tr;
+            felds_tracker_init(&tr, &opt);
+            const unsigned char *px;
+            double t, err2 = 0, wall = 0;
+            int k = 0, found = 0;
+            while (felds_frames_next(fr, &px, &t, NULL) == 1 && k < FRAMES) {
+                struct felds_circle c;
+                wall += px[10 * f.w + 10];
+                if (felds_tracker_frame(&tr, px, f.w, f.h, t, &c, NULL) == 1) {
+                    double d = hypot(c.u - place[k][0], c.v - place[k][1]);
+                    found += d < 2, err2 += d * d;
+                }
+                k++;
+            }
+            felds_frames_close(fr);
+            remove(path);
+            printf("# %s crf %d: the probe in %d of %d frames, centre %.3f px rms, wall %.1f\n",
+                   encoders[e], crfs[q], found, k, sqrt(err2 / (found ? found : 1)), wall / k);
+            assert_int_equal(k, FRAMES);
+            assert_int_equal(found, FRAMES);
+            assert_true(sqrt(err2 / found) <= 0.15);
+            assert_abs(wall / k, 70, 3);
+        }
+}
+#endif
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -293,6 +489,10 @@ int main(void)
         cmocka_unit_test(test_cut_by_the_edge),
         cmocka_unit_test(test_walls),
         cmocka_unit_test(test_motion),
+        cmocka_unit_test(test_tracked_among_circles),
+#ifdef FELDS_TEST_VIDEO
+        cmocka_unit_test(test_compressed),
+#endif
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

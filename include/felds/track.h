@@ -28,16 +28,18 @@ struct felds_detect_options {
 void felds_detect_options_default(struct felds_detect_options *opt);
 
 /* A detection: the circle (px) with its score (the share of its perimeter within the frame
- * where an edge was found on it), the rms distance of those edge points from it and how many
- * there were; partial when part of the circle lies outside the frame. */
+ * where an edge was found on it), the rms distance of those edge points from it, their mean
+ * contrast (grey levels per px: the edge's steepest slope) and how many there were; partial
+ * when part of the circle lies outside the frame. */
 struct felds_circle {
     double u, v, radius;
-    double score, rms;
+    double score, rms, contrast;
     int edges;
     int partial;
 };
 
-/* The most convincing circle in the image's region of interest: 1 with *out set, 0 when none
+/* The most convincing circle in the image's region of interest (of the vote's peaks that
+ * pass, the one with the largest score times contrast): 1 with *out set, 0 when none
  * reaches min_score (the probe absent, hidden, smeared or mostly out of the image), or a
  * negative status (FELDS_ERR_INVALID for options that make no sense, FELDS_ERR_NOMEM). The
  * work memory is allocated and freed by the call. */
@@ -58,12 +60,17 @@ int felds_detections_read(const char *path, struct felds_detection **out, long *
 
 /* A tracker: after two detections it predicts the next centre at constant velocity and
  * searches only a window around it for radii near the last one's; when that finds nothing
- * it searches the whole frame again. Plain data: zero it (or felds_tracker_init) to start. */
+ * it searches the whole frame again, but takes nothing farther from the prediction than
+ * twice the window's reach (a circle the probe cannot have reached). A probe not found for
+ * more than FELDS_TRACKER_COAST frames in a row is lost, and the next frame searches afresh.
+ * Plain data: zero it (or felds_tracker_init) to start. */
+#define FELDS_TRACKER_COAST 5
 struct felds_tracker {
     struct felds_detect_options opt; /* the whole-frame search */
     int have;                        /* 0, 1 or 2 previous detections */
     double t[2], u[2], v[2], r[2];   /* the last two, newest first */
     long searched, tracked;          /* frames searched whole, found in the window */
+    int missed;                      /* frames in a row without the tracked probe */
 };
 
 void felds_tracker_init(struct felds_tracker *tr, const struct felds_detect_options *opt);
