@@ -710,7 +710,15 @@ int felds_detections_read(const char *path, struct felds_detection **out, long *
     }
     for (int i = 0; i < m.rows; i++) {
         const double *row = m.v + (size_t)i * m.cols;
-        d[i] = (struct felds_detection){(long)row[col[0]], row[col[1]], row[col[2]], row[col[3]],
+        double frame = row[col[0]];
+        if (!(frame >= 0 && frame <= 1e15 && frame == floor(frame))) {
+            free(m.v), free(d);
+            felds_error_set(err, FELDS_ERR_SYNTAX, "a frame is a whole number >= 0 (row %d: %g)",
+                            i + 1, frame);
+            felds_error_locate(err, path, i + 2, "frame");
+            return FELDS_ERR_SYNTAX;
+        }
+        d[i] = (struct felds_detection){(long)frame, row[col[1]], row[col[2]], row[col[3]],
                                         row[col[4]], row[col[5]]};
         if (i > 0 && !(d[i].t > d[i - 1].t)) {
             free(m.v), free(d);

@@ -92,6 +92,10 @@ expect 2 "camera 1's detection at .* lies outside its 512 x 512 image" -- "$feld
 printf 'frame,t_s,u_px,v_px,radius_px,score\n0,1,2,3,4,1\n1,0.5,2,3,4,1\n' >"$tmp/back.csv"
 expect 2 'back.csv:3.*times must increase' -- "$felds" track triangulate --camera "$tmp/a.yaml" \
   --detections "$tmp/back.csv" --camera "$tmp/b.yaml" --detections "$tmp/b.csv" --out "$tmp/y.csv"
+printf 'frame,t_s,u_px,v_px,radius_px,score\n0,1,2,3,4,1\n1.5,2,2,3,4,1\n' >"$tmp/half.csv"
+expect 2 'half.csv:3: frame: a frame is a whole number' -- "$felds" track triangulate \
+  --camera "$tmp/a.yaml" --detections "$tmp/half.csv" --camera "$tmp/b.yaml" \
+  --detections "$tmp/b.csv" --out "$tmp/y.csv"
 expect 2 'window must be odd' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 4 --out "$tmp/z.csv"
 expect 2 'method: moving, repeated or savgol' -- "$felds" track smooth "$tmp/path.csv" --method spline --window 5 --out "$tmp/z.csv"
 expect 2 'needs --from, --to and --mass' -- "$felds" track friction "$tmp/path.csv" --from 3.46
