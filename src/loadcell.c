@@ -804,6 +804,289 @@ static void find_impact(const struct signal *s, long from, long to, double noise
     }
 }
 
+/* ---- a slow impact: the ringing's extrapolation, and the departure from it ---------------- */
+
+/* A slow probe's impulse reaches the cells through the dampers and the plate: their force
+ * bends away from the ringing as t^2 or t^3, never a jump that the second difference sees.
+ * So the ringing of the last 0.1 s is fitted (a quadratic, and each of the strongest modes as
+ * cos and sin with amplitudes that may drift as quadratics: a decay to third order),
+ * extrapolated over the next blocks of 2 ms, and the impact is where the cells leave that
+ * extrapolation, three blocks running, by PREDICT_BAR times the block's noise (with the
+ * extrapolation's own error, and how far the same extrapolation missed just before). Its
+ * onset is then placed by fitting the
+ * departure as a cubic in (t - t0) that starts at t0, and its sigma read where that fit's
+ * squares grow by one noise variance. */
+#define PREDICT_MODES 3
+#define PREDICT_TERMS (3 + 6 * PREDICT_MODES)
+#define PREDICT_WINDOW 0.1 /* s fitted */
+#define PREDICT_BLOCK 2e-3 /* s a block */
+#define PREDICT_BAR 8.0
+
+struct ringing {
+    double omega[PREDICT_MODES]; /* rad/s */
+    int modes, terms;
+    double beta[PREDICT_TERMS];
+    double L[PREDICT_TERMS][PREDICT_TERMS]; /* Cholesky factor of the normal equations */
+    double t_end, rms; /* the fitted window's end (s); its residuals' rms */
+};
+
+/* The model's terms at time t: u in window lengths from the window's end. */
+static void ringing_basis(const struct ringing *m, double t, double *phi)
+{
+    double u = (t - m->t_end) / PREDICT_WINDOW, tau = t - m->t_end;
+    int j = 0;
+    phi[j++] = 1, phi[j++] = u, phi[j++] = u * u;
+    for (int k = 0; k < m->modes; k++) {
+        double c = cos(m->omega[k] * tau), sn = sin(m->omega[k] * tau);
+        phi[j++] = c, phi[j++] = sn, phi[j++] = u * c, phi[j++] = u * sn;
+        phi[j++] = u * u * c, phi[j++] = u * u * sn;
+    }
+}
+
+static double ringing_at(const struct ringing *m, double t)
+{
+    double phi[PREDICT_TERMS], x = 0;
+    ringing_basis(m, t, phi);
+    for (int j = 0; j < m->terms; j++)
+        x += m->beta[j] * phi[j];
+    return x;
+}
+
+/* Least squares of the samples [a, b) on the model's terms (Cholesky of the normal
+ * equations, a whisper of ridge for a mode the window cannot tell from another): 0, or -1. */
+static int ringing_fit(const struct signal *s, long a, long b, struct ringing *m)
+{
+    enum { T = PREDICT_TERMS };
+    double (*A)[T] = m->L, y[T] = {0}, phi[T];
+    memset(m->L, 0, sizeof m->L);
+    int n = m->terms = 3 + 6 * m->modes;
+    m->t_end = s->t[b - 1];
+    for (long i = a; i < b; i++) {
+        ringing_basis(m, s->t[i], phi);
+        for (int p = 0; p < n; p++) {
+            y[p] += phi[p] * at(s, i);
+            for (int q = 0; q <= p; q++)
+                A[p][q] += phi[p] * phi[q];
+        }
+    }
+    double trace = 0;
+    for (int p = 0; p < n; p++)
+        trace += A[p][p];
+    for (int p = 0; p < n; p++) {
+        A[p][p] += 1e-12 * trace;
+        for (int q = 0; q <= p; q++) {
+            double sum = A[p][q];
+            for (int k = 0; k < q; k++)
+                sum -= A[p][k] * A[q][k];
+            if (p == q) {
+                if (!(sum > 0))
+                    return -1;
+                A[p][p] = sqrt(sum);
+            } else {
+                A[p][q] = sum / A[q][q];
+            }
+        }
+    }
+    for (int p = 0; p < n; p++) { /* L z = y, then L' beta = z */
+        double sum = y[p];
+        for (int k = 0; k < p; k++)
+            sum -= A[p][k] * y[k];
+        y[p] = sum / A[p][p];
+    }
+    for (int p = n - 1; p >= 0; p--) {
+        double sum = y[p];
+        for (int k = p + 1; k < n; k++)
+            sum -= A[k][p] * m->beta[k];
+        m->beta[p] = sum / A[p][p];
+    }
+    double r2 = 0;
+    for (long i = a; i < b; i++) {
+        double r = at(s, i) - ringing_at(m, s->t[i]);
+        r2 += r * r;
+    }
+    m->rms = sqrt(r2 / (double)(b - a > n ? b - a - n : 1));
+    return 0;
+}
+
+/* The variance, in units of the noise's, of the extrapolation's mean over samples [a, b):
+ * phi' (Phi' Phi)^-1 phi of the block's mean terms, through the Cholesky factor. */
+static double ringing_spread(const struct signal *s, const struct ringing *m, long a, long b)
+{
+    double phi[PREDICT_TERMS], mean[PREDICT_TERMS] = {0}, v = 0;
+    for (long i = a; i < b; i++) {
+        ringing_basis(m, s->t[i], phi);
+        for (int p = 0; p < m->terms; p++)
+            mean[p] += phi[p] / (double)(b - a);
+    }
+    for (int p = 0; p < m->terms; p++) { /* L z = mean */
+        double sum = mean[p];
+        for (int k = 0; k < p; k++)
+            sum -= m->L[p][k] * mean[k];
+        mean[p] = sum / m->L[p][p];
+        v += mean[p] * mean[p];
+    }
+    return v;
+}
+
+/* The strongest modes of [from, to) (Hz from 5 up to 40 % of the rate) into m->omega. */
+static void ringing_modes(const struct signal *s, long from, long to, struct ringing *m)
+{
+    m->modes = 0;
+    struct felds_spectrum sp;
+    struct felds_spectrum_options so = {felds_window_hann, 0, 0, 4};
+    if (to - from < 64 || felds_spectrum_compute(s->x + from * s->stride, to - from, s->stride,
+                                                 s->rate, &so, &sp, NULL) != FELDS_OK)
+        return;
+    struct felds_peak p[PREDICT_MODES];
+    m->modes = felds_spectrum_peaks(&sp, 5, 0.4 * s->rate, 6, p, PREDICT_MODES);
+    for (int k = 0; k < m->modes; k++)
+        m->omega[k] = 2 * FELDS_PI * p[k].frequency;
+    felds_spectrum_free(&sp);
+}
+
+/* The squares left when the departure d over [a, b), turned to rise (sign), is fitted as
+ * A1 tau + A2 tau^2 + A3 tau^3 with tau = t - t0 (0 before t0) and every A >= 0: the first
+ * terms of a causal response to an impulse, growing from t0 (without the signs, a cubic
+ * that starts early and small fits as well, and t0 is lost). Every subset of the terms is
+ * tried, least squares on each. */
+static double onset_squares(const struct signal *s, const struct ringing *m, long a, long b,
+                            double t0, int sign)
+{
+    double A[3][3] = {{0}}, y[3] = {0}, dd = 0;
+    for (long i = a; i < b; i++) {
+        double d = sign * (at(s, i) - ringing_at(m, s->t[i])), tau = (s->t[i] - t0) * 1e3;
+        dd += d * d;
+        if (tau <= 0)
+            continue;
+        double f[3] = {tau, tau * tau, tau * tau * tau}; /* tau in ms keeps them alike */
+        for (int p = 0; p < 3; p++) {
+            y[p] += f[p] * d;
+            for (int q = 0; q < 3; q++)
+                A[p][q] += f[p] * f[q];
+        }
+    }
+    double best = dd;
+    for (int set = 1; set < 8; set++) {
+        int idx[3], n = 0;
+        for (int p = 0; p < 3; p++)
+            if (set & (1 << p))
+                idx[n++] = p;
+        double M[3][4];
+        for (int r = 0; r < n; r++) {
+            for (int c = 0; c < n; c++)
+                M[r][c] = A[idx[r]][idx[c]];
+            M[r][n] = y[idx[r]];
+        }
+        int ok = 1;
+        for (int c = 0; c < n && ok; c++) { /* Gauss-Jordan */
+            if (!(M[c][c] > 0)) {
+                ok = 0;
+                break;
+            }
+            for (int r = 0; r < n; r++)
+                if (r != c) {
+                    double f = M[r][c] / M[c][c];
+                    for (int k = c; k <= n; k++)
+                        M[r][k] -= f * M[c][k];
+                }
+        }
+        double fit = 0;
+        for (int c = 0; c < n && ok; c++) {
+            double x = M[c][n] / M[c][c];
+            ok = x >= 0;
+            fit += x * y[idx[c]];
+        }
+        if (ok && dd - fit < best)
+            best = dd - fit;
+    }
+    return best;
+}
+
+/* The onset within [a, b): t0 on a grid of a tenth of a sample, the least squares of
+ * onset_squares; sigma from the span of t0 whose squares stay within one noise variance.
+ * b > a. */
+static void onset_of(const struct signal *s, const struct ringing *m, long a, long b,
+                     struct felds_loadcell_event *ev)
+{
+    double best = INFINITY, t_best = NAN, lo = INFINITY, hi = -INFINITY;
+    double var = m->rms * m->rms, dt = 1 / s->rate;
+    long steps = 10 * (b - a);
+    double *sse = malloc(sizeof *sse * (size_t)steps);
+    if (!sse)
+        return;
+    int sign = at(s, b - 1) - ringing_at(m, s->t[b - 1]) < 0 ? -1 : 1;
+    for (long g = 0; g < steps; g++) {
+        sse[g] = onset_squares(s, m, a, b, s->t[a] + g * 0.1 * dt, sign);
+        if (sse[g] < best)
+            best = sse[g], t_best = s->t[a] + g * 0.1 * dt;
+    }
+    for (long g = 0; g < steps; g++)
+        if (sse[g] <= best + var) {
+            double t0 = s->t[a] + g * 0.1 * dt;
+            lo = fmin(lo, t0), hi = fmax(hi, t0);
+        }
+    free(sse);
+    ev->found = 1;
+    ev->t = t_best;
+    ev->sigma = fmax(0.5 * (hi - lo), dt / sqrt(12.0));
+}
+
+static void find_slow_impact(const struct signal *s, long from, long to,
+                             struct felds_loadcell_event *ev)
+{
+    memset(ev, 0, sizeof *ev);
+    long w = (long)(PREDICT_WINDOW * s->rate), blk = (long)ceil(PREDICT_BLOCK * s->rate);
+    blk = blk < 4 ? 4 : blk;
+    if (to - from < w + 3 * blk)
+        return;
+    struct ringing m;
+    ringing_modes(s, from, to, &m);
+    for (long i = from + w + 3 * blk; i + 3 * blk <= to; i += blk) {
+        /* how well the ringing is foretold here: the same extrapolation, three blocks back,
+         * over the samples since (a ringing the model does not quite hold, as one that
+         * touches the cells' stops, misses by more than the noise) */
+        if (ringing_fit(s, i - 3 * blk - w, i - 3 * blk, &m) != 0)
+            return;
+        double miss = 0;
+        for (long j = i - 3 * blk; j < i; j++) {
+            double d = at(s, j) - ringing_at(&m, s->t[j]);
+            miss += d * d / (3.0 * blk);
+        }
+        if (ringing_fit(s, i - w, i, &m) != 0)
+            return;
+        double unheld = fmax(0, miss - m.rms * m.rms);
+        /* a block's mean departure, against its noise, the extrapolation's error and that */
+        int sign = 0, run = 0;
+        for (int b = 0; b < 3; b++) {
+            long j0 = i + b * blk;
+            double var = m.rms * m.rms * (1.0 / blk + ringing_spread(s, &m, j0, j0 + blk));
+            double bar = PREDICT_BAR * sqrt(var + unheld);
+            double mean = 0;
+            for (long j = i + b * blk; j < i + (b + 1) * blk; j++)
+                mean += at(s, j) - ringing_at(&m, s->t[j]);
+            mean /= blk;
+            int sg = mean > bar ? 1 : mean < -bar ? -1 : 0;
+            if (sg == 0 || (sign != 0 && sg != sign))
+                break;
+            sign = sg, run++;
+        }
+        if (run < 3)
+            continue;
+        /* the onset, from the ringing fitted before the block ahead of the first one that
+         * departs (the departure may begin anywhere in that one, too small to show) */
+        long a = i - 3 * blk;
+        if (ringing_fit(s, a - w, a, &m) != 0)
+            return;
+        /* only the rise's beginning, where the first terms hold: to 30 noise */
+        long b = a;
+        while (b < i + 3 * blk && fabs(at(s, b) - ringing_at(&m, s->t[b])) < 30 * m.rms)
+            b++;
+        b = b < a + 4 ? a + 4 : b;
+        onset_of(s, &m, a, b, ev);
+        return;
+    }
+}
+
 /* The decay of [from, to): the envelope of the interval's strongest component (through a
  * band about it, half as wide as the way to the nearest other component, at most 30 % of its
  * frequency), from two periods in (where the transform's edge shows) until it first falls to
@@ -1008,8 +1291,12 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
     long after = out->release.found ? index_at(&sum, out->release.t) : 0;
     find_deceleration(&sum, after, bar, &out->deceleration);
     long stop = out->deceleration.found ? index_at(&sum, out->deceleration.t - 0.01) : rec->n;
-    if (out->release.found)
-        find_impact(&sum, index_at(&sum, out->release.t + 0.1), stop, bar, &out->impact);
+    if (out->release.found) {
+        long from = index_at(&sum, out->release.t + 0.1);
+        find_impact(&sum, from, stop, bar, &out->impact);
+        if (!out->impact.found) /* a slow probe's: no jump, a bend away from the ringing */
+            find_slow_impact(&sum, from, stop, &out->impact);
+    }
     spectrum_of_window(&sum, opt, out);
     double release[2], impact[2];
     damping_intervals(&sum, out, release, impact);

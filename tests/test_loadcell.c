@@ -314,6 +314,109 @@ static void test_analysis_of_a_known_drop(void **state)
     free(rec.t), free(rec.v);
 }
 
+/* A drop through a two-mass SEC integrated here (the plate of 0.41 kg on cells of 220.6 kN/m
+ * in all, damping ratio 0.02; the magnet of 2.28 kg on dampers of 75 kN/m, 0.011): 1 g until
+ * the release at tr, then microgravity, the probe's impulse J on the magnet at ti, the cells
+ * on their end stops at td. Each cell carries a third, with 1 mV of noise at 2.94 N/V and
+ * the steps of a 16-bit +-10 V converter. */
+struct sec_drop {
+    double rate, tr, ti, td, J;
+};
+
+static void sec_derivative(const double q[4], double d[4])
+{
+    const double m1 = 0.41, m2 = 2.28, kc = 220650, kd = 75000;
+    const double cc = 2 * 0.02 * sqrt(kc * m1), cd = 2 * 0.011 * sqrt(kd * m2);
+    double damper = kd * (q[2] - q[0]) + cd * (q[3] - q[1]);
+    d[0] = q[1], d[1] = (-kc * q[0] - cc * q[1] + damper) / m1;
+    d[2] = q[3], d[3] = -damper / m2;
+}
+
+static void sec_drop_record(const struct sec_drop *sd, struct felds_loadcell_recording *rec)
+{
+    const double m1 = 0.41, m2 = 2.28, kc = 220650, kd = 75000, cc = 2 * 0.02 * sqrt(kc * m1);
+    long n = (long)(7.0 * sd->rate);
+    *rec = (struct felds_loadcell_recording){.channels = 3, .n = n};
+    rec->t = malloc(sizeof(double) * n);
+    rec->v = malloc(sizeof(double) * n * 3);
+    /* the cells' compression and the magnet's travel towards them, in 1 g */
+    double q[4] = {(m1 + m2) * FELDS_G0 / kc, 0, (m1 + m2) * FELDS_G0 / kc + m2 * FELDS_G0 / kd, 0};
+    const int sub = 16;
+    double h = 1 / (sd->rate * sub);
+    int hit = 0;
+    unsigned seed = 11;
+    for (long i = 0; i < n; i++) {
+        double t = rec->t[i] = i / sd->rate;
+        double sum = t < sd->tr ? (m1 + m2) * FELDS_G0 : kc * q[0] + cc * q[1];
+        if (t >= sd->td)
+            sum = 3 * 29.4;
+        for (int k = 0; k < 3; k++) {
+            double noise = 0;
+            for (int m = 0; m < 12; m++) {
+                seed = seed * 1664525u + 1013904223u;
+                noise += (seed >> 8) / 16777216.0 - 0.5;
+            }
+            double volts = (sum / 3) / 2.94 + 1e-3 * noise, step = 20.0 / 65536;
+            rec->v[i * 3 + k] = 2.94 * step * round(volts / step);
+            strcpy(rec->unit[k], "N");
+        }
+        for (int j = 0; j < sub && t >= sd->tr; j++) { /* RK4 to the next sample */
+            double tj = t + j * h;
+            if (!hit && tj + h > sd->ti)
+                q[3] += sd->J / m2, hit = 1;
+            double k1[4], k2[4], k3[4], k4[4], y[4];
+            sec_derivative(q, k1);
+            for (int m = 0; m < 4; m++)
+                y[m] = q[m] + 0.5 * h * k1[m];
+            sec_derivative(y, k2);
+            for (int m = 0; m < 4; m++)
+                y[m] = q[m] + 0.5 * h * k2[m];
+            sec_derivative(y, k3);
+            for (int m = 0; m < 4; m++)
+                y[m] = q[m] + h * k3[m];
+            sec_derivative(y, k4);
+            for (int m = 0; m < 4; m++)
+                q[m] += h / 6 * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
+        }
+    }
+}
+
+/* Slow impacts, 0.05-1 m/s at 4950 Hz and 0.05-0.3 m/s at 1000 Hz (the 218 g probe,
+ * restitution 0.5): found within 2 ms of the impulse, the truth within 3 sigma. */
+static void test_slow_impacts(void **state)
+{
+    (void)state;
+    const double speeds[] = {0.05, 0.1, 0.3, 0.5, 1.0, 0.05, 0.1, 0.3};
+    for (int s = 0; s < 8; s++) {
+        struct sec_drop sd = {s < 5 ? 4950 : 1000, 2.00013, 4.30117 + 0.37e-4 * s, 6.74,
+                              0.218 * speeds[s] * 1.5};
+        struct felds_loadcell_recording rec;
+        sec_drop_record(&sd, &rec);
+        struct felds_loadcell_analysis a;
+        assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+        printf("# %.0f Hz, %.2f m/s: impact %s at %.5f s +- %.5f (truth %.5f: %+.2f ms)\n", sd.rate, speeds[s],
+               a.impact.found ? "found" : "NOT found", a.impact.t, a.impact.sigma, sd.ti,
+               1e3 * (a.impact.t - sd.ti));
+        assert_true(a.release.found);
+        assert_abs(a.release.t, sd.tr, 2 / sd.rate);
+        assert_true(a.impact.found);
+        assert_abs(a.impact.t, sd.ti, 2e-3);
+        assert_true(fabs(a.impact.t - sd.ti) <= 3 * a.impact.sigma);
+        felds_loadcell_analysis_free(&a);
+        felds_loadcell_recording_free(&rec);
+    }
+    /* a probe that never arrives: the release's ringing alone, and no impact made up */
+    struct sec_drop none = {4950, 2.00013, 9, 6.74, 0};
+    struct felds_loadcell_recording rec;
+    sec_drop_record(&none, &rec);
+    struct felds_loadcell_analysis a;
+    assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+    assert_true(a.release.found && a.deceleration.found);
+    assert_false(a.impact.found);
+    felds_loadcell_analysis_free(&a);
+    felds_loadcell_recording_free(&rec);
+}
+
 /* Volts through the chain, kilograms through g0, and a unit that is none of them refused. */
 static void test_to_newtons(void **state)
 {
@@ -338,6 +441,7 @@ int main(void)
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_lvm_layouts),
         cmocka_unit_test(test_analysis_of_a_known_drop),
+        cmocka_unit_test(test_slow_impacts),
         cmocka_unit_test(test_to_newtons),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);
