@@ -28,8 +28,12 @@ static const char help_text[] =
     "  most prominent first;\n"
     "  the decay of the envelope (Hilbert) after the release and after the impact: rate,\n"
     "  damping ratio, time to 5 % and 1 %, for the sum and per cell;\n"
-    "  the two strongest components after the impact, their beat, and the secondary's phase\n"
-    "  in each cell against the first (out of phase: the SEC rocks, §5.3);\n"
+    "  the rocking after the release and after the impact, cell by cell: in each cell's force\n"
+    "  less its share of the heave, the strongest component, with each cell's amplitude and\n"
+    "  phase (a rocking balanced across the cells, which the sum cancels, shows there);\n"
+    "  the two strongest components after the impact (the sum's, and the rocking), their\n"
+    "  beat, and the secondary's phase in each cell against the first (out of phase: the\n"
+    "  SEC rocks, §5.3);\n"
     "  the elastic energy of the preload's deflection and the probe speed it implies (eq.\n"
     "  5.3-5.4, with sec.load_cells.stiffness and probe.mass).\n"
     "--out DIR writes loadcell_sum.csv (t_s, force_N), loadcell_spectrum.csv (f_Hz,\n"
@@ -38,7 +42,8 @@ static const char help_text[] =
     "JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
     "sigma} or null}, spectrum:{from_s, to_s, resolution_hz, peaks_hz, peak_amplitudes,\n"
     "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, after_impact},\n"
-    "beats, energy, cells:[{preload_n, damping, secondary_amplitude_n, secondary_phase_rad,\n"
+    "beats, rocking:{after_release, after_impact: {from_s, to_s, frequency_hz,\n"
+    "amplitudes_n, phases_deg} or null}, energy, cells:[{preload_n, damping, secondary_amplitude_n, secondary_phase_rad,\n"
     "peaks_hz, peak_amplitudes, prominences_db (the cell's own spectrum over the same window:\n"
     "a rocking that the sum cancels shows here)}]}. docs/loadcell.md.\n";
 
@@ -127,6 +132,26 @@ static void print_json(const struct felds_loadcell_analysis *a)
     } else {
         json_null(&j, "beats");
     }
+    json_object_begin(&j, "rocking");
+    const struct felds_loadcell_rocking *rk[2] = {&a->rocking_release, &a->rocking_impact};
+    static const char *const rk_names[2] = {"after_release", "after_impact"};
+    for (int i = 0; i < 2; i++) {
+        if (!rk[i]->found) {
+            json_null(&j, rk_names[i]);
+            continue;
+        }
+        json_object_begin(&j, rk_names[i]);
+        json_number(&j, "from_s", rk[i]->from);
+        json_number(&j, "to_s", rk[i]->to);
+        json_number(&j, "frequency_hz", rk[i]->frequency);
+        double deg[FELDS_LOADCELL_MAX_CHANNELS];
+        for (int k = 0; k < a->channels; k++)
+            deg[k] = rk[i]->phase[k] * 180 / FELDS_PI;
+        json_numbers(&j, "amplitudes_n", rk[i]->amplitude, a->channels);
+        json_numbers(&j, "phases_deg", deg, a->channels);
+        json_object_end(&j);
+    }
+    json_object_end(&j);
     if (a->energy.found) {
         json_object_begin(&j, "energy");
         json_number(&j, "deflection_m", a->energy.deflection);
@@ -191,6 +216,18 @@ static void print_text(const struct felds_loadcell_analysis *a)
                a->beats.in_phase == 1   ? "in phase in every cell"
                : a->beats.in_phase == 0 ? "out of phase between cells (rocking)"
                                         : "neither in nor out of phase");
+    const struct felds_loadcell_rocking *rk[2] = {&a->rocking_release, &a->rocking_impact};
+    for (int i = 0; i < 2; i++) {
+        printf("rocking %-13s", names[i]);
+        if (!rk[i]->found) {
+            printf(" none\n");
+            continue;
+        }
+        printf(" %.2f Hz, cells at", rk[i]->frequency);
+        for (int k = 0; k < a->channels; k++)
+            printf(" %.3g N %.0f deg%s", rk[i]->amplitude[k], rk[i]->phase[k] * 180 / FELDS_PI,
+                   k + 1 < a->channels ? "," : "\n");
+    }
     if (a->energy.found)
         printf("energy (eq. 5.3-5.4): %.3g m deflection, %.3g J, a probe at %.3f m/s\n",
                a->energy.deflection, a->energy.energy, a->energy.impact_speed);

@@ -1190,6 +1190,79 @@ static void spectrum_of_window(const struct signal *s, const struct felds_loadce
         window_peaks(s, opt, r, r->spectrum.peaks, &r->spectrum.resolution, &r->sum_spectrum);
 }
 
+/* The rocking over [iv[0], iv[1]) (struct felds_loadcell_rocking). */
+static void find_rocking(const struct felds_loadcell_recording *rec, const struct signal *sum,
+                         const double iv[2], struct felds_loadcell_rocking *out)
+{
+    memset(out, 0, sizeof *out);
+    out->from = iv[0], out->to = iv[1];
+    long a = index_at(sum, iv[0]), b = index_at(sum, iv[1]), n = b - a;
+    int C = rec->channels;
+    if (C < 2 || isnan(iv[0]) || n < 64)
+        return;
+    double *res = malloc(sizeof *res * (size_t)n * C), sum_mean = 0, ss = 0;
+    if (!res)
+        return;
+    for (long i = a; i < b; i++)
+        sum_mean += at(sum, i) / n;
+    for (long i = a; i < b; i++)
+        ss += (at(sum, i) - sum_mean) * (at(sum, i) - sum_mean);
+    double noise2 = 0; /* the cells' mean noise variance */
+    for (int k = 0; k < C; k++) {
+        struct signal ch = {rec->t, rec->n, sum->rate, rec->v + k, C};
+        double mean = 0, xs = 0, nk = noise_rms(&ch);
+        noise2 += nk * nk / C;
+        for (long i = a; i < b; i++)
+            mean += at(&ch, i) / n;
+        for (long i = a; i < b; i++)
+            xs += (at(&ch, i) - mean) * (at(sum, i) - sum_mean);
+        double beta = ss > 0 ? xs / ss : 1.0 / C; /* this cell's share of the heave */
+        for (long i = a; i < b; i++)
+            res[(size_t)k * n + (i - a)] = at(&ch, i) - mean - beta * (at(sum, i) - sum_mean);
+    }
+    /* the cells' spectra combined: the root of their summed squares */
+    struct felds_spectrum_options so = {felds_window_hann, 0, 0, 4};
+    struct felds_spectrum all = {0}, one;
+    int ok = 1;
+    for (int k = 0; k < C && ok; k++) {
+        ok = felds_spectrum_compute(res + (size_t)k * n, n, 1, sum->rate, &so, &one, NULL) ==
+             FELDS_OK;
+        if (!ok)
+            break;
+        if (k == 0) {
+            all = one;
+            for (long j = 0; j < all.bins; j++)
+                all.amplitude[j] *= all.amplitude[j];
+            continue;
+        }
+        for (long j = 0; j < all.bins; j++)
+            all.amplitude[j] += one.amplitude[j] * one.amplitude[j];
+        felds_spectrum_free(&one);
+    }
+    struct felds_peak p;
+    if (ok) {
+        for (long j = 0; j < all.bins; j++)
+            all.amplitude[j] = sqrt(all.amplitude[j]);
+        /* a Hann window's noise amplitude is sigma sqrt(6 / n) a cell */
+        double floor = 10 * sqrt(noise2 * C * 6.0 / n);
+        if (felds_spectrum_peaks(&all, 2, 0.5 * sum->rate, 6, &p, 1) == 1 && p.amplitude > floor)
+            out->found = 1, out->frequency = p.frequency;
+    }
+    felds_spectrum_free(&all);
+    if (out->found) {
+        int top = 0;
+        for (int k = 0; k < C; k++) {
+            felds_tone(res + (size_t)k * n, n, 1, sum->rate, out->frequency, felds_window_hann,
+                       &out->amplitude[k], &out->phase[k]);
+            top = out->amplitude[k] > out->amplitude[top] ? k : top;
+        }
+        double ref = out->phase[top];
+        for (int k = 0; k < C; k++)
+            out->phase[k] = remainder(out->phase[k] - ref, 2 * FELDS_PI);
+    }
+    free(res);
+}
+
 /* The two strongest components after the impact, and the secondary one's phase in each
  * channel against the first's. */
 static void find_beats(const struct felds_loadcell_recording *rec, const struct signal *sum,
@@ -1207,6 +1280,9 @@ static void find_beats(const struct felds_loadcell_recording *rec, const struct 
     int m = n ? felds_spectrum_peaks(&sp, 0.5 * p[0].frequency, 2 * p[0].frequency, 6, near,
                                      FELDS_LOADCELL_MAX_PEAKS)
               : 0;
+    if (n == 1 && r->rocking_impact.found && /* the cells' rocking, which the sum may cancel */
+        fabs(r->rocking_impact.frequency - p[0].frequency) > 2 * sp.resolution)
+        p[n++] = (struct felds_peak){r->rocking_impact.frequency, 0, 0};
     for (int i = 0; i < m && n < 2; i++)
         if (fabs(near[i].frequency - p[0].frequency) > 2 * sp.resolution)
             p[n++] = near[i];
@@ -1312,6 +1388,8 @@ int felds_loadcell_analyse(const struct felds_loadcell_recording *rec,
         out->channel[k].npeaks =
             window_peaks(&ch, opt, out, out->channel[k].peaks, &resolution, NULL);
     }
+    find_rocking(rec, &sum, release, &out->rocking_release);
+    find_rocking(rec, &sum, impact, &out->rocking_impact);
     find_beats(rec, &sum, impact, out);
     energy_of_preload(opt, out);
     out->sum = total;

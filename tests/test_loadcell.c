@@ -291,6 +291,9 @@ static void test_analysis_of_a_known_drop(void **state)
     assert_abs(a.beats.secondary, 24, 0.3);
     assert_int_equal(a.beats.in_phase, 0);
     assert_abs(fabs(a.channel[2].secondary_phase), FELDS_PI, 0.2);
+    assert_true(a.rocking_impact.found); /* and so do the cells' own spectra */
+    assert_abs(a.rocking_impact.frequency, 24, 0.3);
+    assert_abs(fabs(a.rocking_impact.phase[0]), FELDS_PI, 0.2);
     assert_abs(a.channel[1].secondary_phase, 0, 0.2);
     /* eq. 5.3-5.4 with three cells: U = 3/2 k (P/k)^2, v = sqrt(2 U / m) */
     double U = 1.5 * P * P / 73550;
@@ -417,6 +420,60 @@ static void test_slow_impacts(void **state)
     felds_loadcell_recording_free(&rec);
 }
 
+/* A rocking balanced across the cells (+a, +a, -2a at 30 Hz: the sum holds none of it) on
+ * the release's 24.85 Hz heave, no impact: found after the release at 30 Hz, the third cell
+ * half a turn from the others. Cells whose gains differ by 3 % and no rocking: none found
+ * (the heave's leak into each cell is its regression on the sum, taken out). */
+static void test_balanced_rocking(void **state)
+{
+    (void)state;
+    const double rate = 4950, tr = 2.0, P = 8.8, w1 = 2 * FELDS_PI * 24.85, wr = 2 * FELDS_PI * 30;
+    const double gain[2][3] = {{1, 1, 1}, {1, 1.03, 0.98}}, rock[2] = {0.5, 0};
+    for (int c = 0; c < 2; c++) {
+        long n = (long)(5.0 * rate);
+        struct felds_loadcell_recording rec = {.channels = 3, .n = n};
+        rec.t = malloc(sizeof(double) * n);
+        rec.v = malloc(sizeof(double) * n * 3);
+        unsigned seed = 5;
+        for (long i = 0; i < n; i++) {
+            double t = rec.t[i] = i / rate, u = t - tr;
+            for (int k = 0; k < 3; k++) {
+                double f = t < tr ? P : P * exp(-0.6 * u) * cos(w1 * u);
+                if (t >= tr)
+                    f += rock[c] * (k == 2 ? -2 : 1) * exp(-0.5 * u) * sin(wr * u + 0.3);
+                for (int q = 0; q < 12; q++) {
+                    seed = seed * 1664525u + 1013904223u;
+                    f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
+                }
+                rec.v[i * 3 + k] = gain[c][k] * f;
+                strcpy(rec.unit[k], "N");
+            }
+        }
+        struct felds_loadcell_analysis a;
+        assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+        assert_true(a.release.found);
+        assert_false(a.impact.found);
+        printf("# rocking %s: %s %.2f Hz, phases %.0f %.0f %.0f deg\n", c ? "none, gains apart" : "balanced",
+               a.rocking_release.found ? "found at" : "none", a.rocking_release.frequency,
+               a.rocking_release.phase[0] * 180 / FELDS_PI,
+               a.rocking_release.phase[1] * 180 / FELDS_PI,
+               a.rocking_release.phase[2] * 180 / FELDS_PI);
+        if (c == 0) {
+            assert_true(a.rocking_release.found);
+            assert_abs(a.rocking_release.frequency, 30, 0.1);
+            assert_abs(fabs(a.rocking_release.phase[0]), FELDS_PI, 0.1);
+            assert_abs(fabs(a.rocking_release.phase[1]), FELDS_PI, 0.1);
+            assert_abs(a.rocking_release.phase[2], 0, 1e-12);
+            assert_rel(a.rocking_release.amplitude[2], 2 * a.rocking_release.amplitude[0], 0.05);
+        } else {
+            assert_false(a.rocking_release.found);
+        }
+        assert_false(a.rocking_impact.found);
+        felds_loadcell_analysis_free(&a);
+        free(rec.t), free(rec.v);
+    }
+}
+
 /* Volts through the chain, kilograms through g0, and a unit that is none of them refused. */
 static void test_to_newtons(void **state)
 {
@@ -442,6 +499,7 @@ int main(void)
         cmocka_unit_test(test_lvm_layouts),
         cmocka_unit_test(test_analysis_of_a_known_drop),
         cmocka_unit_test(test_slow_impacts),
+        cmocka_unit_test(test_balanced_rocking),
         cmocka_unit_test(test_to_newtons),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);

@@ -107,6 +107,18 @@ struct felds_loadcell_options {
 /* The defaults above. */
 void felds_loadcell_options_default(struct felds_loadcell_options *opt);
 
+/* A rocking, decided cell by cell: in each cell's force less its share of the heave (its
+ * regression on the cells' sum, which a balanced rocking leaves untouched), the strongest
+ * component of their combined spectrum, when it stands 10 times above the noise; each
+ * cell's amplitude of it and phase relative to the cell that rocks most. */
+struct felds_loadcell_rocking {
+    int found;
+    double from, to;  /* s, the interval */
+    double frequency; /* Hz */
+    double amplitude[FELDS_LOADCELL_MAX_CHANNELS]; /* N */
+    double phase[FELDS_LOADCELL_MAX_CHANNELS];     /* rad, in (-pi, pi] */
+};
+
 struct felds_loadcell_analysis {
     double rate;  /* Hz */
     double noise; /* N rms of the sum of the channels, from the first differences */
@@ -119,11 +131,15 @@ struct felds_loadcell_analysis {
     struct felds_loadcell_damping after_release, after_impact; /* of the sum */
     struct {
         int found;
-        double primary, secondary; /* Hz: the two strongest components after the impact */
+        double primary, secondary; /* Hz: the sum's strongest component after the impact and
+                                      the cells' rocking (else the sum's next, within an
+                                      octave) */
         double period;             /* s, of their beat */
         int in_phase;              /* 1: the secondary component in phase in every channel,
                                       0: out of phase in some (rocking), -1: neither */
     } beats;
+    /* after the release (to the impact, or 3 s) and after the impact */
+    struct felds_loadcell_rocking rocking_release, rocking_impact;
     struct {
         int found;
         double deflection;   /* m, the static deflection of one cell under its preload */
