@@ -507,8 +507,10 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     static _Thread_local unsigned char use[MAX_RAYS];
     int n = 0, kept = 0, outside = 0;
     for (int pass = 0; pass < 2; pass++) {
-        n = (int)(2 * FELDS_PI * c[2] / 1.5);
-        n = n < 32 ? 32 : n > MAX_RAYS ? MAX_RAYS : n;
+        if (!(c[2] > 0 && c[2] < 2.0 * (g->width + g->height)))
+            return -1; /* a fit gone astray on something that is no circle */
+        double rays = 2 * FELDS_PI * c[2] / 1.5;
+        n = rays < 32 ? 32 : rays > MAX_RAYS ? MAX_RAYS : (int)rays;
         /* the first pass from the vote's centre, the second from the fit's, known closely */
         double reach = pass == 0 ? fmax(3.0, 0.15 * c[2]) + 2.0 : fmax(2.5, 0.05 * c[2]);
         int found = 0;
