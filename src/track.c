@@ -862,15 +862,17 @@ int felds_flash_find(const double *level, const double *t, long n, double exposu
     if (!(exposure > 0))
         return FELDS_OK;
     double start = t[k0] - 0.5 * exposure; /* the first lit frame's exposure opens */
-    if (share < 0.98 || k0 == 0) {
+    /* the share's uncertainty: the noise, and the clipping of the brightest pixels, which
+     * lifts a frame lit whole by a little less than its share says (0.3 % of the exposure
+     * on felds' renders) */
+    double sigma_share = hypot(spread / lift, 0.005);
+    if (1 - share > 2 * sigma_share || k0 == 0) { /* lit in part: the flash began within */
         out->onset = start + (1 - share) * exposure;
-        /* the noise, and the clipping of the brightest pixels, which lifts a frame lit whole
-         * by a little less than its share says (0.3 % of the exposure on felds' renders) */
-        out->sigma = exposure * hypot(spread / lift, 0.005);
-    } else { /* lit whole: the flash began in the dark before, after the last exposure */
-        double dark = t[k0 - 1] + 0.5 * exposure;
-        out->onset = 0.5 * (dark + start);
-        out->sigma = fmax(start - dark, 0) / sqrt(12.0);
+        out->sigma = exposure * sigma_share;
+    } else { /* lit whole, as far as the share tells: from the last exposure's end on */
+        double dark = t[k0 - 1] + 0.5 * exposure, late = start + 2 * sigma_share * exposure;
+        out->onset = 0.5 * (dark + late);
+        out->sigma = fmax(late - dark, 0) / sqrt(12.0);
     }
     return FELDS_OK;
 }

@@ -206,6 +206,40 @@ static void test_nothing_where_nothing_is(void **state)
  * begins after that exposure closes, in the dark gap, so frame 21 is the first, lit whole,
  * and the onset is placed in the gap; a flash at 20.1 ms lights 30 % of frame 20's exposure,
  * and the onset comes back to within a few microseconds. */
+/* Frame levels made here, not rendered: 100 fps, 4 ms exposures (the dark gaps 6 ms), the
+ * flash lifting a frame by 80 DN times the share of its exposure that it lights, 0.2 DN of
+ * noise. A flash 70 us into frame 20's exposure (1.75 % of it dark) is placed within a
+ * few microseconds, not in the gap before; one in the gap is placed there, the truth within
+ * 3 sigma either way. */
+static void test_flash_in_part_of_an_exposure(void **state)
+{
+    (void)state;
+    const double fps = 100, exposure = 4e-3;
+    const double onsets[3] = {0.2 - 2e-3 + 70e-6, 0.2 - 2e-3 - 3.1e-3, 0.2 - 2e-3 + 1.3e-3};
+    for (int c = 0; c < 3; c++) {
+        double level[60], t[60];
+        unsigned long long seed = 99 + c;
+        for (int k = 0; k < 60; k++) {
+            t[k] = k / fps;
+            double lit = (t[k] + 0.5 * exposure - onsets[c]) / exposure;
+            lit = lit < 0 ? 0 : lit > 1 ? 1 : lit;
+            double n = 0;
+            for (int q = 0; q < 12; q++) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                n += (seed >> 11) / 9007199254740992.0 - 0.5;
+            }
+            level[k] = 40 + 80 * (k < 45 ? lit : 0) + 0.2 * n;
+        }
+        struct felds_flash_found f;
+        assert_int_equal(felds_flash_find(level, t, 60, exposure, &f, NULL), FELDS_OK);
+        printf("# flash at %.6f s: onset %.6f +- %.6f s\n", onsets[c], f.onset, f.sigma);
+        assert_true(f.found);
+        assert_true(fabs(f.onset - onsets[c]) <= 3 * f.sigma);
+        if (c != 1)
+            assert_abs(f.onset, onsets[c], 20e-6);
+    }
+}
+
 static void test_flash(void **state)
 {
     (void)state;
@@ -572,6 +606,7 @@ int main(void)
         cmocka_unit_test(test_drawn_disc),
         cmocka_unit_test(test_nothing_where_nothing_is),
         cmocka_unit_test(test_flash),
+        cmocka_unit_test(test_flash_in_part_of_an_exposure),
         cmocka_unit_test(test_pnm),
         cmocka_unit_test(test_calibration),
         cmocka_unit_test(test_triangulation),

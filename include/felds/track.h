@@ -81,10 +81,12 @@ int felds_tracker_frame(struct felds_tracker *tr, const unsigned char *pixels, i
 
 /* The LED flash that synchronises the cameras (§4.2.2, §5.1.1), from each frame's mean grey
  * level: the frames that stand out from the dark ones' median (those below halfway from the
- * darkest to the brightest) by 6 times their frame-to-frame spread and one grey level. Part of the first lit frame's exposure is lit when
- * the flash begins within it: with the exposure known (s, > 0) the onset is placed there,
- * from the first frame's share of the full lift; a first frame lit whole puts it in the dark
- * gap before. Without the exposure the onset is the first lit frame's time. */
+ * darkest to the brightest) by 6 times their frame-to-frame spread and one grey level. Part
+ * of the first lit frame's exposure is lit when the flash begins within it: with the
+ * exposure known (s, > 0) the onset is placed there, from the first frame's share of the
+ * full lift, when that share falls short of 1 by more than twice its uncertainty; a first
+ * frame lit whole, as far as the share tells, puts it between the last exposure's end and
+ * that margin into this one. Without the exposure the onset is the first lit frame's time. */
 struct felds_flash_found {
     int found;
     long frame;       /* the first lit frame */
