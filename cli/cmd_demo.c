@@ -19,8 +19,8 @@
 static int run(int argc, char **argv);
 
 static const char help_text[] =
-    "usage: felds demo [FILE] [--out DIR] [--format png|svg|pdf] [--set key=value ...]\n"
-    "                  [--json] [--quiet]\n\n"
+    "usage: felds demo [FILE] [--out DIR] [--quick] [--lossless] [--format png|svg|pdf]\n"
+    "                  [--set key=value ...] [--json] [--quiet]\n\n"
     "Runs felds' main job on the experiment FILE (default: the built-in FELDs 2014 set-up)\n"
     "and writes its results to DIR (default felds-out):\n"
     "  1. coil design of the magnet's coil (thesis Table 2.1): coil_design.json\n"
@@ -38,7 +38,8 @@ static const char help_text[] =
     "     the force at 1 and 5 mm against the bare coil's, the masses, fem_map.png (|B| and\n"
     "     flux lines) and fem_axis.png (B and mu0 H along the axis) with their CSV\n"
     "  7. the experiment's first drop recorded by its cameras and load cells (felds synth\n"
-    "     drop): recording/\n"
+    "     drop): recording/, the videos H.264 as the cameras write them (lossless FFVHuff\n"
+    "     with --lossless)\n"
     "  8. that recording analysed and the flight fitted to it (felds report): the outcome,\n"
     "     the impact, the force scale found\n"
     "  9. the report: index.html (one page, every figure), results.csv, DROP/\n"
@@ -46,6 +47,7 @@ static const char help_text[] =
     "options:\n"
     "  --out DIR          output directory (created if missing)\n"
     "  --quick            stages 1-6 only: no recording, analysis or report\n"
+    "  --lossless         record the videos lossless (FFVHuff, some 800 MB) instead of H.264\n"
     "  --format F         figure format: png (default), svg or pdf\n"
     "  --set key=value    override an experiment value; repeatable\n"
     "  --json             print one JSON object with the results and the files written\n"
@@ -57,7 +59,7 @@ const struct cli_command cli_demo_command = {"demo", run,
                                              "(default: FELDs 2014)",
                                              help_text};
 
-enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION, OPT_QUICK };
+enum { OPT_FORMAT = OPT_FIRST_COMMAND_OPTION, OPT_QUICK, OPT_LOSSLESS };
 enum { AXIAL_POINTS = 401 };
 
 struct demo {
@@ -80,7 +82,7 @@ struct demo {
     double capture_gap;           /* m, where the flight's magnet pulls 15 mN along the axis */
     struct felds_synth_result recording;   /* stage 7 */
     struct felds_drop_analysis analysis;   /* stage 8 */
-    int quick, has_pot, flown, simulated, pot_solved, analysed;
+    int quick, lossless, has_pot, flown, simulated, pot_solved, analysed;
     const char *dir; /* where the files go once every stage has run */
     char files[24][FELDS_PATH_MAX];
     int nfiles;
@@ -90,6 +92,7 @@ static int parse(int argc, char **argv, struct demo *d)
 {
     static const struct option options[] = {{"format", required_argument, NULL, OPT_FORMAT},
                                             {"quick", no_argument, NULL, OPT_QUICK},
+                                            {"lossless", no_argument, NULL, OPT_LOSSLESS},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     int c, code;
@@ -100,8 +103,10 @@ static int parse(int argc, char **argv, struct demo *d)
            CLI_OPTION) {
         if (c == OPT_FORMAT)
             d->format = optarg;
-        else
+        else if (c == OPT_QUICK)
             d->quick = 1;
+        else
+            d->lossless = 1;
     }
     if (code != CLI_DONE)
         return code;
@@ -427,6 +432,7 @@ static int stage_recording(struct demo *d, struct progress *pg, struct felds_err
         return FELDS_ERR_INVALID;
     struct felds_synth_options o;
     felds_synth_options_default(&o);
+    o.video = d->lossless ? FELDS_SYNTH_MKV : FELDS_SYNTH_MP4; /* as the cameras write it */
     progress_update(pg, 0.8);
     int st = felds_synth_drop(&drop_cfg, drop, rec, &o, &d->recording, err);
     if (st != FELDS_OK)
@@ -680,7 +686,7 @@ static int run(int argc, char **argv)
     if (st == FELDS_OK && d.has_pot)
         st = stage_pot_core(&d, &pg, &err);
     if (st == FELDS_OK && !d.quick && d.flown && d.cfg.n_drops > 0 && d.cfg.n_cameras >= 2 &&
-        felds_video_can_encode(FELDS_VIDEO_FFVHUFF))
+        felds_video_can_encode(d.lossless ? FELDS_VIDEO_FFVHUFF : FELDS_VIDEO_H264))
         st = stage_recording(&d, &pg, &err);
     progress_finish(&pg);
     if (st != FELDS_OK) {

@@ -581,8 +581,9 @@ static int triangulate(int argc, char **argv)
     long counts[MAX_CAMERAS];
     int st = FELDS_OK;
     for (int i = 0; i < ncam && st == FELDS_OK; i++)
-        if ((st = felds_camera_read_yaml(camera[i], &cams[i], &err)) == FELDS_OK)
-            st = felds_detections_read(dets[i], &d[i], &counts[i], &err);
+        if ((st = felds_camera_read_yaml(camera[i], &cams[i], &err)) == FELDS_OK &&
+            (st = felds_detections_read(dets[i], &d[i], &counts[i], &err)) == FELDS_OK)
+            st = felds_detections_time(d[i], counts[i], cams[i].start, cams[i].fps, &err);
     struct felds_track_point *pts = NULL;
     long n = 0;
     if (st == FELDS_OK)

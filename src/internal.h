@@ -67,9 +67,12 @@ int felds_fail_file(struct felds_error *err, const char *path, int status, const
 int felds_header_columns(char *header, int n, const char *const *prefix, const char *const *si,
                          int *col, double *scale);
 
-/* A CSV with a header line: the n columns named exactly names[k] (col[k] their indices, the
- * first missing one an error naming it) and every row's numbers in m (as felds_read_numbers;
- * the rows as long as the header). */
+/* A table with a header line, its delimiter a tab, a semicolon or a comma: the n columns
+ * names[k] (col[k] their indices, the first missing one an error naming it; a name ending in
+ * '?' is optional, col -1 when missing) and every row's numbers in m (as felds_read_numbers;
+ * the rows as long as the header). A name "x_m" takes x in any unit of its kind ("x_mm"),
+ * its numbers converted to SI; "u_px" and names without a unit are taken as written. At most
+ * 64 names. */
 int felds_read_named_columns(const char *path, int n, const char *const *names, int *col,
                              struct felds_numbers *m, struct felds_error *err);
 

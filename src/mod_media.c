@@ -178,7 +178,7 @@ static int setup_encoder(struct felds_video_writer *w, const AVCodec *enc,
         c->pix_fmt = AV_PIX_FMT_YUV420P;
         c->color_range = AVCOL_RANGE_JPEG;
         av_dict_set(&opts, "preset", "veryfast", 0);
-        av_dict_set(&opts, "crf", "12", 0);
+        av_dict_set(&opts, "crf", "18", 0); /* as a camera writes it (a GoPro's bit rate) */
     }
     if (w->format->oformat->flags & AVFMT_GLOBALHEADER)
         c->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;

@@ -131,6 +131,25 @@ int felds_header_columns(char *header, int n, const char *const *prefix,
     return -1;
 }
 
+/* The header's delimiter: a tab, else a semicolon, else a comma (as a spreadsheet writes). */
+static const char *header_delimiter(const char *header)
+{
+    return strchr(header, '\t') ? "\t" : strchr(header, ';') ? ";" : ",";
+}
+
+/* 1 when the header's column hdr is the one asked for as want ("x_m": x with any length
+ * unit, *scale its factor to metres; "u_px", "frame": that name exactly). */
+static int column_is(const char *hdr, const char *want, double *scale)
+{
+    *scale = 1;
+    const char *us = strrchr(want, '_');
+    if (!us || strcmp(us + 1, "px") == 0)
+        return strcmp(hdr, want) == 0;
+    char prefix[64];
+    snprintf(prefix, sizeof prefix, "%.*s", (int)(us + 1 - want), want);
+    return (*scale = column_unit(hdr, prefix, us + 1)) > 0;
+}
+
 int felds_read_named_columns(const char *path, int n, const char *const *names, int *col,
                              struct felds_numbers *m, struct felds_error *err)
 {
@@ -143,19 +162,28 @@ int felds_read_named_columns(const char *path, int n, const char *const *names, 
         return felds_fail_file(err, path, FELDS_ERR_SYNTAX, "empty: a header line is expected");
     }
     header[strcspn(header, "\r\n")] = '\0';
+    double scale[64];
     for (int k = 0; k < n; k++)
-        col[k] = -1;
+        col[k] = -1, scale[k] = 1;
     int ncols = 0;
-    for (char *save = NULL, *name = strtok_r(header, ",", &save); name;
-         name = strtok_r(NULL, ",", &save), ncols++) {
+    const char *delim = header_delimiter(header);
+    for (char *save = NULL, *name = strtok_r(header, delim, &save); name;
+         name = strtok_r(NULL, delim, &save), ncols++) {
         while (*name == ' ')
             name++;
-        for (int k = 0; k < n; k++)
-            if (col[k] < 0 && strcmp(name, names[k]) == 0)
-                col[k] = ncols;
+        size_t end = strlen(name);
+        while (end > 0 && name[end - 1] == ' ')
+            name[--end] = '\0';
+        for (int k = 0; k < n && k < 64; k++) {
+            char want[64];
+            snprintf(want, sizeof want, "%.*s", (int)strcspn(names[k], "?"), names[k]);
+            double sc;
+            if (col[k] < 0 && column_is(name, want, &sc))
+                col[k] = ncols, scale[k] = sc;
+        }
     }
     for (int k = 0; k < n; k++)
-        if (col[k] < 0) {
+        if (col[k] < 0 && !strchr(names[k], '?')) {
             fclose(f);
             felds_error_set(err, FELDS_ERR_MISSING, "no column '%s' in the header", names[k]);
             felds_error_locate(err, path, 1, NULL);
@@ -167,5 +195,8 @@ int felds_read_named_columns(const char *path, int n, const char *const *names, 
         return felds_fail_file(err, path, FELDS_ERR_SYNTAX,
                                "the rows' numbers do not match the header's columns");
     }
+    for (int k = 0; st == FELDS_OK && k < n; k++) /* into SI: x_mm read as metres */
+        for (int r = 0; col[k] >= 0 && scale[k] != 1 && r < m->rows; r++)
+            m->v[(size_t)r * m->cols + col[k]] *= scale[k];
     return st;
 }

@@ -698,7 +698,8 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
 int felds_detections_read(const char *path, struct felds_detection **out, long *n,
                           struct felds_error *err)
 {
-    static const char *const names[6] = {"frame", "t_s", "u_px", "v_px", "radius_px", "score"};
+    static const char *const names[6] = {"frame", "t_s?", "u_px", "v_px", "radius_px?",
+                                         "score?"};
     int col[6];
     struct felds_numbers m;
     *out = NULL, *n = 0;
@@ -720,17 +721,36 @@ int felds_detections_read(const char *path, struct felds_detection **out, long *
             felds_error_locate(err, path, i + 2, "frame");
             return FELDS_ERR_SYNTAX;
         }
-        d[i] = (struct felds_detection){(long)frame, row[col[1]], row[col[2]], row[col[3]],
-                                        row[col[4]], row[col[5]]};
-        if (i > 0 && !(d[i].t > d[i - 1].t)) {
+        d[i] = (struct felds_detection){(long)frame, col[1] >= 0 ? row[col[1]] : NAN,
+                                        row[col[2]], row[col[3]],
+                                        col[4] >= 0 ? row[col[4]] : NAN,
+                                        col[5] >= 0 ? row[col[5]] : NAN};
+        /* in time order: by the times, or without them by the frames */
+        int back = i > 0 && (col[1] >= 0 ? !(d[i].t > d[i - 1].t) : d[i].frame <= d[i - 1].frame);
+        if (back) {
             free(m.v), free(d);
-            felds_error_set(err, FELDS_ERR_SYNTAX, "the times must increase (row %d)", i + 1);
-            felds_error_locate(err, path, i + 2, "t_s");
+            felds_error_set(err, FELDS_ERR_SYNTAX, "the %s must increase (row %d)",
+                            col[1] >= 0 ? "times" : "frames", i + 1);
+            felds_error_locate(err, path, i + 2, col[1] >= 0 ? "t_s" : "frame");
             return FELDS_ERR_SYNTAX;
         }
     }
     free(m.v);
     *out = d, *n = m.rows;
+    return FELDS_OK;
+}
+
+int felds_detections_time(struct felds_detection *d, long n, double start, double fps,
+                          struct felds_error *err)
+{
+    for (long i = 0; i < n; i++) {
+        if (!isnan(d[i].t))
+            continue;
+        if (!(fps > 0))
+            return felds_error_set(err, FELDS_ERR_INVALID, "detections without t_s need the "
+                                   "camera's frame rate");
+        d[i].t = start + d[i].frame / fps;
+    }
     return FELDS_OK;
 }
 

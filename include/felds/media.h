@@ -27,7 +27,7 @@ int felds_png_read(const char *path, unsigned char **pixels, int *width, int *he
 
 enum felds_video_codec {
     FELDS_VIDEO_FFV1,    /* lossless FFV1 in Matroska (.mkv): the smallest lossless files */
-    FELDS_VIDEO_H264,    /* H.264 (libx264, near-lossless quality) in MP4 (.mp4) */
+    FELDS_VIDEO_H264,    /* H.264 (libx264, CRF 18: as a camera writes it) in MP4 (.mp4) */
     FELDS_VIDEO_FFVHUFF  /* lossless HuffYUV (FFmpeg's FFVHuff) in Matroska (.mkv): about ten
                           * times as fast as FFV1 to write and five to read, a fifth larger */
 };

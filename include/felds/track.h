@@ -53,9 +53,16 @@ struct felds_detection {
     double t, u, v, radius, score;
 };
 
-/* A detections CSV into *out (malloc'd, the caller's to free), *n rows, in time order
- * (FELDS_ERR_SYNTAX naming the file when the times go back). */
+/* A detections file into *out (malloc'd, the caller's to free), *n rows, in time order
+ * (FELDS_ERR_SYNTAX naming the file when the times go back). Comma, semicolon or tab
+ * separated; frame, u_px and v_px are needed, t_s, radius_px and score are NaN where the
+ * file has none (felds_detections_time then times the rows by their frames). */
 int felds_detections_read(const char *path, struct felds_detection **out, long *n,
+                          struct felds_error *err);
+
+/* The rows without a time (NaN) timed start + frame / fps (s, Hz: the camera's);
+ * FELDS_ERR_INVALID when there is one and fps is not > 0. */
+int felds_detections_time(struct felds_detection *d, long n, double start, double fps,
                           struct felds_error *err);
 
 /* A tracker: after two detections it predicts the next centre at constant velocity and

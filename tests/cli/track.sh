@@ -27,6 +27,27 @@ json_true '.points == 70 and .median_err_m < 2e-4'
 paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
   awk -F, '{ dx = $2 - $13; dy = $3 - $14; dz = $4 - $15; s += dx * dx + dy * dy + dz * dz; n++ }
            END { exit !(n == 70 && sqrt(s / n) < 1e-3) }' && ok || ko "3-D path against truth.csv"
+# the files as other programs write them: the target tab-separated in millimetres, the
+# detections with semicolons and only frame, u, v (timed by the camera's clock): the same path
+awk -F, 'NR == 1 { print "x_mm\ty_mm\tz_mm\tu_px\tv_px"; next }
+         { printf "%.10g\t%.10g\t%.10g\t%s\t%s\n", 1e3 * $1, 1e3 * $2, 1e3 * $3, $4, $5 }' \
+  "$p1/calibration.csv" >"$tmp/target.tsv"
+expect 0 '' -- "$felds" track calibrate "$tmp/target.tsv" --size 512x512 --out "$tmp/a2.yaml" --json
+json_true '.rms_px < 0.5 and .points == 67 and (.position_m[0] - 0.4 | fabs) < 0.002'
+# (the camera's frames counted from its start, at the fps its file now gives)
+for c in a b; do
+  awk -F, 'NR == 1 { print "frame;u_px;v_px"; next } { print $1 + 3450 ";" $3 ";" $4 }' \
+    "$tmp/$c.csv" >"$tmp/$c.txt"
+  sed 's/^fps: 0$/fps: 1000/' "$tmp/$c.yaml" >"$tmp/${c}1000.yaml"
+done
+expect 2 'detections without t_s need the camera.s frame rate' -- "$felds" track triangulate \
+  --camera "$tmp/a.yaml" --detections "$tmp/a.txt" --camera "$tmp/b.yaml" \
+  --detections "$tmp/b.txt" --out "$tmp/path2.csv"
+expect 0 '' -- "$felds" track triangulate --camera "$tmp/a1000.yaml" --detections "$tmp/a.txt" \
+  --camera "$tmp/b1000.yaml" --detections "$tmp/b.txt" --out "$tmp/path2.csv" --json
+paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$tmp/path2.csv") |
+  awk -F, '{ d = ($1 - $8) ^ 2 + ($2 - $9) ^ 2 + ($3 - $10) ^ 2 + ($4 - $11) ^ 2; m = d > m ? d : m; n++ }
+           END { exit !(n == 70 && m < 1e-18) }' && ok || ko "a path from frame;u_px;v_px files"
 
 # smoothing and the deceleration (the magnet's pull, here: the probe speeds up)
 expect 0 '' -- "$felds" track smooth "$tmp/path.csv" --method savgol --window 15 --order 2 --out "$tmp/s.csv"
