@@ -41,7 +41,8 @@ static const char help_text[] =
     "with the peaks), and loadcell_envelope.png (the decay after the release and its fit).\n"
     "JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
     "sigma} or null}, spectrum:{from_s, to_s, resolution_hz, peaks_hz, peak_amplitudes,\n"
-    "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, after_impact},\n"
+    "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, near_frequency_hz,\n"
+    "near_rate (a component within 40 % fitted with it, or null), after_impact},\n"
     "beats, rocking:{after_release, after_impact: {from_s, to_s, frequency_hz,\n"
     "amplitudes_n, phases_deg} or null}, energy, cells:[{preload_n, damping, secondary_amplitude_n, secondary_phase_rad,\n"
     "peaks_hz, peak_amplitudes, prominences_db (the cell's own spectrum over the same window:\n"
@@ -87,6 +88,8 @@ static void json_damping(struct json *j, const struct felds_loadcell_damping *d)
     json_number(j, "frequency_hz", d->found ? d->frequency : NAN);
     json_number(j, "from_s", d->found ? d->from : NAN);
     json_number(j, "to_s", d->found ? d->to : NAN);
+    json_number(j, "near_frequency_hz", d->found ? d->near_frequency : NAN);
+    json_number(j, "near_rate", d->found ? d->near_rate : NAN);
 }
 
 static void json_dampings(struct json *j, const struct felds_loadcell_damping *release,
@@ -206,10 +209,15 @@ static void print_text(const struct felds_loadcell_analysis *a)
     }
     const struct felds_loadcell_damping *d[2] = {&a->after_release, &a->after_impact};
     const char *names[2] = {"after release", "after impact"};
-    for (int i = 0; i < 2; i++)
-        if (d[i]->found)
-            printf("%-13s %.2f Hz, damping ratio %.4f, 5 %% in %.3f s, 1 %% in %.3f s\n",
-                   names[i], d[i]->frequency, d[i]->ratio, d[i]->time_5pct, d[i]->time_1pct);
+    for (int i = 0; i < 2; i++) {
+        if (!d[i]->found)
+            continue;
+        printf("%-13s %.2f Hz, damping ratio %.4f, 5 %% in %.3f s, 1 %% in %.3f s\n", names[i],
+               d[i]->frequency, d[i]->ratio, d[i]->time_5pct, d[i]->time_1pct);
+        if (!isnan(d[i]->near_frequency))
+            printf("%-13s and %.2f Hz beside it, fitted with it: %.3f /s\n", "",
+                   d[i]->near_frequency, d[i]->near_rate);
+    }
     if (a->beats.found)
         printf("beats: %.2f and %.2f Hz (period %.3f s), the secondary %s\n", a->beats.primary,
                a->beats.secondary, a->beats.period,

@@ -1087,6 +1087,155 @@ static void find_slow_impact(const struct signal *s, long from, long to,
     }
 }
 
+/* ---- close modes: damped sinusoids fitted together ------------------------------------- */
+
+/* c + sum_k exp(-sigma_k tau) (P_k cos w_k tau + Q_k sin w_k tau): the parameters in that
+ * order, [c, P, Q, sigma, w, P, Q, sigma, w], tau from t0. */
+enum { MODES_MAX = 2, MODE_PARAMS = 1 + 4 * MODES_MAX };
+
+static double modes_at(const double *q, int k, double tau, double *grad)
+{
+    double x = q[0];
+    if (grad)
+        grad[0] = 1;
+    for (int m = 0; m < k; m++) {
+        const double *p = q + 1 + 4 * m;
+        double e = exp(-p[2] * tau), c = cos(p[3] * tau), sn = sin(p[3] * tau);
+        double osc = e * (p[0] * c + p[1] * sn);
+        x += osc;
+        if (grad) {
+            double *g = grad + 1 + 4 * m;
+            g[0] = e * c, g[1] = e * sn, g[2] = -tau * osc, g[3] = tau * e * (p[1] * c - p[0] * sn);
+        }
+    }
+    return x;
+}
+
+/* The normal equations of the fit at q over [a, b): A (lower half) and g; the squares. */
+static double modes_normal(const struct signal *s, long a, long b, int k, const double *q,
+                           double A[MODE_PARAMS][MODE_PARAMS], double *g)
+{
+    int n = 1 + 4 * k;
+    double grad[MODE_PARAMS], sse = 0;
+    memset(A, 0, sizeof(double) * MODE_PARAMS * MODE_PARAMS);
+    memset(g, 0, sizeof(double) * MODE_PARAMS);
+    for (long i = a; i < b; i++) {
+        double r = at(s, i) - modes_at(q, k, s->t[i] - s->t[a], grad);
+        sse += r * r;
+        for (int p = 0; p < n; p++) {
+            g[p] += grad[p] * r;
+            for (int c = 0; c <= p; c++)
+                A[p][c] += grad[p] * grad[c];
+        }
+    }
+    return sse;
+}
+
+/* x solving M x = y by Gauss-Jordan (M n x n, row-major in m, overwritten); 0, or -1. */
+static int solve_small(double *m, double *y, int n, double *x)
+{
+    for (int c = 0; c < n; c++) {
+        if (!(fabs(m[c * n + c]) > 0))
+            return -1;
+        for (int r = 0; r < n; r++)
+            if (r != c) {
+                double f = m[r * n + c] / m[c * n + c];
+                for (int j = c; j < n; j++)
+                    m[r * n + j] -= f * m[c * n + j];
+                y[r] -= f * y[c];
+            }
+    }
+    for (int c = 0; c < n; c++)
+        x[c] = y[c] / m[c * n + c];
+    return 0;
+}
+
+/* 1 for the rates and angular frequencies, which the first step holds (at q's start the
+ * amplitudes are 0 and they have no gradient). */
+static int nonlinear(int p)
+{
+    return p > 0 && (p - 1) % 4 >= 2;
+}
+
+/* Levenberg-Marquardt on the samples [a, b) from q (improved in place, the first step for
+ * the amplitudes alone). Returns the residuals' variance, or NaN when the fit fails; var[i]
+ * the variance of parameter i. */
+static double modes_fit(const struct signal *s, long a, long b, int k, double *q, double *var)
+{
+    int n = 1 + 4 * k;
+    double A[MODE_PARAMS][MODE_PARAMS], g[MODE_PARAMS], M[MODE_PARAMS * MODE_PARAMS];
+    double y[MODE_PARAMS], step[MODE_PARAMS], trial[MODE_PARAMS], lambda = 1e-3;
+    double sse = modes_normal(s, a, b, k, q, A, g);
+    for (int it = 0; it < 100 && lambda < 1e8; it++) {
+        for (int p = 0; p < n; p++) {
+            for (int c = 0; c < n; c++) {
+                double v = c <= p ? A[p][c] : A[c][p];
+                int held = it == 0 && (nonlinear(p) || nonlinear(c));
+                M[p * n + c] = held ? (p == c) : v * (p == c ? 1 + lambda : 1);
+            }
+            y[p] = it == 0 && nonlinear(p) ? 0 : g[p];
+        }
+        if (solve_small(M, y, n, step) != 0)
+            return NAN;
+        for (int p = 0; p < n; p++)
+            trial[p] = q[p] + step[p];
+        double At[MODE_PARAMS][MODE_PARAMS], gt[MODE_PARAMS];
+        double now = modes_normal(s, a, b, k, trial, At, gt);
+        if (!(now < sse)) {
+            lambda *= 10;
+            continue;
+        }
+        int done = sse - now < 1e-10 * sse;
+        memcpy(q, trial, sizeof(double) * (size_t)n), memcpy(A, At, sizeof A),
+            memcpy(g, gt, sizeof g);
+        sse = now, lambda *= 0.3;
+        if (done && it > 0)
+            break;
+    }
+    /* the parameters' variances: the diagonal of (J'J)^-1 times the residuals' variance */
+    double v = sse / (double)(b - a > n ? b - a - n : 1);
+    for (int p = 0; p < n; p++) {
+        for (int r = 0; r < n; r++)
+            for (int c = 0; c < n; c++)
+                M[r * n + c] = c <= r ? A[r][c] : A[c][r];
+        for (int r = 0; r < n; r++)
+            y[r] = r == p;
+        if (solve_small(M, y, n, step) != 0)
+            return NAN;
+        var[p] = v * step[p];
+    }
+    return v;
+}
+
+/* The strongest component and its close neighbour (Hz f, f2; 1/s the first's rate from its
+ * envelope) fitted together over [a, b): d's frequency, rate and what follows from them
+ * replaced by the fit's, and the neighbour's given, when the fit holds (both decaying, each
+ * within 1 Hz of where the spectrum put it). */
+static void fit_close_modes(const struct signal *s, long a, long b, double f, double f2,
+                            struct felds_loadcell_damping *d)
+{
+    double q[MODE_PARAMS] = {0}, cov[MODE_PARAMS];
+    q[0] = 0;
+    double start[2] = {f, f2};
+    for (int m = 0; m < 2; m++)
+        q[1 + 4 * m + 2] = d->rate, q[1 + 4 * m + 3] = 2 * FELDS_PI * start[m];
+    double var = modes_fit(s, a, b, 2, q, cov);
+    if (isnan(var))
+        return;
+    for (int m = 0; m < 2; m++)
+        if (!(q[1 + 4 * m + 2] > 0 && fabs(q[1 + 4 * m + 3] / (2 * FELDS_PI) - start[m]) < 1))
+            return;
+    /* the stronger of the two is the interval's strongest component */
+    int big = hypot(q[1], q[2]) >= hypot(q[5], q[6]) ? 0 : 1, other = 1 - big;
+    const double *p = q + 1 + 4 * big, *o = q + 1 + 4 * other;
+    double rate = p[2], w = p[3];
+    d->frequency = w / (2 * FELDS_PI), d->rate = rate, d->rate_error = sqrt(cov[1 + 4 * big + 2]);
+    d->amplitude = hypot(p[0], p[1]) * exp(-rate * (d->from - s->t[a]));
+    d->ratio = rate / sqrt(rate * rate + w * w);
+    d->time_5pct = log(20) / rate, d->time_1pct = log(100) / rate;
+    d->near_frequency = o[3] / (2 * FELDS_PI), d->near_rate = o[2];
+}
+
 /* The decay of [from, to): the envelope of the interval's strongest component (through a
  * band about it, half as wide as the way to the nearest other component, at most 30 % of its
  * frequency), from two periods in (where the transform's edge shows) until it first falls to
@@ -1131,7 +1280,13 @@ static void fit_damping(const struct signal *s, double from, double to, double n
                                              fit.amplitude * exp(-fit.rate * t0), fit.rate,
                                              fit.rate_error,
                                              fit.rate / sqrt(fit.rate * fit.rate + w * w),
-                                             log(20) / fit.rate, log(100) / fit.rate};
+                                             log(20) / fit.rate, log(100) / fit.rate, NAN, NAN};
+        /* a component within 40 % of it leaks through the band: the two fitted together */
+        for (int i = 1; i < peaks; i++)
+            if (fabs(p[i].frequency - f) < 0.4 * f) {
+                fit_close_modes(s, a + start, a + end, f, p[i].frequency, d);
+                break;
+            }
     }
     free(env);
 }

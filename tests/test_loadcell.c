@@ -474,6 +474,51 @@ static void test_balanced_rocking(void **state)
     }
 }
 
+/* Two close modes that ring and decay together after the release, as the SEC's heave and
+ * rocking do: 24 Hz at 1.87 /s and 30 Hz at 1.2 /s, for 1.5 s. The band about the first
+ * lets the second through (its rate came out 13 % low); fitted together, both rates within
+ * 3 % and both frequencies within 0.1 Hz. */
+static void test_close_modes(void **state)
+{
+    (void)state;
+    const double rate = 4950, tr = 2.0, td = 3.53, w1 = 2 * FELDS_PI * 24, w2 = 2 * FELDS_PI * 30;
+    const double A2 = 4, A1 = 8.8 - A2 * cos(0.7);
+    long n = (long)(4.0 * rate);
+    struct felds_loadcell_recording rec = {.channels = 3, .n = n};
+    rec.t = malloc(sizeof(double) * n);
+    rec.v = malloc(sizeof(double) * n * 3);
+    unsigned seed = 3;
+    for (long i = 0; i < n; i++) {
+        double t = rec.t[i] = i / rate, u = t - tr;
+        for (int k = 0; k < 3; k++) {
+            double f = t < tr ? 8.8
+                              : A1 * exp(-1.87 * u) * cos(w1 * u) +
+                                    A2 * exp(-1.2 * u) * cos(w2 * u + 0.7);
+            if (t >= td)
+                f = 29.4;
+            for (int q = 0; q < 12; q++) {
+                seed = seed * 1664525u + 1013904223u;
+                f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
+            }
+            rec.v[i * 3 + k] = f;
+            strcpy(rec.unit[k], "N");
+        }
+    }
+    struct felds_loadcell_analysis a;
+    assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+    const struct felds_loadcell_damping *d = &a.after_release;
+    printf("# close modes: %.3f Hz at %.4f /s (+- %.4f), %.3f Hz at %.4f /s over %.2f s\n",
+           d->frequency, d->rate, d->rate_error, d->near_frequency, d->near_rate, d->to - d->from);
+    assert_true(d->found);
+    assert_abs(d->frequency, 24, 0.1);
+    assert_rel(d->rate, 1.87, 0.03);
+    assert_abs(d->near_frequency, 30, 0.1);
+    assert_rel(d->near_rate, 1.2, 0.03);
+    assert_rel(d->time_5pct, log(20) / 1.87, 0.03);
+    felds_loadcell_analysis_free(&a);
+    free(rec.t), free(rec.v);
+}
+
 /* Volts through the chain, kilograms through g0, and a unit that is none of them refused. */
 static void test_to_newtons(void **state)
 {
@@ -500,6 +545,7 @@ int main(void)
         cmocka_unit_test(test_analysis_of_a_known_drop),
         cmocka_unit_test(test_slow_impacts),
         cmocka_unit_test(test_balanced_rocking),
+        cmocka_unit_test(test_close_modes),
         cmocka_unit_test(test_to_newtons),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);

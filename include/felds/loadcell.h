@@ -71,16 +71,21 @@ struct felds_loadcell_event {
     double t, sigma;
 };
 
-/* A decay fitted to the envelope of an interval. */
+/* A decay fitted to the envelope of an interval; where another component rings within 40 %
+ * of the strongest one's frequency, both fitted together as damped sinusoids, which the
+ * envelope of one band cannot keep apart. */
 struct felds_loadcell_damping {
     int found;
     double from, to;      /* s, the interval fitted */
-    double frequency;     /* Hz, the interval's strongest component */
+    double frequency;     /* Hz, the interval's strongest component (of two fitted together,
+                             the one of the larger amplitude at the fit's start) */
     double amplitude;     /* of the envelope at `from` */
     double rate;          /* 1/s, of the envelope's amplitude exp(-rate (t - from)) */
     double rate_error;    /* 1/s */
     double ratio;         /* rate / sqrt(rate^2 + (2 pi frequency)^2) */
     double time_5pct, time_1pct; /* s: ln 20 / rate, ln 100 / rate */
+    double near_frequency, near_rate; /* Hz, 1/s: the close component fitted with it (NaN:
+                                         none) */
 };
 
 #define FELDS_LOADCELL_MAX_PEAKS 8
