@@ -65,8 +65,9 @@ static const char help_text[] =
     "       deceleration). JSON keys: samples, channels, seconds, samples_per_s, events_found.\n"
     "track on one core: felds track detect's search on 200 frames of the built-in Photron 1\n"
     "       (512 x 512, rendered into memory first, the probe rising through the view), radii\n"
-    "       20-80 px: the whole frame each time, then the tracker. JSON keys: frames, width,\n"
-    "       height, fps_full_frame, fps_tracking, found_full_frame, found_tracking.\n"
+    "       20-80 px: the whole frame each time, then the tracker; then the same frames\n"
+    "       blurred by a Gaussian of 1.5 px. JSON keys: frames, width, height, fps_full_frame,\n"
+    "       fps_tracking, found_full_frame, found_tracking, blurred:{sigma_px, the same}.\n"
     "design on every thread, without the cache: docs/design-optimiser.md's six-key air-coil\n"
     "       design of FELDs (13 W, 2.25 kg) with N Monte Carlo runs a candidate (10^4). JSON\n"
     "       keys: keys, runs, candidates, seconds, s_per_candidate, p_docked, fresh.\n";
@@ -581,9 +582,82 @@ static int loadcell(int argc, char **argv)
 }
 
 /* Frames of the built-in Photron 1 (512 x 512) with the probe rising through its view at
- * 0.3 m/s, rendered into memory first; then the whole-frame search and the tracker on them,
- * one core, reading and decoding left out. */
+ * 0.3 m/s, rendered into memory first, and the same frames blurred by a Gaussian of
+ * TRACK_BLUR px (an optics' or a compression's softness); then the whole-frame search and
+ * the tracker on each set, one core, reading and decoding left out. */
 enum { TRACK_FRAMES = 200, TRACK_ROWS = 41 };
+#define TRACK_BLUR 1.5
+
+/* The frames blurred by a separable Gaussian of sigma px, the edges held. */
+static void blur_frames(const unsigned char *in, unsigned char *out, int w, int h, int frames,
+                        double sigma)
+{
+    int reach = (int)ceil(3 * sigma);
+    double k[64], sum = 0;
+    for (int i = -reach; i <= reach; i++)
+        sum += k[i + reach] = exp(-0.5 * i * i / (sigma * sigma));
+    float *tmp = malloc(sizeof *tmp * (size_t)w * h);
+    for (int f = 0; tmp && f < frames; f++) {
+        const unsigned char *src = in + (size_t)f * w * h;
+        unsigned char *dst = out + (size_t)f * w * h;
+        for (int y = 0; y < h; y++)
+            for (int x = 0; x < w; x++) {
+                double v = 0;
+                for (int i = -reach; i <= reach; i++) {
+                    int xi = x + i < 0 ? 0 : x + i >= w ? w - 1 : x + i;
+                    v += k[i + reach] * src[(size_t)y * w + xi];
+                }
+                tmp[(size_t)y * w + x] = (float)(v / sum);
+            }
+        for (int y = 0; y < h; y++)
+            for (int x = 0; x < w; x++) {
+                double v = 0;
+                for (int i = -reach; i <= reach; i++) {
+                    int yi = y + i < 0 ? 0 : y + i >= h ? h - 1 : y + i;
+                    v += k[i + reach] * tmp[(size_t)yi * w + x];
+                }
+                dst[(size_t)y * w + x] = (unsigned char)lround(v / sum);
+            }
+    }
+    free(tmp);
+}
+
+struct track_timing {
+    double fps_whole, fps_tracked;
+    int found_whole, found_tracked;
+};
+
+/* The whole-frame search and the tracker over the frames, timed. */
+static int time_track(const unsigned char *frames, const struct felds_camera_spec *cam,
+                      struct track_timing *out, struct felds_error *err)
+{
+    size_t size = (size_t)cam->width * cam->height;
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = 20, opt.r_max = 80;
+    struct felds_circle c;
+    memset(out, 0, sizeof *out);
+    double t0 = now();
+    for (int k = 0; k < TRACK_FRAMES; k++) {
+        int got = felds_detect_circle(frames + size * k, cam->width, cam->height, &opt, &c, err);
+        if (got < 0)
+            return got;
+        out->found_whole += got;
+    }
+    out->fps_whole = TRACK_FRAMES / (now() - t0);
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    t0 = now();
+    for (int k = 0; k < TRACK_FRAMES; k++) {
+        int got = felds_tracker_frame(&tr, frames + size * k, cam->width, cam->height,
+                                      k / cam->fps, &c, err);
+        if (got < 0)
+            return got;
+        out->found_tracked += got;
+    }
+    out->fps_tracked = TRACK_FRAMES / (now() - t0);
+    return FELDS_OK;
+}
 
 static int track(int argc, char **argv)
 {
@@ -611,36 +685,21 @@ static int track(int argc, char **argv)
                                 .magnet_length = 0.03, .seed = 1};
     cam.start = 0;
     size_t size = (size_t)cam.width * cam.height;
-    unsigned char *frames = malloc(size * TRACK_FRAMES);
+    unsigned char *frames = malloc(size * TRACK_FRAMES), *blurred = malloc(size * TRACK_FRAMES);
     struct felds_render_view *view = NULL;
-    int st = frames ? felds_render_view_create(&cam, &scene, &view, &err)
-                    : felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
+    int st = frames && blurred ? felds_render_view_create(&cam, &scene, &view, &err)
+                               : felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
     for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++)
         st = felds_render_frame(view, &scene, 0, k, frames + size * k, &err);
     felds_render_view_free(view);
-    struct felds_detect_options opt;
-    felds_detect_options_default(&opt);
-    opt.r_min = 20, opt.r_max = 80;
-    struct felds_circle c;
-    int found_whole = 0, found_tracked = 0;
-    double t0 = now();
-    for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++) {
-        int got = felds_detect_circle(frames + size * k, cam.width, cam.height, &opt, &c, &err);
-        st = got < 0 ? got : FELDS_OK;
-        found_whole += got > 0;
+    struct track_timing sharp, soft;
+    if (st == FELDS_OK) {
+        blur_frames(frames, blurred, cam.width, cam.height, TRACK_FRAMES, TRACK_BLUR);
+        st = time_track(frames, &cam, &sharp, &err);
     }
-    double whole = now() - t0;
-    struct felds_tracker tr;
-    felds_tracker_init(&tr, &opt);
-    t0 = now();
-    for (int k = 0; st == FELDS_OK && k < TRACK_FRAMES; k++) {
-        int got = felds_tracker_frame(&tr, frames + size * k, cam.width, cam.height, k / cam.fps,
-                                      &c, &err);
-        st = got < 0 ? got : FELDS_OK;
-        found_tracked += got > 0;
-    }
-    double tracked = now() - t0;
-    free(frames);
+    if (st == FELDS_OK)
+        st = time_track(blurred, &cam, &soft, &err);
+    free(frames), free(blurred);
     if (st != FELDS_OK)
         return cli_report(&err);
     if (co.json) {
@@ -650,16 +709,26 @@ static int track(int argc, char **argv)
         json_int(&j, "frames", TRACK_FRAMES);
         json_int(&j, "width", cam.width);
         json_int(&j, "height", cam.height);
-        json_number(&j, "fps_full_frame", TRACK_FRAMES / whole);
-        json_number(&j, "fps_tracking", TRACK_FRAMES / tracked);
-        json_int(&j, "found_full_frame", found_whole);
-        json_int(&j, "found_tracking", found_tracked);
+        json_number(&j, "fps_full_frame", sharp.fps_whole);
+        json_number(&j, "fps_tracking", sharp.fps_tracked);
+        json_int(&j, "found_full_frame", sharp.found_whole);
+        json_int(&j, "found_tracking", sharp.found_tracked);
+        json_object_begin(&j, "blurred");
+        json_number(&j, "sigma_px", TRACK_BLUR);
+        json_number(&j, "fps_full_frame", soft.fps_whole);
+        json_number(&j, "fps_tracking", soft.fps_tracked);
+        json_int(&j, "found_full_frame", soft.found_whole);
+        json_int(&j, "found_tracking", soft.found_tracked);
+        json_object_end(&j);
         json_object_end(&j);
     } else {
-        printf("%d frames of %d x %d, radii 20-80 px, one core: the whole frame searched at %.0f "
-               "frames/s (probe in %d), tracked at %.0f frames/s (in %d)\n",
-               TRACK_FRAMES, cam.width, cam.height, TRACK_FRAMES / whole, found_whole,
-               TRACK_FRAMES / tracked, found_tracked);
+        printf("%d frames of %d x %d, radii 20-80 px, one core:\n", TRACK_FRAMES, cam.width,
+               cam.height);
+        const struct track_timing *t[2] = {&sharp, &soft};
+        for (int i = 0; i < 2; i++)
+            printf("  %-22s whole frame %5.0f frames/s (probe in %d), tracked %5.0f frames/s "
+                   "(in %d)\n", i ? "blurred (sigma 1.5 px):" : "as rendered:", t[i]->fps_whole,
+                   t[i]->found_whole, t[i]->fps_tracked, t[i]->found_tracked);
     }
     return 0;
 }

@@ -345,11 +345,12 @@ static void ray_fill(struct ray *ry, int i0, int i1)
 
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks, if it passes the bar, placed by its width. Returns the
- * radius there, or NaN (with *strength -1 when the ray leaves the frame). The samples beyond
+ * radius there, or NaN (with *strength -1 when the ray leaves the frame); *glow when the
+ * wall outside it does not level off. The samples beyond
  * the reach, as far again as half the widest edge, are taken only for an edge wider than the
  * reach's margin shows. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
-                       double reach, double bar, double *strength)
+                       double reach, double bar, double *strength, int *glow)
 {
     static _Thread_local struct ray ry;
     int k = (int)ceil(reach / RAY_STEP), extra = (int)ceil(0.5 * WIDEST_EDGE / RAY_STEP) + 1;
@@ -387,14 +388,15 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
                       place(d, best, left, right, wide ? 2 : lo - 2, wide ? n - 2 : hi + 2)) *
                          RAY_STEP;
     double c = ry.c, s = ry.s, eu = u + rho * c, ev = v + rho * s;
-    /* and outside a blurred step the wall is level again within the edge's width, where a
-     * glow's light goes on falling */
+    /* outside a blurred step the wall is level again within the edge's width, where a
+     * glow's light goes on falling: from one width out to two it changes by less than a
+     * fifth of the edge's own change (its derivative's peak times its width). A textured
+     * wall fails that here and there, a glow all round: the circle decides (refine). */
+    *glow = 0;
     if (width > BLURRED_EDGE) {
-        double inner = sample(g, eu - width * c, ev - width * s);
         double near = sample(g, eu + width * c, ev + width * s);
         double far = sample(g, eu + 2 * width * c, ev + 2 * width * s);
-        if (!(fabs(far - near) <= 0.2 * fabs(near - inner)))
-            return NAN;
+        *glow = !(fabs(far - near) <= 0.2 * top * width);
     }
     /* a circle's edge crosses its ray square on: the change along the edge must be small
      * beside the change across it (a line that the ray meets aslant is not the probe) */
@@ -504,7 +506,7 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
 {
     static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
         sorted[MAX_RAYS];
-    static _Thread_local unsigned char use[MAX_RAYS];
+    static _Thread_local unsigned char use[MAX_RAYS], glow[MAX_RAYS];
     int n = 0, kept = 0, outside = 0;
     for (int pass = 0; pass < 2; pass++) {
         if (!(c[2] > 0 && c[2] < 2.0 * (g->width + g->height)))
@@ -516,9 +518,11 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
         int found = 0;
         outside = 0;
         for (int i = 0; i < n; i++) {
-            double a = 2 * FELDS_PI * (i + 0.5) / n;
-            double strength = 0, rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength);
+            double a = 2 * FELDS_PI * (i + 0.5) / n, strength = 0;
+            int glowing = 0;
+            double rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength, &glowing);
             use[i] = !isnan(rho);
+            glow[i] = use[i] && glowing;
             outside += strength < 0;
             if (use[i]) /* weighed by the edge's contrast squared: its error goes as 1 / it */
                 x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a),
@@ -542,12 +546,14 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
         geometric(x, y, w, use, n, c);
     }
     double sum2 = 0, contrast = 0;
+    int glowing = 0;
     for (int i = 0; i < n; i++)
         if (use[i]) {
             double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
-            sum2 += r * r, contrast += sqrt(w[i]), kept++;
+            sum2 += r * r, contrast += sqrt(w[i]), kept++, glowing += glow[i];
         }
-    if (kept < 8 || 2 * outside > n) /* less than half the edge within the frame */
+    /* less than half the edge within the frame, or the glow of a light all round */
+    if (kept < 8 || 2 * outside > n || 2 * glowing > kept)
         return -1;
     *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside),
                                  sqrt(sum2 / kept), contrast / kept, kept, outside > 0};
