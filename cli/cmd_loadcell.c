@@ -19,9 +19,10 @@ static const char help_text[] =
     "--decimal-comma says so; --rate HZ when there is no time column), converts volts to\n"
     "newtons through the measurement chain of the experiment (load_cells.*,\n"
     "sec.load_cells.capacity; the built-in one, or --experiment FILE and --set), and finds:\n"
-    "  the release (the 1 g preload's step), the impact (the jump in the cells' acceleration)\n"
-    "  and the deceleration (the cells held at their largest force), each with its\n"
-    "  uncertainty, or null when the recording does not show it;\n"
+    "  the release (the 1 g preload's step), the impact (the jump in the cells' acceleration,\n"
+    "  or a slow probe's bend away from the ringing's extrapolation) and the deceleration (the\n"
+    "  cells held at their largest force), each with its uncertainty, or null when the\n"
+    "  recording does not show it;\n"
     "  the spectrum of the cells' sum over --window (default: release to impact, as Fig. 4.5)\n"
     "  with --taper (default rectangular), --zero-pad K (default 4), Welch segments of\n"
     "  --segment T seconds (default: the whole window); its resolution and peaks, sub-bin,\n"
@@ -41,12 +42,13 @@ static const char help_text[] =
     "with the peaks), and loadcell_envelope.png (the decay after the release and its fit).\n"
     "JSON: {sample_rate, noise_n, events:{release, impact, deceleration: {t,\n"
     "sigma} or null}, spectrum:{from_s, to_s, resolution_hz, peaks_hz, peak_amplitudes,\n"
-    "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz, near_frequency_hz,\n"
-    "near_rate (a component within 40 % fitted with it, or null), after_impact},\n"
-    "beats, rocking:{after_release, after_impact: {from_s, to_s, frequency_hz,\n"
-    "amplitudes_n, phases_deg} or null}, energy, cells:[{preload_n, damping, secondary_amplitude_n, secondary_phase_rad,\n"
-    "peaks_hz, peak_amplitudes, prominences_db (the cell's own spectrum over the same window:\n"
-    "a rocking that the sum cancels shows here)}]}. docs/loadcell.md.\n";
+    "prominences_db}, damping:{ratio, rate, time_5pct, time_1pct, frequency_hz,\n"
+    "near_frequency_hz, near_rate (a component within 40 % fitted with it, or null),\n"
+    "after_impact}, beats, rocking:{after_release, after_impact: {from_s, to_s,\n"
+    "frequency_hz, amplitudes_n, phases_deg} or null}, energy, cells:[{preload_n, damping,\n"
+    "secondary_amplitude_n, secondary_phase_rad, peaks_hz, peak_amplitudes, prominences_db\n"
+    "(the cell's own spectrum over the same window: a rocking that the sum cancels shows\n"
+    "here)}]}. docs/loadcell.md.\n";
 
 const struct cli_command cli_loadcell_command = {
     "loadcell", run, "load-cell recordings: events, spectra, damping, energy", help_text};

@@ -34,7 +34,11 @@ status=0
 for t in "${targets[@]}"; do
   mkdir -p "build-fuzz/corpus/$t"
   log="build-fuzz/fuzz-$t.log"
-  if ! build-fuzz/fuzz/fuzz_"$t" -max_total_time="$seconds" -print_final_stats=1 -timeout=10 \
+  # the load-cell reader's layouts are all in a file's first kilobytes; a whole drop's file
+  # (90 KB) costs twenty times as much an execution for no new path
+  limit=()
+  [ "$t" != loadcell ] || limit=(-max_len=8192)
+  if ! build-fuzz/fuzz/fuzz_"$t" "${limit[@]}" -max_total_time="$seconds" -print_final_stats=1 -timeout=10 \
          -rss_limit_mb=4096 -artifact_prefix="build-fuzz/crashes/$t-" \
          "build-fuzz/corpus/$t" "fuzz/corpus/$t" >"$log" 2>&1; then
     status=1

@@ -258,8 +258,8 @@ static double sample(const struct region *g, double u, double v)
 
 #define RAY_STEP 0.5 /* px between a ray's samples */
 /* The widest edge taken (px, full width at half the derivative's peak): a step blurred by a
- * Gaussian of sigma 4.5 px (optics, focus, compression, the ray's own smoothing), 2.355 sigma,
- * or moved 20 px during the exposure, along the motion. */
+ * Gaussian of sigma 8.5 px (2.355 sigma: optics, focus, compression, the ray's own
+ * smoothing), or moved 20 px during the exposure, along the motion. */
 #define WIDEST_EDGE 20.0
 
 /* Where |d| falls to half its peak at best, walking by step (-1 or +1) from it: the distance
@@ -346,9 +346,8 @@ static void ray_fill(struct ray *ry, int i0, int i1)
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks, if it passes the bar, placed by its width. Returns the
  * radius there, or NaN (with *strength -1 when the ray leaves the frame); *glow when the
- * wall outside it does not level off. The samples beyond
- * the reach, as far again as half the widest edge, are taken only for an edge wider than the
- * reach's margin shows. */
+ * wall outside it does not level off. The samples beyond the reach, as far again as half
+ * the widest edge, are taken only for an edge wider than the reach's margin shows. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
                        double reach, double bar, double *strength, int *glow)
 {
@@ -373,9 +372,10 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
             top = fabs(d[i]), best = i;
     if (best < lo + 1 || best > hi - 2 || top < bar)
         return NAN; /* none, or at the window's end: not this edge */
-    /* it is an edge, however blurred, not a glow: its derivative's peak is narrow (where the
+    /* an edge, however blurred: its derivative's peak at most WIDEST_EDGE wide (where the
      * frame ends a side is not measured and counts as wide) */
-    double left = half_width(d, best, -1, lo - 2, hi + 2), right = half_width(d, best, 1, lo - 2, hi + 2);
+    double left = half_width(d, best, -1, lo - 2, hi + 2);
+    double right = half_width(d, best, 1, lo - 2, hi + 2);
     int wide = isnan(left) || isnan(right);
     if (wide) { /* measured on the samples beyond */
         ray_fill(&ry, 2, lo - 2), ray_fill(&ry, hi + 2, n - 2);

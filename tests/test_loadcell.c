@@ -397,9 +397,9 @@ static void test_slow_impacts(void **state)
         sec_drop_record(&sd, &rec);
         struct felds_loadcell_analysis a;
         assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
-        printf("# %.0f Hz, %.2f m/s: impact %s at %.5f s +- %.5f (truth %.5f: %+.2f ms)\n", sd.rate, speeds[s],
-               a.impact.found ? "found" : "NOT found", a.impact.t, a.impact.sigma, sd.ti,
-               1e3 * (a.impact.t - sd.ti));
+        printf("# %.0f Hz, %.2f m/s: impact %s at %.5f s +- %.5f (truth %.5f: %+.2f ms)\n",
+               sd.rate, speeds[s], a.impact.found ? "found" : "not found", a.impact.t,
+               a.impact.sigma, sd.ti, 1e3 * (a.impact.t - sd.ti));
         assert_true(a.release.found);
         assert_abs(a.release.t, sd.tr, 2 / sd.rate);
         assert_true(a.impact.found);
@@ -453,7 +453,8 @@ static void test_balanced_rocking(void **state)
         assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
         assert_true(a.release.found);
         assert_false(a.impact.found);
-        printf("# rocking %s: %s %.2f Hz, phases %.0f %.0f %.0f deg\n", c ? "none, gains apart" : "balanced",
+        printf("# rocking %s: %s %.2f Hz, phases %.0f %.0f %.0f deg\n",
+               c ? "none, gains apart" : "balanced",
                a.rocking_release.found ? "found at" : "none", a.rocking_release.frequency,
                a.rocking_release.phase[0] * 180 / FELDS_PI,
                a.rocking_release.phase[1] * 180 / FELDS_PI,
