@@ -856,11 +856,11 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
             "td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}"
             "th{background:#eee}.differs{background:#fcc}figure{display:inline-block;"
             "margin:0.5em}img{max-width:34em}</style></head><body>\n"
-            "<h1>felds report: %d drops</h1>\n<p>Made by felds %s from the recordings of each "
+            "<h1>felds report: %d drop%s</h1>\n<p>Made by felds %s from the recordings of each "
             "drop: load cells, cameras (synchronised by the flash, calibrated from their "
             "targets), the path in 3-D and the flight fitted to it. The recordings' outcome "
-            "agrees with the recorded one in %d of %d drops.</p>\n<h2>Results</h2>\n",
-            n, felds_version(), agree, recorded);
+            "agrees with the recorded one in %d of %d drop%s.</p>\n<h2>Results</h2>\n",
+            n, n == 1 ? "" : "s", felds_version(), agree, recorded, recorded == 1 ? "" : "s");
     results_table(out, cfg, index, rows, n);
     fputs("<p>The last three columns are the model's flight of each drop (felds campaign), "
           "beside what the recordings show. <a href=\"results.csv\">results.csv</a></p>\n",

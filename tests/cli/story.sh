@@ -18,6 +18,7 @@ for f in index.html results.csv drop1/fit.csv drop1/fit_position.png drop1/cells
          recording/loadcells.txt recording/cameras/photron_1/video.mp4; do
   if [ -s "$tmp/demo/$f" ]; then ok; else ko "the demo did not write $f"; fi
 done
+grep -q 'felds report: 1 drop<' "$tmp/demo/index.html" && ok || ko "the page's title counts its one drop"
 page_draws "$tmp/demo/index.html" 4
 if [ ! -e "$tmp/demo/drop1/stale.csv" ] && [ -z "$(find "$tmp" -maxdepth 1 -name 'demo.tmp.*')" ]; then
   ok; else ko "the demo merged into an old folder, or left its temporary one"; fi
