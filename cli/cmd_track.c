@@ -33,7 +33,8 @@ static const char help_text[] =
     "or blurred) and a robust circle fit, tracked in a window where the last frames put it.\n"
     "No row where the circle's score (the share of its edge within the frame found) is under\n"
     "--min-score (0.6); accumulator cells of C px (2), a centre needs V votes (8). FILE.csv:\n"
-    "frame,t_s,u_px,v_px,radius_px,score,partial (1: cut by the frame's edge); --preview K:\n"
+    "frame,t_s,u_px,v_px,radius_px,score,partial (1: cut by the frame's edge),sigma_px (the\n"
+    "centre's standard error from the fit); --preview K:\n"
     "FILE_preview.png, frame K with its circle. JSON {frames, detected, searched, tracked,\n"
     "fps_processed, file, preview}.\n"
     "flash: the LED flash's first lit frame and, with --exposure, its onset within it. JSON\n"
@@ -265,14 +266,14 @@ static int detect(int argc, char **argv)
         return code;
     struct felds_tracker tr;
     felds_tracker_init(&tr, &opt);
-    static const char *const cols[] = {"frame", "t_s",   "u_px",   "v_px",
-                                       "radius_px", "score", "partial"};
+    static const char *const cols[] = {"frame", "t_s",     "u_px",    "v_px",
+                                       "radius_px", "score", "partial", "sigma_px"};
     struct felds_csv csv;
     char preview_path[FELDS_PATH_MAX] = "";
     unsigned char *shot = NULL;
     struct felds_circle shot_circle;
     int shot_hit = 0;
-    int st = felds_csv_open(&csv, co.out_dir, cols, 7, &err);
+    int st = felds_csv_open(&csv, co.out_dir, cols, 8, &err);
     struct progress bar;
     progress_start(&bar, "detect", co.quiet || co.json);
     long n = 0, found = 0;
@@ -288,8 +289,8 @@ static int detect(int argc, char **argv)
             break;
         }
         if (hit) {
-            double row[7] = {(double)n, t, circle.u, circle.v, circle.radius, circle.score,
-                             (double)circle.partial};
+            double row[8] = {(double)n, t, circle.u, circle.v, circle.radius, circle.score,
+                             (double)circle.partial, circle.sigma};
             st = felds_csv_row(&csv, row);
             if (st != FELDS_OK)
                 st = felds_error_set(&err, st, "%s: cannot write", co.out_dir);

@@ -555,8 +555,17 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     /* less than half the edge within the frame, or the glow of a light all round */
     if (kept < 8 || 2 * outside > n || 2 * glowing > kept)
         return -1;
-    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside),
-                                 sqrt(sum2 / kept), contrast / kept, kept, outside > 0};
+    /* the centre's error from the points' spread: var(u) = rms^2 / sum cos^2 of their
+     * directions (N / 2 all round; an arc's fewer directions across it give more) */
+    double cc = 0, ss = 0, rms = sqrt(sum2 / kept);
+    for (int i = 0; i < n; i++)
+        if (use[i]) {
+            double du = x[i] - c[0], dv = y[i] - c[1], d2 = du * du + dv * dv;
+            cc += du * du / d2, ss += dv * dv / d2;
+        }
+    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside), rms,
+                                 contrast / kept, kept, outside > 0,
+                                 rms / sqrt(fmax(fmin(cc, ss), 1))};
     return 0;
 }
 

@@ -153,7 +153,7 @@ static void draw(const struct frame_spec *f, unsigned char *px, unsigned long lo
 
 struct tally {
     int frames, found, wrong, missed, partial;
-    double err2, worst, rms_worst;
+    double err2, worst, rms_worst, sigma2;
 };
 
 /* Draws `frames` frames of the case, each probe somewhere else at another sub-pixel position
@@ -196,12 +196,13 @@ static struct tally run_case(const char *name, struct frame_spec f, double r_lo,
         }
         t.found++, t.err2 += e * e, t.worst = fmax(t.worst, e);
         t.rms_worst = fmax(t.rms_worst, c.rms);
+        t.sigma2 += 2 * c.sigma * c.sigma; /* of the centre's distance: two coordinates */
         t.partial += c.partial;
     }
     free(px);
-    printf("# %-28s found %3d of %3d, wrong %d, centre %.3f px rms (worst %.3f), fit rms <= %.3f\n",
+    printf("# %-28s found %3d of %3d, wrong %d, centre %.3f px rms (worst %.3f; its sigma %.3f)\n",
            name, t.found, f.present ? t.frames : 0, t.wrong, t.found ? sqrt(t.err2 / t.found) : 0,
-           t.worst, t.rms_worst);
+           t.worst, t.found ? sqrt(t.sigma2 / t.found) : 0);
     return t;
 }
 
@@ -215,7 +216,8 @@ static const struct frame_spec base = {.w = 512, .h = 512, .inside = 190, .wall 
 
 /* Optics' blur up to sigma 3 px on flat and shaded probes of 15-150 px, 1-5 DN of noise: every
  * probe found, none wrongly; a flat one's centre within 0.15 px rms up to sigma 1.5 px and
- * 0.3 px at 3, a shaded one's within 0.25 and 0.45 px. */
+ * 0.3 px at 3 (its error within a factor 2 of the sigma the fit gives), a shaded one's
+ * within 0.25 and 0.45 px. */
 static void test_blur(void **state)
 {
     (void)state;
@@ -236,6 +238,12 @@ static void test_blur(void **state)
             double bound = shaded ? (sigma[i] <= 1.5 ? 0.25 : 0.45) : sigma[i] <= 1.5 ? 0.15 : 0.3;
             bad += small.found < small.frames || large.found < large.frames ||
                    small.wrong + large.wrong > 0 || rms(&small) > bound || rms(&large) > bound;
+            /* a flat probe's sigma from the fit is its error's (a shaded one's bias is not) */
+            for (int z = 0; z < 2 && !shaded; z++) {
+                const struct tally *t = z ? &large : &small;
+                double ratio = rms(t) / sqrt(t->sigma2 / t->found);
+                bad += !(ratio > 0.5 && ratio < 2);
+            }
         }
     assert_int_equal(bad, 0);
 }

@@ -29,13 +29,15 @@ void felds_detect_options_default(struct felds_detect_options *opt);
 
 /* A detection: the circle (px) with its score (the share of its perimeter within the frame
  * where an edge was found on it), the rms distance of those edge points from it, their mean
- * contrast (grey levels per px: the edge's steepest slope) and how many there were; partial
- * when part of the circle lies outside the frame. */
+ * contrast (grey levels per px: the edge's steepest slope) and how many there were; the
+ * centre's standard error from the fit (px, each coordinate: rms sqrt(2 / edges) for edges
+ * all round, more for an arc); partial when part of the circle lies outside the frame. */
 struct felds_circle {
     double u, v, radius;
     double score, rms, contrast;
     int edges;
     int partial;
+    double sigma;
 };
 
 /* The most convincing circle in the image's region of interest (of the vote's peaks that

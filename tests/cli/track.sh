@@ -8,13 +8,13 @@ expect 0 '' -- "$felds" synth drop --drop drop1 --frames 1450:1520 --out "$d" --
 p1="$d/cameras/photron_1" p2="$d/cameras/photron_2"
 expect 0 '' -- "$felds" track detect "$p1/video.mkv" --t0 3.45 --radius 20:80 --out "$tmp/a.csv" --json
 json_true '.frames == 70 and .detected == 70 and .tracked >= 68 and .fps_processed > 0'
-if [ "$(head -1 "$tmp/a.csv")" = 'frame,t_s,u_px,v_px,radius_px,score,partial' ]; then ok; else ko "detections header"; fi
+if [ "$(head -1 "$tmp/a.csv")" = 'frame,t_s,u_px,v_px,radius_px,score,partial,sigma_px' ]; then ok; else ko "detections header"; fi
 expect 0 '' -- "$felds" track detect "$p2/video.mkv" --t0 3.45 --radius 20:80 --preview 10 --out "$tmp/b.csv" --json
 json_true '.detected == 70 and (.preview | endswith("b_preview.png"))'
 if [ -s "$tmp/b_preview.png" ]; then ok; else ko "no preview"; fi
 # against the truth: the projected centre is within 0.3 px of the silhouette's (perspective)
 paste -d, <(tail -n +2 "$tmp/a.csv") <(tail -n +2 "$p1/truth.csv") |
-  awk -F, '{ du = $3 - $10; dv = $4 - $11; s += du * du + dv * dv; n++ }
+  awk -F, '{ du = $3 - $11; dv = $4 - $12; s += du * du + dv * dv; n++ }
            END { exit !(n == 70 && sqrt(s / n) < 0.3) }' && ok || ko "detections against truth.csv"
 
 # calibration from the target, then the path in 3-D against the truth (within 1 mm)
