@@ -561,7 +561,8 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     for (int i = 0; i < n; i++)
         if (use[i]) {
             double du = x[i] - c[0], dv = y[i] - c[1], d2 = du * du + dv * dv;
-            cc += du * du / d2, ss += dv * dv / d2;
+            if (d2 > 0)
+                cc += du * du / d2, ss += dv * dv / d2;
         }
     *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside), rms,
                                  contrast / kept, kept, outside > 0,
