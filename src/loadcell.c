@@ -821,6 +821,8 @@ static void find_impact(const struct signal *s, long from, long to, double noise
 #define PREDICT_WINDOW 0.1 /* s fitted */
 #define PREDICT_BLOCK 2e-3 /* s a block */
 #define PREDICT_BAR 8.0
+#define PREDICT_SPAN 30.0 /* s after the search's start that are searched (a drop's or a
+                             parabola's microgravity): each 2 ms costs two fits */
 
 struct ringing {
     double omega[PREDICT_MODES]; /* rad/s */
@@ -1037,6 +1039,8 @@ static void find_slow_impact(const struct signal *s, long from, long to,
     memset(ev, 0, sizeof *ev);
     long w = (long)(PREDICT_WINDOW * s->rate), blk = (long)ceil(PREDICT_BLOCK * s->rate);
     blk = blk < 4 ? 4 : blk;
+    long span = from + (long)(PREDICT_SPAN * s->rate);
+    to = to < span ? to : span;
     if (to - from < w + 3 * blk)
         return;
     struct ringing m;
