@@ -96,6 +96,22 @@ static double pixel(const struct frame_spec *f, int x, int y)
     return sum / 16;
 }
 
+/* One pass of the Gaussian kernel k (2 reach + 1 weights) along lines of n samples, `step`
+ * apart, that start `next` apart: out from in, the ends held. */
+static void blur_pass(const double *in, double *out, int lines, int n, int step, int next,
+                      const double *k, int reach)
+{
+    for (int l = 0; l < lines; l++)
+        for (int x = 0; x < n; x++) {
+            double s = 0;
+            for (int i = -reach; i <= reach; i++) {
+                int xi = x + i < 0 ? 0 : x + i >= n ? n - 1 : x + i;
+                s += k[i + reach] * in[(size_t)l * next + (size_t)xi * step];
+            }
+            out[(size_t)l * next + (size_t)x * step] = s;
+        }
+}
+
 /* A separable Gaussian over the image, its edges held. */
 static void blur(double *img, int w, int h, double sigma)
 {
@@ -107,24 +123,8 @@ static void blur(double *img, int w, int h, double sigma)
         sum += k[i + reach] = exp(-0.5 * i * i / (sigma * sigma));
     for (int i = 0; i <= 2 * reach; i++)
         k[i] /= sum;
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++) {
-            double s = 0;
-            for (int i = -reach; i <= reach; i++) {
-                int xi = x + i < 0 ? 0 : x + i >= w ? w - 1 : x + i;
-                s += k[i + reach] * img[y * w + xi];
-            }
-            tmp[y * w + x] = s;
-        }
-    for (int y = 0; y < h; y++)
-        for (int x = 0; x < w; x++) {
-            double s = 0;
-            for (int i = -reach; i <= reach; i++) {
-                int yi = y + i < 0 ? 0 : y + i >= h ? h - 1 : y + i;
-                s += k[i + reach] * tmp[yi * w + x];
-            }
-            img[y * w + x] = s;
-        }
+    blur_pass(img, tmp, h, w, 1, w, k, reach); /* along the rows */
+    blur_pass(tmp, img, w, h, w, 1, k, reach); /* along the columns */
     free(k), free(tmp);
 }
 

@@ -227,6 +227,17 @@ static void test_lvm_layouts(void **state)
     assert_non_null(strstr(err.message, "one clock"));
 }
 
+/* A deviate of rms 1: the sum of twelve uniform ones less 6, from a small LCG. */
+static double noise12(unsigned *seed)
+{
+    double sum = 0;
+    for (int q = 0; q < 12; q++) {
+        *seed = *seed * 1664525u + 1013904223u;
+        sum += (*seed >> 8) / 16777216.0 - 0.5;
+    }
+    return sum;
+}
+
 static void test_analysis_of_a_known_drop(void **state)
 {
     (void)state;
@@ -253,10 +264,7 @@ static void test_analysis_of_a_known_drop(void **state)
             }
             if (t >= td)
                 f = 29.4;
-            for (int q = 0; q < 12; q++) {
-                seed = seed * 1664525u + 1013904223u;
-                f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
-            }
+            f += 0.003 * noise12(&seed);
             rec.v[i * C + k] = f;
             strcpy(rec.unit[k], "N");
         }
@@ -354,11 +362,7 @@ static void sec_drop_record(const struct sec_drop *sd, struct felds_loadcell_rec
         if (t >= sd->td)
             sum = 3 * 29.4;
         for (int k = 0; k < 3; k++) {
-            double noise = 0;
-            for (int m = 0; m < 12; m++) {
-                seed = seed * 1664525u + 1013904223u;
-                noise += (seed >> 8) / 16777216.0 - 0.5;
-            }
+            double noise = noise12(&seed);
             double volts = (sum / 3) / 2.94 + 1e-3 * noise, step = 20.0 / 65536;
             rec->v[i * 3 + k] = 2.94 * step * round(volts / step);
             strcpy(rec->unit[k], "N");
@@ -441,10 +445,7 @@ static void test_balanced_rocking(void **state)
                 double f = t < tr ? P : P * exp(-0.6 * u) * cos(w1 * u);
                 if (t >= tr)
                     f += rock[c] * (k == 2 ? -2 : 1) * exp(-0.5 * u) * sin(wr * u + 0.3);
-                for (int q = 0; q < 12; q++) {
-                    seed = seed * 1664525u + 1013904223u;
-                    f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
-                }
+                f += 0.003 * noise12(&seed);
                 rec.v[i * 3 + k] = gain[c][k] * f;
                 strcpy(rec.unit[k], "N");
             }
@@ -497,10 +498,7 @@ static void test_close_modes(void **state)
                                     A2 * exp(-1.2 * u) * cos(w2 * u + 0.7);
             if (t >= td)
                 f = 29.4;
-            for (int q = 0; q < 12; q++) {
-                seed = seed * 1664525u + 1013904223u;
-                f += 0.003 * ((seed >> 8) / 16777216.0 - 0.5);
-            }
+            f += 0.003 * noise12(&seed);
             rec.v[i * 3 + k] = f;
             strcpy(rec.unit[k], "N");
         }
