@@ -1156,7 +1156,7 @@ static int solve_small(double *m, double *y, int n, double *x)
 
 /* 1 for the rates and angular frequencies, which the first step holds (at q's start the
  * amplitudes are 0 and they have no gradient). */
-static int nonlinear(int p)
+static int rate_or_frequency(int p)
 {
     return p > 0 && (p - 1) % 4 >= 2;
 }
@@ -1174,10 +1174,10 @@ static double modes_fit(const struct signal *s, long a, long b, int k, double *q
         for (int p = 0; p < n; p++) {
             for (int c = 0; c < n; c++) {
                 double v = c <= p ? A[p][c] : A[c][p];
-                int held = it == 0 && (nonlinear(p) || nonlinear(c));
+                int held = it == 0 && (rate_or_frequency(p) || rate_or_frequency(c));
                 M[p * n + c] = held ? (p == c) : v * (p == c ? 1 + lambda : 1);
             }
-            y[p] = it == 0 && nonlinear(p) ? 0 : g[p];
+            y[p] = it == 0 && rate_or_frequency(p) ? 0 : g[p];
         }
         if (solve_small(M, y, n, step) != 0)
             return NAN;
