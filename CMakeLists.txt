@@ -23,13 +23,13 @@ pkg_check_modules(CMOCKA IMPORTED_TARGET cmocka)
 # need them return FELDS_ERR_UNSUPPORTED.
 option(FELDS_PLOT "Figures (PNG, SVG, PDF) through PLplot's cairo driver" ON)
 option(FELDS_FEM "The FEM for iron-core magnets through Gmsh and CHOLMOD" ON)
-option(FELDS_MEDIA "Images and videos through libpng and FFmpeg's libraries" ON)
+option(FELDS_MEDIA "Images and videos through libpng, libtiff and FFmpeg's libraries" ON)
 if(FELDS_PLOT)
   pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 endif()
 if(FELDS_MEDIA)
-  pkg_check_modules(MEDIA REQUIRED IMPORTED_TARGET libpng libavformat libavcodec libswscale
-    libavutil)
+  pkg_check_modules(MEDIA REQUIRED IMPORTED_TARGET libpng libtiff-4 libavformat libavcodec
+    libswscale libavutil)
 endif()
 if(FELDS_FEM)
   # The FEM's mesher (Gmsh's C API) and sparse Cholesky (SuiteSparse CHOLMOD): Debian's

@@ -1,8 +1,7 @@
 /* felds fuzzing — the tracking's readers: the same bytes as a camera.yaml, a calibration
- * target, a detections CSV, a path and a PGM/PPM (the detector has its own target). */
+ * target, a detections CSV and a path (images and the detector have targets of their own). */
 #include "fuzz.h"
 #include "felds/calib.h"
-#include "felds/media.h"
 #include "felds/smooth.h"
 #include "felds/track.h"
 
@@ -36,9 +35,5 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             felds_smooth(t, xyz, np, 3, &so, pos, NULL, NULL, NULL);
         free(pos), free(t), free(xyz);
     }
-    unsigned char *px;
-    int w, h;
-    if (felds_pnm_read(path, &px, &w, &h, NULL) == FELDS_OK)
-        free(px);
     return 0;
 }

@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
 # Fuzzes felds's readers with libFuzzer: the experiment loader, the quantity and unit parsers,
 # the CSV readers (force tables, B-H curves, friction series, contact measurements), the
-# Monte Carlo checkpoint, the load-cell files, the tracking's files and the detector.
+# Monte Carlo checkpoint, the load-cell files, the tracking's files, images and the detector.
 # Installs clang and its fuzzer runtime if missing, builds them in build-fuzz/ (clang,
 # AddressSanitizer and UndefinedBehaviorSanitizer, the optional parts left out), and runs each
 # for SECONDS (default 60), from its seed corpus in fuzz/corpus/NAME; new inputs go to
 # build-fuzz/corpus/NAME, crashes to build-fuzz/crashes/. Prints each target's executions.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET ...]
-#   (targets: config quantity tables checkpoint loadcell tracking detect)
+#   (targets: config quantity tables checkpoint loadcell tracking image detect)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(config quantity tables checkpoint loadcell tracking detect)
+[ ${#targets[@]} -gt 0 ] || targets=(config quantity tables checkpoint loadcell tracking image detect)
 
 missing=()
 for p in clang libclang-rt-14-dev; do

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake ninja-build pkg-config libgsl-dev libyaml-dev
           libplplot-dev plplot-driver-cairo libcmocka-dev fonts-dejavu-core jq
           libopenmpi-dev openmpi-bin libgmsh-dev libsuitesparse-dev valgrind
-          libpng-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libfftw3-dev
+          libpng-dev libtiff-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev libfftw3-dev
           libnlopt-dev chromium)
 
 missing=()

@@ -1,5 +1,5 @@
-/* felds — the media module: PNG through libpng, video through FFmpeg's libraries (loaded on
- * demand by media.c, felds/module.h). */
+/* felds — the media module: PNG through libpng, TIFF through libtiff, video through FFmpeg's
+ * libraries (loaded on demand by media.c, felds/module.h). */
 #include "felds/media.h"
 #include "felds/output.h"
 
@@ -10,14 +10,19 @@
 #include <libswscale/swscale.h>
 #include <math.h>
 #include <png.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <tiffio.h>
 
 FELDS_BEGIN_DECLS
 int felds_media_module_png_write(const char *path, const unsigned char *pixels, int width,
                                  int height, struct felds_error *err);
-int felds_media_module_png_read(const char *path, unsigned char **pixels, int *width,
-                                int *height, struct felds_error *err);
+int felds_media_module_png_read(const char *path, struct felds_image *out,
+                                struct felds_error *err);
+int felds_media_module_tiff_read(const char *path, struct felds_image *out,
+                                 struct felds_error *err);
 int felds_media_module_can_encode(enum felds_video_codec codec);
 int felds_media_module_writer_open(const char *path, enum felds_video_codec codec, int width,
                                    int height, double fps, struct felds_video_writer **out,
@@ -82,29 +87,219 @@ int felds_media_module_png_write(const char *path, const unsigned char *pixels, 
     return felds_outfile_commit(&of, err);
 }
 
-int felds_media_module_png_read(const char *path, unsigned char **pixels, int *width,
-                                int *height, struct felds_error *err)
+/* The grey of n pixels of c channels (1 grey, 2 grey and alpha, 3 RGB, 4 RGBA) of 8 or 16
+ * bits (host order) into out: Rec. 601 luma for colour. */
+static void grey_of(const void *row, int depth, int c, size_t n, unsigned short *out)
 {
-    *pixels = NULL;
-    png_image image;
-    memset(&image, 0, sizeof image);
-    image.version = PNG_IMAGE_VERSION;
-    if (!png_image_begin_read_from_file(&image, path))
-        return fail(err, FELDS_ERR_SYNTAX, path, image.message[0] ? image.message : "not a PNG");
-    image.format = PNG_FORMAT_GRAY;
-    size_t n = PNG_IMAGE_SIZE(image);
-    unsigned char *buf = malloc(n ? n : 1);
-    if (!buf) {
-        png_image_free(&image);
-        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a PNG");
+    const unsigned char *b = row;
+    const unsigned short *w = row;
+    for (size_t i = 0; i < n; i++) {
+        unsigned s[3];
+        for (int k = 0; k < (c >= 3 ? 3 : 1); k++)
+            s[k] = depth == 16 ? w[i * c + k] : b[i * c + k];
+        out[i] = (unsigned short)(c >= 3 ? (299 * s[0] + 587 * s[1] + 114 * s[2] + 500) / 1000
+                                         : s[0]);
     }
-    if (!png_image_finish_read(&image, NULL, buf, 0, NULL)) {
-        free(buf);
-        return fail(err, FELDS_ERR_SYNTAX, path, image.message[0] ? image.message : "bad PNG");
-    }
-    *pixels = buf;
-    *width = (int)image.width, *height = (int)image.height;
+}
+
+static int image_alloc(struct felds_image *im, const char *path, unsigned long w,
+                       unsigned long h, struct felds_error *err)
+{
+    if (!(w > 0 && h > 0 && w <= FELDS_MEDIA_MAX_SIZE && h <= FELDS_MEDIA_MAX_SIZE))
+        return fail(err, FELDS_ERR_SYNTAX, path, "not an image of 1 to 16384 pixels across");
+    im->width = (int)w, im->height = (int)h;
+    im->pixels = malloc(sizeof *im->pixels * w * h);
+    return im->pixels ? FELDS_OK : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+}
+
+struct png_read {
+    png_structp png;
+    png_infop info;
+    FILE *fp;
+    unsigned char *raw;
+    png_bytep *rows;
+};
+
+/* libpng's rows as grey: palettes expanded, grey of 1 to 4 bits widened to 8, alpha dropped,
+ * 16 bits in host order (the standard scales them to 16 bits whatever sBIT says), every pass
+ * of an interlaced image. */
+static int png_rows(struct png_read *r, const char *path, struct felds_image *out,
+                    struct felds_error *err)
+{
+    png_init_io(r->png, r->fp);
+    png_read_info(r->png, r->info);
+    png_uint_32 w = png_get_image_width(r->png, r->info), h = png_get_image_height(r->png, r->info);
+    int type = png_get_color_type(r->png, r->info), depth = png_get_bit_depth(r->png, r->info);
+    if (type == PNG_COLOR_TYPE_PALETTE)
+        png_set_palette_to_rgb(r->png);
+    if (type == PNG_COLOR_TYPE_GRAY && depth < 8)
+        png_set_expand_gray_1_2_4_to_8(r->png);
+    if (type & PNG_COLOR_MASK_ALPHA)
+        png_set_strip_alpha(r->png);
+    if (depth == 16)
+        png_set_swap(r->png);
+    png_set_interlace_handling(r->png);
+    png_read_update_info(r->png, r->info);
+    int c = png_get_channels(r->png, r->info);
+    out->depth = out->bits = depth == 16 ? 16 : 8;
+    int st = image_alloc(out, path, w, h, err);
+    if (st != FELDS_OK)
+        return st;
+    size_t stride = png_get_rowbytes(r->png, r->info);
+    r->raw = malloc(stride * h);
+    r->rows = malloc(sizeof *r->rows * h);
+    if (!r->raw || !r->rows)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    for (png_uint_32 v = 0; v < h; v++)
+        r->rows[v] = r->raw + stride * v;
+    png_read_image(r->png, r->rows);
+    for (png_uint_32 v = 0; v < h; v++)
+        grey_of(r->rows[v], out->depth, c, w, out->pixels + (size_t)v * w);
     return FELDS_OK;
+}
+
+int felds_media_module_png_read(const char *path, struct felds_image *out,
+                                struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    struct png_read r = {NULL, NULL, fopen(path, "rb"), NULL, NULL};
+    if (!r.fp)
+        return fail(err, FELDS_ERR_NOFILE, path, "cannot open the PNG");
+    r.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, NULL, png_error_to_jump,
+                                   png_warning_ignored);
+    r.info = r.png ? png_create_info_struct(r.png) : NULL;
+    int st;
+    if (!r.info)
+        st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory for a PNG");
+    else if (setjmp(png_jmpbuf(r.png)))
+        st = fail(err, FELDS_ERR_SYNTAX, path, "a damaged PNG");
+    else
+        st = png_rows(&r, path, out, err);
+    png_destroy_read_struct(&r.png, &r.info, NULL);
+    fclose(r.fp);
+    free(r.raw), free(r.rows);
+    if (st != FELDS_OK) {
+        free(out->pixels);
+        memset(out, 0, sizeof *out);
+    }
+    return st;
+}
+
+/* ---- TIFF ----------------------------------------------------------------------------------- */
+
+/* libtiff's first message, kept for the error (libtiff would print it). */
+static int tiff_message(TIFF *tif, void *user, const char *module, const char *fmt, va_list ap)
+{
+    (void)tif, (void)module;
+    char *kept = user;
+    if (!kept[0])
+        vsnprintf(kept, 256, fmt, ap);
+    return 1;
+}
+
+static int tiff_warning(TIFF *tif, void *user, const char *module, const char *fmt, va_list ap)
+{
+    (void)tif, (void)user, (void)module, (void)fmt, (void)ap;
+    return 1;
+}
+
+/* Grey or RGB of 8 or 16 bits in contiguous strips, row by row at full depth. */
+static int tiff_scanlines(TIFF *tif, int depth, int c, int white_is_zero, struct felds_image *out)
+{
+    void *row = _TIFFmalloc(TIFFScanlineSize(tif));
+    if (!row)
+        return FELDS_ERR_NOMEM;
+    int st = FELDS_OK;
+    size_t w = (size_t)out->width;
+    for (int v = 0; v < out->height && st == FELDS_OK; v++) {
+        unsigned short *dst = out->pixels + (size_t)v * w;
+        if (TIFFReadScanline(tif, row, (uint32_t)v, 0) < 0)
+            st = FELDS_ERR_SYNTAX;
+        else
+            grey_of(row, depth, c, w, dst);
+        for (size_t u = 0; white_is_zero && u < w; u++)
+            dst[u] = (unsigned short)((depth == 16 ? 65535 : 255) - dst[u]);
+    }
+    _TIFFfree(row);
+    return st;
+}
+
+/* Anything else libtiff decodes (palettes, YCbCr, tiles, 1 to 8 bits), as 8-bit RGBA. */
+static int tiff_rgba(TIFF *tif, struct felds_image *out)
+{
+    size_t n = (size_t)out->width * out->height;
+    uint32_t *rgba = _TIFFmalloc((tmsize_t)(n * sizeof *rgba));
+    if (!rgba)
+        return FELDS_ERR_NOMEM;
+    int st = TIFFReadRGBAImageOriented(tif, (uint32_t)out->width, (uint32_t)out->height, rgba,
+                                       ORIENTATION_TOPLEFT, 0) ? FELDS_OK : FELDS_ERR_SYNTAX;
+    for (size_t i = 0; st == FELDS_OK && i < n; i++)
+        out->pixels[i] = (unsigned short)((299 * TIFFGetR(rgba[i]) + 587 * TIFFGetG(rgba[i]) +
+                                           114 * TIFFGetB(rgba[i]) + 500) / 1000);
+    _TIFFfree(rgba);
+    out->depth = out->bits = 8;
+    return st;
+}
+
+static int tiff_image(TIFF *tif, const char *path, struct felds_image *out,
+                      struct felds_error *err)
+{
+    uint32_t w = 0, h = 0;
+    uint16_t depth = 1, c = 1, photometric = PHOTOMETRIC_MINISBLACK, planar = PLANARCONFIG_CONTIG,
+             format = SAMPLEFORMAT_UINT;
+    TIFFGetField(tif, TIFFTAG_IMAGEWIDTH, &w);
+    TIFFGetField(tif, TIFFTAG_IMAGELENGTH, &h);
+    TIFFGetFieldDefaulted(tif, TIFFTAG_BITSPERSAMPLE, &depth);
+    TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLESPERPIXEL, &c);
+    TIFFGetField(tif, TIFFTAG_PHOTOMETRIC, &photometric);
+    TIFFGetFieldDefaulted(tif, TIFFTAG_PLANARCONFIG, &planar);
+    TIFFGetFieldDefaulted(tif, TIFFTAG_SAMPLEFORMAT, &format);
+    int st = image_alloc(out, path, w, h, err);
+    if (st != FELDS_OK)
+        return st;
+    int grey = photometric == PHOTOMETRIC_MINISBLACK || photometric == PHOTOMETRIC_MINISWHITE;
+    int plain = format == SAMPLEFORMAT_UINT && !TIFFIsTiled(tif) && planar == PLANARCONFIG_CONTIG &&
+                (depth == 8 || depth == 16) &&
+                ((grey && c <= 2) || (photometric == PHOTOMETRIC_RGB && c >= 3 && c <= 4));
+    if (plain) {
+        out->depth = depth, out->bits = depth == 16 ? 0 : 8; /* 16 bits: the scale unstated */
+        st = tiff_scanlines(tif, depth, c, photometric == PHOTOMETRIC_MINISWHITE, out);
+    } else if (depth <= 8 && format == SAMPLEFORMAT_UINT) {
+        st = tiff_rgba(tif, out);
+    } else {
+        return fail(err, FELDS_ERR_UNSUPPORTED, path,
+                    "a TIFF of 16 bits in tiles or planes, or of other than whole-number samples: "
+                    "save it as 8 or 16-bit grey or RGB in strips");
+    }
+    return st == FELDS_ERR_NOMEM ? felds_error_set(err, st, "out of memory") : st;
+}
+
+int felds_media_module_tiff_read(const char *path, struct felds_image *out,
+                                 struct felds_error *err)
+{
+    memset(out, 0, sizeof *out);
+    char message[256] = "";
+    TIFFOpenOptions *opts = TIFFOpenOptionsAlloc();
+    if (!opts)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    TIFFOpenOptionsSetErrorHandlerExtR(opts, tiff_message, message);
+    TIFFOpenOptionsSetWarningHandlerExtR(opts, tiff_warning, NULL);
+    TIFFOpenOptionsSetMaxSingleMemAlloc(opts, (tmsize_t)1 << 31);
+    TIFF *tif = TIFFOpenExt(path, "r", opts);
+    TIFFOpenOptionsFree(opts);
+    int st = tif ? tiff_image(tif, path, out, err) : FELDS_ERR_SYNTAX;
+    if (tif)
+        TIFFClose(tif);
+    if (st == FELDS_ERR_SYNTAX) {
+        char what[300];
+        snprintf(what, sizeof what, "a damaged TIFF%s%s", message[0] ? ": " : "", message);
+        fail(err, st, path, what);
+    }
+    if (st != FELDS_OK) {
+        free(out->pixels);
+        memset(out, 0, sizeof *out);
+    }
+    return st;
 }
 
 /* ---- video out ------------------------------------------------------------------------------ */

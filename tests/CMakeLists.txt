@@ -12,7 +12,7 @@ if(FELDS_FEM)
   list(APPEND unit_tests fem)
 endif()
 if(FELDS_MEDIA)
-  list(APPEND unit_tests media)
+  list(APPEND unit_tests media image)
 endif()
 foreach(name ${unit_tests})
   add_executable(test_${name} test_${name}.c)
@@ -21,8 +21,9 @@ foreach(name ${unit_tests})
   add_test(NAME ${name} COMMAND test_${name})
 endforeach()
 
-if(FELDS_MEDIA) # compressed clips written by the test with FFmpeg's own libraries
+if(FELDS_MEDIA) # clips and images written by the tests with FFmpeg's, libpng's, libtiff's own
   target_link_libraries(test_detect PRIVATE PkgConfig::MEDIA)
+  target_link_libraries(test_image PRIVATE PkgConfig::MEDIA)
   target_compile_definitions(test_detect PRIVATE FELDS_TEST_VIDEO=1)
 endif()
 

@@ -4,6 +4,7 @@
  * own (not src/render.c): a disc's coverage by sub-pixels, the motion as the mean of discs
  * along the streak, a separable Gaussian kernel, Box-Muller noise, rounding to 8 bits. The
  * truth is the disc's centre (mid-exposure under motion). */
+#define _POSIX_C_SOURCE 200809L /* mkdtemp */
 #include "felds_test.h"
 
 #include "felds/track.h"
@@ -128,11 +129,11 @@ static void blur(double *img, int w, int h, double sigma)
     free(k), free(tmp);
 }
 
-/* The frame drawn into px (w x h bytes). Pixels far from the disc's reach are the wall's
- * centre sample alone (the pattern is smooth on the scale of a pixel). */
-static void draw(const struct frame_spec *f, unsigned char *px, unsigned long long seed)
+/* The frame's grey levels (of 8 bits: 0..255) with their noise, into img (w x h). Pixels far
+ * from the disc's reach are the wall's centre sample alone (the pattern is smooth on the
+ * scale of a pixel). */
+static void draw_levels(const struct frame_spec *f, double *img, unsigned long long seed)
 {
-    double *img = malloc(sizeof *img * f->w * f->h);
     double reach = f->r + 0.5 * f->streak + 2;
     for (int y = 0; y < f->h; y++)
         for (int x = 0; x < f->w; x++) {
@@ -144,10 +145,17 @@ static void draw(const struct frame_spec *f, unsigned char *px, unsigned long lo
                                          : wall_at(f, x, y);
         }
     blur(img, f->w, f->h, f->blur);
-    for (int i = 0; i < f->w * f->h; i++) {
-        double v = img[i] + f->noise * gauss(&seed);
-        px[i] = (unsigned char)(v < 0 ? 0 : v > 255 ? 255 : lround(v));
-    }
+    for (int i = 0; i < f->w * f->h; i++)
+        img[i] += f->noise * gauss(&seed);
+}
+
+/* The frame drawn into px (w x h bytes). */
+static void draw(const struct frame_spec *f, unsigned char *px, unsigned long long seed)
+{
+    double *img = malloc(sizeof *img * f->w * f->h);
+    draw_levels(f, img, seed);
+    for (int i = 0; i < f->w * f->h; i++)
+        px[i] = (unsigned char)(img[i] < 0 ? 0 : img[i] > 255 ? 255 : lround(img[i]));
     free(img);
 }
 
@@ -361,6 +369,8 @@ static void test_tracked_among_circles(void **state)
 
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
+#include <tiffio.h>
+#include <unistd.h>
 
 static int drain(AVCodecContext *c, AVPacket *pkt, AVFormatContext *fmt, AVStream *st)
 {
@@ -488,6 +498,70 @@ static void test_compressed(void **state)
             assert_abs(wall / k, 70, 3);
         }
 }
+
+/* A 12-bit camera's dim frames as 16-bit TIFFs (0..4095, unstated, as such cameras export
+ * them): the wall at 250 and the probe at 700 counts, which as the files' top 8 bits would be
+ * 1 and 3 grey levels apart. Read by the 12 bits the folder uses, the probe is found in every
+ * frame and its centre within 0.15 px rms. */
+static void test_twelve_bit_tiffs(void **state)
+{
+    (void)state;
+    enum { FRAMES = 16 };
+    char dir[] = "/tmp/felds-test-tiff-XXXXXX", path[64];
+    assert_non_null(mkdtemp(dir));
+    struct frame_spec f = base;
+    f.w = 320, f.h = 240, f.inside = 700, f.wall = 250, f.noise = 16, f.blur = 1.5, f.r = 28;
+    double *img = malloc(sizeof *img * f.w * f.h), place[FRAMES][2];
+    unsigned short *line = malloc(sizeof *line * f.w);
+    for (int k = 0; k < FRAMES; k++) {
+        f.u = place[k][0] = 50.3 + 13.7 * k, f.v = place[k][1] = 70.6 + 6.1 * k;
+        draw_levels(&f, img, 900 + k);
+        snprintf(path, sizeof path, "%s/frame%02d.tif", dir, k);
+        TIFF *t = TIFFOpen(path, "w");
+        TIFFSetField(t, TIFFTAG_IMAGEWIDTH, f.w);
+        TIFFSetField(t, TIFFTAG_IMAGELENGTH, f.h);
+        TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 16);
+        TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+        TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+        for (int v = 0; v < f.h; v++) {
+            for (int u = 0; u < f.w; u++) {
+                double x = img[v * f.w + u];
+                line[u] = (unsigned short)(x < 0 ? 0 : x > 4095 ? 4095 : lround(x));
+            }
+            TIFFWriteScanline(t, line, (uint32_t)v, 0);
+        }
+        TIFFClose(t);
+    }
+    free(img), free(line);
+    struct felds_frames *fr;
+    struct felds_video_info info;
+    assert_int_equal(felds_frames_open(dir, 500, 0, &fr, &info, NULL), FELDS_OK);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = 20, opt.r_max = 40;
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    const unsigned char *px;
+    double t, err2 = 0;
+    int k = 0, found = 0;
+    while (felds_frames_next(fr, &px, &t, NULL) == 1) {
+        struct felds_circle c;
+        if (felds_tracker_frame(&tr, px, f.w, f.h, t, &c, NULL) == 1) {
+            double d = hypot(c.u - place[k][0], c.v - place[k][1]);
+            found += d < 2, err2 += d * d;
+        }
+        snprintf(path, sizeof path, "%s/frame%02d.tif", dir, k);
+        remove(path);
+        k++;
+    }
+    felds_frames_close(fr);
+    rmdir(dir);
+    printf("# 12-bit TIFFs: the probe in %d of %d frames, centre %.3f px rms\n", found, k,
+           sqrt(err2 / (found ? found : 1)));
+    assert_int_equal(k, FRAMES);
+    assert_int_equal(found, FRAMES);
+    assert_true(sqrt(err2 / found) <= 0.15);
+}
 #endif
 
 int main(void)
@@ -500,6 +574,7 @@ int main(void)
         cmocka_unit_test(test_tracked_among_circles),
 #ifdef FELDS_TEST_VIDEO
         cmocka_unit_test(test_compressed),
+        cmocka_unit_test(test_twelve_bit_tiffs),
 #endif
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -39,7 +39,7 @@ static void test_png_round_trip(void **state)
     snprintf(path, sizeof path, "%s/frame.png", felds_test_dir);
     assert_int_equal(felds_png_write(path, px, W, H, NULL), FELDS_OK);
     int w, h;
-    assert_int_equal(felds_png_read(path, &back, &w, &h, NULL), FELDS_OK);
+    assert_int_equal(felds_image_read8(path, &back, &w, &h, NULL), FELDS_OK);
     assert_int_equal(w, W);
     assert_int_equal(h, H);
     assert_memory_equal(back, px, sizeof px);

@@ -291,7 +291,7 @@ static void test_pnm(void **state)
     fclose(f);
     unsigned char *px;
     int w, h;
-    assert_int_equal(felds_pnm_read(path, &px, &w, &h, NULL), FELDS_OK);
+    assert_int_equal(felds_image_read8(path, &px, &w, &h, NULL), FELDS_OK);
     assert_int_equal(w, 3);
     assert_int_equal(h, 2);
     assert_int_equal(px[1], 0x10);
@@ -302,19 +302,19 @@ static void test_pnm(void **state)
     fputs("P6 1 1 255\n", f);
     fwrite("\xff\x00\x00", 1, 3, f);
     fclose(f);
-    assert_int_equal(felds_pnm_read(path, &px, &w, &h, NULL), FELDS_OK);
+    assert_int_equal(felds_image_read8(path, &px, &w, &h, NULL), FELDS_OK);
     assert_int_equal(px[0], 76); /* 0.299 of 255 */
     free(px);
     f = fopen(path, "wb");
     fputs("P6 2 2 255\n\x01\x02", f); /* ends early */
     fclose(f);
     struct felds_error err;
-    assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
+    assert_int_equal(felds_image_read8(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
     assert_non_null(strstr(err.message, "ends early"));
     f = fopen(path, "wb");
     fputs("P2 1 1 255\n0\n", f); /* text, not binary */
     fclose(f);
-    assert_int_equal(felds_pnm_read(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
+    assert_int_equal(felds_image_read8(path, &px, &w, &h, &err), FELDS_ERR_SYNTAX);
 }
 
 /* A target of 5 x 5 x 5 points about the probe's volume, seen by cam (with noise of rms
