@@ -502,12 +502,14 @@ static int compare_doubles(const void *a, const void *b)
  * (a probe cut by the frame's edge is partial), but half the rays must stay within it.
  * Returns 0 with out filled, -1 when too little was found. */
 #define MAX_RAYS 1440
+#define ON_CIRCLE 1.0 /* px from the fit within which a ray's edge is on the circle */
 static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
 {
     static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
         sorted[MAX_RAYS];
-    static _Thread_local unsigned char use[MAX_RAYS], glow[MAX_RAYS];
+    static _Thread_local unsigned char use[MAX_RAYS], glow[MAX_RAYS], found_on[MAX_RAYS];
     int n = 0, kept = 0, outside = 0;
+    double cut = 0;
     for (int pass = 0; pass < 2; pass++) {
         if (!(c[2] > 0 && c[2] < 2.0 * (g->width + g->height)))
             return -1; /* a fit gone astray on something that is no circle */
@@ -521,7 +523,7 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
             double a = 2 * FELDS_PI * (i + 0.5) / n, strength = 0;
             int glowing = 0;
             double rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength, &glowing);
-            use[i] = !isnan(rho);
+            use[i] = found_on[i] = !isnan(rho);
             glow[i] = use[i] && glowing;
             outside += strength < 0;
             if (use[i]) /* weighed by the edge's contrast squared: its error goes as 1 / it */
@@ -539,19 +541,22 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
             if (m < 8)
                 return -1;
             qsort(sorted, (size_t)m, sizeof *sorted, compare_doubles);
-            double cut = fmax(3 * 1.4826 * sorted[m / 2], 0.25);
+            cut = fmax(3 * 1.4826 * sorted[m / 2], 0.25);
             for (int i = 0; i < n; i++)
                 use[i] = use[i] && e[i] <= cut;
         }
         geometric(x, y, w, use, n, c);
     }
     double sum2 = 0, contrast = 0;
-    int glowing = 0;
-    for (int i = 0; i < n; i++)
-        if (use[i]) {
-            double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
+    int glowing = 0, on = 0;
+    for (int i = 0; i < n; i++) {
+        double r = found_on[i] ? length(x[i] - c[0], y[i] - c[1]) - c[2] : INFINITY;
+        /* the score counts every edge on the circle: the fit's cut drops the blurred weak
+         * edges that a shaded side pulls a little off it, which are the probe's all the same */
+        on += fabs(r) <= fmax(cut, ON_CIRCLE);
+        if (use[i])
             sum2 += r * r, contrast += sqrt(w[i]), kept++, glowing += glow[i];
-        }
+    }
     /* less than half the edge within the frame, or the glow of a light all round */
     if (kept < 8 || 2 * outside > n || 2 * glowing > kept)
         return -1;
@@ -564,7 +569,7 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
             if (d2 > 0)
                 cc += du * du / d2, ss += dv * dv / d2;
         }
-    *out = (struct felds_circle){c[0], c[1], c[2], (double)kept / (n - outside), rms,
+    *out = (struct felds_circle){c[0], c[1], c[2], (double)on / (n - outside), rms,
                                  contrast / kept, kept, outside > 0,
                                  rms / sqrt(fmax(fmin(cc, ss), 1))};
     return 0;

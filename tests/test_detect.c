@@ -256,6 +256,28 @@ static void test_blur(void **state)
     assert_int_equal(bad, 0);
 }
 
+/* A shaded probe whose limb crosses the wall's level (wall 125, limb 100 to 192), as a sphere
+ * lit from one side stands against a grey wall: its edge is strong on the lit side, fades
+ * out on two arcs and comes back reversed on the dark side. Blurred, the faint parts are
+ * placed a little off the circle by the shading beside them; they are the probe's edge all
+ * the same, and counted for it (11 of 12 found and 1 taken for a smaller circle inside the
+ * lit side at 0.7 px, where only counting the fit's inliers found 5 and took 7 wrongly). */
+static void test_dark_side_against_the_wall(void **state)
+{
+    (void)state;
+    const double sigma[] = {0.7, 1.5, 3.0};
+    int bad = 0;
+    for (int i = 0; i < 3; i++) {
+        struct frame_spec f = base;
+        f.blur = sigma[i], f.noise = 2, f.shade = 80, f.wall = 125;
+        char name[64];
+        snprintf(name, sizeof name, "dark side, blur %.1f px", sigma[i]);
+        struct tally t = run_case(name, f, 40, 80, 12, 0, 700 + i);
+        bad += t.found < t.frames - 1 || t.wrong > 1;
+    }
+    assert_int_equal(bad, 0);
+}
+
 /* Probes cut by the frame's left or top edge by up to half their radius: found, marked
  * partial, the centre as close as on whole ones at that blur; a probe over the edge by more
  * than its radius is not taken for another. */
@@ -568,6 +590,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_blur),
+        cmocka_unit_test(test_dark_side_against_the_wall),
         cmocka_unit_test(test_cut_by_the_edge),
         cmocka_unit_test(test_walls),
         cmocka_unit_test(test_motion),
