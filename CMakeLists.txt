@@ -69,7 +69,7 @@ configure_file(src/builtin.c.in ${CMAKE_BINARY_DIR}/generated/builtin.c @ONLY)
 
 set(FELDS_SOURCES
   src/status.c src/units.c src/config.c src/coil.c src/elliptic.c src/quadrature.c src/field.c
-  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c src/report.c src/design.c
+  src/probe.c src/magnet.c src/surrogate.c src/table.c src/launcher.c src/impact.c src/sec.c src/ode.c src/flight.c src/study.c src/reach.c src/fieldmap.c src/internal.c src/textin.c src/series.c src/cache.c src/campaign.c src/fem.c src/contour.c src/output.c src/plot.c src/module.c src/format.c src/camera.c src/yamlin.c src/recordings.c src/render.c src/media.c src/loadcell.c src/synth.c src/dsp.c src/track.c src/calib.c src/smooth.c src/fit.c src/report.c src/design.c
   ${CMAKE_BINARY_DIR}/generated/builtin.c)
 
 add_library(libfelds SHARED ${FELDS_SOURCES})

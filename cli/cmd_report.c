@@ -15,8 +15,11 @@ static const char help_text[] =
     "usage: felds report FILE [--drops NAME,...] [--free NAME,...] [--set key=value ...]\n"
     "                    [--out DIR] [--json] [--quiet]\n\n"
     "Analyses the recordings of every drop of the campaign FILE that names them\n"
-    "(drops.NAME.recordings: a folder as felds synth drop writes it, docs/sensors.md; felds\n"
-    "synth campaign writes such a FILE) and writes one report (docs/report.md):\n"
+    "(drops.NAME.recordings: a folder as felds synth drop writes it, docs/sensors.md, or a\n"
+    "recordings file naming each camera's clip, calibration and clock_offset and the load\n"
+    "cells' file; felds synth campaign writes such a FILE) and writes one report\n"
+    "(docs/report.md). A camera left out says why (no clip, no calibration, no flash and no\n"
+    "clock_offset, the probe in fewer than 2 frames).\n"
     "  load cells   loadcells.txt: the release, the impact, eq. 5.4's impact speed\n"
     "  cameras      cameras/NAME/ (video.mkv, video.mp4 or frames/): calibrated from\n"
     "               calibration.csv (else camera.yaml), put on the load cells' clock by the\n"
@@ -36,7 +39,9 @@ static const char help_text[] =
     "friction.png, scale.png, and per drop NAME/ with path.csv,\n"
     "fit.csv, cells.csv and their figures.\n"
     "JSON: {drops:[{drop, docked, recorded_docked, t_release_s, t_impact_s,\n"
-    "impact_speed_cells_m_s, cameras, points, parameters:{NAME:{value, stderr, clock_stderr,\n"
+    "impact_speed_cells_m_s, cameras, camera_details:[{camera, used, frames, detected,\n"
+    "flash_found, clock_offset_s, clock_sigma_s, clock_given, left_out}], points,\n"
+    "parameters:{NAME:{value, stderr, clock_stderr,\n"
     "identifiable}}, rms_residual_m, simulated:{docked, outcome, launch_speed_m_s,\n"
     "impact_speed_m_s}}], agreeing, recorded, report}.\n";
 
@@ -106,6 +111,22 @@ static void print_json(const struct felds_config *cfg, const struct felds_drop_a
         json_number(&j, "t_impact_s", a[i].t_impact);
         json_number(&j, "impact_speed_cells_m_s", a[i].impact_speed_cells);
         json_int(&j, "cameras", cams);
+        json_array_begin(&j, "camera_details");
+        for (int k = 0; k < a[i].ncameras; k++) {
+            const struct felds_drop_camera *c = &a[i].cameras[k];
+            json_object_begin(&j, NULL);
+            json_string(&j, "camera", c->name);
+            json_bool(&j, "used", c->used);
+            json_int(&j, "frames", c->frames);
+            json_int(&j, "detected", c->detected);
+            json_bool(&j, "flash_found", c->flash_found);
+            json_number(&j, "clock_offset_s", c->offset);
+            json_number(&j, "clock_sigma_s", c->used ? c->flash_sigma : NAN);
+            json_bool(&j, "clock_given", c->clock_given);
+            json_string(&j, "left_out", c->left_out);
+            json_object_end(&j);
+        }
+        json_array_end(&j);
         json_int(&j, "points", a[i].points);
         json_object_begin(&j, "parameters");
         for (int k = 0; a[i].fitted && k < a[i].fit.count; k++) {
@@ -151,6 +172,9 @@ static void print_text(const struct felds_config *cfg, const struct felds_drop_a
             printf(", %s %.4g ± %.2g", v->name, v->value, v->error);
         }
         printf("\n");
+        for (int k = 0; k < a[i].ncameras; k++)
+            if (!a[i].cameras[k].used)
+                printf("  %s left out: %s\n", a[i].cameras[k].name, a[i].cameras[k].left_out);
     }
     printf("report: %s\n", page);
 }

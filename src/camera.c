@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <yaml.h>
+#include "yamlin.h"
 
 #include "internal.h"
 
@@ -327,72 +327,15 @@ int felds_camera_write_yaml(const struct felds_camera_spec *cam, const char *pat
 
 /* ---- camera.yaml back ------------------------------------------------------------------------ */
 
-struct yaml_in {
-    yaml_document_t doc;
-    const char *path;
-    struct felds_error *err;
-};
-
-static int yaml_fail(struct yaml_in *in, const yaml_node_t *node, const char *key, int status,
-                     const char *what)
-{
-    felds_error_set(in->err, status, "%s", what);
-    felds_error_locate(in->err, in->path, node ? (int)node->start_mark.line + 1 : 0, key);
-    return status;
-}
-
-static yaml_node_t *yaml_lookup(struct yaml_in *in, yaml_node_t *map, const char *key)
-{
-    for (yaml_node_pair_t *p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top;
-         p++) {
-        yaml_node_t *k = yaml_document_get_node(&in->doc, p->key);
-        if (k && k->type == YAML_SCALAR_NODE && strcmp((const char *)k->data.scalar.value, key) == 0)
-            return yaml_document_get_node(&in->doc, p->value);
-    }
-    return NULL;
-}
-
-/* Every key of map is one of known (NULL-ended): a misspelt key would be dropped unseen. */
-static int yaml_known_keys(struct yaml_in *in, yaml_node_t *map, const char *const *known,
-                           const char *section)
-{
-    for (yaml_node_pair_t *p = map->data.mapping.pairs.start; p < map->data.mapping.pairs.top;
-         p++) {
-        yaml_node_t *k = yaml_document_get_node(&in->doc, p->key);
-        const char *name = k && k->type == YAML_SCALAR_NODE ? (const char *)k->data.scalar.value : "";
-        int found = 0;
-        for (int i = 0; known[i] && !found; i++)
-            found = strcmp(name, known[i]) == 0;
-        if (!found) {
-            char key[96];
-            snprintf(key, sizeof key, "%s%s%s", section, section[0] ? "." : "", name);
-            return yaml_fail(in, k, key, FELDS_ERR_UNKNOWN_KEY, "unknown key in a camera.yaml");
-        }
-    }
-    return FELDS_OK;
-}
-
-static int yaml_number(struct yaml_in *in, yaml_node_t *node, const char *key, double *v)
-{
-    char *end;
-    if (!node || node->type != YAML_SCALAR_NODE)
-        return yaml_fail(in, node, key, FELDS_ERR_SYNTAX, "a number is expected");
-    const char *text = (const char *)node->data.scalar.value;
-    *v = strtod(text, &end);
-    if (end == text || *end != '\0' || !isfinite(*v))
-        return yaml_fail(in, node, key, FELDS_ERR_SYNTAX, "not a number");
-    return FELDS_OK;
-}
-
 /* A sequence of n numbers (or a matrix's rows of n numbers each, rows > 1). */
-static int yaml_numbers(struct yaml_in *in, yaml_node_t *node, const char *key, int rows, int n,
-                        double *out)
+static int yaml_numbers(struct felds_yaml_in *in, yaml_node_t *node, const char *key, int rows,
+                        int n, double *out)
 {
     if (!node)
-        return yaml_fail(in, NULL, key, FELDS_ERR_MISSING, "required in a camera.yaml");
+        return felds_yaml_fail(in, NULL, key, FELDS_ERR_MISSING, "required in a camera.yaml");
     if (node->type != YAML_SEQUENCE_NODE ||
         node->data.sequence.items.top - node->data.sequence.items.start != (rows > 1 ? rows : n))
-        return yaml_fail(in, node, key, FELDS_ERR_SYNTAX,
+        return felds_yaml_fail(in, node, key, FELDS_ERR_SYNTAX,
                          rows > 1 ? "a matrix of the wrong shape" : "a list of the wrong length");
     for (int r = 0; r < (rows > 1 ? rows : 1); r++) {
         yaml_node_t *row = rows > 1 ? yaml_document_get_node(&in->doc,
@@ -405,7 +348,7 @@ static int yaml_numbers(struct yaml_in *in, yaml_node_t *node, const char *key, 
             continue;
         }
         for (int i = 0; i < n; i++) {
-            int st = yaml_number(in, yaml_document_get_node(&in->doc, row->data.sequence.items.start[i]),
+            int st = felds_yaml_number(in, yaml_document_get_node(&in->doc, row->data.sequence.items.start[i]),
                                  key, &out[i]);
             if (st != FELDS_OK)
                 return st;
@@ -414,49 +357,48 @@ static int yaml_numbers(struct yaml_in *in, yaml_node_t *node, const char *key, 
     return FELDS_OK;
 }
 
-static int camera_from_yaml(struct yaml_in *in, yaml_node_t *root, struct felds_camera_spec *cam)
+static int camera_from_yaml(struct felds_yaml_in *in, yaml_node_t *root,
+                            struct felds_camera_spec *cam)
 {
-    if (!root || root->type != YAML_MAPPING_NODE)
-        return yaml_fail(in, root, "", FELDS_ERR_SYNTAX, "a camera.yaml is a mapping of keys");
     memset(cam, 0, sizeof *cam);
     double w, h, K[9], t[3];
     static const char *const keys[] = {"name", "width", "height", "fps", "exposure_s", "K",
                                        "distortion", "R", "t_m", "position_m", "P",
                                        "read_noise_dn", "gain_e_per_dn", NULL};
-    int st = yaml_known_keys(in, root, keys, "");
+    int st = felds_yaml_known_keys(in, root, keys, "");
     if (st != FELDS_OK)
         return st;
-    if ((st = yaml_number(in, yaml_lookup(in, root, "width"), "width", &w)) ||
-        (st = yaml_number(in, yaml_lookup(in, root, "height"), "height", &h)) ||
-        (st = yaml_numbers(in, yaml_lookup(in, root, "K"), "K", 3, 3, K)) ||
-        (st = yaml_numbers(in, yaml_lookup(in, root, "R"), "R", 3, 3, &cam->R[0][0])) ||
-        (st = yaml_numbers(in, yaml_lookup(in, root, "t_m"), "t_m", 1, 3, t)))
+    if ((st = felds_yaml_number(in, felds_yaml_lookup(in, root, "width"), "width", &w)) ||
+        (st = felds_yaml_number(in, felds_yaml_lookup(in, root, "height"), "height", &h)) ||
+        (st = yaml_numbers(in, felds_yaml_lookup(in, root, "K"), "K", 3, 3, K)) ||
+        (st = yaml_numbers(in, felds_yaml_lookup(in, root, "R"), "R", 3, 3, &cam->R[0][0])) ||
+        (st = yaml_numbers(in, felds_yaml_lookup(in, root, "t_m"), "t_m", 1, 3, t)))
         return st;
     if (!(w >= 1 && w <= FELDS_CAMERA_MAX_SIZE && h >= 1 && h <= FELDS_CAMERA_MAX_SIZE) ||
         w != floor(w) || h != floor(h))
-        return yaml_fail(in, yaml_lookup(in, root, "width"), "width", FELDS_ERR_INVALID,
+        return felds_yaml_fail(in, felds_yaml_lookup(in, root, "width"), "width", FELDS_ERR_INVALID,
                          "the size must be whole pixels, 1 to 16384");
     cam->width = (int)w, cam->height = (int)h;
     if (!(K[0] > 0 && K[4] > 0) || fabs(K[1]) > 1e-9 * K[0] || K[3] != 0 || K[6] != 0 ||
         K[7] != 0 || K[8] != 1)
-        return yaml_fail(in, yaml_lookup(in, root, "K"), "K", FELDS_ERR_INVALID,
+        return felds_yaml_fail(in, felds_yaml_lookup(in, root, "K"), "K", FELDS_ERR_INVALID,
                          "K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0");
     cam->fx = K[0], cam->cx = K[2], cam->fy = K[4], cam->cy = K[5];
     for (int i = 0; i < 3; i++) /* R R^T = I and det R = 1, to rounding */
         for (int j = 0; j < 3; j++)
             if (fabs(felds_dot3(cam->R[i], cam->R[j]) - (i == j)) > 1e-6)
-                return yaml_fail(in, yaml_lookup(in, root, "R"), "R", FELDS_ERR_INVALID,
+                return felds_yaml_fail(in, felds_yaml_lookup(in, root, "R"), "R", FELDS_ERR_INVALID,
                                  "R is not a rotation");
     double c[3];
     felds_cross3(cam->R[0], cam->R[1], c);
     if (felds_dot3(c, cam->R[2]) < 0)
-        return yaml_fail(in, yaml_lookup(in, root, "R"), "R", FELDS_ERR_INVALID,
+        return felds_yaml_fail(in, felds_yaml_lookup(in, root, "R"), "R", FELDS_ERR_INVALID,
                          "R is a reflection, not a rotation");
     memcpy(cam->t, t, sizeof t);
     for (int i = 0; i < 3; i++)
         cam->position[i] = -(cam->R[0][i] * t[0] + cam->R[1][i] * t[1] + cam->R[2][i] * t[2]);
     /* what may be there */
-    yaml_node_t *name = yaml_lookup(in, root, "name");
+    yaml_node_t *name = felds_yaml_lookup(in, root, "name");
     if (name && name->type == YAML_SCALAR_NODE)
         snprintf(cam->name, sizeof cam->name, "%s", (const char *)name->data.scalar.value);
     struct {
@@ -465,26 +407,26 @@ static int camera_from_yaml(struct yaml_in *in, yaml_node_t *root, struct felds_
     } optional[] = {{"fps", &cam->fps}, {"exposure_s", &cam->exposure},
                     {"read_noise_dn", &cam->read_noise}, {"gain_e_per_dn", &cam->gain}};
     for (size_t i = 0; i < sizeof optional / sizeof optional[0]; i++) {
-        yaml_node_t *v = yaml_lookup(in, root, optional[i].key);
-        if (v && (st = yaml_number(in, v, optional[i].key, optional[i].v)) != FELDS_OK)
+        yaml_node_t *v = felds_yaml_lookup(in, root, optional[i].key);
+        if (v && (st = felds_yaml_number(in, v, optional[i].key, optional[i].v)) != FELDS_OK)
             return st;
     }
-    yaml_node_t *d = yaml_lookup(in, root, "distortion");
+    yaml_node_t *d = felds_yaml_lookup(in, root, "distortion");
     if (d && d->type != YAML_MAPPING_NODE)
-        return yaml_fail(in, d, "distortion", FELDS_ERR_SYNTAX, "a mapping {k1, k2, p1, p2, k3}");
+        return felds_yaml_fail(in, d, "distortion", FELDS_ERR_SYNTAX, "a mapping {k1, k2, p1, p2, k3}");
     static const char *const terms[6] = {"k1", "k2", "p1", "p2", "k3", NULL};
     static const double bound[5] = {1, 100, 1, 1, 100}; /* as an experiment's camera takes */
     double *slot[5] = {&cam->k1, &cam->k2, &cam->p1, &cam->p2, &cam->k3};
-    if (d && (st = yaml_known_keys(in, d, terms, "distortion")) != FELDS_OK)
+    if (d && (st = felds_yaml_known_keys(in, d, terms, "distortion")) != FELDS_OK)
         return st;
     for (int i = 0; d && i < 5; i++) {
-        yaml_node_t *v = yaml_lookup(in, d, terms[i]);
+        yaml_node_t *v = felds_yaml_lookup(in, d, terms[i]);
         char key[32];
         snprintf(key, sizeof key, "distortion.%s", terms[i]);
-        if (v && (st = yaml_number(in, v, key, slot[i])) != FELDS_OK)
+        if (v && (st = felds_yaml_number(in, v, key, slot[i])) != FELDS_OK)
             return st;
         if (!(fabs(*slot[i]) <= bound[i]))
-            return yaml_fail(in, v, key, FELDS_ERR_RANGE,
+            return felds_yaml_fail(in, v, key, FELDS_ERR_RANGE,
                              i == 0 ? "beyond +-1: no lens felds models distorts so"
                                     : "beyond what a lens's fit gives (+-100 for k2, k3; +-1 "
                                       "for p1, p2)");
@@ -495,37 +437,12 @@ static int camera_from_yaml(struct yaml_in *in, yaml_node_t *root, struct felds_
 int felds_camera_read_yaml(const char *path, struct felds_camera_spec *cam,
                            struct felds_error *err)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        felds_error_set(err, FELDS_ERR_NOFILE, "cannot open: %s", strerror(errno));
-        felds_error_locate(err, path, 0, NULL);
-        return FELDS_ERR_NOFILE;
-    }
-    struct yaml_in in = {.path = path, .err = err};
-    yaml_parser_t parser;
-    int st = FELDS_OK;
-    if (!yaml_parser_initialize(&parser)) {
-        fclose(f);
-        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
-    }
-    yaml_parser_set_input_file(&parser, f);
-    if (!yaml_parser_load(&parser, &in.doc)) {
-        felds_error_set(err, FELDS_ERR_SYNTAX, "%s", parser.problem ? parser.problem : "bad YAML");
-        felds_error_locate(err, path, (int)parser.problem_mark.line + 1, NULL);
-        st = FELDS_ERR_SYNTAX;
-    } else {
-        st = camera_from_yaml(&in, yaml_document_get_root_node(&in.doc), cam);
-        yaml_document_delete(&in.doc);
-        /* one camera a file: a second document would be dropped unseen */
-        if (st == FELDS_OK && yaml_parser_load(&parser, &in.doc)) {
-            yaml_node_t *second = yaml_document_get_root_node(&in.doc);
-            if (second)
-                st = yaml_fail(&in, second, NULL, FELDS_ERR_SYNTAX,
-                               "a second YAML document: a camera.yaml holds one camera");
-            yaml_document_delete(&in.doc);
-        }
-    }
-    yaml_parser_delete(&parser);
-    fclose(f);
+    struct felds_yaml_in in;
+    yaml_node_t *root;
+    int st = felds_yaml_load(path, "a camera.yaml", &in, &root, err);
+    if (st != FELDS_OK)
+        return st;
+    st = camera_from_yaml(&in, root, cam);
+    felds_yaml_free(&in);
     return st;
 }

@@ -6,7 +6,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 
 #include "felds/calib.h"
 #include "felds/camera.h"
@@ -16,26 +15,18 @@
 #include "felds/media.h"
 #include "felds/output.h"
 #include "felds/plot.h"
+#include "felds/recordings.h"
 #include "felds/sec.h"
 #include "felds/track.h"
 
 #define HELD_AT_FACE 5e-3 /* m: a path that ends this close to the face docked */
 
-static int exists(const char *path)
-{
-    struct stat st;
-    return stat(path, &st) == 0;
-}
-
 /* ---- the load cells ------------------------------------------------------------------------- */
 
-static int analyse_cells(const struct felds_config *cfg, const char *dir,
+static int analyse_cells(const struct felds_config *cfg, const char *path,
                          struct felds_drop_analysis *out, struct felds_error *err)
 {
-    char path[FELDS_PATH_MAX];
-    if (felds_output_join(path, sizeof path, dir, "loadcells.txt", err) != FELDS_OK)
-        return err ? err->status : FELDS_ERR_INVALID;
-    if (!exists(path))
+    if (!path[0])
         return FELDS_OK;
     struct felds_cell_chain chain;
     struct felds_loadcell_recording rec = {0};
@@ -66,24 +57,19 @@ static int analyse_cells(const struct felds_config *cfg, const char *dir,
 
 /* ---- the cameras ---------------------------------------------------------------------------- */
 
-/* The camera from its target (calibration.csv), else its camera.yaml. */
-static int calibrated(const struct felds_camera *c, const char *dir,
+/* The camera from its target (a CSV), or its calibration as a camera.yaml (.yaml, .yml). */
+static int calibrated(const struct felds_camera *c, const char *path,
                       struct felds_camera_spec *cam, double *rms, struct felds_error *err)
 {
-    char path[FELDS_PATH_MAX];
     *rms = NAN;
     memset(cam, 0, sizeof *cam);
-    int st = felds_output_join(path, sizeof path, dir, "calibration.csv", err);
-    if (st == FELDS_OK && !exists(path)) {
-        if ((st = felds_output_join(path, sizeof path, dir, "camera.yaml", err)) != FELDS_OK)
-            return st;
+    const char *dot = strrchr(path, '.');
+    if (dot && (strcmp(dot, ".yaml") == 0 || strcmp(dot, ".yml") == 0))
         return felds_camera_read_yaml(path, cam, err);
-    }
     struct felds_calib_point *points = NULL;
     int n = 0;
     struct felds_calib_result r;
-    if (st == FELDS_OK)
-        st = felds_calib_points_read(path, &points, &n, err);
+    int st = felds_calib_points_read(path, &points, &n, err);
     if (st == FELDS_OK)
         st = felds_calibrate(points, n, c->width, c->height, FELDS_LENS_K1K2, cam, &r, err);
     if (st == FELDS_OK)
@@ -182,13 +168,12 @@ static int backfill(const struct recent *r, const struct felds_detect_options *o
 /* The probe in every frame (tracked while it is in sight; while it is not, one frame in
  * IDLE_STRIDE searched, and the ones between looked at once it is found), and each frame's
  * mean for the flash. */
-static int film(const char *media, const struct felds_camera *c,
-                const struct felds_detect_options *opt, struct footage *f,
-                struct felds_error *err)
+static int film(const char *media, double fps, const struct felds_detect_options *opt,
+                struct footage *f, struct felds_error *err)
 {
     struct felds_frames *frames;
     struct felds_video_info info;
-    int st = felds_frames_open(media, c->fps, 0.0, &frames, &info, err);
+    int st = felds_frames_open(media, fps, 0.0, &frames, &info, err);
     if (st != FELDS_OK)
         return st;
     struct felds_tracker tr;
@@ -236,56 +221,60 @@ static int film(const char *media, const struct felds_camera *c,
     return st;
 }
 
-/* The camera's clip: video.mkv, video.mp4 or frames/. */
-static int find_media(const char *dir, char *media, size_t n)
-{
-    static const char *const names[] = {"video.mkv", "video.mp4", "frames"};
-    for (size_t i = 0; i < sizeof names / sizeof *names; i++)
-        if (felds_output_join(media, n, dir, names[i], NULL) == FELDS_OK && exists(media))
-            return 1;
-    return 0;
-}
-
-/* One camera: calibrated, filmed, put on the recording's clock by its flash. */
-static int analyse_camera(const struct felds_config *cfg, int index, const char *recordings,
-                          struct felds_camera_spec *cam, struct footage *f,
-                          struct felds_drop_camera *info, struct felds_error *err)
+/* One camera: calibrated, filmed, put on the recording's clock by its flash or the offset
+ * given; left out with the reason when it cannot be. */
+static int analyse_camera(const struct felds_config *cfg, int index,
+                          const struct felds_recorded_camera *rc, struct felds_camera_spec *cam,
+                          struct footage *f, struct felds_drop_camera *info,
+                          struct felds_error *err)
 {
     const struct felds_camera *c = &cfg->cameras[index];
-    char dir[FELDS_PATH_MAX], media[FELDS_PATH_MAX];
     memset(info, 0, sizeof *info);
     snprintf(info->name, sizeof info->name, "%s", c->name);
-    char cameras[FELDS_PATH_MAX];
-    if (felds_output_join(cameras, sizeof cameras, recordings, "cameras", err) != FELDS_OK ||
-        felds_output_join(dir, sizeof dir, cameras, c->name, err) != FELDS_OK)
-        return err ? err->status : FELDS_ERR_INVALID;
-    if (!exists(dir) || !find_media(dir, media, sizeof media))
+    info->offset = NAN;
+    if (!rc->clip[0]) {
+        snprintf(info->left_out, sizeof info->left_out, "no clip");
         return FELDS_OK;
-    int st = calibrated(c, dir, cam, &info->calibration_rms_px, err);
+    }
+    if (!rc->calibration[0]) {
+        snprintf(info->left_out, sizeof info->left_out,
+                 "no calibration (a target or a camera.yaml)");
+        return FELDS_OK;
+    }
+    int st = calibrated(c, rc->calibration, cam, &info->calibration_rms_px, err);
     if (st != FELDS_OK)
         return st;
     struct felds_detect_options opt;
     felds_detect_options_default(&opt);
     probe_radii(cfg, cam, &opt);
-    if ((st = film(media, c, &opt, f, err)) != FELDS_OK)
+    if ((st = film(rc->clip, rc->fps > 0 ? rc->fps : c->fps, &opt, f, err)) != FELDS_OK)
         return st;
     info->frames = f->frames, info->detected = f->n;
     struct felds_flash_found fl;
-    if (f->frames < 3 || felds_flash_find(f->level, f->t, f->frames, c->exposure, &fl, NULL) !=
-                             FELDS_OK || !fl.found)
-        return FELDS_OK; /* off the clock: left out */
-    info->flash_found = 1;
-    info->offset = cfg->flash.time - fl.onset;
-    info->flash_sigma = fl.sigma;
+    info->flash_found = f->frames >= 3 &&
+                        felds_flash_find(f->level, f->t, f->frames, c->exposure, &fl, NULL) ==
+                            FELDS_OK && fl.found;
+    if (!isnan(rc->clock_offset)) { /* given: it holds, the flash or not */
+        info->clock_given = 1;
+        info->offset = rc->clock_offset, info->flash_sigma = rc->clock_sigma;
+    } else if (info->flash_found) {
+        info->offset = cfg->flash.time - fl.onset, info->flash_sigma = fl.sigma;
+    } else {
+        snprintf(info->left_out, sizeof info->left_out,
+                 "no flash in the clip and no clock_offset given");
+        return FELDS_OK;
+    }
     for (long i = 0; i < f->n; i++)
         f->det[i].t += info->offset;
     info->used = f->n >= 2;
+    if (!info->used)
+        snprintf(info->left_out, sizeof info->left_out, "the probe found in %ld frames", f->n);
     return FELDS_OK;
 }
 
 /* Every camera, each on a thread of its own (decoding and tracking a clip is sequential);
  * the first camera's error, in the experiment's order, is the one reported. */
-static int analyse_cameras(const struct felds_config *cfg, const char *recordings,
+static int analyse_cameras(const struct felds_config *cfg, const struct felds_recordings *rec,
                            struct felds_camera_spec *cams, struct footage *f,
                            struct felds_drop_camera *info, struct felds_error *err)
 {
@@ -294,7 +283,7 @@ static int analyse_cameras(const struct felds_config *cfg, const char *recording
 #pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < cfg->n_cameras; i++) {
         felds_error_clear(&errs[i]);
-        status[i] = analyse_camera(cfg, i, recordings, &cams[i], &f[i], &info[i], &errs[i]);
+        status[i] = analyse_camera(cfg, i, &rec->cameras[i], &cams[i], &f[i], &info[i], &errs[i]);
     }
     for (int i = 0; i < cfg->n_cameras; i++)
         if (status[i] != FELDS_OK) {
@@ -453,18 +442,23 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
     static const struct felds_drop_analysis_options none = {0};
     if (!opt)
         opt = &none;
-    int st = analyse_cells(cfg, recordings, out, err);
+    struct felds_recordings *rec = malloc(sizeof *rec);
+    int st = rec ? felds_recordings_find(cfg, recordings, rec, err)
+                 : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    if (st == FELDS_OK)
+        st = analyse_cells(cfg, rec->loadcells, out, err);
     struct felds_camera_spec cams[FELDS_MAX_CAMERAS];
     struct footage f[FELDS_MAX_CAMERAS];
     memset(f, 0, sizeof f);
     out->ncameras = cfg->n_cameras;
     if (st == FELDS_OK)
-        st = analyse_cameras(cfg, recordings, cams, f, out->cameras, err);
+        st = analyse_cameras(cfg, rec, cams, f, out->cameras, err);
+    free(rec);
     int seen = 0;
     for (int i = 0; i < cfg->n_cameras; i++)
         seen += out->cameras[i].frames > 0;
     if (st == FELDS_OK && !out->has_cells && !seen)
-        st = felds_error_set(err, FELDS_ERR_NOFILE, "%s: no loadcells.txt and no camera's "
+        st = felds_error_set(err, FELDS_ERR_NOFILE, "%s: no load cells and no camera's "
                              "recording there", recordings);
     const double sigma_px = opt->sigma_px > 0 ? opt->sigma_px : 0.3;
     if (st == FELDS_OK)
@@ -788,13 +782,12 @@ static void drop_section(FILE *out, const char *dir, const struct felds_drop_ana
             a->name, a->name);
     for (int i = 0; i < a->ncameras; i++) {
         const struct felds_drop_camera *c = &a->cameras[i];
-        if (!c->frames)
-            continue;
         fprintf(out, "<tr><td>%s</td><td>%ld</td><td>%ld</td><td>%s</td>", c->name, c->frames,
-                c->detected, c->flash_found ? "found" : "not found");
-        number(out, c->flash_found ? c->offset : NAN, "%.5f");
+                c->detected, !c->frames ? "&ndash;" : c->flash_found ? "found" : "not found");
+        number(out, c->offset, c->clock_given ? "%.5f (given)" : "%.5f");
         number(out, c->calibration_rms_px, "%.3f");
-        fprintf(out, "<td>%s</td></tr>\n", c->used ? "yes" : "no");
+        fprintf(out, "<td>%s%s%s</td></tr>\n", c->used ? "yes" : "no",
+                c->left_out[0] ? ": " : "", c->left_out);
     }
     fputs("</table>\n", out);
     if (a->fitted) {

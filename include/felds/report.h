@@ -31,9 +31,12 @@ struct felds_drop_camera {
     int used;                  /* 1: calibrated, on the clock and seeing the probe */
     long frames, detected;
     int flash_found;
-    double offset;             /* s: its clock's time on the recording's (flash.time - onset) */
-    double flash_sigma;        /* s */
+    int clock_given;           /* 1: the offset is the recordings file's clock_offset */
+    double offset;             /* s: its clock's time on the recording's (flash.time - onset,
+                                  or as given); NaN when off the clock */
+    double flash_sigma;        /* s: the offset's standard error */
     double calibration_rms_px; /* NaN: calibrated from camera.yaml, not a target */
+    char left_out[96];         /* why it is not used ("" when it is) */
 };
 
 /* A drop analysed. Its arrays are owned by it: felds_drop_analysis_free. */
@@ -60,11 +63,12 @@ struct felds_drop_analysis {
     struct felds_drop_result simulated; /* the model's flight of the drop (felds campaign's) */
 };
 
-/* Analyses the recordings in the folder `recordings` (felds synth drop's layout,
- * docs/sensors.md: loadcells.txt; cameras/NAME/ with video.mkv, video.mp4 or frames/, and
- * calibration.csv or camera.yaml) of the experiment cfg (finished, with the drop's values):
- * every camera of cfg that has a folder there and whose flash is found. FELDS_ERR_NOFILE
- * when the folder has neither load cells nor cameras; errors of the files name them. */
+/* Analyses the recordings at `recordings` (a folder in felds synth drop's layout, or a
+ * recordings file that names them: felds/recordings.h) of the experiment cfg (finished, with
+ * the drop's values): every camera of cfg with a clip and a calibration, put on the clock by
+ * its flash or the offset given; each camera left out says why (left_out).
+ * FELDS_ERR_NOFILE when there are neither load cells nor clips; errors of the files name
+ * them. */
 int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
                        const struct felds_drop_analysis_options *opt,
                        struct felds_drop_analysis *out, struct felds_error *err);
