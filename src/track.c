@@ -351,7 +351,7 @@ static void ray_fill(struct ray *ry, int i0, int i1)
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
                        double reach, double bar, double *strength, int *glow)
 {
-    static _Thread_local struct ray ry;
+    struct ray ry; /* on the stack: a thread-local costs a look-up on every access */
     int k = (int)ceil(reach / RAY_STEP), extra = (int)ceil(0.5 * WIDEST_EDGE / RAY_STEP) + 1;
     if (2 * (k + extra) + 5 > MAX_SAMPLES)
         k = (MAX_SAMPLES - 5) / 2 - extra;
@@ -496,6 +496,34 @@ static int compare_doubles(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* The k-th smallest of x[0, n) (x reordered): Hoare's selection, linear on average where a
+ * sort is n log n (the fit's median residual, three times a candidate). */
+static double kth_smallest(double *x, int n, int k)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        double pivot = x[lo + (hi - lo) / 2];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (x[i] < pivot)
+                i++;
+            while (x[j] > pivot)
+                j--;
+            if (i <= j) {
+                double t = x[i];
+                x[i++] = x[j], x[j--] = t;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
+    }
+    return x[k];
+}
+
 /* The circle refined from a first guess c: edge points on rays about it, fitted, outliers
  * (the tether, the magnet, a seam behind) dropped by their distance from the fit, twice
  * over from the refined centre. Rays that leave the frame are not counted against the score
@@ -505,9 +533,9 @@ static int compare_doubles(const void *a, const void *b)
 #define ON_CIRCLE 1.0 /* px from the fit within which a ray's edge is on the circle */
 static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
 {
-    static _Thread_local double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
+    double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
         sorted[MAX_RAYS];
-    static _Thread_local unsigned char use[MAX_RAYS], glow[MAX_RAYS], found_on[MAX_RAYS];
+    unsigned char use[MAX_RAYS], glow[MAX_RAYS], found_on[MAX_RAYS];
     int n = 0, kept = 0, outside = 0;
     double cut = 0;
     for (int pass = 0; pass < 2; pass++) {
@@ -540,8 +568,7 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
                     e[i] = fabs(length(x[i] - c[0], y[i] - c[1]) - c[2]), sorted[m++] = e[i];
             if (m < 8)
                 return -1;
-            qsort(sorted, (size_t)m, sizeof *sorted, compare_doubles);
-            cut = fmax(3 * 1.4826 * sorted[m / 2], 0.25);
+            cut = fmax(3 * 1.4826 * kth_smallest(sorted, m, m / 2), 0.25);
             for (int i = 0; i < n; i++)
                 use[i] = use[i] && e[i] <= cut;
         }
