@@ -75,10 +75,11 @@ set(FELDS_SOURCES
 add_library(libfelds SHARED ${FELDS_SOURCES})
 # The sphere's surface projection and the field's stand-in are the force tables' inner loops,
 # the integrator, the flight's forces, the table's look-up and the SEC's contact a Monte
-# Carlo's, the renderer's pixel loop a recording's: -O3 vectorises their element-wise sums
-# and unrolls their short loops (no sum is reordered: the numbers stay the same).
+# Carlo's, the renderer's pixel loop a recording's, the detector's gradient a frame's: -O3
+# vectorises their element-wise sums and unrolls their short loops (no sum is reordered:
+# the numbers stay the same).
 set_source_files_properties(src/probe.c src/surrogate.c src/ode.c src/flight.c src/table.c
-  src/sec.c src/render.c PROPERTIES COMPILE_OPTIONS -O3)
+  src/sec.c src/render.c src/track.c PROPERTIES COMPILE_OPTIONS -O3)
 set_target_properties(libfelds PROPERTIES OUTPUT_NAME felds VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR} C_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

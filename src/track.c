@@ -91,7 +91,7 @@ static void gradient(const struct region *g, short *gx, short *gy)
 #define HIST_BINS 512
 static double edge_bar(const short *gx, const short *gy, size_t size)
 {
-    static _Thread_local long four[4][HIST_BINS];
+    long four[4][HIST_BINS];
     memset(four, 0, sizeof four);
     for (size_t i = 0; i < size; i += 3) {
         int m = (abs(gx[i]) + abs(gy[i])) >> 3;

@@ -278,6 +278,24 @@ static void test_dark_side_against_the_wall(void **state)
     assert_int_equal(bad, 0);
 }
 
+/* A 1280 x 720 frame, as a GoPro or a machine-vision camera films: flat and shaded probes of
+ * 15-150 px at blur 1 px and 2 DN, every one found, none wrongly, the flat ones' centres
+ * within 0.15 px rms. */
+static void test_wide_frames(void **state)
+{
+    (void)state;
+    for (int shaded = 0; shaded < 2; shaded++) {
+        struct frame_spec f = base;
+        f.w = 1280, f.h = 720, f.blur = 1.0, f.noise = 2, f.shade = shaded ? 80 : 0;
+        struct tally t = run_case(shaded ? "1280 x 720, shaded" : "1280 x 720, flat", f, 15, 150,
+                                  16, 0, 800 + shaded);
+        assert_int_equal(t.found, t.frames);
+        assert_int_equal(t.wrong, 0);
+        if (!shaded)
+            assert_true(rms(&t) <= 0.15);
+    }
+}
+
 /* Probes cut by the frame's left or top edge by up to half their radius: found, marked
  * partial, the centre as close as on whole ones at that blur; a probe over the edge by more
  * than its radius is not taken for another. */
@@ -591,6 +609,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_blur),
         cmocka_unit_test(test_dark_side_against_the_wall),
+        cmocka_unit_test(test_wide_frames),
         cmocka_unit_test(test_cut_by_the_edge),
         cmocka_unit_test(test_walls),
         cmocka_unit_test(test_motion),
