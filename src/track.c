@@ -185,9 +185,31 @@ static void vote(const struct region *g, const struct edgel *e, long n, unsigned
     }
 }
 
-/* The accumulator's strongest 3 x 3 sum away from the centres already tried: its votes, or
- * 0 when none has min_votes. */
-static long best_centre(const struct region *g, const unsigned *acc, int aw, int ah,
+/* The accumulator's 3 x 3 sums (box_sums) into box, by rows then columns (a candidate scans
+ * them once each, up to CANDIDATES times): 0 on the border and where the cell itself has no
+ * vote, which is never a centre. */
+static void box_sums(const unsigned *acc, int aw, int ah, unsigned *rows, unsigned *box)
+{
+    for (int y = 0; y < ah; y++) {
+        const unsigned *a = acc + (size_t)y * aw;
+        unsigned *r = rows + (size_t)y * aw;
+        r[0] = r[aw - 1] = 0;
+        for (int x = 1; x + 1 < aw; x++)
+            r[x] = a[x - 1] + a[x] + a[x + 1];
+    }
+    memset(box, 0, sizeof *box * (size_t)aw * ah);
+    for (int y = 1; y + 1 < ah; y++) {
+        const unsigned *up = rows + (size_t)(y - 1) * aw, *mid = up + aw, *down = mid + aw;
+        const unsigned *a = acc + (size_t)y * aw;
+        unsigned *b = box + (size_t)y * aw;
+        for (int x = 1; x + 1 < aw; x++)
+            b[x] = a[x] ? up[x] + mid[x] + down[x] : 0;
+    }
+}
+
+/* The strongest 3 x 3 sum (box_sums) away from the centres already tried: its votes, or 0
+ * when none has min_votes. */
+static long best_centre(const struct region *g, const unsigned *box, int aw, int ah,
                         const double (*tried)[2], int ntried, double *u, double *v)
 {
     long best = 0;
@@ -195,11 +217,7 @@ static long best_centre(const struct region *g, const unsigned *acc, int aw, int
     double keep_off = g->r_min * g->r_min;
     for (int y = 1; y + 1 < ah; y++)
         for (int x = 1; x + 1 < aw; x++) {
-            const unsigned *a = acc + (size_t)y * aw + x;
-            if (a[0] == 0)
-                continue;
-            long sum = (long)a[-aw - 1] + a[-aw] + a[-aw + 1] + a[-1] + a[0] + a[1] +
-                       a[aw - 1] + a[aw] + a[aw + 1];
+            long sum = box[(size_t)y * aw + x];
             if (sum <= best)
                 continue;
             int near = 0;
@@ -618,7 +636,7 @@ struct votes {
     int scale;       /* 1, or 2 at half the resolution */
     double x0, y0;   /* the searched region's corner in the image */
     unsigned char *half;
-    unsigned *acc;
+    unsigned *acc, *box; /* the votes, and their 3 x 3 sums */
     int aw, ah;
     struct edgel *e;
     long ne;
@@ -644,7 +662,7 @@ static unsigned char *halved(const struct region *g, int *hw, int *hh)
 
 static void votes_free(struct votes *v)
 {
-    free(v->half), free(v->acc), free(v->e);
+    free(v->half), free(v->acc), free(v->box), free(v->e);
 }
 
 /* Casts the votes over g; FELDS_ERR_NOMEM when out of memory. */
@@ -667,13 +685,20 @@ static int votes_cast(const struct region *g, double edge, struct votes *v)
     long cap = (long)(n / 4 + 64);
     short *gx = malloc(sizeof *gx * n), *gy = malloc(sizeof *gy * n);
     v->acc = calloc((size_t)v->aw * v->ah, sizeof *v->acc);
+    v->box = malloc(sizeof *v->box * (size_t)v->aw * v->ah);
     v->e = malloc(sizeof *v->e * (size_t)cap);
-    int st = gx && gy && v->acc && v->e ? FELDS_OK : FELDS_ERR_NOMEM;
+    int st = gx && gy && v->acc && v->box && v->e ? FELDS_OK : FELDS_ERR_NOMEM;
     if (st == FELDS_OK) {
         gradient(r, gx, gy);
         double bar = edge > 0 ? edge : edge_bar(gx, gy, n);
         v->ne = edgels(r, gx, gy, bar, v->e, cap);
         vote(r, v->e, v->ne, v->acc, v->aw, v->ah);
+        unsigned *rows = malloc(sizeof *rows * (size_t)v->aw * v->ah);
+        if (rows)
+            box_sums(v->acc, v->aw, v->ah, rows, v->box);
+        else
+            st = FELDS_ERR_NOMEM;
+        free(rows);
         /* a half pixel's gradient is twice a pixel's */
         v->bar = edge > 0 ? edge : bar / v->scale;
     }
@@ -686,7 +711,7 @@ static int votes_cast(const struct region *g, double edge, struct votes *v)
 static long votes_next(struct votes *v, double c[3])
 {
     while (v->k < CANDIDATES) {
-        long votes = best_centre(&v->g, v->acc, v->aw, v->ah, (const double(*)[2])v->tried,
+        long votes = best_centre(&v->g, v->box, v->aw, v->ah, (const double(*)[2])v->tried,
                                  v->k, &c[0], &c[1]);
         if (!votes)
             return 0;
