@@ -735,16 +735,15 @@ static const char *yes_no(double v)
     return isnan(v) ? "–" : v != 0 ? "yes" : "no";
 }
 
+/* The results in two tables that fit a 1280 px screen: each drop's parameters and what its
+ * recordings show, then the speeds, the fitted values and the model's flight. */
 static void results_table(FILE *out, const struct felds_config *cfg, const int *index,
                           const double *rows, int n)
 {
-    fputs("<table><tr><th>drop</th><th>S (mm)</th><th>D (cm)</th><th>ψ (°)</th><th>R</th>"
-          "<th>jammed</th><th>docked (recorded)</th><th>docked (recordings)</th>"
-          "<th>release (s)</th><th>impact (s)</th><th>impact speed, cells (m/s)</th>"
-          "<th>launch speed (mm/s)</th><th>force scale</th><th>friction (mN)</th>"
-          "<th>impact speed, fit (m/s)</th><th>bend (mm)</th><th>points</th><th>cameras</th>"
-          "<th>model: docked</th><th>model: launch speed (mm/s)</th>"
-          "<th>model: impact speed (m/s)</th></tr>\n",
+    fputs("<table class=\"results\"><tr><th>drop</th><th>S (mm)</th><th>D (cm)</th>"
+          "<th>ψ (°)</th><th>R</th><th>jammed</th><th>docked (recorded)</th>"
+          "<th>docked (recordings)</th><th>release (s)</th><th>impact (s)</th><th>points</th>"
+          "<th>cameras</th><th>bend (mm)</th></tr>\n",
           out);
     for (int i = 0; i < n; i++) {
         const double *r = rows + (size_t)i * RESULT_COLUMNS;
@@ -758,14 +757,24 @@ static void results_table(FILE *out, const struct felds_config *cfg, const int *
                 yes_no(r[7]));
         number(out, r[8], "%.4f");
         number(out, r[9], "%.4f");
-        number(out, r[10], "%.3f");
+        number(out, r[19], "%.0f");
+        number(out, r[20], "%.0f");
+        number(out, 1e3 * r[18], "%.0f");
+        fputs("</tr>\n", out);
+    }
+    fputs("</table>\n<table class=\"results\"><tr><th>drop</th><th>launch speed (mm/s)</th>"
+          "<th>force scale</th><th>friction (mN)</th><th>impact speed, fit (m/s)</th>"
+          "<th>impact speed, cells (eq. 5.4, m/s)</th><th>model: docked</th>"
+          "<th>model: launch speed (mm/s)</th><th>model: impact speed (m/s)</th></tr>\n",
+          out);
+    for (int i = 0; i < n; i++) {
+        const double *r = rows + (size_t)i * RESULT_COLUMNS;
+        fprintf(out, "<tr><td>%s</td>", cfg->drops[index[i]].name);
         value_with_error(out, r[11], r[12], 1e-3, "%.2f");
         value_with_error(out, r[13], r[14], 1, "%.4f");
         value_with_error(out, r[15], r[16], 1e-3, "%.3f");
         number(out, r[17], "%.3f");
-        number(out, 1e3 * r[18], "%.0f");
-        number(out, r[19], "%.0f");
-        number(out, r[20], "%.0f");
+        number(out, r[10], "%.3f");
         fprintf(out, "<td>%s</td>", yes_no(r[21]));
         number(out, 1e3 * r[22], "%.2f");
         number(out, r[23], "%.3f");
@@ -847,7 +856,8 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
             "<title>felds report</title>\n<style>body{font-family:sans-serif;max-width:72em;"
             "margin:auto;padding:1em}table{border-collapse:collapse;margin:1em 0}"
             "td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}"
-            "th{background:#eee}.differs{background:#fcc}figure{display:inline-block;"
+            "th{background:#eee}table.results{font-size:0.9em}.differs{background:#fcc}"
+            "figure{display:inline-block;"
             "margin:0.5em}img{max-width:34em}</style></head><body>\n"
             "<h1>felds report: %d drop%s</h1>\n<p>Made by felds %s from the recordings of each "
             "drop: load cells, cameras (synchronised by the flash, calibrated from their "
@@ -855,8 +865,17 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
             "agrees with the recorded one in %d of %d drop%s.</p>\n<h2>Results</h2>\n",
             n, n == 1 ? "" : "s", felds_version(), agree, recorded, recorded == 1 ? "" : "s");
     results_table(out, cfg, index, rows, n);
-    fputs("<p>The last three columns are the model's flight of each drop (felds campaign), "
-          "beside what the recordings show. <a href=\"results.csv\">results.csv</a></p>\n",
+    fputs("<p>The two impact speeds measure different things. The fit's is the fitted "
+          "flight's speed at the first contact: the path of every camera, fitted from the "
+          "release. The cells' is the thesis's eq. 5.4, the speed of a probe whose kinetic "
+          "energy equals the cells' elastic energy under the 1 g preload (½ n k Δx², the "
+          "static deflection from the preload measured before the release): it assumes the "
+          "dampers take the impact as they took the release, and does not measure the "
+          "impact itself, so it comes out nearly the same for every drop of one SEC and "
+          "differs from the fit's by what that assumption misses (docs/loadcell.md). The "
+          "model's columns are "
+          "felds campaign's flight of each drop, beside what the recordings show. "
+          "<a href=\"results.csv\">results.csv</a></p>\n",
           out);
     figure(out, dir, "", "friction.png", "The tether's friction against the launch speed",
            "results.csv");
