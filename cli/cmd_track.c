@@ -56,7 +56,8 @@ static const char help_text[] =
     "raw positions with its standard error; force = M x that. JSON {accel_time_avg,\n"
     "accel_point_avg, accel_fit, accel_fit_err, force, force_err, samples}.\n"
     "lateral: the displacement across the axis against z (Fig. 5.20) and where the path\n"
-    "bends (two lines where they fit best; none within --min-lateral, 1 mm, of the start).\n"
+    "bends (two lines where they fit best; none within --min-lateral, 1 mm, of the start or\n"
+    "within 10 times the path's own noise).\n"
     "JSON {points, found, bend_height_m, slope_before,\n"
     "slope_after, rms_m, max_lateral_m, figure}.\n"
     "docs/tracking.md.\n";
@@ -871,7 +872,7 @@ static int lateral(int argc, char **argv)
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
-    double floor_m = 1e-3;
+    double floor_m = FELDS_BEND_MIN_LATERAL;
     int c, code;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
@@ -890,10 +891,8 @@ static int lateral(int argc, char **argv)
     struct felds_bend b;
     int st = felds_path_read(argv[optind], &t, &xyz, &n, &err);
     if (st == FELDS_OK)
-        st = felds_path_bend(xyz, n, &b, &err);
-    int small = st == FELDS_OK && b.max_lateral < floor_m; /* within the floor: no bend to see */
-    if (small)
-        b.found = 0;
+        st = felds_path_bend(xyz, n, floor_m, &b, &err);
+    int small = st == FELDS_OK && !b.found && b.max_lateral < floor_m; /* no bend to see */
     if (st != FELDS_OK && !err.source[0])
         felds_error_locate(&err, argv[optind], 0, NULL);
     double *z = st == FELDS_OK ? malloc(sizeof(double) * 4 * (size_t)n) : NULL;
@@ -954,7 +953,8 @@ static int lateral(int argc, char **argv)
     else if (small)
         printf("no bend: the path stays within %.3g mm of where it started\n", 1e3 * floor_m);
     else
-        printf("no bend: one straight line fits about as well as two\n");
+        printf("no bend: one straight line fits about as well as two, or the path moves no\n"
+               "more across the axis than 10 times its own noise\n");
     if (figure)
         printf("wrote %s\n", co.out_dir);
     return 0;

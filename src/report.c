@@ -465,7 +465,7 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
         st = triangulate(cams, f, out->cameras, cfg->n_cameras, sigma_px, cfg->probe.radius, out,
                          err);
     if (st == FELDS_OK && out->points >= 8)
-        st = felds_path_bend(out->xyz, out->points, &out->bend, err);
+        st = felds_path_bend(out->xyz, out->points, FELDS_BEND_MIN_LATERAL, &out->bend, err);
     /* the fit's flights and the model's one share the magnet's force table (the FEM's, when
      * the cache is off or cold) */
     struct felds_flight_shared *shared = NULL;

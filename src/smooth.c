@@ -273,7 +273,21 @@ static double line_fit(const struct line_sums *s, double *slope, double *interce
     return fmax(0, sdd - *slope * szd);
 }
 
-int felds_path_bend(const double *xyz, long n, struct felds_bend *out, struct felds_error *err)
+/* The path's own noise across the axis (m, each coordinate): the rms of the second
+ * differences of x and y over sqrt(6), which a smooth path's curvature hardly reaches. */
+static double path_noise(const double *xyz, long n)
+{
+    double s2 = 0;
+    for (long i = 1; i + 1 < n; i++)
+        for (int c = 0; c < 2; c++) {
+            double dd = xyz[3 * (i + 1) + c] - 2 * xyz[3 * i + c] + xyz[3 * (i - 1) + c];
+            s2 += dd * dd;
+        }
+    return n > 2 ? sqrt(s2 / (2.0 * (n - 2)) / 6) : 0;
+}
+
+int felds_path_bend(const double *xyz, long n, double min_lateral, struct felds_bend *out,
+                    struct felds_error *err)
 {
     memset(out, 0, sizeof *out);
     if (n < 6)
@@ -306,5 +320,6 @@ int felds_path_bend(const double *xyz, long n, struct felds_bend *out, struct fe
     out->rms = sqrt(best / n);
     /* the two lines' two more parameters must earn their keep: F(2, n - 4) over 10 */
     out->found = n > 4 && best > 0 ? (one - best) / 2 / (best / (n - 4)) > 10 : one > 0;
+    out->found = out->found && out->max_lateral >= fmax(min_lateral, 10 * path_noise(xyz, n));
     return FELDS_OK;
 }

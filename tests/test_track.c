@@ -585,7 +585,7 @@ static void test_bend(void **state)
         xyz[3 * i + 1] = 0, xyz[3 * i + 2] = z;
     }
     struct felds_bend b;
-    assert_int_equal(felds_path_bend(xyz, N, &b, NULL), FELDS_OK);
+    assert_int_equal(felds_path_bend(xyz, N, 0, &b, NULL), FELDS_OK);
     assert_true(b.found);
     assert_abs(b.height, 0.18, 1e-9);
     assert_abs(b.slope_before, -0.002 / 0.12, 1e-9);
@@ -594,9 +594,20 @@ static void test_bend(void **state)
     unsigned st = 2;
     for (int i = 0; i < N; i++) /* straight, with noise */
         xyz[3 * i] = 0.01 * (0.3 - xyz[3 * i + 2]) + 1e-5 * noise(&st);
-    assert_int_equal(felds_path_bend(xyz, N, &b, NULL), FELDS_OK);
+    assert_int_equal(felds_path_bend(xyz, N, 0, &b, NULL), FELDS_OK);
     assert_false(b.found);
-    assert_int_equal(felds_path_bend(xyz, 5, &b, NULL), FELDS_ERR_INVALID);
+    assert_int_equal(felds_path_bend(xyz, 5, 0, &b, NULL), FELDS_ERR_INVALID);
+    /* 30 points straight along the axis, 0.15 mm of noise a coordinate: the distances from the
+     * first point are the noise's alone, and show no bend above the path's own noise */
+    int bends = 0;
+    for (int trial = 0; trial < 20; trial++) {
+        for (int i = 0; i < 30; i++)
+            xyz[3 * i] = 3e-4 * noise(&st), xyz[3 * i + 1] = 3e-4 * noise(&st),
+            xyz[3 * i + 2] = 0.3 - 0.003 * i;
+        assert_int_equal(felds_path_bend(xyz, 30, 0, &b, NULL), FELDS_OK);
+        bends += b.found;
+    }
+    assert_int_equal(bends, 0);
 }
 
 int main(void)

@@ -61,7 +61,10 @@ int felds_friction(const double *t, const double *x, const double *vel, const do
  * distance across the axis from the first point, against z_i, fitted by two straight lines
  * split at the sample that leaves the least squares (three samples a side at least). A bend
  * is `found` when the two lines' extra parameters pay: the F statistic of their squares
- * against one line's, F(2, n - 4), over 10. Slopes are lateral per axial metre. */
+ * against one line's, F(2, n - 4), over 10, and the path moves across the axis by more than
+ * min_lateral (m) and 10 times its own noise (the rms of the second differences of x and y
+ * over sqrt 6): a displacement within the noise (the first point's noise alone puts every
+ * distance off zero) shows no bend. Slopes are lateral per axial metre. */
 struct felds_bend {
     int found;
     long at;                          /* the first sample after the bend */
@@ -71,7 +74,9 @@ struct felds_bend {
     double max_lateral;               /* m */
 };
 
-int felds_path_bend(const double *xyz, long n, struct felds_bend *out, struct felds_error *err);
+#define FELDS_BEND_MIN_LATERAL 1e-3 /* m: the default floor of felds track lateral, report */
+int felds_path_bend(const double *xyz, long n, double min_lateral, struct felds_bend *out,
+                    struct felds_error *err);
 
 FELDS_END_DECLS
 
