@@ -27,6 +27,12 @@ json_true '.points == 70 and .median_err_m < 2e-4'
 paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
   awk -F, '{ dx = $2 - $13; dy = $3 - $14; dz = $4 - $15; s += dx * dx + dy * dy + dz * dz; n++ }
            END { exit !(n == 70 && sqrt(s / n) < 1e-3) }' && ok || ko "3-D path against truth.csv"
+# err_m covers the truth as stated: 95 % of the points within 2 err_m of it, and err_m no
+# more than twice the actual rms (an honest error, not a wide one)
+paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
+  awk -F, '{ dx = $2 - $13; dy = $3 - $14; dz = $4 - $15; d2 = dx * dx + dy * dy + dz * dz
+             n++; inside += d2 <= 4 * $5 * $5; s += d2; e += $5 * $5 }
+           END { exit !(inside >= 0.95 * n && e <= 4 * s) }' && ok || ko "err_m against the truth"
 # the files as other programs write them: the target tab-separated in millimetres, the
 # detections with semicolons and only frame, u, v (timed by the camera's clock): the same path
 awk -F, 'NR == 1 { print "x_mm\ty_mm\tz_mm\tu_px\tv_px"; next }
