@@ -677,39 +677,58 @@ static double baseline(const struct signal *s)
 }
 
 /* The onset of a departure from level in direction dir (+1 up, -1 down) that passes
- * level + dir depth at sample cross. A step in the load (the 1 g preload let go, the
- * deceleration) starts the cells' force as 1 - cos(w (t - t0)): near its onset
- * sqrt(|F - level|) grows linearly with t - t0, and t0 is where the line through the samples
- * between `floor` and depth / 5 past the level meets zero. */
+ * level + dir depth at sample cross. A step in the load (the 1 g preload let go) starts the
+ * cells' force as 1 - cos(w (t - t0)): near its onset sqrt(|F - level|) grows linearly with
+ * t - t0, and t0 is where the line through the samples between `floor` and depth / 5 past
+ * the level meets zero. A load that rises over a time of its own (the capsule's
+ * deceleration), or reaches the cells through a damper, starts as another power: with
+ * free_power, |F - level|^(1/p) is taken for p from 1 to 4, and the p whose line fits best
+ * (the largest R^2) gives t0; half the span of t0 over the powers whose lines leave at most
+ * twice the best's unexplained share joins its sigma (the shape of the rise is not known). */
 static void onset(const struct signal *s, long cross, double level, double dir, double depth,
-                  double floor, struct felds_loadcell_event *ev)
+                  double floor, int free_power, struct felds_loadcell_event *ev)
 {
-    double st = 0, sy = 0, stt = 0, sty = 0, syy = 0, t_ref = s->t[cross];
-    int m = 0;
-    long j = cross;
-    for (; j >= 0; j--) {
-        double d = dir * (at(s, j) - level);
-        if (d < floor)
-            break;
-        if (d > 0.2 * depth)
-            continue;
-        double tt = s->t[j] - t_ref, y = sqrt(d);
-        st += tt, sy += y, stt += tt * tt, sty += tt * y, syy += y * y;
-        m++;
-    }
+    long first = cross; /* the samples used: (first, cross] within [floor, depth / 5] */
+    while (first >= 0 && dir * (at(s, first) - level) >= floor)
+        first--;
+    double best_r2 = -INFINITY, t_ref = s->t[cross], fits[64][2], var_best = 0;
+    int nfits = 0;
     ev->found = 1;
-    double sxx = stt - st * st / (m ? m : 1);
-    if (m < 2 || !(sxx > 0)) { /* one sample on the way: it, less half a step */
-        ev->t = s->t[j + 1] - 0.5 / s->rate, ev->sigma = 0.5 / s->rate;
-        return;
+    for (double p = free_power ? 1 : 2; p <= (free_power ? 4.0001 : 2); p += 0.05) {
+        double st = 0, sy = 0, stt = 0, sty = 0, syy = 0;
+        int m = 0;
+        for (long j = first + 1; j <= cross; j++) {
+            double d = dir * (at(s, j) - level);
+            if (d > 0.2 * depth)
+                continue;
+            double tt = s->t[j] - t_ref, y = pow(d, 1 / p);
+            st += tt, sy += y, stt += tt * tt, sty += tt * y, syy += y * y;
+            m++;
+        }
+        double sxx = stt - st * st / (m ? m : 1), syy_c = syy - sy * sy / (m ? m : 1);
+        if (m < 2 || !(sxx > 0)) { /* one sample on the way: it, less half a step */
+            ev->t = s->t[first + 1] - 0.5 / s->rate, ev->sigma = 0.5 / s->rate;
+            return;
+        }
+        double a = (sty - st * sy / m) / sxx, b = (sy - a * st) / m;
+        double sse = fmax(0, syy - b * sy - a * sty), r2 = syy_c > 0 ? 1 - sse / syy_c : 1;
+        double t0 = -b / a;
+        if (nfits < 64)
+            fits[nfits][0] = r2, fits[nfits++][1] = t0;
+        if (!(r2 > best_r2))
+            continue;
+        best_r2 = r2;
+        double var = m > 2 ? sse / (m - 2) : 0, mean_t = st / m;
+        /* the intercept's variance where the line meets zero */
+        var_best = var / (a * a) * (1.0 / m + (t0 - mean_t) * (t0 - mean_t) / sxx);
+        ev->t = t_ref + t0;
     }
-    double a = (sty - st * sy / m) / sxx, b = (sy - a * st) / m;
-    double sse = fmax(0, syy - b * sy - a * sty), var = m > 2 ? sse / (m - 2) : 0;
-    double t0 = -b / a, mean_t = st / m;
-    /* the intercept's variance where the line meets zero, and the rounding to samples */
-    double var_t0 = var / (a * a) * (1.0 / m + (t0 - mean_t) * (t0 - mean_t) / sxx);
-    ev->t = t_ref + t0;
-    ev->sigma = sqrt(var_t0 + 1 / (12 * s->rate * s->rate));
+    double lo = ev->t - t_ref, hi = lo;
+    for (int i = 0; i < nfits; i++)
+        if (1 - fits[i][0] <= 2 * (1 - best_r2))
+            lo = fmin(lo, fits[i][1]), hi = fmax(hi, fits[i][1]);
+    /* and the rounding to samples */
+    ev->sigma = sqrt(var_best + 0.25 * (hi - lo) * (hi - lo) + 1 / (12 * s->rate * s->rate));
 }
 
 /* The release: the preload falls away; its onset from the sample where half is gone. */
@@ -724,7 +743,7 @@ static void find_release(const struct signal *s, double preload, double noise,
     while (half < s->n && dir * (at(s, half) - preload) <= 0.5 * p)
         half++;
     if (half < s->n)
-        onset(s, half, preload, dir, p, 6 * noise, ev);
+        onset(s, half, preload, dir, p, 6 * noise, 0, ev);
 }
 
 /* The deceleration: the cells held at the largest force of the recording for 10 ms or more;
@@ -756,7 +775,7 @@ static void find_deceleration(const struct signal *s, long from, double noise,
             level += at(s, q) / (b - a);
         for (long q = a; q < b; q++)
             spread += (at(s, q) - level) * (at(s, q) - level) / (b - a);
-        onset(s, k, level, dir, fabs(top - level), fmax(6 * noise, 3 * sqrt(spread)), ev);
+        onset(s, k, level, dir, fabs(top - level), fmax(6 * noise, 3 * sqrt(spread)), 1, ev);
         return;
     }
 }

@@ -332,15 +332,24 @@ static void test_analysis_of_a_known_drop(void **state)
  * the steps of a 16-bit +-10 V converter. */
 struct sec_drop {
     double rate, tr, ti, td, J;
+    double rise; /* s: 0, the deceleration a step in the cells' force at td; else the
+                    capsule's deceleration rising to 30 g over this time from td, on both
+                    masses, until the cells reach their end stops (29.4 N each) */
 };
 
-static void sec_derivative(const double q[4], double d[4])
+/* The capsule's deceleration at t (m/s^2, towards the cells, as gravity was). */
+static double capsule_deceleration(const struct sec_drop *sd, double t)
+{
+    return sd->rise > 0 && t > sd->td ? 30 * FELDS_G0 * fmin(1, (t - sd->td) / sd->rise) : 0;
+}
+
+static void sec_derivative(const double q[4], double a, double d[4])
 {
     const double m1 = 0.41, m2 = 2.28, kc = 220650, kd = 75000;
     const double cc = 2 * 0.02 * sqrt(kc * m1), cd = 2 * 0.011 * sqrt(kd * m2);
     double damper = kd * (q[2] - q[0]) + cd * (q[3] - q[1]);
-    d[0] = q[1], d[1] = (-kc * q[0] - cc * q[1] + damper) / m1;
-    d[2] = q[3], d[3] = -damper / m2;
+    d[0] = q[1], d[1] = (-kc * q[0] - cc * q[1] + damper) / m1 + a;
+    d[2] = q[3], d[3] = -damper / m2 + a;
 }
 
 static void sec_drop_record(const struct sec_drop *sd, struct felds_loadcell_recording *rec)
@@ -359,8 +368,8 @@ static void sec_drop_record(const struct sec_drop *sd, struct felds_loadcell_rec
     for (long i = 0; i < n; i++) {
         double t = rec->t[i] = i / sd->rate;
         double sum = t < sd->tr ? (m1 + m2) * FELDS_G0 : kc * q[0] + cc * q[1];
-        if (t >= sd->td)
-            sum = 3 * 29.4;
+        if ((t >= sd->td && !(sd->rise > 0)) || sum > 3 * 29.4)
+            sum = 3 * 29.4; /* the end stops */
         for (int k = 0; k < 3; k++) {
             double noise = noise12(&seed);
             double volts = (sum / 3) / 2.94 + 1e-3 * noise, step = 20.0 / 65536;
@@ -372,16 +381,18 @@ static void sec_drop_record(const struct sec_drop *sd, struct felds_loadcell_rec
             if (!hit && tj + h > sd->ti)
                 q[3] += sd->J / m2, hit = 1;
             double k1[4], k2[4], k3[4], k4[4], y[4];
-            sec_derivative(q, k1);
+            double a0 = capsule_deceleration(sd, tj), ah = capsule_deceleration(sd, tj + h / 2),
+                   a1 = capsule_deceleration(sd, tj + h);
+            sec_derivative(q, a0, k1);
             for (int m = 0; m < 4; m++)
                 y[m] = q[m] + 0.5 * h * k1[m];
-            sec_derivative(y, k2);
+            sec_derivative(y, ah, k2);
             for (int m = 0; m < 4; m++)
                 y[m] = q[m] + 0.5 * h * k2[m];
-            sec_derivative(y, k3);
+            sec_derivative(y, ah, k3);
             for (int m = 0; m < 4; m++)
                 y[m] = q[m] + h * k3[m];
-            sec_derivative(y, k4);
+            sec_derivative(y, a1, k4);
             for (int m = 0; m < 4; m++)
                 q[m] += h / 6 * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
         }
@@ -396,7 +407,7 @@ static void test_slow_impacts(void **state)
     const double speeds[] = {0.05, 0.1, 0.3, 0.5, 1.0, 0.05, 0.1, 0.3};
     for (int s = 0; s < 8; s++) {
         struct sec_drop sd = {s < 5 ? 4950 : 1000, 2.00013, 4.30117 + 0.37e-4 * s, 6.74,
-                              0.218 * speeds[s] * 1.5};
+                              0.218 * speeds[s] * 1.5, 0};
         struct felds_loadcell_recording rec;
         sec_drop_record(&sd, &rec);
         struct felds_loadcell_analysis a;
@@ -413,7 +424,7 @@ static void test_slow_impacts(void **state)
         felds_loadcell_recording_free(&rec);
     }
     /* a probe that never arrives: the release's ringing alone, and no impact made up */
-    struct sec_drop none = {4950, 2.00013, 9, 6.74, 0};
+    struct sec_drop none = {4950, 2.00013, 9, 6.74, 0, 0};
     struct felds_loadcell_recording rec;
     sec_drop_record(&none, &rec);
     struct felds_loadcell_analysis a;
@@ -422,6 +433,33 @@ static void test_slow_impacts(void **state)
     assert_false(a.impact.found);
     felds_loadcell_analysis_free(&a);
     felds_loadcell_recording_free(&rec);
+}
+
+/* The capsule's deceleration as the drop ends: rising to 30 g in 0.5, 5, 20 and 50 ms on the
+ * SEC integrated here (its two masses pushed towards the cells, which reach their end stops),
+ * no impact. The onset of the cells' force is found within 0.6 ms of the deceleration's
+ * start, late (the release's ringing still in the cells sets the floor the rise must pass:
+ * not yet within 2 sigmas, docs/loadcell.md), and before the rise's power was free it was
+ * 0.13, 0.32, 0.48 and 0.50 ms late. */
+static void test_deceleration_onset(void **state)
+{
+    (void)state;
+    const double rises[] = {0.0005, 0.005, 0.02, 0.05};
+    int bad = 0;
+    for (int k = 0; k < 4; k++) {
+        struct sec_drop sd = {4950, 2.00013, 9, 6.70031, 0, rises[k]};
+        struct felds_loadcell_recording rec;
+        sec_drop_record(&sd, &rec);
+        struct felds_loadcell_analysis a;
+        assert_int_equal(felds_loadcell_analyse(&rec, NULL, &a, NULL), FELDS_OK);
+        printf("# deceleration rising in %.1f ms: onset %s at %.5f s +- %.5f (truth %.5f: "
+               "%+.2f ms)\n", 1e3 * rises[k], a.deceleration.found ? "found" : "not found",
+               a.deceleration.t, a.deceleration.sigma, sd.td, 1e3 * (a.deceleration.t - sd.td));
+        bad += !a.deceleration.found || !(fabs(a.deceleration.t - sd.td) <= 6e-4);
+        felds_loadcell_analysis_free(&a);
+        felds_loadcell_recording_free(&rec);
+    }
+    assert_int_equal(bad, 0);
 }
 
 /* A rocking balanced across the cells (+a, +a, -2a at 30 Hz: the sum holds none of it) on
@@ -538,6 +576,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_lvm_round_trip),
+        cmocka_unit_test(test_deceleration_onset),
         cmocka_unit_test(test_other_rigs),
         cmocka_unit_test(test_malformed),
         cmocka_unit_test(test_lvm_layouts),
