@@ -35,8 +35,10 @@ FILE *felds_open_input(const char *path, struct felds_error *err)
 }
 
 /* Reads the rest of f from line lineno + 1 on; closes f. */
-int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbers *m,
-                        struct felds_error *err)
+/* felds_read_numbers, where decimal_comma takes "1,5" for 1.5 (a file whose columns a tab
+ * or a semicolon parts, as a spreadsheet set to a decimal comma writes it). */
+static int read_numbers(FILE *f, const char *path, int lineno, int decimal_comma,
+                        struct felds_numbers *m, struct felds_error *err)
 {
     memset(m, 0, sizeof *m);
     static _Thread_local char line[1 << 16];
@@ -45,6 +47,9 @@ int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbe
         lineno++;
         int count = 0;
         char *p = line;
+        for (char *c = line; decimal_comma && *c; c++)
+            if (*c == ',')
+                *c = '.';
         for (;;) {
             while (*p == ' ' || *p == '\t' || *p == ',' || *p == ';' || *p == '\r' || *p == '\n')
                 p++;
@@ -91,6 +96,12 @@ int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbe
     if (st != FELDS_OK)
         free(m->v), m->v = NULL;
     return st;
+}
+
+int felds_read_numbers(FILE *f, const char *path, int lineno, struct felds_numbers *m,
+                       struct felds_error *err)
+{
+    return read_numbers(f, path, lineno, 0, m, err);
 }
 
 int felds_fail_file(struct felds_error *err, const char *path, int status, const char *msg)
@@ -189,7 +200,8 @@ int felds_read_named_columns(const char *path, int n, const char *const *names, 
             felds_error_locate(err, path, 1, NULL);
             return FELDS_ERR_MISSING;
         }
-    int st = felds_read_numbers(f, path, 1, m, err);
+    /* parted by tabs or semicolons, a comma within a number is its decimal one */
+    int st = read_numbers(f, path, 1, delim[0] != ',', m, err);
     if (st == FELDS_OK && m->cols != ncols) {
         free(m->v), m->v = NULL;
         return felds_fail_file(err, path, FELDS_ERR_SYNTAX,

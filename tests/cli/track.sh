@@ -34,16 +34,17 @@ paste -d, <(tail -n +2 "$tmp/path.csv") <(tail -n +2 "$p1/truth.csv") |
              n++; inside += d2 <= 4 * $5 * $5; s += d2; e += $5 * $5 }
            END { exit !(inside >= 0.95 * n && e <= 4 * s) }' && ok || ko "err_m against the truth"
 # the files as other programs write them: the target tab-separated in millimetres, the
-# detections with semicolons and only frame, u, v (timed by the camera's clock): the same path
+# detections with semicolons and only frame, u, v (timed by the camera's clock), both with
+# decimal commas as a spreadsheet set to them writes: the same path
 awk -F, 'NR == 1 { print "x_mm\ty_mm\tz_mm\tu_px\tv_px"; next }
          { printf "%.10g\t%.10g\t%.10g\t%s\t%s\n", 1e3 * $1, 1e3 * $2, 1e3 * $3, $4, $5 }' \
-  "$p1/calibration.csv" >"$tmp/target.tsv"
+  "$p1/calibration.csv" | sed 's/\./,/g' >"$tmp/target.tsv"
 expect 0 '' -- "$felds" track calibrate "$tmp/target.tsv" --size 512x512 --out "$tmp/a2.yaml" --json
 json_true '.rms_px < 0.5 and .points == 67 and (.position_m[0] - 0.4 | fabs) < 0.002'
 # (the camera's frames counted from its start, at the fps its file now gives)
 for c in a b; do
   awk -F, 'NR == 1 { print "frame;u_px;v_px"; next } { print $1 + 3450 ";" $3 ";" $4 }' \
-    "$tmp/$c.csv" >"$tmp/$c.txt"
+    "$tmp/$c.csv" | sed 's/\./,/g' >"$tmp/$c.txt"
   sed 's/^fps: 0$/fps: 1000/' "$tmp/$c.yaml" >"$tmp/${c}1000.yaml"
 done
 expect 2 'detections without t_s need the camera.s frame rate' -- "$felds" track triangulate \
