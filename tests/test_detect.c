@@ -425,6 +425,43 @@ static int drain(AVCodecContext *c, AVPacket *pkt, AVFormatContext *fmt, AVStrea
     return e == AVERROR(EAGAIN) || e == AVERROR_EOF ? 0 : -1;
 }
 
+/* A clip or a folder of frames (fps 0: the video's own times) tracked against where the
+ * probe was drawn in each: the frames read, and in how many the probe was found within 2 px
+ * (*rms: of those); *wall, the mean grey level of pixel (10, 10). */
+struct clip_tally {
+    int frames, found;
+    double rms, wall;
+};
+
+static struct clip_tally track_clip(const char *path, double fps, int w, int h, double r_min,
+                                    double r_max, const double (*place)[2], int frames)
+{
+    struct felds_frames *fr;
+    struct felds_video_info info;
+    assert_int_equal(felds_frames_open(path, fps, 0, &fr, &info, NULL), FELDS_OK);
+    struct felds_detect_options opt;
+    felds_detect_options_default(&opt);
+    opt.r_min = r_min, opt.r_max = r_max;
+    struct felds_tracker tr;
+    felds_tracker_init(&tr, &opt);
+    const unsigned char *px;
+    double t, err2 = 0;
+    struct clip_tally out = {0};
+    while (out.frames < frames && felds_frames_next(fr, &px, &t, NULL) == 1) {
+        struct felds_circle c;
+        out.wall += px[10 * w + 10];
+        if (felds_tracker_frame(&tr, px, w, h, t, &c, NULL) == 1) {
+            double d = hypot(c.u - place[out.frames][0], c.v - place[out.frames][1]);
+            out.found += d < 2, err2 += d * d;
+        }
+        out.frames++;
+    }
+    felds_frames_close(fr);
+    out.rms = sqrt(err2 / (out.found ? out.found : 1));
+    out.wall /= out.frames ? out.frames : 1;
+    return out;
+}
+
 /* A clip written here with FFmpeg's own libraries (not felds's writer), as a camera writes
  * it: yuv420p, the luma in the limited range 16-235 and not marked otherwise, by the encoder
  * named at the given CRF. Frame k is f with the probe at place[k]. 1 when written, 0 when
@@ -508,34 +545,15 @@ static void test_compressed(void **state)
                 printf("# %s: not in this FFmpeg\n", encoders[e]);
                 continue;
             }
-            struct felds_frames *fr;
-            struct felds_video_info info;
-            assert_int_equal(felds_frames_open(path, 0, 0, &fr, &info, NULL), FELDS_OK);
-            struct felds_detect_options opt;
-            felds_detect_options_default(&opt);
-            opt.r_min = 20, opt.r_max = 50;
-            struct felds_tracker tr;
-            felds_tracker_init(&tr, &opt);
-            const unsigned char *px;
-            double t, err2 = 0, wall = 0;
-            int k = 0, found = 0;
-            while (felds_frames_next(fr, &px, &t, NULL) == 1 && k < FRAMES) {
-                struct felds_circle c;
-                wall += px[10 * f.w + 10];
-                if (felds_tracker_frame(&tr, px, f.w, f.h, t, &c, NULL) == 1) {
-                    double d = hypot(c.u - place[k][0], c.v - place[k][1]);
-                    found += d < 2, err2 += d * d;
-                }
-                k++;
-            }
-            felds_frames_close(fr);
+            struct clip_tally c = track_clip(path, 0, f.w, f.h, 20, 50,
+                                             (const double(*)[2])place, FRAMES);
             remove(path);
             printf("# %s crf %d: the probe in %d of %d frames, centre %.3f px rms, wall %.1f\n",
-                   encoders[e], crfs[q], found, k, sqrt(err2 / (found ? found : 1)), wall / k);
-            assert_int_equal(k, FRAMES);
-            assert_int_equal(found, FRAMES);
-            assert_true(sqrt(err2 / found) <= 0.15);
-            assert_abs(wall / k, 70, 3);
+                   encoders[e], crfs[q], c.found, c.frames, c.rms, c.wall);
+            assert_int_equal(c.frames, FRAMES);
+            assert_int_equal(c.found, FRAMES);
+            assert_true(c.rms <= 0.15);
+            assert_abs(c.wall, 70, 3);
         }
 }
 
@@ -573,34 +591,18 @@ static void test_twelve_bit_tiffs(void **state)
         TIFFClose(t);
     }
     free(img), free(line);
-    struct felds_frames *fr;
-    struct felds_video_info info;
-    assert_int_equal(felds_frames_open(dir, 500, 0, &fr, &info, NULL), FELDS_OK);
-    struct felds_detect_options opt;
-    felds_detect_options_default(&opt);
-    opt.r_min = 20, opt.r_max = 40;
-    struct felds_tracker tr;
-    felds_tracker_init(&tr, &opt);
-    const unsigned char *px;
-    double t, err2 = 0;
-    int k = 0, found = 0;
-    while (felds_frames_next(fr, &px, &t, NULL) == 1) {
-        struct felds_circle c;
-        if (felds_tracker_frame(&tr, px, f.w, f.h, t, &c, NULL) == 1) {
-            double d = hypot(c.u - place[k][0], c.v - place[k][1]);
-            found += d < 2, err2 += d * d;
-        }
+    struct clip_tally c = track_clip(dir, 500, f.w, f.h, 20, 40, (const double(*)[2])place,
+                                     FRAMES);
+    for (int k = 0; k < FRAMES; k++) {
         snprintf(path, sizeof path, "%s/frame%02d.tif", dir, k);
         remove(path);
-        k++;
     }
-    felds_frames_close(fr);
     rmdir(dir);
-    printf("# 12-bit TIFFs: the probe in %d of %d frames, centre %.3f px rms\n", found, k,
-           sqrt(err2 / (found ? found : 1)));
-    assert_int_equal(k, FRAMES);
-    assert_int_equal(found, FRAMES);
-    assert_true(sqrt(err2 / found) <= 0.15);
+    printf("# 12-bit TIFFs: the probe in %d of %d frames, centre %.3f px rms\n", c.found,
+           c.frames, c.rms);
+    assert_int_equal(c.frames, FRAMES);
+    assert_int_equal(c.found, FRAMES);
+    assert_true(c.rms <= 0.15);
 }
 #endif
 
