@@ -123,19 +123,27 @@ static inline int magnitude2(const short *gx, const short *gy, size_t i)
 
 /* The edge pixels: their gradient passes the bar and is the largest of their neighbours
  * across the edge (so that an edge votes once, not with every pixel its blur spreads
- * over). Returns how many, at most cap. */
+ * over). Returns how many, at most cap, or -1 out of memory. */
 static long edgels(const struct region *g, const short *gx, const short *gy, double bar,
                    struct edgel *out, long cap)
 {
     long n = 0;
     double bar8 = 8 * bar;
     int bar2 = bar8 * bar8 > 2e9 ? 2000000000 : (int)(bar8 * bar8);
-    for (int y = 1; y + 1 < g->h; y++)
+    /* a row's magnitudes first, in a loop the compiler vectorises: most pixels are under the
+     * bar, and only those over it are looked at again */
+    int *row = malloc(sizeof *row * (size_t)g->w);
+    if (!row)
+        return -1;
+    for (int y = 1; y + 1 < g->h && n < cap; y++) {
+        const short *rx = gx + (size_t)y * g->w, *ry = gy + (size_t)y * g->w;
+        for (int x = 0; x < g->w; x++)
+            row[x] = rx[x] * rx[x] + ry[x] * ry[x];
         for (int x = 1; x + 1 < g->w; x++) {
-            size_t i = (size_t)y * g->w + x;
-            int m2 = magnitude2(gx, gy, i);
-            if (m2 < bar2)
+            if (row[x] < bar2)
                 continue;
+            size_t i = (size_t)y * g->w + x;
+            int m2 = row[x];
             int ax = abs(gx[i]), ay = abs(gy[i]);
             long step; /* to the neighbour across the edge, the gradient in 45 degree steps */
             if (2 * ax < ay)
@@ -147,10 +155,12 @@ static long edgels(const struct region *g, const short *gx, const short *gy, dou
             if (m2 < magnitude2(gx, gy, i + step) || m2 <= magnitude2(gx, gy, i - step))
                 continue;
             if (n == cap)
-                return n;
+                break;
             float inv = 1.0f / sqrtf((float)m2);
             out[n++] = (struct edgel){(float)x, (float)y, gx[i] * inv, gy[i] * inv};
         }
+    }
+    free(row);
     return n;
 }
 
@@ -692,6 +702,8 @@ static int votes_cast(const struct region *g, double edge, struct votes *v)
         gradient(r, gx, gy);
         double bar = edge > 0 ? edge : edge_bar(gx, gy, n);
         v->ne = edgels(r, gx, gy, bar, v->e, cap);
+        if (v->ne < 0)
+            st = FELDS_ERR_NOMEM, v->ne = 0;
         vote(r, v->e, v->ne, v->acc, v->aw, v->ah);
         unsigned *rows = malloc(sizeof *rows * (size_t)v->aw * v->ah);
         if (rows)
