@@ -11,6 +11,7 @@
 #include <dirent.h>
 #include <ftw.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -83,10 +84,30 @@ struct demo {
     struct felds_synth_result recording;   /* stage 7 */
     struct felds_drop_analysis analysis;   /* stage 8 */
     int quick, lossless, has_pot, flown, simulated, pot_solved, analysed;
+    struct felds_report_figure design[6]; /* the figures of stages 2-6, for the page */
+    char captions[6][160], figure_files[6][32], figure_csvs[6][32];
+    int ndesign;
     const char *dir; /* where the files go once every stage has run */
     char files[24][FELDS_PATH_MAX];
     int nfiles;
 };
+
+/* A design figure written in the staging folder, named for the report's page. */
+static void design_figure(struct demo *d, const char *figure, const char *csv,
+                          const char *caption_format, ...)
+{
+    if (d->ndesign == (int)(sizeof d->design / sizeof *d->design))
+        return;
+    int i = d->ndesign++;
+    snprintf(d->figure_files[i], sizeof d->figure_files[i], "%s.%s", figure, d->format);
+    snprintf(d->figure_csvs[i], sizeof d->figure_csvs[i], "%s", csv);
+    va_list ap;
+    va_start(ap, caption_format);
+    vsnprintf(d->captions[i], sizeof d->captions[i], caption_format, ap);
+    va_end(ap);
+    d->design[i] = (struct felds_report_figure){d->figure_files[i], d->captions[i],
+                                                d->figure_csvs[i]};
+}
 
 static int parse(int argc, char **argv, struct demo *d)
 {
@@ -202,6 +223,11 @@ static int stage_axial_field(struct demo *d, struct progress *pg, struct felds_e
                               .nmarkers = 2};
     const char *png = out_path(d, name, err);
     st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    if (st == FELDS_OK)
+        design_figure(d, "coil_axial_field", "coil_axial_field.csv",
+                      "The coil's field on its axis without iron (closed form): %.2f mT at "
+                      "its centre",
+                      1e3 * d->centre_field);
     progress_update(pg, 1.0);
     return st;
 }
@@ -253,6 +279,11 @@ static int stage_probe_force(struct demo *d, struct progress *pg, struct felds_e
                               .logy = 1};
     const char *png = out_path(d, name, err);
     st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    if (st == FELDS_OK)
+        design_figure(d, "probe_axial_force", "probe_axial_force.csv",
+                      "The bare coil's pull on the probe along the axis, exact against the "
+                      "point-dipole model (%.0f %% of it at 1 mm); 15 mN at a %.1f mm gap",
+                      100 * d->dipole_ratio_1mm, 1e3 * d->reach);
     progress_update(pg, 1.0);
     return st;
 }
@@ -304,6 +335,12 @@ static int stage_flight(struct demo *d, struct felds_error *err)
     const char *png = st == FELDS_OK ? out_path(d, name, err) : NULL;
     if (st == FELDS_OK)
         st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    if (st == FELDS_OK)
+        design_figure(d, "flight", "flight.csv",
+                      "The flight through the experiment's magnet: %s after %.2f s, launched "
+                      "at %.3f m/s, first contact at %.3f m/s",
+                      felds_outcome_name(d->flight.outcome), d->flight.t_end,
+                      d->flight.launch_speed, d->flight.impact_speed);
     felds_trajectory_free(&tr);
     free(t);
     return st;
@@ -359,7 +396,13 @@ static int stage_sec(struct demo *d, struct felds_error *err)
                               .markers = marks,
                               .nmarkers = 3};
     const char *png = out_path(d, name, err);
-    return png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    st = png ? felds_plot_write(&plot, png, err) : FELDS_ERR_INVALID;
+    if (st == FELDS_OK)
+        design_figure(d, "sec_drop", "sec_drop.csv",
+                      "The SEC through the drop, one load cell: first mode %.1f Hz, %.2f N in "
+                      "1 g, the release's ringing gone in %.2f s",
+                      d->sec_freq[0], d->sec.preload, d->sec.damping_time);
+    return st;
 }
 
 /* ---- stage 6: the pot core by the FEM ---------------------------------------------------- */
@@ -415,6 +458,15 @@ static int stage_pot_core(struct demo *d, struct progress *pg, struct felds_erro
             st = FELDS_ERR_INVALID;
     }
     d->pot_solved = st == FELDS_OK;
+    if (d->pot_solved) {
+        design_figure(d, "fem_map", "fem_map.csv",
+                      "The pot core by the FEM: |B| and flux lines; %.2f N on the probe at a "
+                      "1 mm gap, %.2f N at 5 mm",
+                      -d->pot.force_1mm, -d->pot.force_5mm);
+        design_figure(d, "fem_axis", "fem_axis.csv",
+                      "The pot core's B and mu0 H along the axis: %.1f mT at the face",
+                      1e3 * d->pot.face_field);
+    }
     progress_update(pg, 1.0);
     return st;
 }
@@ -443,7 +495,8 @@ static int stage_recording(struct demo *d, struct progress *pg, struct felds_err
     d->analysed = 1;
     snprintf(d->analysis.name, sizeof d->analysis.name, "%s", drop->name);
     const int index = 0;
-    if ((st = felds_report_write(&d->cfg, &d->analysis, &index, 1, d->co.out_dir, err)) !=
+    if ((st = felds_report_write(&d->cfg, &d->analysis, &index, 1, d->design, d->ndesign,
+                                 d->co.out_dir, err)) !=
         FELDS_OK)
         return st;
     const char *written[] = {"index.html", "results.csv", drop->name};

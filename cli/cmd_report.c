@@ -260,7 +260,7 @@ static int run(int argc, char **argv)
     struct felds_error err;
     felds_error_clear(&err);
     if (code == 0 && (code = cli_make_out_dir(dir)) == 0 &&
-        (felds_report_write(&campaign, a, index, n, dir, &err) != FELDS_OK ||
+        (felds_report_write(&campaign, a, index, n, NULL, 0, dir, &err) != FELDS_OK ||
          felds_output_join(page, sizeof page, dir, "index.html", &err) != FELDS_OK))
         code = cli_report(&err);
     if (code == 0 && co.json)

@@ -676,8 +676,19 @@ static void base64(FILE *out, const unsigned char *b, size_t n)
     }
 }
 
-/* The figure dir/name inlined, with its caption and the CSV behind it; nothing when it was
- * not made. */
+/* The image type a browser draws inline for the figure's name; NULL for another (a PDF). */
+static const char *inline_type(const char *name)
+{
+    const char *dot = strrchr(name, '.');
+    if (dot && strcmp(dot, ".png") == 0)
+        return "image/png";
+    if (dot && strcmp(dot, ".svg") == 0)
+        return "image/svg+xml";
+    return NULL;
+}
+
+/* The figure dir/name inlined (PNG and SVG; another format is linked), with its caption and
+ * the CSV behind it (csv NULL: none); nothing when it was not made. */
 static int figure(FILE *out, const char *dir, const char *sub, const char *name,
                   const char *caption, const char *csv)
 {
@@ -685,9 +696,18 @@ static int figure(FILE *out, const char *dir, const char *sub, const char *name,
     if (felds_output_join(folder, sizeof folder, dir, sub, NULL) != FELDS_OK ||
         felds_output_join(path, sizeof path, folder, name, NULL) != FELDS_OK)
         return FELDS_OK;
+    const char *sep = sub[0] ? "/" : "", *type = inline_type(name);
     FILE *in = fopen(path, "rb");
     if (!in)
         return FELDS_OK;
+    if (!type) {
+        fclose(in);
+        fprintf(out, "<p><a href=\"%s%s%s\">%s</a>", sub, sep, name, caption);
+        if (csv)
+            fprintf(out, " (<a href=\"%s%s%s\">%s</a>)", sub, sep, csv, csv);
+        fputs("</p>\n", out);
+        return FELDS_OK;
+    }
     fseek(in, 0, SEEK_END);
     long size = ftell(in);
     fseek(in, 0, SEEK_SET);
@@ -695,10 +715,12 @@ static int figure(FILE *out, const char *dir, const char *sub, const char *name,
     int ok = b && fread(b, 1, (size_t)size, in) == (size_t)size;
     fclose(in);
     if (ok) {
-        fprintf(out, "<figure><img alt=\"%s\" src=\"data:image/png;base64,", caption);
+        fprintf(out, "<figure><img alt=\"%s\" src=\"data:%s;base64,", caption, type);
         base64(out, b, (size_t)size);
-        fprintf(out, "\"><figcaption>%s (<a href=\"%s%s%s\">%s</a>)</figcaption></figure>\n",
-                caption, sub, sub[0] ? "/" : "", csv, csv);
+        fprintf(out, "\"><figcaption>%s", caption);
+        if (csv)
+            fprintf(out, " (<a href=\"%s%s%s\">%s</a>)", sub, sep, csv, csv);
+        fputs("</figcaption></figure>\n", out);
     }
     free(b);
     return ok ? FELDS_OK : FELDS_ERR_NOMEM;
@@ -836,7 +858,8 @@ static void drop_section(FILE *out, const char *dir, const struct felds_drop_ana
 }
 
 static int write_page(const struct felds_config *cfg, const struct felds_drop_analysis *drops,
-                      const int *index, const double *rows, int n, const char *dir,
+                      const int *index, const double *rows, int n,
+                      const struct felds_report_figure *design, int ndesign, const char *dir,
                       struct felds_error *err)
 {
     char path[FELDS_PATH_MAX];
@@ -858,12 +881,21 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
             "td,th{border:1px solid #bbb;padding:0.2em 0.5em;text-align:right}"
             "th{background:#eee}table.results{font-size:0.9em}.differs{background:#fcc}"
             "figure{display:inline-block;"
-            "margin:0.5em}img{max-width:34em}</style></head><body>\n"
+            "vertical-align:top;width:34em;margin:0.5em}img{max-width:34em}</style></head><body>\n"
             "<h1>felds report: %d drop%s</h1>\n<p>Made by felds %s from the recordings of each "
             "drop: load cells, cameras (synchronised by the flash, calibrated from their "
             "targets), the path in 3-D and the flight fitted to it. The recordings' outcome "
-            "agrees with the recorded one in %d of %d drop%s.</p>\n<h2>Results</h2>\n",
+            "agrees with the recorded one in %d of %d drop%s.</p>\n",
             n, n == 1 ? "" : "s", felds_version(), agree, recorded, recorded == 1 ? "" : "s");
+    if (ndesign > 0) {
+        fputs("<h2>The design</h2>\n<p>The experiment's magnet, probe, flight and SEC as felds "
+              "models them before any recording; the recordings below are then analysed and "
+              "the flight fitted to them.</p>\n",
+              out);
+        for (int i = 0; i < ndesign; i++)
+            figure(out, dir, "", design[i].file, design[i].caption, design[i].csv);
+    }
+    fputs("<h2>Results</h2>\n", out);
     results_table(out, cfg, index, rows, n);
     fputs("<p>The two impact speeds measure different things. The fit's is the fitted "
           "flight's speed at the first contact: the path of every camera, fitted from the "
@@ -892,7 +924,8 @@ static int write_page(const struct felds_config *cfg, const struct felds_drop_an
 }
 
 int felds_report_write(const struct felds_config *cfg, const struct felds_drop_analysis *drops,
-                       const int *index, int n, const char *dir, struct felds_error *err)
+                       const int *index, int n, const struct felds_report_figure *design,
+                       int ndesign, const char *dir, struct felds_error *err)
 {
     double *rows = malloc(sizeof *rows * RESULT_COLUMNS * (size_t)(n > 0 ? n : 1));
     if (!rows)
@@ -911,7 +944,7 @@ int felds_report_write(const struct felds_config *cfg, const struct felds_drop_a
     if (st == FELDS_OK)
         st = campaign_figures(rows, n, dir, err);
     if (st == FELDS_OK)
-        st = write_page(cfg, drops, index, rows, n, dir, err);
+        st = write_page(cfg, drops, index, rows, n, design, ndesign, dir, err);
     free(rows);
     return st;
 }

@@ -74,15 +74,25 @@ int felds_drop_analyse(const struct felds_config *cfg, const char *recordings,
                        struct felds_drop_analysis *out, struct felds_error *err);
 void felds_drop_analysis_free(struct felds_drop_analysis *a);
 
+/* A figure already in the report's folder that the page shows ahead of the recordings (the
+ * demo's design: the coil's field, the force, the flight, the SEC, the FEM map): file and csv
+ * are names in that folder (csv NULL: none); a PNG or SVG is inlined, another format linked.
+ * The strings stay the caller's. */
+struct felds_report_figure {
+    const char *file, *caption, *csv;
+};
+
 /* The report of a campaign's n drops analysed (cfg: the campaign's experiment, finished;
  * drops[i] analysed with drop cfg->drops[index[i]]'s values) in the folder dir, which must
  * exist: per drop dir/NAME/ with path.csv, fit.csv and its figures, cells.png; across drops
- * results.csv (the table, with the model's flight beside what the recordings show),
- * friction.png (friction against launch speed), scale.png (the force scale per drop); and
- * dir/index.html, one page with them all (the figures inlined: it needs no other file),
- * each figure with a link to the CSV behind it. */
+ * results.csv (the table, with the model's flight beside what the recordings show) and, for
+ * two drops fitted or more, friction.png (friction against launch speed) and scale.png (the
+ * force scale per drop); and dir/index.html, one page with them all (the figures inlined: it needs no other file),
+ * each figure with a link to the CSV behind it, after the ndesign figures of design (NULL
+ * when 0) under "The design". */
 int felds_report_write(const struct felds_config *cfg, const struct felds_drop_analysis *drops,
-                       const int *index, int n, const char *dir, struct felds_error *err);
+                       const int *index, int n, const struct felds_report_figure *design,
+                       int ndesign, const char *dir, struct felds_error *err);
 
 FELDS_END_DECLS
 

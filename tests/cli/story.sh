@@ -19,7 +19,13 @@ for f in index.html results.csv drop1/fit.csv drop1/fit_position.png drop1/cells
   if [ -s "$tmp/demo/$f" ]; then ok; else ko "the demo did not write $f"; fi
 done
 grep -q 'felds report: 1 drop<' "$tmp/demo/index.html" && ok || ko "the page's title counts its one drop"
-page_draws "$tmp/demo/index.html" 4
+page_draws "$tmp/demo/index.html" 10
+# the page tells the design's story before the recording's: all six design figures, each
+# under "The design" and ahead of the results
+for f in coil_axial_field probe_axial_force flight sec_drop fem_map fem_axis; do
+  awk -v f="$f.csv" '/<h2>The design/ {d = 1} /<h2>Results/ {d = 0} d && index($0, f) {n++}
+    END {exit n ? 0 : 1}' "$tmp/demo/index.html" && ok || ko "the design section lacks $f"
+done
 if [ ! -e "$tmp/demo/drop1/stale.csv" ] && [ -z "$(find "$tmp" -maxdepth 1 -name 'demo.tmp.*')" ]; then
   ok; else ko "the demo merged into an old folder, or left its temporary one"; fi
 
