@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <threads.h>
 
 void felds_detect_options_default(struct felds_detect_options *opt)
 {
@@ -374,10 +375,10 @@ static void ray_fill(struct ray *ry, int i0, int i1)
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks, if it passes the bar, placed by its width. Returns the
  * radius there, or NaN (with *strength -1 when the ray leaves the frame); *glow when the
- * wall outside it does not level off. The samples beyond the reach, as far again as half
+ * wall outside it does not level off; *width_out the derivative's width at half its peak. The samples beyond the reach, as far again as half
  * the widest edge, are taken only for an edge wider than the reach's margin shows. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
-                       double reach, double bar, double *strength, int *glow)
+                       double reach, double bar, double *strength, int *glow, double *width_out)
 {
     struct ray ry; /* on the stack: a thread-local costs a look-up on every access */
     int k = (int)ceil(reach / RAY_STEP), extra = (int)ceil(0.5 * WIDEST_EDGE / RAY_STEP) + 1;
@@ -431,7 +432,7 @@ static double ray_edge(const struct region *g, double u, double v, double a, dou
     double along = 0.5 * (sample(g, eu - s, ev + c) - sample(g, eu + s, ev - c));
     if (!(fabs(along) <= 0.45 * top))
         return NAN;
-    *strength = top;
+    *strength = top, *width_out = width;
     return rho;
 }
 
@@ -479,6 +480,52 @@ static int kasa(const double *x, const double *y, const double *w, const unsigne
     return 0;
 }
 
+/* The Cholesky factor of the n x n symmetric positive definite a, in its lower triangle;
+ * -1 when a is not positive definite. */
+static int cholesky(int n, double *a)
+{
+    for (int j = 0; j < n; j++) {
+        double d = a[j * n + j];
+        for (int k = 0; k < j; k++)
+            d -= a[j * n + k] * a[j * n + k];
+        if (!(d > 0))
+            return -1;
+        a[j * n + j] = sqrt(d);
+        for (int i = j + 1; i < n; i++) {
+            double s = a[i * n + j];
+            for (int k = 0; k < j; k++)
+                s -= a[i * n + k] * a[j * n + k];
+            a[i * n + j] = s / a[j * n + j];
+        }
+    }
+    return 0;
+}
+
+/* x from l l^T x = b, l the factor cholesky left. */
+static void cholesky_apply(int n, const double *l, const double *b, double *x)
+{
+    for (int i = 0; i < n; i++) {
+        double s = b[i];
+        for (int k = 0; k < i; k++)
+            s -= l[i * n + k] * x[k];
+        x[i] = s / l[i * n + i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double s = x[i];
+        for (int k = i + 1; k < n; k++)
+            s -= l[k * n + i] * x[k];
+        x[i] = s / l[i * n + i];
+    }
+}
+
+static int cholesky_solve(int n, double *a, const double *b, double *x)
+{
+    if (cholesky(n, a) != 0)
+        return -1;
+    cholesky_apply(n, a, b, x);
+    return 0;
+}
+
 /* Gauss-Newton on the geometric distances |p - c| - R of the points in use. */
 static void geometric(const double *x, const double *y, const double *w,
                       const unsigned char *use, int n, double c[3])
@@ -498,22 +545,11 @@ static void geometric(const double *x, const double *y, const double *w,
                     a[p][q] += w[i] * j[p] * j[q];
             }
         }
-        /* solve a step = -g by Cholesky on the 3 x 3 */
-        double l00 = sqrt(a[0][0]);
-        if (!(l00 > 0))
+        double minus_g[3] = {-g[0], -g[1], -g[2]}, step[3];
+        if (cholesky_solve(3, &a[0][0], minus_g, step) != 0)
             return;
-        double l10 = a[1][0] / l00, l20 = a[2][0] / l00;
-        double l11 = sqrt(a[1][1] - l10 * l10);
-        if (!(l11 > 0))
-            return;
-        double l21 = (a[2][1] - l20 * l10) / l11;
-        double l22 = sqrt(a[2][2] - l20 * l20 - l21 * l21);
-        if (!(l22 > 0))
-            return;
-        double z0 = -g[0] / l00, z1 = (-g[1] - l10 * z0) / l11, z2 = (-g[2] - l20 * z0 - l21 * z1) / l22;
-        double s2 = z2 / l22, s1 = (z1 - l21 * s2) / l11, s0 = (z0 - l10 * s1 - l20 * s2) / l00;
-        c[0] += s0, c[1] += s1, c[2] += s2;
-        if (fabs(s0) + fabs(s1) + fabs(s2) < 1e-9)
+        c[0] += step[0], c[1] += step[1], c[2] += step[2];
+        if (fabs(step[0]) + fabs(step[1]) + fabs(step[2]) < 1e-9)
             return;
     }
 }
@@ -552,17 +588,56 @@ static double kth_smallest(double *x, int n, int k)
     return x[k];
 }
 
+#define MAX_RAYS 1440
+
+/* The circle c through the points in use, fitted geometrically three times over with the
+ * points further from it than 3 robust sigmas (and 0.25 px) dropped, then once more: the
+ * last cut in *cut. -1 when fewer than 8 points remain. */
+static int fit_robust(const double *x, const double *y, const double *w, unsigned char *use,
+                      int n, double c[3], double *cut)
+{
+    double e[MAX_RAYS], sorted[MAX_RAYS];
+    for (int round = 0; round < 3; round++) {
+        geometric(x, y, w, use, n, c);
+        int m = 0;
+        for (int i = 0; i < n; i++)
+            if (use[i])
+                e[i] = fabs(length(x[i] - c[0], y[i] - c[1]) - c[2]), sorted[m++] = e[i];
+        if (m < 8)
+            return -1;
+        *cut = fmax(3 * 1.4826 * kth_smallest(sorted, m, m / 2), 0.25);
+        for (int i = 0; i < n; i++)
+            use[i] = use[i] && e[i] <= *cut;
+    }
+    geometric(x, y, w, use, n, c);
+    return 0;
+}
+
+/* The centre's standard error in each coordinate from the points' spread about the circle
+ * c: var(u) = rms^2 / sum cos^2 of their directions (N / 2 all round; an arc's fewer
+ * directions across it give more). */
+static double centre_sigma(const double *x, const double *y, const unsigned char *use, int n,
+                           const double c[3], double rms)
+{
+    double cc = 0, ss = 0;
+    for (int i = 0; i < n; i++)
+        if (use[i]) {
+            double du = x[i] - c[0], dv = y[i] - c[1], d2 = du * du + dv * dv;
+            if (d2 > 0)
+                cc += du * du / d2, ss += dv * dv / d2;
+        }
+    return rms / sqrt(fmax(fmin(cc, ss), 1));
+}
+
 /* The circle refined from a first guess c: edge points on rays about it, fitted, outliers
  * (the tether, the magnet, a seam behind) dropped by their distance from the fit, twice
  * over from the refined centre. Rays that leave the frame are not counted against the score
  * (a probe cut by the frame's edge is partial), but half the rays must stay within it.
  * Returns 0 with out filled, -1 when too little was found. */
-#define MAX_RAYS 1440
 #define ON_CIRCLE 1.0 /* px from the fit within which a ray's edge is on the circle */
 static int refine(const struct region *g, double bar, double c[3], struct felds_circle *out)
 {
-    double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS], e[MAX_RAYS],
-        sorted[MAX_RAYS];
+    double x[MAX_RAYS], y[MAX_RAYS], w[MAX_RAYS];
     unsigned char use[MAX_RAYS], glow[MAX_RAYS], found_on[MAX_RAYS];
     int n = 0, kept = 0, outside = 0;
     double cut = 0;
@@ -576,9 +651,10 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
         int found = 0;
         outside = 0;
         for (int i = 0; i < n; i++) {
-            double a = 2 * FELDS_PI * (i + 0.5) / n, strength = 0;
+            double a = 2 * FELDS_PI * (i + 0.5) / n, strength = 0, width;
             int glowing = 0;
-            double rho = ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength, &glowing);
+            double rho =
+                ray_edge(g, c[0], c[1], a, c[2], reach, bar, &strength, &glowing, &width);
             use[i] = found_on[i] = !isnan(rho);
             glow[i] = use[i] && glowing;
             outside += strength < 0;
@@ -586,21 +662,8 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
                 x[i] = c[0] + rho * cos(a), y[i] = c[1] + rho * sin(a),
                 w[i] = strength * strength, found++;
         }
-        if (found < 8 || kasa(x, y, w, use, n, c) != 0)
+        if (found < 8 || kasa(x, y, w, use, n, c) != 0 || fit_robust(x, y, w, use, n, c, &cut))
             return -1;
-        for (int round = 0; round < 3; round++) {
-            geometric(x, y, w, use, n, c);
-            int m = 0;
-            for (int i = 0; i < n; i++)
-                if (use[i])
-                    e[i] = fabs(length(x[i] - c[0], y[i] - c[1]) - c[2]), sorted[m++] = e[i];
-            if (m < 8)
-                return -1;
-            cut = fmax(3 * 1.4826 * kth_smallest(sorted, m, m / 2), 0.25);
-            for (int i = 0; i < n; i++)
-                use[i] = use[i] && e[i] <= cut;
-        }
-        geometric(x, y, w, use, n, c);
     }
     double sum2 = 0, contrast = 0;
     int glowing = 0, on = 0;
@@ -615,19 +678,585 @@ static int refine(const struct region *g, double bar, double c[3], struct felds_
     /* less than half the edge within the frame, or the glow of a light all round */
     if (kept < 8 || 2 * outside > n || 2 * glowing > kept)
         return -1;
-    /* the centre's error from the points' spread: var(u) = rms^2 / sum cos^2 of their
-     * directions (N / 2 all round; an arc's fewer directions across it give more) */
-    double cc = 0, ss = 0, rms = sqrt(sum2 / kept);
-    for (int i = 0; i < n; i++)
-        if (use[i]) {
-            double du = x[i] - c[0], dv = y[i] - c[1], d2 = du * du + dv * dv;
-            if (d2 > 0)
-                cc += du * du / d2, ss += dv * dv / d2;
-        }
+    double rms = sqrt(sum2 / kept);
     *out = (struct felds_circle){c[0], c[1], c[2], (double)on / (n - outside), rms,
                                  contrast / kept, kept, outside > 0,
-                                 rms / sqrt(fmax(fmin(cc, ss), 1))};
+                                 centre_sigma(x, y, use, n, c, rms)};
     return 0;
+}
+
+/* ---- a shaded sphere's limb ------------------------------------------------------------- */
+
+/* A diffuse sphere darkens toward its limb: its normal's z is about sqrt(2 t / R) at t px
+ * inside it, so its brightness rises from the limb as the root of the depth, and its edge
+ * blurred by sigma is a step plus a blurred root. With u = (rho - R) / sigma along a ray:
+ * the step Q(u) (the normal tail) and the root sqrt(sigma) H(u) with
+ * H(u) = int_0^inf sqrt(s) phi(u + s) ds. H has no closed form in libm; it, Q and phi are
+ * tabulated once with their derivatives and read by cubic Hermite interpolation, several
+ * times faster than erfc and exp (s = x^2 takes the root's kink out of H's integrand). */
+#define LIMB_U0 -40.0
+#define LIMB_U1 8.0
+#define LIMB_DU 0.05
+enum { LIMB_TABLE = 961, LIMB_STEPS = 400 }; /* (U1 - U0) / DU + 1 */
+struct limb_point {
+    double q, phi, h, dh; /* Q, phi, H and H' at a point */
+};
+static struct limb_point limb_tab[LIMB_TABLE];
+static once_flag limb_once = ONCE_FLAG_INIT;
+
+static inline double normal_pdf(double u)
+{
+    return 0.3989422804014327 * exp(-0.5 * u * u);
+}
+
+static void limb_table(void)
+{
+    for (int i = 0; i < LIMB_TABLE; i++) {
+        double u = LIMB_U0 + i * LIMB_DU, top = sqrt(fmax(0, -u) + 9), dx = top / LIMB_STEPS;
+        double h = 0, dh = 0;
+        for (int j = 0; j <= LIMB_STEPS; j++) { /* Simpson's rule */
+            double x = j * dx, s = u + x * x, f = 2 * x * x * normal_pdf(s);
+            double wgt = j == 0 || j == LIMB_STEPS ? 1 : j % 2 ? 4 : 2;
+            h += wgt * f, dh -= wgt * f * s;
+        }
+        limb_tab[i].q = 0.5 * erfc(u * 0.7071067811865476), limb_tab[i].phi = normal_pdf(u);
+        limb_tab[i].h = h * dx / 3, limb_tab[i].dh = dh * dx / 3;
+    }
+}
+
+/* The step, the normal density and the root at u (beyond the table, their asymptotes: 1,
+ * 0 and the root below it; 0 above). */
+static struct limb_point limb_at(double u)
+{
+    if (u <= LIMB_U0) {
+        double r = sqrt(-u);
+        return (struct limb_point){1, 0, r * (1 - 0.125 / (u * u)), -0.5 / r};
+    }
+    if (u >= LIMB_U1)
+        return (struct limb_point){0, 0, 0, 0};
+    double f = (u - LIMB_U0) / LIMB_DU;
+    int i = (int)f;
+    i = i >= LIMB_TABLE - 1 ? LIMB_TABLE - 2 : i;
+    double t = f - i, t2 = t * t, t3 = t2 * t;
+    double h00 = 2 * t3 - 3 * t2 + 1, h10 = (t3 - 2 * t2 + t) * LIMB_DU, h01 = 1 - h00,
+           h11 = (t3 - t2) * LIMB_DU;
+    double d00 = (6 * t2 - 6 * t) / LIMB_DU, d10 = 3 * t2 - 4 * t + 1, d11 = 3 * t2 - 2 * t;
+    const double u0 = LIMB_U0 + i * LIMB_DU, u1 = u0 + LIMB_DU;
+    const struct limb_point *a = &limb_tab[i], *b = &limb_tab[i + 1];
+    struct limb_point p;
+    p.q = h00 * a->q - h10 * a->phi + h01 * b->q - h11 * b->phi;
+    p.phi = h00 * a->phi - h10 * u0 * a->phi + h01 * b->phi - h11 * u1 * b->phi;
+    p.h = h00 * a->h + h10 * a->dh + h01 * b->h + h11 * b->dh;
+    p.dh = d00 * (a->h - b->h) + d10 * a->dh + d11 * b->dh;
+    return p;
+}
+
+/* The limb model's parameters: the wall's level and slope, the step, the root, the edge's
+ * radius and the blur; a mask of the free ones. */
+enum { LIMB_LEVEL, LIMB_SLOPE, LIMB_STEP, LIMB_ROOT, LIMB_R, LIMB_SIGMA, LIMB_PARAMS };
+#define LIMB_LINEAR (1u << LIMB_LEVEL | 1u << LIMB_SLOPE | 1u << LIMB_STEP | 1u << LIMB_ROOT)
+#define LIMB_ALL ((1u << LIMB_PARAMS) - 1)
+#define LIMB_OWN_LINEAR (1u << LIMB_LEVEL | 1u << LIMB_SLOPE | 1u << LIMB_STEP)
+enum { LIMB_MAX_SAMPLES = 128 };
+
+/* The model at the samples rho[0, n) (x their offsets from the first place): its residuals
+ * from y and their sum of squares; with jac, the Jacobian's rows. */
+static double limb_residuals(const double *p, const double *rho, const double *x,
+                             const double *y, int n, double *res, double *jac)
+{
+    double sigma = p[LIMB_SIGMA], rs = sqrt(sigma), sum = 0;
+    for (int i = 0; i < n; i++) {
+        double u = (rho[i] - p[LIMB_R]) / sigma;
+        struct limb_point lp = limb_at(u);
+        double q = lp.q, phi = lp.phi, h = lp.h, dh = lp.dh;
+        double m = p[LIMB_LEVEL] + p[LIMB_SLOPE] * x[i] + p[LIMB_STEP] * q + p[LIMB_ROOT] * rs * h;
+        res[i] = y[i] - m, sum += res[i] * res[i];
+        if (!jac)
+            continue;
+        double *j = jac + (size_t)i * LIMB_PARAMS;
+        j[LIMB_LEVEL] = 1, j[LIMB_SLOPE] = x[i], j[LIMB_STEP] = q, j[LIMB_ROOT] = rs * h;
+        j[LIMB_R] = p[LIMB_STEP] * phi / sigma - p[LIMB_ROOT] * dh / rs;
+        j[LIMB_SIGMA] = p[LIMB_STEP] * u * phi / sigma + p[LIMB_ROOT] * (h - 2 * u * dh) / (2 * rs);
+    }
+    return sum;
+}
+
+/* The damped Gauss-Newton step of the free parameters (lambda on the diagonal's share):
+ * step[k] for each free k, 0 for the others. */
+static int limb_step(const double *jac, const double *res, int n, unsigned free, double lambda,
+                     double *step)
+{
+    int col[LIMB_PARAMS], m = 0;
+    for (int k = 0; k < LIMB_PARAMS; k++)
+        if (free & 1u << k)
+            col[m++] = k;
+    double a[LIMB_PARAMS * LIMB_PARAMS] = {0}, g[LIMB_PARAMS] = {0}, x[LIMB_PARAMS];
+    for (int i = 0; i < n; i++) {
+        const double *j = jac + (size_t)i * LIMB_PARAMS;
+        for (int p = 0; p < m; p++) {
+            g[p] += j[col[p]] * res[i];
+            for (int q = 0; q <= p; q++)
+                a[p * m + q] += j[col[p]] * j[col[q]];
+        }
+    }
+    for (int p = 0; p < m; p++) {
+        for (int q = 0; q < p; q++)
+            a[q * m + p] = a[p * m + q];
+        a[p * m + p] *= 1 + lambda;
+    }
+    if (cholesky_solve(m, a, g, x) != 0)
+        return -1;
+    memset(step, 0, sizeof *step * LIMB_PARAMS);
+    for (int p = 0; p < m; p++)
+        step[col[p]] = x[p];
+    return 0;
+}
+
+/* The image's samples along the ray from (u, v) at angle a within 3 sigma + 3 px of rho0
+ * (sigma from the edge's width at half its derivative's peak): their radii rho, offsets x
+ * from rho0 and values y. Their count, or 0 when one is off the frame. */
+static int limb_samples(const struct region *g, double u, double v, double a, double rho0,
+                        double width, double *rho, double *x, double *y)
+{
+    double sigma = fmax(width / 2.3548, 0.5), half = 3 * sigma + 3, c = cos(a), s = sin(a);
+    double step = sigma < 1 ? RAY_STEP : 1.0; /* a wide edge is sampled well enough by pixels */
+    int n = 2 * (int)ceil(half / step) + 1;
+    n = n > LIMB_MAX_SAMPLES ? LIMB_MAX_SAMPLES - 1 : n;
+    for (int i = 0; i < n; i++) {
+        x[i] = (i - n / 2) * step, rho[i] = rho0 + x[i];
+        y[i] = sample(g, u + rho[i] * c, v + rho[i] * s);
+        if (isnan(y[i]))
+            return 0;
+    }
+    return n;
+}
+
+/* The edge along the ray from (u, v) at angle a by the limb's model, fitted to the image's
+ * samples about rho0 (the edge's first place; width its derivative's width at half its
+ * peak): the free linear parameters at rho0 first, then every free one by up to
+ * `iterations` steps of Levenberg-Marquardt; p holds the fixed ones' values and returns the
+ * fit. The radius, or NaN where a sample is off the frame or the fit leaves the edge. */
+static double limb_edge(const struct region *g, double u, double v, double a, double rho0,
+                        double width, unsigned free, int iterations, double p[LIMB_PARAMS])
+{
+    double rho[LIMB_MAX_SAMPLES], x[LIMB_MAX_SAMPLES], y[LIMB_MAX_SAMPLES],
+        res[LIMB_MAX_SAMPLES], jac[LIMB_MAX_SAMPLES * LIMB_PARAMS];
+    int n = limb_samples(g, u, v, a, rho0, width, rho, x, y);
+    if (n == 0)
+        return NAN;
+    double step[LIMB_PARAMS], half = x[n - 1];
+    p[LIMB_R] = rho0;
+    if (free & 1u << LIMB_SIGMA)
+        p[LIMB_SIGMA] = fmax(width / 2.3548, 0.5);
+    for (int k = 0; k < LIMB_PARAMS; k++)
+        if (free & LIMB_LINEAR & 1u << k)
+            p[k] = 0;
+    limb_residuals(p, rho, x, y, n, res, jac);
+    if (limb_step(jac, res, n, free & LIMB_LINEAR, 1e-9, step) != 0)
+        return NAN;
+    for (int k = 0; k < LIMB_PARAMS; k++)
+        p[k] += step[k];
+    double lambda = 1e-3, ssr = limb_residuals(p, rho, x, y, n, res, jac);
+    for (int it = 0; it < iterations; it++) {
+        if (limb_step(jac, res, n, free, lambda, step) != 0)
+            return NAN;
+        double trial[LIMB_PARAMS];
+        for (int k = 0; k < LIMB_PARAMS; k++)
+            trial[k] = p[k] + step[k];
+        double t = trial[LIMB_SIGMA] > 0.2 ? limb_residuals(trial, rho, x, y, n, res, NULL)
+                                           : INFINITY;
+        if (t < ssr) {
+            memcpy(p, trial, sizeof trial);
+            ssr = limb_residuals(p, rho, x, y, n, res, jac);
+            lambda = fmax(lambda / 3, 1e-9);
+            if (fabs(step[LIMB_R]) < 1e-4)
+                break;
+        } else {
+            lambda *= 4;
+        }
+    }
+    if (!(fabs(p[LIMB_R] - rho0) < fmax(1.0, 0.5 * width) && p[LIMB_SIGMA] < 2 * half &&
+          fabs(p[LIMB_STEP]) > 0))
+        return NAN;
+    return p[LIMB_R];
+}
+
+/* How far the root must stand out of its own scatter round the circle for the disc to be
+ * taken as shaded: below that the model would add its noise and remove no bias. */
+#define LIMB_SIGNIFICANT 4.0
+#define LIMB_FLAT 1.5 /* and below this, a sample of the rays shows a flat disc */
+#define LIMB_WIDE 2.0 /* px: a blur from which a sample of the rays may not tell */
+#define LIMB_ALONE 32 /* about as many rays fitted alone */
+#define LIMB_RAY_SPACING 3.0 /* px round the circle between rays */
+#define LIMB_CONVERGED 1e-3 /* px: the largest step of an edge when the fit has converged */
+#define LIMB_JOINT_STEPS 5 /* at most: the edges move by hundredths of a pixel after that */
+
+/* The limb's fit round the circle: each ray's own parameters (the wall's level and slope,
+ * the step, the edge's radius) and the parameters all rays share: the root as a periodic
+ * piecewise-linear function of the angle on up to LIMB_NODES nodes (it is about constant
+ * on a sphere's lit side and falls to nothing where the light is cut off), and the blur as
+ * a mean and a second harmonic (a streak blurs along the motion). */
+enum { LIMB_OWN = 4, LIMB_NODES = 12, LIMB_SHARED = LIMB_NODES + 3, LIMB_TOUCH = 5 };
+static const int limb_own[LIMB_OWN] = {LIMB_LEVEL, LIMB_SLOPE, LIMB_STEP, LIMB_R};
+
+/* A ray of the limb's fit: its angle, its edge's first place and width, its contrast
+ * squared (the circle's weight), the shared parameters' weights at its angle and the five
+ * it touches, the model's parameters, and in the joint fit what its own parameters need of
+ * the shared ones' step (H^-1 G and H^-1 g). */
+struct limb_ray {
+    double t, first, width, weight;
+    double basis[LIMB_SHARED];
+    int touch[LIMB_TOUCH];
+    double p[LIMB_PARAMS], kept[LIMB_PARAMS], ssr;
+    double hg[LIMB_OWN][LIMB_TOUCH], hr[LIMB_OWN];
+    int use;
+};
+
+/* The shared parameters' weights at the ray's angle, for `nodes` nodes of the root. */
+static void limb_basis(struct limb_ray *r, int nodes)
+{
+    memset(r->basis, 0, sizeof r->basis);
+    double f = r->t / (2 * FELDS_PI) * nodes;
+    int k = (int)f % nodes;
+    f -= floor(f);
+    r->basis[k] = 1 - f, r->basis[(k + 1) % nodes] = f;
+    r->basis[nodes] = 1, r->basis[nodes + 1] = cos(2 * r->t), r->basis[nodes + 2] = sin(2 * r->t);
+    const int touch[LIMB_TOUCH] = {k, (k + 1) % nodes, nodes, nodes + 1, nodes + 2};
+    memcpy(r->touch, touch, sizeof touch);
+}
+
+static double limb_combine(const double *coef, const double *basis, int count)
+{
+    double v = 0;
+    for (int k = 0; k < count; k++)
+        v += coef[k] * basis[k];
+    return v;
+}
+
+/* The ray's root and blur from the shared parameters s. */
+static void limb_shared_at(struct limb_ray *r, const double *s, int nodes)
+{
+    r->p[LIMB_ROOT] = limb_combine(s, r->basis, nodes);
+    r->p[LIMB_SIGMA] = fmax(limb_combine(s + nodes, r->basis + nodes, 3), 0.3);
+}
+
+/* The `count` shared parameters from basis[first...] fitted to the rays' own fits of
+ * parameter `which`, weighed by their contrast, twice more without the values further from
+ * the fit than 3 robust sigmas (a ray's fit alone goes astray now and then); *spread the
+ * standard error of their weighted mean. -1 when they are not determined. */
+static int limb_shared_fit(const struct limb_ray *rays, int n, int which, int first, int count,
+                           double *coef, double *spread)
+{
+    double e[MAX_RAYS], sorted[MAX_RAYS], cut = INFINITY;
+    for (int round = 0; round < 3; round++) {
+        double a[LIMB_SHARED * LIMB_SHARED] = {0}, b[LIMB_SHARED] = {0}, sw = 0, swe = 0;
+        int m = 0;
+        for (int i = 0; i < n; i++) {
+            const struct limb_ray *r = &rays[i];
+            if (!r->use || !(round == 0 || fabs(e[i]) <= cut))
+                continue;
+            const double *row = r->basis + first;
+            for (int p = 0; p < count; p++) {
+                b[p] += r->weight * row[p] * r->p[which];
+                for (int q = 0; q < count; q++)
+                    a[count * p + q] += r->weight * row[p] * row[q];
+            }
+            m++;
+        }
+        if (m < 2 * count || cholesky_solve(count, a, b, coef) != 0)
+            return -1;
+        int kept = 0;
+        for (int i = 0; i < n; i++) {
+            const struct limb_ray *r = &rays[i];
+            if (!r->use)
+                continue;
+            int in = round == 0 || fabs(e[i]) <= cut;
+            e[i] = r->p[which] - limb_combine(coef, r->basis + first, count);
+            if (in)
+                sorted[kept++] = fabs(e[i]), sw += r->weight, swe += r->weight * e[i] * e[i];
+        }
+        *spread = sqrt(swe / sw / (kept - count));
+        cut = 3 * 1.4826 * kth_smallest(sorted, kept, kept / 2);
+    }
+    return 0;
+}
+
+/* The sum of squares of every ray in use at the shared s and the rays' own parameters; with
+ * a and b, the shared parameters' normal equations with the rays' own eliminated (the Schur
+ * complement, as bundle adjustment does; the rays' own damped by lambda), and each ray's
+ * hg and hr for the step back. */
+static double limb_joint_pass(const struct region *g, const double c[2], struct limb_ray *rays,
+                              int n, int nodes, const double *s, double lambda, double *a,
+                              double *b, long *samples)
+{
+    enum { J = LIMB_OWN + LIMB_TOUCH };
+    double rho[LIMB_MAX_SAMPLES], x[LIMB_MAX_SAMPLES], y[LIMB_MAX_SAMPLES],
+        res[LIMB_MAX_SAMPLES], jac[LIMB_MAX_SAMPLES * LIMB_PARAMS], total = 0;
+    const int ns = nodes + 3;
+    if (a)
+        memset(a, 0, sizeof *a * ns * ns), memset(b, 0, sizeof *b * ns), *samples = 0;
+    for (int k = 0; k < n; k++) {
+        struct limb_ray *r = &rays[k];
+        if (!r->use)
+            continue;
+        limb_shared_at(r, s, nodes);
+        int m = limb_samples(g, c[0], c[1], r->t, r->first, r->width, rho, x, y);
+        r->ssr = limb_residuals(r->p, rho, x, y, m, res, a ? jac : NULL);
+        total += r->ssr;
+        if (!a)
+            continue;
+        *samples += m;
+        /* the normal equations of the ray's own parameters and the five shared ones it
+         * touches (two nodes of the root, the blur's three), upper triangle */
+        double mm[J * J] = {0}, v[J] = {0};
+        for (int i = 0; i < m; i++) {
+            const double *jr = jac + (size_t)i * LIMB_PARAMS;
+            double jc[J];
+            for (int p = 0; p < LIMB_OWN; p++)
+                jc[p] = jr[limb_own[p]];
+            for (int q = 0; q < LIMB_TOUCH; q++)
+                jc[LIMB_OWN + q] = (q < 2 ? jr[LIMB_ROOT] : jr[LIMB_SIGMA]) * r->basis[r->touch[q]];
+            for (int p = 0; p < J; p++) {
+                v[p] += jc[p] * res[i];
+                for (int q = p; q < J; q++)
+                    mm[p * J + q] += jc[p] * jc[q];
+            }
+        }
+        double h[LIMB_OWN * LIMB_OWN];
+        for (int p = 0; p < LIMB_OWN; p++)
+            for (int q = 0; q < LIMB_OWN; q++)
+                h[p * LIMB_OWN + q] = p <= q ? mm[p * J + q] : mm[q * J + p];
+        for (int p = 0; p < LIMB_OWN; p++)
+            h[p * LIMB_OWN + p] *= 1 + lambda;
+        if (cholesky(LIMB_OWN, h) != 0) {
+            r->use = 0;
+            continue;
+        }
+        cholesky_apply(LIMB_OWN, h, v, r->hr);
+        for (int q = 0; q < LIMB_TOUCH; q++) {
+            double col[LIMB_OWN], out[LIMB_OWN];
+            for (int p = 0; p < LIMB_OWN; p++)
+                col[p] = mm[p * J + LIMB_OWN + q];
+            cholesky_apply(LIMB_OWN, h, col, out);
+            for (int p = 0; p < LIMB_OWN; p++)
+                r->hg[p][q] = out[p];
+        }
+        for (int p = 0; p < LIMB_TOUCH; p++) {
+            int sp = r->touch[p];
+            double bp = v[LIMB_OWN + p];
+            for (int o = 0; o < LIMB_OWN; o++)
+                bp -= mm[o * J + LIMB_OWN + p] * r->hr[o];
+            b[sp] += bp;
+            for (int q = 0; q < LIMB_TOUCH; q++) {
+                int sq = r->touch[q];
+                double e = p <= q ? mm[(LIMB_OWN + p) * J + LIMB_OWN + q]
+                                  : mm[(LIMB_OWN + q) * J + LIMB_OWN + p];
+                for (int o = 0; o < LIMB_OWN; o++)
+                    e -= mm[o * J + LIMB_OWN + p] * r->hg[o][q];
+                a[sp * ns + sq] += e;
+            }
+        }
+    }
+    return total;
+}
+
+/* Every ray's own parameters and the shared ones s fitted together, least squares
+ * (Levenberg-Marquardt on the shared ones, each ray's own following them): the rays' own
+ * fits, alone, leave the blur and the root low under noise (the model is nonlinear in
+ * them), and that bias would follow the step's contrast round the circle into the centre.
+ * a returns the shared ones' normal equations with the rays' own eliminated, noise2 the
+ * residuals' mean square. -1 when the normal equations fail. */
+static int limb_joint(const struct region *g, const double c[2], struct limb_ray *rays, int n,
+                      int nodes, double *s, double *a, double *noise2)
+{
+    const int ns = nodes + 3;
+    double b[LIMB_SHARED], lambda = 1e-3;
+    long samples = 0;
+    double ssr = limb_joint_pass(g, c, rays, n, nodes, s, lambda, a, b, &samples);
+    for (int it = 0; it < LIMB_JOINT_STEPS; it++) {
+        double damped[LIMB_SHARED * LIMB_SHARED], step[LIMB_SHARED], trial[LIMB_SHARED];
+        memcpy(damped, a, sizeof *a * ns * ns);
+        double trace = 0;
+        for (int p = 0; p < ns; p++)
+            trace += a[p * ns + p];
+        /* a node no ray reaches (the probe cut by the frame's edge) stays where it is */
+        for (int p = 0; p < ns; p++)
+            damped[p * ns + p] = damped[p * ns + p] * (1 + lambda) + 1e-9 * trace / ns;
+        if (cholesky_solve(ns, damped, b, step) != 0)
+            return -1;
+        double moved = 0;
+        for (int p = 0; p < ns; p++)
+            trial[p] = s[p] + step[p];
+        for (int k = 0; k < n; k++) {
+            struct limb_ray *r = &rays[k];
+            if (!r->use)
+                continue;
+            memcpy(r->kept, r->p, sizeof r->p);
+            for (int o = 0; o < LIMB_OWN; o++) {
+                double d = r->hr[o];
+                for (int q = 0; q < LIMB_TOUCH; q++)
+                    d -= r->hg[o][q] * step[r->touch[q]];
+                r->p[limb_own[o]] += d;
+                if (limb_own[o] == LIMB_R)
+                    moved = fmax(moved, fabs(d));
+            }
+            /* a ray whose edge wanders off its first place has lost it (a faint or reversed
+             * stretch of the limb): it leaves the fit, which goes on with the others */
+            if (!(fabs(r->p[LIMB_R] - r->first) < fmax(1.0, 0.5 * r->width)))
+                r->use = 0, ssr -= r->ssr;
+        }
+        /* the step's normal equations are made with its sum of squares: an accepted step,
+         * as most are, costs one pass over the rays */
+        double t = limb_joint_pass(g, c, rays, n, nodes, trial, lambda / 3, a, b, &samples);
+        if (t < ssr) {
+            memcpy(s, trial, sizeof *s * ns), lambda = fmax(lambda / 3, 1e-9);
+            double gain = ssr - t;
+            ssr = t;
+            /* converged when the edges stand still or chi-square gains under a hundredth */
+            if (moved < LIMB_CONVERGED || gain < 0.01 * t / samples)
+                break;
+        } else {
+            for (int k = 0; k < n; k++)
+                if (rays[k].use)
+                    memcpy(rays[k].p, rays[k].kept, sizeof rays[k].p);
+            lambda *= 4;
+            ssr = limb_joint_pass(g, c, rays, n, nodes, s, lambda, a, b, &samples);
+        }
+    }
+    *noise2 = ssr / (double)samples;
+    return 0;
+}
+
+
+/* The centre's variance (the larger coordinate's) from the shared parameters' own error:
+ * every edge moves with them (by -hg[R] per unit of each, as the joint fit eliminated it),
+ * and the circle's fit, weighed by w over the rays in use, carries that into the centre;
+ * a and noise2 as limb_joint returns them. 0 when it cannot be had. */
+static double limb_shared_variance(const struct limb_ray *rays, const unsigned char *use,
+                                   const double *w, int n, int nodes, const double *a,
+                                   double noise2)
+{
+    const int ns = nodes + 3;
+    double jtj[9] = {0}, jd[LIMB_SHARED][3] = {{0}}, l[LIMB_SHARED * LIMB_SHARED];
+    for (int i = 0; i < n; i++) {
+        if (!use[i])
+            continue;
+        const struct limb_ray *r = &rays[i];
+        double row[3] = {cos(r->t), sin(r->t), 1};
+        for (int p = 0; p < 3; p++) {
+            for (int q = 0; q < 3; q++)
+                jtj[3 * p + q] += w[i] * row[p] * row[q];
+            for (int k = 0; k < LIMB_TOUCH; k++)
+                jd[r->touch[k]][p] -= w[i] * row[p] * r->hg[3][k];
+        }
+    }
+    memcpy(l, a, sizeof *a * ns * ns);
+    if (cholesky(3, jtj) != 0 || cholesky(ns, l) != 0)
+        return 0;
+    double m[2][LIMB_SHARED], worst = 0; /* the centre's response to each shared parameter */
+    for (int q = 0; q < ns; q++) {
+        double out[3];
+        cholesky_apply(3, jtj, jd[q], out);
+        m[0][q] = out[0], m[1][q] = out[1];
+    }
+    for (int d = 0; d < 2; d++) { /* m a^-1 m^T = |l^-1 m^T|^2 */
+        double z[LIMB_SHARED], sum = 0;
+        for (int i = 0; i < ns; i++) {
+            double t = m[d][i];
+            for (int k = 0; k < i; k++)
+                t -= l[i * ns + k] * z[k];
+            z[i] = t / l[i * ns + i], sum += z[i] * z[i];
+        }
+        worst = fmax(worst, noise2 * sum);
+    }
+    return worst;
+}
+
+/* The circle found (out) placed again by the limb's model where the probe is shaded as a
+ * sphere is: a blurred limb's root pulls the derivative's peak inward by an amount that
+ * follows the shading round the circle, and so moves the centre. Fitted ray by ray, the
+ * root, the step and the edge's place are nearly interchangeable under noise; but the root
+ * is the sphere's own (about the shading's depth times sqrt(2 / R), changing slowly round
+ * the circle) and the blur the optics'. So: every ray fitted alone; from those fits, the
+ * shared root and blur; then all the rays and the shared parameters fitted together. A
+ * root that does not stand out of its scatter leaves the circle as it was; so does a lack
+ * of memory. The score and contrast stay the first fit's. */
+static void limb_refine(const struct region *g, double bar, struct felds_circle *out)
+{
+    double c[3] = {out->u, out->v, out->radius};
+    double count = 2 * FELDS_PI * c[2] / LIMB_RAY_SPACING, reach = fmax(2.5, 0.05 * c[2]);
+    int n = count < 32 ? 32 : count > MAX_RAYS ? MAX_RAYS : (int)count, m = 0;
+    int nodes = n / 8 < LIMB_NODES ? n / 8 : LIMB_NODES, stride = n / LIMB_ALONE > 1 ? n / LIMB_ALONE : 1;
+    struct limb_ray *rays = malloc(sizeof *rays * (size_t)n);
+    double *x = malloc(sizeof *x * 3 * (size_t)n), *y = x ? x + n : NULL, *w = x ? y + n : NULL;
+    unsigned char *use = malloc((size_t)n);
+    if (!rays || !x || !use)
+        goto done;
+    call_once(&limb_once, limb_table);
+    for (int i = 0; i < n; i++) {
+        struct limb_ray *r = &rays[i];
+        double strength = 0;
+        int glowing = 0;
+        r->t = 2 * FELDS_PI * (i + 0.5) / n;
+        limb_basis(r, nodes);
+        r->first = ray_edge(g, c[0], c[1], r->t, c[2], reach, bar, &strength, &glowing,
+                            &r->width);
+        r->weight = w[i] = strength * strength;
+        r->use = 0;
+    }
+    /* a sample of the rays fitted alone tells a shaded disc from a flat one and starts the
+     * shared parameters; where it cannot tell a widely blurred edge, all of them */
+    double shared[LIMB_SHARED], mean = 0, root_error = INFINITY, blur_error;
+    for (int round = 0; round < 2 && !(fabs(mean) > LIMB_SIGNIFICANT * root_error); round++) {
+        for (int i = 0; i < n; i++) {
+            struct limb_ray *r = &rays[i];
+            if (!isnan(r->first) && (i % stride == 0) == (round == 0) &&
+                !isnan(limb_edge(g, c[0], c[1], r->t, r->first, r->width, LIMB_ALL, 8, r->p)))
+                r->use = 1, m++;
+        }
+        double blur_mean;
+        if (m < 16 || limb_shared_fit(rays, n, LIMB_ROOT, nodes, 1, &mean, &root_error) ||
+            limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 1, &blur_mean, &blur_error) ||
+            fabs(mean) < LIMB_FLAT * root_error || blur_mean < LIMB_WIDE || stride == 1)
+            break;
+    }
+    if (!(fabs(mean) > LIMB_SIGNIFICANT * root_error) ||
+        limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 3, shared + nodes, &blur_error))
+        goto done;
+    for (int k = 0; k < nodes; k++) /* the joint fit finds how it changes round the circle */
+        shared[k] = mean;
+    for (int i = 0; i < n; i++) { /* every ray's own linear parameters at its first place */
+        struct limb_ray *r = &rays[i];
+        limb_shared_at(r, shared, nodes);
+        r->use = !isnan(r->first) && !isnan(limb_edge(g, c[0], c[1], r->t, r->first, r->width,
+                                                      LIMB_OWN_LINEAR, 0, r->p));
+    }
+    double a[LIMB_SHARED * LIMB_SHARED], noise2;
+    if (limb_joint(g, c, rays, n, nodes, shared, a, &noise2))
+        goto done;
+    for (int i = 0; i < n; i++) {
+        const struct limb_ray *r = &rays[i];
+        double rho = r->p[LIMB_R];
+        use[i] = r->use && fabs(rho - r->first) < fmax(1.0, 0.5 * r->width);
+        if (use[i])
+            x[i] = c[0] + rho * cos(r->t), y[i] = c[1] + rho * sin(r->t);
+    }
+    double cut;
+    if (fit_robust(x, y, w, use, n, c, &cut) != 0 || !(length(c[0] - out->u, c[1] - out->v) < 1))
+        goto done;
+    double sum2 = 0;
+    int kept = 0;
+    for (int i = 0; i < n; i++)
+        if (use[i]) {
+            double r = length(x[i] - c[0], y[i] - c[1]) - c[2];
+            sum2 += r * r, kept++;
+        }
+    out->u = c[0], out->v = c[1], out->radius = c[2], out->edges = kept;
+    out->rms = sqrt(sum2 / kept), out->sigma = centre_sigma(x, y, use, n, c, out->rms);
+    out->sigma = sqrt(out->sigma * out->sigma + limb_shared_variance(rays, use, w, n, nodes, a,
+                                                                     noise2));
+done:
+    free(rays), free(x), free(use);
 }
 
 /* How many of the votes' peaks are refined before there is no probe: a wide-angle lens
@@ -777,6 +1406,8 @@ int felds_detect_circle(const unsigned char *pixels, int width, int height,
         found = 1;
     }
     votes_free(&v);
+    if (found)
+        limb_refine(&g, v.bar, out);
     return found;
 }
 

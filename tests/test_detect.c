@@ -223,9 +223,10 @@ static const struct frame_spec base = {.w = 512, .h = 512, .inside = 190, .wall 
                                        .present = 1};
 
 /* Optics' blur up to sigma 3 px on flat and shaded probes of 15-150 px, 1-5 DN of noise: every
- * probe found, none wrongly; a flat one's centre within 0.15 px rms up to sigma 1.5 px and
- * 0.3 px at 3 (its error within a factor 2 of the sigma the fit gives), a shaded one's
- * within 0.25 and 0.45 px. */
+ * probe found, none wrongly; the centre within 0.15 px rms up to sigma 1.5 px and 0.3 px at
+ * 3, flat or shaded (a shaded sphere's limb, blurred, pulls the edge inward unevenly: the
+ * limb's model takes that out); its error within a factor 2 of the sigma the fit gives on
+ * a flat probe, 2.5 on a shaded one (whose sigma holds the shared root's and blur's error). */
 static void test_blur(void **state)
 {
     (void)state;
@@ -242,15 +243,13 @@ static void test_blur(void **state)
             snprintf(name, sizeof name, "blur %.1f px, %s, large", sigma[i],
                      shaded ? "shaded" : "flat");
             struct tally large = run_case(name, f, 50, 150, 8, 0, 200 + i);
-            /* a shaded sphere's limb darkening, blurred, pulls its edge inward unevenly */
-            double bound = shaded ? (sigma[i] <= 1.5 ? 0.25 : 0.45) : sigma[i] <= 1.5 ? 0.15 : 0.3;
+            double bound = sigma[i] <= 1.5 ? 0.15 : 0.3;
             bad += small.found < small.frames || large.found < large.frames ||
                    small.wrong + large.wrong > 0 || rms(&small) > bound || rms(&large) > bound;
-            /* a flat probe's sigma from the fit is its error's (a shaded one's bias is not) */
-            for (int z = 0; z < 2 && !shaded; z++) {
+            for (int z = 0; z < 2; z++) {
                 const struct tally *t = z ? &large : &small;
                 double ratio = rms(t) / sqrt(t->sigma2 / t->found);
-                bad += !(ratio > 0.5 && ratio < 2);
+                bad += !(ratio > 0.5 && ratio < (shaded ? 2.5 : 2));
             }
         }
     assert_int_equal(bad, 0);
@@ -261,7 +260,9 @@ static void test_blur(void **state)
  * out on two arcs and comes back reversed on the dark side. Blurred, the faint parts are
  * placed a little off the circle by the shading beside them; they are the probe's edge all
  * the same, and counted for it (11 of 12 found and 1 taken for a smaller circle inside the
- * lit side at 0.7 px, where only counting the fit's inliers found 5 and took 7 wrongly). */
+ * lit side at 0.7 px, where only counting the fit's inliers found 5 and took 7 wrongly).
+ * The limb's model places them: the centre within 0.15 px rms up to sigma 1.5 px (without
+ * it, 0.20 and 0.48 px). */
 static void test_dark_side_against_the_wall(void **state)
 {
     (void)state;
@@ -273,7 +274,7 @@ static void test_dark_side_against_the_wall(void **state)
         char name[64];
         snprintf(name, sizeof name, "dark side, blur %.1f px", sigma[i]);
         struct tally t = run_case(name, f, 40, 80, 12, 0, 700 + i);
-        bad += t.found < t.frames - 1 || t.wrong > 1;
+        bad += t.found < t.frames - 1 || t.wrong > 1 || (sigma[i] <= 1.5 && rms(&t) > 0.15);
     }
     assert_int_equal(bad, 0);
 }
