@@ -32,3 +32,10 @@ if(FELDS_FEM) # the built-in experiment's pot core needs it
   add_test(NAME example_fem_force_curve COMMAND example_fem_force_curve)
   set_tests_properties(example_fem_force_curve PROPERTIES PASS_REGULAR_EXPRESSION "20.0 " TIMEOUT 300)
 endif()
+
+# the examples are the library's use: the unit tier (tests/CMakeLists.txt)
+foreach(name coil_design design_optimise force_table capture_probability fem_force_curve)
+  if(TEST example_${name})
+    set_tests_properties(example_${name} PROPERTIES LABELS unit)
+  endif()
+endforeach()

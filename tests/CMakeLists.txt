@@ -19,6 +19,7 @@ foreach(name ${unit_tests})
   target_link_libraries(test_${name} PRIVATE libfelds PkgConfig::CMOCKA PkgConfig::GSL m)
   target_compile_definitions(test_${name} PRIVATE FELDS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_test(NAME ${name} COMMAND test_${name})
+  set_tests_properties(${name} PROPERTIES LABELS unit)
 endforeach()
 
 if(FELDS_MEDIA) # clips and images written by the tests with FFmpeg's, libpng's, libtiff's own
@@ -33,9 +34,11 @@ endif()
 
 add_test(NAME exported_symbols COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/symbols.sh
          $<TARGET_FILE:libfelds> ${CMAKE_SOURCE_DIR})
+set_tests_properties(exported_symbols PROPERTIES LABELS unit)
 if(NOT FELDS_SANITIZE) # the example is built without the sanitizer runtime
   add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
          ${CMAKE_SOURCE_DIR})
+  set_tests_properties(install PROPERTIES LABELS unit)
 endif()
 # The CLI tests and the answer files are of the whole felds, with figures and the FEM.
 # The CLI's cache (the pot core's force table) is the build's own, filled once by the first
@@ -44,7 +47,7 @@ set(test_cache "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
 if(FELDS_PLOT AND FELDS_FEM)
   add_test(NAME cache COMMAND $<TARGET_FILE:felds> fly --json)
   set_tests_properties(cache PROPERTIES ENVIRONMENT "${test_cache}" FIXTURES_SETUP cache
-                       TIMEOUT 600)
+                       TIMEOUT 600 LABELS cli)
   # The CLI tests, one ctest entry per part (label cli), each bounded in time.
   set(cli_parts basics options magnetics launcher_sec flight studies design fem demo)
   if(FELDS_MEDIA)
@@ -82,3 +85,13 @@ if(NOT FELDS_PLOT AND NOT FELDS_FEM)
            $<TARGET_FILE:felds> ${CMAKE_SOURCE_DIR})
   set_tests_properties(cli_minimal PROPERTIES LABELS cli TIMEOUT 300 ENVIRONMENT "${test_cache}")
 endif()
+
+# The tiers: `ctest -L unit` is the library's own tests (about a minute on two cores, the
+# local loop), `-L cli` the felds command's, and `-L slow` those of them that take over half
+# a minute (the whole campaign's round trip, the demo's story, the tutorial, the design
+# studies, every option's check); the README's command runs them all.
+foreach(name cli_roundtrip cli_story cli_tutorial cli_design cli_options)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "cli;slow")
+  endif()
+endforeach()
