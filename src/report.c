@@ -516,19 +516,22 @@ enum { RESULT_COLUMNS = sizeof result_columns / sizeof *result_columns };
 static void result_row(const struct felds_drop *d, int index, const struct felds_drop_analysis *a,
                        double *row)
 {
-    double e;
     int cams = 0;
     for (int i = 0; i < a->ncameras; i++)
         cams += a->cameras[i].used;
+    /* each value and its error apart: an initializer's expressions are not evaluated in order */
+    double speed_err, scale_err, friction_err;
+    double speed = felds_fit_value_of(&a->fit, FELDS_FIT_SPEED, &speed_err);
+    double scale = felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &scale_err);
+    double friction = felds_fit_value_of(&a->fit, FELDS_FIT_FRICTION, &friction_err);
     double v[RESULT_COLUMNS] = {
         index + 1, d->compression, d->distance, d->misalignment, d->release,
         d->jammed == 1, d->docked < 0 ? NAN : d->docked, a->docked < 0 ? NAN : a->docked,
-        a->t_release, a->t_impact,
-        a->impact_speed_cells, felds_fit_value_of(&a->fit, FELDS_FIT_SPEED, &e), e, felds_fit_value_of(&a->fit, FELDS_FIT_SCALE, &e),
-        e, felds_fit_value_of(&a->fit, FELDS_FIT_FRICTION, &e), e,
-        a->fitted ? a->fit.flight.impact_speed : NAN, a->bend.found ? a->bend.height : NAN,
-        (double)a->points, cams, a->simulated.flight.outcome == FELDS_DOCKED,
-        a->simulated.flight.launch_speed, a->simulated.flight.impact_speed};
+        a->t_release, a->t_impact, a->impact_speed_cells, speed, speed_err, scale, scale_err,
+        friction, friction_err, a->fitted ? a->fit.flight.impact_speed : NAN,
+        a->bend.found ? a->bend.height : NAN, (double)a->points, cams,
+        a->simulated.flight.outcome == FELDS_DOCKED, a->simulated.flight.launch_speed,
+        a->simulated.flight.impact_speed};
     memcpy(row, v, sizeof v);
 }
 

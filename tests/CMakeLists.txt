@@ -4,7 +4,7 @@ if(NOT CMOCKA_FOUND)
 endif()
 
 set(unit_tests units format config coil field magnetics probe table launcher sec ode flight study
-  camera loadcell dsp track detect fit design)
+  camera loadcell dsp track detect fit design report)
 if(FELDS_PLOT)
   list(APPEND unit_tests output) # its figures
 endif()
