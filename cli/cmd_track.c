@@ -15,7 +15,7 @@ static const char help_text[] =
     "usage: felds track detect INPUT [--fps F] [--t0 T] [--radius R_MIN:R_MAX]\n"
     "                          [--roi X0:Y0:X1:Y1] [--min-score S] [--accumulator C]\n"
     "                          [--votes V] [--preview K] --out FILE.csv\n"
-    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T]\n"
+    "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T [--readout T]]\n"
     "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full] --out CAM.yaml\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
     "                               --detections B.csv [...] [--sigma PX] [--probe-radius R]\n"
@@ -37,8 +37,9 @@ static const char help_text[] =
     "centre's standard error from the fit); --preview K:\n"
     "FILE_preview.png, frame K with its circle. JSON {frames, detected, searched, tracked,\n"
     "fps_processed, file, preview}.\n"
-    "flash: the LED flash's first lit frame and, with --exposure, its onset within it. JSON\n"
-    "{frame, t_s, onset_s, sigma_s, frames_lit, lift}.\n"
+    "flash: the LED flash's first lit frame and, with --exposure, its onset within it; with\n"
+    "--readout (a rolling shutter's time from the first row to the last), from the first\n"
+    "lit frame's rows. JSON {frame, t_s, onset_s, sigma_s, frames_lit, lift}.\n"
     "calibrate: a camera from 6+ known points not in a plane (x_m,y_m,z_m,u_px,v_px): the\n"
     "DLT, then Levenberg-Marquardt with the lens (default k1k2); writes camera.yaml. JSON\n"
     "{rms_px, dlt_rms_px, points, iterations, P, K, distortion, position_m, file}.\n"
@@ -73,6 +74,7 @@ enum {
     OPT_ROI,
     OPT_SCORE,
     OPT_EXPOSURE,
+    OPT_READOUT,
     OPT_SIZE,
     OPT_LENS,
     OPT_CAMERA,
@@ -360,18 +362,20 @@ static int flash(int argc, char **argv)
     static const struct option options[] = {{"fps", required_argument, NULL, OPT_FPS},
                                             {"t0", required_argument, NULL, OPT_T0},
                                             {"exposure", required_argument, NULL, OPT_EXPOSURE},
+                                            {"readout", required_argument, NULL, OPT_READOUT},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
     struct timing tm = {0, 0};
-    double exposure = 0;
+    double exposure = 0, readout = 0;
     int c, code, bad = 0;
     cli_options_begin();
     while ((code = cli_next_option(argc, argv, options, &cli_track_command, &co, &c)) ==
            CLI_OPTION) {
-        if (c == OPT_EXPOSURE)
-            bad = cli_quantity("exposure", optarg, "s", &exposure) ||
-                  (!(exposure > 0) && cli_usage(&cli_track_command, "--exposure must be > 0"));
+        if (c == OPT_EXPOSURE) /* > 0, as the values' table checks */
+            bad = cli_quantity("exposure", optarg, "s", &exposure);
+        else if (c == OPT_READOUT)
+            bad = cli_quantity("readout", optarg, "s", &readout);
         else
             bad = timing_option(c, &tm);
         if (bad)
@@ -385,20 +389,26 @@ static int flash(int argc, char **argv)
     struct felds_video_info info;
     if ((code = open_input(argc, argv, &tm, &frames, &info, &err)) != 0)
         return code;
+    if (readout > 0 && !(exposure > 0))
+        return cli_usage(&cli_track_command, "--readout needs --exposure");
     long n = 0, cap = 0;
-    double *level = NULL, *ts = NULL, t;
+    double *level = NULL, *ts = NULL, *rows = NULL, t;
     const unsigned char *px;
     int got, st = FELDS_OK;
+    const size_t height = readout > 0 ? (size_t)info.height : 0; /* each frame's rows' means */
     while ((got = felds_frames_next(frames, &px, &t, &err)) == 1) {
         if (n == cap) {
             cap = cap ? 2 * cap : 1024;
             double *l = realloc(level, sizeof *l * (size_t)cap), *tt = l ? realloc(ts, sizeof *tt * (size_t)cap) : NULL;
-            level = l ? l : level, ts = tt ? tt : ts;
-            if (!l || !tt) {
+            double *r = tt ? realloc(rows, sizeof *r * (size_t)cap * (height ? height : 1)) : NULL;
+            level = l ? l : level, ts = tt ? tt : ts, rows = r ? r : rows;
+            if (!l || !tt || !r) {
                 st = felds_error_set(&err, FELDS_ERR_NOMEM, "out of memory");
                 break;
             }
         }
+        if (height)
+            felds_frame_rows(px, info.width, info.height, rows + height * (size_t)n);
         level[n] = felds_frame_mean(px, info.width, info.height), ts[n++] = t;
     }
     felds_frames_close(frames);
@@ -407,7 +417,13 @@ static int flash(int argc, char **argv)
     struct felds_flash_found fl;
     if (st == FELDS_OK)
         st = felds_flash_find(level, ts, n, exposure, &fl, &err);
-    free(level), free(ts);
+    /* a rolling shutter's rows: the frame before the flash, the first lit, one lit whole */
+    if (st == FELDS_OK && height && fl.found && fl.frame >= 1 && fl.frames >= 2 &&
+        felds_flash_rows(rows + height * (size_t)(fl.frame - 1), rows + height * (size_t)fl.frame,
+                         rows + height * (size_t)(fl.frame + 1), info.height, readout, exposure,
+                         ts[1] - ts[0], &fl, &err) < 0)
+        st = FELDS_ERR_INVALID;
+    free(level), free(ts), free(rows);
     if (st != FELDS_OK)
         return cli_report(&err);
     if (co.json) {

@@ -149,6 +149,7 @@ static const struct value_rule rules[] = {
     {"track", "fps", V_QUANTITY, "Hz", POSITIVE, 0},
     {"track", "t0", V_QUANTITY, "s", 0, 0},
     {"track", "exposure", V_QUANTITY, "s", POSITIVE, 0},
+    {"track", "readout", V_QUANTITY, "s", POSITIVE, 0},
     {"track", "radius", V_RANGE, "", POSITIVE, 2},
     {"track", "roi", V_RANGE, "", NONNEG, 4},
     {"track", "min-score", V_QUANTITY, "", POSITIVE | AT_MOST_ONE, 0},

@@ -206,6 +206,7 @@ static const struct field camera_fields[] = {
     KQ("p1", p1, "", "", 0),
     KQ("p2", p2, "", "", 0),
     KQ("exposure", exposure, "s", "ms", F_POSITIVE),
+    KQ("readout", readout, "s", "ms", F_NONNEG),
     KQ("start", start, "s", "s", 0),
     KQ("read_noise", read_noise, "", "", F_NONNEG),
     KQ("gain", gain, "", "", F_POSITIVE),
@@ -1142,23 +1143,28 @@ static int check_ranges(struct checker *ck)
     return check_exposures(ck);
 }
 
-/* A camera's shutter is open at most for a frame's period. */
+/* A camera's shutter is open at most for a frame's period, and a rolling shutter reads its
+ * rows within one. */
 static int check_exposures(struct checker *ck)
 {
-    const struct field *f = find_in(camera_fields, sizeof camera_fields / sizeof camera_fields[0],
-                                    "exposure");
+    static const char *const keys[2] = {"exposure", "readout"};
     for (int e = 0; e < ck->cfg->n_cameras; e++) {
         const struct felds_camera *cam = &ck->cfg->cameras[e];
-        if (isnan(cam->exposure) || isnan(cam->fps) || cam->exposure * cam->fps <= 1.0)
-            continue;
-        char key[FELDS_ERROR_KEY_MAX];
-        snprintf(key, sizeof key, "cameras.%s.exposure", cam->name);
-        unsigned int line = cam->line[f - camera_fields];
-        felds_error_set(ck->err, FELDS_ERR_RANGE,
-                        "must not be longer than a frame (1/fps = %g s; got %g s)", 1.0 / cam->fps,
-                        cam->exposure);
-        felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
-        return FELDS_ERR_RANGE;
+        const double value[2] = {cam->exposure, cam->readout};
+        for (int k = 0; k < 2; k++) {
+            if (isnan(value[k]) || isnan(cam->fps) || value[k] * cam->fps <= 1.0)
+                continue;
+            const struct field *f =
+                find_in(camera_fields, sizeof camera_fields / sizeof camera_fields[0], keys[k]);
+            char key[FELDS_ERROR_KEY_MAX];
+            snprintf(key, sizeof key, "cameras.%s.%s", cam->name, keys[k]);
+            unsigned int line = cam->line[f - camera_fields];
+            felds_error_set(ck->err, FELDS_ERR_RANGE,
+                            "must not be longer than a frame (1/fps = %g s; got %g s)",
+                            1.0 / cam->fps, value[k]);
+            felds_error_locate(ck->err, line ? ck->cfg->source : "--set", line, key);
+            return FELDS_ERR_RANGE;
+        }
     }
     return FELDS_OK;
 }

@@ -102,11 +102,13 @@ struct footage {
     struct felds_detection *det;
     long n, frames;
     double *level, *t;
+    int height;   /* the frames' rows */
+    double *rows; /* frames x height, each row's mean (a rolling shutter's; NULL else) */
 };
 
 static void footage_free(struct footage *f)
 {
-    free(f->det), free(f->level), free(f->t);
+    free(f->det), free(f->level), free(f->t), free(f->rows);
     memset(f, 0, sizeof *f);
 }
 
@@ -168,8 +170,9 @@ static int backfill(const struct recent *r, const struct felds_detect_options *o
 /* The probe in every frame (tracked while it is in sight; while it is not, one frame in
  * IDLE_STRIDE searched, and the ones between looked at once it is found), and each frame's
  * mean for the flash. */
-static int film(const char *media, double fps, const struct felds_detect_options *opt,
-                struct footage *f, struct felds_error *err)
+static int film(const char *media, double fps, int rolling,
+                const struct felds_detect_options *opt, struct footage *f,
+                struct felds_error *err)
 {
     struct felds_frames *frames;
     struct felds_video_info info;
@@ -180,7 +183,8 @@ static int film(const char *media, double fps, const struct felds_detect_options
     felds_tracker_init(&tr, opt);
     struct recent recent = {NULL, {0}, {0}, 0, (size_t)info.width * (size_t)info.height};
     recent.px = malloc(recent.size * IDLE_STRIDE);
-    long level_cap = 0, det_cap = 0;
+    long level_cap = 0, det_cap = 0, rows_cap = 0;
+    f->height = info.height;
     const unsigned char *px;
     double t;
     int got = 0;
@@ -189,10 +193,14 @@ static int film(const char *media, double fps, const struct felds_detect_options
     while (st == FELDS_OK && (got = felds_frames_next(frames, &px, &t, err)) == 1) {
         long t_cap = level_cap, k = f->frames++;
         if (grow((void **)&f->level, &level_cap, f->frames, sizeof *f->level) ||
-            grow((void **)&f->t, &t_cap, f->frames, sizeof *f->t)) {
+            grow((void **)&f->t, &t_cap, f->frames, sizeof *f->t) ||
+            (rolling && grow((void **)&f->rows, &rows_cap, f->frames,
+                             sizeof *f->rows * (size_t)info.height))) {
             st = felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
             break;
         }
+        if (rolling)
+            felds_frame_rows(px, info.width, info.height, f->rows + (size_t)k * info.height);
         f->level[k] = felds_frame_mean(px, info.width, info.height), f->t[k] = t;
         if (tr.have == 0 && k % IDLE_STRIDE != 0 && recent.count < IDLE_STRIDE) {
             memcpy(recent.px + recent.size * (size_t)recent.count, px, recent.size);
@@ -247,13 +255,23 @@ static int analyse_camera(const struct felds_config *cfg, int index,
     struct felds_detect_options opt;
     felds_detect_options_default(&opt);
     probe_radii(cfg, cam, &opt);
-    if ((st = film(rc->clip, rc->fps > 0 ? rc->fps : c->fps, &opt, f, err)) != FELDS_OK)
+    const int rolling = c->readout > 0 && c->height > 1;
+    if ((st = film(rc->clip, rc->fps > 0 ? rc->fps : c->fps, rolling, &opt, f, err)) != FELDS_OK)
         return st;
     info->frames = f->frames, info->detected = f->n;
     struct felds_flash_found fl;
     info->flash_found = f->frames >= 3 &&
                         felds_flash_find(f->level, f->t, f->frames, c->exposure, &fl, NULL) ==
                             FELDS_OK && fl.found;
+    if (rolling) { /* the rows' own times: the flash's onset from them, each probe's row's */
+        const size_t h = (size_t)f->height;
+        if (info->flash_found && fl.frame >= 1 && fl.frames >= 2 && c->exposure > 0)
+            felds_flash_rows(f->rows + h * (size_t)(fl.frame - 1), f->rows + h * (size_t)fl.frame,
+                             f->rows + h * (size_t)(fl.frame + 1), f->height, c->readout,
+                             c->exposure, f->t[1] - f->t[0], &fl, NULL);
+        for (long i = 0; i < f->n; i++)
+            f->det[i].t += c->readout * f->det[i].v / (f->height - 1);
+    }
     if (!isnan(rc->clock_offset)) { /* given: it holds, the flash or not */
         info->clock_given = 1;
         info->offset = rc->clock_offset, info->flash_sigma = rc->clock_sigma;

@@ -1612,3 +1612,64 @@ int felds_flash_find(const double *level, const double *t, long n, double exposu
     }
     return FELDS_OK;
 }
+
+void felds_frame_rows(const unsigned char *pixels, int width, int height, double *rows)
+{
+    for (int y = 0; y < height; y++) {
+        unsigned long sum = 0;
+        for (int x = 0; x < width; x++)
+            sum += pixels[(size_t)y * width + x];
+        rows[y] = width ? (double)sum / width : NAN;
+    }
+}
+
+/* A row lit in part: its share of the lift between these, away from both ends by more than
+ * the noise can take it. */
+#define ROW_PART_LO 0.1
+#define ROW_PART_HI 0.9
+#define ROW_PART_MIN 3 /* rows lit in part that the exposure must span to be read by them */
+
+int felds_flash_rows(const double *before, const double *first, const double *whole, int rows,
+                     double readout, double exposure, double period,
+                     struct felds_flash_found *fl, struct felds_error *err)
+{
+    if (rows < 2 || !(readout > 0) || !(exposure > 0) || !(period > 0))
+        return felds_error_set(err, FELDS_ERR_INVALID,
+                               "a rolling shutter needs 2 rows or more and a readout, exposure "
+                               "and frame period > 0");
+    double *share = malloc(sizeof *share * 2 * (size_t)rows), *onset = share + rows;
+    if (!share)
+        return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
+    const double step = readout / (rows - 1), close = fl->t + 0.5 * exposure; /* row 0's end */
+    int partial = 0, dark = 0;
+    for (int r = 0; r < rows; r++) {
+        double lift = whole[r] - before[r];
+        share[r] = lift > 0 ? (first[r] - before[r]) / lift : NAN;
+        if (share[r] > ROW_PART_LO && share[r] < ROW_PART_HI) /* lit for share of it */
+            onset[partial++] = close + r * step - share[r] * exposure;
+        dark += share[r] < 0.5;
+    }
+    /* the line between the rows above it, lit less than half, and those below, lit more:
+     * where the fewest rows fall on its wrong side */
+    int line = 0, wrong = dark, best = dark;
+    for (int r = 0; r < rows; r++) {
+        wrong += share[r] >= 0.5 ? 1 : share[r] < 0.5 ? -1 : 0;
+        if (wrong < best)
+            best = wrong, line = r + 1;
+    }
+    int st = line < rows;
+    if (st && line == 0) { /* lit whole: after the frame before closed its last row */
+        double a = close - period + readout, b = close - exposure;
+        fl->onset = 0.5 * (a + b), fl->sigma = fabs(b - a) / sqrt(12.0);
+    } else if (st && exposure >= ROW_PART_MIN * step && partial >= ROW_PART_MIN) {
+        double mid = median_of(onset, partial);
+        for (int i = 0; i < partial; i++)
+            onset[i] = fabs(onset[i] - mid);
+        double spread = 1.4826 * median_of(onset, partial);
+        fl->onset = mid, fl->sigma = fmax(spread, 0.5 * step) / sqrt((double)partial);
+    } else if (st) { /* an exposure shorter than a few rows' steps: a sharp line */
+        fl->onset = close + (line - 0.5) * step, fl->sigma = step / sqrt(12.0);
+    }
+    free(share);
+    return st;
+}

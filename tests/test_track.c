@@ -240,6 +240,70 @@ static void test_flash_in_part_of_an_exposure(void **state)
     }
 }
 
+/* A rolling shutter's frames made here, row by row: 720 rows read out over 8 ms, 4 ms
+ * exposures at 100 fps, the flash lifting each row by 20-40 DN (not evenly: the LED lights
+ * the scene unevenly) times the share of its exposure that it lights, 1 DN of noise in a
+ * row's mean. Frame 20 is the first lit; its rows' shares put the onset within its
+ * exposure to microseconds, where the frame's mean share alone (as a global shutter's)
+ * is some 3 ms off. An exposure of 5 us, shorter than a row's step, leaves a sharp line
+ * between dark and lit rows, which places it to within the step; a flash in the gap
+ * between one frame's last row and the next's first (1 ms exposures) leaves every row lit
+ * whole, and is placed in that gap of 1 ms (as a global shutter's would be in one of 9 ms). */
+static void test_flash_rolling_shutter(void **state)
+{
+    (void)state;
+    enum { ROWS = 720, FRAMES = 40 };
+    const double fps = 100, readout = 8e-3, frame = 20 / fps;
+    const struct {
+        double exposure, onset, sigma; /* the sigma at most */
+    } cases[3] = {{4e-3, frame - 2e-3 + 2.3e-3, 30e-6}, {5e-6, frame + 3.1e-3, 10e-6},
+                  {1e-3, frame - 1e-3, 0.5e-3}};
+    static double rows[FRAMES][ROWS];
+    for (int c = 0; c < 3; c++) {
+        const double e = cases[c].exposure, step = readout / (ROWS - 1);
+        double level[FRAMES], t[FRAMES];
+        unsigned long long seed = 7 + c;
+        for (int k = 0; k < FRAMES; k++) {
+            t[k] = k / fps, level[k] = 0;
+            for (int r = 0; r < ROWS; r++) {
+                double close = t[k] + 0.5 * e + r * step; /* the row's exposure ends */
+                double lit = (close - cases[c].onset) / e;
+                lit = lit < 0 ? 0 : lit > 1 ? 1 : lit;
+                double n = 0;
+                for (int q = 0; q < 12; q++) {
+                    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                    n += (seed >> 11) / 9007199254740992.0 - 0.5;
+                }
+                rows[k][r] = 50 + (30 + 10 * sin(r / 40.0)) * (k < 30 ? lit : 0) + n;
+                level[k] += rows[k][r] / ROWS;
+            }
+        }
+        struct felds_flash_found f;
+        assert_int_equal(felds_flash_find(level, t, FRAMES, e, &f, NULL), FELDS_OK);
+        assert_true(f.found);
+        double global = f.onset;
+        long k = f.frame;
+        int told = felds_flash_rows(rows[k - 1], rows[k], rows[k + 1], ROWS, readout, e, 1 / fps,
+                                    &f, NULL);
+        printf("# rolling shutter, flash at %.6f s, exposure %.0f us: frame %ld, onset %.6f +- "
+               "%.6f s (the frame's mean share: %.6f s)\n",
+               cases[c].onset, 1e6 * e, k, f.onset, f.sigma, global);
+        assert_int_equal(told, 1);
+        assert_true(fabs(f.onset - cases[c].onset) <= 3 * f.sigma);
+        assert_true(f.sigma <= cases[c].sigma);
+    }
+    double r[2] = {0, 0};
+    struct felds_flash_found f = {0};
+    assert_int_equal(felds_flash_rows(r, r, r, 1, readout, 4e-3, 0.01, &f, NULL),
+                     FELDS_ERR_INVALID);
+    assert_int_equal(felds_flash_rows(r, r, r, 2, 0, 4e-3, 0.01, &f, NULL), FELDS_ERR_INVALID);
+    /* no row lit by half: nothing to tell */
+    double before[2] = {10, 10}, first[2] = {11, 11}, whole[2] = {40, 40};
+    f.onset = 1.5, f.sigma = 0.25;
+    assert_int_equal(felds_flash_rows(before, first, whole, 2, readout, 4e-3, 0.01, &f, NULL), 0);
+    assert_true(f.onset == 1.5 && f.sigma == 0.25);
+}
+
 static void test_flash(void **state)
 {
     (void)state;
@@ -618,6 +682,7 @@ int main(void)
         cmocka_unit_test(test_nothing_where_nothing_is),
         cmocka_unit_test(test_flash),
         cmocka_unit_test(test_flash_in_part_of_an_exposure),
+        cmocka_unit_test(test_flash_rolling_shutter),
         cmocka_unit_test(test_pnm),
         cmocka_unit_test(test_calibration),
         cmocka_unit_test(test_triangulation),

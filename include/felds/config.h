@@ -224,6 +224,8 @@ struct felds_camera {
     double k1, k2, k3;       /* radial distortion */
     double p1, p2;           /* tangential distortion */
     double exposure;         /* s, the shutter's open time (default half the frame period) */
+    double readout;          /* s, a rolling shutter's from the first row's exposure to the
+                                last's (0 or unset: a global shutter, every row at once) */
     double start;            /* s: frame 0's mid-exposure on the recording's clock */
     double read_noise;       /* DN rms */
     double gain;             /* electrons per DN (the shot noise) */

@@ -93,6 +93,9 @@ expect 2 'mkv, mp4 or png' -- "$felds" synth drop --video avi --out "$tmp/bad"
 expect 2 'exclude each other' -- "$felds" synth drop --frames 0:2 --duration 1s --out "$tmp/bad"
 expect 2 'cameras.photron_1.width: must be between 1 and 16384' -- "$felds" synth drop --set cameras.photron_1.width=20000 --out "$tmp/bad"
 expect 2 'cameras.photron_1.exposure: must not be longer than a frame' -- "$felds" synth drop --set cameras.photron_1.exposure=2ms --out "$tmp/bad"
+# a rolling shutter reads its rows within a frame
+expect 0 'readout: 8 ms' -- "$felds" config show --set cameras.gopro_1.readout=8ms
+expect 2 'cameras.gopro_1.readout: must not be longer than a frame' -- "$felds" synth drop --set cameras.gopro_1.readout=20ms --out "$tmp/bad"
 expect 2 'cameras.cam9.x: a camera needs' -- "$felds" synth drop --set cameras.cam9.fps=10 --out "$tmp/bad"
 expect 2 'cameras.gopro_1: the lens distortion' -- "$felds" synth drop --set cameras.gopro_1.k1=-0.5 --out "$tmp/bad"
 expect 2 'drops.drop1.load_cell_rate: 1e\+09 Hz' -- "$felds" synth drop --drop drop1 --set drops.drop1.load_cell_rate=1e9 --out "$tmp/bad"

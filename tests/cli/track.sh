@@ -80,6 +80,30 @@ expect 0 '' -- "$felds" synth drop --drop drop1 --frames 44:58 --video png --out
 expect 0 '' -- "$felds" track flash "$f/cameras/photron_1/frames" --fps 1000 --t0 2.044 --exposure 0.5ms --json
 json_true '.frame == 6 and .frames_lit == 8 and (.onset_s - 2.05 | fabs) < 5e-6'
 
+# a rolling shutter's flash, in frames written here (perl): 60 rows read out over 6 ms, each
+# exposed for 4 ms, 100 frames/s, the flash at 0.2023 s, so that frame 20's rows are lit in
+# part by 0.43 to 0.99 of it; read by its rows, the onset comes back within microseconds,
+# where the frame's mean share (as a global shutter's) puts it 2.8 ms early
+rs="$tmp/rolling"
+mkdir -p "$rs"
+perl -e 'my ($dir, $e, $step, $tf) = ($ARGV[0], 4e-3, 6e-3 / 59, 0.2023);
+  for my $k (0 .. 39) {
+    open(my $out, ">", sprintf("%s/frame_%04d.pgm", $dir, $k)) or die;
+    binmode $out; print $out "P5\n80 60\n255\n";
+    for my $r (0 .. 59) {
+      my $lit = ($k / 100 + $e / 2 + $r * $step - $tf) / $e;
+      $lit = $lit < 0 ? 0 : $lit > 1 ? 1 : $lit; $lit = 0 if $k >= 30;
+      print $out chr(int(50 + 30 * $lit + 0.5)) x 80;
+    }
+    close $out;
+  }' "$rs"
+expect 0 '' -- "$felds" track flash "$rs" --fps 100 --exposure 4ms --readout 6ms --json
+json_true '.frame == 20 and (.onset_s - 0.2023 | fabs) < 3 * .sigma_s and .sigma_s < 3e-5'
+expect 0 '' -- "$felds" track flash "$rs" --fps 100 --exposure 4ms --json
+json_true '.onset_s < 0.2013'
+expect 2 '--readout needs --exposure' -- "$felds" track flash "$rs" --fps 100 --readout 6ms
+expect 2 '--readout: must be > 0' -- "$felds" track flash "$rs" --fps 100 --exposure 4ms --readout 0
+
 # bad input: a clear message and exit 2
 expect 2 'needs --fps|give a frame rate' -- "$felds" track flash "$f/cameras/photron_1/frames"
 expect 2 'cannot open|No such file' -- "$felds" track detect "$tmp/none.mkv" --out "$tmp/x.csv"
