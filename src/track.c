@@ -375,8 +375,9 @@ static void ray_fill(struct ray *ry, int i0, int i1)
 /* Along the ray from (u, v) at angle a, the edge nearest radius r within +-reach: where the
  * smoothed profile's derivative peaks, if it passes the bar, placed by its width. Returns the
  * radius there, or NaN (with *strength -1 when the ray leaves the frame); *glow when the
- * wall outside it does not level off; *width_out the derivative's width at half its peak. The samples beyond the reach, as far again as half
- * the widest edge, are taken only for an edge wider than the reach's margin shows. */
+ * wall outside it does not level off; *width_out the derivative's width at half its peak.
+ * The samples beyond the reach, as far again as half the widest edge, are taken only for an
+ * edge wider than the reach's margin shows. */
 static double ray_edge(const struct region *g, double u, double v, double a, double r,
                        double reach, double bar, double *strength, int *glow, double *width_out)
 {
@@ -1172,21 +1173,51 @@ static double limb_shared_variance(const struct limb_ray *rays, const unsigned c
     return worst;
 }
 
+/* Whether the rays' edges (first placed) show a shaded sphere's root: a sample of them
+ * fitted alone tells a shaded disc from a flat one and starts the shared parameters (the
+ * root's mean at every node, the blur's harmonics); where it cannot tell a widely blurred
+ * edge, all of them. 1 with shared filled, 0 for a flat disc. */
+static int limb_start(const struct region *g, const double c[3], struct limb_ray *rays, int n,
+                      int nodes, double *shared)
+{
+    int m = 0, stride = n / LIMB_ALONE > 1 ? n / LIMB_ALONE : 1;
+    double mean = 0, root_error = INFINITY, blur_error;
+    for (int round = 0; round < 2 && !(fabs(mean) > LIMB_SIGNIFICANT * root_error); round++) {
+        for (int i = 0; i < n; i++) {
+            struct limb_ray *r = &rays[i];
+            if (!isnan(r->first) && (i % stride == 0) == (round == 0) &&
+                !isnan(limb_edge(g, c[0], c[1], r->t, r->first, r->width, LIMB_ALL, 8, r->p)))
+                r->use = 1, m++;
+        }
+        double blur_mean;
+        if (m < 16 || limb_shared_fit(rays, n, LIMB_ROOT, nodes, 1, &mean, &root_error) ||
+            limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 1, &blur_mean, &blur_error) ||
+            fabs(mean) < LIMB_FLAT * root_error || blur_mean < LIMB_WIDE || stride == 1)
+            break;
+    }
+    if (!(fabs(mean) > LIMB_SIGNIFICANT * root_error) ||
+        limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 3, shared + nodes, &blur_error))
+        return 0;
+    for (int k = 0; k < nodes; k++) /* the joint fit finds how it changes round the circle */
+        shared[k] = mean;
+    return 1;
+}
+
 /* The circle found (out) placed again by the limb's model where the probe is shaded as a
  * sphere is: a blurred limb's root pulls the derivative's peak inward by an amount that
  * follows the shading round the circle, and so moves the centre. Fitted ray by ray, the
  * root, the step and the edge's place are nearly interchangeable under noise; but the root
  * is the sphere's own (about the shading's depth times sqrt(2 / R), changing slowly round
- * the circle) and the blur the optics'. So: every ray fitted alone; from those fits, the
- * shared root and blur; then all the rays and the shared parameters fitted together. A
- * root that does not stand out of its scatter leaves the circle as it was; so does a lack
- * of memory. The score and contrast stay the first fit's. */
+ * the circle) and the blur the optics'. So: a sample of the rays fitted alone, which also
+ * tells a shaded disc from a flat one (limb_start); then all the rays and the shared
+ * parameters fitted together. A flat disc keeps the circle as it was; so does a lack of
+ * memory. The score and contrast stay the first fit's. */
 static void limb_refine(const struct region *g, double bar, struct felds_circle *out)
 {
     double c[3] = {out->u, out->v, out->radius};
     double count = 2 * FELDS_PI * c[2] / LIMB_RAY_SPACING, reach = fmax(2.5, 0.05 * c[2]);
-    int n = count < 32 ? 32 : count > MAX_RAYS ? MAX_RAYS : (int)count, m = 0;
-    int nodes = n / 8 < LIMB_NODES ? n / 8 : LIMB_NODES, stride = n / LIMB_ALONE > 1 ? n / LIMB_ALONE : 1;
+    int n = count < 32 ? 32 : count > MAX_RAYS ? MAX_RAYS : (int)count;
+    int nodes = n / 8 < LIMB_NODES ? n / 8 : LIMB_NODES;
     struct limb_ray *rays = malloc(sizeof *rays * (size_t)n);
     double *x = malloc(sizeof *x * 3 * (size_t)n), *y = x ? x + n : NULL, *w = x ? y + n : NULL;
     unsigned char *use = malloc((size_t)n);
@@ -1204,27 +1235,9 @@ static void limb_refine(const struct region *g, double bar, struct felds_circle 
         r->weight = w[i] = strength * strength;
         r->use = 0;
     }
-    /* a sample of the rays fitted alone tells a shaded disc from a flat one and starts the
-     * shared parameters; where it cannot tell a widely blurred edge, all of them */
-    double shared[LIMB_SHARED], mean = 0, root_error = INFINITY, blur_error;
-    for (int round = 0; round < 2 && !(fabs(mean) > LIMB_SIGNIFICANT * root_error); round++) {
-        for (int i = 0; i < n; i++) {
-            struct limb_ray *r = &rays[i];
-            if (!isnan(r->first) && (i % stride == 0) == (round == 0) &&
-                !isnan(limb_edge(g, c[0], c[1], r->t, r->first, r->width, LIMB_ALL, 8, r->p)))
-                r->use = 1, m++;
-        }
-        double blur_mean;
-        if (m < 16 || limb_shared_fit(rays, n, LIMB_ROOT, nodes, 1, &mean, &root_error) ||
-            limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 1, &blur_mean, &blur_error) ||
-            fabs(mean) < LIMB_FLAT * root_error || blur_mean < LIMB_WIDE || stride == 1)
-            break;
-    }
-    if (!(fabs(mean) > LIMB_SIGNIFICANT * root_error) ||
-        limb_shared_fit(rays, n, LIMB_SIGMA, nodes, 3, shared + nodes, &blur_error))
+    double shared[LIMB_SHARED];
+    if (!limb_start(g, c, rays, n, nodes, shared))
         goto done;
-    for (int k = 0; k < nodes; k++) /* the joint fit finds how it changes round the circle */
-        shared[k] = mean;
     for (int i = 0; i < n; i++) { /* every ray's own linear parameters at its first place */
         struct limb_ray *r = &rays[i];
         limb_shared_at(r, shared, nodes);
