@@ -36,6 +36,7 @@ static felds_module_fn entry(const char *symbol, struct felds_error *err)
 
 typedef int png_write_fn(const char *, const unsigned char *, int, int, struct felds_error *);
 typedef int image_read_fn(const char *, struct felds_image *, struct felds_error *);
+typedef int tiff_page_fn(const char *, long, struct felds_image *, long *, struct felds_error *);
 typedef int can_encode_fn(enum felds_video_codec);
 typedef int writer_open_fn(const char *, enum felds_video_codec, int, int, double,
                            struct felds_video_writer **, struct felds_error *);
@@ -383,10 +384,11 @@ struct felds_frames {
     struct felds_video_reader *video;
     unsigned char *frame;
     int width, height;
-    /* or a folder's images */
+    /* or a folder's images, or a TIFF's pages (stack: dir is the file) */
     char dir[FELDS_PATH_MAX];
     char **names;
     long count;
+    int stack;
     int bits; /* the images' full scale, 2^bits - 1, for all of them alike */
 };
 
@@ -405,10 +407,14 @@ static int by_name(const void *a, const void *b)
     return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
-/* The folder's image i. */
+/* The folder's image i, or the stack's page i. */
 static int read_image(const struct felds_frames *f, long i, struct felds_image *im,
                       struct felds_error *err)
 {
+    if (f->stack) {
+        ENTRY(tiff_page_fn, page, "felds_media_module_tiff_page");
+        return page(f->dir, i, im, NULL, err);
+    }
     char path[FELDS_PATH_MAX];
     int len = snprintf(path, sizeof path, "%s/%s", f->dir, f->names[i]);
     if (len < 0 || (size_t)len >= sizeof path)
@@ -452,12 +458,38 @@ static int load_frame(struct felds_frames *f, long i, struct felds_error *err)
         st = f->frame ? folder_bits(f, &im, &f->bits, err)
                       : felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");
     } else if (im.width != f->width || im.height != f->height) {
+        char which[FELDS_PATH_MAX + 32];
+        snprintf(which, sizeof which, "%s, page %ld", f->dir, i);
         st = felds_error_set(err, FELDS_ERR_INVALID, "%s: %d x %d pixels, not the %d x %d of the "
-                             "first image", f->names[i], im.width, im.height, f->width, f->height);
+                             "first image", f->stack ? which : f->names[i], im.width, im.height,
+                             f->width, f->height);
     }
     if (st == FELDS_OK)
         felds_image_to_8(&im, f->bits, f->frame);
     felds_image_free(&im);
+    return st;
+}
+
+/* 1 for a file that begins as a TIFF does. */
+static int is_tiff(const char *path)
+{
+    FILE *in = fopen(path, "rb");
+    unsigned char magic[4] = {0, 0, 0, 0};
+    size_t got = in ? fread(magic, 1, 4, in) : 0;
+    if (in)
+        fclose(in);
+    return got == 4 && (memcmp(magic, "II*", 4) == 0 || memcmp(magic, "MM\0*", 4) == 0);
+}
+
+/* A TIFF's pages as the frames, in their order. */
+static int tiff_stack(struct felds_frames *f, const char *path, struct felds_error *err)
+{
+    ENTRY(tiff_page_fn, page, "felds_media_module_tiff_page");
+    struct felds_image im;
+    int st = page(path, 0, &im, &f->count, err);
+    felds_image_free(&im);
+    snprintf(f->dir, sizeof f->dir, "%s", path);
+    f->stack = 1;
     return st;
 }
 
@@ -510,16 +542,16 @@ int felds_frames_open(const char *path, double fps, double t0, struct felds_fram
     int st;
     if (stat(path, &sb) != 0) {
         st = felds_error_set(err, FELDS_ERR_NOFILE, "%s: %s", path, strerror(errno));
-    } else if (S_ISDIR(sb.st_mode)) {
-        st = fps > 0 ? list_folder(f, path, err)
+    } else if (S_ISDIR(sb.st_mode) || is_tiff(path)) {
+        const char *what = S_ISDIR(sb.st_mode) ? "a folder of images" : "a TIFF's pages";
+        st = fps > 0 ? S_ISDIR(sb.st_mode) ? list_folder(f, path, err) : tiff_stack(f, path, err)
                      : felds_error_set(err, FELDS_ERR_INVALID,
-                                       "%s: a folder of images has no times: give a frame rate",
-                                       path);
+                                       "%s: %s have no times: give a frame rate", path, what);
         if (st == FELDS_OK) /* the first image sets the size */
             st = load_frame(f, 0, err);
         info->width = f->width, info->height = f->height, info->fps = fps;
         info->frames = f->count;
-        snprintf(info->codec, sizeof info->codec, "images");
+        snprintf(info->codec, sizeof info->codec, "%s", f->stack ? "TIFF pages" : "images");
         f->index = -1; /* the first image is read already */
     } else {
         st = felds_video_reader_open(path, &f->video, info, err);
@@ -573,7 +605,7 @@ void felds_frames_close(struct felds_frames *f)
     if (!f)
         return;
     felds_video_reader_close(f->video);
-    for (long i = 0; i < f->count; i++)
+    for (long i = 0; f->names && i < f->count; i++)
         free(f->names[i]);
     free(f->names);
     free(f->frame);

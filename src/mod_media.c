@@ -23,6 +23,8 @@ int felds_media_module_png_read(const char *path, struct felds_image *out,
                                 struct felds_error *err);
 int felds_media_module_tiff_read(const char *path, struct felds_image *out,
                                  struct felds_error *err);
+int felds_media_module_tiff_page(const char *path, long page, struct felds_image *out,
+                                 long *pages, struct felds_error *err);
 int felds_media_module_can_encode(enum felds_video_codec codec);
 int felds_media_module_writer_open(const char *path, enum felds_video_codec codec, int width,
                                    int height, double fps, struct felds_video_writer **out,
@@ -277,6 +279,14 @@ static int tiff_image(TIFF *tif, const char *path, struct felds_image *out,
 int felds_media_module_tiff_read(const char *path, struct felds_image *out,
                                  struct felds_error *err)
 {
+    return felds_media_module_tiff_page(path, 0, out, NULL, err);
+}
+
+/* Page `page` of a TIFF (a stack of frames, as some high-speed cameras export them; page 0
+ * of any TIFF), and with pages the stack's count. */
+int felds_media_module_tiff_page(const char *path, long page, struct felds_image *out,
+                                 long *pages, struct felds_error *err)
+{
     memset(out, 0, sizeof *out);
     char message[256] = "";
     TIFFOpenOptions *opts = TIFFOpenOptionsAlloc();
@@ -287,7 +297,12 @@ int felds_media_module_tiff_read(const char *path, struct felds_image *out,
     TIFFOpenOptionsSetMaxSingleMemAlloc(opts, (tmsize_t)1 << 31);
     TIFF *tif = TIFFOpenExt(path, "r", opts);
     TIFFOpenOptionsFree(opts);
-    int st = tif ? tiff_image(tif, path, out, err) : FELDS_ERR_SYNTAX;
+    if (tif && pages)
+        *pages = TIFFNumberOfDirectories(tif);
+    int st = !tif ? FELDS_ERR_SYNTAX
+             : page < 0 || page > 65535 || !TIFFSetDirectory(tif, (tdir_t)page)
+                 ? felds_error_set(err, FELDS_ERR_INVALID, "%s: no page %ld", path, page)
+                 : tiff_image(tif, path, out, err);
     if (tif)
         TIFFClose(tif);
     if (st == FELDS_ERR_SYNTAX) {

@@ -260,6 +260,65 @@ static void test_folder_of_twelve_bit_tiffs(void **state)
     assert_int_equal(wrong, 0);
 }
 
+/* The same frames as the pages of one TIFF (a stack, as some high-speed cameras export a
+ * clip): read in their order at the frame rate given, on one scale; without a frame rate,
+ * refused; a page of another size, refused with its number. */
+static void test_tiff_stack(void **state)
+{
+    (void)state;
+    char path[300];
+    path_of(path, sizeof path, "stack.tif");
+    for (int bad = 0; bad < 2; bad++) {
+        TIFF *t = TIFFOpen(path, "w");
+        for (int k = 0; k < 12; k++) {
+            int h = bad && k == 7 ? H / 2 : H;
+            TIFFSetField(t, TIFFTAG_IMAGEWIDTH, W);
+            TIFFSetField(t, TIFFTAG_IMAGELENGTH, h);
+            TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, 16);
+            TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, 1);
+            TIFFSetField(t, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+            TIFFSetField(t, TIFFTAG_SUBFILETYPE, FILETYPE_PAGE);
+            TIFFSetField(t, TIFFTAG_PAGENUMBER, k, 12);
+            unsigned short line[W];
+            for (int v = 0; v < h; v++) {
+                for (int u = 0; u < W; u++)
+                    line[u] = (unsigned short)(k < 4 ? value12(u, v) / 10 : value12(u, v));
+                TIFFWriteScanline(t, line, (uint32_t)v, 0);
+            }
+            TIFFWriteDirectory(t);
+        }
+        TIFFClose(t);
+        struct felds_frames *fr;
+        struct felds_video_info info;
+        struct felds_error err;
+        assert_int_equal(felds_frames_open(path, 0, 0, &fr, &info, &err), FELDS_ERR_INVALID);
+        assert_non_null(strstr(err.message, "give a frame rate"));
+        assert_int_equal(felds_frames_open(path, 100, 0.5, &fr, &info, NULL), FELDS_OK);
+        assert_int_equal(info.frames, 12);
+        const unsigned char *px;
+        double t0;
+        int k = 0, wrong = 0, got;
+        while ((got = felds_frames_next(fr, &px, &t0, &err)) == 1) {
+            wrong += fabs(t0 - (0.5 + k / 100.0)) > 1e-12;
+            for (int i = 0; i < W * H; i++) {
+                unsigned s = value12(i % W, i / W), lit = k < 4 ? s / 10 : s;
+                wrong += px[i] != ((lit + 8) >> 4 > 255 ? 255 : (lit + 8) >> 4);
+            }
+            k++;
+        }
+        felds_frames_close(fr);
+        if (bad) {
+            assert_int_equal(got, FELDS_ERR_INVALID);
+            assert_non_null(strstr(err.message, "page 7"));
+        } else {
+            assert_int_equal(got, 0);
+            assert_int_equal(k, 12);
+        }
+        assert_int_equal(wrong, 0);
+    }
+    remove(path);
+}
+
 /* Each format cut short, or its header's numbers wrong: refused with the file's name. */
 static void test_damaged_files_refused(void **state)
 {
@@ -301,6 +360,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_each_format_reads_back),
         cmocka_unit_test(test_folder_of_twelve_bit_tiffs),
+        cmocka_unit_test(test_tiff_stack),
         cmocka_unit_test(test_damaged_files_refused),
     };
     return cmocka_run_group_tests(tests, felds_test_make_dir, felds_test_remove_dir);

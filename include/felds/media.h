@@ -90,13 +90,14 @@ int felds_video_reader_frame(struct felds_video_reader *r, unsigned char *pixels
                              struct felds_error *err);
 void felds_video_reader_close(struct felds_video_reader *r);
 
-/* A camera's frames, one by one, from a video file or from a folder of images (PNG, TIFF, BMP,
- * PGM or PPM, in the order of their names, all of one size). A folder of images that do not
- * state their full scale (16-bit TIFFs) is read by the largest felds_image_used_bits of up to
- * nine of its images spread over the sequence (the first, the last and seven between), the
- * same for every frame, so that a 12-bit camera's frames keep their contrast in 8 bits. fps > 0 times frame k at t0 + k / fps;
- * fps = 0 takes a video's own time stamps (plus t0) and is refused for a folder, which has
- * none. Owned by the caller: felds_frames_close. */
+/* A camera's frames, one by one, from a video file, a folder of images (PNG, TIFF, BMP, PGM
+ * or PPM, in the order of their names, all of one size) or a TIFF's pages (a stack, in their
+ * order). Images that do not state their full scale (16-bit TIFFs) are read by the largest
+ * felds_image_used_bits of up to nine of them spread over the sequence (the first, the last
+ * and seven between), the same for every frame, so that a 12-bit camera's frames keep their
+ * contrast in 8 bits. fps > 0 times frame k at t0 + k / fps; fps = 0 takes a video's own
+ * time stamps (plus t0) and is refused for images, which have none. Owned by the caller:
+ * felds_frames_close. */
 struct felds_frames;
 int felds_frames_open(const char *path, double fps, double t0, struct felds_frames **out,
                       struct felds_video_info *info, struct felds_error *err);
