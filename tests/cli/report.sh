@@ -30,6 +30,15 @@ if ! grep -q '<img[^>]*src="[^d]' "$tmp/rep/index.html" && grep -q 'data:image/p
   ok; else ko "index.html names a figure outside itself"; fi
 page_draws "$tmp/rep/index.html" 8
 expect 0 'drop1: docked' -- "$felds" report "${sets[@]}" --drops drop1 --out "$tmp/rep1"
+# a rolling shutter's readout (0.2 ms from the first row to the last) on the Photrons, whose
+# synthetic frames expose every row at once: the flash's first lit frame is lit by the same
+# share in every row, so its rows place the onset readout / 2 later than the frame does,
+# and the camera's clock offset moves by -0.1 ms
+expect 0 '' -- "$felds" report "${sets[@]}" --drops drop1 --set cameras.photron_1.readout=0.2ms \
+  --set cameras.photron_2.readout=0.2ms --out "$tmp/rolling" --json
+if jq -e -n --slurpfile a "$tmp/rep.json" --slurpfile b "$tmp/out" '[0, 1] | all(. as $k |
+     ($b[0].drops[0].camera_details[$k].clock_offset_s - $a[0].drops[0].camera_details[$k].clock_offset_s
+      + 1e-4 | fabs) < 1e-5)' >/dev/null; then ok; else ko "the readout did not move the Photrons' clocks by 0.1 ms"; fi
 expect 0 'report: ' -- "$felds" report "${sets[@]}" --drops drop4 --free speed --out "$tmp/rep4"
 # without the load cells a path that the cameras stopped filming off the face is unknown, not
 # "not docked"
