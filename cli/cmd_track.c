@@ -387,10 +387,10 @@ static int flash(int argc, char **argv)
     felds_error_clear(&err);
     struct felds_frames *frames;
     struct felds_video_info info;
-    if ((code = open_input(argc, argv, &tm, &frames, &info, &err)) != 0)
-        return code;
     if (readout > 0 && !(exposure > 0))
         return cli_usage(&cli_track_command, "--readout needs --exposure");
+    if ((code = open_input(argc, argv, &tm, &frames, &info, &err)) != 0)
+        return code;
     long n = 0, cap = 0;
     double *level = NULL, *ts = NULL, *rows = NULL, t;
     const unsigned char *px;
