@@ -14,7 +14,7 @@ static int run(int argc, char **argv);
 static const char help_text[] =
     "usage: felds track detect INPUT [--fps F] [--t0 T] [--radius R_MIN:R_MAX]\n"
     "                          [--roi X0:Y0:X1:Y1] [--min-score S] [--accumulator C]\n"
-    "                          [--votes V] [--preview K] --out FILE.csv\n"
+    "                          [--votes V] [--preview K] [--readout T] --out FILE.csv\n"
     "       felds track flash INPUT [--fps F] [--t0 T] [--exposure T [--readout T]]\n"
     "       felds track calibrate POINTS.csv --size WxH [--lens none|k1|k1k2|full] --out CAM.yaml\n"
     "       felds track triangulate --camera A.yaml --detections A.csv --camera B.yaml\n"
@@ -26,15 +26,17 @@ static const char help_text[] =
     "                            [--method M --window N --passes K --order P]\n"
     "       felds track lateral TRAJ.csv [--min-lateral D] [--out FIG.png]\n"
     "Each takes --json.\n\n"
-    "INPUT: a video (MP4/H.264, MKV, AVI, ...) or a folder of PNG, TIFF, BMP, PGM or PPM\n"
-    "frames (8 or 16 bits) in name order; frame k at T0 + k/F with --fps, else at the video's time stamps plus T0. Pixel\n"
-    "(0, 0) is the centre of the top-left one, u right, v down.\n"
+    "INPUT: a video (MP4/H.264, MKV, AVI, ...), a folder of PNG, TIFF, BMP, PGM or PPM frames\n"
+    "(8 or 16 bits) in name order, or a TIFF of many pages; frame k at T0 + k/F with --fps,\n"
+    "else at the video's time stamps plus T0. Pixel (0, 0) is the centre of the top-left one,\n"
+    "u right, v down. --readout T: a rolling shutter's time from the first row to the last\n"
+    "(row v is exposed T v / (rows - 1) after row 0, whose time a frame's is).\n"
     "detect: the probe in every frame by a gradient Hough transform, sub-pixel edges (sharp\n"
     "or blurred) and a robust circle fit, tracked in a window where the last frames put it.\n"
     "No row where the circle's score (the share of its edge within the frame found) is under\n"
     "--min-score (0.6); accumulator cells of C px (2), a centre needs V votes (8). FILE.csv:\n"
-    "frame,t_s,u_px,v_px,radius_px,score,partial (1: cut by the frame's edge),sigma_px (the\n"
-    "centre's standard error from the fit); --preview K:\n"
+    "frame,t_s (with --readout, the centre's row's),u_px,v_px,radius_px,score,partial (1: cut\n"
+    "by the frame's edge),sigma_px (the centre's standard error from the fit); --preview K:\n"
     "FILE_preview.png, frame K with its circle. JSON {frames, detected, searched, tracked,\n"
     "fps_processed, file, preview}.\n"
     "flash: the LED flash's first lit frame and, with --exposure, its onset within it; with\n"
@@ -216,11 +218,13 @@ static int detect(int argc, char **argv)
                                             {"preview", required_argument, NULL, OPT_PREVIEW},
                                             {"accumulator", required_argument, NULL, OPT_CELL},
                                             {"votes", required_argument, NULL, OPT_VOTES},
+                                            {"readout", required_argument, NULL, OPT_READOUT},
                                             CLI_COMMON_OPTIONS,
                                             {0, 0, 0, 0}};
     struct cli_common co = {0};
     struct timing tm = {0, 0};
     int preview = -1;
+    double readout = 0;
     struct felds_detect_options opt;
     felds_detect_options_default(&opt);
     int c, code, bad = 0;
@@ -246,6 +250,8 @@ static int detect(int argc, char **argv)
                 opt.cell = k;
             else
                 opt.min_votes = k;
+        } else if (c == OPT_READOUT) {
+            bad = cli_quantity("readout", optarg, "s", &readout);
         } else if (c == OPT_PREVIEW) {
             bad = parse_list("preview", optarg, v, 1) ||
                   ((!(v[0] >= 0 && v[0] < 1e9) || v[0] != floor(v[0])) &&
@@ -292,8 +298,10 @@ static int detect(int argc, char **argv)
             break;
         }
         if (hit) {
-            double row[8] = {(double)n, t, circle.u, circle.v, circle.radius, circle.score,
-                             (double)circle.partial, circle.sigma};
+            /* a rolling shutter exposed the centre's row after row 0 */
+            double row_time = t + readout * circle.v / (info.height > 1 ? info.height - 1 : 1);
+            double row[8] = {(double)n, row_time, circle.u, circle.v, circle.radius,
+                             circle.score, (double)circle.partial, circle.sigma};
             st = felds_csv_row(&csv, row);
             if (st != FELDS_OK)
                 st = felds_error_set(&err, st, "%s: cannot write", co.out_dir);

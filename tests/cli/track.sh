@@ -11,6 +11,11 @@ json_true '.frames == 70 and .detected == 70 and .tracked >= 68 and .fps_process
 if [ "$(head -1 "$tmp/a.csv")" = 'frame,t_s,u_px,v_px,radius_px,score,partial,sigma_px' ]; then ok; else ko "detections header"; fi
 expect 0 '' -- "$felds" track detect "$p2/video.mkv" --t0 3.45 --radius 20:80 --preview 10 --out "$tmp/b.csv" --json
 json_true '.detected == 70 and (.preview | endswith("b_preview.png"))'
+# a rolling shutter's readout times each detection by its centre's row: t + T v / (rows - 1)
+expect 0 '' -- "$felds" track detect "$p1/video.mkv" --t0 3.45 --radius 20:80 --readout 0.5ms --out "$tmp/rolling.csv"
+paste -d, <(tail -n +2 "$tmp/a.csv") <(tail -n +2 "$tmp/rolling.csv") |
+  awk -F, '{ d = $10 - $2 - 0.5e-3 * $4 / 511; worst = d > worst ? d : -d > worst ? -d : worst; n++ }
+           END { exit !(n == 70 && worst < 1e-9) }' && ok || ko "the rows' times of a rolling shutter"
 if [ -s "$tmp/b_preview.png" ]; then ok; else ko "no preview"; fi
 # against the truth: the projected centre is within 0.3 px of the silhouette's (perspective)
 paste -d, <(tail -n +2 "$tmp/a.csv") <(tail -n +2 "$p1/truth.csv") |
