@@ -425,11 +425,8 @@ static int flash(int argc, char **argv)
     struct felds_flash_found fl;
     if (st == FELDS_OK)
         st = felds_flash_find(level, ts, n, exposure, &fl, &err);
-    /* a rolling shutter's rows: the frame before the flash, the first lit, one lit whole */
-    if (st == FELDS_OK && height && fl.found && fl.frame >= 1 && fl.frames >= 2 &&
-        felds_flash_rows(rows + height * (size_t)(fl.frame - 1), rows + height * (size_t)fl.frame,
-                         rows + height * (size_t)(fl.frame + 1), info.height, readout, exposure,
-                         ts[1] - ts[0], &fl, &err) < 0)
+    if (st == FELDS_OK && height && /* a rolling shutter's: the onset by the rows */
+        felds_flash_rows(rows, n, info.height, readout, exposure, ts[1] - ts[0], &fl, &err) < 0)
         st = FELDS_ERR_INVALID;
     free(level), free(ts), free(rows);
     if (st != FELDS_OK)

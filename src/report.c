@@ -264,11 +264,9 @@ static int analyse_camera(const struct felds_config *cfg, int index,
                         felds_flash_find(f->level, f->t, f->frames, c->exposure, &fl, NULL) ==
                             FELDS_OK && fl.found;
     if (rolling) { /* the rows' own times: the flash's onset from them, each probe's row's */
-        const size_t h = (size_t)f->height;
-        if (info->flash_found && fl.frame >= 1 && fl.frames >= 2 && c->exposure > 0)
-            felds_flash_rows(f->rows + h * (size_t)(fl.frame - 1), f->rows + h * (size_t)fl.frame,
-                             f->rows + h * (size_t)(fl.frame + 1), f->height, c->readout,
-                             c->exposure, f->t[1] - f->t[0], &fl, NULL);
+        if (info->flash_found && c->exposure > 0)
+            felds_flash_rows(f->rows, f->frames, f->height, c->readout, c->exposure,
+                             f->t[1] - f->t[0], &fl, NULL);
         for (long i = 0; i < f->n; i++)
             f->det[i].t += c->readout * f->det[i].v / (f->height - 1);
     }

@@ -1642,14 +1642,18 @@ void felds_frame_rows(const unsigned char *pixels, int width, int height, double
 #define ROW_PART_HI 0.9
 #define ROW_PART_MIN 3 /* rows lit in part that the exposure must span to be read by them */
 
-int felds_flash_rows(const double *before, const double *first, const double *whole, int rows,
-                     double readout, double exposure, double period,
-                     struct felds_flash_found *fl, struct felds_error *err)
+int felds_flash_rows(const double *frame_rows, long frames, int rows, double readout,
+                     double exposure, double period, struct felds_flash_found *fl,
+                     struct felds_error *err)
 {
     if (rows < 2 || !(readout > 0) || !(exposure > 0) || !(period > 0))
         return felds_error_set(err, FELDS_ERR_INVALID,
                                "a rolling shutter needs 2 rows or more and a readout, exposure "
                                "and frame period > 0");
+    if (!fl->found || fl->frame < 1 || fl->frames < 2 || fl->frame + 1 >= frames)
+        return 0; /* no frame before the flash, or none lit whole after the first */
+    const double *before = frame_rows + (size_t)rows * (size_t)(fl->frame - 1);
+    const double *first = before + rows, *whole = first + rows;
     double *share = malloc(sizeof *share * 2 * (size_t)rows), *onset = share + rows;
     if (!share)
         return felds_error_set(err, FELDS_ERR_NOMEM, "out of memory");

@@ -283,8 +283,7 @@ static void test_flash_rolling_shutter(void **state)
         assert_true(f.found);
         double global = f.onset;
         long k = f.frame;
-        int told = felds_flash_rows(rows[k - 1], rows[k], rows[k + 1], ROWS, readout, e, 1 / fps,
-                                    &f, NULL);
+        int told = felds_flash_rows(&rows[0][0], FRAMES, ROWS, readout, e, 1 / fps, &f, NULL);
         printf("# rolling shutter, flash at %.6f s, exposure %.0f us: frame %ld, onset %.6f +- "
                "%.6f s (the frame's mean share: %.6f s)\n",
                cases[c].onset, 1e6 * e, k, f.onset, f.sigma, global);
@@ -292,15 +291,16 @@ static void test_flash_rolling_shutter(void **state)
         assert_true(fabs(f.onset - cases[c].onset) <= 3 * f.sigma);
         assert_true(f.sigma <= cases[c].sigma);
     }
-    double r[2] = {0, 0};
-    struct felds_flash_found f = {0};
-    assert_int_equal(felds_flash_rows(r, r, r, 1, readout, 4e-3, 0.01, &f, NULL),
+    double r[3][2] = {{10, 10}, {11, 11}, {40, 40}}; /* before, first, whole */
+    struct felds_flash_found f = {.found = 1, .frame = 1, .frames = 2, .onset = 1.5,
+                                  .sigma = 0.25};
+    assert_int_equal(felds_flash_rows(&r[0][0], 3, 1, readout, 4e-3, 0.01, &f, NULL),
                      FELDS_ERR_INVALID);
-    assert_int_equal(felds_flash_rows(r, r, r, 2, 0, 4e-3, 0.01, &f, NULL), FELDS_ERR_INVALID);
-    /* no row lit by half: nothing to tell */
-    double before[2] = {10, 10}, first[2] = {11, 11}, whole[2] = {40, 40};
-    f.onset = 1.5, f.sigma = 0.25;
-    assert_int_equal(felds_flash_rows(before, first, whole, 2, readout, 4e-3, 0.01, &f, NULL), 0);
+    assert_int_equal(felds_flash_rows(&r[0][0], 3, 2, 0, 4e-3, 0.01, &f, NULL), FELDS_ERR_INVALID);
+    /* no row lit by half, or the flash in the first frame: nothing to tell */
+    assert_int_equal(felds_flash_rows(&r[0][0], 3, 2, readout, 4e-3, 0.01, &f, NULL), 0);
+    f.frame = 0;
+    assert_int_equal(felds_flash_rows(&r[0][0], 3, 2, readout, 4e-3, 0.01, &f, NULL), 0);
     assert_true(f.onset == 1.5 && f.sigma == 0.25);
 }
 

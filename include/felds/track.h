@@ -113,18 +113,20 @@ int felds_flash_find(const double *level, const double *t, long n, double exposu
  * shutter): row r's exposure (`exposure` s long) starts readout * r / (rows - 1) s after row
  * 0's, frames come `period` s apart, and a frame's time is row 0's mid-exposure. The first
  * lit frame's rows then show the flash in part where it began within their exposure: from
- * the rows' mean grey levels in the frame before the flash (before), the first lit one
- * (first) and one lit whole (whole), each row's share of its lift, and where it is lit in
- * part, the onset; fl (found by felds_flash_find) takes their median as its onset and their
- * spread over the root of their number as its sigma. Where no row is lit in part (an
+ * rows, each of the clip's `frames` frames' `height` row means one after another, those of
+ * the frame before the flash, the first lit one (fl->frame, found by felds_flash_find) and
+ * the next, lit whole, each row's share of its lift, and where it is lit in part, the onset;
+ * fl takes their median as its onset and their spread over the root of their number as its
+ * sigma. Where no row is lit in part (an
  * exposure shorter than a few rows' steps), the onset lies between the last dark row's
  * exposure end and the first lit one's; where every row is lit whole, between the frame
  * before's last row's end and this one's first row's start. Returns 1 with fl's onset and
- * sigma set, 0 with fl as it was where no row is lit by half, FELDS_ERR_INVALID for fewer
- * than 2 rows or readout, exposure or period not > 0. */
-int felds_flash_rows(const double *before, const double *first, const double *whole, int rows,
-                     double readout, double exposure, double period,
-                     struct felds_flash_found *fl, struct felds_error *err);
+ * sigma set, 0 with fl as it was where no row is lit by half or those three frames are not
+ * there (no flash found, it lights the first frame or a single one), FELDS_ERR_INVALID for
+ * fewer than 2 rows or readout, exposure or period not > 0. */
+int felds_flash_rows(const double *rows, long frames, int height, double readout,
+                     double exposure, double period, struct felds_flash_found *fl,
+                     struct felds_error *err);
 
 /* The mean grey level of a frame, and of each of its rows (into rows[height]). */
 double felds_frame_mean(const unsigned char *pixels, int width, int height);
